@@ -1,0 +1,126 @@
+//! File formats for Freeform: reading models and scenes into a [`renderer::scene::Scene`].
+//!
+//! Entry points:
+//! - [`load`]: a `.toml` scene file, a `.obj` mesh, or (any other name) a Bézier patch text
+//!   file; returns the scene and the warnings met on the way.
+//! - [`default_scene()`]: the built-in scene, the Utah teapot on a ground plane.
+//! - The parsers on their own: [`bezier_text::parse_bezier_text`] (Utah/Newell and DEC 1990
+//!   formats), [`obj::parse_obj`], [`mtl::parse_mtl`], [`scene_file::parse_scene`].
+//!
+//! Every error is an [`ImportError`] naming the file and, when known, the line.
+//!
+//! # Scene files
+//!
+//! TOML; every key is optional, unknown keys are errors; colours and `scale` take a number
+//! or `[x, y, z]`:
+//!
+//! ```toml
+//! background = [0.05, 0.06, 0.08]   # linear RGB
+//! ambient = 0.05
+//! [camera]                  # absent: the renderer frames the geometry
+//! eye = [0, 2, 8]           # absent eye/target: from framing the geometry
+//! target = [0, 0.5, 0]
+//! up = [0, 1, 0]
+//! fov = 35                  # vertical, degrees, in (0, 180)
+//! [[material]]              # "default" (index 0) may be redefined
+//! name = "red"
+//! diffuse = [0.8, 0.1, 0.1]
+//! specular = 0.3
+//! shininess = 60
+//! [[light]]
+//! kind = "directional"      # or "point"; absent: from direction/position
+//! direction = [1, 2, 1]     # towards the light
+//! intensity = 1.0
+//! [[object]]
+//! file = "teapot.txt"       # relative to the scene file; .obj or Bézier text
+//! material = "red"          # absent: the OBJ's own materials, else "default"
+//! translate = [0, 0, 0]     # applied last
+//! rotate = [-90, 0, 0]      # degrees about x, then y, then z
+//! scale = 1.0               # applied first
+//! [[object]]
+//! plane = { center = [0, 0, 0], normal = [0, 1, 0], size = 10 }   # two triangles
+//! ```
+
+pub mod bezier_text;
+pub mod default_scene;
+pub mod error;
+pub mod mtl;
+pub mod obj;
+pub mod scene_file;
+pub mod shapes;
+mod text;
+pub mod transform;
+
+use std::path::Path;
+
+use renderer::scene::{Material, Scene, ScenePatch};
+
+pub use default_scene::default_scene;
+pub use error::ImportError;
+
+/// A loaded scene and the warnings (`FILE:LINE: message`) met while loading it.
+#[derive(Clone, Debug)]
+pub struct Loaded {
+    pub scene: Scene,
+    pub warnings: Vec<String>,
+}
+
+/// Loads `path` by its extension: `.toml` a scene file, `.obj` a mesh, anything else a
+/// Bézier patch text file. A bare model keeps its own coordinates and has no camera and no
+/// lights.
+pub fn load(path: &Path) -> Result<Loaded, ImportError> {
+    let text = error::read_text(path)?;
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    let (scene, warnings) = match ext.as_deref() {
+        Some("toml") => return scene_file::parse_scene(&text, path),
+        Some("obj") => {
+            let mesh = obj::parse_obj(&text, path)?;
+            let materials = if mesh.materials.is_empty() { vec![Material::default()] } else { mesh.materials };
+            (Scene { triangles: mesh.triangles, materials, ..Scene::default() }, mesh.warnings)
+        }
+        _ => {
+            let patches = bezier_text::parse_bezier_text(&text, path)?;
+            let patches = patches.into_iter().map(|patch| ScenePatch { patch, material: 0 }).collect();
+            (Scene { patches, ..Scene::default() }, Vec::new())
+        }
+    };
+    scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
+    Ok(Loaded { scene, warnings })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(name: &str) -> std::path::PathBuf {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models").join(name)
+    }
+
+    #[test]
+    fn load_dispatches_by_extension() {
+        let l = load(&data("teapot_newell_32patches_306verts.txt")).expect("teapot loads");
+        assert_eq!(l.scene.patches.len(), 32);
+        assert!(l.scene.triangles.is_empty() && l.scene.lights.is_empty() && l.scene.camera.is_none());
+        // Bare model: the file's own (z-up) coordinates.
+        assert_eq!(l.scene.bounds().max.z, 3.15);
+        let l = load(&data("teacup_dec1990.txt")).expect("teacup loads");
+        assert_eq!(l.scene.patches.len(), 26);
+        let e = load(&data("no_such_file.obj")).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains("no_such_file.obj"), "{e}");
+    }
+
+    #[test]
+    fn empty_obj_is_an_error_naming_the_file() {
+        let dir = std::env::temp_dir().join(format!("import-lib-test-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let p = dir.join("empty.obj");
+        std::fs::write(&p, "# nothing\nv 0 0 0\n").expect("write");
+        let e = load(&p).err().map(|e| e.to_string()).unwrap_or_default();
+        std::fs::write(dir.join("tri.obj"), "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").expect("write");
+        let l = load(&dir.join("tri.obj"));
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(e.contains("empty.obj: the scene has no geometry"), "{e}");
+        let l = l.expect("triangle loads");
+        assert_eq!((l.scene.triangles.len(), l.scene.materials.len()), (1, 1));
+    }
+}

@@ -1,0 +1,399 @@
+//! The TOML scene file: background, ambient, camera, materials, lights and objects (model
+//! files or inline planes) placed by translate/rotate/scale. Every key is optional; unknown
+//! keys are errors. See the crate documentation for the format.
+
+use std::collections::HashMap;
+use std::fmt;
+use std::ops::Range;
+use std::path::Path;
+
+use glam::DVec3;
+use renderer::camera::Camera;
+use renderer::scene::{Light, Material, Scene, ScenePatch};
+use serde::Deserialize;
+use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use toml::Spanned;
+
+use crate::Loaded;
+use crate::bezier_text::parse_bezier_text;
+use crate::error::ImportError;
+use crate::obj::parse_obj;
+use crate::shapes::square;
+use crate::transform::Transform;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct SceneDef {
+    background: Option<Spanned<Triple>>,
+    ambient: Option<Spanned<Triple>>,
+    camera: Option<Spanned<CameraDef>>,
+    #[serde(default)]
+    material: Vec<MaterialDef>,
+    #[serde(default)]
+    light: Vec<Spanned<LightDef>>,
+    #[serde(default)]
+    object: Vec<Spanned<ObjectDef>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct CameraDef {
+    eye: Option<[f64; 3]>,
+    target: Option<[f64; 3]>,
+    up: Option<[f64; 3]>,
+    fov: Option<Spanned<f64>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct MaterialDef {
+    name: Spanned<String>,
+    diffuse: Option<Spanned<Triple>>,
+    specular: Option<Spanned<Triple>>,
+    shininess: Option<Spanned<f64>>,
+}
+
+#[derive(Clone, Copy, Deserialize)]
+#[serde(rename_all = "lowercase")]
+enum LightKind {
+    Directional,
+    Point,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct LightDef {
+    kind: Option<LightKind>,
+    direction: Option<Spanned<[f64; 3]>>,
+    position: Option<Spanned<[f64; 3]>>,
+    intensity: Option<Spanned<Triple>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct ObjectDef {
+    file: Option<Spanned<String>>,
+    plane: Option<PlaneDef>,
+    material: Option<Spanned<String>>,
+    translate: Option<[f64; 3]>,
+    rotate: Option<[f64; 3]>,
+    scale: Option<Spanned<Triple>>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PlaneDef {
+    center: Option<[f64; 3]>,
+    normal: Option<Spanned<[f64; 3]>>,
+    size: Option<Spanned<f64>>,
+}
+
+/// A number `s` (meaning `[s, s, s]`) or an array of 3 numbers.
+#[derive(Clone, Copy)]
+struct Triple(DVec3);
+
+impl<'de> Deserialize<'de> for Triple {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        struct V;
+        impl<'de> Visitor<'de> for V {
+            type Value = Triple;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("a number or an array of 3 numbers")
+            }
+            fn visit_f64<E: de::Error>(self, x: f64) -> Result<Triple, E> {
+                Ok(Triple(DVec3::splat(x)))
+            }
+            fn visit_i64<E: de::Error>(self, x: i64) -> Result<Triple, E> {
+                Ok(Triple(DVec3::splat(x as f64)))
+            }
+            fn visit_u64<E: de::Error>(self, x: u64) -> Result<Triple, E> {
+                Ok(Triple(DVec3::splat(x as f64)))
+            }
+            fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<Triple, A::Error> {
+                let mut v = [0.0; 3];
+                for (k, slot) in v.iter_mut().enumerate() {
+                    *slot = seq.next_element()?.ok_or_else(|| de::Error::invalid_length(k, &"3 numbers"))?;
+                }
+                if seq.next_element::<f64>()?.is_some() {
+                    return Err(de::Error::invalid_length(4, &"3 numbers"));
+                }
+                Ok(Triple(DVec3::from_array(v)))
+            }
+        }
+        d.deserialize_any(V)
+    }
+}
+
+/// Reads a scene file's `text`; `file` names it and is where object files are looked up from.
+pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
+    let def: SceneDef = toml::from_str(text).map_err(|e| match e.span() {
+        Some(s) => ImportError::at(file, line_at(text, s.start), e.message().trim()),
+        None => ImportError::in_file(file, e.message().trim()),
+    })?;
+    let b = Builder { text, file, dir: file.parent().unwrap_or(Path::new("")) };
+    let mut scene = Scene::default();
+    let mut warnings = Vec::new();
+    if let Some(c) = &def.background {
+        scene.background = b.color(c, "background")?;
+    }
+    if let Some(c) = &def.ambient {
+        scene.ambient = b.color(c, "ambient")?;
+    }
+    let names = b.materials(&def.material, &mut scene.materials)?;
+    for l in &def.light {
+        scene.lights.push(b.light(l)?);
+    }
+    for o in &def.object {
+        b.object(o, &names, &mut scene, &mut warnings)?;
+    }
+    scene.validate().map_err(|e| ImportError::in_file(file, e.to_string()))?;
+    if let Some(c) = &def.camera {
+        scene.camera = Some(b.camera(c, &scene)?);
+    }
+    Ok(Loaded { scene, warnings })
+}
+
+/// The 1-based line holding byte `offset` of `text`.
+fn line_at(text: &str, offset: usize) -> usize {
+    let end = offset.min(text.len());
+    text.as_bytes()[..end].iter().filter(|&&c| c == b'\n').count() + 1
+}
+
+struct Builder<'a> {
+    text: &'a str,
+    file: &'a Path,
+    dir: &'a Path,
+}
+
+impl Builder<'_> {
+    fn err(&self, span: Range<usize>, message: impl Into<String>) -> ImportError {
+        ImportError::at(self.file, line_at(self.text, span.start), message)
+    }
+
+    fn color(&self, c: &Spanned<Triple>, what: &str) -> Result<DVec3, ImportError> {
+        let v = c.get_ref().0;
+        if !(v.is_finite() && v.min_element() >= 0.0) {
+            return Err(self.err(c.span(), format!("`{what}` must be finite and not negative, found {v}")));
+        }
+        Ok(v)
+    }
+
+    fn nonzero(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, ImportError> {
+        let d = DVec3::from_array(*v.get_ref());
+        if !(d.is_finite() && d.length() > 0.0) {
+            return Err(self.err(v.span(), format!("`{what}` must be a finite vector of non-zero length, found {d}")));
+        }
+        Ok(d)
+    }
+
+    /// Fills `materials` (index 0 is the scene default, replaced by a material named
+    /// "default") and returns the index of each name.
+    fn materials(
+        &self,
+        defs: &[MaterialDef],
+        materials: &mut Vec<Material>,
+    ) -> Result<HashMap<String, u32>, ImportError> {
+        let mut names = HashMap::from([("default".to_owned(), 0u32)]);
+        let mut default_given = false;
+        for d in defs {
+            let name = d.name.get_ref();
+            if name.is_empty() {
+                return Err(self.err(d.name.span(), "a material needs a non-empty `name`"));
+            }
+            let base = Material::default();
+            let shininess = match &d.shininess {
+                Some(s) if !(s.get_ref().is_finite() && *s.get_ref() >= 0.0) => {
+                    return Err(self
+                        .err(s.span(), format!("`shininess` must be finite and not negative, found {}", s.get_ref())));
+                }
+                Some(s) => *s.get_ref(),
+                None => base.shininess,
+            };
+            let m = Material {
+                name: name.clone(),
+                diffuse: d.diffuse.as_ref().map_or(Ok(base.diffuse), |c| self.color(c, "diffuse"))?,
+                specular: d.specular.as_ref().map_or(Ok(base.specular), |c| self.color(c, "specular"))?,
+                shininess,
+            };
+            match names.get(name) {
+                Some(0) if !default_given => {
+                    materials[0] = m;
+                    default_given = true;
+                }
+                Some(_) => return Err(self.err(d.name.span(), format!("material `{name}` is defined twice"))),
+                None => {
+                    names.insert(name.clone(), materials.len() as u32);
+                    materials.push(m);
+                }
+            }
+        }
+        Ok(names)
+    }
+
+    fn light(&self, l: &Spanned<LightDef>) -> Result<Light, ImportError> {
+        let d = l.get_ref();
+        let kind = match (d.kind, &d.direction, &d.position) {
+            (Some(k), _, _) => k,
+            (None, Some(_), None) => LightKind::Directional,
+            (None, None, Some(_)) => LightKind::Point,
+            _ => {
+                return Err(self.err(
+                    l.span(),
+                    "a light needs `kind`, or one of `direction` (directional) and `position` (point)",
+                ));
+            }
+        };
+        let intensity = d.intensity.as_ref().map_or(Ok(DVec3::ONE), |c| self.color(c, "intensity"))?;
+        match kind {
+            LightKind::Directional => {
+                if let Some(p) = &d.position {
+                    return Err(
+                        self.err(p.span(), "`position` is for point lights; a directional light has `direction`")
+                    );
+                }
+                let dir = d
+                    .direction
+                    .as_ref()
+                    .ok_or_else(|| self.err(l.span(), "a directional light needs `direction` (towards the light)"))?;
+                Ok(Light::Directional { towards: self.nonzero(dir, "direction")?.normalize(), intensity })
+            }
+            LightKind::Point => {
+                if let Some(p) = &d.direction {
+                    return Err(
+                        self.err(p.span(), "`direction` is for directional lights; a point light has `position`")
+                    );
+                }
+                let p = d.position.as_ref().ok_or_else(|| self.err(l.span(), "a point light needs `position`"))?;
+                let position = DVec3::from_array(*p.get_ref());
+                if !position.is_finite() {
+                    return Err(self.err(p.span(), "`position` must be finite"));
+                }
+                Ok(Light::Point { position, intensity })
+            }
+        }
+    }
+
+    fn object(
+        &self,
+        o: &Spanned<ObjectDef>,
+        names: &HashMap<String, u32>,
+        scene: &mut Scene,
+        warnings: &mut Vec<String>,
+    ) -> Result<(), ImportError> {
+        let d = o.get_ref();
+        let scale = match &d.scale {
+            Some(s) if s.get_ref().0.abs().min_element() == 0.0 => {
+                return Err(self.err(s.span(), "`scale` must not be zero"));
+            }
+            Some(s) => s.get_ref().0,
+            None => DVec3::ONE,
+        };
+        let xf = Transform::new(
+            d.translate.map_or(DVec3::ZERO, DVec3::from),
+            d.rotate.map_or(DVec3::ZERO, DVec3::from),
+            scale,
+        )
+        .ok_or_else(|| self.err(o.span(), "`translate`, `rotate` and `scale` must be finite"))?;
+        let material = match &d.material {
+            Some(n) => Some(*names.get(n.get_ref()).ok_or_else(|| {
+                let mut known: Vec<&str> = names.keys().map(String::as_str).collect();
+                known.sort_unstable();
+                self.err(
+                    n.span(),
+                    format!("unknown material `{}`; the scene defines {}", n.get_ref(), known.join(", ")),
+                )
+            })?),
+            None => None,
+        };
+        match (&d.file, &d.plane) {
+            (Some(f), None) => self.model(f, material, &xf, scene, warnings),
+            (None, Some(p)) => {
+                let normal = p.normal.as_ref().map_or(Ok(DVec3::Y), |n| self.nonzero(n, "normal"))?;
+                let size = match &p.size {
+                    Some(s) if !(s.get_ref().is_finite() && *s.get_ref() > 0.0) => {
+                        return Err(self.err(s.span(), format!("`size` must be positive, found {}", s.get_ref())));
+                    }
+                    Some(s) => *s.get_ref(),
+                    None => 10.0,
+                };
+                let center = p.center.map_or(DVec3::ZERO, DVec3::from);
+                let quad = square(center, normal, size, material.unwrap_or(0));
+                scene.triangles.extend(quad.iter().map(|t| xf.triangle(t)));
+                Ok(())
+            }
+            _ => Err(self.err(o.span(), "an object needs exactly one of `file` and `plane`")),
+        }
+    }
+
+    /// An object file, relative to the scene file: `.obj` or Bézier patch text.
+    fn model(
+        &self,
+        f: &Spanned<String>,
+        material: Option<u32>,
+        xf: &Transform,
+        scene: &mut Scene,
+        warnings: &mut Vec<String>,
+    ) -> Result<(), ImportError> {
+        let name = f.get_ref();
+        let path = self.dir.join(name);
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        if ext.as_deref() == Some("toml") {
+            return Err(
+                self.err(f.span(), format!("object file `{name}` is a scene file; scenes cannot include scenes"))
+            );
+        }
+        let text = std::fs::read_to_string(&path)
+            .map_err(|e| self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())))?;
+        if ext.as_deref() == Some("obj") {
+            let mesh = parse_obj(&text, &path)?;
+            warnings.extend(mesh.warnings);
+            let base = scene.materials.len() as u32;
+            if material.is_none() {
+                scene.materials.extend(mesh.materials);
+            }
+            scene.triangles.extend(mesh.triangles.iter().map(|t| {
+                let mut t = xf.triangle(t);
+                t.material = material.unwrap_or(base + t.material);
+                t
+            }));
+        } else {
+            let patches = parse_bezier_text(&text, &path)?;
+            let material = material.unwrap_or(0);
+            scene.patches.extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(p), material }));
+        }
+        Ok(())
+    }
+
+    /// The camera; a missing `target` or `eye` comes from framing the geometry as the
+    /// renderer would.
+    fn camera(&self, c: &Spanned<CameraDef>, scene: &Scene) -> Result<Camera, ImportError> {
+        let d = c.get_ref();
+        let fov = match &d.fov {
+            Some(f) if !(*f.get_ref() > 0.0 && *f.get_ref() < 180.0) => {
+                return Err(
+                    self.err(f.span(), format!("`fov` must be between 0 and 180 degrees, found {}", f.get_ref()))
+                );
+            }
+            Some(f) => *f.get_ref(),
+            None => 35.0,
+        };
+        let up = d.up.map_or(DVec3::Y, DVec3::from);
+        let framed = Camera::framing(&scene.bounds(), DVec3::new(1.0, 0.8, 1.6), up, fov);
+        let target = d.target.map_or(framed.target, DVec3::from);
+        let eye = d.eye.map_or(target + (framed.eye - framed.target), DVec3::from);
+        let view = target - eye;
+        if !(eye.is_finite() && target.is_finite() && view.length() > 0.0) {
+            return Err(self.err(c.span(), "the camera's `eye` and `target` must be finite and distinct"));
+        }
+        if !(up.is_finite() && up.cross(view).length() > 1e-9 * up.length() * view.length()) {
+            return Err(
+                self.err(c.span(), "the camera's `up` must be finite, non-zero and not along the view direction")
+            );
+        }
+        Ok(Camera::look_at(eye, target, up, fov))
+    }
+}
+
+#[cfg(test)]
+#[path = "scene_file_tests.rs"]
+mod tests;

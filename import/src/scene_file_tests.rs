@@ -1,0 +1,221 @@
+use std::path::PathBuf;
+
+use super::*;
+
+/// A fresh directory with the given files in it.
+fn fixture(test: &str, files: &[(&str, &str)]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("import-scene-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for (name, text) in files {
+        std::fs::write(dir.join(name), text).expect("write fixture");
+    }
+    dir
+}
+
+const PATCH: &str = "1\n1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n16\n\
+    0,0,0\n1,0,0\n2,0,0\n3,0,0\n0,1,0\n1,1,1\n2,1,1\n3,1,0\n\
+    0,2,0\n1,2,1\n2,2,1\n3,2,0\n0,3,0\n1,3,0\n2,3,0\n3,3,0\n";
+const OBJ: &str = "mtllib tri.mtl\nv 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nusemtl blue\nf 1//1 2//1 3//1\n";
+const MTL: &str = "newmtl blue\nKd 0.1 0.1 0.9\n";
+
+const SCENE: &str = r#"# every feature
+background = [0.1, 0.2, 0.3]
+ambient = 0.02
+
+[camera]
+eye = [0, 2, 8]
+target = [0, 0.5, 0]
+fov = 30
+
+[[material]]
+name = "red"
+diffuse = [0.8, 0.1, 0.1]
+specular = 0.3
+shininess = 60
+
+[[material]]
+name = "default"
+diffuse = 0.5
+
+[[light]]
+kind = "directional"
+direction = [0, 3, 4]
+intensity = [1, 0.9, 0.8]
+
+[[light]]
+position = [0, 5, 0]
+intensity = 20
+
+[[object]]
+file = "patch.txt"
+material = "red"
+translate = [0, 1, 0]
+rotate = [-90, 0, 0]
+scale = 2
+
+[[object]]
+file = "tri.obj"
+translate = [10, 0, 0]
+scale = [1, 1, -1]
+
+[[object]]
+file = "tri.obj"
+material = "red"
+
+[[object]]
+plane = { center = [0, -1, 0], normal = [0, 2, 0], size = 4 }
+"#;
+
+fn load_scene(dir: &Path) -> Result<Loaded, String> {
+    let file = dir.join("scene.toml");
+    let text = std::fs::read_to_string(&file).map_err(|e| e.to_string())?;
+    parse_scene(&text, &file).map_err(|e| e.to_string())
+}
+
+#[test]
+fn every_feature_round_trips() {
+    let dir = fixture("all", &[("scene.toml", SCENE), ("patch.txt", PATCH), ("tri.obj", OBJ), ("tri.mtl", MTL)]);
+    let l = load_scene(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let Loaded { scene: s, warnings } = l.expect("scene loads");
+    assert!(warnings.is_empty(), "{warnings:?}");
+    assert_eq!(s.background, DVec3::new(0.1, 0.2, 0.3));
+    assert_eq!(s.ambient, DVec3::splat(0.02));
+    assert_eq!(s.camera, Some(Camera::look_at(DVec3::new(0.0, 2.0, 8.0), DVec3::new(0.0, 0.5, 0.0), DVec3::Y, 30.0)));
+    let names: Vec<&str> = s.materials.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["default", "red", "blue"]);
+    assert_eq!(s.materials[0].diffuse, DVec3::splat(0.5));
+    assert_eq!((s.materials[1].specular, s.materials[1].shininess), (DVec3::splat(0.3), 60.0));
+    assert_eq!(s.materials[2].diffuse, DVec3::new(0.1, 0.1, 0.9));
+    match s.lights.as_slice() {
+        [Light::Directional { towards, intensity }, Light::Point { position, intensity: point }] => {
+            assert!((*towards - DVec3::new(0.0, 0.6, 0.8)).length() < 1e-12);
+            assert_eq!(*intensity, DVec3::new(1.0, 0.9, 0.8));
+            assert_eq!((*position, *point), (DVec3::new(0.0, 5.0, 0.0), DVec3::splat(20.0)));
+        }
+        l => panic!("lights {l:?}"),
+    }
+    // Control point (1, 1, 1): scaled by 2, z-up to y-up (x, z, -y), moved up by 1.
+    assert_eq!(s.patches.len(), 1);
+    assert_eq!(s.patches[0].material, 1);
+    assert!((s.patches[0].patch.cp[5] - DVec3::new(2.0, 3.0, -2.0)).length() < 1e-12);
+    assert!((s.patches[0].patch.cp[15] - DVec3::new(6.0, 1.0, -6.0)).length() < 1e-12);
+    // The mirrored OBJ keeps its own material, its winding and its normals facing -z now.
+    assert_eq!(s.triangles.len(), 4);
+    let t = &s.triangles[0];
+    assert_eq!(t.material, 2);
+    assert!(t.tri.v.contains(&DVec3::new(10.0, 0.0, 0.0)) && t.tri.v.contains(&DVec3::new(11.0, 0.0, 0.0)));
+    assert_eq!(t.normals, Some([DVec3::NEG_Z; 3]));
+    assert!((t.tri.geometric_normal() - DVec3::NEG_Z).length() < 1e-12);
+    assert_eq!(s.triangles[1].material, 1);
+    // The plane: two triangles facing +y, 4 wide, at y = -1, in the default material.
+    for t in &s.triangles[2..] {
+        assert_eq!(t.material, 0);
+        assert!(t.tri.v.iter().all(|v| v.y == -1.0 && v.x.abs() <= 2.0 + 1e-12 && v.z.abs() <= 2.0 + 1e-12));
+        assert!((t.tri.geometric_normal() - DVec3::Y).length() < 1e-12);
+    }
+}
+
+#[test]
+fn missing_camera_keys_come_from_framing() {
+    let text = "[camera]\nfov = 40\n[[object]]\nplane = { size = 2 }\n";
+    let dir = fixture("frame", &[("scene.toml", text)]);
+    let l = load_scene(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let c = l.expect("loads").scene.camera.expect("camera");
+    assert_eq!((c.target, c.fov_y), (DVec3::ZERO, 40.0));
+    assert!(c.eye.y > 0.0 && c.eye.z > 0.0);
+}
+
+/// Loads `scene` (with `patch.txt` next to it) and returns the error's text.
+fn error(test: &str, scene: &str) -> String {
+    let dir = fixture(test, &[("scene.toml", scene), ("patch.txt", PATCH)]);
+    let l = load_scene(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let prefix = format!("{}{}", dir.display(), std::path::MAIN_SEPARATOR);
+    match l {
+        Ok(_) => "no error".into(),
+        Err(e) => e.strip_prefix(&prefix).unwrap_or(&e).to_owned(),
+    }
+}
+
+#[test]
+fn errors_name_the_scene_file_and_line() {
+    let obj = "[[object]]\nfile = \"patch.txt\"\n";
+    let cases = [
+        ("syntax", "ambient = 0.1\n[camera\neye = [0, 0, 1]\n", "scene.toml:2: "),
+        ("unknown_key", "ambient = 0.1\nambiant = 0.2\n", "scene.toml:2: unknown field `ambiant`"),
+        (
+            "type",
+            "ambient = \"bright\"\n",
+            "scene.toml:1: invalid type: string \"bright\", expected a number or an array of 3 numbers",
+        ),
+        ("short", "background = [1, 2]\n", "scene.toml:1: invalid length 2, expected 3 numbers"),
+        (
+            "unknown_material",
+            "[[material]]\nname = \"red\"\n\n[[object]]\nfile = \"patch.txt\"\nmaterial = \"blue\"\n",
+            "scene.toml:6: unknown material `blue`; the scene defines default, red",
+        ),
+        (
+            "twice",
+            "[[material]]\nname = \"red\"\n[[material]]\nname = \"red\"\n",
+            "scene.toml:4: material `red` is defined twice",
+        ),
+        (
+            "direction",
+            &format!("{obj}[[light]]\nkind = \"directional\"\ndirection = [0, 0, 0]\n"),
+            "scene.toml:5: `direction` must be a finite vector of non-zero length",
+        ),
+        ("kind", &format!("{obj}[[light]]\nkind = \"spot\"\n"), "scene.toml:4: unknown variant `spot`"),
+        (
+            "light_both",
+            &format!("{obj}[[light]]\nkind = \"point\"\nposition = [0, 1, 0]\ndirection = [0, 1, 0]\n"),
+            "scene.toml:6: `direction` is for directional lights",
+        ),
+        (
+            "fov",
+            &format!("{obj}[camera]\neye = [0, 0, 5]\nfov = -10\n"),
+            "scene.toml:5: `fov` must be between 0 and 180 degrees, found -10",
+        ),
+        (
+            "negative",
+            "[[material]]\nname = \"m\"\ndiffuse = [0.5, -0.1, 0]\n",
+            "scene.toml:3: `diffuse` must be finite and not negative",
+        ),
+        ("scale", "[[object]]\nfile = \"patch.txt\"\nscale = [1, 0, 1]\n", "scene.toml:3: `scale` must not be zero"),
+        ("plane_size", "[[object]]\nplane = { size = 0 }\n", "scene.toml:2: `size` must be positive, found 0"),
+        (
+            "file_and_plane",
+            "\n[[object]]\nfile = \"patch.txt\"\nplane = {}\n",
+            "scene.toml:2: an object needs exactly one of `file` and `plane`",
+        ),
+        ("empty", "ambient = 0.1\n", "scene.toml: the scene has no geometry"),
+        (
+            "scene_in_scene",
+            "[[object]]\nfile = \"other.toml\"\n",
+            "scene.toml:2: object file `other.toml` is a scene file",
+        ),
+    ];
+    for (test, scene, want) in cases {
+        let e = error(test, scene);
+        assert!(e.starts_with(want), "{test}: {e}");
+    }
+}
+
+#[test]
+fn missing_object_file_names_both_files() {
+    let e = error("missing", "ambient = 0.1\n\n[[object]]\nfile = \"models/gone.txt\"\n");
+    assert!(e.starts_with("scene.toml:4: cannot read object file `models/gone.txt` ("), "{e}");
+    assert!(e.contains("gone.txt): "), "{e}");
+}
+
+#[test]
+fn errors_inside_an_object_file_name_that_file() {
+    let bad = PATCH.replacen("1,1,1", "1,nan,1", 1);
+    let dir = fixture("nested", &[("scene.toml", "[[object]]\nfile = \"bad.txt\"\n"), ("bad.txt", &bad)]);
+    let l = load_scene(&dir);
+    let _ = std::fs::remove_dir_all(&dir);
+    let e = l.err().unwrap_or_default();
+    assert!(e.ends_with("bad.txt:9: vertex `nan` is not a finite number"), "{e}");
+}

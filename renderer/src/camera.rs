@@ -1,0 +1,61 @@
+//! A pinhole camera.
+
+use glam::DVec3;
+
+use crate::math::{Aabb, Ray};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Camera {
+    pub eye: DVec3,
+    pub target: DVec3,
+    pub up: DVec3,
+    /// Vertical field of view in degrees.
+    pub fov_y: f64,
+}
+
+impl Camera {
+    pub fn look_at(eye: DVec3, target: DVec3, up: DVec3, fov_y: f64) -> Self {
+        Self { eye, target, up, fov_y }
+    }
+
+    /// A camera looking at the box from the direction `from` (need not be unit) so that the
+    /// whole box is in view.
+    pub fn framing(b: &Aabb, from: DVec3, up: DVec3, fov_y: f64) -> Self {
+        let c = b.center();
+        let r = (b.diagonal() * 0.5).max(1e-9);
+        let dist = r / (0.5 * fov_y.to_radians()).sin() * 1.02;
+        Self { eye: c + from.normalize() * dist, target: c, up, fov_y }
+    }
+
+    /// Precomputes the frame for an image of `width x height` pixels.
+    pub fn frame(&self, width: u32, height: u32) -> CameraFrame {
+        let w = (self.eye - self.target).normalize();
+        let u = self.up.cross(w).normalize();
+        let v = w.cross(u);
+        let h = (0.5 * self.fov_y.to_radians()).tan();
+        let aspect = width as f64 / height.max(1) as f64;
+        CameraFrame {
+            eye: self.eye,
+            dx: u * (2.0 * h * aspect / width as f64),
+            dy: -v * (2.0 * h / height as f64),
+            corner: -w - u * (h * aspect) + v * h,
+        }
+    }
+}
+
+/// A camera ready to make rays through pixel positions.
+#[derive(Clone, Copy, Debug)]
+pub struct CameraFrame {
+    eye: DVec3,
+    dx: DVec3,
+    dy: DVec3,
+    corner: DVec3,
+}
+
+impl CameraFrame {
+    /// The primary ray through image position `(x, y)` (pixels, y down, from the top left).
+    #[inline]
+    pub fn ray(&self, x: f64, y: f64) -> Ray {
+        Ray::new(self.eye, (self.corner + self.dx * x + self.dy * y).normalize())
+    }
+}

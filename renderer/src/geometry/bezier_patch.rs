@@ -1,0 +1,270 @@
+//! Bicubic Bézier patches: evaluation, derivatives, normals and de Casteljau subdivision.
+
+use glam::DVec3;
+
+use crate::math::Aabb;
+
+/// A bicubic Bézier patch `S(u, v) = sum_j B_j(v) sum_i B_i(u) P[4 j + i]` over `[0, 1]^2`:
+/// the 16 control points are stored row by row, a row running along `u`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BezierPatch {
+    pub cp: [DVec3; 16],
+}
+
+/// The cubic Bernstein basis at `t` and its derivative.
+#[inline(always)]
+pub fn bernstein3(t: f64) -> ([f64; 4], [f64; 4]) {
+    let s = 1.0 - t;
+    let b = [s * s * s, 3.0 * t * s * s, 3.0 * t * t * s, t * t * t];
+    let d = [-3.0 * s * s, 3.0 * s * (s - 2.0 * t), 3.0 * t * (2.0 * s - t), 3.0 * t * t];
+    (b, d)
+}
+
+/// Splits the cubic `p` at `t` by de Casteljau's algorithm.
+#[inline]
+pub fn split_cubic(p: [DVec3; 4], t: f64) -> ([DVec3; 4], [DVec3; 4]) {
+    let a = p[0].lerp(p[1], t);
+    let b = p[1].lerp(p[2], t);
+    let c = p[2].lerp(p[3], t);
+    let ab = a.lerp(b, t);
+    let bc = b.lerp(c, t);
+    let m = ab.lerp(bc, t);
+    ([p[0], a, ab, m], [m, bc, c, p[3]])
+}
+
+/// The control points of the cubic `p` restricted to `[t0, t1]`.
+#[inline]
+pub fn restrict_cubic(p: [DVec3; 4], t0: f64, t1: f64) -> [DVec3; 4] {
+    let right = if t0 > 0.0 { split_cubic(p, t0).1 } else { p };
+    if t1 < 1.0 {
+        let s = (t1 - t0) / (1.0 - t0);
+        split_cubic(right, s).0
+    } else {
+        right
+    }
+}
+
+/// A point with its first partial derivatives.
+#[derive(Clone, Copy, Debug)]
+pub struct SurfacePoint {
+    pub p: DVec3,
+    pub du: DVec3,
+    pub dv: DVec3,
+}
+
+impl BezierPatch {
+    pub fn new(cp: [DVec3; 16]) -> Self {
+        Self { cp }
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.cp.iter().all(|p| p.is_finite())
+    }
+
+    pub fn row(&self, j: usize) -> [DVec3; 4] {
+        [self.cp[4 * j], self.cp[4 * j + 1], self.cp[4 * j + 2], self.cp[4 * j + 3]]
+    }
+
+    pub fn column(&self, i: usize) -> [DVec3; 4] {
+        [self.cp[i], self.cp[4 + i], self.cp[8 + i], self.cp[12 + i]]
+    }
+
+    pub fn bounds(&self) -> Aabb {
+        Aabb::from_points(self.cp)
+    }
+
+    #[inline]
+    pub fn eval(&self, u: f64, v: f64) -> DVec3 {
+        self.eval_derivs(u, v).p
+    }
+
+    /// `S`, `dS/du` and `dS/dv` at `(u, v)`.
+    #[inline]
+    pub fn eval_derivs(&self, u: f64, v: f64) -> SurfacePoint {
+        let (bu, du) = bernstein3(u);
+        let (bv, dv) = bernstein3(v);
+        let mut p = DVec3::ZERO;
+        let mut pu = DVec3::ZERO;
+        let mut pv = DVec3::ZERO;
+        for j in 0..4 {
+            let r = &self.cp[4 * j..4 * j + 4];
+            let c = r[0] * bu[0] + r[1] * bu[1] + r[2] * bu[2] + r[3] * bu[3];
+            let cu = r[0] * du[0] + r[1] * du[1] + r[2] * du[2] + r[3] * du[3];
+            p += c * bv[j];
+            pv += c * dv[j];
+            pu += cu * bv[j];
+        }
+        SurfacePoint { p, du: pu, dv: pv }
+    }
+
+    /// The mixed second derivative `d^2 S / du dv`.
+    pub fn eval_duv(&self, u: f64, v: f64) -> DVec3 {
+        let (_, du) = bernstein3(u);
+        let (_, dv) = bernstein3(v);
+        let mut s = DVec3::ZERO;
+        for j in 0..4 {
+            for i in 0..4 {
+                s += self.cp[4 * j + i] * (du[i] * dv[j]);
+            }
+        }
+        s
+    }
+
+    /// The unit normal `Su x Sv`, also where a derivative vanishes: at a collapsed edge
+    /// (the teapot's lid and bottom) the vanishing derivative is replaced by its limit
+    /// `(v - v_edge) Suv` (L'Hôpital); anywhere else degenerate, by the normal at a point
+    /// nudged towards the patch centre. Returns `None` only for a patch of zero area.
+    pub fn normal(&self, u: f64, v: f64) -> Option<DVec3> {
+        let sp = self.eval_derivs(u, v);
+        let n = sp.du.cross(sp.dv);
+        let scale = sp.du.length_squared().max(sp.dv.length_squared());
+        if n.length_squared() > 1e-18 * scale * scale && n.is_finite() {
+            return Some(n.normalize());
+        }
+        let duv = self.eval_duv(u, v);
+        let limit = if sp.du.length_squared() < sp.dv.length_squared() {
+            duv.cross(sp.dv) * if v < 0.5 { 1.0 } else { -1.0 }
+        } else {
+            sp.du.cross(duv) * if u < 0.5 { 1.0 } else { -1.0 }
+        };
+        let lscale = duv.length_squared().max(scale);
+        if limit.length_squared() > 1e-18 * lscale * lscale && limit.is_finite() {
+            return Some(limit.normalize());
+        }
+        // Coincident control points or a pole: step towards the centre until the
+        // surface is regular.
+        let mut step = 1e-6;
+        while step < 0.5 {
+            let (nu, nv) = (u + (0.5 - u) * step, v + (0.5 - v) * step);
+            let q = self.eval_derivs(nu, nv);
+            let n = q.du.cross(q.dv);
+            let s = q.du.length_squared().max(q.dv.length_squared());
+            if n.length_squared() > 1e-18 * s * s && n.is_finite() && s > 0.0 {
+                return Some(n.normalize());
+            }
+            step *= 8.0;
+        }
+        None
+    }
+
+    /// Splits at `u = t` into the patches over `[0, t]` and `[t, 1]` in `u`.
+    pub fn split_u(&self, t: f64) -> (BezierPatch, BezierPatch) {
+        let mut a = [DVec3::ZERO; 16];
+        let mut b = [DVec3::ZERO; 16];
+        for j in 0..4 {
+            let (l, r) = split_cubic(self.row(j), t);
+            a[4 * j..4 * j + 4].copy_from_slice(&l);
+            b[4 * j..4 * j + 4].copy_from_slice(&r);
+        }
+        (BezierPatch { cp: a }, BezierPatch { cp: b })
+    }
+
+    /// Splits at `v = t` into the patches over `[0, t]` and `[t, 1]` in `v`.
+    pub fn split_v(&self, t: f64) -> (BezierPatch, BezierPatch) {
+        let mut a = [DVec3::ZERO; 16];
+        let mut b = [DVec3::ZERO; 16];
+        for i in 0..4 {
+            let (l, r) = split_cubic(self.column(i), t);
+            for j in 0..4 {
+                a[4 * j + i] = l[j];
+                b[4 * j + i] = r[j];
+            }
+        }
+        (BezierPatch { cp: a }, BezierPatch { cp: b })
+    }
+
+    /// The patch restricted to `[u0, u1] x [v0, v1]`, reparametrised over `[0, 1]^2`.
+    pub fn restrict(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> BezierPatch {
+        let mut rows = [DVec3::ZERO; 16];
+        for j in 0..4 {
+            rows[4 * j..4 * j + 4].copy_from_slice(&restrict_cubic(self.row(j), u0, u1));
+        }
+        let mut out = [DVec3::ZERO; 16];
+        for i in 0..4 {
+            let c = restrict_cubic([rows[i], rows[4 + i], rows[8 + i], rows[12 + i]], v0, v1);
+            for j in 0..4 {
+                out[4 * j + i] = c[j];
+            }
+        }
+        BezierPatch { cp: out }
+    }
+
+    /// The largest distance of a control point from the bilinear interpolation of the
+    /// four corners: zero for a bilinear patch, and a bound on the patch's deviation from
+    /// that quad (convex hull property).
+    pub fn flatness(&self) -> f64 {
+        let (c00, c10, c01, c11) = (self.cp[0], self.cp[3], self.cp[12], self.cp[15]);
+        let mut d: f64 = 0.0;
+        for j in 0..4 {
+            for i in 0..4 {
+                let (s, t) = (i as f64 / 3.0, j as f64 / 3.0);
+                let q = c00.lerp(c10, s).lerp(c01.lerp(c11, s), t);
+                d = d.max((self.cp[4 * j + i] - q).length());
+            }
+        }
+        d
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn wavy() -> BezierPatch {
+        let mut cp = [DVec3::ZERO; 16];
+        for j in 0..4 {
+            for i in 0..4 {
+                let z = ((i * 7 + j * 3) % 5) as f64 * 0.3 - 0.5;
+                cp[4 * j + i] = DVec3::new(i as f64, j as f64, z);
+            }
+        }
+        BezierPatch::new(cp)
+    }
+
+    #[test]
+    fn derivatives_match_finite_differences() {
+        let p = wavy();
+        let h = 1e-6;
+        for &(u, v) in &[(0.1, 0.2), (0.5, 0.5), (0.9, 0.3), (0.0, 1.0)] {
+            let sp = p.eval_derivs(u, v);
+            let fu = (p.eval(u + h, v) - p.eval(u - h, v)) / (2.0 * h);
+            let fv = (p.eval(u, v + h) - p.eval(u, v - h)) / (2.0 * h);
+            assert!((sp.du - fu).length() < 1e-6, "du at {u},{v}");
+            assert!((sp.dv - fv).length() < 1e-6, "dv at {u},{v}");
+            let fuv = (p.eval_derivs(u, v + h).du - p.eval_derivs(u, v - h).du) / (2.0 * h);
+            assert!((p.eval_duv(u, v) - fuv).length() < 1e-5);
+        }
+    }
+
+    #[test]
+    fn restriction_and_split_reproduce_the_surface() {
+        let p = wavy();
+        let r = p.restrict(0.2, 0.7, 0.1, 0.4);
+        let (l, _) = p.split_u(0.6);
+        for &(s, t) in &[(0.0, 0.0), (0.3, 0.8), (1.0, 1.0), (0.5, 0.25)] {
+            let a = r.eval(s, t);
+            let b = p.eval(0.2 + 0.5 * s, 0.1 + 0.3 * t);
+            assert!((a - b).length() < 1e-12);
+            assert!((l.eval(s, t) - p.eval(0.6 * s, t)).length() < 1e-12);
+        }
+    }
+
+    #[test]
+    fn normal_at_collapsed_edge_is_the_limit() {
+        // A cone-like patch whose v = 0 row collapses to the apex.
+        let mut cp = [DVec3::ZERO; 16];
+        for j in 0..4 {
+            for i in 0..4 {
+                let a = i as f64 * 0.5;
+                let r = j as f64 / 3.0;
+                cp[4 * j + i] = DVec3::new(r * a.cos(), r * a.sin(), 1.0 - r);
+            }
+        }
+        let p = BezierPatch::new(cp);
+        for &u in &[0.1, 0.5, 0.9] {
+            let n0 = p.normal(u, 0.0).expect("normal at the apex");
+            let n1 = p.normal(u, 1e-4).expect("normal near the apex");
+            assert!(n0.dot(n1) > 0.999, "u={u}: {n0} vs {n1}");
+        }
+    }
+}

@@ -1,0 +1,4 @@
+pub mod bezier_patch;
+pub mod subpatch;
+pub mod tessellate;
+pub mod triangle;

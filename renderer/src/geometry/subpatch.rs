@@ -1,0 +1,224 @@
+//! Sub-patches: rectangles of a patch's parameter domain, each with tight bounds and a cone
+//! bounding its normals, made by flatness-driven or fixed-level subdivision.
+
+use glam::{DVec3, Vec3};
+
+use crate::geometry::bezier_patch::BezierPatch;
+use crate::math::Aabb;
+
+/// How patches are split into sub-patches.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Subdivision {
+    /// Split until the control net deviates from its corner quad by at most
+    /// `tolerance` times the patch's bounding diagonal and the normal cone is no wider
+    /// than `max_cone_degrees` (or `max_depth` is reached).
+    Flatness { tolerance: f64, max_cone_degrees: f64, max_depth: u32 },
+    /// Split every patch into `2^level x 2^level` sub-patches.
+    Fixed { level: u32 },
+}
+
+impl Default for Subdivision {
+    fn default() -> Self {
+        Subdivision::Flatness { tolerance: 0.02, max_cone_degrees: 40.0, max_depth: 6 }
+    }
+}
+
+/// A piece `[u0, u1] x [v0, v1]` of patch `patch`. Dyadic ranges are exact in `f32`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SubPatch {
+    pub patch: u32,
+    pub u0: f32,
+    pub u1: f32,
+    pub v0: f32,
+    pub v1: f32,
+    /// Axis of a cone containing every normal of the piece.
+    pub cone_axis: Vec3,
+    /// Sine of the cone's half-angle; 1 or more when the cone is not bounded (the piece may
+    /// fold towards any direction).
+    pub cone_sin: f32,
+}
+
+impl SubPatch {
+    /// Whether a ray along unit `dir` can cross this piece more than once (or touch it
+    /// tangentially): true when some normal in the cone is perpendicular to `dir`.
+    #[inline]
+    pub fn may_fold_for(&self, dir: Vec3) -> bool {
+        self.cone_axis.dot(dir).abs() <= self.cone_sin
+    }
+}
+
+/// The Bézier coefficients of `Su x Sv`, a patch of degree (5, 5): each is a positive
+/// combination of products of the hodographs' control vectors (Sederberg & Meyers 1988).
+pub fn normal_coefficients(p: &BezierPatch) -> [DVec3; 36] {
+    let mut du = [DVec3::ZERO; 12]; // 3 x 4: du[4 * i + j], i along u
+    let mut dv = [DVec3::ZERO; 12]; // 4 x 3: dv[3 * i + j], j along v
+    for j in 0..4 {
+        for i in 0..3 {
+            du[4 * i + j] = p.cp[4 * j + i + 1] - p.cp[4 * j + i];
+        }
+    }
+    for j in 0..3 {
+        for i in 0..4 {
+            dv[3 * i + j] = p.cp[4 * (j + 1) + i] - p.cp[4 * j + i];
+        }
+    }
+    let mut n = [DVec3::ZERO; 36];
+    const C2: [f64; 3] = [1.0, 2.0, 1.0];
+    const C3: [f64; 4] = [1.0, 3.0, 3.0, 1.0];
+    const C5: [f64; 6] = [1.0, 5.0, 10.0, 10.0, 5.0, 1.0];
+    for i in 0..3 {
+        for k in 0..4 {
+            let wu = C2[i] * C3[k] / C5[i + k];
+            for j in 0..4 {
+                for l in 0..3 {
+                    let w = wu * C3[j] * C2[l] / C5[j + l];
+                    n[6 * (j + l) + i + k] += du[4 * i + j].cross(dv[3 * k + l]) * w;
+                }
+            }
+        }
+    }
+    n
+}
+
+/// Whether the piece `q`, given in ray space (the two ray-plane distances and the ray
+/// parameter), is a graph over the ray's plane: the Jacobian of its projection has one strict
+/// sign everywhere, so the ray crosses it at most once.
+pub fn single_valued_in_ray_space(q: &BezierPatch) -> bool {
+    let n = normal_coefficients(q);
+    let (mut pos, mut neg) = (true, true);
+    for c in &n {
+        pos &= c.z > 0.0;
+        neg &= c.z < 0.0;
+    }
+    pos || neg
+}
+
+/// A cone bounding the normals `Su x Sv` of `p`: every normal lies in the cone spanned by
+/// the nonzero [`normal_coefficients`].
+pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
+    let n = normal_coefficients(p);
+    let scale = n.iter().map(|v| v.length()).fold(0.0, f64::max);
+    if scale == 0.0 || !scale.is_finite() {
+        return (DVec3::Z, 1.0);
+    }
+    let axis = n.iter().filter(|v| v.length() > 1e-12 * scale).map(|v| v.normalize()).sum::<DVec3>();
+    if axis.length() < 1e-9 {
+        return (DVec3::Z, 1.0);
+    }
+    let axis = axis.normalize();
+    let mut min_cos: f64 = 1.0;
+    for v in &n {
+        let l = v.length();
+        if l > 1e-12 * scale {
+            min_cos = min_cos.min(axis.dot(*v) / l);
+        }
+    }
+    if min_cos <= 0.0 {
+        return (axis, 1.0);
+    }
+    (axis, (1.0 - min_cos * min_cos).max(0.0).sqrt())
+}
+
+/// A sub-patch together with its control points and bounds (build-time only).
+#[derive(Clone, Debug)]
+pub struct SubPatchBuild {
+    pub sub: SubPatch,
+    pub bounds: Aabb,
+}
+
+fn make(patch_id: u32, p: &BezierPatch, u: (f64, f64), v: (f64, f64)) -> SubPatchBuild {
+    let piece = p.restrict(u.0, u.1, v.0, v.1);
+    let (axis, sin) = normal_cone(&piece);
+    // Grow the cone slightly so rounding to f32 never makes it too narrow.
+    let sin = if sin >= 1.0 { 2.0 } else { (sin + 1e-4).min(1.0) };
+    SubPatchBuild {
+        sub: SubPatch {
+            patch: patch_id,
+            u0: u.0 as f32,
+            u1: u.1 as f32,
+            v0: v.0 as f32,
+            v1: v.1 as f32,
+            cone_axis: axis.as_vec3(),
+            cone_sin: sin as f32,
+        },
+        bounds: piece.bounds(),
+    }
+}
+
+/// Splits one patch into sub-patches.
+pub fn split_patch(patch_id: u32, p: &BezierPatch, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
+    match mode {
+        Subdivision::Fixed { level } => {
+            let n = 1u32 << level.min(10);
+            for j in 0..n {
+                for i in 0..n {
+                    let u = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+                    let v = (j as f64 / n as f64, (j + 1) as f64 / n as f64);
+                    out.push(make(patch_id, p, u, v));
+                }
+            }
+        }
+        Subdivision::Flatness { tolerance, max_cone_degrees, max_depth } => {
+            let diag = p.bounds().diagonal().max(f64::MIN_POSITIVE);
+            let max_sin = max_cone_degrees.to_radians().sin();
+            split_flat(patch_id, p, (0.0, 1.0), (0.0, 1.0), tolerance * diag, max_sin, max_depth, out);
+        }
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn split_flat(
+    id: u32,
+    p: &BezierPatch,
+    u: (f64, f64),
+    v: (f64, f64),
+    tol: f64,
+    max_sin: f64,
+    depth: u32,
+    out: &mut Vec<SubPatchBuild>,
+) {
+    let piece = p.restrict(u.0, u.1, v.0, v.1);
+    let flat = piece.flatness() <= tol;
+    let (_, sin) = normal_cone(&piece);
+    if depth == 0 || (flat && sin <= max_sin) {
+        out.push(make(id, p, u, v));
+        return;
+    }
+    // Split across the direction in which the piece is longer.
+    let len_u = (piece.cp[3] - piece.cp[0]).length() + (piece.cp[15] - piece.cp[12]).length();
+    let len_v = (piece.cp[12] - piece.cp[0]).length() + (piece.cp[15] - piece.cp[3]).length();
+    if len_u >= len_v {
+        let m = 0.5 * (u.0 + u.1);
+        split_flat(id, p, (u.0, m), v, tol, max_sin, depth - 1, out);
+        split_flat(id, p, (m, u.1), v, tol, max_sin, depth - 1, out);
+    } else {
+        let m = 0.5 * (v.0 + v.1);
+        split_flat(id, p, u, (v.0, m), tol, max_sin, depth - 1, out);
+        split_flat(id, p, u, (m, v.1), tol, max_sin, depth - 1, out);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn cone_contains_sampled_normals() {
+        let mut cp = [DVec3::ZERO; 16];
+        for j in 0..4 {
+            for i in 0..4 {
+                let (x, y) = (i as f64 / 3.0, j as f64 / 3.0);
+                cp[4 * j + i] = DVec3::new(x, y, 0.3 * (x * 2.0).sin() * y);
+            }
+        }
+        let p = BezierPatch::new(cp);
+        let (axis, sin) = normal_cone(&p);
+        let cos_half = (1.0 - sin * sin).sqrt();
+        for a in 0..=10 {
+            for b in 0..=10 {
+                let n = p.normal(a as f64 / 10.0, b as f64 / 10.0).expect("regular");
+                assert!(n.dot(axis) >= cos_half - 1e-9);
+            }
+        }
+    }
+}

@@ -1,0 +1,161 @@
+//! The robust fallback: recursive de Casteljau subdivision of the patch in ray space (the
+//! two ray planes and the ray parameter), culling pieces whose control-point box excludes
+//! the ray, then Newton on small pieces; in the spirit of Nishita et al. 1990's Bézier
+//! clipping, with halving instead of clipping. Finds every root, so silhouettes, grazing
+//! rays, folds and collapsed edges get neither holes nor false hits.
+
+use glam::DVec3;
+
+use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::subpatch::single_valued_in_ray_space;
+use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, newton};
+
+const MAX_DEPTH: u32 = 64;
+
+struct Search<'a, F: FnMut(PatchHit)> {
+    patch: &'a BezierPatch,
+    rp: &'a RayPlanes,
+    tol: f64,
+    newton_below: f64,
+    t_min: f64,
+    best: f64,
+    all: bool,
+    s: &'a IntersectSettings,
+    hits: Vec<PatchHit>,
+    found: &'a mut F,
+}
+
+/// Finds the hits of the ray on `patch` over `u x v`, closest first when `all == false`.
+#[allow(clippy::too_many_arguments)]
+pub fn solve(
+    patch: &BezierPatch,
+    rp: &RayPlanes,
+    u: (f64, f64),
+    v: (f64, f64),
+    tol: f64,
+    t_min: f64,
+    t_max: f64,
+    all: bool,
+    s: &IntersectSettings,
+    found: &mut impl FnMut(PatchHit),
+) {
+    let mut q = patch.restrict(u.0, u.1, v.0, v.1);
+    for p in q.cp.iter_mut() {
+        *p = rp.to_ray_space(*p);
+    }
+    let b = q.bounds();
+    let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
+    let mut search =
+        Search { patch, rp, tol, newton_below: ext / 16.0, t_min, best: t_max, all, s, hits: Vec::new(), found };
+    search.rec(&q, u, v, 0, false);
+    let Search { mut hits, found, all, .. } = search;
+    if all {
+        hits.sort_by(|a, b| a.t.total_cmp(&b.t));
+        hits.dedup_by(|a, b| (a.u - b.u).abs() < 1e-6 && (a.v - b.v).abs() < 1e-6);
+        hits.into_iter().for_each(found);
+    } else if let Some(h) = hits.into_iter().min_by(|a, b| a.t.total_cmp(&b.t)) {
+        found(h);
+    }
+}
+
+impl<F: FnMut(PatchHit)> Search<'_, F> {
+    fn accept(&mut self, h: PatchHit) {
+        if !self.all {
+            self.best = h.t;
+        }
+        self.hits.push(h);
+    }
+
+    /// `graph`: the piece is known to be crossed at most once (inherited by sub-pieces).
+    fn rec(&mut self, q: &BezierPatch, u: (f64, f64), v: (f64, f64), depth: u32, graph: bool) {
+        let b = q.bounds();
+        let tol = self.tol;
+        if b.min.x > tol || b.max.x < -tol || b.min.y > tol || b.max.y < -tol {
+            return;
+        }
+        if b.max.z <= self.t_min || b.min.z >= self.best {
+            return;
+        }
+        let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
+        let graph = graph || single_valued_in_ray_space(q);
+        if graph || ext <= self.newton_below || depth >= MAX_DEPTH {
+            let (uc, vc) = (0.5 * (u.0 + u.1), 0.5 * (v.0 + v.1));
+            let m = self.s.edge_margin;
+            let r = newton::solve(self.patch, self.rp, uc, vc, tol, self.s.newton_max_steps);
+            if let newton::Outcome::Converged { u: hu, v: hv, point, steps } = r {
+                let inside = hu >= u.0 - m && hu <= u.1 + m && hv >= v.0 - m && hv <= v.1 + m;
+                if inside {
+                    let t = self.rp.t_of(point);
+                    if t > self.t_min && t < self.best {
+                        self.accept(PatchHit { t, u: hu, v: hv, point, steps, fallback: true });
+                    }
+                }
+                // On a graph the root found inside is the only one. Elsewhere a regular root
+                // owns its small neighbourhood: a second root this close would need a fold
+                // tighter than the tolerance. (A root outside proves nothing: Newton may have
+                // jumped to another sheet of the polynomial's extension.)
+                if inside && (graph || ext <= self.newton_below / 64.0) || depth >= MAX_DEPTH {
+                    return;
+                }
+                // A root just outside a graph piece (a ray leaving its own surface, a root on
+                // a neighbour): if the piece grown to reach it is still a graph, that root is
+                // its only one, so this piece has none.
+                let in_patch = (-m..=1.0 + m).contains(&hu) && (-m..=1.0 + m).contains(&hv);
+                if graph && !inside && in_patch {
+                    let (gu, gv) =
+                        ((u.0.min(hu).max(0.0), u.1.max(hu).min(1.0)), (v.0.min(hv).max(0.0), v.1.max(hv).min(1.0)));
+                    if self.graph_over(gu, gv) {
+                        return;
+                    }
+                }
+            }
+            if ext <= tol || depth >= MAX_DEPTH {
+                // The piece is within the tolerance of the ray: its centre is the hit.
+                let point = self.patch.eval(uc, vc);
+                let t = self.rp.t_of(point);
+                if t > self.t_min && t < self.best && !self.near_known(uc, vc) {
+                    self.accept(PatchHit { t, u: uc, v: vc, point, steps: 0, fallback: true });
+                }
+                return;
+            }
+        }
+        // Halve across the longer direction in ray space.
+        let len_u = (q.cp[3] - q.cp[0]).truncate().length() + (q.cp[15] - q.cp[12]).truncate().length();
+        let len_v = (q.cp[12] - q.cp[0]).truncate().length() + (q.cp[15] - q.cp[3]).truncate().length();
+        let (a, b, ra, rb) = if len_u >= len_v {
+            let m = 0.5 * (u.0 + u.1);
+            let (a, b) = q.split_u(0.5);
+            (a, b, ((u.0, m), v), ((m, u.1), v))
+        } else {
+            let m = 0.5 * (v.0 + v.1);
+            let (a, b) = q.split_v(0.5);
+            (a, b, (u, (v.0, m)), (u, (m, v.1)))
+        };
+        let za = min_z(&a);
+        let zb = min_z(&b);
+        if za <= zb {
+            self.rec(&a, ra.0, ra.1, depth + 1, graph);
+            self.rec(&b, rb.0, rb.1, depth + 1, graph);
+        } else {
+            self.rec(&b, rb.0, rb.1, depth + 1, graph);
+            self.rec(&a, ra.0, ra.1, depth + 1, graph);
+        }
+    }
+
+    /// Whether the patch over `u x v` is a graph in ray space.
+    fn graph_over(&self, u: (f64, f64), v: (f64, f64)) -> bool {
+        let mut q = self.patch.restrict(u.0, u.1, v.0, v.1);
+        for p in q.cp.iter_mut() {
+            *p = self.rp.to_ray_space(*p);
+        }
+        single_valued_in_ray_space(&q)
+    }
+
+    fn near_known(&self, u: f64, v: f64) -> bool {
+        self.hits.iter().any(|h| (h.u - u).abs() < 1e-6 && (h.v - v).abs() < 1e-6)
+    }
+}
+
+fn min_z(q: &BezierPatch) -> f64 {
+    q.cp.iter().map(|p: &DVec3| p.z).fold(f64::INFINITY, f64::min)
+}

@@ -1,0 +1,24 @@
+//! The Freeform renderer: direct ray tracing of bicubic Bézier patches and triangle meshes,
+//! with no tessellation of the patches.
+//!
+//! - [`scene::Scene`] is what is traced: patches, triangles, materials, lights, camera.
+//! - [`trace_scene::TraceScene`] is its prepared, immutable form: patches split into
+//!   [`geometry::subpatch::SubPatch`]es, one BVH ([`accel::bvh::Bvh`]) over sub-patches and
+//!   triangles, and the queries `intersect`, `occluded` and `intersect_all`.
+//! - [`intersect`] holds the ray/patch solver: Newton on two ray planes with a subdivision
+//!   fallback for silhouettes, grazing rays and degenerate patches.
+//! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
+
+pub mod accel;
+pub mod camera;
+pub mod film;
+pub mod geometry;
+pub mod intersect;
+pub mod math;
+pub mod render;
+pub mod sampling;
+pub mod scene;
+pub mod shade;
+pub mod trace_scene;
+
+pub use glam;

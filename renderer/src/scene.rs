@@ -1,0 +1,146 @@
+//! The scene description the renderer traces: patches, triangles, materials, lights, camera.
+//! File formats live in the `import` crate; this is only the data.
+
+use glam::DVec3;
+
+use crate::camera::Camera;
+use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::triangle::Triangle;
+
+/// A Phong material (Lambert when `specular` is zero).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Material {
+    pub name: String,
+    /// Diffuse reflectance, linear RGB.
+    pub diffuse: DVec3,
+    pub specular: DVec3,
+    pub shininess: f64,
+}
+
+impl Default for Material {
+    fn default() -> Self {
+        Self { name: "default".into(), diffuse: DVec3::splat(0.7), specular: DVec3::splat(0.2), shininess: 40.0 }
+    }
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum Light {
+    /// Light arriving from direction `towards` (unit, pointing to the light), radiance
+    /// scaled by `intensity`.
+    Directional { towards: DVec3, intensity: DVec3 },
+    /// A point light with inverse-square falloff.
+    Point { position: DVec3, intensity: DVec3 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ScenePatch {
+    pub patch: BezierPatch,
+    pub material: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SceneTriangle {
+    pub tri: Triangle,
+    /// Vertex normals for smooth shading, if the mesh has them.
+    pub normals: Option<[DVec3; 3]>,
+    pub material: u32,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub patches: Vec<ScenePatch>,
+    pub triangles: Vec<SceneTriangle>,
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    /// `None`: frame the geometry.
+    pub camera: Option<Camera>,
+    pub background: DVec3,
+    pub ambient: DVec3,
+}
+
+impl Default for Scene {
+    fn default() -> Self {
+        Self {
+            patches: Vec::new(),
+            triangles: Vec::new(),
+            materials: vec![Material::default()],
+            lights: Vec::new(),
+            camera: None,
+            background: DVec3::new(0.05, 0.06, 0.08),
+            ambient: DVec3::splat(0.05),
+        }
+    }
+}
+
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum SceneError {
+    #[error("the scene has no geometry")]
+    Empty,
+    #[error("patch {index} has a NaN or infinite control point")]
+    NonFinitePatch { index: usize },
+    #[error("triangle {index} has a NaN or infinite vertex")]
+    NonFiniteTriangle { index: usize },
+    #[error("{what} {index} names material {material}, but there are {count} materials")]
+    BadMaterial { what: &'static str, index: usize, material: u32, count: usize },
+    #[error("light {index} is not finite or has a zero direction")]
+    BadLight { index: usize },
+}
+
+impl Scene {
+    /// Checks what the renderer relies on: some geometry, finite numbers, valid indices.
+    pub fn validate(&self) -> Result<(), SceneError> {
+        if self.patches.is_empty() && self.triangles.is_empty() {
+            return Err(SceneError::Empty);
+        }
+        let count = self.materials.len();
+        for (index, p) in self.patches.iter().enumerate() {
+            if !p.patch.is_finite() {
+                return Err(SceneError::NonFinitePatch { index });
+            }
+            if p.material as usize >= count {
+                return Err(SceneError::BadMaterial { what: "patch", index, material: p.material, count });
+            }
+        }
+        for (index, t) in self.triangles.iter().enumerate() {
+            if !t.tri.v.iter().all(|v| v.is_finite()) {
+                return Err(SceneError::NonFiniteTriangle { index });
+            }
+            if t.material as usize >= count {
+                return Err(SceneError::BadMaterial { what: "triangle", index, material: t.material, count });
+            }
+        }
+        for (index, l) in self.lights.iter().enumerate() {
+            let ok = match l {
+                Light::Directional { towards, intensity } => {
+                    towards.is_finite() && towards.length() > 0.0 && intensity.is_finite()
+                }
+                Light::Point { position, intensity } => position.is_finite() && intensity.is_finite(),
+            };
+            if !ok {
+                return Err(SceneError::BadLight { index });
+            }
+        }
+        Ok(())
+    }
+
+    /// World-space bounds of all geometry.
+    pub fn bounds(&self) -> crate::math::Aabb {
+        let b = self.patches.iter().fold(crate::math::Aabb::EMPTY, |b, p| b.union(p.patch.bounds()));
+        self.triangles.iter().fold(b, |b, t| b.union(t.tri.bounds()))
+    }
+
+    /// Appends `other`'s geometry and materials (material indices are shifted).
+    pub fn append(&mut self, other: Scene) {
+        let base = self.materials.len() as u32;
+        self.materials.extend(other.materials);
+        self.patches.extend(other.patches.into_iter().map(|mut p| {
+            p.material += base;
+            p
+        }));
+        self.triangles.extend(other.triangles.into_iter().map(|mut t| {
+            t.material += base;
+            t
+        }));
+        self.lights.extend(other.lights);
+    }
+}

@@ -1,0 +1,261 @@
+//! The immutable, traceable form of a scene: patches split into sub-patches, triangles, and
+//! one BVH over both. Two-phase queries as in pbrt: `intersect` finds the closest hit cheaply,
+//! `surface` builds normal and material only for it.
+
+use std::time::Instant;
+
+use glam::DVec3;
+use rayon::prelude::*;
+
+use crate::accel::bvh::{BuildPrim, Bvh, BvhSettings, RayBox};
+use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::subpatch::{SubPatch, SubPatchBuild, Subdivision, split_patch};
+use crate::geometry::triangle::{Triangle, WatertightRay};
+use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, intersect_subpatch};
+use crate::math::{Aabb, Ray};
+use crate::scene::Scene;
+
+/// Everything that decides how geometry is prepared and intersected.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GeometrySettings {
+    pub subdivision: Subdivision,
+    pub intersect: IntersectSettings,
+    pub bvh: BvhSettings,
+}
+
+const TRIANGLE_BIT: u32 = 1 << 31;
+
+/// What a hit landed on.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum HitKind {
+    Patch { patch: u32, u: f64, v: f64, steps: u32, fallback: bool },
+    Triangle { index: u32, b1: f64, b2: f64 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Hit {
+    pub t: f64,
+    pub point: DVec3,
+    pub kind: HitKind,
+}
+
+/// The shading frame at a hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Surface {
+    /// Unit normal, from the exact patch derivatives (or the mesh's vertex normals).
+    pub normal: DVec3,
+    pub geometric_normal: DVec3,
+    pub material: u32,
+}
+
+/// Counts and timings of the preprocess.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct BuildStats {
+    pub patches: usize,
+    pub subpatches: usize,
+    pub triangles: usize,
+    pub nodes: usize,
+    pub depth: usize,
+    pub split_seconds: f64,
+    pub bvh_seconds: f64,
+    pub memory_bytes: usize,
+}
+
+pub struct TraceScene {
+    pub patches: Vec<BezierPatch>,
+    patch_diag: Vec<f64>,
+    patch_material: Vec<u32>,
+    pub subpatches: Vec<SubPatch>,
+    pub triangles: Vec<Triangle>,
+    triangle_normals: Vec<Option<[DVec3; 3]>>,
+    triangle_material: Vec<u32>,
+    pub bvh: Bvh,
+    pub bounds: Aabb,
+    pub settings: GeometrySettings,
+    pub stats: BuildStats,
+}
+
+impl TraceScene {
+    pub fn build(scene: &Scene, settings: &GeometrySettings) -> TraceScene {
+        let t0 = Instant::now();
+        let patches: Vec<BezierPatch> = scene.patches.iter().map(|p| p.patch).collect();
+        let pieces: Vec<SubPatchBuild> = patches
+            .par_iter()
+            .enumerate()
+            .fold(Vec::new, |mut out, (i, p)| {
+                split_patch(i as u32, p, settings.subdivision, &mut out);
+                out
+            })
+            .flatten()
+            .collect();
+        let split_seconds = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let triangles: Vec<Triangle> = scene.triangles.iter().map(|t| t.tri).collect();
+        let mut prims: Vec<BuildPrim> = pieces
+            .par_iter()
+            .enumerate()
+            .map(|(i, s)| BuildPrim { bounds: s.bounds, centroid: s.bounds.center(), id: i as u32 })
+            .collect();
+        prims.par_extend(triangles.par_iter().enumerate().map(|(i, t)| {
+            let b = t.bounds();
+            BuildPrim { bounds: b, centroid: b.center(), id: i as u32 | TRIANGLE_BIT }
+        }));
+        let bvh = Bvh::build(prims, &settings.bvh);
+        let bvh_seconds = t1.elapsed().as_secs_f64();
+        let subpatches: Vec<SubPatch> = pieces.into_iter().map(|p| p.sub).collect();
+        let patch_diag = patches.iter().map(|p| p.bounds().diagonal()).collect();
+        let memory_bytes = patches.len() * (std::mem::size_of::<BezierPatch>() + 12)
+            + subpatches.len() * std::mem::size_of::<SubPatch>()
+            + triangles.len() * (std::mem::size_of::<Triangle>() + 4)
+            + bvh.memory_bytes();
+        let stats = BuildStats {
+            patches: patches.len(),
+            subpatches: subpatches.len(),
+            triangles: triangles.len(),
+            nodes: bvh.nodes.len(),
+            depth: bvh.depth(),
+            split_seconds,
+            bvh_seconds,
+            memory_bytes,
+        };
+        TraceScene {
+            patch_material: scene.patches.iter().map(|p| p.material).collect(),
+            patches,
+            patch_diag,
+            subpatches,
+            triangle_normals: scene.triangles.iter().map(|t| t.normals).collect(),
+            triangle_material: scene.triangles.iter().map(|t| t.material).collect(),
+            triangles,
+            bounds: scene.bounds(),
+            bvh,
+            settings: *settings,
+            stats,
+        }
+    }
+
+    /// The distance below which a hit counts as the ray's own origin: rays leaving a surface
+    /// start at `t_min = self_epsilon() / |d|`.
+    pub fn self_epsilon(&self) -> f64 {
+        1e-9 * self.bounds.diagonal().max(f64::MIN_POSITIVE)
+    }
+
+    /// Calls `f(prim_ref, t_max) -> new t_max or None (stop)` over the BVH's candidates.
+    #[inline]
+    fn candidates(&self, ray: &Ray, mut f: impl FnMut(u32, f64) -> Option<f64>) {
+        let rb = RayBox::new(ray);
+        let t_max = if ray.t_max.is_finite() { ray.t_max as f32 * (1.0 + 2.0 * f32::EPSILON) } else { f32::INFINITY };
+        let mut tm = ray.t_max;
+        self.bvh.traverse(&rb, t_max, |refs, _| {
+            for &r in refs {
+                tm = f(r, tm)?;
+            }
+            Some(if tm.is_finite() { tm as f32 * (1.0 + 2.0 * f32::EPSILON) } else { f32::INFINITY })
+        });
+    }
+
+    #[inline]
+    fn test_prim(
+        &self,
+        r: u32,
+        ray: &Ray,
+        rp: &RayPlanes,
+        wr: &WatertightRay,
+        t_max: f64,
+        all: bool,
+        out: &mut impl FnMut(Hit),
+    ) {
+        if r & TRIANGLE_BIT != 0 {
+            let index = r & !TRIANGLE_BIT;
+            let ray = Ray { t_max, ..*ray };
+            if let Some(h) = self.triangles[index as usize].intersect(&ray, wr) {
+                let point = ray.at(h.t);
+                out(Hit { t: h.t, point, kind: HitKind::Triangle { index, b1: h.b1, b2: h.b2 } });
+            }
+        } else {
+            let sub = &self.subpatches[r as usize];
+            let pi = sub.patch as usize;
+            intersect_subpatch(
+                &self.patches[pi],
+                self.patch_diag[pi],
+                sub,
+                rp,
+                ray.t_min,
+                t_max,
+                all,
+                &self.settings.intersect,
+                &mut |h: PatchHit| {
+                    out(Hit {
+                        t: h.t,
+                        point: h.point,
+                        kind: HitKind::Patch { patch: sub.patch, u: h.u, v: h.v, steps: h.steps, fallback: h.fallback },
+                    })
+                },
+            );
+        }
+    }
+
+    /// The closest hit in `(t_min, t_max)`.
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let rp = RayPlanes::new(ray);
+        let wr = WatertightRay::new(ray.dir);
+        let mut best: Option<Hit> = None;
+        self.candidates(ray, |r, t_max| {
+            let mut tm = t_max;
+            self.test_prim(r, ray, &rp, &wr, t_max, false, &mut |h| {
+                if h.t < tm {
+                    tm = h.t;
+                    best = Some(h);
+                }
+            });
+            Some(tm)
+        });
+        best
+    }
+
+    /// Whether anything is hit in `(t_min, t_max)`: stops at the first hit.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        let rp = RayPlanes::new(ray);
+        let wr = WatertightRay::new(ray.dir);
+        let mut hit = false;
+        self.candidates(ray, |r, t_max| {
+            self.test_prim(r, ray, &rp, &wr, t_max, false, &mut |_| hit = true);
+            if hit { None } else { Some(t_max) }
+        });
+        hit
+    }
+
+    /// Every hit along the ray in order of `t`; a point found on two sub-patches or patches
+    /// (a shared edge or corner) is reported once.
+    pub fn intersect_all(&self, ray: &Ray) -> Vec<Hit> {
+        let rp = RayPlanes::new(ray);
+        let wr = WatertightRay::new(ray.dir);
+        let mut hits = Vec::new();
+        self.candidates(ray, |r, t_max| {
+            self.test_prim(r, ray, &rp, &wr, t_max, true, &mut |h| hits.push(h));
+            Some(t_max)
+        });
+        hits.sort_by(|a, b| a.t.total_cmp(&b.t));
+        let eps = 1e-7 * self.bounds.diagonal();
+        hits.dedup_by(|b, a| (a.point - b.point).length() <= eps);
+        hits
+    }
+
+    /// Normal and material at a hit.
+    pub fn surface(&self, hit: &Hit) -> Surface {
+        match hit.kind {
+            HitKind::Patch { patch, u, v, .. } => {
+                let n = self.patches[patch as usize].normal(u, v).unwrap_or(DVec3::Z);
+                Surface { normal: n, geometric_normal: n, material: self.patch_material[patch as usize] }
+            }
+            HitKind::Triangle { index, b1, b2 } => {
+                let i = index as usize;
+                let g = self.triangles[i].geometric_normal();
+                let n = match self.triangle_normals[i] {
+                    Some(vn) => (vn[0] * (1.0 - b1 - b2) + vn[1] * b1 + vn[2] * b2).normalize_or(g),
+                    None => g,
+                };
+                Surface { normal: n, geometric_normal: g, material: self.triangle_material[i] }
+            }
+        }
+    }
+}

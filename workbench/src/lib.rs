@@ -1,0 +1,31 @@
+//! The `freeform` program: its command-line subcommands and (with its own issue) the
+//! workbench window.
+//!
+//! - [`render_cmd`]: `freeform render`, a still image of a scene.
+//! - [`trace_cmd`]: `freeform trace`, exact ray queries for measuring.
+//! - [`bench`]: `freeform bench`, speed against error, written as tables, CSV and plots.
+//! - [`output`]: PNG and EXR writing.
+
+pub mod bench;
+pub mod output;
+pub mod progress;
+pub mod render_cmd;
+pub mod trace_cmd;
+
+use std::path::Path;
+
+use anyhow::Context;
+use renderer::scene::Scene;
+
+/// Loads a scene or model file, or the built-in default scene when `path` is `None`;
+/// warnings go to stderr.
+pub fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
+    let Some(path) = path else {
+        return Ok(import::default_scene());
+    };
+    let loaded = import::load(path).with_context(|| format!("cannot load {}", path.display()))?;
+    for w in &loaded.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(loaded.scene)
+}

@@ -1,0 +1,51 @@
+//! `freeform`: the command line of Freeform Workbench.
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(name = "freeform", version, about = "Direct ray tracing of freeform CAD surfaces: render, trace, bench.")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene to a PNG (8-bit sRGB) or EXR (linear float) image.
+    ///
+    /// Example: freeform render scene.toml --width 1280 --height 960 --spp 16 --out teapot.png
+    Render(workbench::render_cmd::RenderArgs),
+    /// Answer ray queries exactly: one ray per input line, one answer per output line.
+    ///
+    /// Input lines: `ox oy oz dx dy dz` (whitespace separated, `#` starts a comment), in the
+    /// scene's world coordinates (a bare model file: its own coordinates). Output lines:
+    /// `t x y z patch u v` for the closest hit (`x y z` is the surface point; a triangle hit
+    /// shows `tri:INDEX b1 b2` in place of `patch u v`), or `miss`. With --all, every hit
+    /// along the ray in order, separated by ` ; `. With --details, each hit also gives the
+    /// Newton steps and whether the subdivision fallback ran.
+    ///
+    /// Example: freeform trace data/models/teapot_newell_32patches_306verts.txt --rays rays.txt --out hits.txt
+    Trace(workbench::trace_cmd::TraceArgs),
+    /// Measure speed against error and write DIR/report.md, DIR/results.csv and PNG plots.
+    ///
+    /// Example: freeform bench --out bench-out --only geometry
+    Bench(workbench::bench::BenchArgs),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => workbench::render_cmd::run(&a),
+        Command::Trace(a) => workbench::trace_cmd::run(&a),
+        Command::Bench(a) => workbench::bench::run(&a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("freeform: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

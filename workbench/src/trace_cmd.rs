@@ -1,0 +1,119 @@
+//! `freeform trace`: exact ray queries, one ray per line.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, bail};
+use clap::Args;
+use rayon::prelude::*;
+use renderer::glam::DVec3;
+use renderer::math::Ray;
+use renderer::trace_scene::{GeometrySettings, Hit, HitKind, TraceScene};
+
+use crate::load_scene;
+
+#[derive(Args, Debug, Clone)]
+pub struct TraceArgs {
+    /// Scene file (.toml), Bézier patch text file or OBJ mesh.
+    pub scene: PathBuf,
+    /// Rays, one `ox oy oz dx dy dz` per line; `-` reads standard input.
+    #[arg(long)]
+    pub rays: PathBuf,
+    /// Where to write the answers (default: standard output).
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Report every hit along each ray, not only the closest.
+    #[arg(long)]
+    pub all: bool,
+    /// Append the Newton steps and whether the fallback ran to each hit.
+    #[arg(long)]
+    pub details: bool,
+}
+
+/// Parses ray lines; errors name the file and line.
+pub fn parse_rays(text: &str, file: &Path) -> anyhow::Result<Vec<Ray>> {
+    let mut rays = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let body = line.split('#').next().unwrap_or("").trim();
+        if body.is_empty() {
+            continue;
+        }
+        let at = || format!("{}:{}", file.display(), i + 1);
+        let nums: Vec<f64> = body
+            .split_whitespace()
+            .map(|f| f.parse::<f64>().with_context(|| format!("{}: `{f}` is not a number", at())))
+            .collect::<Result<_, _>>()?;
+        if nums.len() != 6 {
+            bail!("{}: expected 6 numbers `ox oy oz dx dy dz`, found {}", at(), nums.len());
+        }
+        if nums.iter().any(|x| !x.is_finite()) {
+            bail!("{}: NaN or infinite value", at());
+        }
+        let (o, d) = (DVec3::new(nums[0], nums[1], nums[2]), DVec3::new(nums[3], nums[4], nums[5]));
+        if d.length_squared() == 0.0 || !d.length_squared().is_normal() {
+            bail!("{}: the direction has zero length", at());
+        }
+        rays.push(Ray::new(o, d));
+    }
+    Ok(rays)
+}
+
+fn write_hit(out: &mut String, h: &Hit, details: bool) {
+    let p = h.point;
+    let _ = write!(out, "{} {} {} {} ", h.t, p.x, p.y, p.z);
+    match h.kind {
+        HitKind::Patch { patch, u, v, steps, fallback } => {
+            let _ = write!(out, "{patch} {u} {v}");
+            if details {
+                let _ = write!(out, " {steps} {}", if fallback { "fallback" } else { "newton" });
+            }
+        }
+        HitKind::Triangle { index, b1, b2 } => {
+            let _ = write!(out, "tri:{index} {b1} {b2}");
+        }
+    }
+}
+
+/// Answers every ray: one line each.
+pub fn answer(ts: &TraceScene, rays: &[Ray], all: bool, details: bool) -> String {
+    let eps = ts.self_epsilon();
+    let lines: Vec<String> = rays
+        .par_iter()
+        .map(|r| {
+            // Hits closer than the scene's self-intersection distance are the origin's own surface.
+            let ray = r.with_range(eps / r.dir.length(), f64::INFINITY);
+            let mut s = String::new();
+            let hits = if all { ts.intersect_all(&ray) } else { ts.intersect(&ray).into_iter().collect() };
+            if hits.is_empty() {
+                s.push_str("miss");
+            }
+            for (k, h) in hits.iter().enumerate() {
+                if k > 0 {
+                    s.push_str(" ; ");
+                }
+                write_hit(&mut s, h, details);
+            }
+            s.push('\n');
+            s
+        })
+        .collect();
+    lines.concat()
+}
+
+pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
+    let scene = load_scene(Some(&a.scene))?;
+    scene.validate().with_context(|| format!("{}", a.scene.display()))?;
+    let text = if a.rays.as_os_str() == "-" {
+        std::io::read_to_string(std::io::stdin()).context("cannot read rays from standard input")?
+    } else {
+        std::fs::read_to_string(&a.rays).with_context(|| format!("cannot read {}", a.rays.display()))?
+    };
+    let rays = parse_rays(&text, &a.rays)?;
+    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let out = answer(&ts, &rays, a.all, a.details);
+    match &a.out {
+        Some(p) => std::fs::write(p, out).with_context(|| format!("cannot write {}", p.display()))?,
+        None => print!("{out}"),
+    }
+    Ok(())
+}

@@ -1,0 +1,164 @@
+//! End-to-end tests of the `freeform` binary: render, trace against closed-form answers,
+//! bench, and clear errors on bad input.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn freeform(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_freeform")).args(args).output().expect("run freeform")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("freeform-cli-{}-{name}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("scratch dir");
+    d
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The paraboloid z = x^2 + y^2 over [-1, 1]^2 as one bicubic patch in the Utah format.
+fn write_paraboloid(dir: &Path) -> PathBuf {
+    let xs = [-1.0, -1.0 / 3.0, 1.0 / 3.0, 1.0];
+    let sq = [1.0, -1.0 / 3.0, -1.0 / 3.0, 1.0];
+    let mut s = String::from("1\n");
+    s.push_str(&(1..=16).map(|i| i.to_string()).collect::<Vec<_>>().join(","));
+    s.push_str("\n16\n");
+    for j in 0..4 {
+        for i in 0..4 {
+            s.push_str(&format!("{},{},{}\n", xs[i], xs[j], sq[i] + sq[j]));
+        }
+    }
+    let p = dir.join("paraboloid.txt");
+    std::fs::write(&p, s).expect("write model");
+    p
+}
+
+#[test]
+fn render_writes_png_and_exr_of_the_default_scene() {
+    let d = scratch("render");
+    for name in ["a.png", "a.exr"] {
+        let out = d.join(name);
+        let o = freeform(&[
+            "render",
+            "--width",
+            "64",
+            "--height",
+            "48",
+            "--spp",
+            "1",
+            "--out",
+            out.to_str().unwrap_or_default(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let img = image::open(&out).map(|i| i.to_rgb32f());
+        assert!(name.ends_with(".exr") || img.is_ok(), "{name} does not decode");
+        assert!(std::fs::metadata(&out).map(|m| m.len() > 100).unwrap_or(false));
+    }
+}
+
+#[test]
+fn trace_answers_match_the_closed_form() {
+    let d = scratch("trace");
+    let model = write_paraboloid(&d);
+    let rays = d.join("rays.txt");
+    // Straight down onto (x, y): t = 5 - (x^2 + y^2); one ray misses beside the patch;
+    // a slanted ray from below crosses twice.
+    std::fs::write(
+        &rays,
+        "# ox oy oz dx dy dz\n0.5 0.25 5 0 0 -1\n-0.3 0.7 5 0 0 -2   # a longer direction halves t\n3 3 5 0 0 -1\n\n0 -0.9 0.5 0 1 0\n",
+    )
+    .expect("write rays");
+    let o =
+        freeform(&["trace", model.to_str().unwrap_or_default(), "--rays", rays.to_str().unwrap_or_default(), "--all"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 4, "{text}");
+    let nums = |s: &str| s.split_whitespace().map(|f| f.parse::<f64>().unwrap_or(f64::NAN)).collect::<Vec<_>>();
+    let a = nums(lines[0]);
+    assert!((a[0] - (5.0 - 0.3125)).abs() < 1e-9 && (a[3] - 0.3125).abs() < 1e-9 && a[4] == 0.0, "{}", lines[0]);
+    assert!((a[5] - 0.75).abs() < 1e-9 && (a[6] - 0.625).abs() < 1e-9, "u, v: {}", lines[0]);
+    let b = nums(lines[1]);
+    assert!((b[0] - (5.0 - 0.58) / 2.0).abs() < 1e-9, "{}", lines[1]);
+    assert_eq!(lines[2], "miss");
+    // y^2 = 0.5 at z = 0.5: y = -sqrt(0.5) and +sqrt(0.5), t = y + 0.9.
+    let hits: Vec<Vec<f64>> = lines[3].split(" ; ").map(nums).collect();
+    assert_eq!(hits.len(), 2, "{}", lines[3]);
+    let r = 0.5f64.sqrt();
+    assert!((hits[0][0] - (0.9 - r)).abs() < 1e-9 && (hits[1][0] - (0.9 + r)).abs() < 1e-9, "{}", lines[3]);
+}
+
+#[test]
+fn trace_rejects_bad_rays_naming_file_and_line() {
+    let d = scratch("badrays");
+    let model = write_paraboloid(&d);
+    for (body, want) in [
+        ("0 0 1 0 0 -1\n0 0 1 0 0 0\n", "rays.txt:2: the direction has zero length"),
+        ("0 0 1 0 0\n", "rays.txt:1: expected 6 numbers"),
+        ("0 0 x 0 0 -1\n", "rays.txt:1: `x` is not a number"),
+        ("0 0 NaN 0 0 -1\n", "rays.txt:1: NaN"),
+    ] {
+        let rays = d.join("rays.txt");
+        std::fs::write(&rays, body).expect("write rays");
+        let o = freeform(&["trace", model.to_str().unwrap_or_default(), "--rays", rays.to_str().unwrap_or_default()]);
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains(want), "expected `{want}` in: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn malformed_and_degenerate_models_give_clear_errors() {
+    let d = scratch("badmodel");
+    let truncated = d.join("truncated.txt");
+    std::fs::write(&truncated, "2\n1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n").expect("write");
+    let o = freeform(&[
+        "render",
+        truncated.to_str().unwrap_or_default(),
+        "--out",
+        d.join("x.png").to_str().unwrap_or_default(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("truncated.txt"), "{}", stderr(&o));
+    let nan = d.join("nan.txt");
+    let mut s = String::from("1\n1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n16\n");
+    for k in 0..16 {
+        s.push_str(if k == 5 { "NaN,0,0\n" } else { "0,0,1\n" });
+    }
+    std::fs::write(&nan, s).expect("write");
+    let o =
+        freeform(&["render", nan.to_str().unwrap_or_default(), "--out", d.join("y.png").to_str().unwrap_or_default()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("nan.txt"), "{}", stderr(&o));
+    let empty = d.join("empty.toml");
+    std::fs::write(&empty, "background = [0, 0, 0]\n").expect("write");
+    let o = freeform(&[
+        "render",
+        empty.to_str().unwrap_or_default(),
+        "--out",
+        d.join("z.png").to_str().unwrap_or_default(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("no geometry"), "{}", stderr(&o));
+}
+
+#[test]
+fn bench_quick_writes_report_csv_and_plot() {
+    let d = scratch("bench");
+    let o = freeform(&["bench", "--quick", "--only", "geometry", "--out", d.to_str().unwrap_or_default()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let csv = std::fs::read_to_string(d.join("results.csv")).expect("results.csv");
+    let header = csv.lines().next().unwrap_or_default();
+    for col in
+        ["scene", "method", "setting", "threads", "mrays_per_s", "build_s", "memory_bytes", "max_error", "rms_error"]
+    {
+        assert!(header.split(',').any(|c| c == col), "column {col} missing: {header}");
+    }
+    assert!(csv.lines().any(|l| l.contains(",tessellated,")) && csv.lines().any(|l| l.contains(",direct,")));
+    let md = std::fs::read_to_string(d.join("report.md")).expect("report.md");
+    assert!(md.contains("| teapot | direct |"), "{md}");
+    assert!(image::open(d.join("geometry_speed_vs_error.png")).is_ok());
+    let o = freeform(&["bench", "--only", "nonsense"]);
+    assert!(!o.status.success() && stderr(&o).contains("unknown bench group"));
+}
