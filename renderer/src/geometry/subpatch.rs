@@ -47,6 +47,10 @@ impl SubPatch {
     }
 }
 
+const C2: [f64; 3] = [1.0, 2.0, 1.0];
+const C3: [f64; 4] = [1.0, 3.0, 3.0, 1.0];
+const C5: [f64; 6] = [1.0, 5.0, 10.0, 10.0, 5.0, 1.0];
+
 /// The Bézier coefficients of `Su x Sv`, a patch of degree (5, 5): each is a positive
 /// combination of products of the hodographs' control vectors (Sederberg & Meyers 1988).
 pub fn normal_coefficients(p: &BezierPatch) -> [DVec3; 36] {
@@ -63,9 +67,6 @@ pub fn normal_coefficients(p: &BezierPatch) -> [DVec3; 36] {
         }
     }
     let mut n = [DVec3::ZERO; 36];
-    const C2: [f64; 3] = [1.0, 2.0, 1.0];
-    const C3: [f64; 4] = [1.0, 3.0, 3.0, 1.0];
-    const C5: [f64; 6] = [1.0, 5.0, 10.0, 10.0, 5.0, 1.0];
     for i in 0..3 {
         for k in 0..4 {
             let wu = C2[i] * C3[k] / C5[i + k];
@@ -81,16 +82,40 @@ pub fn normal_coefficients(p: &BezierPatch) -> [DVec3; 36] {
 }
 
 /// Whether the piece `q`, given in ray space (the two ray-plane distances and the ray
-/// parameter), is a graph over the ray's plane: the Jacobian of its projection has one strict
-/// sign everywhere, so the ray crosses it at most once.
+/// parameter), is a graph over the ray's plane: the Jacobian `x_u y_v - x_v y_u` of its
+/// projection, a Bézier polynomial of degree (5, 5), has coefficients of one sign, so the
+/// ray crosses it at most once. Zero coefficients come from collapsed edges (identical
+/// control points), where the Jacobian vanishes only on the boundary.
 pub fn single_valued_in_ray_space(q: &BezierPatch) -> bool {
-    let n = normal_coefficients(q);
-    let (mut pos, mut neg) = (true, true);
-    for c in &n {
-        pos &= c.z > 0.0;
-        neg &= c.z < 0.0;
+    let mut du = [(0.0f64, 0.0f64); 12]; // 3 x 4: du[4 * i + j]
+    let mut dv = [(0.0f64, 0.0f64); 12]; // 4 x 3: dv[3 * i + j]
+    for j in 0..4 {
+        for i in 0..3 {
+            let d = q.cp[4 * j + i + 1] - q.cp[4 * j + i];
+            du[4 * i + j] = (d.x, d.y);
+        }
     }
-    pos || neg
+    for j in 0..3 {
+        for i in 0..4 {
+            let d = q.cp[4 * (j + 1) + i] - q.cp[4 * j + i];
+            dv[3 * i + j] = (d.x, d.y);
+        }
+    }
+    let mut n = [0.0f64; 36];
+    for i in 0..3 {
+        for k in 0..4 {
+            let wu = C2[i] * C3[k] / C5[i + k];
+            for j in 0..4 {
+                let a = du[4 * i + j];
+                for l in 0..3 {
+                    let b = dv[3 * k + l];
+                    n[6 * (j + l) + i + k] += (a.0 * b.1 - a.1 * b.0) * (wu * C3[j] * C2[l] / C5[j + l]);
+                }
+            }
+        }
+    }
+    let (lo, hi) = n.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &c| (lo.min(c), hi.max(c)));
+    (lo >= 0.0 && hi > 0.0) || (hi <= 0.0 && lo < 0.0)
 }
 
 /// A cone bounding the normals `Su x Sv` of `p`: every normal lies in the cone spanned by

@@ -92,19 +92,24 @@ pub fn intersect_subpatch(
     let tol = s.newton_tolerance * diag;
     let (u0, u1, v0, v1) = (sub.u0 as f64, sub.u1 as f64, sub.v0 as f64, sub.v1 as f64);
     let dir = rp.dir.normalize().as_vec3();
-    if !s.robust_only && !sub.may_fold_for(dir) {
+    let graph = !s.robust_only && !sub.may_fold_for(dir);
+    if graph {
         // The ray crosses this piece at most once: Newton from its centre decides.
         let r = newton::solve(patch, rp, 0.5 * (u0 + u1), 0.5 * (v0 + v1), tol, s.newton_max_steps);
         if let newton::Outcome::Converged { u, v, point, steps } = r {
             // A unique root: inside the piece and the ray's range it is the hit, else
             // there is none.
             let m = s.edge_margin;
-            let t = rp.t_of(point);
-            if u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m && t > t_min && t < t_max {
-                found(PatchHit { t, u, v, point, steps, fallback: false });
+            if u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m && rp.t_of(point) > t_min {
+                // Polish before trusting t: near the ray's own origin it decides.
+                let (u, v, point) = newton::polish(patch, rp, u, v);
+                let t = rp.t_of(point);
+                if t > t_min && t < t_max {
+                    found(PatchHit { t, u, v, point, steps: steps + 1, fallback: false });
+                }
             }
             return;
         }
     }
-    subdivision::solve(patch, rp, (u0, u1), (v0, v1), tol, t_min, t_max, all, s, found);
+    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, t_min, t_max, all, s, found);
 }

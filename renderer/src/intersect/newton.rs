@@ -49,3 +49,22 @@ pub fn solve(patch: &BezierPatch, rp: &RayPlanes, mut u: f64, mut v: f64, tol: f
     }
     Outcome::Failed
 }
+
+/// One Newton step from a converged root: squares its residual.
+#[inline]
+pub fn polish(patch: &BezierPatch, rp: &RayPlanes, u: f64, v: f64) -> (f64, f64, DVec3) {
+    let sp = patch.eval_derivs(u, v);
+    let q = sp.p - rp.origin;
+    let (f1, f2) = (rp.n1.dot(q), rp.n2.dot(q));
+    let (a, b) = (rp.n1.dot(sp.du), rp.n1.dot(sp.dv));
+    let (c, d) = (rp.n2.dot(sp.du), rp.n2.dot(sp.dv));
+    let det = a * d - b * c;
+    if det == 0.0 || !det.is_finite() {
+        return (u, v, sp.p);
+    }
+    let (nu, nv) = (u - (d * f1 - b * f2) / det, v - (a * f2 - c * f1) / det);
+    if (nu - u).abs() > 1e-6 || (nv - v).abs() > 1e-6 {
+        return (u, v, sp.p); // not a converged root after all: keep it as it was
+    }
+    (nu, nv, patch.eval(nu, nv))
+}

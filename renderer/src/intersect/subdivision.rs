@@ -32,6 +32,7 @@ pub fn solve(
     rp: &RayPlanes,
     u: (f64, f64),
     v: (f64, f64),
+    graph: bool,
     tol: f64,
     t_min: f64,
     t_max: f64,
@@ -47,7 +48,7 @@ pub fn solve(
     let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
     let mut search =
         Search { patch, rp, tol, newton_below: ext / 16.0, t_min, best: t_max, all, s, hits: Vec::new(), found };
-    search.rec(&q, u, v, 0, false);
+    search.rec(&q, u, v, 0, graph, graph);
     let Search { mut hits, found, all, .. } = search;
     if all {
         hits.sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -59,6 +60,16 @@ pub fn solve(
 }
 
 impl<F: FnMut(PatchHit)> Search<'_, F> {
+    /// Accepts a converged root after one more Newton step, so that a ray leaving its own
+    /// surface at a grazing angle sees that root at `t ~ 0`, not at `tolerance / cos`.
+    fn accept_polished(&mut self, u: f64, v: f64, steps: u32) {
+        let (u, v, point) = newton::polish(self.patch, self.rp, u, v);
+        let t = self.rp.t_of(point);
+        if t > self.t_min && t < self.best && !self.near_known(u, v) {
+            self.accept(PatchHit { t, u, v, point, steps: steps + 1, fallback: true });
+        }
+    }
+
     fn accept(&mut self, h: PatchHit) {
         if !self.all {
             self.best = h.t;
@@ -66,8 +77,9 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
         self.hits.push(h);
     }
 
-    /// `graph`: the piece is known to be crossed at most once (inherited by sub-pieces).
-    fn rec(&mut self, q: &BezierPatch, u: (f64, f64), v: (f64, f64), depth: u32, graph: bool) {
+    /// `graph`: the piece is known to be crossed at most once (inherited by sub-pieces);
+    /// `newton_failed`: Newton from its centre is known to fail.
+    fn rec(&mut self, q: &BezierPatch, u: (f64, f64), v: (f64, f64), depth: u32, graph: bool, newton_failed: bool) {
         let b = q.bounds();
         let tol = self.tol;
         if b.min.x > tol || b.max.x < -tol || b.min.y > tol || b.max.y < -tol {
@@ -78,7 +90,7 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
         }
         let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
         let graph = graph || single_valued_in_ray_space(q);
-        if graph || ext <= self.newton_below || depth >= MAX_DEPTH {
+        if !newton_failed && (graph || ext <= self.newton_below || depth >= MAX_DEPTH) {
             let (uc, vc) = (0.5 * (u.0 + u.1), 0.5 * (v.0 + v.1));
             let m = self.s.edge_margin;
             let r = newton::solve(self.patch, self.rp, uc, vc, tol, self.s.newton_max_steps);
@@ -87,14 +99,13 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
                 if inside {
                     let t = self.rp.t_of(point);
                     if t > self.t_min && t < self.best {
-                        self.accept(PatchHit { t, u: hu, v: hv, point, steps, fallback: true });
+                        self.accept_polished(hu, hv, steps);
                     }
                 }
-                // On a graph the root found inside is the only one. Elsewhere a regular root
-                // owns its small neighbourhood: a second root this close would need a fold
-                // tighter than the tolerance. (A root outside proves nothing: Newton may have
+                // On a graph the root found inside is the only one; elsewhere the halves
+                // are searched on. (A root outside proves nothing by itself: Newton may have
                 // jumped to another sheet of the polynomial's extension.)
-                if inside && (graph || ext <= self.newton_below / 64.0) || depth >= MAX_DEPTH {
+                if inside && graph || depth >= MAX_DEPTH {
                     return;
                 }
                 // A root just outside a graph piece (a ray leaving its own surface, a root on
@@ -134,11 +145,11 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
         let za = min_z(&a);
         let zb = min_z(&b);
         if za <= zb {
-            self.rec(&a, ra.0, ra.1, depth + 1, graph);
-            self.rec(&b, rb.0, rb.1, depth + 1, graph);
+            self.rec(&a, ra.0, ra.1, depth + 1, graph, false);
+            self.rec(&b, rb.0, rb.1, depth + 1, graph, false);
         } else {
-            self.rec(&b, rb.0, rb.1, depth + 1, graph);
-            self.rec(&a, ra.0, ra.1, depth + 1, graph);
+            self.rec(&b, rb.0, rb.1, depth + 1, graph, false);
+            self.rec(&a, ra.0, ra.1, depth + 1, graph, false);
         }
     }
 

@@ -6,12 +6,12 @@ use std::path::Path;
 use std::time::Instant;
 
 use rayon::prelude::*;
+use renderer::camera::Camera;
 use renderer::geometry::subpatch::Subdivision;
 use renderer::geometry::tessellate::tessellate;
 use renderer::glam::DVec3;
 use renderer::intersect::IntersectSettings;
 use renderer::math::Ray;
-use renderer::render::scene_camera;
 use renderer::scene::{Scene, SceneTriangle};
 use renderer::trace_scene::{GeometrySettings, Hit, TraceScene};
 
@@ -23,6 +23,7 @@ use crate::progress;
 struct Case {
     name: &'static str,
     scene: Scene,
+    camera: Camera,
 }
 
 fn tessellated(scene: &Scene, n: u32) -> Scene {
@@ -46,9 +47,10 @@ fn subdivision_label(s: &Subdivision) -> String {
 
 pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     let large_patches = if quick { 10_000 } else { 100_000 };
+    let (teapot, large) = (scenes::teapot()?, scenes::large(large_patches)?);
     let cases = [
-        Case { name: "teapot", scene: scenes::teapot()? },
-        Case { name: "large", scene: scenes::large(large_patches)? },
+        Case { name: "teapot", camera: scenes::teapot_camera(&teapot), scene: teapot },
+        Case { name: "large", camera: scenes::large_camera(&large), scene: large },
     ];
     let (w, h) = if quick { (320, 240) } else { (640, 480) };
     let (rw, rh) = if quick { (80, 60) } else { (160, 120) };
@@ -58,7 +60,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     let mut tess_curves: Vec<Series> = Vec::new();
     for case in &cases {
         let scene = &case.scene;
-        let cam = scene_camera(scene);
+        let cam = case.camera;
         let rays = primary_rays(&cam, w, h);
         let ref_rays = primary_rays(&cam, rw, rh);
         let diag = scene.bounds().diagonal();
@@ -207,10 +209,12 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         }
         tess_curves.push(tess);
         let text = format!(
-            "{} patches, scene diagonal {diag:.3}; throughput on {w}x{h} primary rays (closest hit, no shading); \
+            "{} patches, scene diagonal {diag:.3}; throughput on {w}x{h} primary rays (closest hit, no shading; \
+             {:.0}% of them hit), and on shadow rays from those hits towards a directional light; \
              errors over {} reference rays (distance of the hit point from the reference's; a mismatch is a \
              hit where the reference misses or the reverse).",
             scene.patches.len(),
+            100.0 * shadow_rays.len() as f64 / rays.len() as f64,
             ref_rays.len()
         );
         rep.section(&format!("Geometry: {}", case.name), &text);

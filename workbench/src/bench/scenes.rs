@@ -4,6 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::Context;
+use renderer::camera::Camera;
 use renderer::glam::{DMat4, DVec3};
 use renderer::sampling::mix64;
 use renderer::scene::{Scene, ScenePatch};
@@ -50,4 +51,19 @@ pub fn large(min_patches: usize) -> anyhow::Result<Scene> {
         }
     }
     Ok(scene)
+}
+
+/// The teapot filling most of the frame (about two thirds of the primary rays hit).
+pub fn teapot_camera(scene: &Scene) -> Camera {
+    let b = scene.bounds();
+    let mut c = Camera::framing(&b, DVec3::new(1.0, -1.6, 0.9), DVec3::Z, 35.0);
+    c.eye = c.target + (c.eye - c.target) * 0.62;
+    c
+}
+
+/// A low view across the grid of tea sets, near ones large and far ones small.
+pub fn large_camera(scene: &Scene) -> Camera {
+    let b = scene.bounds();
+    let c = b.center();
+    Camera::look_at(DVec3::new(b.min.x - 3.0, 6.0, b.min.z - 3.0), DVec3::new(c.x, 0.0, c.z), DVec3::Y, 40.0)
 }
