@@ -8,6 +8,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use crate::accel::bvh::{BuildPrim, Bvh, BvhSettings, RayBox};
+use crate::accel::wide::Bvh4;
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::subpatch::{SubPatch, SubPatchBuild, Subdivision, split_patch};
 use crate::geometry::triangle::{Triangle, WatertightRay};
@@ -69,7 +70,7 @@ pub struct TraceScene {
     pub triangles: Vec<Triangle>,
     triangle_normals: Vec<Option<[DVec3; 3]>>,
     triangle_material: Vec<u32>,
-    pub bvh: Bvh,
+    pub bvh: Bvh4,
     pub bounds: Aabb,
     pub settings: GeometrySettings,
     pub stats: BuildStats,
@@ -100,7 +101,8 @@ impl TraceScene {
             let b = t.bounds();
             BuildPrim { bounds: b, centroid: b.center(), id: i as u32 | TRIANGLE_BIT }
         }));
-        let bvh = Bvh::build(prims, &settings.bvh);
+        let binary = Bvh::build(prims, &settings.bvh);
+        let bvh = Bvh4::from_binary(&binary);
         let bvh_seconds = t1.elapsed().as_secs_f64();
         let subpatches: Vec<SubPatch> = pieces.into_iter().map(|p| p.sub).collect();
         let patch_diag = patches.iter().map(|p| p.bounds().diagonal()).collect();
@@ -113,7 +115,7 @@ impl TraceScene {
             subpatches: subpatches.len(),
             triangles: triangles.len(),
             nodes: bvh.nodes.len(),
-            depth: bvh.depth(),
+            depth: binary.depth(),
             split_seconds,
             bvh_seconds,
             memory_bytes,

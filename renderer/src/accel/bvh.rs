@@ -202,15 +202,13 @@ impl Bvh {
     /// (a shadow ray's early exit).
     #[inline]
     pub fn traverse(&self, ray: &RayBox, mut t_max: f32, mut visit: impl FnMut(&[u32], f32) -> Option<f32>) {
-        if self.nodes.is_empty() {
+        if self.nodes.is_empty() || ray.slab(&self.nodes[0], t_max).is_none() {
             return;
         }
-        let mut stack = [0u32; 64];
+        // Far children with their entry distances, so a pop needs no second box test.
+        let mut stack = [(0u32, 0f32); 64];
         let mut sp = 0usize;
         let mut i = 0usize;
-        if ray.slab(&self.nodes[0], t_max).is_none() {
-            return;
-        }
         loop {
             let n = &self.nodes[i];
             if n.count > 0 {
@@ -221,13 +219,11 @@ impl Bvh {
                 }
             } else {
                 let (l, r) = (i + 1, n.index as usize);
-                let tl = ray.slab(&self.nodes[l], t_max);
-                let tr = ray.slab(&self.nodes[r], t_max);
-                match (tl, tr) {
+                match (ray.slab(&self.nodes[l], t_max), ray.slab(&self.nodes[r], t_max)) {
                     (Some(a), Some(b)) => {
-                        let (near, far) = if a <= b { (l, r) } else { (r, l) };
+                        let (near, far, tf) = if a <= b { (l, r, b) } else { (r, l, a) };
                         if sp < stack.len() {
-                            stack[sp] = far as u32;
+                            stack[sp] = (far as u32, tf);
                             sp += 1;
                         }
                         i = near;
@@ -250,9 +246,9 @@ impl Bvh {
                     return;
                 }
                 sp -= 1;
-                let c = stack[sp] as usize;
-                if ray.slab(&self.nodes[c], t_max).is_some() {
-                    i = c;
+                let (c, tn) = stack[sp];
+                if tn <= t_max {
+                    i = c as usize;
                     break;
                 }
             }
@@ -263,28 +259,30 @@ impl Bvh {
 /// A ray in single precision for box tests.
 #[derive(Clone, Copy, Debug)]
 pub struct RayBox {
-    pub origin: Vec3,
-    pub inv_dir: Vec3,
-    pub t_min: f32,
-    /// Boxes are widened by this much to cover the rounding of the origin to `f32`.
-    pub pad: Vec3,
+    /// The origin shifted by the padding that covers its rounding to `f32`, so that boxes
+    /// are tested as if widened by it: `min - pad - o = min - origin_lo`, and likewise max.
+    pub(crate) origin_lo: Vec3,
+    pub(crate) origin_hi: Vec3,
+    pub(crate) inv_dir: Vec3,
+    pub(crate) t_min: f32,
 }
 
 /// Ize 2013 ("Robust BVH ray traversal"): widen the far distance by 1 + 2 gamma(3).
-const SLAB_ROBUST: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
+pub(crate) const SLAB_ROBUST: f32 = 1.0 + 2.0 * (3.0 * f32::EPSILON * 0.5) / (1.0 - 3.0 * f32::EPSILON * 0.5);
 
 impl RayBox {
     pub fn new(ray: &crate::math::Ray) -> Self {
         let d = ray.dir.as_vec3();
         let pad = Vec3::splat((ray.origin.abs().max_element() * 2.0 * f32::EPSILON as f64) as f32);
-        Self { origin: ray.origin.as_vec3(), inv_dir: Vec3::ONE / d, t_min: ray.t_min as f32, pad }
+        let (o, inv_dir) = (ray.origin.as_vec3(), Vec3::ONE / d);
+        Self { origin_lo: o + pad, origin_hi: o - pad, inv_dir, t_min: ray.t_min as f32 }
     }
 
     /// Entry distance into the node's box, if it is entered before `t_max`.
     #[inline(always)]
     pub fn slab(&self, n: &Node, t_max: f32) -> Option<f32> {
-        let t0 = (n.min - self.pad - self.origin) * self.inv_dir;
-        let t1 = (n.max + self.pad - self.origin) * self.inv_dir;
+        let t0 = (n.min - self.origin_lo) * self.inv_dir;
+        let t1 = (n.max - self.origin_hi) * self.inv_dir;
         let near = t0.min(t1);
         let far = t0.max(t1);
         let tn = near.max_element().max(self.t_min);

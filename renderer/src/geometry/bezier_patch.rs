@@ -75,7 +75,14 @@ impl BezierPatch {
 
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> DVec3 {
-        self.eval_derivs(u, v).p
+        let (bu, _) = bernstein3(u);
+        let (bv, _) = bernstein3(v);
+        let mut p = DVec3::ZERO;
+        for j in 0..4 {
+            let r = &self.cp[4 * j..4 * j + 4];
+            p += (r[0] * bu[0] + r[1] * bu[1] + r[2] * bu[2] + r[3] * bu[3]) * bv[j];
+        }
+        p
     }
 
     /// `S`, `dS/du` and `dS/dv` at `(u, v)`.

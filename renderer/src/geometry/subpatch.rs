@@ -121,7 +121,28 @@ pub fn single_valued_in_ray_space(q: &BezierPatch) -> bool {
 /// A cone bounding the normals `Su x Sv` of `p`: every normal lies in the cone spanned by
 /// the nonzero [`normal_coefficients`].
 pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
-    let n = normal_coefficients(p);
+    cone_of(&normal_coefficients(p))
+}
+
+/// A tighter cone: the union of the coefficient cones of the `k x k` pieces of `p`. The
+/// coefficients converge to the normals themselves under subdivision, so this approaches
+/// the true normal range at `k^2` times the cost (paid once, at build time).
+pub fn tight_normal_cone(p: &BezierPatch, k: u32) -> (DVec3, f64) {
+    let k = k.max(1);
+    let mut all = Vec::with_capacity(36 * (k * k) as usize);
+    for j in 0..k {
+        for i in 0..k {
+            let (u0, u1) = (i as f64 / k as f64, (i + 1) as f64 / k as f64);
+            let (v0, v1) = (j as f64 / k as f64, (j + 1) as f64 / k as f64);
+            all.extend(normal_coefficients(&p.restrict(u0, u1, v0, v1)));
+        }
+    }
+    cone_of(&all)
+}
+
+/// The cone around the mean direction of `n` containing all of them (zero vectors, from
+/// collapsed edges, excepted); half-angle sine 1 when they span more than a half-space.
+fn cone_of(n: &[DVec3]) -> (DVec3, f64) {
     let scale = n.iter().map(|v| v.length()).fold(0.0, f64::max);
     if scale == 0.0 || !scale.is_finite() {
         return (DVec3::Z, 1.0);
@@ -132,7 +153,7 @@ pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
     }
     let axis = axis.normalize();
     let mut min_cos: f64 = 1.0;
-    for v in &n {
+    for v in n {
         let l = v.length();
         if l > 1e-12 * scale {
             min_cos = min_cos.min(axis.dot(*v) / l);
@@ -153,7 +174,7 @@ pub struct SubPatchBuild {
 
 fn make(patch_id: u32, p: &BezierPatch, u: (f64, f64), v: (f64, f64)) -> SubPatchBuild {
     let piece = p.restrict(u.0, u.1, v.0, v.1);
-    let (axis, sin) = normal_cone(&piece);
+    let (axis, sin) = tight_normal_cone(&piece, 2);
     // Grow the cone slightly so rounding to f32 never makes it too narrow.
     let sin = if sin >= 1.0 { 2.0 } else { (sin + 1e-4).min(1.0) };
     SubPatchBuild {

@@ -93,22 +93,36 @@ pub fn intersect_subpatch(
     let (u0, u1, v0, v1) = (sub.u0 as f64, sub.u1 as f64, sub.v0 as f64, sub.v1 as f64);
     let dir = rp.dir.normalize().as_vec3();
     let graph = !s.robust_only && !sub.may_fold_for(dir);
-    if graph {
-        // The ray crosses this piece at most once: Newton from its centre decides.
+    if !s.robust_only {
         let r = newton::solve(patch, rp, 0.5 * (u0 + u1), 0.5 * (v0 + v1), tol, s.newton_max_steps);
-        if let newton::Outcome::Converged { u, v, point, steps } = r {
-            // A unique root: inside the piece and the ray's range it is the hit, else
-            // there is none.
+        if let newton::Outcome::Converged { u, v, point, steps, next } = r {
             let m = s.edge_margin;
-            if u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m && rp.t_of(point) > t_min {
-                // Polish before trusting t: near the ray's own origin it decides.
-                let (u, v, point) = newton::polish(patch, rp, u, v);
+            let inside = u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m;
+            // Polish before trusting t: near the ray's own origin it decides.
+            let hit = if inside && rp.t_of(point) > t_min {
+                let (u, v, point) = newton::polish(patch, u, v, next);
                 let t = rp.t_of(point);
-                if t > t_min && t < t_max {
-                    found(PatchHit { t, u, v, point, steps: steps + 1, fallback: false });
+                (t > t_min && t < t_max).then_some(PatchHit { t, u, v, point, steps: steps + 1, fallback: false })
+            } else {
+                None
+            };
+            if graph {
+                // A unique root: inside the piece and the ray's range it is the hit, else
+                // there is none.
+                if let Some(h) = hit {
+                    found(h);
                 }
+                return;
             }
-            return;
+            if let (Some(h), false) = (hit, all) {
+                // The piece may fold: only a root before this one can be closer.
+                let mut closer = None;
+                subdivision::solve(patch, rp, (u0, u1), (v0, v1), false, tol, t_min, h.t, false, s, &mut |c| {
+                    closer = Some(c)
+                });
+                found(closer.unwrap_or(h));
+                return;
+            }
         }
     }
     subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, t_min, t_max, all, s, found);

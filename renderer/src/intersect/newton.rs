@@ -7,12 +7,9 @@ use glam::DVec3;
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Outcome {
-    Converged {
-        u: f64,
-        v: f64,
-        point: DVec3,
-        steps: u32,
-    },
+    /// Converged at `(u, v)` with surface point `point`; `next` is the Newton step the
+    /// converged point would take, for [`polish`].
+    Converged { u: f64, v: f64, point: DVec3, steps: u32, next: (f64, f64) },
     /// Diverged, left the patch, or met a near-singular Jacobian.
     Failed,
 }
@@ -26,23 +23,21 @@ pub fn solve(patch: &BezierPatch, rp: &RayPlanes, mut u: f64, mut v: f64, tol: f
         let q = sp.p - rp.origin;
         let (f1, f2) = (rp.n1.dot(q), rp.n2.dot(q));
         let r = f1.abs().max(f2.abs());
-        if r <= tol {
-            return Outcome::Converged { u, v, point: sp.p, steps: step };
-        }
-        if step == max_steps || !(r < 4.0 * prev) {
-            return Outcome::Failed;
-        }
-        prev = r;
         let (a, b) = (rp.n1.dot(sp.du), rp.n1.dot(sp.dv));
         let (c, d) = (rp.n2.dot(sp.du), rp.n2.dot(sp.dv));
         let det = a * d - b * c;
         let scale = (a * a + b * b + c * c + d * d).max(f64::MIN_POSITIVE);
-        if !(det.abs() > 1e-12 * scale) {
+        let regular = det.abs() > 1e-12 * scale;
+        let next = if regular { ((d * f1 - b * f2) / det, (a * f2 - c * f1) / det) } else { (0.0, 0.0) };
+        if r <= tol {
+            return Outcome::Converged { u, v, point: sp.p, steps: step, next };
+        }
+        if step == max_steps || !(r < 4.0 * prev) || !regular {
             return Outcome::Failed;
         }
-        let inv = 1.0 / det;
-        u -= (d * f1 - b * f2) * inv;
-        v -= (a * f2 - c * f1) * inv;
+        prev = r;
+        u -= next.0;
+        v -= next.1;
         if !(u > -0.5 && u < 1.5 && v > -0.5 && v < 1.5) {
             return Outcome::Failed;
         }
@@ -50,21 +45,13 @@ pub fn solve(patch: &BezierPatch, rp: &RayPlanes, mut u: f64, mut v: f64, tol: f
     Outcome::Failed
 }
 
-/// One Newton step from a converged root: squares its residual.
+/// Takes the pending step `next` from a converged root: squares its residual, so that t is
+/// exact to rounding where it decides (a ray leaving its own surface at a grazing angle).
 #[inline]
-pub fn polish(patch: &BezierPatch, rp: &RayPlanes, u: f64, v: f64) -> (f64, f64, DVec3) {
-    let sp = patch.eval_derivs(u, v);
-    let q = sp.p - rp.origin;
-    let (f1, f2) = (rp.n1.dot(q), rp.n2.dot(q));
-    let (a, b) = (rp.n1.dot(sp.du), rp.n1.dot(sp.dv));
-    let (c, d) = (rp.n2.dot(sp.du), rp.n2.dot(sp.dv));
-    let det = a * d - b * c;
-    if det == 0.0 || !det.is_finite() {
-        return (u, v, sp.p);
+pub fn polish(patch: &BezierPatch, u: f64, v: f64, next: (f64, f64)) -> (f64, f64, DVec3) {
+    if next.0.abs() > 1e-6 || next.1.abs() > 1e-6 || !(next.0.is_finite() && next.1.is_finite()) {
+        return (u, v, patch.eval(u, v)); // not a converged root after all: keep it as it was
     }
-    let (nu, nv) = (u - (d * f1 - b * f2) / det, v - (a * f2 - c * f1) / det);
-    if (nu - u).abs() > 1e-6 || (nv - v).abs() > 1e-6 {
-        return (u, v, sp.p); // not a converged root after all: keep it as it was
-    }
+    let (nu, nv) = (u - next.0, v - next.1);
     (nu, nv, patch.eval(nu, nv))
 }

@@ -62,8 +62,8 @@ pub fn solve(
 impl<F: FnMut(PatchHit)> Search<'_, F> {
     /// Accepts a converged root after one more Newton step, so that a ray leaving its own
     /// surface at a grazing angle sees that root at `t ~ 0`, not at `tolerance / cos`.
-    fn accept_polished(&mut self, u: f64, v: f64, steps: u32) {
-        let (u, v, point) = newton::polish(self.patch, self.rp, u, v);
+    fn accept_polished(&mut self, u: f64, v: f64, steps: u32, next: (f64, f64)) {
+        let (u, v, point) = newton::polish(self.patch, u, v, next);
         let t = self.rp.t_of(point);
         if t > self.t_min && t < self.best && !self.near_known(u, v) {
             self.accept(PatchHit { t, u, v, point, steps: steps + 1, fallback: true });
@@ -94,12 +94,12 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
             let (uc, vc) = (0.5 * (u.0 + u.1), 0.5 * (v.0 + v.1));
             let m = self.s.edge_margin;
             let r = newton::solve(self.patch, self.rp, uc, vc, tol, self.s.newton_max_steps);
-            if let newton::Outcome::Converged { u: hu, v: hv, point, steps } = r {
+            if let newton::Outcome::Converged { u: hu, v: hv, point, steps, next } = r {
                 let inside = hu >= u.0 - m && hu <= u.1 + m && hv >= v.0 - m && hv <= v.1 + m;
                 if inside {
                     let t = self.rp.t_of(point);
                     if t > self.t_min && t < self.best {
-                        self.accept_polished(hu, hv, steps);
+                        self.accept_polished(hu, hv, steps, next);
                     }
                 }
                 // On a graph the root found inside is the only one; elsewhere the halves
@@ -129,6 +129,11 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
                 }
                 return;
             }
+        }
+        // A graph's image is bounded by the image of its boundary: where the boundary does
+        // not wind around the ray, the ray misses the piece.
+        if graph && winding_number(q, tol) == Some(0) {
+            return;
         }
         // Halve across the longer direction in ray space.
         let len_u = (q.cp[3] - q.cp[0]).truncate().length() + (q.cp[15] - q.cp[12]).truncate().length();
@@ -169,4 +174,52 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
 
 fn min_z(q: &BezierPatch) -> f64 {
     q.cp.iter().map(|p: &DVec3| p.z).fold(f64::INFINITY, f64::min)
+}
+
+/// The winding number around the origin of the piece's boundary projected onto the ray
+/// planes, or `None` where a boundary curve passes within `tol` of the origin (unsure).
+pub fn winding_number(q: &BezierPatch, tol: f64) -> Option<i32> {
+    let c = &q.cp;
+    let edges =
+        [[c[0], c[1], c[2], c[3]], [c[3], c[7], c[11], c[15]], [c[15], c[14], c[13], c[12]], [c[12], c[8], c[4], c[0]]];
+    let mut w = 0;
+    for e in edges {
+        w += crossings(e.map(|p| (p.x, p.y)), tol, 0)?;
+    }
+    Some(w)
+}
+
+/// Signed crossings of the cubic `p` (2D control points) with the positive x axis, found by
+/// de Casteljau subdivision: a piece whose hull misses the axis contributes nothing; a piece
+/// monotone in y and wholly at x > 0 contributes its sign change.
+fn crossings(p: [(f64, f64); 4], tol: f64, depth: u32) -> Option<i32> {
+    let (ylo, yhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.1), a.1.max(q.1)));
+    let (xlo, xhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.0), a.1.max(q.0)));
+    if ylo > 0.0 || yhi < 0.0 || xhi < 0.0 {
+        return Some(0);
+    }
+    if xlo <= tol && ylo >= -tol && yhi <= tol && xhi >= -tol {
+        return None; // the curve comes within the tolerance of the ray
+    }
+    let inc = p[1].1 >= p[0].1 && p[2].1 >= p[1].1 && p[3].1 >= p[2].1;
+    let dec = p[1].1 <= p[0].1 && p[2].1 <= p[1].1 && p[3].1 <= p[2].1;
+    if xlo > 0.0 && (inc || dec) {
+        // One crossing at most, counted at the half-open y = 0 (Hormann & Agathos 2001).
+        let (a, b) = (p[0].1, p[3].1);
+        return Some(if a < 0.0 && b >= 0.0 {
+            1
+        } else if a >= 0.0 && b < 0.0 {
+            -1
+        } else {
+            0
+        });
+    }
+    if depth >= 40 {
+        return None;
+    }
+    let lerp = |a: (f64, f64), b: (f64, f64)| ((a.0 + b.0) * 0.5, (a.1 + b.1) * 0.5);
+    let (ab, bc, cd) = (lerp(p[0], p[1]), lerp(p[1], p[2]), lerp(p[2], p[3]));
+    let (abc, bcd) = (lerp(ab, bc), lerp(bc, cd));
+    let m = lerp(abc, bcd);
+    Some(crossings([p[0], ab, abc, m], tol, depth + 1)? + crossings([m, bcd, cd, p[3]], tol, depth + 1)?)
 }

@@ -1,0 +1,161 @@
+//! A 4-wide BVH collapsed from the binary one (Wald et al. 2008, "Getting rid of packets";
+//! Dammertz et al. 2008, "Shallow bounding volume hierarchies"): each node holds its up to
+//! four children's boxes as structure-of-arrays lanes, so one ray tests all four at once.
+
+use glam::Vec4;
+
+use crate::accel::bvh::{Bvh, RayBox};
+
+/// Child slot states in [`Node4::count`].
+const EMPTY: u32 = u32::MAX;
+const INNER: u32 = 0;
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+pub struct Node4 {
+    pub min_x: Vec4,
+    pub min_y: Vec4,
+    pub min_z: Vec4,
+    pub max_x: Vec4,
+    pub max_y: Vec4,
+    pub max_z: Vec4,
+    /// Inner child: its node index; leaf child: its first primitive reference.
+    pub index: [u32; 4],
+    /// `INNER`, `EMPTY`, or the leaf's primitive count.
+    pub count: [u32; 4],
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Bvh4 {
+    pub nodes: Vec<Node4>,
+    pub refs: Vec<u32>,
+    /// The whole tree is one leaf (at most a handful of primitives): `refs[..root_leaf]`.
+    root_leaf: u32,
+}
+
+impl Bvh4 {
+    pub fn from_binary(b: &Bvh) -> Bvh4 {
+        if b.nodes.is_empty() {
+            return Bvh4::default();
+        }
+        if b.nodes[0].count > 0 {
+            return Bvh4 { nodes: Vec::new(), refs: b.refs.clone(), root_leaf: b.nodes[0].count };
+        }
+        let mut out = Bvh4 { nodes: Vec::with_capacity(b.nodes.len() / 2), refs: b.refs.clone(), root_leaf: 0 };
+        out.collapse(b, 0);
+        out
+    }
+
+    /// Appends the wide node for binary interior node `i`; returns its index.
+    fn collapse(&mut self, b: &Bvh, i: usize) -> u32 {
+        // Open the largest inner child until there are four.
+        let mut kids = vec![i + 1, b.nodes[i].index as usize];
+        while kids.len() < 4 {
+            let area = |k: usize| {
+                let n = &b.nodes[k];
+                let e = n.max - n.min;
+                e.x * e.y + e.y * e.z + e.z * e.x
+            };
+            let best = kids
+                .iter()
+                .enumerate()
+                .filter(|(_, k)| b.nodes[**k].count == 0)
+                .max_by(|a, c| area(*a.1).total_cmp(&area(*c.1)));
+            let Some((slot, &k)) = best else { break };
+            kids.swap_remove(slot);
+            kids.push(k + 1);
+            kids.push(b.nodes[k].index as usize);
+        }
+        let me = self.nodes.len();
+        let inf = Vec4::splat(f32::INFINITY);
+        self.nodes.push(Node4 {
+            min_x: inf,
+            min_y: inf,
+            min_z: inf,
+            max_x: -inf,
+            max_y: -inf,
+            max_z: -inf,
+            index: [0; 4],
+            count: [EMPTY; 4],
+        });
+        for (slot, &k) in kids.iter().enumerate() {
+            let n = b.nodes[k];
+            let (index, count) = if n.count > 0 { (n.index, n.count) } else { (self.collapse(b, k), INNER) };
+            let node = &mut self.nodes[me];
+            node.min_x[slot] = n.min.x;
+            node.min_y[slot] = n.min.y;
+            node.min_z[slot] = n.min.z;
+            node.max_x[slot] = n.max.x;
+            node.max_y[slot] = n.max.y;
+            node.max_z[slot] = n.max.z;
+            node.index[slot] = index;
+            node.count[slot] = count;
+        }
+        me as u32
+    }
+
+    pub fn memory_bytes(&self) -> usize {
+        self.nodes.len() * std::mem::size_of::<Node4>() + self.refs.len() * 4
+    }
+
+    /// Visits the leaves a ray may reach, nearest box first; `visit` as in
+    /// [`Bvh::traverse`].
+    #[inline]
+    pub fn traverse(&self, ray: &RayBox, mut t_max: f32, mut visit: impl FnMut(&[u32], f32) -> Option<f32>) {
+        if self.nodes.is_empty() {
+            if self.root_leaf > 0 {
+                let _ = visit(&self.refs[..self.root_leaf as usize], t_max);
+            }
+            return;
+        }
+        let (ox, oy, oz) = (Vec4::splat(ray.origin_lo.x), Vec4::splat(ray.origin_lo.y), Vec4::splat(ray.origin_lo.z));
+        let (hx, hy, hz) = (Vec4::splat(ray.origin_hi.x), Vec4::splat(ray.origin_hi.y), Vec4::splat(ray.origin_hi.z));
+        let (ix, iy, iz) = (Vec4::splat(ray.inv_dir.x), Vec4::splat(ray.inv_dir.y), Vec4::splat(ray.inv_dir.z));
+        let t_min = Vec4::splat(ray.t_min);
+        // (node or leaf, count, entry distance)
+        let mut stack = [(0u32, INNER, 0f32); 96];
+        let mut sp = 1usize;
+        while sp > 0 {
+            sp -= 1;
+            let (index, count, t_enter) = stack[sp];
+            if t_enter > t_max {
+                continue;
+            }
+            if count != INNER {
+                let s = index as usize;
+                match visit(&self.refs[s..s + count as usize], t_max) {
+                    Some(t) => t_max = t,
+                    None => return,
+                }
+                continue;
+            }
+            let n = &self.nodes[index as usize];
+            let (ax, bx) = ((n.min_x - ox) * ix, (n.max_x - hx) * ix);
+            let (ay, by) = ((n.min_y - oy) * iy, (n.max_y - hy) * iy);
+            let (az, bz) = ((n.min_z - oz) * iz, (n.max_z - hz) * iz);
+            let near = ax.min(bx).max(ay.min(by)).max(az.min(bz)).max(t_min);
+            let far = ax.max(bx).min(ay.max(by)).min(az.max(bz)).min(Vec4::splat(t_max))
+                * Vec4::splat(crate::accel::bvh::SLAB_ROBUST);
+            let mask = near.cmple(far).bitmask();
+            if mask == 0 {
+                continue;
+            }
+            // Push hit children far to near so the nearest is popped first.
+            let mut order = [(0usize, 0f32); 4];
+            let mut k = 0;
+            for slot in 0..4 {
+                if mask & (1 << slot) != 0 && n.count[slot] != EMPTY {
+                    order[k] = (slot, near[slot]);
+                    k += 1;
+                }
+            }
+            order[..k].sort_unstable_by(|a, b| b.1.total_cmp(&a.1));
+            for &(slot, tn) in &order[..k] {
+                if sp < stack.len() {
+                    stack[sp] = (n.index[slot], n.count[slot], tn);
+                    sp += 1;
+                }
+            }
+        }
+    }
+}
