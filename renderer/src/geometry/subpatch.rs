@@ -36,6 +36,11 @@ pub struct SubPatch {
     /// Sine of the cone's half-angle; 1 or more when the cone is not bounded (the piece may
     /// fold towards any direction).
     pub cone_sin: f32,
+    /// The piece's corners `S(u0, v0), S(u1, v0), S(u1, v1), S(u0, v1)`, in order around it.
+    pub corners: [Vec3; 4],
+    /// The piece lies within this distance of its corners' bilinear patch (its control
+    /// points' deviation from it, convex hull property), rounding of the corners included.
+    pub slack: f32,
 }
 
 impl SubPatch {
@@ -177,6 +182,9 @@ fn make(patch_id: u32, p: &BezierPatch, u: (f64, f64), v: (f64, f64)) -> SubPatc
     let (axis, sin) = tight_normal_cone(&piece, 2);
     // Grow the cone slightly so rounding to f32 never makes it too narrow.
     let sin = if sin >= 1.0 { 2.0 } else { (sin + 1e-4).min(1.0) };
+    let corners = [piece.cp[0], piece.cp[3], piece.cp[15], piece.cp[12]];
+    let magnitude = corners.iter().map(|c| c.abs().max_element()).fold(0.0, f64::max);
+    let slack = piece.flatness() * (1.0 + 1e-6) + magnitude * 4.0 * f32::EPSILON as f64;
     SubPatchBuild {
         sub: SubPatch {
             patch: patch_id,
@@ -186,6 +194,8 @@ fn make(patch_id: u32, p: &BezierPatch, u: (f64, f64), v: (f64, f64)) -> SubPatc
             v1: v.1 as f32,
             cone_axis: axis.as_vec3(),
             cone_sin: sin as f32,
+            corners: corners.map(|c| c.as_vec3()),
+            slack: (slack as f32).next_up(),
         },
         bounds: piece.bounds(),
     }

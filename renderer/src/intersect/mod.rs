@@ -18,7 +18,7 @@ pub struct RayPlanes {
     pub n2: DVec3,
     pub origin: DVec3,
     pub dir: DVec3,
-    inv_dd: f64,
+    pub(crate) inv_dd: f64,
 }
 
 impl RayPlanes {
@@ -94,7 +94,11 @@ pub fn intersect_subpatch(
     let dir = rp.dir.normalize().as_vec3();
     let graph = !s.robust_only && !sub.may_fold_for(dir);
     if !s.robust_only {
-        let r = newton::solve(patch, rp, 0.5 * (u0 + u1), 0.5 * (v0 + v1), tol, s.newton_max_steps);
+        let Some((su, sv)) = corner_test(sub, rp, t_min, t_max) else {
+            return;
+        };
+        let (gu, gv) = (u0 + su * (u1 - u0), v0 + sv * (v1 - v0));
+        let r = newton::solve(patch, rp, gu, gv, tol, s.newton_max_steps);
         if let newton::Outcome::Converged { u, v, point, steps, next } = r {
             let m = s.edge_margin;
             let inside = u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m;
@@ -126,4 +130,78 @@ pub fn intersect_subpatch(
         }
     }
     subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, t_min, t_max, all, s, found);
+}
+
+/// A cheap, conservative look at a sub-patch from its corners: `None` where the ray surely
+/// misses it (the piece lies within `slack` of its corners' bilinear patch, which lies in
+/// the corners' convex hull), else the start value for Newton in the piece's own `[0, 1]^2`
+/// from inverting that bilinear patch in ray space (Quilez's inverse bilinear).
+#[inline]
+pub fn corner_test(sub: &SubPatch, rp: &RayPlanes, t_min: f64, t_max: f64) -> Option<(f64, f64)> {
+    let slack = sub.slack as f64;
+    let mut p = [(0.0, 0.0); 4];
+    let (mut tlo, mut thi) = (f64::INFINITY, f64::NEG_INFINITY);
+    for (k, c) in sub.corners.iter().enumerate() {
+        let q = rp.to_ray_space(c.as_dvec3());
+        p[k] = (q.x, q.y);
+        tlo = tlo.min(q.z);
+        thi = thi.max(q.z);
+    }
+    let dt = slack * rp.inv_dd.sqrt();
+    if thi + dt <= t_min || tlo - dt >= t_max {
+        return None;
+    }
+    // A line through two corners with the other two on one side, and the ray beyond it.
+    for (i, j, k, l) in [(0, 1, 2, 3), (1, 2, 3, 0), (2, 3, 0, 1), (3, 0, 1, 2), (0, 2, 1, 3), (1, 3, 0, 2)] {
+        let (a, b) = (p[i], p[j]);
+        let (ex, ey) = (b.0 - a.0, b.1 - a.1);
+        let len = (ex * ex + ey * ey).sqrt();
+        if !(len > 0.0) {
+            continue;
+        }
+        let side = |q: (f64, f64)| (ex * (q.1 - a.1) - ey * (q.0 - a.0)) / len;
+        let (sk, sl, so) = (side(p[k]), side(p[l]), side((0.0, 0.0)));
+        if (sk >= 0.0 && sl >= 0.0 && so < -slack) || (sk <= 0.0 && sl <= 0.0 && so > slack) {
+            return None;
+        }
+    }
+    let (xlo, xhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.0), a.1.max(q.0)));
+    let (ylo, yhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.1), a.1.max(q.1)));
+    if xlo > slack || xhi < -slack || ylo > slack || yhi < -slack {
+        return None;
+    }
+    Some(inverse_bilinear(p).unwrap_or((0.5, 0.5)))
+}
+
+/// `(s, t)` in `[0, 1]^2` with `(1-s)(1-t) p0 + s(1-t) p1 + s t p2 + (1-s) t p3 = 0`.
+fn inverse_bilinear(p: [(f64, f64); 4]) -> Option<(f64, f64)> {
+    let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+    let a = p[0];
+    let e = (p[1].0 - a.0, p[1].1 - a.1);
+    let f = (p[3].0 - a.0, p[3].1 - a.1);
+    let g = (a.0 - p[1].0 + p[2].0 - p[3].0, a.1 - p[1].1 + p[2].1 - p[3].1);
+    let h = (-a.0, -a.1);
+    let (k2, k1, k0) = (cross(g, f), cross(e, f) + cross(h, g), cross(h, e));
+    let scale = k1.abs().max(k2.abs()).max(k0.abs());
+    if !(scale > 0.0) {
+        return None;
+    }
+    let solve_s = |t: f64| {
+        let (dx, dy) = (e.0 + g.0 * t, e.1 + g.1 * t);
+        if dx.abs() > dy.abs() { (h.0 - f.0 * t) / dx } else { (h.1 - f.1 * t) / dy }
+    };
+    let ok = |x: f64| (-0.25..=1.25).contains(&x);
+    let pick = |t: f64| {
+        let s = solve_s(t);
+        (ok(s) && ok(t) && s.is_finite()).then_some((s.clamp(0.0, 1.0), t.clamp(0.0, 1.0)))
+    };
+    if k2.abs() < 1e-9 * scale {
+        return pick(-k0 / k1);
+    }
+    let disc = k1 * k1 - 4.0 * k0 * k2;
+    if disc < 0.0 {
+        return None;
+    }
+    let w = disc.sqrt();
+    pick((-k1 - w) / (2.0 * k2)).or_else(|| pick((-k1 + w) / (2.0 * k2)))
 }
