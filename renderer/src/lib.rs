@@ -8,6 +8,8 @@
 //! - [`intersect`] holds the ray/patch solver: Newton on two ray planes with a subdivision
 //!   fallback for silhouettes, grazing rays and degenerate patches.
 //! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
+//! - [`session::RenderSession`] renders progressively on a thread pool and on worker
+//!   processes speaking [`session::protocol`], with the same bits as in-process.
 
 pub mod accel;
 pub mod camera;
@@ -18,6 +20,7 @@ pub mod math;
 pub mod render;
 pub mod sampling;
 pub mod scene;
+pub mod session;
 pub mod shade;
 pub mod trace_scene;
 

@@ -1,15 +1,20 @@
-//! Tiled rendering on the rayon pool: tiles of 16 x 16 pixels traced in parallel, each pixel's
-//! samples jittered with reproducible random numbers.
+//! Tiled rendering: tiles of 16 x 16 pixels, each pixel's samples jittered with reproducible
+//! random numbers (one value per pixel, sample index and dimension, as in pbrt-v4).
+//!
+//! [`render`] traces a whole still on the rayon pool. The pieces it is made of,
+//! [`FrameSetup`], [`tile_rect`], [`pixel_sum`], [`trace_tile`] and [`trace_preview`], are
+//! shared with the progressive [`crate::session`] and its worker processes, so that a tile
+//! traced anywhere gives the same bits.
 
 use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
-use crate::camera::Camera;
+use crate::camera::{Camera, CameraFrame};
 use crate::film::Film;
 use crate::sampling::sample_1d;
 use crate::scene::{Light, Scene};
 use crate::shade::{default_lights, radiance};
-use crate::trace_scene::TraceScene;
+use crate::trace_scene::{HitKind, TraceScene};
 
 pub const TILE: u32 = 16;
 
@@ -34,6 +39,136 @@ pub fn scene_lights(scene: &Scene, camera: &Camera) -> Vec<Light> {
     }
 }
 
+/// Everything a frame needs besides the scene: camera rays, lights, image size, and the total
+/// number of samples per pixel (one sample goes through the pixel centre, more are jittered).
+#[derive(Clone, Debug)]
+pub struct FrameSetup {
+    pub frame: CameraFrame,
+    pub lights: Vec<Light>,
+    pub width: u32,
+    pub height: u32,
+    pub total_spp: u32,
+}
+
+impl FrameSetup {
+    pub fn new(scene: &Scene, camera: &Camera, width: u32, height: u32, total_spp: u32) -> Self {
+        Self {
+            frame: camera.frame(width, height),
+            lights: scene_lights(scene, camera),
+            width,
+            height,
+            total_spp: total_spp.max(1),
+        }
+    }
+}
+
+/// A tile's pixels: `x0..x0 + w`, `y0..y0 + h`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct TileRect {
+    pub x0: u32,
+    pub y0: u32,
+    pub w: u32,
+    pub h: u32,
+}
+
+impl TileRect {
+    pub fn pixels(&self) -> usize {
+        (self.w * self.h) as usize
+    }
+}
+
+/// How many tiles an image of `width x height` has, row by row from the top left.
+pub fn tile_count(width: u32, height: u32) -> u32 {
+    width.div_ceil(TILE) * height.div_ceil(TILE)
+}
+
+/// Tile `index` of an image of `width x height`.
+pub fn tile_rect(index: u32, width: u32, height: u32) -> TileRect {
+    let tiles_x = width.div_ceil(TILE).max(1);
+    let (x0, y0) = (index % tiles_x * TILE, index / tiles_x * TILE);
+    TileRect { x0, y0, w: (x0 + TILE).min(width).saturating_sub(x0), h: (y0 + TILE).min(height).saturating_sub(y0) }
+}
+
+/// The sum of the radiance of samples `start..start + count` of pixel `(x, y)`, added in
+/// sample order.
+#[inline]
+pub fn pixel_sum(ts: &TraceScene, scene: &Scene, f: &FrameSetup, x: u32, y: u32, start: u32, count: u32) -> DVec3 {
+    let mut c = DVec3::ZERO;
+    for i in start..start + count {
+        let (jx, jy) = if f.total_spp == 1 { (0.5, 0.5) } else { (sample_1d(x, y, i, 0), sample_1d(x, y, i, 1)) };
+        let ray = f.frame.ray(x as f64 + jx, y as f64 + jy);
+        c += radiance(ts, scene, &f.lights, &ray);
+    }
+    c
+}
+
+/// Sums of samples `start..start + count` over a tile's pixels, row by row.
+pub fn trace_tile(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, start: u32, count: u32) -> Vec<Vec3> {
+    let mut out = Vec::with_capacity(r.pixels());
+    for y in r.y0..r.y0 + r.h {
+        for x in r.x0..r.x0 + r.w {
+            out.push(pixel_sum(ts, scene, f, x, y, start, count).as_vec3());
+        }
+    }
+    out
+}
+
+/// A coarse look at a tile for interaction: one ray through the centre of the top-left pixel of
+/// every `stride x stride` block, row by row over the blocks.
+pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, stride: u32) -> Vec<Vec3> {
+    let s = stride.max(1);
+    let mut out = Vec::new();
+    for y in (r.y0..r.y0 + r.h).step_by(s as usize) {
+        for x in (r.x0..r.x0 + r.w).step_by(s as usize) {
+            let ray = f.frame.ray(x as f64 + 0.5, y as f64 + 0.5);
+            out.push(radiance(ts, scene, &f.lights, &ray).as_vec3());
+        }
+    }
+    out
+}
+
+/// What a filter that smooths across pixels (a discontinuity buffer) needs to know about the
+/// surface seen through a pixel's centre.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PixelAux {
+    /// Distance along the primary ray; infinite for the background.
+    pub depth: f32,
+    /// Unit shading normal facing the camera; zero for the background.
+    pub normal: Vec3,
+    /// Material index; `u32::MAX` for the background.
+    pub material: u32,
+    /// Patch index, or `u32::MAX` for a triangle or the background.
+    pub patch: u32,
+}
+
+impl PixelAux {
+    pub const BACKGROUND: PixelAux =
+        PixelAux { depth: f32::INFINITY, normal: Vec3::ZERO, material: u32::MAX, patch: u32::MAX };
+}
+
+/// The auxiliary data of a tile's pixels, row by row.
+pub fn trace_aux(ts: &TraceScene, f: &FrameSetup, r: TileRect) -> Vec<PixelAux> {
+    let mut out = Vec::with_capacity(r.pixels());
+    for y in r.y0..r.y0 + r.h {
+        for x in r.x0..r.x0 + r.w {
+            let ray = f.frame.ray(x as f64 + 0.5, y as f64 + 0.5);
+            out.push(match ts.intersect(&ray) {
+                None => PixelAux::BACKGROUND,
+                Some(hit) => {
+                    let s = ts.surface(&hit);
+                    let n = if s.normal.dot(ray.dir) > 0.0 { -s.normal } else { s.normal };
+                    let patch = match hit.kind {
+                        HitKind::Patch { patch, .. } => patch,
+                        HitKind::Triangle { .. } => u32::MAX,
+                    };
+                    PixelAux { depth: hit.t as f32, normal: n.as_vec3(), material: s.material, patch }
+                }
+            });
+        }
+    }
+    out
+}
+
 /// Renders the whole image; `progress(done, total)` is called after each tile.
 pub fn render(
     ts: &TraceScene,
@@ -42,40 +177,29 @@ pub fn render(
     s: &RenderSettings,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Film {
-    let frame = camera.frame(s.width, s.height);
-    let lights = scene_lights(scene, camera);
-    let tiles_x = s.width.div_ceil(TILE);
-    let tiles_y = s.height.div_ceil(TILE);
-    let total = (tiles_x * tiles_y) as usize;
-    let done = std::sync::atomic::AtomicUsize::new(0);
     let spp = s.samples_per_pixel.max(1);
-    let tiles: Vec<(u32, u32, Vec<Vec3>)> = (0..tiles_x * tiles_y)
+    let setup = FrameSetup::new(scene, camera, s.width, s.height, spp);
+    let total = tile_count(s.width, s.height) as usize;
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let tiles: Vec<(TileRect, Vec<Vec3>)> = (0..total as u32)
         .into_par_iter()
         .map(|t| {
-            let (tx, ty) = (t % tiles_x * TILE, t / tiles_x * TILE);
-            let mut out = Vec::with_capacity((TILE * TILE) as usize);
-            for y in ty..(ty + TILE).min(s.height) {
-                for x in tx..(tx + TILE).min(s.width) {
-                    let mut c = DVec3::ZERO;
-                    for i in 0..spp {
-                        let (jx, jy) =
-                            if spp == 1 { (0.5, 0.5) } else { (sample_1d(x, y, i, 0), sample_1d(x, y, i, 1)) };
-                        let ray = frame.ray(x as f64 + jx, y as f64 + jy);
-                        c += radiance(ts, scene, &lights, &ray);
-                    }
-                    out.push((c / spp as f64).as_vec3());
+            let r = tile_rect(t, s.width, s.height);
+            let mut out = Vec::with_capacity(r.pixels());
+            for y in r.y0..r.y0 + r.h {
+                for x in r.x0..r.x0 + r.w {
+                    out.push((pixel_sum(ts, scene, &setup, x, y, 0, spp) / spp as f64).as_vec3());
                 }
             }
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
             progress(n, total);
-            (tx, ty, out)
+            (r, out)
         })
         .collect();
     let mut film = Film::new(s.width, s.height);
-    for (tx, ty, px) in tiles {
-        let w = (tx + TILE).min(s.width) - tx;
+    for (r, px) in tiles {
         for (k, p) in px.into_iter().enumerate() {
-            let (x, y) = (tx + k as u32 % w, ty + k as u32 / w);
+            let (x, y) = (r.x0 + k as u32 % r.w, r.y0 + k as u32 / r.w);
             film.pixels[(y * s.width + x) as usize] = p;
         }
     }

@@ -4,6 +4,7 @@
 //! - [`render_cmd`]: `freeform render`, a still image of a scene.
 //! - [`trace_cmd`]: `freeform trace`, exact ray queries for measuring.
 //! - [`bench`]: `freeform bench`, speed against error, written as tables, CSV and plots.
+//! - [`worker`]: `freeform worker`, a render worker for sessions (locally or over SSH).
 //! - [`output`]: PNG and EXR writing.
 
 pub mod bench;
@@ -11,6 +12,7 @@ pub mod output;
 pub mod progress;
 pub mod render_cmd;
 pub mod trace_cmd;
+pub mod worker;
 
 use std::path::Path;
 

@@ -5,7 +5,11 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 #[derive(Parser)]
-#[command(name = "freeform", version, about = "Direct ray tracing of freeform CAD surfaces: render, trace, bench.")]
+#[command(
+    name = "freeform",
+    version,
+    about = "Direct ray tracing of freeform CAD surfaces: render, trace, bench, worker."
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -32,6 +36,9 @@ enum Command {
     ///
     /// Example: freeform bench --out bench-out --only geometry
     Bench(workbench::bench::BenchArgs),
+    /// Serve a render session on stdin and stdout (started by `freeform render --workers`,
+    /// or through `--worker-cmd 'ssh HOST freeform worker'`; not for interactive use).
+    Worker(workbench::worker::WorkerArgs),
 }
 
 fn main() -> ExitCode {
@@ -40,6 +47,7 @@ fn main() -> ExitCode {
         Command::Render(a) => workbench::render_cmd::run(&a),
         Command::Trace(a) => workbench::trace_cmd::run(&a),
         Command::Bench(a) => workbench::bench::run(&a),
+        Command::Worker(a) => workbench::worker::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

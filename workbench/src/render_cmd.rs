@@ -1,11 +1,14 @@
-//! `freeform render`.
+//! `freeform render`: a still through a render session, on the local threads and on any
+//! worker processes (`--workers N` local ones, `--worker-cmd 'ssh HOST freeform worker'`).
 
 use std::path::PathBuf;
-use std::time::Instant;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
 
-use anyhow::bail;
+use anyhow::{Context, bail};
 use clap::Args;
-use renderer::render::{RenderSettings, render, scene_camera};
+use renderer::render::scene_camera;
+use renderer::session::{RenderSession, SessionConfig, SessionSettings, WorkerCommand};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 use crate::{load_scene, output::write_image, progress};
@@ -21,41 +24,113 @@ pub struct RenderArgs {
     /// Samples per pixel (jittered, reproducible).
     #[arg(long, default_value_t = 4)]
     pub spp: u32,
+    /// Samples each pass adds (default: all in one pass). The image does not depend on it.
+    #[arg(long)]
+    pub spp_per_pass: Option<u32>,
     /// Output image: .png (sRGB) or .exr (linear).
     #[arg(long, default_value = "render.png")]
     pub out: PathBuf,
+    /// Local worker processes to start (`freeform worker`), beside this process's threads.
+    #[arg(long, default_value_t = 0)]
+    pub workers: usize,
+    /// Threads of each local worker process (default: all cores).
+    #[arg(long)]
+    pub worker_threads: Option<usize>,
+    /// A command that starts a worker, e.g. 'ssh render7 freeform worker' (repeatable).
+    #[arg(long = "worker-cmd", value_name = "COMMAND")]
+    pub worker_cmd: Vec<String>,
+    /// Threads of this process that trace too (default: all cores; 0: only the workers).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// Seconds a worker may stay silent with tiles in flight before it is dropped.
+    #[arg(long, default_value_t = 30.0)]
+    pub worker_timeout: f64,
+}
+
+/// The worker commands `--workers` and `--worker-cmd` ask for.
+pub fn worker_commands(a: &RenderArgs) -> anyhow::Result<Vec<WorkerCommand>> {
+    let mut out = Vec::new();
+    if a.workers > 0 {
+        let exe = std::env::current_exe().context("cannot find the freeform binary to start workers")?;
+        let mut args = vec!["worker".to_string()];
+        if let Some(t) = a.worker_threads {
+            args.extend(["--threads".to_string(), t.to_string()]);
+        }
+        let cmd = WorkerCommand { program: exe.to_string_lossy().into_owned(), args };
+        out.extend(std::iter::repeat_n(cmd, a.workers));
+    }
+    for t in &a.worker_cmd {
+        out.push(WorkerCommand::parse(t)?);
+    }
+    Ok(out)
 }
 
 pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     if a.width == 0 || a.height == 0 || a.width > 1 << 15 || a.height > 1 << 15 {
         bail!("the image size {}x{} is out of range (1 to 32768)", a.width, a.height);
     }
+    if !(a.worker_timeout > 0.0 && a.worker_timeout.is_finite()) {
+        bail!("--worker-timeout must be a positive number of seconds");
+    }
     let scene = load_scene(a.scene.as_deref())?;
     scene.validate()?;
     let t0 = Instant::now();
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
     let build = t0.elapsed().as_secs_f64();
-    let settings = RenderSettings { width: a.width, height: a.height, samples_per_pixel: a.spp };
-    let pb = progress::bar(0, "rendering");
+    let spp = a.spp.max(1);
+    let settings = SessionSettings {
+        samples_per_pass: a.spp_per_pass.unwrap_or(spp).clamp(1, spp),
+        preview: false,
+        ..SessionSettings::new(a.width, a.height, spp)
+    };
+    let config = SessionConfig {
+        local_threads: a.threads.unwrap_or_else(rayon::current_num_threads),
+        workers: worker_commands(a)?,
+        stall_timeout: Duration::from_secs_f64(a.worker_timeout),
+        echo_log: true,
+        ..SessionConfig::default()
+    };
+    let camera = scene_camera(&scene);
+    let (stats, (tiles, passes)) = (ts.stats, (settings.tiles() as u64, settings.passes() as u64));
     let t1 = Instant::now();
-    let film = render(&ts, &scene, &scene_camera(&scene), &settings, &|done, total| {
-        pb.set_length(total as u64);
-        pb.set_position(done as u64);
-    });
+    let session = RenderSession::start(Arc::new(scene), Arc::new(ts), camera, settings, config)?;
+    let pb = progress::bar(tiles * passes, "rendering");
+    let view = loop {
+        if let Some(v) = session.wait_converged(Duration::from_millis(100)) {
+            break v;
+        }
+        let st = session.stats();
+        pb.set_position(st.tiles_done);
+        if st.workers_alive() == 0 {
+            pb.finish_and_clear();
+            bail!("every worker was dropped; the image cannot finish (see the log above)");
+        }
+    };
     pb.finish_and_clear();
     let secs = t1.elapsed().as_secs_f64();
-    write_image(&film, &a.out)?;
+    let st = session.stop();
+    write_image(&view.to_film(), &a.out)?;
     eprintln!(
-        "{}: {}x{} at {} spp; {} patches -> {} sub-patches, {} triangles; build {:.3} s, render {:.3} s",
+        "{}: {}x{} at {} spp; {} patches -> {} sub-patches, {} triangles; build {:.3} s, render {:.3} s ({:.2} Mrays/s primary)",
         a.out.display(),
         a.width,
         a.height,
-        a.spp,
-        ts.stats.patches,
-        ts.stats.subpatches,
-        ts.stats.triangles,
+        spp,
+        stats.patches,
+        stats.subpatches,
+        stats.triangles,
         build,
-        secs
+        secs,
+        st.rays_per_second / 1e6,
     );
+    for w in st.workers.iter().filter(|w| w.tiles > 0 || w.dropped.is_some()) {
+        eprintln!(
+            "  {}: {} tiles, {:.2} Msamples/s{}",
+            w.label,
+            w.tiles,
+            w.samples_per_second / 1e6,
+            w.dropped.as_ref().map(|d| format!(", dropped: {d}")).unwrap_or_default()
+        );
+    }
     Ok(())
 }

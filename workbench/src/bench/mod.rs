@@ -5,6 +5,7 @@ pub mod geometry;
 pub mod measure;
 pub mod report;
 pub mod scenes;
+pub mod session;
 
 use std::path::PathBuf;
 
@@ -16,7 +17,7 @@ pub struct BenchArgs {
     /// Output folder.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
-    /// Run one group only: geometry.
+    /// Run one group only: geometry or session.
     #[arg(long)]
     pub only: Option<String>,
     /// Fewer settings and rays: a smoke run in seconds (numbers are noisier).
@@ -24,7 +25,7 @@ pub struct BenchArgs {
     pub quick: bool,
 }
 
-pub const GROUPS: &[&str] = &["geometry"];
+pub const GROUPS: &[&str] = &["geometry", "session"];
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(g) = &a.only {
@@ -45,6 +46,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     let wants = |g: &str| a.only.as_deref().is_none_or(|o| o == g);
     if wants("geometry") {
         geometry::run(&mut rep, &a.out, a.quick)?;
+    }
+    if wants("session") {
+        session::run(&mut rep, &a.out, a.quick)?;
     }
     rep.write(&a.out)?;
     eprintln!("wrote {}", a.out.join("report.md").display());

@@ -1,0 +1,502 @@
+//! The session thread: applies commands (each starts a generation), hands tiles to workers
+//! with dynamic load balancing (every worker keeps a few tiles in flight and gets the next
+//! job as soon as one comes back), accumulates results, and drops failing workers.
+
+use std::collections::{HashMap, VecDeque};
+use std::sync::Arc;
+use std::sync::atomic::Ordering;
+use std::time::{Duration, Instant};
+
+use crossbeam::channel::{Receiver, Sender, select, unbounded};
+
+use crate::camera::Camera;
+use crate::scene::Scene;
+use crate::trace_scene::TraceScene;
+
+use super::film::Accumulator;
+use super::job::{FrameSpec, GenContext, Job, JobKind, SessionSettings};
+use super::protocol::{FromWorker, PROTOCOL_VERSION, ToWorker};
+use super::wire::{content_hash, encode_scene};
+use super::worker_pool::{Event, LocalPool, RemoteLink};
+use super::{Command, Msg, SessionConfig, SessionError, Shared, WorkerStats};
+
+enum Kind {
+    Local(LocalPool),
+    Remote(RemoteLink),
+}
+
+#[derive(PartialEq)]
+enum State {
+    /// Waiting for the hello (remote) or the scene to be built.
+    Starting,
+    Ready,
+    Dead,
+}
+
+struct Slot {
+    kind: Kind,
+    state: State,
+    in_flight: HashMap<Job, Instant>,
+    /// The scene hash the worker has built.
+    scene_ready: Option<u64>,
+    /// The hello has been exchanged (always, for the local pool).
+    hello_done: bool,
+    /// When it was last asked to do something long (start, build a scene).
+    waiting_since: Instant,
+    last_heard: Instant,
+    busy_since: Option<Instant>,
+    busy: Duration,
+    stats: WorkerStats,
+}
+
+/// The order jobs go out in: jobs of dropped workers first, then the preview of every
+/// tile, then pass 0 of every tile, pass 1, and so on.
+struct Queue {
+    retry: VecDeque<Job>,
+    generation: u64,
+    preview: Option<u32>,
+    phase: u32,
+    tile: u32,
+}
+
+impl Queue {
+    fn next(&mut self, s: &SessionSettings) -> Option<Job> {
+        while let Some(j) = self.retry.pop_front() {
+            if j.generation == self.generation {
+                return Some(j);
+            }
+        }
+        let first_pass = if self.preview.is_some() { 1 } else { 0 };
+        if self.tile >= s.tiles() {
+            self.tile = 0;
+            self.phase += 1;
+        }
+        if self.phase >= first_pass + s.passes() {
+            return None;
+        }
+        let kind = match self.preview {
+            Some(stride) if self.phase == 0 => JobKind::Preview { stride },
+            _ => JobKind::Pass { pass: self.phase - first_pass },
+        };
+        let j = Job { generation: self.generation, tile: self.tile, kind };
+        self.tile += 1;
+        Some(j)
+    }
+}
+
+pub(crate) struct Coordinator {
+    shared: Arc<Shared>,
+    commands: Receiver<Msg>,
+    events_tx: Sender<Event>,
+    events: Receiver<Event>,
+    slots: Vec<Slot>,
+    config: SessionConfig,
+    scene_hash: u64,
+    scene_frame: Option<Arc<Vec<u8>>>,
+    ctx: Arc<GenContext>,
+    frame_msg: Arc<Vec<u8>>,
+    acc: Accumulator,
+    queue: Queue,
+    gen_start: Instant,
+    gen_samples: u64,
+    converge_seconds: Option<f64>,
+    stale_tiles: u64,
+    retraced_tiles: u64,
+    tiles_done: u64,
+    /// Measured primary samples per second over all workers (for the preview size).
+    rate: Option<f64>,
+    last_stats: Instant,
+}
+
+fn frame_message(scene_hash: u64, spec: FrameSpec) -> Arc<Vec<u8>> {
+    Arc::new(ToWorker::Frame { scene_hash, spec }.encode())
+}
+
+impl Coordinator {
+    pub fn new(
+        shared: Arc<Shared>,
+        commands: Receiver<Msg>,
+        scene: Arc<Scene>,
+        trace: Arc<TraceScene>,
+        camera: Camera,
+        settings: SessionSettings,
+        config: &SessionConfig,
+    ) -> Result<Self, SessionError> {
+        let (events_tx, events) = unbounded();
+        let now = Instant::now();
+        let slot = |kind, label: String, threads: u32, capacity: usize| Slot {
+            kind,
+            state: State::Starting,
+            in_flight: HashMap::new(),
+            scene_ready: None,
+            hello_done: false,
+            waiting_since: now,
+            last_heard: now,
+            busy_since: None,
+            busy: Duration::ZERO,
+            stats: WorkerStats { label, alive: true, threads, capacity, ..Default::default() },
+        };
+        let mut slots = Vec::new();
+        if config.local_threads > 0 {
+            let n = config.local_threads;
+            let cap = config.tiles_in_flight.max(2 * n);
+            let mut s = slot(Kind::Local(LocalPool::new(n)?), format!("local ({n} threads)"), n as u32, cap);
+            s.state = State::Ready;
+            slots.push(s);
+        }
+        let hello = Arc::new(ToWorker::Hello { version: PROTOCOL_VERSION }.encode());
+        for cmd in &config.workers {
+            let link = RemoteLink::spawn(slots.len(), cmd, events_tx.clone())?;
+            link.send(hello.clone());
+            slots.push(slot(Kind::Remote(link), cmd.label(), 0, config.tiles_in_flight));
+        }
+        let generation = shared.generation.load(Ordering::Acquire);
+        let spec = FrameSpec { generation, camera, settings };
+        let scene_frame = None;
+        let ctx = Arc::new(GenContext::new(spec, trace, scene));
+        let acc = Accumulator::new(settings, generation);
+        acc.begin(&shared.film);
+        let mut c = Self {
+            shared,
+            commands,
+            events_tx,
+            events,
+            slots,
+            config: config.clone(),
+            scene_hash: 0,
+            scene_frame,
+            frame_msg: Arc::new(Vec::new()),
+            ctx,
+            acc,
+            queue: Queue { retry: VecDeque::new(), generation, preview: None, phase: 0, tile: 0 },
+            gen_start: now,
+            gen_samples: 0,
+            converge_seconds: None,
+            stale_tiles: 0,
+            retraced_tiles: 0,
+            tiles_done: 0,
+            rate: None,
+            last_stats: now,
+        };
+        c.encode_scene();
+        c.frame_msg = frame_message(c.scene_hash, spec);
+        c.queue.preview = c.preview_stride();
+        Ok(c)
+    }
+
+    fn encode_scene(&mut self) {
+        if !self.slots.iter().any(|s| matches!(s.kind, Kind::Remote(_))) {
+            return;
+        }
+        let bytes = encode_scene(&self.ctx.scene);
+        self.scene_hash = content_hash(&bytes);
+        let geometry = self.ctx.trace.settings;
+        self.scene_frame = Some(Arc::new(ToWorker::Scene { hash: self.scene_hash, geometry, bytes }.encode()));
+    }
+
+    /// The preview's block size: one ray per block, so that it takes about the target frame
+    /// time at the measured rate; none if a full pass fits.
+    fn preview_stride(&self) -> Option<u32> {
+        let s = &self.ctx.spec.settings;
+        if !s.preview || s.passes() <= 1 {
+            return None;
+        }
+        let Some(rate) = self.rate else { return Some(8) };
+        let budget = rate * self.config.target_frame_time.as_secs_f64();
+        let pixels = s.width as f64 * s.height as f64 * s.samples_per_pass as f64;
+        let stride = (pixels / budget.max(1.0)).sqrt().ceil().max(1.0) as u32;
+        (stride > 1).then(|| stride.next_power_of_two().min(crate::render::TILE))
+    }
+
+    pub fn run(mut self) {
+        loop {
+            self.dispatch();
+            self.publish_stats(false);
+            select! {
+                recv(self.commands) -> m => match m {
+                    Ok(m) => if !self.apply(m) { break },
+                    Err(_) => break,
+                },
+                recv(self.events) -> e => if let Ok(e) = e { self.on_event(e) },
+                default(Duration::from_millis(20)) => {},
+            }
+            while let Ok(e) = self.events.try_recv() {
+                self.on_event(e);
+            }
+            self.check_deadlines();
+        }
+        let bye = Arc::new(ToWorker::Bye.encode());
+        for s in &mut self.slots {
+            if let Kind::Remote(link) = &mut s.kind {
+                link.close(Some(bye.clone()), Duration::from_millis(500));
+            }
+        }
+        self.publish_stats(true);
+    }
+
+    /// Applies a command and any queued behind it (only the newest state counts); false on
+    /// stop.
+    fn apply(&mut self, first: Msg) -> bool {
+        let mut spec = self.ctx.spec;
+        let (mut scene, mut trace) = (self.ctx.scene.clone(), self.ctx.trace.clone());
+        let mut new_scene = false;
+        let mut msg = Some(first);
+        while let Some(m) = msg {
+            spec.generation = m.generation;
+            match m.command {
+                Command::Stop => return false,
+                Command::Camera(c) => spec.camera = c,
+                Command::Settings(s) => spec.settings = s,
+                Command::Scene(s, t) => {
+                    (scene, trace) = (s, t);
+                    new_scene = true;
+                }
+            }
+            msg = self.commands.try_recv().ok();
+        }
+        let old_settings = self.ctx.spec.settings;
+        self.ctx = Arc::new(GenContext::new(spec, trace, scene));
+        if new_scene {
+            self.encode_scene();
+        }
+        self.frame_msg = frame_message(self.scene_hash, spec);
+        for s in &mut self.slots {
+            let Kind::Remote(link) = &s.kind else { continue };
+            if s.state == State::Dead || !s.hello_done {
+                continue; // a worker still starting gets the newest scene and frame after its hello
+            }
+            if new_scene {
+                if let Some(f) = &self.scene_frame {
+                    link.send(f.clone());
+                }
+                s.scene_ready = None;
+                s.state = State::Starting;
+                s.waiting_since = Instant::now();
+            }
+            link.send(self.frame_msg.clone());
+        }
+        if old_settings != spec.settings {
+            self.rate = None;
+        }
+        self.acc = Accumulator::new(spec.settings, spec.generation);
+        self.acc.begin(&self.shared.film);
+        self.queue = Queue { retry: VecDeque::new(), generation: spec.generation, preview: None, phase: 0, tile: 0 };
+        self.queue.preview = self.preview_stride();
+        self.gen_start = Instant::now();
+        self.gen_samples = 0;
+        self.tiles_done = 0;
+        self.converge_seconds = None;
+        true
+    }
+
+    fn dispatch(&mut self) {
+        let settings = self.ctx.spec.settings;
+        loop {
+            let mut sent = false;
+            for id in 0..self.slots.len() {
+                let s = &self.slots[id];
+                let ready = s.state == State::Ready && s.in_flight.len() < s.stats.capacity;
+                if !ready {
+                    continue;
+                }
+                let Some(job) = self.queue.next(&settings) else { return };
+                let s = &mut self.slots[id];
+                let now = Instant::now();
+                s.in_flight.insert(job, now);
+                s.busy_since.get_or_insert(now);
+                match &s.kind {
+                    Kind::Local(pool) => {
+                        pool.submit(id, job, self.ctx.clone(), self.shared.generation.clone(), self.events_tx.clone())
+                    }
+                    Kind::Remote(link) => link.send(Arc::new(ToWorker::Tile(job).encode())),
+                }
+                sent = true;
+            }
+            if !sent {
+                return;
+            }
+        }
+    }
+
+    fn finish_job(&mut self, id: usize, job: &Job) -> bool {
+        let s = &mut self.slots[id];
+        let known = s.in_flight.remove(job).is_some();
+        if s.in_flight.is_empty()
+            && let Some(t) = s.busy_since.take()
+        {
+            s.busy += t.elapsed();
+        }
+        known
+    }
+
+    fn on_event(&mut self, e: Event) {
+        let (id, msg, bytes) = match e {
+            Event::Gone { id, reason } => return self.drop_worker(id, reason),
+            Event::Message { id, msg, bytes } => (id, msg, bytes),
+        };
+        let Some(s) = self.slots.get_mut(id) else { return };
+        if s.state == State::Dead {
+            return;
+        }
+        s.last_heard = Instant::now();
+        s.stats.bytes_received += bytes;
+        match msg {
+            FromWorker::Hello { version, threads } => {
+                if version != PROTOCOL_VERSION {
+                    let r = format!(
+                        "refused: it speaks worker protocol version {version}, this session speaks version {PROTOCOL_VERSION} (install the same freeform on both sides)"
+                    );
+                    return self.drop_worker(id, r);
+                }
+                s.hello_done = true;
+                s.stats.threads = threads;
+                s.stats.capacity = self.config.tiles_in_flight.max(2 * threads as usize);
+                s.waiting_since = Instant::now();
+                if let (Kind::Remote(link), Some(f)) = (&s.kind, &self.scene_frame) {
+                    link.send(f.clone());
+                    link.send(self.frame_msg.clone());
+                }
+            }
+            FromWorker::SceneReady { hash, build_seconds } => {
+                if hash == self.scene_hash {
+                    s.scene_ready = Some(hash);
+                    s.state = State::Ready;
+                    s.stats.scene_build_seconds = Some(build_seconds);
+                    let line = format!("worker {id} `{}` ready: scene built in {build_seconds:.3} s", s.stats.label);
+                    self.shared.log(line);
+                }
+            }
+            FromWorker::Skipped(job) => {
+                if self.finish_job(id, &job) && job.generation == self.queue.generation {
+                    self.queue.retry.push_back(job);
+                }
+            }
+            FromWorker::Error(e) => self.drop_worker(id, format!("it reported: {e}")),
+            FromWorker::Tile(r) => {
+                let job = r.job;
+                if !self.finish_job(id, &job) {
+                    return self.drop_worker(id, format!("malformed message: a result for tile {job:?}, never asked"));
+                }
+                let s = &mut self.slots[id];
+                s.stats.tiles += 1;
+                s.stats.samples += r.samples;
+                if job.generation != self.ctx.spec.generation {
+                    self.stale_tiles += 1;
+                    return;
+                }
+                let rect =
+                    crate::render::tile_rect(job.tile, self.ctx.spec.settings.width, self.ctx.spec.settings.height);
+                let want = match job.kind {
+                    JobKind::Preview { stride } => (rect.w.div_ceil(stride) * rect.h.div_ceil(stride)) as usize,
+                    JobKind::Pass { .. } => rect.pixels(),
+                };
+                let aux_ok = r.aux.is_empty() || r.aux.len() == rect.pixels();
+                if r.values.len() != want || !aux_ok {
+                    return self.drop_worker(
+                        id,
+                        format!("malformed message: tile {} has {} values", job.tile, r.values.len()),
+                    );
+                }
+                self.gen_samples += r.samples;
+                self.tiles_done += 1;
+                self.acc.add(r, &self.shared.film);
+                if self.acc.converged() && self.converge_seconds.is_none() {
+                    let secs = self.gen_start.elapsed().as_secs_f64();
+                    self.converge_seconds = Some(secs);
+                    self.rate = Some(self.gen_samples as f64 / secs.max(1e-6));
+                    self.publish_stats(true);
+                }
+            }
+        }
+    }
+
+    fn drop_worker(&mut self, id: usize, reason: String) {
+        let Some(s) = self.slots.get_mut(id) else { return };
+        if s.state == State::Dead {
+            return;
+        }
+        s.state = State::Dead;
+        let status = match &mut s.kind {
+            // A refused worker exits by itself after saying why: give it a moment.
+            Kind::Remote(link) if reason.starts_with("refused") => link.close(None, Duration::from_secs(2)),
+            Kind::Remote(link) => link.exit_status().unwrap_or_else(|| link.kill()),
+            Kind::Local(_) => String::new(),
+        };
+        let mut jobs: Vec<Job> =
+            s.in_flight.drain().map(|(j, _)| j).filter(|j| j.generation == self.queue.generation).collect();
+        jobs.sort_by_key(|j| (matches!(j.kind, JobKind::Pass { .. }), j.tile));
+        self.retraced_tiles += jobs.len() as u64;
+        let n = jobs.len();
+        self.queue.retry.extend(jobs);
+        s.stats.alive = false;
+        s.stats.in_flight = 0;
+        s.stats.dropped = Some(reason.clone());
+        let line =
+            format!("worker {id} `{}` dropped: {reason} ({status}); its {n} tiles go to the others", s.stats.label);
+        self.shared.log(line);
+        if self.slots.iter().all(|s| s.state == State::Dead) {
+            self.shared.log("no workers left: the frame cannot finish".into());
+        }
+        self.publish_stats(true);
+    }
+
+    fn check_deadlines(&mut self) {
+        let now = Instant::now();
+        let mut late = Vec::new();
+        for (id, s) in self.slots.iter().enumerate() {
+            if !matches!(s.kind, Kind::Remote(_)) || s.state == State::Dead {
+                continue;
+            }
+            if s.state == State::Starting && now - s.waiting_since > self.config.upload_timeout {
+                late.push((id, format!("stalled: not ready after {:.1} s", self.config.upload_timeout.as_secs_f64())));
+            } else if let Some(oldest) = s.in_flight.values().min() {
+                let since = (*oldest).max(s.last_heard);
+                if now - since > self.config.stall_timeout {
+                    late.push((id, format!("stalled: no answer for {:.1} s", (now - since).as_secs_f64())));
+                }
+            }
+        }
+        for (id, r) in late {
+            self.drop_worker(id, r);
+        }
+    }
+
+    fn publish_stats(&mut self, force: bool) {
+        let now = Instant::now();
+        if !force && now - self.last_stats < Duration::from_millis(100) {
+            return;
+        }
+        self.last_stats = now;
+        let secs = self.converge_seconds.unwrap_or_else(|| self.gen_start.elapsed().as_secs_f64()).max(1e-6);
+        let tiles = self.ctx.spec.settings.tiles().max(1) as f64;
+        let view_spp = self.shared.film.snapshot_spp();
+        let workers: Vec<WorkerStats> = self
+            .slots
+            .iter()
+            .map(|s| {
+                let busy = s.busy + s.busy_since.map(|t| now - t).unwrap_or_default();
+                let mut w = s.stats.clone();
+                w.in_flight = s.in_flight.len();
+                w.samples_per_second = s.stats.samples as f64 / busy.as_secs_f64().max(1e-6);
+                if let Kind::Remote(link) = &s.kind {
+                    w.bytes_sent = link.bytes_sent.load(Ordering::Relaxed);
+                }
+                w
+            })
+            .collect();
+        let st = super::SessionStats {
+            generation: self.ctx.spec.generation,
+            frames_per_second: self.acc.passes_completed as f64 / tiles / secs,
+            rays_per_second: self.gen_samples as f64 / secs,
+            samples_per_pixel: view_spp,
+            tiles_in_flight: workers.iter().map(|w| w.in_flight).sum(),
+            tiles_done: self.tiles_done,
+            stale_tiles: self.stale_tiles,
+            retraced_tiles: self.retraced_tiles,
+            converged: self.acc.converged(),
+            converge_seconds: self.converge_seconds,
+            workers,
+        };
+        *self.shared.stats.lock().unwrap_or_else(|e| e.into_inner()) = st;
+    }
+}

@@ -1,0 +1,256 @@
+//! The session's film: the accumulator the session thread owns (per-pixel sums in double
+//! precision, passes added strictly in pass order so the bits do not depend on which worker
+//! finished first), and the [`FilmView`] the UI reads.
+//!
+//! The view sits behind a mutex that each side holds only for a copy: the session writes a
+//! finished tile's 256 display pixels, the UI copies the whole view. Neither waits on the
+//! other's work.
+
+use std::collections::BTreeMap;
+use std::sync::{Condvar, Mutex};
+
+use glam::{DVec3, Vec3};
+
+use crate::film::Film;
+use crate::render::{PixelAux, TileRect, tile_rect};
+
+use super::job::{JobKind, SessionSettings, TileResult};
+
+/// What the UI sees: display pixels (linear RGB: the mean of the samples so far, a preview
+/// where no pass is in yet, the previous image where not even that), per-pixel auxiliary data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FilmView {
+    pub width: u32,
+    pub height: u32,
+    pub generation: u64,
+    pub pixels: Vec<Vec3>,
+    pub aux: Vec<PixelAux>,
+    /// Samples per pixel that every pixel has.
+    pub samples_per_pixel: u32,
+    pub converged: bool,
+}
+
+impl FilmView {
+    fn new(width: u32, height: u32) -> Self {
+        let n = width as usize * height as usize;
+        Self {
+            width,
+            height,
+            generation: 0,
+            pixels: vec![Vec3::ZERO; n],
+            aux: vec![PixelAux::BACKGROUND; n],
+            samples_per_pixel: 0,
+            converged: false,
+        }
+    }
+
+    pub fn to_film(&self) -> Film {
+        Film { width: self.width, height: self.height, pixels: self.pixels.clone() }
+    }
+}
+
+/// The view shared between the session thread and its readers.
+pub(crate) struct SharedFilm {
+    view: Mutex<FilmView>,
+    changed: Condvar,
+}
+
+impl SharedFilm {
+    pub fn new(width: u32, height: u32) -> Self {
+        Self { view: Mutex::new(FilmView::new(width, height)), changed: Condvar::new() }
+    }
+
+    fn lock(&self) -> std::sync::MutexGuard<'_, FilmView> {
+        self.view.lock().unwrap_or_else(|e| e.into_inner())
+    }
+
+    pub fn snapshot_spp(&self) -> u32 {
+        self.lock().samples_per_pixel
+    }
+
+    pub fn snapshot(&self) -> FilmView {
+        self.lock().clone()
+    }
+
+    /// Waits until `done(view)` holds or `timeout` passes; returns the view either way.
+    pub fn wait_for(&self, timeout: std::time::Duration, done: impl Fn(&FilmView) -> bool) -> (FilmView, bool) {
+        let guard = self.lock();
+        let (g, _) = self.changed.wait_timeout_while(guard, timeout, |v| !done(v)).unwrap_or_else(|e| e.into_inner());
+        let ok = done(&g);
+        (g.clone(), ok)
+    }
+
+    fn notify(&self) {
+        self.changed.notify_all();
+    }
+}
+
+struct TileAcc {
+    rect: TileRect,
+    sum: Vec<DVec3>,
+    passes_done: u32,
+    /// Passes that arrived before an earlier one: added when their turn comes.
+    pending: BTreeMap<u32, Vec<Vec3>>,
+}
+
+/// The accumulation of one generation.
+pub(crate) struct Accumulator {
+    settings: SessionSettings,
+    generation: u64,
+    tiles: Vec<TileAcc>,
+    tiles_converged: u32,
+    /// How many tiles have each count of passes (for the view's samples per pixel).
+    passes_hist: Vec<u32>,
+    pub passes_completed: u64,
+}
+
+impl Accumulator {
+    pub fn new(settings: SessionSettings, generation: u64) -> Self {
+        let tiles = (0..settings.tiles())
+            .map(|t| {
+                let rect = tile_rect(t, settings.width, settings.height);
+                TileAcc { rect, sum: vec![DVec3::ZERO; rect.pixels()], passes_done: 0, pending: BTreeMap::new() }
+            })
+            .collect::<Vec<_>>();
+        let mut passes_hist = vec![0; settings.passes() as usize + 1];
+        passes_hist[0] = tiles.len() as u32;
+        Self { settings, generation, tiles, tiles_converged: 0, passes_hist, passes_completed: 0 }
+    }
+
+    pub fn converged(&self) -> bool {
+        self.tiles_converged as usize == self.tiles.len()
+    }
+
+    /// Starts a generation on the shared view: resized if need be, otherwise the old pixels
+    /// stay on show until new ones come.
+    pub fn begin(&self, shared: &SharedFilm) {
+        let mut v = shared.lock();
+        if v.width != self.settings.width || v.height != self.settings.height {
+            *v = FilmView::new(self.settings.width, self.settings.height);
+        }
+        v.generation = self.generation;
+        v.samples_per_pixel = 0;
+        v.converged = false;
+        drop(v);
+        shared.notify();
+    }
+
+    /// Adds a result of this generation (the caller has checked that it fits: see
+    /// `GenContext::accepts`), and shows what changed.
+    pub fn add(&mut self, r: TileResult, shared: &SharedFilm) {
+        let s = self.settings;
+        let Some(t) = self.tiles.get_mut(r.job.tile as usize) else { return };
+        let rect = t.rect;
+        match r.job.kind {
+            JobKind::Preview { stride } => {
+                if t.passes_done > 0 {
+                    return;
+                }
+                let bw = rect.w.div_ceil(stride.max(1));
+                let mut v = shared.lock();
+                for y in 0..rect.h {
+                    for x in 0..rect.w {
+                        let k = ((y / stride) * bw + x / stride) as usize;
+                        if let Some(p) = r.values.get(k) {
+                            v.pixels[((rect.y0 + y) * s.width + rect.x0 + x) as usize] = *p;
+                        }
+                    }
+                }
+            }
+            JobKind::Pass { pass } => {
+                if pass < t.passes_done || r.values.len() != rect.pixels() {
+                    return;
+                }
+                if !r.aux.is_empty() && r.aux.len() == rect.pixels() {
+                    let mut v = shared.lock();
+                    for (k, a) in r.aux.iter().enumerate() {
+                        let (x, y) = (rect.x0 + k as u32 % rect.w, rect.y0 + k as u32 / rect.w);
+                        v.aux[(y * s.width + x) as usize] = *a;
+                    }
+                }
+                t.pending.insert(pass, r.values);
+                let before = t.passes_done;
+                while let Some(values) = t.pending.remove(&t.passes_done) {
+                    for (acc, v) in t.sum.iter_mut().zip(values) {
+                        *acc += v.as_dvec3();
+                    }
+                    t.passes_done += 1;
+                }
+                if t.passes_done == before {
+                    return;
+                }
+                let samples = s.pass_samples(t.passes_done).0.min(s.samples_per_pixel);
+                let inv = 1.0 / samples.max(1) as f64;
+                let after = t.passes_done;
+                self.passes_hist[before as usize] -= 1;
+                self.passes_hist[after as usize] += 1;
+                self.passes_completed += (after - before) as u64;
+                if after == s.passes() {
+                    self.tiles_converged += 1;
+                }
+                let t = &self.tiles[r.job.tile as usize];
+                let min_passes = self.passes_hist.iter().position(|&n| n > 0).unwrap_or(0) as u32;
+                let mut v = shared.lock();
+                for (k, acc) in t.sum.iter().enumerate() {
+                    let (x, y) = (rect.x0 + k as u32 % rect.w, rect.y0 + k as u32 / rect.w);
+                    v.pixels[(y * s.width + x) as usize] = (*acc * inv).as_vec3();
+                }
+                v.samples_per_pixel = s.pass_samples(min_passes).0.min(s.samples_per_pixel);
+                v.converged = self.tiles_converged as usize == self.tiles.len();
+            }
+        }
+        shared.notify();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::job::Job;
+
+    fn result(tile: u32, pass: u32, v: f32, n: usize) -> TileResult {
+        let job = Job { generation: 1, tile, kind: JobKind::Pass { pass } };
+        TileResult { job, values: vec![Vec3::splat(v); n], aux: Vec::new(), samples: n as u64 }
+    }
+
+    #[test]
+    fn passes_add_in_pass_order_whatever_order_they_arrive_in() {
+        let s = SessionSettings { samples_per_pass: 1, ..SessionSettings::new(20, 3, 3) };
+        let vals = [0.1f32, 1e8, -1e8];
+        let run = |order: &[u32]| {
+            let shared = SharedFilm::new(20, 3);
+            let mut acc = Accumulator::new(s, 1);
+            acc.begin(&shared);
+            for tile in 0..2 {
+                let n = tile_rect(tile, 20, 3).pixels();
+                for &p in order {
+                    acc.add(result(tile, p, vals[p as usize], n), &shared);
+                }
+            }
+            assert!(acc.converged());
+            shared.snapshot()
+        };
+        let a = run(&[0, 1, 2]);
+        assert_eq!(a, run(&[2, 0, 1]));
+        assert_eq!(a, run(&[1, 2, 0]));
+        assert!(a.converged && a.samples_per_pixel == 3);
+    }
+
+    #[test]
+    fn samples_per_pixel_is_the_least_over_tiles() {
+        let s = SessionSettings { samples_per_pass: 2, ..SessionSettings::new(32, 16, 5) };
+        let shared = SharedFilm::new(32, 16);
+        let mut acc = Accumulator::new(s, 1);
+        acc.begin(&shared);
+        acc.add(result(0, 0, 1.0, 256), &shared);
+        assert_eq!(shared.snapshot().samples_per_pixel, 0);
+        acc.add(result(1, 0, 1.0, 256), &shared);
+        assert_eq!(shared.snapshot().samples_per_pixel, 2);
+        for p in 1..3 {
+            acc.add(result(0, p, 1.0, 256), &shared);
+            acc.add(result(1, p, 1.0, 256), &shared);
+        }
+        let v = shared.snapshot();
+        assert!(v.converged && v.samples_per_pixel == 5);
+    }
+}

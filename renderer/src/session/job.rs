@@ -1,0 +1,124 @@
+//! A unit of work: one tile of one generation, either a coarse preview or one pass of
+//! samples, and the context a generation's tiles are traced in. The same [`GenContext::run`]
+//! runs in the session's own threads and in worker processes, so the bits agree.
+
+use std::sync::Arc;
+
+use glam::Vec3;
+
+use crate::camera::Camera;
+use crate::render::{FrameSetup, PixelAux, tile_count, tile_rect, trace_aux, trace_preview, trace_tile};
+use crate::scene::Scene;
+use crate::trace_scene::TraceScene;
+
+/// What the session renders: image size, the samples per pixel to converge to, how many
+/// samples one pass adds, and whether a coarse preview comes first after every change.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SessionSettings {
+    pub width: u32,
+    pub height: u32,
+    pub samples_per_pixel: u32,
+    pub samples_per_pass: u32,
+    pub preview: bool,
+}
+
+impl SessionSettings {
+    pub fn new(width: u32, height: u32, samples_per_pixel: u32) -> Self {
+        Self { width, height, samples_per_pixel: samples_per_pixel.max(1), samples_per_pass: 1, preview: true }
+    }
+
+    pub fn passes(&self) -> u32 {
+        self.samples_per_pixel.max(1).div_ceil(self.samples_per_pass.max(1))
+    }
+
+    /// Samples `start..start + count` of pass `pass`.
+    pub fn pass_samples(&self, pass: u32) -> (u32, u32) {
+        let per = self.samples_per_pass.max(1);
+        let start = pass.saturating_mul(per);
+        (start, per.min(self.samples_per_pixel.max(1).saturating_sub(start)))
+    }
+
+    pub fn tiles(&self) -> u32 {
+        tile_count(self.width, self.height)
+    }
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum JobKind {
+    /// One ray per `stride x stride` block: a quick look while the camera moves.
+    Preview { stride: u32 },
+    /// Pass `pass` of the samples (see [`SessionSettings::pass_samples`]).
+    Pass { pass: u32 },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Job {
+    pub generation: u64,
+    pub tile: u32,
+    pub kind: JobKind,
+}
+
+/// A traced job: per pixel the sum of the pass's samples (or the preview values), and for
+/// pass 0 the per-pixel auxiliary data.
+#[derive(Clone, Debug, PartialEq)]
+pub struct TileResult {
+    pub job: Job,
+    pub values: Vec<Vec3>,
+    pub aux: Vec<PixelAux>,
+    /// Primary samples traced.
+    pub samples: u64,
+}
+
+/// What a generation is: the camera and settings (the scene travels separately).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrameSpec {
+    pub generation: u64,
+    pub camera: Camera,
+    pub settings: SessionSettings,
+}
+
+/// Everything needed to trace a generation's jobs.
+pub struct GenContext {
+    pub spec: FrameSpec,
+    pub setup: FrameSetup,
+    pub trace: Arc<TraceScene>,
+    pub scene: Arc<Scene>,
+}
+
+impl GenContext {
+    pub fn new(spec: FrameSpec, trace: Arc<TraceScene>, scene: Arc<Scene>) -> Self {
+        let s = spec.settings;
+        let setup = FrameSetup::new(&scene, &spec.camera, s.width, s.height, s.samples_per_pixel);
+        Self { spec, setup, trace, scene }
+    }
+
+    /// Whether `job` belongs to this generation and names a real tile and pass.
+    pub fn accepts(&self, job: &Job) -> bool {
+        let s = &self.spec.settings;
+        job.generation == self.spec.generation
+            && job.tile < s.tiles()
+            && match job.kind {
+                JobKind::Preview { stride } => (1..=crate::render::TILE).contains(&stride),
+                JobKind::Pass { pass } => pass < s.passes(),
+            }
+    }
+
+    pub fn run(&self, job: Job) -> TileResult {
+        let s = &self.spec.settings;
+        let r = tile_rect(job.tile, s.width, s.height);
+        let (ts, scene, f) = (&*self.trace, &*self.scene, &self.setup);
+        match job.kind {
+            JobKind::Preview { stride } => {
+                let values = trace_preview(ts, scene, f, r, stride);
+                let samples = values.len() as u64;
+                TileResult { job, values, aux: Vec::new(), samples }
+            }
+            JobKind::Pass { pass } => {
+                let (start, count) = s.pass_samples(pass);
+                let values = trace_tile(ts, scene, f, r, start, count);
+                let aux = if pass == 0 { trace_aux(ts, f, r) } else { Vec::new() };
+                TileResult { job, values, aux, samples: r.pixels() as u64 * count as u64 }
+            }
+        }
+    }
+}

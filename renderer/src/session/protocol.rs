@@ -1,0 +1,347 @@
+//! The worker protocol: length-prefixed binary messages over a byte stream (a worker's stdin
+//! and stdout, locally or through `ssh`).
+//!
+//! A frame is `u32 length` (little-endian, of what follows) then `u8 tag` and the payload in
+//! the [`super::wire`] encoding. The session opens with [`ToWorker::Hello`], the worker answers
+//! [`FromWorker::Hello`]; both start with the magic `FFWK` and the protocol version, so a
+//! worker of another version is recognised and refused before anything else is read. Then:
+//! the scene once (with its content hash; the worker keeps it), a [`FrameSpec`] per
+//! generation, and tile requests, each answered by a tile result or a "skipped" notice (the
+//! tile's generation was already superseded when the worker came to it).
+
+use std::io::{self, Read, Write};
+
+use crate::render::PixelAux;
+use crate::trace_scene::GeometrySettings;
+
+use super::job::{FrameSpec, Job, JobKind, SessionSettings, TileResult};
+use super::wire::{
+    WireError, WireReader, WireWriter, get_camera, get_geometry_settings, put_camera, put_geometry_settings,
+};
+
+/// Bumped on every change to the messages.
+pub const PROTOCOL_VERSION: u32 = 1;
+pub const MAGIC: [u8; 4] = *b"FFWK";
+/// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
+pub const MAX_FRAME: u64 = 1 << 31;
+
+#[derive(Debug, thiserror::Error)]
+pub enum ProtocolError {
+    #[error("i/o: {0}")]
+    Io(#[from] io::Error),
+    #[error("{0}")]
+    Wire(#[from] WireError),
+    #[error("a frame of {0} bytes is over the limit")]
+    TooLarge(u64),
+    #[error("unknown message tag {0}")]
+    UnknownTag(u8),
+    #[error("the stream does not start with the FFWK magic: not a freeform worker")]
+    BadMagic,
+    #[error("an empty frame")]
+    Empty,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum ToWorker {
+    Hello { version: u32 },
+    Scene { hash: u64, geometry: GeometrySettings, bytes: Vec<u8> },
+    Frame { scene_hash: u64, spec: FrameSpec },
+    Tile(Job),
+    Bye,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub enum FromWorker {
+    Hello {
+        version: u32,
+        threads: u32,
+    },
+    SceneReady {
+        hash: u64,
+        build_seconds: f64,
+    },
+    Tile(TileResult),
+    Skipped(Job),
+    /// The worker could not do what was asked (a scene that does not decode, say).
+    Error(String),
+}
+
+/// Writes one frame.
+pub fn write_frame(w: &mut impl Write, payload: &[u8]) -> io::Result<()> {
+    w.write_all(&(payload.len() as u32).to_le_bytes())?;
+    w.write_all(payload)
+}
+
+/// Reads one frame; `None` at a clean end of the stream (before a length).
+pub fn read_frame(r: &mut impl Read) -> Result<Option<Vec<u8>>, ProtocolError> {
+    let mut len = [0u8; 4];
+    let mut got = 0;
+    while got < 4 {
+        match r.read(&mut len[got..]) {
+            Ok(0) if got == 0 => return Ok(None),
+            Ok(0) => return Err(io::Error::from(io::ErrorKind::UnexpectedEof).into()),
+            Ok(n) => got += n,
+            Err(e) if e.kind() == io::ErrorKind::Interrupted => {}
+            Err(e) => return Err(e.into()),
+        }
+    }
+    let n = u32::from_le_bytes(len) as u64;
+    if n > MAX_FRAME {
+        return Err(ProtocolError::TooLarge(n));
+    }
+    if n == 0 {
+        return Err(ProtocolError::Empty);
+    }
+    let mut buf = vec![0u8; n as usize];
+    r.read_exact(&mut buf)?;
+    Ok(Some(buf))
+}
+
+fn put_job(w: &mut WireWriter, j: &Job) {
+    w.u64(j.generation);
+    w.u32(j.tile);
+    match j.kind {
+        JobKind::Preview { stride } => {
+            w.u8(0);
+            w.u32(stride);
+        }
+        JobKind::Pass { pass } => {
+            w.u8(1);
+            w.u32(pass);
+        }
+    }
+}
+
+fn get_job(r: &mut WireReader) -> Result<Job, WireError> {
+    let generation = r.u64("job generation")?;
+    let tile = r.u32("job tile")?;
+    let kind = match r.u8("job kind")? {
+        0 => JobKind::Preview { stride: r.u32("preview stride")? },
+        1 => JobKind::Pass { pass: r.u32("pass")? },
+        k => return Err(WireError::Invalid { what: "job kind", value: k as u64 }),
+    };
+    Ok(Job { generation, tile, kind })
+}
+
+fn hello(w: &mut WireWriter, version: u32) {
+    w.u8(0);
+    w.buf.extend_from_slice(&MAGIC);
+    w.u32(version);
+}
+
+fn get_hello(r: &mut WireReader) -> Result<u32, ProtocolError> {
+    let m = [r.u8("magic")?, r.u8("magic")?, r.u8("magic")?, r.u8("magic")?];
+    if m != MAGIC {
+        return Err(ProtocolError::BadMagic);
+    }
+    Ok(r.u32("protocol version")?)
+}
+
+impl ToWorker {
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = WireWriter::default();
+        match self {
+            ToWorker::Hello { version } => hello(&mut w, *version),
+            ToWorker::Scene { hash, geometry, bytes } => {
+                w.buf.reserve(bytes.len() + 128);
+                w.u8(1);
+                w.u64(*hash);
+                put_geometry_settings(&mut w, geometry);
+                w.bytes(bytes);
+            }
+            ToWorker::Frame { scene_hash, spec } => {
+                w.u8(2);
+                w.u64(*scene_hash);
+                w.u64(spec.generation);
+                put_camera(&mut w, &spec.camera);
+                let SessionSettings { width, height, samples_per_pixel, samples_per_pass, preview } = spec.settings;
+                [width, height, samples_per_pixel, samples_per_pass].into_iter().for_each(|v| w.u32(v));
+                w.u8(preview as u8);
+            }
+            ToWorker::Tile(j) => {
+                w.u8(3);
+                put_job(&mut w, j);
+            }
+            ToWorker::Bye => w.u8(4),
+        }
+        w.buf
+    }
+
+    pub fn decode(frame: &[u8]) -> Result<Self, ProtocolError> {
+        let mut r = WireReader::new(frame);
+        let m = match r.u8("tag")? {
+            0 => return Ok(ToWorker::Hello { version: get_hello(&mut r)? }),
+            1 => ToWorker::Scene {
+                hash: r.u64("scene hash")?,
+                geometry: get_geometry_settings(&mut r)?,
+                bytes: r.bytes("scene")?.to_vec(),
+            },
+            2 => {
+                let scene_hash = r.u64("scene hash")?;
+                let generation = r.u64("generation")?;
+                let camera = get_camera(&mut r)?;
+                let settings = SessionSettings {
+                    width: r.u32("width")?.clamp(1, 1 << 15),
+                    height: r.u32("height")?.clamp(1, 1 << 15),
+                    samples_per_pixel: r.u32("spp")?.max(1),
+                    samples_per_pass: r.u32("spp per pass")?.max(1),
+                    preview: r.bool("preview")?,
+                };
+                ToWorker::Frame { scene_hash, spec: FrameSpec { generation, camera, settings } }
+            }
+            3 => ToWorker::Tile(get_job(&mut r)?),
+            4 => ToWorker::Bye,
+            t => return Err(ProtocolError::UnknownTag(t)),
+        };
+        r.finish()?;
+        Ok(m)
+    }
+}
+
+impl FromWorker {
+    pub fn encode(&self) -> Vec<u8> {
+        let mut w = WireWriter::default();
+        match self {
+            FromWorker::Hello { version, threads } => {
+                hello(&mut w, *version);
+                w.u32(*threads);
+            }
+            FromWorker::SceneReady { hash, build_seconds } => {
+                w.u8(1);
+                w.u64(*hash);
+                w.f64(*build_seconds);
+            }
+            FromWorker::Tile(t) => {
+                w.buf.reserve(40 + t.values.len() * 12 + t.aux.len() * 24);
+                w.u8(2);
+                put_job(&mut w, &t.job);
+                w.u64(t.samples);
+                w.u64(t.values.len() as u64);
+                t.values.iter().for_each(|v| w.vec3(*v));
+                w.u64(t.aux.len() as u64);
+                for a in &t.aux {
+                    let PixelAux { depth, normal, material, patch } = *a;
+                    w.f32(depth);
+                    w.vec3(normal);
+                    w.u32(material);
+                    w.u32(patch);
+                }
+            }
+            FromWorker::Skipped(j) => {
+                w.u8(3);
+                put_job(&mut w, j);
+            }
+            FromWorker::Error(e) => {
+                w.u8(4);
+                w.str(e);
+            }
+        }
+        w.buf
+    }
+
+    pub fn decode(frame: &[u8]) -> Result<Self, ProtocolError> {
+        let mut r = WireReader::new(frame);
+        let m = match r.u8("tag")? {
+            0 => {
+                let version = get_hello(&mut r)?;
+                if version != PROTOCOL_VERSION {
+                    // Another version's hello may go on differently: the version is enough.
+                    return Ok(FromWorker::Hello { version, threads: 0 });
+                }
+                FromWorker::Hello { version, threads: r.u32("threads")? }
+            }
+            1 => FromWorker::SceneReady { hash: r.u64("scene hash")?, build_seconds: r.f64("build seconds")? },
+            2 => {
+                let job = get_job(&mut r)?;
+                let samples = r.u64("samples")?;
+                let n = r.count(12, "tile values")?;
+                let mut values = Vec::with_capacity(n);
+                for _ in 0..n {
+                    values.push(r.vec3("tile value")?);
+                }
+                let n = r.count(24, "tile aux")?;
+                let mut aux = Vec::with_capacity(n);
+                for _ in 0..n {
+                    aux.push(PixelAux {
+                        depth: r.f32("aux")?,
+                        normal: r.vec3("aux")?,
+                        material: r.u32("aux")?,
+                        patch: r.u32("aux")?,
+                    });
+                }
+                FromWorker::Tile(TileResult { job, values, aux, samples })
+            }
+            3 => FromWorker::Skipped(get_job(&mut r)?),
+            4 => FromWorker::Error(r.str("error")?),
+            t => return Err(ProtocolError::UnknownTag(t)),
+        };
+        r.finish()?;
+        Ok(m)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::{DVec3, Vec3};
+
+    use super::*;
+    use crate::camera::Camera;
+
+    #[test]
+    fn messages_round_trip_through_frames() {
+        let spec = FrameSpec {
+            generation: 7,
+            camera: Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 40.0),
+            settings: SessionSettings::new(64, 48, 4),
+        };
+        let job = Job { generation: 7, tile: 3, kind: JobKind::Pass { pass: 2 } };
+        let to = [
+            ToWorker::Hello { version: PROTOCOL_VERSION },
+            ToWorker::Scene { hash: 9, geometry: GeometrySettings::default(), bytes: vec![1, 2, 3] },
+            ToWorker::Frame { scene_hash: 9, spec },
+            ToWorker::Tile(job),
+            ToWorker::Bye,
+        ];
+        let from = [
+            FromWorker::Hello { version: PROTOCOL_VERSION, threads: 2 },
+            FromWorker::SceneReady { hash: 9, build_seconds: 0.5 },
+            FromWorker::Tile(TileResult {
+                job,
+                values: vec![Vec3::ONE, Vec3::X],
+                aux: vec![PixelAux::BACKGROUND],
+                samples: 8,
+            }),
+            FromWorker::Skipped(job),
+            FromWorker::Error("no".into()),
+        ];
+        let mut stream = Vec::new();
+        for m in &to {
+            write_frame(&mut stream, &m.encode()).expect("write");
+        }
+        let mut r = &stream[..];
+        for m in &to {
+            let f = read_frame(&mut r).expect("read").expect("frame");
+            assert_eq!(&ToWorker::decode(&f).expect("decode"), m);
+        }
+        assert!(read_frame(&mut r).expect("eof").is_none());
+        for m in &from {
+            assert_eq!(&FromWorker::decode(&m.encode()).expect("decode"), m);
+        }
+    }
+
+    #[test]
+    fn garbage_is_an_error() {
+        assert!(matches!(FromWorker::decode(&[0, b'X', b'Y', b'Z', b'W', 1, 0, 0, 0]), Err(ProtocolError::BadMagic)));
+        assert!(matches!(FromWorker::decode(&[99]), Err(ProtocolError::UnknownTag(99))));
+        let mut r: &[u8] = &[0xff, 0xff, 0xff, 0xff, 1];
+        assert!(matches!(read_frame(&mut r), Err(ProtocolError::TooLarge(_))));
+        let mut r: &[u8] = &[8, 0, 0, 0, 1, 2];
+        assert!(matches!(read_frame(&mut r), Err(ProtocolError::Io(_))));
+    }
+
+    #[test]
+    fn another_version_is_read_as_its_version() {
+        let m = FromWorker::Hello { version: 999, threads: 1 };
+        assert_eq!(FromWorker::decode(&m.encode()).expect("decode"), FromWorker::Hello { version: 999, threads: 0 });
+    }
+}

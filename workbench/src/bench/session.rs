@@ -1,0 +1,269 @@
+//! The `session` group: the render session's throughput in-process against 1 and 2 worker
+//! processes on this machine (scaling efficiency, and the image's difference, which must be
+//! zero), bytes per frame over the pipes, scene upload time for the large scene, and time
+//! from camera stop to a converged image (RMSE against a long reference).
+
+use std::path::Path;
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, bail};
+use glam::Vec3;
+use renderer::camera::Camera;
+use renderer::glam::DVec3;
+use renderer::render::{RenderSettings, render, scene_camera};
+use renderer::scene::Scene;
+use renderer::session::wire::encode_scene;
+use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings, WorkerCommand};
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+
+use super::report::{Report, Row};
+use super::scenes;
+
+const TIMEOUT: Duration = Duration::from_secs(600);
+
+fn worker(threads: usize) -> anyhow::Result<WorkerCommand> {
+    let exe = std::env::current_exe().context("cannot find the freeform binary")?;
+    let args = vec!["worker".into(), "--threads".into(), threads.to_string()];
+    Ok(WorkerCommand { program: exe.to_string_lossy().into_owned(), args })
+}
+
+/// Root mean square and largest difference of linear RGB (clamped to [0, 1]).
+fn rmse(a: &[Vec3], b: &[Vec3]) -> (f64, f64) {
+    let (mut s, mut m) = (0.0, 0.0f64);
+    for (p, q) in a.iter().zip(b) {
+        let d = (p.clamp(Vec3::ZERO, Vec3::ONE) - q.clamp(Vec3::ZERO, Vec3::ONE)).as_dvec3();
+        s += d.length_squared() / 3.0;
+        m = m.max(d.abs().max_element());
+    }
+    ((s / a.len().max(1) as f64).sqrt(), m)
+}
+
+fn start(
+    scene: &Arc<Scene>,
+    ts: &Arc<TraceScene>,
+    cam: Camera,
+    config: SessionConfig,
+) -> anyhow::Result<RenderSession> {
+    // Warm up (workers started, scene built) on a one-tile image before measuring.
+    let warm = SessionSettings { preview: false, ..SessionSettings::new(16, 16, 1) };
+    let s = RenderSession::start(scene.clone(), ts.clone(), cam, warm, config)?;
+    if s.wait_converged(TIMEOUT).is_none() {
+        bail!("the session did not start: {:?}", s.log());
+    }
+    Ok(s)
+}
+
+struct Throughput {
+    label: &'static str,
+    local: usize,
+    workers: Vec<(usize, usize)>, // (processes, threads each)
+}
+
+pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
+    let scene = Arc::new(import::default_scene());
+    let ts = Arc::new(TraceScene::build(&scene, &GeometrySettings::default()));
+    let cam = scene_camera(&scene);
+    let cores = rayon::current_num_threads();
+    let (w, h, spp) = if quick { (160, 120, 2) } else { (640, 480, 8) };
+    let settings = SessionSettings { samples_per_pass: 1, preview: false, ..SessionSettings::new(w, h, spp) };
+    let cases = [
+        Throughput { label: "in-process", local: cores, workers: vec![] },
+        Throughput { label: "1 worker process", local: 0, workers: vec![(1, cores)] },
+        Throughput { label: "2 worker processes", local: 0, workers: vec![(2, (cores / 2).max(1))] },
+        Throughput {
+            label: "in-process + 1 worker",
+            local: (cores / 2).max(1),
+            workers: vec![(1, (cores / 2).max(1))],
+        },
+    ];
+    let mut base: Option<(f64, Vec<Vec3>)> = None;
+    for c in &cases {
+        let mut cmds = Vec::new();
+        for &(n, t) in &c.workers {
+            cmds.extend(std::iter::repeat_n(worker(t)?, n));
+        }
+        // The best of a few runs: the machine's cores are shared, so the slowest runs are noise.
+        let mut best: Option<(f64, FilmView, u64, renderer::session::SessionStats)> = None;
+        for _ in 0..if quick { 1 } else { 2 } {
+            let config = SessionConfig { local_threads: c.local, workers: cmds.clone(), ..SessionConfig::default() };
+            let session = start(&scene, &ts, cam, config)?;
+            let before = session.stats();
+            let t0 = Instant::now();
+            session.set_settings(settings)?;
+            let view = session.wait_converged(TIMEOUT).context("the frame did not converge")?;
+            let secs = t0.elapsed().as_secs_f64();
+            let st = session.stop();
+            let total = |s: &renderer::session::SessionStats| -> u64 {
+                s.workers.iter().map(|w| w.bytes_sent + w.bytes_received).sum()
+            };
+            let bytes = total(&st) - total(&before);
+            if best.as_ref().is_none_or(|b| secs < b.0) {
+                best = Some((secs, view, bytes, st));
+            }
+        }
+        let Some((secs, view, bytes, st)) = best else { bail!("no run") };
+        let rate = (w * h * spp) as f64 / secs / 1e6;
+        let (base_rate, base_px) = base.get_or_insert_with(|| (rate, view.pixels.clone()));
+        let (e, m) = rmse(&view.pixels, base_px);
+        let per_worker = st
+            .workers
+            .iter()
+            .map(|x| format!("{} {:.3}", x.label.rsplit('/').next().unwrap_or_default(), x.samples_per_second / 1e6))
+            .collect::<Vec<_>>()
+            .join("; ");
+        rep.rows.push(Row {
+            group: "session".into(),
+            scene: "default".into(),
+            method: c.label.into(),
+            setting: format!(
+                "{w}x{h} {spp} spp 1 per pass; efficiency {:.1}%; {:.2} MB/frame; per worker Msamples/s: {per_worker}",
+                100.0 * rate / *base_rate,
+                bytes as f64 / spp as f64 / 1e6
+            ),
+            threads: Some(cores),
+            mrays_per_s: Some(rate),
+            build_s: Some(secs),
+            memory_bytes: Some((bytes / spp as u64) as usize),
+            max_error: Some(m),
+            rms_error: Some(e),
+            rays: Some((w * h * spp) as usize),
+            ..Default::default()
+        });
+    }
+    rep.section(
+        "Session: throughput and scaling",
+        &format!(
+            "The default scene at {w}x{h}, {spp} passes of 1 sample, after warm-up (workers started, scene built). \
+             `mrays_per_s` is millions of primary samples per second (each also traces up to two shadow rays); \
+             `build_s` is the frame's seconds; `memory_bytes` is the bytes per frame (one pass) over the pipes, both \
+             ways; errors are against the in-process image (bit-identical: 0). Efficiency is throughput against \
+             in-process on the same {cores} cores, which are shared with the worker processes' pipe traffic."
+        ),
+    );
+    rep.table(|r| r.group == "session" && r.scene == "default");
+
+    // Scene upload: encode, pipe and build the large scene in a worker.
+    let large_n = if quick { 2_000 } else { 100_000 };
+    let large = Arc::new(scenes::large(large_n)?);
+    let t0 = Instant::now();
+    let bytes = encode_scene(&large).len();
+    let encode = t0.elapsed().as_secs_f64();
+    let t0 = Instant::now();
+    let lts = Arc::new(TraceScene::build(&large, &GeometrySettings::default()));
+    let build = t0.elapsed().as_secs_f64();
+    let lcam = scenes::large_camera(&large);
+    let t0 = Instant::now();
+    let config = SessionConfig { local_threads: 0, workers: vec![worker(cores)?], ..SessionConfig::default() };
+    let session = start(&large, &lts, lcam, config)?;
+    let ready = t0.elapsed().as_secs_f64();
+    let st = session.stop();
+    let worker_build = st.workers.first().and_then(|w| w.scene_build_seconds).unwrap_or(f64::NAN);
+    for (method, secs, setting) in [
+        (
+            "scene upload",
+            ready,
+            format!("start, hello, send {:.1} MB, decode, build, trace one tile", bytes as f64 / 1e6),
+        ),
+        ("  of which worker build", worker_build, "TraceScene::build in the worker".to_string()),
+        ("  of which encode", encode, "encode_scene in the session".to_string()),
+        ("in-process build", build, "TraceScene::build here, for comparison".to_string()),
+    ] {
+        rep.rows.push(Row {
+            group: "session".into(),
+            scene: "large".into(),
+            method: method.into(),
+            setting,
+            build_s: Some(secs),
+            memory_bytes: Some(bytes),
+            primitives: Some(large.patches.len()),
+            ..Default::default()
+        });
+    }
+    rep.section(
+        "Session: scene upload",
+        &format!("The large scene ({} patches) sent to one worker process; `build_s` is seconds.", large.patches.len()),
+    );
+    rep.table(|r| r.group == "session" && r.scene == "large");
+
+    converge(rep, &scene, &ts, cam, quick)?;
+    Ok(())
+}
+
+/// Camera moves, then stops: time to the first full pass, to an RMSE under the threshold,
+/// and to convergence, against a long in-process reference.
+fn converge(
+    rep: &mut Report,
+    scene: &Arc<Scene>,
+    ts: &Arc<TraceScene>,
+    cam: Camera,
+    quick: bool,
+) -> anyhow::Result<()> {
+    let (w, h, spp, ref_spp) = if quick { (160, 120, 4, 32) } else { (320, 240, 16, 128) };
+    const THRESHOLD: f64 = 0.01;
+    let reference =
+        render(ts, scene, &cam, &RenderSettings { width: w, height: h, samples_per_pixel: ref_spp }, &|_, _| {});
+    let settings = SessionSettings { samples_per_pass: 1, preview: true, ..SessionSettings::new(w, h, spp) };
+    let session = start(scene, ts, cam, SessionConfig::default())?;
+    session.set_settings(settings)?;
+    for k in 0..5 {
+        let c = Camera { eye: cam.eye + DVec3::new(0.1 * (5 - k) as f64, 0.0, 0.0), ..cam };
+        session.set_camera(c)?;
+        std::thread::sleep(Duration::from_millis(30));
+    }
+    session.set_camera(cam)?;
+    let t0 = Instant::now();
+    let g = session.generation();
+    let mut marks: Vec<(String, f64, f64, u32)> = Vec::new();
+    let (mut first_pass, mut under) = (false, false);
+    let last: FilmView = loop {
+        let v = session.wait_for(Duration::from_millis(5), |v| v.generation == g && v.converged);
+        let done = v.is_some();
+        let v = v.unwrap_or_else(|| session.film());
+        let t = t0.elapsed().as_secs_f64();
+        if v.generation == g {
+            let (e, _) = rmse(&v.pixels, &reference.pixels);
+            if !first_pass && v.samples_per_pixel >= 1 {
+                first_pass = true;
+                marks.push(("first full pass".into(), t, e, v.samples_per_pixel));
+            }
+            if !under && v.samples_per_pixel >= 1 && e < THRESHOLD {
+                under = true;
+                marks.push((format!("RMSE under {THRESHOLD}"), t, e, v.samples_per_pixel));
+            }
+        }
+        if done {
+            break v;
+        }
+        if t > TIMEOUT.as_secs_f64() {
+            bail!("no convergence");
+        }
+    };
+    let t = t0.elapsed().as_secs_f64();
+    let (e, m) = rmse(&last.pixels, &reference.pixels);
+    marks.push((format!("converged ({spp} spp)"), t, e, last.samples_per_pixel));
+    let st = session.stop();
+    for (what, secs, e, s) in marks {
+        rep.rows.push(Row {
+            group: "session".into(),
+            scene: "converge".into(),
+            method: what,
+            setting: format!("{w}x{h}, at {s} spp; {:.1} fps", st.frames_per_second),
+            threads: Some(rayon::current_num_threads()),
+            build_s: Some(secs),
+            rms_error: Some(e),
+            max_error: Some(m),
+            ..Default::default()
+        });
+    }
+    rep.section(
+        "Session: camera stop to converged image",
+        &format!(
+            "Five camera moves 30 ms apart, then the camera stops; `build_s` is seconds from the stop; errors are \
+             RMSE and largest difference (linear RGB clamped to [0, 1]) against an in-process {ref_spp}-spp render \
+             (the largest difference of the converged row is for the final image)."
+        ),
+    );
+    rep.table(|r| r.group == "session" && r.scene == "converge");
+    Ok(())
+}

@@ -1,0 +1,158 @@
+//! Render sessions with worker processes (`freeform worker`, spawned from the built binary):
+//! the image is bit-identical for any number of workers, and survives workers that die, send
+//! garbage, stall or speak another protocol version. Assertions are on images, counts and the
+//! session log, never on wall time.
+
+use std::process::Command;
+use std::sync::Arc;
+use std::time::Duration;
+
+use renderer::camera::Camera;
+use renderer::glam::DVec3;
+use renderer::render::scene_camera;
+use renderer::scene::Scene;
+use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings, SessionStats, WorkerCommand};
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+
+const EXE: &str = env!("CARGO_BIN_EXE_freeform");
+
+fn worker(extra: &[&str]) -> WorkerCommand {
+    let mut args = vec!["worker".to_string(), "--threads".into(), "1".into()];
+    args.extend(extra.iter().map(|s| s.to_string()));
+    WorkerCommand { program: EXE.into(), args }
+}
+
+fn scene() -> (Arc<Scene>, Arc<TraceScene>, Camera) {
+    let s = import::default_scene();
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    let cam = scene_camera(&s);
+    (Arc::new(s), Arc::new(ts), cam)
+}
+
+fn settings() -> SessionSettings {
+    SessionSettings { samples_per_pass: 1, ..SessionSettings::new(96, 72, 3) }
+}
+
+fn run(local: usize, workers: Vec<WorkerCommand>, cam: Option<Camera>) -> (FilmView, SessionStats, Vec<String>) {
+    let (s, ts, c) = scene();
+    let config = SessionConfig {
+        local_threads: local,
+        workers,
+        stall_timeout: Duration::from_secs(2),
+        ..SessionConfig::default()
+    };
+    let session = RenderSession::start(s, ts, cam.unwrap_or(c), settings(), config).expect("start");
+    let v = session.wait_converged(Duration::from_secs(300));
+    let log = session.log();
+    let st = session.stop();
+    (v.unwrap_or_else(|| panic!("the frame did not converge; log: {log:#?}")), st, log)
+}
+
+fn reference() -> FilmView {
+    run(2, Vec::new(), None).0
+}
+
+#[test]
+fn zero_one_and_two_workers_give_the_same_bits() {
+    let want = reference();
+    assert!(want.pixels.iter().any(|p| p.x > 0.3), "the teapot is in view");
+    for (local, n) in [(1, 1), (0, 1), (0, 2), (1, 2)] {
+        let (got, st, log) = run(local, vec![worker(&[]); n], None);
+        assert!(got.pixels == want.pixels && got.aux == want.aux, "{local} local threads and {n} workers differ");
+        let remote_tiles: u64 = st.workers.iter().filter(|w| w.label.contains("worker")).map(|w| w.tiles).sum();
+        assert!(remote_tiles > 0, "the workers traced nothing: {st:#?} {log:#?}");
+        assert!(st.workers.iter().all(|w| w.dropped.is_none()), "{log:#?}");
+    }
+}
+
+#[test]
+fn a_worker_killed_mid_frame_changes_nothing() {
+    let want = reference();
+    let (got, st, log) = run(0, vec![worker(&["--die-after-tiles", "5"]), worker(&[])], None);
+    assert!(got.pixels == want.pixels, "the image differs after a worker died");
+    assert!(log.iter().any(|l| l.contains("dropped") && l.contains("exited")), "{log:#?}");
+    assert_eq!(st.workers.iter().filter(|w| !w.alive).count(), 1);
+}
+
+#[test]
+fn a_worker_sending_garbage_is_dropped_and_the_frame_completes() {
+    let want = reference();
+    let (got, _, log) = run(1, vec![worker(&["--garbage-after-tiles", "3"])], None);
+    assert!(got.pixels == want.pixels);
+    assert!(log.iter().any(|l| l.contains("dropped: malformed message")), "{log:#?}");
+}
+
+#[test]
+fn a_stalled_worker_is_dropped_and_its_tiles_traced_elsewhere() {
+    let want = reference();
+    let (got, st, log) = run(1, vec![worker(&["--stall-after-tiles", "2"])], None);
+    assert!(got.pixels == want.pixels);
+    assert!(log.iter().any(|l| l.contains("dropped: stalled")), "{log:#?}");
+    assert!(st.retraced_tiles > 0);
+}
+
+#[test]
+fn a_worker_of_another_protocol_version_is_refused() {
+    let (_, st, log) = run(1, vec![worker(&["--protocol-version", "999"])], None);
+    let line = log.iter().find(|l| l.contains("refused")).unwrap_or_else(|| panic!("{log:#?}"));
+    assert!(line.contains("version 999") && line.contains("version 1"), "{line}");
+    assert_eq!(st.workers_alive(), 1);
+    // Through the command line, with no other worker: the render fails, and says why.
+    let d = std::env::temp_dir().join(format!("freeform-session-{}", std::process::id()));
+    std::fs::create_dir_all(&d).expect("scratch");
+    let out = d.join("v.png");
+    let o = Command::new(EXE)
+        .args(["render", "--width", "32", "--height", "24", "--spp", "1", "--threads", "0", "--out"])
+        .arg(&out)
+        .arg("--worker-cmd")
+        .arg(format!("{EXE} worker --protocol-version 7"))
+        .output()
+        .expect("run freeform");
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!o.status.success() && !out.exists(), "{err}");
+    assert!(err.contains("every worker was dropped"), "{err}");
+    assert!(err.contains("refused") && err.contains("protocol version 7"), "{err}");
+    assert!(err.contains("the session speaks worker protocol version 1, this worker speaks version 7"), "{err}");
+}
+
+#[test]
+fn a_camera_change_during_a_long_frame_is_honoured_within_the_tiles_in_flight() {
+    let (s, ts, cam) = scene();
+    let long = SessionSettings { samples_per_pass: 1, ..SessionSettings::new(96, 72, 64) };
+    let config = SessionConfig { local_threads: 1, workers: vec![worker(&[])], ..SessionConfig::default() };
+    let session = RenderSession::start(s, ts, cam, long, config).expect("start");
+    while session.stats().workers.iter().map(|w| w.tiles).min().unwrap_or(0) < 5 {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    let cam2 = Camera { eye: cam.eye + DVec3::new(0.5, 0.3, 0.0), ..cam };
+    session.set_camera(cam2).expect("send");
+    session.set_settings(settings()).expect("send");
+    let got = session.wait_converged(Duration::from_secs(300)).expect("the new view converges");
+    let st = session.stop();
+    let capacity: usize = st.workers.iter().map(|w| w.capacity).sum();
+    assert!(st.stale_tiles as usize <= capacity, "{} stale tiles, {capacity} in flight at most", st.stale_tiles);
+    assert!(got.pixels == run(1, Vec::new(), Some(cam2)).0.pixels, "the new view differs from a fresh render of it");
+}
+
+#[test]
+fn bench_quick_session_reports_scaling_upload_and_convergence() {
+    let d = std::env::temp_dir().join(format!("freeform-session-bench-{}", std::process::id()));
+    let o = Command::new(EXE)
+        .args(["bench", "--quick", "--only", "session", "--out"])
+        .arg(&d)
+        .output()
+        .expect("run freeform");
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let csv = std::fs::read_to_string(d.join("results.csv")).expect("results.csv");
+    let header: Vec<&str> = csv.lines().next().unwrap_or_default().split(',').collect();
+    let col = |name: &str| header.iter().position(|c| *c == name).unwrap_or_else(|| panic!("no column {name}"));
+    let (method, rms) = (col("method"), col("rms_error"));
+    for want in ["in-process", "1 worker process", "2 worker processes", "scene upload"] {
+        let row = csv.lines().find(|l| l.starts_with("session,") && l.split(',').nth(method) == Some(want));
+        let row = row.unwrap_or_else(|| panic!("no row `{want}`: {csv}"));
+        if want.contains("worker") {
+            assert_eq!(row.split(',').nth(rms), Some("0"), "workers must give the in-process image: {row}");
+        }
+    }
+    assert!(csv.lines().any(|l| l.contains(",converge,") && l.contains("converged")), "{csv}");
+}
