@@ -16,96 +16,63 @@ use crate::trace_scene::TraceScene;
 use super::film::Accumulator;
 use super::job::{FrameSpec, GenContext, Job, JobKind, SessionSettings};
 use super::protocol::{FromWorker, PROTOCOL_VERSION, ToWorker};
-use super::wire::{content_hash, encode_scene};
+use super::queue::Queue;
+use super::scene_wire::encode_scene;
+use super::wire::content_hash;
 use super::worker_pool::{Event, LocalPool, RemoteLink};
 use super::{Command, Msg, SessionConfig, SessionError, Shared, WorkerStats};
 
-enum Kind {
+pub(super) enum Kind {
     Local(LocalPool),
     Remote(RemoteLink),
 }
 
 #[derive(PartialEq)]
-enum State {
+pub(super) enum State {
     /// Waiting for the hello (remote) or the scene to be built.
     Starting,
     Ready,
     Dead,
 }
 
-struct Slot {
-    kind: Kind,
-    state: State,
-    in_flight: HashMap<Job, Instant>,
+pub(super) struct Slot {
+    pub(super) kind: Kind,
+    pub(super) state: State,
+    pub(super) in_flight: HashMap<Job, Instant>,
     /// The scene hash the worker has built.
-    scene_ready: Option<u64>,
+    pub(super) scene_ready: Option<u64>,
     /// The hello has been exchanged (always, for the local pool).
-    hello_done: bool,
+    pub(super) hello_done: bool,
     /// When it was last asked to do something long (start, build a scene).
-    waiting_since: Instant,
-    last_heard: Instant,
-    busy_since: Option<Instant>,
-    busy: Duration,
-    stats: WorkerStats,
-}
-
-/// The order jobs go out in: jobs of dropped workers first, then the preview of every
-/// tile, then pass 0 of every tile, pass 1, and so on.
-struct Queue {
-    retry: VecDeque<Job>,
-    generation: u64,
-    preview: Option<u32>,
-    phase: u32,
-    tile: u32,
-}
-
-impl Queue {
-    fn next(&mut self, s: &SessionSettings) -> Option<Job> {
-        while let Some(j) = self.retry.pop_front() {
-            if j.generation == self.generation {
-                return Some(j);
-            }
-        }
-        let first_pass = if self.preview.is_some() { 1 } else { 0 };
-        if self.tile >= s.tiles() {
-            self.tile = 0;
-            self.phase += 1;
-        }
-        if self.phase >= first_pass + s.passes() {
-            return None;
-        }
-        let kind = match self.preview {
-            Some(stride) if self.phase == 0 => JobKind::Preview { stride },
-            _ => JobKind::Pass { pass: self.phase - first_pass },
-        };
-        let j = Job { generation: self.generation, tile: self.tile, kind };
-        self.tile += 1;
-        Some(j)
-    }
+    pub(super) waiting_since: Instant,
+    pub(super) last_heard: Instant,
+    pub(super) busy_since: Option<Instant>,
+    pub(super) busy: Duration,
+    pub(super) stats: WorkerStats,
 }
 
 pub(crate) struct Coordinator {
-    shared: Arc<Shared>,
-    commands: Receiver<Msg>,
-    events_tx: Sender<Event>,
-    events: Receiver<Event>,
-    slots: Vec<Slot>,
-    config: SessionConfig,
-    scene_hash: u64,
-    scene_frame: Option<Arc<Vec<u8>>>,
-    ctx: Arc<GenContext>,
-    frame_msg: Arc<Vec<u8>>,
-    acc: Accumulator,
-    queue: Queue,
-    gen_start: Instant,
-    gen_samples: u64,
-    converge_seconds: Option<f64>,
-    stale_tiles: u64,
-    retraced_tiles: u64,
-    tiles_done: u64,
+    pub(super) shared: Arc<Shared>,
+    pub(super) commands: Receiver<Msg>,
+    pub(super) events_tx: Sender<Event>,
+    pub(super) events: Receiver<Event>,
+    pub(super) slots: Vec<Slot>,
+    pub(super) config: SessionConfig,
+    pub(super) scene_hash: u64,
+    pub(super) scene_frame: Option<Arc<Vec<u8>>>,
+    pub(super) ctx: Arc<GenContext>,
+    pub(super) frame_msg: Arc<Vec<u8>>,
+    pub(super) acc: Accumulator,
+    pub(super) queue: Queue,
+    pub(super) gen_start: Instant,
+    pub(super) gen_samples: u64,
+    pub(super) converge_seconds: Option<f64>,
+    pub(super) stale_tiles: u64,
+    pub(super) retraced_tiles: u64,
+    pub(super) tiles_done: u64,
     /// Measured primary samples per second over all workers (for the preview size).
-    rate: Option<f64>,
-    last_stats: Instant,
+    pub(super) rate: Option<f64>,
+    pub(super) last_stats: Instant,
 }
 
 fn frame_message(scene_hash: u64, spec: FrameSpec) -> Arc<Vec<u8>> {
@@ -275,7 +242,13 @@ impl Coordinator {
             }
             link.send(self.frame_msg.clone());
         }
-        if old_settings != spec.settings {
+        // The rate of the interrupted generation sizes the next preview (while the camera moves,
+        // generations rarely converge).
+        let secs = self.gen_start.elapsed().as_secs_f64();
+        if self.converge_seconds.is_none() && secs > 0.02 && self.gen_samples > 0 {
+            self.rate = Some(self.gen_samples as f64 / secs);
+        }
+        if old_settings.width * old_settings.height != spec.settings.width * spec.settings.height {
             self.rate = None;
         }
         self.acc = Accumulator::new(spec.settings, spec.generation);
@@ -410,58 +383,7 @@ impl Coordinator {
         }
     }
 
-    fn drop_worker(&mut self, id: usize, reason: String) {
-        let Some(s) = self.slots.get_mut(id) else { return };
-        if s.state == State::Dead {
-            return;
-        }
-        s.state = State::Dead;
-        let status = match &mut s.kind {
-            // A refused worker exits by itself after saying why: give it a moment.
-            Kind::Remote(link) if reason.starts_with("refused") => link.close(None, Duration::from_secs(2)),
-            Kind::Remote(link) => link.exit_status().unwrap_or_else(|| link.kill()),
-            Kind::Local(_) => String::new(),
-        };
-        let mut jobs: Vec<Job> =
-            s.in_flight.drain().map(|(j, _)| j).filter(|j| j.generation == self.queue.generation).collect();
-        jobs.sort_by_key(|j| (matches!(j.kind, JobKind::Pass { .. }), j.tile));
-        self.retraced_tiles += jobs.len() as u64;
-        let n = jobs.len();
-        self.queue.retry.extend(jobs);
-        s.stats.alive = false;
-        s.stats.in_flight = 0;
-        s.stats.dropped = Some(reason.clone());
-        let line =
-            format!("worker {id} `{}` dropped: {reason} ({status}); its {n} tiles go to the others", s.stats.label);
-        self.shared.log(line);
-        if self.slots.iter().all(|s| s.state == State::Dead) {
-            self.shared.log("no workers left: the frame cannot finish".into());
-        }
-        self.publish_stats(true);
-    }
-
-    fn check_deadlines(&mut self) {
-        let now = Instant::now();
-        let mut late = Vec::new();
-        for (id, s) in self.slots.iter().enumerate() {
-            if !matches!(s.kind, Kind::Remote(_)) || s.state == State::Dead {
-                continue;
-            }
-            if s.state == State::Starting && now - s.waiting_since > self.config.upload_timeout {
-                late.push((id, format!("stalled: not ready after {:.1} s", self.config.upload_timeout.as_secs_f64())));
-            } else if let Some(oldest) = s.in_flight.values().min() {
-                let since = (*oldest).max(s.last_heard);
-                if now - since > self.config.stall_timeout {
-                    late.push((id, format!("stalled: no answer for {:.1} s", (now - since).as_secs_f64())));
-                }
-            }
-        }
-        for (id, r) in late {
-            self.drop_worker(id, r);
-        }
-    }
-
-    fn publish_stats(&mut self, force: bool) {
+    pub(super) fn publish_stats(&mut self, force: bool) {
         let now = Instant::now();
         if !force && now - self.last_stats < Duration::from_millis(100) {
             return;

@@ -16,9 +16,12 @@
 //!   pass order, so the image is bit-identical for any number of threads and workers.
 
 mod coordinator;
+mod faults;
 pub mod film;
 pub mod job;
 pub mod protocol;
+mod queue;
+pub mod scene_wire;
 pub mod serve;
 pub mod wire;
 pub mod worker_pool;

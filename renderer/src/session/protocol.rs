@@ -15,9 +15,8 @@ use crate::render::PixelAux;
 use crate::trace_scene::GeometrySettings;
 
 use super::job::{FrameSpec, Job, JobKind, SessionSettings, TileResult};
-use super::wire::{
-    WireError, WireReader, WireWriter, get_camera, get_geometry_settings, put_camera, put_geometry_settings,
-};
+use super::scene_wire::{get_camera, get_geometry_settings, put_camera, put_geometry_settings};
+use super::wire::{WireError, WireReader, WireWriter};
 
 /// Bumped on every change to the messages.
 pub const PROTOCOL_VERSION: u32 = 1;

@@ -17,7 +17,8 @@ use crate::trace_scene::TraceScene;
 
 use super::job::GenContext;
 use super::protocol::{FromWorker, PROTOCOL_VERSION, ProtocolError, ToWorker, read_frame, write_frame};
-use super::wire::{content_hash, decode_scene};
+use super::scene_wire::decode_scene;
+use super::wire::content_hash;
 
 /// Test-only fault injection: what goes wrong after this many tile results.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]

@@ -13,7 +13,7 @@ use renderer::camera::Camera;
 use renderer::glam::DVec3;
 use renderer::render::{RenderSettings, render, scene_camera};
 use renderer::scene::Scene;
-use renderer::session::wire::encode_scene;
+use renderer::session::scene_wire::encode_scene;
 use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings, WorkerCommand};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
@@ -77,16 +77,17 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
             workers: vec![(1, (cores / 2).max(1))],
         },
     ];
-    let mut base: Option<(f64, Vec<Vec3>)> = None;
-    for c in &cases {
-        let mut cmds = Vec::new();
-        for &(n, t) in &c.workers {
-            cmds.extend(std::iter::repeat_n(worker(t)?, n));
-        }
-        // The best of a few runs: the machine's cores are shared, so the slowest runs are noise.
-        let mut best: Option<(f64, FilmView, u64, renderer::session::SessionStats)> = None;
-        for _ in 0..if quick { 1 } else { 2 } {
-            let config = SessionConfig { local_threads: c.local, workers: cmds.clone(), ..SessionConfig::default() };
+    // Rounds over all cases, keeping each case's best: the machine's cores are shared with
+    // other work, and interleaving spreads its load over the cases evenly.
+    type Run = (f64, FilmView, u64, renderer::session::SessionStats);
+    let mut best: Vec<Option<Run>> = vec![None; cases.len()];
+    for _ in 0..if quick { 1 } else { 3 } {
+        for (k, c) in cases.iter().enumerate() {
+            let mut cmds = Vec::new();
+            for &(n, t) in &c.workers {
+                cmds.extend(std::iter::repeat_n(worker(t)?, n));
+            }
+            let config = SessionConfig { local_threads: c.local, workers: cmds, ..SessionConfig::default() };
             let session = start(&scene, &ts, cam, config)?;
             let before = session.stats();
             let t0 = Instant::now();
@@ -98,11 +99,14 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
                 s.workers.iter().map(|w| w.bytes_sent + w.bytes_received).sum()
             };
             let bytes = total(&st) - total(&before);
-            if best.as_ref().is_none_or(|b| secs < b.0) {
-                best = Some((secs, view, bytes, st));
+            if best[k].as_ref().is_none_or(|b| secs < b.0) {
+                best[k] = Some((secs, view, bytes, st));
             }
         }
-        let Some((secs, view, bytes, st)) = best else { bail!("no run") };
+    }
+    let mut base: Option<(f64, Vec<Vec3>)> = None;
+    for (c, b) in cases.iter().zip(best) {
+        let Some((secs, view, bytes, st)) = b else { bail!("no run") };
         let rate = (w * h * spp) as f64 / secs / 1e6;
         let (base_rate, base_px) = base.get_or_insert_with(|| (rate, view.pixels.clone()));
         let (e, m) = rmse(&view.pixels, base_px);
@@ -131,6 +135,21 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
             ..Default::default()
         });
     }
+    let (codec, frame_bytes) = codec_seconds(w, h);
+    let frame_secs = base.as_ref().map(|b| (w * h) as f64 / (b.0 * 1e6)).unwrap_or(f64::NAN);
+    rep.rows.push(Row {
+        group: "session".into(),
+        scene: "default".into(),
+        method: "protocol codec".into(),
+        setting: format!(
+            "encode + frame + decode one pass of {w}x{h} tile results: {:.1}% of an in-process pass ({:.3} s)",
+            100.0 * codec / frame_secs,
+            frame_secs
+        ),
+        build_s: Some(codec),
+        memory_bytes: Some(frame_bytes),
+        ..Default::default()
+    });
     rep.section(
         "Session: throughput and scaling",
         &format!(
@@ -190,6 +209,34 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// Seconds to encode, frame, read and decode one pass of tile results for a `w x h` image
+/// (with the pass-0 auxiliary data), and the bytes.
+fn codec_seconds(w: u32, h: u32) -> (f64, usize) {
+    use renderer::render::{PixelAux, tile_count, tile_rect};
+    use renderer::session::job::{Job, JobKind, TileResult};
+    use renderer::session::protocol::{FromWorker, read_frame, write_frame};
+    let msgs: Vec<FromWorker> = (0..tile_count(w, h))
+        .map(|t| {
+            let n = tile_rect(t, w, h).pixels();
+            let job = Job { generation: 1, tile: t, kind: JobKind::Pass { pass: 0 } };
+            let values = (0..n).map(|k| Vec3::splat(k as f32 * 0.01)).collect();
+            FromWorker::Tile(TileResult { job, values, aux: vec![PixelAux::BACKGROUND; n], samples: n as u64 })
+        })
+        .collect();
+    let t0 = Instant::now();
+    let mut pipe = Vec::new();
+    for m in &msgs {
+        let _ = write_frame(&mut pipe, &m.encode());
+    }
+    let mut r = &pipe[..];
+    let mut n = 0;
+    while let Ok(Some(f)) = read_frame(&mut r) {
+        n += FromWorker::decode(&f).is_ok() as usize;
+    }
+    std::hint::black_box(n);
+    (t0.elapsed().as_secs_f64(), pipe.len())
+}
+
 /// Camera moves, then stops: time to the first full pass, to an RMSE under the threshold,
 /// and to convergence, against a long in-process reference.
 fn converge(
@@ -214,7 +261,7 @@ fn converge(
     session.set_camera(cam)?;
     let t0 = Instant::now();
     let g = session.generation();
-    let mut marks: Vec<(String, f64, f64, u32)> = Vec::new();
+    let mut marks: Vec<(String, f64, f64, f64, u32)> = Vec::new();
     let (mut first_pass, mut under) = (false, false);
     let last: FilmView = loop {
         let v = session.wait_for(Duration::from_millis(5), |v| v.generation == g && v.converged);
@@ -222,14 +269,14 @@ fn converge(
         let v = v.unwrap_or_else(|| session.film());
         let t = t0.elapsed().as_secs_f64();
         if v.generation == g {
-            let (e, _) = rmse(&v.pixels, &reference.pixels);
+            let (e, m) = rmse(&v.pixels, &reference.pixels);
             if !first_pass && v.samples_per_pixel >= 1 {
                 first_pass = true;
-                marks.push(("first full pass".into(), t, e, v.samples_per_pixel));
+                marks.push(("first full pass".into(), t, e, m, v.samples_per_pixel));
             }
             if !under && v.samples_per_pixel >= 1 && e < THRESHOLD {
                 under = true;
-                marks.push((format!("RMSE under {THRESHOLD}"), t, e, v.samples_per_pixel));
+                marks.push((format!("RMSE under {THRESHOLD}"), t, e, m, v.samples_per_pixel));
             }
         }
         if done {
@@ -241,9 +288,9 @@ fn converge(
     };
     let t = t0.elapsed().as_secs_f64();
     let (e, m) = rmse(&last.pixels, &reference.pixels);
-    marks.push((format!("converged ({spp} spp)"), t, e, last.samples_per_pixel));
+    marks.push((format!("converged ({spp} spp)"), t, e, m, last.samples_per_pixel));
     let st = session.stop();
-    for (what, secs, e, s) in marks {
+    for (what, secs, e, m, s) in marks {
         rep.rows.push(Row {
             group: "session".into(),
             scene: "converge".into(),
@@ -261,7 +308,7 @@ fn converge(
         &format!(
             "Five camera moves 30 ms apart, then the camera stops; `build_s` is seconds from the stop; errors are \
              RMSE and largest difference (linear RGB clamped to [0, 1]) against an in-process {ref_spp}-spp render \
-             (the largest difference of the converged row is for the final image)."
+            ."
         ),
     );
     rep.table(|r| r.group == "session" && r.scene == "converge");

@@ -1,0 +1,262 @@
+//! The renderer's own types in the worker protocol's binary encoding: [`Scene`] (patches,
+//! triangles, materials, lights, camera, background; trims follow with the trimming work), [`Camera`] and
+//! [`GeometrySettings`].
+//!
+//! The encodings destructure each type exhaustively: a new field in `Scene` or the settings is
+//! a compile error here, so it cannot be silently dropped on the way to a worker (which would
+//! make the worker's image differ).
+
+use glam::DVec3;
+
+use crate::accel::bvh::BvhSettings;
+use crate::camera::Camera;
+use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::subpatch::Subdivision;
+use crate::geometry::triangle::Triangle;
+use crate::intersect::IntersectSettings;
+use crate::scene::{Light, Material, Scene, ScenePatch, SceneTriangle};
+use crate::trace_scene::GeometrySettings;
+
+use super::wire::{WireError, WireReader, WireWriter};
+
+pub fn put_camera(w: &mut WireWriter, c: &Camera) {
+    let Camera { eye, target, up, fov_y } = *c;
+    w.dvec3(eye);
+    w.dvec3(target);
+    w.dvec3(up);
+    w.f64(fov_y);
+}
+
+pub fn get_camera(r: &mut WireReader) -> Result<Camera, WireError> {
+    Ok(Camera { eye: r.dvec3("camera")?, target: r.dvec3("camera")?, up: r.dvec3("camera")?, fov_y: r.f64("camera")? })
+}
+
+pub fn put_geometry_settings(w: &mut WireWriter, g: &GeometrySettings) {
+    let GeometrySettings { subdivision, intersect, bvh } = *g;
+    match subdivision {
+        Subdivision::Flatness { tolerance, max_cone_degrees, max_depth } => {
+            w.u8(0);
+            w.f64(tolerance);
+            w.f64(max_cone_degrees);
+            w.u32(max_depth);
+        }
+        Subdivision::Fixed { level } => {
+            w.u8(1);
+            w.u32(level);
+        }
+    }
+    let IntersectSettings { newton_tolerance, newton_max_steps, edge_margin, robust_only } = intersect;
+    w.f64(newton_tolerance);
+    w.u32(newton_max_steps);
+    w.f64(edge_margin);
+    w.u8(robust_only as u8);
+    let BvhSettings { max_leaf, prim_cost, bins } = bvh;
+    w.u64(max_leaf as u64);
+    w.f64(prim_cost);
+    w.u64(bins as u64);
+}
+
+pub fn get_geometry_settings(r: &mut WireReader) -> Result<GeometrySettings, WireError> {
+    let subdivision = match r.u8("subdivision kind")? {
+        0 => Subdivision::Flatness {
+            tolerance: r.f64("subdivision")?,
+            max_cone_degrees: r.f64("subdivision")?,
+            max_depth: r.u32("subdivision")?,
+        },
+        1 => Subdivision::Fixed { level: r.u32("subdivision")?.min(12) },
+        k => return Err(WireError::Invalid { what: "subdivision kind", value: k as u64 }),
+    };
+    let intersect = IntersectSettings {
+        newton_tolerance: r.f64("intersect settings")?,
+        newton_max_steps: r.u32("intersect settings")?,
+        edge_margin: r.f64("intersect settings")?,
+        robust_only: r.bool("intersect settings")?,
+    };
+    let bvh = BvhSettings {
+        max_leaf: r.u64("bvh settings")?.clamp(1, 64) as usize,
+        prim_cost: r.f64("bvh settings")?,
+        bins: r.u64("bvh settings")?.clamp(2, 256) as usize,
+    };
+    Ok(GeometrySettings { subdivision, intersect, bvh })
+}
+
+fn put_material(w: &mut WireWriter, m: &Material) {
+    let Material { name, diffuse, specular, shininess } = m;
+    w.str(name);
+    w.dvec3(*diffuse);
+    w.dvec3(*specular);
+    w.f64(*shininess);
+}
+
+fn put_light(w: &mut WireWriter, l: &Light) {
+    match *l {
+        Light::Directional { towards, intensity } => {
+            w.u8(0);
+            w.dvec3(towards);
+            w.dvec3(intensity);
+        }
+        Light::Point { position, intensity } => {
+            w.u8(1);
+            w.dvec3(position);
+            w.dvec3(intensity);
+        }
+    }
+}
+
+/// The whole scene as bytes.
+pub fn encode_scene(s: &Scene) -> Vec<u8> {
+    // NOTE: trims (with the trimming work) join the wire when they land in `Scene`.
+    let Scene { patches, triangles, materials, lights, camera, background, ambient, .. } = s;
+    let mut w = WireWriter { buf: Vec::with_capacity(64 + patches.len() * 388 + triangles.len() * 150) };
+    w.u64(patches.len() as u64);
+    for p in patches {
+        let ScenePatch { patch, material } = p;
+        patch.cp.iter().for_each(|c| w.dvec3(*c));
+        w.u32(*material);
+    }
+    w.u64(triangles.len() as u64);
+    for t in triangles {
+        let SceneTriangle { tri, normals, material } = t;
+        tri.v.iter().for_each(|v| w.dvec3(*v));
+        match normals {
+            Some(n) => {
+                w.u8(1);
+                n.iter().for_each(|v| w.dvec3(*v));
+            }
+            None => w.u8(0),
+        }
+        w.u32(*material);
+    }
+    w.u64(materials.len() as u64);
+    materials.iter().for_each(|m| put_material(&mut w, m));
+    w.u64(lights.len() as u64);
+    lights.iter().for_each(|l| put_light(&mut w, l));
+    match camera {
+        Some(c) => {
+            w.u8(1);
+            put_camera(&mut w, c);
+        }
+        None => w.u8(0),
+    }
+    w.dvec3(*background);
+    w.dvec3(*ambient);
+    w.buf
+}
+
+/// The scene back from [`encode_scene`]'s bytes (not validated: call [`Scene::validate`]).
+pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
+    let mut r = WireReader::new(bytes);
+    let n = r.count(16 * 24 + 4, "patches")?;
+    let mut patches = Vec::with_capacity(n);
+    for _ in 0..n {
+        let mut cp = [DVec3::ZERO; 16];
+        for c in cp.iter_mut() {
+            *c = r.dvec3("patch")?;
+        }
+        patches.push(ScenePatch { patch: BezierPatch::new(cp), material: r.u32("patch material")? });
+    }
+    let n = r.count(3 * 24 + 5, "triangles")?;
+    let mut triangles = Vec::with_capacity(n);
+    for _ in 0..n {
+        let tri = Triangle { v: [r.dvec3("triangle")?, r.dvec3("triangle")?, r.dvec3("triangle")?] };
+        let normals = if r.bool("triangle normals")? {
+            Some([r.dvec3("triangle normals")?, r.dvec3("triangle normals")?, r.dvec3("triangle normals")?])
+        } else {
+            None
+        };
+        triangles.push(SceneTriangle { tri, normals, material: r.u32("triangle material")? });
+    }
+    let n = r.count(8 + 56, "materials")?;
+    let mut materials = Vec::with_capacity(n);
+    for _ in 0..n {
+        materials.push(Material {
+            name: r.str("material name")?,
+            diffuse: r.dvec3("material")?,
+            specular: r.dvec3("material")?,
+            shininess: r.f64("material")?,
+        });
+    }
+    let n = r.count(49, "lights")?;
+    let mut lights = Vec::with_capacity(n);
+    for _ in 0..n {
+        lights.push(match r.u8("light kind")? {
+            0 => Light::Directional { towards: r.dvec3("light")?, intensity: r.dvec3("light")? },
+            1 => Light::Point { position: r.dvec3("light")?, intensity: r.dvec3("light")? },
+            k => return Err(WireError::Invalid { what: "light kind", value: k as u64 }),
+        });
+    }
+    let camera = if r.bool("camera flag")? { Some(get_camera(&mut r)?) } else { None };
+    let background = r.dvec3("background")?;
+    let ambient = r.dvec3("ambient")?;
+    r.finish()?;
+    Ok(Scene { patches, triangles, materials, lights, camera, background, ambient, ..Scene::default() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::session::wire::content_hash;
+
+    fn sample_scene() -> Scene {
+        let cp = std::array::from_fn(|k| DVec3::new((k % 4) as f64, (k / 4) as f64, 0.1 * k as f64));
+        Scene {
+            patches: vec![ScenePatch { patch: BezierPatch::new(cp), material: 1 }],
+            triangles: vec![SceneTriangle {
+                tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] },
+                normals: Some([DVec3::Z; 3]),
+                material: 0,
+            }],
+            materials: vec![Material::default(), Material { name: "red".into(), ..Material::default() }],
+            lights: vec![Light::Point { position: DVec3::ONE, intensity: DVec3::splat(2.0) }],
+            camera: Some(Camera::look_at(DVec3::Z * 5.0, DVec3::ZERO, DVec3::Y, 30.0)),
+            ..Scene::default()
+        }
+    }
+
+    #[test]
+    fn scene_round_trips_exactly() {
+        let s = sample_scene();
+        let bytes = encode_scene(&s);
+        assert_eq!(decode_scene(&bytes), Ok(s));
+    }
+
+    #[test]
+    fn every_truncation_is_an_error_not_a_panic() {
+        let bytes = encode_scene(&sample_scene());
+        for n in 0..bytes.len() {
+            assert!(decode_scene(&bytes[..n]).is_err(), "prefix of {n} bytes decoded");
+        }
+        let mut long = bytes.clone();
+        long.push(0);
+        assert_eq!(decode_scene(&long), Err(WireError::Trailing(1)));
+    }
+
+    #[test]
+    fn a_huge_count_is_refused_before_allocating() {
+        let mut w = WireWriter::default();
+        w.u64(u64::MAX / 2);
+        assert!(matches!(decode_scene(&w.buf), Err(WireError::Truncated { .. })));
+    }
+
+    #[test]
+    fn geometry_settings_round_trip() {
+        let g = GeometrySettings { subdivision: Subdivision::Fixed { level: 3 }, ..Default::default() };
+        let mut w = WireWriter::default();
+        put_geometry_settings(&mut w, &g);
+        put_geometry_settings(&mut w, &GeometrySettings::default());
+        let mut r = WireReader::new(&w.buf);
+        assert_eq!(get_geometry_settings(&mut r), Ok(g));
+        assert_eq!(get_geometry_settings(&mut r), Ok(GeometrySettings::default()));
+        assert!(r.finish().is_ok());
+    }
+
+    #[test]
+    fn content_hash_sees_every_byte() {
+        let a = encode_scene(&sample_scene());
+        let mut b = a.clone();
+        let k = b.len() - 3;
+        b[k] ^= 1;
+        assert_ne!(content_hash(&a), content_hash(&b));
+        assert_eq!(content_hash(&a), content_hash(&a.clone()));
+    }
+}
