@@ -129,22 +129,6 @@ pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
     cone_of(&normal_coefficients(p))
 }
 
-/// A tighter cone: the union of the coefficient cones of the `k x k` pieces of `p`. The
-/// coefficients converge to the normals themselves under subdivision, so this approaches
-/// the true normal range at `k^2` times the cost (paid once, at build time).
-pub fn tight_normal_cone(p: &BezierPatch, k: u32) -> (DVec3, f64) {
-    let k = k.max(1);
-    let mut all = Vec::with_capacity(36 * (k * k) as usize);
-    for j in 0..k {
-        for i in 0..k {
-            let (u0, u1) = (i as f64 / k as f64, (i + 1) as f64 / k as f64);
-            let (v0, v1) = (j as f64 / k as f64, (j + 1) as f64 / k as f64);
-            all.extend(normal_coefficients(&p.restrict(u0, u1, v0, v1)));
-        }
-    }
-    cone_of(&all)
-}
-
 /// The cone around the mean direction of `n` containing all of them (zero vectors, from
 /// collapsed edges, excepted); half-angle sine 1 when they span more than a half-space.
 fn cone_of(n: &[DVec3]) -> (DVec3, f64) {
@@ -179,7 +163,7 @@ pub struct SubPatchBuild {
 
 fn make(patch_id: u32, p: &BezierPatch, u: (f64, f64), v: (f64, f64)) -> SubPatchBuild {
     let piece = p.restrict(u.0, u.1, v.0, v.1);
-    let (axis, sin) = tight_normal_cone(&piece, 2);
+    let (axis, sin) = normal_cone(&piece);
     // Grow the cone slightly so rounding to f32 never makes it too narrow.
     let sin = if sin >= 1.0 { 2.0 } else { (sin + 1e-4).min(1.0) };
     let corners = [piece.cp[0], piece.cp[3], piece.cp[15], piece.cp[12]];

@@ -96,18 +96,23 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
 
         // Direct: sub-patch refinement at the default tolerance, then a tolerance sweep.
         let mut configs: Vec<(String, GeometrySettings)> = Vec::new();
+        // The large scene skips the settings that need gigabytes (millions of sub-patches).
+        let large = case.name == "large";
         let subdivisions: Vec<Subdivision> = if quick {
             vec![Subdivision::default(), Subdivision::Fixed { level: 2 }]
         } else {
-            vec![
+            let mut v = vec![
                 Subdivision::Fixed { level: 0 },
                 Subdivision::Fixed { level: 1 },
                 Subdivision::Fixed { level: 2 },
-                Subdivision::Fixed { level: 3 },
                 Subdivision::Flatness { tolerance: 0.05, max_cone_degrees: 60.0, max_depth: 6 },
                 Subdivision::default(),
-                Subdivision::Flatness { tolerance: 0.005, max_cone_degrees: 30.0, max_depth: 8 },
-            ]
+            ];
+            if !large {
+                v.push(Subdivision::Fixed { level: 3 });
+                v.push(Subdivision::Flatness { tolerance: 0.005, max_cone_degrees: 30.0, max_depth: 8 });
+            }
+            v
         };
         for sd in &subdivisions {
             configs.push((
@@ -115,7 +120,11 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                 GeometrySettings { subdivision: *sd, ..Default::default() },
             ));
         }
-        let tolerances: &[f64] = if quick { &[1e-4, 1e-7] } else { &[1e-2, 1e-3, 1e-4, 1e-6, 1e-8, 1e-12] };
+        let tolerances: &[f64] = match (quick, large) {
+            (true, _) => &[1e-4, 1e-7],
+            (false, false) => &[1e-2, 1e-3, 1e-4, 1e-6, 1e-8, 1e-12],
+            (false, true) => &[1e-3, 1e-6],
+        };
         for &tol in tolerances {
             let s = GeometrySettings {
                 intersect: IntersectSettings { newton_tolerance: tol, ..Default::default() },
@@ -175,7 +184,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let levels: &[u32] = match (case.name, quick) {
             (_, true) => &[2, 8],
             ("teapot", false) => &[2, 4, 8, 16, 32, 64],
-            _ => &[1, 2, 4, 8],
+            _ => &[1, 2, 4],
         };
         let mut tess = Series { label: format!("{}: tessellated", case.name), points: Vec::new() };
         for &n in levels {
