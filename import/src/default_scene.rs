@@ -42,6 +42,7 @@ pub fn default_scene() -> Scene {
         camera: Some(Camera::look_at(DVec3::new(3.6, 3.4, 7.6), DVec3::new(0.6, 1.35, 0.0), DVec3::Y, 35.0)),
         background: DVec3::new(0.05, 0.06, 0.08),
         ambient: DVec3::splat(0.06),
+        ..Scene::default()
     }
 }
 

@@ -39,7 +39,17 @@
 //! scale = 1.0               # applied first
 //! [[object]]
 //! plane = { center = [0, 0, 0], normal = [0, 1, 0], size = 10 }   # two triangles
+//! [[object]]
+//! patches = [[[0, 0, 0], [1, 0, 0], ...]]   # inline bicubic patches, 16 points each
+//! [object.trim]             # the object's patches share one trimmed surface
+//! grid = [1, 1]             # patch k covers [k % nu, +1] x [k / nu, +1]; absent: [0, 1]^2
+//! loops = [[ [[0, 0], [1, 0]], [[1, 0], [1, 1]], [[1, 1], [0, 1]], [[0, 1], [0, 0]] ]]
+//! circles = [[0.5, 0.5, 0.2]]   # [s, t, radius], four cubic arcs
+//! polygons = [[[0.1, 0.1], [0.2, 0.1], [0.15, 0.2]]]
 //! ```
+//!
+//! Trim loops are Bézier segments of 2 to 4 `[s, t]` points; a point is kept when it lies
+//! inside an odd number of loops. Gaps and degenerate segments are repaired with warnings.
 
 pub mod bezier_text;
 pub mod default_scene;

@@ -9,7 +9,10 @@ use std::path::Path;
 
 use glam::DVec3;
 use renderer::camera::Camera;
+use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::glam::DVec2;
 use renderer::scene::{Light, Material, Scene, ScenePatch};
+use renderer::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
 use toml::Spanned;
@@ -74,10 +77,31 @@ struct LightDef {
 struct ObjectDef {
     file: Option<Spanned<String>>,
     plane: Option<PlaneDef>,
+    /// Inline bicubic patches: 16 control points each, row by row.
+    patches: Option<Spanned<Vec<Vec<[f64; 3]>>>>,
+    trim: Option<Spanned<TrimDef>>,
     material: Option<Spanned<String>>,
     translate: Option<[f64; 3]>,
     rotate: Option<[f64; 3]>,
     scale: Option<Spanned<Triple>>,
+}
+
+/// The object's patches as one trimmed surface.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct TrimDef {
+    /// `[nu, nv]`: patch `k` covers `[k % nu, k % nu + 1] x [k / nu, k / nu + 1]` of the
+    /// surface's domain. Absent: every patch covers `[0, 1]^2`.
+    grid: Option<Spanned<[u32; 2]>>,
+    /// Loops of segments, each segment 2 to 4 `[s, t]` control points.
+    #[serde(default)]
+    loops: Vec<Spanned<Vec<Vec<[f64; 2]>>>>,
+    /// Circular loops `[s, t, radius]`, four cubic arcs each.
+    #[serde(default)]
+    circles: Vec<Spanned<[f64; 3]>>,
+    /// Closed polygons through `[s, t]` points.
+    #[serde(default)]
+    polygons: Vec<Spanned<Vec<[f64; 2]>>>,
 }
 
 #[derive(Deserialize)]
@@ -305,9 +329,23 @@ impl Builder<'_> {
             })?),
             None => None,
         };
-        match (&d.file, &d.plane) {
-            (Some(f), None) => self.model(f, material, &xf, scene, warnings),
-            (None, Some(p)) => {
+        let first_patch = scene.patches.len();
+        let placed = match (&d.file, &d.plane, &d.patches) {
+            (Some(f), None, None) => self.model(f, material, &xf, scene, warnings),
+            (None, None, Some(ps)) => {
+                for (k, cps) in ps.get_ref().iter().enumerate() {
+                    let cp: [DVec3; 16] =
+                        cps.iter().map(|c| DVec3::from_array(*c)).collect::<Vec<_>>().try_into().map_err(
+                            |v: Vec<DVec3>| {
+                                self.err(ps.span(), format!("inline patch {k} has {} control points, not 16", v.len()))
+                            },
+                        )?;
+                    let patch = BezierPatch::new(cp);
+                    scene.patches.push(ScenePatch { patch: xf.patch(&patch), material: material.unwrap_or(0) });
+                }
+                Ok(())
+            }
+            (None, Some(p), None) => {
                 let normal = p.normal.as_ref().map_or(Ok(DVec3::Y), |n| self.nonzero(n, "normal"))?;
                 let size = match &p.size {
                     Some(s) if !(s.get_ref().is_finite() && *s.get_ref() > 0.0) => {
@@ -321,8 +359,89 @@ impl Builder<'_> {
                 scene.triangles.extend(quad.iter().map(|t| xf.triangle(t)));
                 Ok(())
             }
-            _ => Err(self.err(o.span(), "an object needs exactly one of `file` and `plane`")),
+            _ => Err(self.err(o.span(), "an object needs exactly one of `file`, `plane` and `patches`")),
+        };
+        placed?;
+        if let Some(t) = &d.trim {
+            let mirrored = scale.x * scale.y * scale.z < 0.0;
+            self.trim(t, first_patch..scene.patches.len(), mirrored, scene, warnings)?;
         }
+        Ok(())
+    }
+
+    /// The object's patches (`range`) become one trimmed surface.
+    fn trim(
+        &self,
+        t: &Spanned<TrimDef>,
+        range: Range<usize>,
+        mirrored: bool,
+        scene: &mut Scene,
+        warnings: &mut Vec<String>,
+    ) -> Result<(), ImportError> {
+        let d = t.get_ref();
+        if range.is_empty() {
+            return Err(self.err(t.span(), "`trim` needs an object with patches (a patch file or `patches`)"));
+        }
+        let finite = |p: &[f64; 2]| p.iter().all(|x| x.is_finite());
+        let mut surf = TrimSurface::default();
+        for l in &d.loops {
+            let mut segments = Vec::new();
+            for (k, seg) in l.get_ref().iter().enumerate() {
+                if !seg.iter().all(finite) {
+                    return Err(self.err(l.span(), format!("trim loop segment {k} has a NaN or infinite point")));
+                }
+                let pts: Vec<DVec2> = seg.iter().map(|p| DVec2::from_array(*p)).collect();
+                segments.push(TrimSegment::from_points(&pts).ok_or_else(|| {
+                    self.err(l.span(), format!("trim loop segment {k} has {} points; a segment has 2 to 4", pts.len()))
+                })?);
+            }
+            if segments.is_empty() {
+                return Err(self.err(l.span(), "a trim loop needs at least one segment"));
+            }
+            surf.loops.push(TrimLoop { segments });
+        }
+        for c in &d.circles {
+            let [x, y, r] = *c.get_ref();
+            if !(x.is_finite() && y.is_finite() && r.is_finite() && r > 0.0) {
+                return Err(self.err(c.span(), "a trim circle is `[s, t, radius]` with a finite positive radius"));
+            }
+            surf.loops.push(TrimLoop::circle(DVec2::new(x, y), r));
+        }
+        for p in &d.polygons {
+            if p.get_ref().len() < 3 || !p.get_ref().iter().all(finite) {
+                return Err(self.err(p.span(), "a trim polygon needs at least 3 finite `[s, t]` points"));
+            }
+            let pts: Vec<DVec2> = p.get_ref().iter().map(|q| DVec2::from_array(*q)).collect();
+            surf.loops.push(TrimLoop::polygon(&pts));
+        }
+        if surf.loops.is_empty() {
+            return Err(self.err(t.span(), "`trim` needs at least one of `loops`, `circles` and `polygons`"));
+        }
+        let (_, notes) = renderer::trim::repair::repair(&surf);
+        let line = line_at(self.text, t.span().start);
+        warnings.extend(notes.into_iter().map(|n| format!("{}:{line}: {n}", self.file.display())));
+        let n = range.len();
+        let grid = match &d.grid {
+            Some(g) => {
+                let [nu, nv] = *g.get_ref();
+                if nu == 0 || nv == 0 || (nu as usize) * (nv as usize) != n {
+                    return Err(
+                        self.err(g.span(), format!("`grid = [{nu}, {nv}]` does not match the object's {n} patches"))
+                    );
+                }
+                Some(nu as usize)
+            }
+            None => None,
+        };
+        let surface = scene.trim_surfaces.len() as u32;
+        scene.trim_surfaces.push(surf);
+        for (k, patch) in range.enumerate() {
+            let (i, j) = grid.map_or((0.0, 0.0), |nu| ((k % nu) as f64, (k / nu) as f64));
+            // A mirroring transform reverses each patch's rows, so `u` runs backwards.
+            let s = if mirrored { [i + 1.0, i] } else { [i, i + 1.0] };
+            scene.patch_trims.push(PatchTrim { patch: patch as u32, surface, s, t: [j, j + 1.0] });
+        }
+        Ok(())
     }
 
     /// An object file, relative to the scene file: `.obj` or Bézier patch text.

@@ -188,7 +188,7 @@ fn errors_name_the_scene_file_and_line() {
         (
             "file_and_plane",
             "\n[[object]]\nfile = \"patch.txt\"\nplane = {}\n",
-            "scene.toml:2: an object needs exactly one of `file` and `plane`",
+            "scene.toml:2: an object needs exactly one of `file`, `plane` and `patches`",
         ),
         ("empty", "ambient = 0.1\n", "scene.toml: the scene has no geometry"),
         (
@@ -218,4 +218,44 @@ fn errors_inside_an_object_file_name_that_file() {
     let _ = std::fs::remove_dir_all(&dir);
     let e = l.err().unwrap_or_default();
     assert!(e.ends_with("bad.txt:9: vertex `nan` is not a finite number"), "{e}");
+}
+
+#[test]
+fn trimmed_objects_inline_patches_and_their_errors() {
+    let patch: Vec<String> = (0..16).map(|k| format!("[{}, {}, 0]", k % 4, k / 4)).collect();
+    let patches = format!("patches = [[{}], [{}]]", patch.join(", "), patch.join(", "));
+    let ok = format!(
+        "[[object]]\n{patches}\nscale = [-1, 1, 1]\n[object.trim]\ngrid = [2, 1]\n\
+         loops = [[ [[0, 0], [2, 0]], [[2, 0], [2, 1]], [[2, 1], [0, 1.001]], [[0, 1], [0, 0.5], [0, 0]] ]]\n\
+         circles = [[0.5, 0.5, 0.2]]\n"
+    );
+    let dir = fixture("trim", &[("scene.toml", &ok)]);
+    let l = crate::load(&dir.join("scene.toml")).expect("trimmed scene loads");
+    assert_eq!((l.scene.patches.len(), l.scene.trim_surfaces.len()), (2, 1));
+    assert_eq!(l.scene.trim_surfaces[0].loops.len(), 2);
+    // Mirrored by the scale: u runs backwards over each patch's s range.
+    assert_eq!(l.scene.patch_trims[1].s, [2.0, 1.0]);
+    assert_eq!(l.scene.patch_trims[1].t, [0.0, 1.0]);
+    // The gap of 0.001 is closed with a warning naming the line of the trim table.
+    assert!(l.warnings.iter().any(|w| w.contains("scene.toml:4") && w.contains("gap")), "{:?}", l.warnings);
+    for (bad, want) in [
+        ("grid = [3, 1]\ncircles = [[0.5, 0.5, 0.2]]", "does not match the object's 2 patches"),
+        ("circles = [[0.5, 0.5, -1]]", "positive radius"),
+        ("loops = [[ [[0, 0]] ]]", "a segment has 2 to 4"),
+        ("polygons = [[[0, 0], [1, 0]]]", "at least 3"),
+        ("", "needs at least one of"),
+    ] {
+        let text = format!("[[object]]\n{patches}\n[object.trim]\n{bad}\n");
+        let dir = fixture("trim-bad", &[("scene.toml", &text)]);
+        let e = crate::load(&dir.join("scene.toml")).err().map(|e| e.to_string()).unwrap_or_default();
+        assert!(e.contains(want) && e.contains("scene.toml:"), "{bad}: {e}");
+    }
+    let text = "[[object]]\nplane = { size = 1 }\n[object.trim]\ncircles = [[0.5, 0.5, 0.2]]\n";
+    let dir = fixture("trim-plane", &[("scene.toml", text)]);
+    let e = crate::load(&dir.join("scene.toml")).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.contains("`trim` needs an object with patches"), "{e}");
+    let text = "[[object]]\npatches = [[[0, 0, 0]]]\n";
+    let dir = fixture("trim-short", &[("scene.toml", text)]);
+    let e = crate::load(&dir.join("scene.toml")).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.contains("1 control points, not 16"), "{e}");
 }

@@ -7,6 +7,8 @@
 //!   triangles, and the queries `intersect`, `occluded` and `intersect_all`.
 //! - [`intersect`] holds the ray/patch solver: Newton on two ray planes with a subdivision
 //!   fallback for silhouettes, grazing rays and degenerate patches.
+//! - [`trim`]: trimmed surfaces (loops of 2D Bézier segments) and their exact, grid-accelerated
+//!   classification.
 //! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
 //! - [`session::RenderSession`] renders progressively on a thread pool and on worker
 //!   processes speaking [`session::protocol`], with the same bits as in-process.
@@ -23,5 +25,6 @@ pub mod scene;
 pub mod session;
 pub mod shade;
 pub mod trace_scene;
+pub mod trim;
 
 pub use glam;

@@ -6,6 +6,7 @@ use glam::DVec3;
 use crate::camera::Camera;
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::triangle::Triangle;
+use crate::trim::{PatchTrim, TrimSurface};
 
 /// A Phong material (Lambert when `specular` is zero).
 #[derive(Clone, Debug, PartialEq)]
@@ -56,6 +57,11 @@ pub struct Scene {
     pub camera: Option<Camera>,
     pub background: DVec3,
     pub ambient: DVec3,
+    /// Trimmed surfaces: loops in each surface's `(s, t)` domain ([`crate::trim`]).
+    pub trim_surfaces: Vec<TrimSurface>,
+    /// Which patches are trimmed, by which surface, over which `(s, t)` rectangle (at most one
+    /// entry per patch; patches without one are untrimmed).
+    pub patch_trims: Vec<PatchTrim>,
 }
 
 impl Default for Scene {
@@ -68,6 +74,8 @@ impl Default for Scene {
             camera: None,
             background: DVec3::new(0.05, 0.06, 0.08),
             ambient: DVec3::splat(0.05),
+            trim_surfaces: Vec::new(),
+            patch_trims: Vec::new(),
         }
     }
 }
@@ -84,6 +92,8 @@ pub enum SceneError {
     BadMaterial { what: &'static str, index: usize, material: u32, count: usize },
     #[error("light {index} is not finite or has a zero direction")]
     BadLight { index: usize },
+    #[error("patch trim {index}: {reason}")]
+    BadTrim { index: usize, reason: String },
 }
 
 impl Scene {
@@ -120,6 +130,33 @@ impl Scene {
                 return Err(SceneError::BadLight { index });
             }
         }
+        self.validate_trims()
+    }
+
+    fn validate_trims(&self) -> Result<(), SceneError> {
+        for (k, t) in self.trim_surfaces.iter().enumerate() {
+            if !t.loops.iter().flat_map(|l| &l.segments).all(|s| (1..=3).contains(&s.degree) && s.is_finite()) {
+                let reason = format!("trim surface {k} has a NaN or infinite point or a segment of bad degree");
+                return Err(SceneError::BadTrim { index: usize::MAX, reason });
+            }
+        }
+        let mut seen = vec![false; self.patches.len()];
+        for (index, t) in self.patch_trims.iter().enumerate() {
+            let bad = |reason: String| Err(SceneError::BadTrim { index, reason });
+            if t.patch as usize >= self.patches.len() {
+                return bad(format!("names patch {}, but there are {}", t.patch, self.patches.len()));
+            }
+            if t.surface as usize >= self.trim_surfaces.len() {
+                return bad(format!("names surface {}, but there are {}", t.surface, self.trim_surfaces.len()));
+            }
+            let ok = |r: [f64; 2]| r[0].is_finite() && r[1].is_finite() && r[0] != r[1];
+            if !ok(t.s) || !ok(t.t) {
+                return bad("the (s, t) rectangle must be finite and not empty".into());
+            }
+            if std::mem::replace(&mut seen[t.patch as usize], true) {
+                return bad(format!("patch {} is trimmed twice", t.patch));
+            }
+        }
         Ok(())
     }
 
@@ -132,6 +169,13 @@ impl Scene {
     /// Appends `other`'s geometry and materials (material indices are shifted).
     pub fn append(&mut self, other: Scene) {
         let base = self.materials.len() as u32;
+        let (patch_base, surface_base) = (self.patches.len() as u32, self.trim_surfaces.len() as u32);
+        self.trim_surfaces.extend(other.trim_surfaces);
+        self.patch_trims.extend(other.patch_trims.into_iter().map(|mut t| {
+            t.patch += patch_base;
+            t.surface += surface_base;
+            t
+        }));
         self.materials.extend(other.materials);
         self.patches.extend(other.patches.into_iter().map(|mut p| {
             p.material += base;

@@ -15,6 +15,8 @@ use crate::geometry::triangle::{Triangle, WatertightRay};
 use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, intersect_subpatch};
 use crate::math::{Aabb, Ray};
 use crate::scene::Scene;
+use crate::trim::TrimState;
+use crate::trim::prepared::{PreparedTrims, TrimBuildSettings};
 
 /// Everything that decides how geometry is prepared and intersected.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -74,13 +76,20 @@ pub struct TraceScene {
     pub bounds: Aabb,
     pub settings: GeometrySettings,
     pub stats: BuildStats,
+    /// The scene's trims: grids, per-patch maps, culling statistics and repair warnings.
+    pub trims: PreparedTrims,
 }
 
 impl TraceScene {
     pub fn build(scene: &Scene, settings: &GeometrySettings) -> TraceScene {
+        Self::build_with_trims(scene, settings, &TrimBuildSettings::default())
+    }
+
+    /// As [`TraceScene::build`], with explicit trim preprocessing settings.
+    pub fn build_with_trims(scene: &Scene, settings: &GeometrySettings, trim: &TrimBuildSettings) -> TraceScene {
         let t0 = Instant::now();
         let patches: Vec<BezierPatch> = scene.patches.iter().map(|p| p.patch).collect();
-        let pieces: Vec<SubPatchBuild> = patches
+        let mut pieces: Vec<SubPatchBuild> = patches
             .par_iter()
             .enumerate()
             .fold(Vec::new, |mut out, (i, p)| {
@@ -89,6 +98,9 @@ impl TraceScene {
             })
             .flatten()
             .collect();
+        // Trim preprocess: drop sub-patches wholly outside their trims, shrink the rest.
+        let mut trims = PreparedTrims::build(&scene.trim_surfaces, &scene.patch_trims, patches.len(), trim);
+        trims.prepare_subpatches(&patches, &mut pieces);
         let split_seconds = t0.elapsed().as_secs_f64();
         let t1 = Instant::now();
         let triangles: Vec<Triangle> = scene.triangles.iter().map(|t| t.tri).collect();
@@ -132,6 +144,7 @@ impl TraceScene {
             bvh,
             settings: *settings,
             stats,
+            trims,
         }
     }
 
@@ -165,6 +178,7 @@ impl TraceScene {
         t_max: f64,
         all: bool,
         out: &mut impl FnMut(Hit),
+        trimmed: &mut impl FnMut(Hit),
     ) {
         if r & TRIANGLE_BIT != 0 {
             let index = r & !TRIANGLE_BIT;
@@ -176,6 +190,29 @@ impl TraceScene {
         } else {
             let sub = &self.subpatches[r as usize];
             let pi = sub.patch as usize;
+            let hit = |h: PatchHit| Hit {
+                t: h.t,
+                point: h.point,
+                kind: HitKind::Patch { patch: sub.patch, u: h.u, v: h.v, steps: h.steps, fallback: h.fallback },
+            };
+            if let Some(m) = self.trims.patch(pi) {
+                // Trimmed patch: every root of the piece is wanted (a trimmed-away closest root
+                // may hide a kept farther one), and the trim decides before a hit is accepted.
+                intersect_subpatch(
+                    &self.patches[pi],
+                    self.patch_diag[pi],
+                    sub,
+                    rp,
+                    ray.t_min,
+                    t_max,
+                    true,
+                    &self.settings.intersect,
+                    &mut |h: PatchHit| {
+                        if self.trims.keeps(m, h.u, h.v) { out(hit(h)) } else { trimmed(hit(h)) }
+                    },
+                );
+                return;
+            }
             intersect_subpatch(
                 &self.patches[pi],
                 self.patch_diag[pi],
@@ -185,15 +222,46 @@ impl TraceScene {
                 t_max,
                 all,
                 &self.settings.intersect,
-                &mut |h: PatchHit| {
-                    out(Hit {
-                        t: h.t,
-                        point: h.point,
-                        kind: HitKind::Patch { patch: sub.patch, u: h.u, v: h.v, steps: h.steps, fallback: h.fallback },
-                    })
-                },
+                &mut |h: PatchHit| out(hit(h)),
             );
         }
+    }
+
+    /// What the trim makes of a hit.
+    pub fn trim_state(&self, hit: &Hit) -> TrimState {
+        match hit.kind {
+            HitKind::Patch { patch, u, v, .. } => self.trims.state(patch as usize, u, v),
+            HitKind::Triangle { .. } => TrimState::Untrimmed,
+        }
+    }
+
+    /// Every patch or triangle hit along the ray in order of `t`, including those the trims cut
+    /// away, each with its trim state (for `freeform trace` and the trim statistics).
+    pub fn intersect_all_classified(&self, ray: &Ray) -> Vec<(Hit, TrimState)> {
+        let rp = RayPlanes::new(ray);
+        let wr = WatertightRay::new(ray.dir);
+        let mut hits: Vec<(Hit, TrimState)> = Vec::new();
+        let hits_cell = std::cell::RefCell::new(&mut hits);
+        self.candidates(ray, |r, t_max| {
+            self.test_prim(
+                r,
+                ray,
+                &rp,
+                &wr,
+                t_max,
+                true,
+                &mut |h| {
+                    let s = self.trim_state(&h);
+                    hits_cell.borrow_mut().push((h, s))
+                },
+                &mut |h| hits_cell.borrow_mut().push((h, TrimState::Trimmed)),
+            );
+            Some(t_max)
+        });
+        hits.sort_by(|a, b| a.0.t.total_cmp(&b.0.t));
+        let eps = 1e-7 * self.bounds.diagonal();
+        hits.dedup_by(|b, a| a.1 == b.1 && (a.0.point - b.0.point).length() <= eps);
+        hits
     }
 
     /// The closest hit in `(t_min, t_max)`.
@@ -203,12 +271,21 @@ impl TraceScene {
         let mut best: Option<Hit> = None;
         self.candidates(ray, |r, t_max| {
             let mut tm = t_max;
-            self.test_prim(r, ray, &rp, &wr, t_max, false, &mut |h| {
-                if h.t < tm {
-                    tm = h.t;
-                    best = Some(h);
-                }
-            });
+            self.test_prim(
+                r,
+                ray,
+                &rp,
+                &wr,
+                t_max,
+                false,
+                &mut |h| {
+                    if h.t < tm {
+                        tm = h.t;
+                        best = Some(h);
+                    }
+                },
+                &mut |_| {},
+            );
             Some(tm)
         });
         best
@@ -220,7 +297,7 @@ impl TraceScene {
         let wr = WatertightRay::new(ray.dir);
         let mut hit = false;
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, false, &mut |_| hit = true);
+            self.test_prim(r, ray, &rp, &wr, t_max, false, &mut |_| hit = true, &mut |_| {});
             if hit { None } else { Some(t_max) }
         });
         hit
@@ -233,7 +310,7 @@ impl TraceScene {
         let wr = WatertightRay::new(ray.dir);
         let mut hits = Vec::new();
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, true, &mut |h| hits.push(h));
+            self.test_prim(r, ray, &rp, &wr, t_max, true, &mut |h| hits.push(h), &mut |_| {});
             Some(t_max)
         });
         hits.sort_by(|a, b| a.t.total_cmp(&b.t));

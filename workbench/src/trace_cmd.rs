@@ -9,6 +9,7 @@ use rayon::prelude::*;
 use renderer::glam::DVec3;
 use renderer::math::Ray;
 use renderer::trace_scene::{GeometrySettings, Hit, HitKind, TraceScene};
+use renderer::trim::TrimState;
 
 use crate::load_scene;
 
@@ -25,7 +26,8 @@ pub struct TraceArgs {
     /// Report every hit along each ray, not only the closest.
     #[arg(long)]
     pub all: bool,
-    /// Append the Newton steps and whether the fallback ran to each hit.
+    /// Append the Newton steps, whether the fallback ran and the trim state (`untrimmed`,
+    /// `kept`; with `--all` also the `trimmed` hits the trims cut away) to each hit.
     #[arg(long)]
     pub details: bool,
 }
@@ -58,14 +60,14 @@ pub fn parse_rays(text: &str, file: &Path) -> anyhow::Result<Vec<Ray>> {
     Ok(rays)
 }
 
-fn write_hit(out: &mut String, h: &Hit, details: bool) {
+fn write_hit(out: &mut String, h: &Hit, details: Option<TrimState>) {
     let p = h.point;
     let _ = write!(out, "{} {} {} {} ", h.t, p.x, p.y, p.z);
     match h.kind {
         HitKind::Patch { patch, u, v, steps, fallback } => {
             let _ = write!(out, "{patch} {u} {v}");
-            if details {
-                let _ = write!(out, " {steps} {}", if fallback { "fallback" } else { "newton" });
+            if let Some(state) = details {
+                let _ = write!(out, " {steps} {} {}", if fallback { "fallback" } else { "newton" }, state.label());
             }
         }
         HitKind::Triangle { index, b1, b2 } => {
@@ -83,15 +85,19 @@ pub fn answer(ts: &TraceScene, rays: &[Ray], all: bool, details: bool) -> String
             // Hits closer than the scene's self-intersection distance are the origin's own surface.
             let ray = r.with_range(eps / r.dir.length(), f64::INFINITY);
             let mut s = String::new();
-            let hits = if all { ts.intersect_all(&ray) } else { ts.intersect(&ray).into_iter().collect() };
+            let hits: Vec<(Hit, TrimState)> = match (all, details) {
+                (true, true) => ts.intersect_all_classified(&ray),
+                (true, false) => ts.intersect_all(&ray).into_iter().map(|h| (h, TrimState::Kept)).collect(),
+                (false, _) => ts.intersect(&ray).into_iter().map(|h| (h, ts.trim_state(&h))).collect(),
+            };
             if hits.is_empty() {
                 s.push_str("miss");
             }
-            for (k, h) in hits.iter().enumerate() {
+            for (k, (h, state)) in hits.iter().enumerate() {
                 if k > 0 {
                     s.push_str(" ; ");
                 }
-                write_hit(&mut s, h, details);
+                write_hit(&mut s, h, details.then_some(*state));
             }
             s.push('\n');
             s
@@ -110,6 +116,9 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
     };
     let rays = parse_rays(&text, &a.rays)?;
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    for w in &ts.trims.warnings {
+        eprintln!("warning: {w}");
+    }
     let out = answer(&ts, &rays, a.all, a.details);
     match &a.out {
         Some(p) => std::fs::write(p, out).with_context(|| format!("cannot write {}", p.display()))?,

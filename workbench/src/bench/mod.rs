@@ -6,6 +6,7 @@ pub mod measure;
 pub mod report;
 pub mod scenes;
 pub mod session;
+pub mod trimming;
 
 use std::path::PathBuf;
 
@@ -17,7 +18,7 @@ pub struct BenchArgs {
     /// Output folder.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
-    /// Run one group only: geometry or session.
+    /// Run one group only: geometry, session or trimming.
     #[arg(long)]
     pub only: Option<String>,
     /// Fewer settings and rays: a smoke run in seconds (numbers are noisier).
@@ -25,7 +26,7 @@ pub struct BenchArgs {
     pub quick: bool,
 }
 
-pub const GROUPS: &[&str] = &["geometry", "session"];
+pub const GROUPS: &[&str] = &["geometry", "session", "trimming"];
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(g) = &a.only {
@@ -49,6 +50,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     }
     if wants("session") {
         session::run(&mut rep, &a.out, a.quick)?;
+    }
+    if wants("trimming") {
+        trimming::run(&mut rep, a.quick)?;
     }
     rep.write(&a.out)?;
     eprintln!("wrote {}", a.out.join("report.md").display());
