@@ -12,7 +12,7 @@ use crate::accel::wide::Bvh4;
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::subpatch::{SubPatch, SubPatchBuild, Subdivision, split_patch};
 use crate::geometry::triangle::{Triangle, WatertightRay};
-use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, intersect_subpatch};
+use crate::intersect::{IntersectSettings, PatchHit, Query, RayPlanes, intersect_subpatch};
 use crate::math::{Aabb, Ray};
 use crate::scene::Scene;
 use crate::trim::TrimState;
@@ -176,7 +176,7 @@ impl TraceScene {
         rp: &RayPlanes,
         wr: &WatertightRay,
         t_max: f64,
-        all: bool,
+        query: Query,
         out: &mut impl FnMut(Hit),
         trimmed: &mut impl FnMut(Hit),
     ) {
@@ -205,7 +205,7 @@ impl TraceScene {
                     rp,
                     ray.t_min,
                     t_max,
-                    true,
+                    Query::All,
                     &self.settings.intersect,
                     &mut |h: PatchHit| {
                         if self.trims.keeps(m, h.u, h.v) { out(hit(h)) } else { trimmed(hit(h)) }
@@ -220,7 +220,7 @@ impl TraceScene {
                 rp,
                 ray.t_min,
                 t_max,
-                all,
+                query,
                 &self.settings.intersect,
                 &mut |h: PatchHit| out(hit(h)),
             );
@@ -249,7 +249,7 @@ impl TraceScene {
                 &rp,
                 &wr,
                 t_max,
-                true,
+                Query::All,
                 &mut |h| {
                     let s = self.trim_state(&h);
                     hits_cell.borrow_mut().push((h, s))
@@ -277,7 +277,7 @@ impl TraceScene {
                 &rp,
                 &wr,
                 t_max,
-                false,
+                Query::Closest,
                 &mut |h| {
                     if h.t < tm {
                         tm = h.t;
@@ -297,7 +297,7 @@ impl TraceScene {
         let wr = WatertightRay::new(ray.dir);
         let mut hit = false;
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, false, &mut |_| hit = true, &mut |_| {});
+            self.test_prim(r, ray, &rp, &wr, t_max, Query::Any, &mut |_| hit = true, &mut |_| {});
             if hit { None } else { Some(t_max) }
         });
         hit
@@ -310,7 +310,7 @@ impl TraceScene {
         let wr = WatertightRay::new(ray.dir);
         let mut hits = Vec::new();
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, true, &mut |h| hits.push(h), &mut |_| {});
+            self.test_prim(r, ray, &rp, &wr, t_max, Query::All, &mut |h| hits.push(h), &mut |_| {});
             Some(t_max)
         });
         hits.sort_by(|a, b| a.t.total_cmp(&b.t));

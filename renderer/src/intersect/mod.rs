@@ -41,6 +41,17 @@ impl RayPlanes {
     }
 }
 
+/// Which hits a query wants.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Query {
+    /// The closest.
+    Closest,
+    /// Any one (shadow rays).
+    Any,
+    /// Every one, in no particular order.
+    All,
+}
+
 /// A hit on a patch.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PatchHit {
@@ -75,8 +86,7 @@ impl Default for IntersectSettings {
 }
 
 /// Intersects `ray` with the sub-patch `sub` of `patch`; `diag` is the patch's bounding
-/// diagonal. Calls `found` for each hit in `(t_min, t_max)`: the closest only when
-/// `all == false`, else every one.
+/// diagonal. Calls `found` for the hits in `(t_min, t_max)` that `query` asks for.
 #[allow(clippy::too_many_arguments)]
 pub fn intersect_subpatch(
     patch: &BezierPatch,
@@ -85,10 +95,11 @@ pub fn intersect_subpatch(
     rp: &RayPlanes,
     t_min: f64,
     t_max: f64,
-    all: bool,
+    query: Query,
     s: &IntersectSettings,
     found: &mut impl FnMut(PatchHit),
 ) {
+    let all = query == Query::All;
     let tol = s.newton_tolerance * diag;
     let (u0, u1, v0, v1) = (sub.u0 as f64, sub.u1 as f64, sub.v0 as f64, sub.v1 as f64);
     let dir = rp.dir.normalize().as_vec3();
@@ -118,7 +129,11 @@ pub fn intersect_subpatch(
                 }
                 return;
             }
-            if let (Some(h), false) = (hit, all) {
+            if let (Some(h), Query::Any) = (hit, query) {
+                found(h);
+                return;
+            }
+            if let (Some(h), Query::Closest) = (hit, query) {
                 // The piece may fold: only a root before this one can be closer.
                 let mut closer = None;
                 subdivision::solve(patch, rp, (u0, u1), (v0, v1), false, tol, t_min, h.t, false, s, &mut |c| {
