@@ -29,7 +29,7 @@ pub struct TrimGridSettings {
 
 impl Default for TrimGridSettings {
     fn default() -> Self {
-        Self { cells_per_piece: 16.0, max_cells_per_side: 1024, on_curve: 1e-10 }
+        Self { cells_per_piece: 4.0, max_cells_per_side: 1024, on_curve: 1e-10 }
     }
 }
 
@@ -327,8 +327,7 @@ fn h_cross(p: &Piece, y: f64, x0: f64, x1: f64) -> bool {
     } else if b < x0 || a >= x1 {
         false
     } else {
-        let x = p.x_at_y(y);
-        x >= x0 && x < x1
+        p.crossing_in(1, y, x0, x1)
     }
 }
 
@@ -345,9 +344,10 @@ fn v_cross(p: &Piece, x: f64, y0: f64, y1: f64, known: Option<f64>) -> bool {
         true
     } else if b < y0 || a >= y1 {
         false
-    } else {
-        let y = known.unwrap_or_else(|| p.y_at_x(x));
+    } else if let Some(y) = known {
         y >= y0 && y < y1
+    } else {
+        p.crossing_in(0, x, y0, y1)
     }
 }
 

@@ -156,6 +156,65 @@ impl Piece {
     }
 }
 
+impl Piece {
+    /// Whether the piece's crossing of `axis = value` (0: the vertical line `x = value`, 1:
+    /// the horizontal line `y = value`; `value` in the piece's range) has its other
+    /// coordinate in `[lo, hi)`. Bracketed Newton that stops as soon as the bracket's image
+    /// lies on one side of the interval; where it cannot (the crossing within a few ulps of
+    /// `lo` or `hi`), the full solve decides, as the cell-centre states were computed.
+    #[inline]
+    pub fn crossing_in(&self, axis: usize, value: f64, lo: f64, hi: f64) -> bool {
+        let p = &self.p;
+        let c = [p[0][axis], p[1][axis], p[2][axis], p[3][axis]];
+        let o = [p[0][1 - axis], p[1][1 - axis], p[2][1 - axis], p[3][1 - axis]];
+        let inside = |x: f64| x >= lo && x < hi;
+        if self.line {
+            let d = c[3] - c[0];
+            let t = if d == 0.0 { 0.5 } else { ((value - c[0]) / d).clamp(0.0, 1.0) };
+            return inside(o[0] + (o[3] - o[0]) * t);
+        }
+        let bern = |k: &[f64; 4], t: f64| {
+            let s = 1.0 - t;
+            k[0] * (s * s * s) + k[1] * (3.0 * s * s * t) + k[2] * (3.0 * s * t * t) + k[3] * (t * t * t)
+        };
+        let increasing = c[3] >= c[0];
+        let (mut a, mut b) = (0.0f64, 1.0f64);
+        let (mut oa, mut ob) = (o[0], o[3]);
+        let span = c[3] - c[0];
+        let mut t = if span != 0.0 { ((value - c[0]) / span).clamp(0.0, 1.0) } else { 0.5 };
+        for _ in 0..48 {
+            let (omin, omax) = if oa <= ob { (oa, ob) } else { (ob, oa) };
+            if omin >= lo && omax < hi {
+                return true;
+            }
+            if omax < lo || omin >= hi {
+                return false;
+            }
+            if b - a <= 1e-12 {
+                break;
+            }
+            let v = bern(&c, t) - value;
+            let ot = bern(&o, t);
+            if (v < 0.0) == increasing {
+                a = t;
+                oa = ot;
+            } else {
+                b = t;
+                ob = ot;
+            }
+            let s = 1.0 - t;
+            let d = 3.0 * ((c[1] - c[0]) * s * s + 2.0 * (c[2] - c[1]) * s * t + (c[3] - c[2]) * t * t);
+            let mut n = if d != 0.0 { t - v / d } else { f64::NAN };
+            if !(n > a && n < b) {
+                n = 0.5 * (a + b);
+            }
+            t = n;
+        }
+        let x = if axis == 0 { self.y_at_x(value) } else { self.x_at_y(value) };
+        inside(x)
+    }
+}
+
 /// The `t` in `[0, 1]` where the monotone cubic with coefficients `c` equals `x`: Newton
 /// iteration kept inside a shrinking bracket, bisection where Newton would leave it.
 #[inline]
@@ -229,14 +288,35 @@ pub fn split_monotone(seg: &TrimSegment, out: &mut Vec<Piece>) {
             continue;
         }
         start = q[3];
-        let mut piece = Piece::new(q, false);
-        // Rounding may leave an inner control point a hair outside the endpoint box: keep
-        // the piece monotone by clamping it in.
-        for k in 1..3 {
-            piece.p[k] = piece.p[k].clamp(piece.lo, piece.hi);
-        }
-        out.push(piece);
+        push_thin(q, 2, out);
     }
+}
+
+/// Pushes the monotone cubic `q`, halved (up to `depth` times) until its fat line is thinner
+/// than 1/16 of its chord, so that the fat-line test decides nearly every crossing.
+fn push_thin(q: [DVec2; 4], depth: u32, out: &mut Vec<Piece>) {
+    let c = q[3] - q[0];
+    let len = c.length();
+    let n = if len > 0.0 { c.perp() / len } else { DVec2::ZERO };
+    let (d1, d2) = (n.dot(q[1] - q[0]), n.dot(q[2] - q[0]));
+    let width = d1.max(d2).max(0.0) - d1.min(d2).min(0.0);
+    if depth > 0 && width > len / 16.0 {
+        let mut l = restrict(&q, 0.0, 0.5);
+        let mut r = restrict(&q, 0.5, 1.0);
+        l[0] = q[0];
+        r[0] = l[3];
+        r[3] = q[3];
+        push_thin(l, depth - 1, out);
+        push_thin(r, depth - 1, out);
+        return;
+    }
+    let mut piece = Piece::new(q, false);
+    // Rounding may leave an inner control point a hair outside the endpoint box: keep
+    // the piece monotone by clamping it in.
+    for k in 1..3 {
+        piece.p[k] = piece.p[k].clamp(piece.lo, piece.hi);
+    }
+    out.push(piece);
 }
 
 #[cfg(test)]
