@@ -53,6 +53,7 @@
 
 pub mod bezier_text;
 pub mod default_scene;
+pub mod envmap;
 pub mod error;
 pub mod mtl;
 pub mod obj;

@@ -15,6 +15,7 @@
 
 pub mod accel;
 pub mod camera;
+pub mod environment;
 pub mod film;
 pub mod geometry;
 pub mod intersect;

@@ -1,0 +1,196 @@
+//! Progressive directional light samples of an environment map (paper section 4.1): `N`
+//! directions placed by importance (luminance times solid angle), in the order of a (0, 2)
+//! sequence, so that any first `k` of them, with power scaled by `N / k`, is itself a
+//! stratified, consistent coarser set, and the powers of all of them integrate the map.
+
+use glam::DVec3;
+
+use crate::environment::{EnvMap, luminance};
+
+/// One directional light: the direction it comes from and the irradiance it carries onto a
+/// surface facing it (`L / (N pdf)`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightSample {
+    pub dir: DVec3,
+    pub power: DVec3,
+}
+
+/// The map's texel distribution, ready for sampling.
+#[derive(Clone, Debug)]
+pub struct LightDistribution {
+    /// Cumulative row weights, `rows[h] = total`.
+    rows: Vec<f64>,
+    /// Cumulative texel weights per row, `width + 1` entries each.
+    cols: Vec<f64>,
+    width: usize,
+    total: f64,
+}
+
+/// The `i`-th point of the 2D Sobol (0, 2) sequence, XOR-scrambled by `scramble`
+/// (a random digit scramble keeps the net property; Kollig & Keller 2002).
+fn sobol_02(i: u32, scramble: (u32, u32)) -> (f64, f64) {
+    let a = i.reverse_bits() ^ scramble.0;
+    let (mut b, mut v, mut k) = (0u32, 1u32 << 31, i);
+    while k != 0 {
+        if k & 1 == 1 {
+            b ^= v;
+        }
+        k >>= 1;
+        v ^= v >> 1;
+    }
+    let b = b ^ scramble.1;
+    let f = |x: u32| x as f64 * (1.0 / 4_294_967_296.0);
+    (f(a), f(b))
+}
+
+fn upper_index(cdf: &[f64], x: f64) -> usize {
+    // The first entry with cdf > x, minus one: the bucket containing x.
+    cdf.partition_point(|&c| c <= x).saturating_sub(1).min(cdf.len() - 2)
+}
+
+impl LightDistribution {
+    pub fn new(map: &EnvMap) -> Self {
+        let (w, h) = (map.width as usize, map.height as usize);
+        let mut rows = Vec::with_capacity(h + 1);
+        let mut cols = Vec::with_capacity(h * (w + 1));
+        let mut total = 0.0;
+        rows.push(0.0);
+        for y in 0..h {
+            let omega = map.texel_solid_angle(y as u32);
+            let mut acc = 0.0;
+            cols.push(0.0);
+            for x in 0..w {
+                acc += luminance(map.texels[y * w + x]).max(0.0) as f64 * omega;
+                cols.push(acc);
+            }
+            total += acc;
+            rows.push(total);
+        }
+        Self { rows, cols, width: w, total }
+    }
+
+    /// Luminance-weighted integral of the map (before `intensity`).
+    pub fn total(&self) -> f64 {
+        self.total
+    }
+
+    /// Samples `first..first + count` of an `n`-sample set; `seed` scrambles the sequence
+    /// (a fresh set per frame for progressive refinement, the same set for the same seed).
+    pub fn samples(&self, map: &EnvMap, n: usize, first: usize, count: usize, seed: u64) -> Vec<LightSample> {
+        if self.total <= 0.0 || n == 0 {
+            return Vec::new();
+        }
+        let scramble = if seed == 0 {
+            (0, 0)
+        } else {
+            let h = crate::sampling::mix64(seed);
+            (h as u32, (h >> 32) as u32)
+        };
+        let (w, h) = (map.width as f64, map.height as f64);
+        (first..(first + count).min(n))
+            .map(|i| {
+                let (a, b) = sobol_02(i as u32, scramble);
+                // Row by the second coordinate, texel within it by the first.
+                let y = upper_index(&self.rows, b * self.total);
+                let row = &self.cols[y * (self.width + 1)..(y + 1) * (self.width + 1)];
+                let row_total = row[self.width];
+                let x = upper_index(row, a * row_total);
+                // Where inside the texel: the leftover fractions of both coordinates.
+                let fy = ((b * self.total - self.rows[y]) / (self.rows[y + 1] - self.rows[y])).clamp(0.0, 1.0);
+                let fx = ((a * row_total - row[x]) / (row[x + 1] - row[x]).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                let dir = map.direction((x as f64 + fx) / w, (y as f64 + fy) / h);
+                let l = map.texels[y * self.width + x].as_dvec3() * map.intensity as f64;
+                let lum = luminance(map.texels[y * self.width + x]) as f64 * map.intensity as f64;
+                // L / (N pdf) with pdf = lum * omega / total per unit solid angle of the texel:
+                // every sample carries the same luminance, total / N.
+                let power =
+                    if lum > 0.0 { l * (self.total * map.intensity as f64 / (lum * n as f64)) } else { DVec3::ZERO };
+                LightSample { dir, power }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Vec3;
+
+    /// A map with a bright warm disc on a dim blue sky and a dark ground.
+    fn test_map() -> EnvMap {
+        let (w, h) = (128u32, 64u32);
+        let mut t = Vec::new();
+        for y in 0..h {
+            for x in 0..w {
+                let (dx, dy) = (x as f32 - 40.0, y as f32 - 20.0);
+                let c = if dx * dx + dy * dy < 16.0 {
+                    Vec3::new(50.0, 40.0, 20.0)
+                } else if y < h / 2 {
+                    Vec3::new(0.3, 0.4, 0.9)
+                } else {
+                    Vec3::splat(0.05)
+                };
+                t.push(c);
+            }
+        }
+        EnvMap::new(w, h, t).expect("map")
+    }
+
+    #[test]
+    fn powers_integrate_the_map() {
+        let m = test_map();
+        let d = LightDistribution::new(&m);
+        let s = d.samples(&m, 4096, 0, 4096, 0);
+        let sum: DVec3 = s.iter().map(|x| x.power).sum();
+        let exact = m.integral();
+        let lum = |v: DVec3| 0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z;
+        assert!((lum(sum) - lum(exact)).abs() < 1e-6 * lum(exact), "luminance {} vs {}", lum(sum), lum(exact));
+        assert!((sum - exact).length() < 0.02 * exact.length(), "rgb {sum} vs {exact}");
+    }
+
+    #[test]
+    fn samples_follow_luminance_times_solid_angle() {
+        // Chi-square over an 8 x 4 grid of map cells (pbrt's sampling tests).
+        let m = test_map();
+        let d = LightDistribution::new(&m);
+        let n = 1 << 16;
+        let mut counts = [0f64; 32];
+        for s in d.samples(&m, n, 0, n, 7) {
+            let (u, v) = m.position(s.dir);
+            counts[((v * 4.0) as usize).min(3) * 8 + ((u * 8.0) as usize).min(7)] += 1.0;
+        }
+        let mut expected = [0f64; 32];
+        for y in 0..m.height {
+            for x in 0..m.width {
+                let wgt = luminance(m.texels[(y * m.width + x) as usize]) as f64 * m.texel_solid_angle(y);
+                expected[(y * 4 / m.height) as usize * 8 + (x * 8 / m.width) as usize] += wgt / d.total() * n as f64;
+            }
+        }
+        let chi2: f64 =
+            counts.iter().zip(&expected).filter(|(_, e)| **e > 5.0).map(|(c, e)| (c - e) * (c - e) / e).sum();
+        // 31 degrees of freedom: the 99.9% quantile is 61.1.
+        assert!(chi2 < 61.1, "chi-square {chi2}");
+    }
+
+    #[test]
+    fn any_prefix_is_a_consistent_coarser_set() {
+        let m = test_map();
+        let d = LightDistribution::new(&m);
+        let (n, k) = (1024, 64);
+        let full = d.samples(&m, n, 0, n, 3);
+        let coarse = d.samples(&m, k, 0, k, 3);
+        for (a, b) in full.iter().zip(&coarse) {
+            assert!((a.dir - b.dir).length() < 1e-15);
+            assert!((a.power * (n / k) as f64 - b.power).length() < 1e-9 * b.power.length());
+        }
+        // Irradiance on a few normals from the first k, scaled, approaches the full set's.
+        let irr = |s: &[LightSample], scale: f64, nrm: DVec3| -> f64 {
+            s.iter().map(|x| x.power.y * x.dir.dot(nrm).max(0.0)).sum::<f64>() * scale
+        };
+        for nrm in [DVec3::Y, DVec3::X, DVec3::new(0.3, 0.5, -0.8).normalize()] {
+            let e_full = irr(&full, 1.0, nrm);
+            let e_k = irr(&full[..256], 4.0, nrm);
+            assert!((e_k - e_full).abs() < 0.1 * e_full, "normal {nrm}: {e_k} vs {e_full}");
+        }
+    }
+}
