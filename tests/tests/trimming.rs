@@ -302,3 +302,45 @@ fn scene_file_trims_and_trace_reports_them() {
     assert_eq!(lines[0], "miss");
     assert!(lines[1].ends_with("kept"), "{closest}");
 }
+
+#[test]
+fn surfaces_sharing_a_trim_edge_leave_no_crack() {
+    // One plate patch twice: surface 0 keeps the left of a wavy cubic edge, surface 1 the
+    // right; every ray across the edge hits one of them.
+    let edge = TrimSegment::cubic(v(0.5, 0.0), v(0.3, 0.35), v(0.7, 0.65), v(0.5, 1.0));
+    let back = TrimSegment::cubic(edge.p[3], edge.p[2], edge.p[1], edge.p[0]);
+    let left = TrimLoop {
+        segments: vec![
+            TrimSegment::line(v(0.0, 0.0), v(0.5, 0.0)),
+            edge,
+            TrimSegment::line(v(0.5, 1.0), v(0.0, 1.0)),
+            TrimSegment::line(v(0.0, 1.0), v(0.0, 0.0)),
+        ],
+    };
+    let right = TrimLoop {
+        segments: vec![
+            TrimSegment::line(v(0.5, 0.0), v(1.0, 0.0)),
+            TrimSegment::line(v(1.0, 0.0), v(1.0, 1.0)),
+            TrimSegment::line(v(1.0, 1.0), v(0.5, 1.0)),
+            back,
+        ],
+    };
+    let mut scene = plate_scene(1, 1, Some(TrimSurface { loops: vec![left] }));
+    let mut other = plate_scene(1, 1, Some(TrimSurface { loops: vec![right] }));
+    other.patch_trims[0].surface = 0;
+    scene.append(other);
+    scene.validate().expect("valid");
+    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let mut seed = 21;
+    for k in 0..20_000 {
+        // Points on the edge and within 1e-12 .. 1e-6 of it.
+        // Away from the patch's own edges, which slanted rays would leave.
+        let t = 0.02 + 0.96 * rng(&mut seed);
+        let p = edge.eval(t) + v(10f64.powi(-6 - (k % 7) as i32) * if k % 2 == 0 { 1.0 } else { -1.0 }, 0.0);
+        let p = if k % 10 == 0 { edge.eval(t) } else { p };
+        let ray = Ray::new(DVec3::new(p.x, 1.0, p.y), DVec3::new(1e-3, -1.0, 2e-3));
+        let hits = ts.intersect_all(&ray);
+        assert!(!hits.is_empty(), "crack at {p}");
+        assert_eq!(hits.len(), 1, "double hit at {p}: {hits:?}");
+    }
+}

@@ -119,6 +119,20 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
     for w in &ts.trims.warnings {
         eprintln!("warning: {w}");
     }
+    if !ts.trims.is_empty() {
+        let st = ts.trims.stats;
+        eprintln!(
+            "trims: {} surfaces, {} loops, {} segments; {} trimmed patches ({} culled), {} of {} sub-patches culled, {} bounds shrunk",
+            st.surfaces,
+            st.loops,
+            st.segments,
+            st.trimmed_patches,
+            st.culled_patches,
+            st.culled_subpatches,
+            st.trimmed_subpatches,
+            st.shrunk_subpatches
+        );
+    }
     let out = answer(&ts, &rays, a.all, a.details);
     match &a.out {
         Some(p) => std::fs::write(p, out).with_context(|| format!("cannot write {}", p.display()))?,

@@ -1,6 +1,12 @@
 //! `freeform worker`: a render worker speaking the session protocol on stdin and stdout
 //! (`renderer::session::protocol`). A session starts it, locally or as
 //! `ssh HOST freeform worker`; it is not meant to be run by hand.
+//!
+//! Test-only flags, hidden from `--help`, inject faults so that the session's handling of them
+//! can be tested end to end (`workbench/tests/session.rs`): `--die-after-tiles N` (exit after N
+//! tile results), `--garbage-after-tiles N` (a malformed frame instead of result N + 1),
+//! `--stall-after-tiles N` (stay alive but silent) and `--protocol-version V` (announce another
+//! version).
 
 use anyhow::Context;
 use clap::Args;

@@ -11,12 +11,14 @@
 
 use std::io::{self, Read, Write};
 
+use glam::Vec3;
+
 use crate::render::PixelAux;
 use crate::trace_scene::GeometrySettings;
 
 use super::job::{FrameSpec, Job, JobKind, SessionSettings, TileResult};
 use super::scene_wire::{get_camera, get_geometry_settings, put_camera, put_geometry_settings};
-use super::wire::{WireError, WireReader, WireWriter};
+use super::wire::{WireError, WireReader, WireWriter, f32_at, u32_at};
 
 /// Bumped on every change to the messages.
 pub const PROTOCOL_VERSION: u32 = 1;
@@ -253,21 +255,22 @@ impl FromWorker {
             2 => {
                 let job = get_job(&mut r)?;
                 let samples = r.u64("samples")?;
+                // Whole blocks at once: results are most of the bytes on the pipes.
                 let n = r.count(12, "tile values")?;
-                let mut values = Vec::with_capacity(n);
-                for _ in 0..n {
-                    values.push(r.vec3("tile value")?);
-                }
+                let values = r
+                    .records(n, 12, "tile values")?
+                    .map(|c| Vec3::new(f32_at(c, 0), f32_at(c, 4), f32_at(c, 8)))
+                    .collect();
                 let n = r.count(24, "tile aux")?;
-                let mut aux = Vec::with_capacity(n);
-                for _ in 0..n {
-                    aux.push(PixelAux {
-                        depth: r.f32("aux")?,
-                        normal: r.vec3("aux")?,
-                        material: r.u32("aux")?,
-                        patch: r.u32("aux")?,
-                    });
-                }
+                let aux = r
+                    .records(n, 24, "tile aux")?
+                    .map(|c| PixelAux {
+                        depth: f32_at(c, 0),
+                        normal: Vec3::new(f32_at(c, 4), f32_at(c, 8), f32_at(c, 12)),
+                        material: u32_at(c, 16),
+                        patch: u32_at(c, 20),
+                    })
+                    .collect();
                 FromWorker::Tile(TileResult { job, values, aux, samples })
             }
             3 => FromWorker::Skipped(get_job(&mut r)?),
@@ -281,7 +284,7 @@ impl FromWorker {
 
 #[cfg(test)]
 mod tests {
-    use glam::{DVec3, Vec3};
+    use glam::DVec3;
 
     use super::*;
     use crate::camera::Camera;

@@ -1,5 +1,5 @@
 //! The renderer's own types in the worker protocol's binary encoding: [`Scene`] (patches,
-//! triangles, materials, lights, camera, background; trims follow with the trimming work), [`Camera`] and
+//! triangles, materials, lights, camera, background, trims), [`Camera`] and
 //! [`GeometrySettings`].
 //!
 //! The encodings destructure each type exhaustively: a new field in `Scene` or the settings is
@@ -16,6 +16,7 @@ use crate::geometry::triangle::Triangle;
 use crate::intersect::IntersectSettings;
 use crate::scene::{Light, Material, Scene, ScenePatch, SceneTriangle};
 use crate::trace_scene::GeometrySettings;
+use crate::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 
 use super::wire::{WireError, WireReader, WireWriter};
 
@@ -105,8 +106,7 @@ fn put_light(w: &mut WireWriter, l: &Light) {
 
 /// The whole scene as bytes.
 pub fn encode_scene(s: &Scene) -> Vec<u8> {
-    // NOTE: trims (with the trimming work) join the wire when they land in `Scene`.
-    let Scene { patches, triangles, materials, lights, camera, background, ambient, .. } = s;
+    let Scene { patches, triangles, materials, lights, camera, background, ambient, trim_surfaces, patch_trims } = s;
     let mut w = WireWriter { buf: Vec::with_capacity(64 + patches.len() * 388 + triangles.len() * 150) };
     w.u64(patches.len() as u64);
     for p in patches {
@@ -140,7 +140,59 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
     }
     w.dvec3(*background);
     w.dvec3(*ambient);
+    put_trims(&mut w, trim_surfaces, patch_trims);
     w.buf
+}
+
+fn put_trims(w: &mut WireWriter, surfaces: &[TrimSurface], trims: &[PatchTrim]) {
+    w.u64(surfaces.len() as u64);
+    for TrimSurface { loops } in surfaces {
+        w.u64(loops.len() as u64);
+        for TrimLoop { segments } in loops {
+            w.u64(segments.len() as u64);
+            for TrimSegment { degree, p } in segments {
+                w.u8(*degree);
+                p.iter().for_each(|q| q.to_array().into_iter().for_each(|c| w.f64(c)));
+            }
+        }
+    }
+    w.u64(trims.len() as u64);
+    for PatchTrim { patch, surface, s, t } in trims {
+        w.u32(*patch);
+        w.u32(*surface);
+        [s[0], s[1], t[0], t[1]].into_iter().for_each(|c| w.f64(c));
+    }
+}
+
+fn get_trims(r: &mut WireReader) -> Result<(Vec<TrimSurface>, Vec<PatchTrim>), WireError> {
+    let n = r.count(8, "trim surfaces")?;
+    let mut surfaces = Vec::with_capacity(n);
+    for _ in 0..n {
+        let nl = r.count(8, "trim loops")?;
+        let mut loops = Vec::with_capacity(nl);
+        for _ in 0..nl {
+            let ns = r.count(65, "trim segments")?;
+            let mut segments = Vec::with_capacity(ns);
+            for _ in 0..ns {
+                let degree = r.u8("trim degree")?;
+                let mut p = [glam::DVec2::ZERO; 4];
+                for q in p.iter_mut() {
+                    *q = glam::DVec2::new(r.f64("trim point")?, r.f64("trim point")?);
+                }
+                segments.push(TrimSegment { degree, p });
+            }
+            loops.push(TrimLoop { segments });
+        }
+        surfaces.push(TrimSurface { loops });
+    }
+    let n = r.count(40, "patch trims")?;
+    let mut trims = Vec::with_capacity(n);
+    for _ in 0..n {
+        let (patch, surface) = (r.u32("patch trim")?, r.u32("patch trim")?);
+        let (s0, s1, t0, t1) = (r.f64("patch trim")?, r.f64("patch trim")?, r.f64("patch trim")?, r.f64("patch trim")?);
+        trims.push(PatchTrim { patch, surface, s: [s0, s1], t: [t0, t1] });
+    }
+    Ok((surfaces, trims))
 }
 
 /// The scene back from [`encode_scene`]'s bytes (not validated: call [`Scene::validate`]).
@@ -188,8 +240,9 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
     let camera = if r.bool("camera flag")? { Some(get_camera(&mut r)?) } else { None };
     let background = r.dvec3("background")?;
     let ambient = r.dvec3("ambient")?;
+    let (trim_surfaces, patch_trims) = get_trims(&mut r)?;
     r.finish()?;
-    Ok(Scene { patches, triangles, materials, lights, camera, background, ambient, ..Scene::default() })
+    Ok(Scene { patches, triangles, materials, lights, camera, background, ambient, trim_surfaces, patch_trims })
 }
 
 #[cfg(test)]
@@ -209,6 +262,10 @@ mod tests {
             materials: vec![Material::default(), Material { name: "red".into(), ..Material::default() }],
             lights: vec![Light::Point { position: DVec3::ONE, intensity: DVec3::splat(2.0) }],
             camera: Some(Camera::look_at(DVec3::Z * 5.0, DVec3::ZERO, DVec3::Y, 30.0)),
+            trim_surfaces: vec![TrimSurface {
+                loops: vec![TrimLoop { segments: vec![TrimSegment::line(glam::DVec2::ZERO, glam::DVec2::X)] }],
+            }],
+            patch_trims: vec![PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 2.0] }],
             ..Scene::default()
         }
     }

@@ -61,6 +61,22 @@ pub struct WireReader<'a> {
     buf: &'a [u8],
 }
 
+/// Little-endian `f32` at `k` in a record.
+#[inline]
+pub fn f32_at(rec: &[u8], k: usize) -> f32 {
+    let mut a = [0u8; 4];
+    a.copy_from_slice(&rec[k..k + 4]);
+    f32::from_le_bytes(a)
+}
+
+/// Little-endian `u32` at `k` in a record.
+#[inline]
+pub fn u32_at(rec: &[u8], k: usize) -> u32 {
+    let mut a = [0u8; 4];
+    a.copy_from_slice(&rec[k..k + 4]);
+    u32::from_le_bytes(a)
+}
+
 impl<'a> WireReader<'a> {
     pub fn new(buf: &'a [u8]) -> Self {
         Self { buf }
@@ -101,6 +117,16 @@ impl<'a> WireReader<'a> {
     }
     pub fn vec3(&mut self, what: &'static str) -> Result<Vec3, WireError> {
         Ok(Vec3::new(self.f32(what)?, self.f32(what)?, self.f32(what)?))
+    }
+    /// `n` records of `size` bytes each, as one checked block.
+    pub fn records(
+        &mut self,
+        n: usize,
+        size: usize,
+        what: &'static str,
+    ) -> Result<std::slice::ChunksExact<'a, u8>, WireError> {
+        let bytes = n.checked_mul(size).ok_or(WireError::Invalid { what, value: n as u64 })?;
+        Ok(self.take(bytes, what)?.chunks_exact(size.max(1)))
     }
     pub fn bool(&mut self, what: &'static str) -> Result<bool, WireError> {
         match self.u8(what)? {
