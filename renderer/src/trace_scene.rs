@@ -169,6 +169,7 @@ impl TraceScene {
     }
 
     #[inline]
+    #[allow(clippy::too_many_arguments)]
     fn test_prim(
         &self,
         r: u32,

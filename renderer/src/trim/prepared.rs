@@ -171,7 +171,7 @@ impl PreparedTrims {
             .par_iter()
             .map(|b| {
                 let pi = b.sub.patch as usize;
-                let Some(m) = self.patch(pi) else { return None };
+                let m = self.patch(pi)?;
                 let g = &self.grids[m.grid as usize];
                 let u = (b.sub.u0 as f64, b.sub.u1 as f64);
                 let v = (b.sub.v0 as f64, b.sub.v1 as f64);

@@ -43,9 +43,8 @@ pub fn repair(surface: &TrimSurface) -> (TrimSurface, Vec<String>) {
         }
         let (mut gaps, mut largest) = (0usize, 0.0f64);
         let mut closed: Vec<TrimSegment> = Vec::with_capacity(segs.len() + 2);
-        let n = segs.len();
-        for i in 0..n {
-            let mut s = segs[i];
+        for &seg in &segs {
+            let mut s = seg;
             if let Some(prev) = closed.last() {
                 let e = prev.end();
                 let g = (s.start() - e).length();
