@@ -19,12 +19,14 @@ pub mod environment;
 pub mod film;
 pub mod geometry;
 pub mod intersect;
+pub mod material;
 pub mod math;
 pub mod render;
 pub mod sampling;
 pub mod scene;
 pub mod session;
 pub mod shade;
+pub mod tonemap;
 pub mod trace_scene;
 pub mod trim;
 

@@ -1,0 +1,192 @@
+//! The paper's shaders (section 3) as scattering functions: car paint as a Fresnel-weighted
+//! clear coat over a diffuse base with a glossy metallic-flake lobe, solid and thin glass,
+//! mirrors, and Phong. `direct` is the BRDF times the cosine for light samples; `specular`
+//! lists the perfectly specular continuations that recursive ray tracing follows.
+
+use glam::DVec3;
+
+use crate::material::optics::{fresnel_dielectric, reflect, refract, thin_pane};
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Shader {
+    /// Lambert plus a normalised Blinn-Phong lobe.
+    Phong { diffuse: DVec3, specular: DVec3, shininess: f64 },
+    /// Clear coat of index `coat_ior` (mirror reflection by Fresnel) over a diffuse `base`
+    /// and a glossy `flake` lobe; what the coat reflects the base does not receive.
+    CarPaint { base: DVec3, flake: DVec3, flake_shininess: f64, coat_ior: f64 },
+    /// A dielectric of index `ior`. Solid glass attenuates by `tint` per unit length inside
+    /// (Beer-Lambert, applied by the integrator); a thin pane multiplies `tint` once and
+    /// passes rays undeflected.
+    Glass { ior: f64, tint: DVec3, thin: bool },
+    /// A perfect mirror of reflectance `tint`.
+    Mirror { tint: DVec3 },
+}
+
+/// A specular continuation: direction and the throughput weight it carries.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Continuation {
+    pub dir: DVec3,
+    pub weight: DVec3,
+    /// True where the ray enters or leaves a solid medium (for absorption).
+    pub transmits: bool,
+}
+
+/// The Blinn-Phong lobe `(s + 8) / (8 pi) (n . h)^s` times `n . wi`: the normalisation of
+/// the half-vector form (Akenine-Moller et al., "Real-Time Rendering", 7.8), which keeps its
+/// albedo at or below one.
+fn blinn(n: DVec3, wo: DVec3, wi: DVec3, s: f64) -> f64 {
+    let h = (wo + wi).normalize_or_zero();
+    (s + 8.0) / (8.0 * std::f64::consts::PI) * n.dot(h).max(0.0).powf(s) * n.dot(wi).max(0.0)
+}
+
+impl Shader {
+    /// `f(wo, wi) (n . wi)` for light from `wi`, with `wo` towards the viewer and `n` the
+    /// normal on the viewer's side; specular lobes are excluded (see [`Shader::specular`]).
+    pub fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
+        let cos_i = n.dot(wi);
+        if cos_i <= 0.0 || n.dot(wo) <= 0.0 {
+            return DVec3::ZERO;
+        }
+        match *self {
+            Shader::Phong { diffuse, specular, shininess } => {
+                diffuse * (cos_i / std::f64::consts::PI) + specular * blinn(n, wo, wi, shininess)
+            }
+            Shader::CarPaint { base, flake, flake_shininess, coat_ior } => {
+                // Light crosses the coat twice: in along wi, out along wo.
+                let t = (1.0 - fresnel_dielectric(cos_i, 1.0, coat_ior))
+                    * (1.0 - fresnel_dielectric(n.dot(wo), 1.0, coat_ior));
+                (base * (cos_i / std::f64::consts::PI) + flake * blinn(n, wo, wi, flake_shininess)) * t
+            }
+            Shader::Glass { .. } | Shader::Mirror { .. } => DVec3::ZERO,
+        }
+    }
+
+    /// The specular continuations for a ray arriving along `d` (unit, towards the surface)
+    /// at a surface with unit normal `n` (either side).
+    pub fn specular(&self, d: DVec3, n: DVec3) -> Vec<Continuation> {
+        let (n, entering) = if d.dot(n) < 0.0 { (n, true) } else { (-n, false) };
+        let cos_i = -d.dot(n);
+        let r = reflect(d, n);
+        match *self {
+            Shader::Phong { .. } => Vec::new(),
+            Shader::CarPaint { coat_ior, .. } => {
+                let f = fresnel_dielectric(cos_i, 1.0, coat_ior);
+                vec![Continuation { dir: r, weight: DVec3::splat(f), transmits: false }]
+            }
+            Shader::Mirror { tint } => vec![Continuation { dir: r, weight: tint, transmits: false }],
+            Shader::Glass { ior, tint, thin: true } => {
+                let (refl, trans) = thin_pane(cos_i, ior, tint);
+                vec![
+                    Continuation { dir: r, weight: refl, transmits: false },
+                    Continuation { dir: d, weight: trans, transmits: false },
+                ]
+            }
+            Shader::Glass { ior, thin: false, .. } => {
+                let (n_i, n_t) = if entering { (1.0, ior) } else { (ior, 1.0) };
+                let f = fresnel_dielectric(cos_i, n_i, n_t);
+                let mut out = vec![Continuation { dir: r, weight: DVec3::splat(f), transmits: false }];
+                if let Some(t) = refract(d, n, n_i / n_t) {
+                    out.push(Continuation { dir: t, weight: DVec3::splat(1.0 - f), transmits: true });
+                }
+                out
+            }
+        }
+    }
+}
+
+/// Beer-Lambert transmittance over `distance` inside a medium that transmits `tint` per
+/// unit length.
+pub fn absorption(tint: DVec3, distance: f64) -> DVec3 {
+    DVec3::new(tint.x.max(1e-12).powf(distance), tint.y.max(1e-12).powf(distance), tint.z.max(1e-12).powf(distance))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `integral of direct(wo, wi) over the hemisphere` by a fine midpoint rule in
+    /// (cos theta, phi), plus the specular weights: the albedo seen from `wo`.
+    fn albedo(s: &Shader, wo: DVec3) -> DVec3 {
+        let n = DVec3::Z;
+        let (nt, np) = (400, 400);
+        let mut sum = DVec3::ZERO;
+        for a in 0..nt {
+            let c = (a as f64 + 0.5) / nt as f64;
+            let r = (1.0 - c * c).sqrt();
+            for b in 0..np {
+                let phi = (b as f64 + 0.5) / np as f64 * std::f64::consts::TAU;
+                let wi = DVec3::new(r * phi.cos(), r * phi.sin(), c);
+                sum += s.direct(n, wo, wi);
+            }
+        }
+        let direct = sum * (std::f64::consts::TAU / (nt * np) as f64);
+        direct + s.specular(-wo, n).iter().map(|c| c.weight).sum::<DVec3>()
+    }
+
+    fn shaders() -> Vec<Shader> {
+        vec![
+            Shader::Phong { diffuse: DVec3::splat(0.6), specular: DVec3::splat(0.3), shininess: 40.0 },
+            Shader::CarPaint {
+                base: DVec3::new(0.7, 0.05, 0.05),
+                flake: DVec3::splat(0.25),
+                flake_shininess: 60.0,
+                coat_ior: 1.5,
+            },
+            Shader::CarPaint { base: DVec3::ONE, flake: DVec3::ZERO, flake_shininess: 1.0, coat_ior: 1.5 },
+            Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: false },
+            Shader::Glass { ior: 1.5, tint: DVec3::new(0.9, 0.95, 0.9), thin: true },
+            Shader::Mirror { tint: DVec3::splat(0.9) },
+        ]
+    }
+
+    #[test]
+    fn energy_never_grows() {
+        for s in shaders() {
+            for k in 0..9 {
+                let a = (k as f64 * 10.0 + 1.0).to_radians();
+                let wo = DVec3::new(a.sin(), 0.0, a.cos());
+                let e = albedo(&s, wo);
+                assert!(e.max_element() <= 1.0 + 2e-3, "{s:?} at {k}0 degrees reflects {e}");
+            }
+        }
+    }
+
+    #[test]
+    fn white_lambert_under_a_white_sky_shows_its_albedo() {
+        // The furnace test at the shader level: L = 1 everywhere gives radiance = albedo.
+        let s = Shader::Phong { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0 };
+        let e = albedo(&s, DVec3::new(0.3, 0.2, 0.9).normalize());
+        assert!((e - DVec3::ONE).length() < 1e-4, "{e}");
+    }
+
+    #[test]
+    fn car_paint_reflects_more_at_grazing_angles() {
+        let s = Shader::CarPaint { base: DVec3::splat(0.5), flake: DVec3::ZERO, flake_shininess: 1.0, coat_ior: 1.5 };
+        let coat = |deg: f64| {
+            s.specular(-DVec3::new(deg.to_radians().sin(), 0.0, deg.to_radians().cos()), DVec3::Z)[0].weight.x
+        };
+        assert!((coat(0.0) - 0.04).abs() < 1e-9);
+        assert!(coat(60.0) > coat(0.0) && coat(85.0) > 0.4);
+    }
+
+    #[test]
+    fn solid_glass_splits_by_fresnel_and_reflects_totally_inside() {
+        let s = Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: false };
+        let d = DVec3::new(0.6, 0.0, -0.8);
+        let c = s.specular(d, DVec3::Z);
+        assert_eq!(c.len(), 2);
+        assert!(((c[0].weight + c[1].weight) - DVec3::ONE).length() < 1e-12 && c[1].transmits);
+        // Inside, beyond the critical angle (41.8 degrees), only reflection remains.
+        let inside = DVec3::new(0.8, 0.0, 0.6); // leaving through the top at 53 degrees
+        let c = s.specular(inside, DVec3::Z);
+        assert_eq!(c.len(), 1);
+        assert!((c[0].weight - DVec3::ONE).length() < 1e-12);
+    }
+
+    #[test]
+    fn absorption_follows_beer_lambert() {
+        let t = DVec3::new(0.5, 0.9, 1.0);
+        assert!((absorption(t, 2.0) - DVec3::new(0.25, 0.81, 1.0)).length() < 1e-12);
+        assert_eq!(absorption(t, 0.0), DVec3::ONE);
+    }
+}
