@@ -375,12 +375,26 @@ fn cutout_rows(rep: &mut Report, quick: bool) -> anyhow::Result<String> {
     let rays = primary_rays(&cam, w, h);
     let mut text = String::new();
     let configs = [
-        ("cull + shrink", TrimBuildSettings::default()),
         ("no cull, no shrink", TrimBuildSettings { cull: false, shrink_depth: 0, ..Default::default() }),
+        ("cull + shrink", TrimBuildSettings::default()),
     ];
+    // Errors of each configuration against the first (nothing culled or shrunk).
+    let mut reference: Vec<Option<DVec3>> = Vec::new();
     for (label, tb) in &configs {
         let ts = TraceScene::build_with_trims(&scene, &GeometrySettings::default(), tb);
         let (mr, _) = throughput(2, &rays, min_s, |r| ts.intersect(r).is_some())?;
+        let points: Vec<Option<DVec3>> = rays.par_iter().map(|r| ts.intersect(r).map(|h| h.point)).collect();
+        if reference.is_empty() {
+            reference = points.clone();
+        }
+        let (mut max_err, mut mism) = (0.0f64, 0usize);
+        for (a, b) in points.iter().zip(&reference) {
+            match (a, b) {
+                (Some(a), Some(b)) => max_err = max_err.max((*a - *b).length()),
+                (None, None) => {}
+                _ => mism += 1,
+            }
+        }
         let (kept, trimmed) = hit_shares(&ts, &rays);
         let st = ts.trims.stats;
         rep.rows.push(Row {
@@ -391,6 +405,8 @@ fn cutout_rows(rep: &mut Report, quick: bool) -> anyhow::Result<String> {
             threads: Some(2),
             mrays_per_s: Some(mr),
             primitives: Some(ts.stats.subpatches),
+            max_error: Some(max_err),
+            mismatches: Some(mism),
             rays: Some(rays.len()),
             ..Default::default()
         });
