@@ -49,7 +49,7 @@ pub fn solve(patch: &BezierPatch, rp: &RayPlanes, mut u: f64, mut v: f64, tol: f
 /// exact to rounding where it decides (a ray leaving its own surface at a grazing angle).
 #[inline]
 pub fn polish(patch: &BezierPatch, u: f64, v: f64, next: (f64, f64)) -> (f64, f64, DVec3) {
-    if next.0.abs() > 1e-6 || next.1.abs() > 1e-6 || !(next.0.is_finite() && next.1.is_finite()) {
+    if next.0.abs() > 1e-4 || next.1.abs() > 1e-4 || !(next.0.is_finite() && next.1.is_finite()) {
         return (u, v, patch.eval(u, v)); // not a converged root after all: keep it as it was
     }
     let (nu, nv) = (u - next.0, v - next.1);
