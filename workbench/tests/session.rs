@@ -29,8 +29,10 @@ fn scene() -> (Arc<Scene>, Arc<TraceScene>, Camera) {
     (Arc::new(s), Arc::new(ts), cam)
 }
 
+/// Without the preview, so every tile a faulty worker holds is needed for the frame (the
+/// camera-change test keeps the preview).
 fn settings() -> SessionSettings {
-    SessionSettings { samples_per_pass: 1, ..SessionSettings::new(96, 72, 3) }
+    SessionSettings { samples_per_pass: 1, preview: false, ..SessionSettings::new(96, 72, 6) }
 }
 
 fn run(local: usize, workers: Vec<WorkerCommand>, cam: Option<Camera>) -> (FilmView, SessionStats, Vec<String>) {
@@ -77,7 +79,8 @@ fn a_worker_killed_mid_frame_changes_nothing() {
 #[test]
 fn a_worker_sending_garbage_is_dropped_and_the_frame_completes() {
     let want = reference();
-    let (got, _, log) = run(1, vec![worker(&["--garbage-after-tiles", "3"])], None);
+    // No local threads: the faulty worker starts with the healthy one, so it surely gets tiles.
+    let (got, _, log) = run(0, vec![worker(&["--garbage-after-tiles", "3"]), worker(&[])], None);
     assert!(got.pixels == want.pixels);
     assert!(log.iter().any(|l| l.contains("dropped: malformed message")), "{log:#?}");
 }
@@ -85,7 +88,7 @@ fn a_worker_sending_garbage_is_dropped_and_the_frame_completes() {
 #[test]
 fn a_stalled_worker_is_dropped_and_its_tiles_traced_elsewhere() {
     let want = reference();
-    let (got, st, log) = run(1, vec![worker(&["--stall-after-tiles", "2"])], None);
+    let (got, st, log) = run(0, vec![worker(&["--stall-after-tiles", "2"]), worker(&[])], None);
     assert!(got.pixels == want.pixels);
     assert!(log.iter().any(|l| l.contains("dropped: stalled")), "{log:#?}");
     assert!(st.retraced_tiles > 0);
@@ -155,4 +158,24 @@ fn bench_quick_session_reports_scaling_upload_and_convergence() {
         }
     }
     assert!(csv.lines().any(|l| l.contains(",converge,") && l.contains("converged")), "{csv}");
+}
+
+#[test]
+fn a_trimmed_scene_gives_the_same_bits_on_workers() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes/hole_plate.toml");
+    let s = import::load(&path).expect("hole plate").scene;
+    assert!(!s.patch_trims.is_empty(), "the plate is trimmed");
+    let ts = Arc::new(TraceScene::build(&s, &GeometrySettings::default()));
+    let cam = scene_camera(&s);
+    let s = Arc::new(s);
+    let render = |local: usize, workers: Vec<WorkerCommand>| {
+        let config = SessionConfig { local_threads: local, workers, ..SessionConfig::default() };
+        let session = RenderSession::start(s.clone(), ts.clone(), cam, settings(), config).expect("start");
+        let v = session.wait_converged(Duration::from_secs(300)).expect("converges");
+        session.stop();
+        v
+    };
+    let want = render(2, Vec::new());
+    let got = render(0, vec![worker(&[]), worker(&[])]);
+    assert!(got.pixels == want.pixels && got.aux == want.aux, "trimmed plate differs on workers");
 }
