@@ -23,6 +23,7 @@ pub mod protocol;
 mod queue;
 pub mod scene_wire;
 pub mod serve;
+mod stats;
 pub mod wire;
 pub mod worker_pool;
 
