@@ -20,21 +20,40 @@ pub fn bernstein3(t: f64) -> ([f64; 4], [f64; 4]) {
     (b, d)
 }
 
+/// Points that cubic curves can be built from: anything with linear interpolation.
+pub trait Lerp: Copy {
+    fn lerp_to(self, other: Self, t: f64) -> Self;
+}
+
+impl Lerp for DVec3 {
+    #[inline(always)]
+    fn lerp_to(self, other: Self, t: f64) -> Self {
+        self.lerp(other, t)
+    }
+}
+
+impl Lerp for glam::DVec2 {
+    #[inline(always)]
+    fn lerp_to(self, other: Self, t: f64) -> Self {
+        self.lerp(other, t)
+    }
+}
+
 /// Splits the cubic `p` at `t` by de Casteljau's algorithm.
 #[inline]
-pub fn split_cubic(p: [DVec3; 4], t: f64) -> ([DVec3; 4], [DVec3; 4]) {
-    let a = p[0].lerp(p[1], t);
-    let b = p[1].lerp(p[2], t);
-    let c = p[2].lerp(p[3], t);
-    let ab = a.lerp(b, t);
-    let bc = b.lerp(c, t);
-    let m = ab.lerp(bc, t);
+pub fn split_cubic<P: Lerp>(p: [P; 4], t: f64) -> ([P; 4], [P; 4]) {
+    let a = p[0].lerp_to(p[1], t);
+    let b = p[1].lerp_to(p[2], t);
+    let c = p[2].lerp_to(p[3], t);
+    let ab = a.lerp_to(b, t);
+    let bc = b.lerp_to(c, t);
+    let m = ab.lerp_to(bc, t);
     ([p[0], a, ab, m], [m, bc, c, p[3]])
 }
 
 /// The control points of the cubic `p` restricted to `[t0, t1]`.
 #[inline]
-pub fn restrict_cubic(p: [DVec3; 4], t0: f64, t1: f64) -> [DVec3; 4] {
+pub fn restrict_cubic<P: Lerp>(p: [P; 4], t0: f64, t1: f64) -> [P; 4] {
     let right = if t0 > 0.0 { split_cubic(p, t0).1 } else { p };
     if t1 < 1.0 {
         let s = (t1 - t0) / (1.0 - t0);

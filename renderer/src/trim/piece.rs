@@ -62,17 +62,7 @@ fn extrema(c: [f64; 4], out: &mut Vec<f64>) {
 
 /// The cubic `p` restricted to `[t0, t1]` (de Casteljau, twice).
 pub fn restrict(p: &[DVec2; 4], t0: f64, t1: f64) -> [DVec2; 4] {
-    let split = |p: &[DVec2; 4], t: f64| -> ([DVec2; 4], [DVec2; 4]) {
-        let a = p[0].lerp(p[1], t);
-        let b = p[1].lerp(p[2], t);
-        let c = p[2].lerp(p[3], t);
-        let ab = a.lerp(b, t);
-        let bc = b.lerp(c, t);
-        let m = ab.lerp(bc, t);
-        ([p[0], a, ab, m], [m, bc, c, p[3]])
-    };
-    let right = if t0 > 0.0 { split(p, t0).1 } else { *p };
-    if t1 < 1.0 { split(&right, (t1 - t0) / (1.0 - t0)).0 } else { right }
+    crate::geometry::bezier_patch::restrict_cubic(*p, t0, t1)
 }
 
 impl Piece {

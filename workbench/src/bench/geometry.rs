@@ -15,7 +15,7 @@ use renderer::math::Ray;
 use renderer::scene::{Scene, SceneTriangle};
 use renderer::trace_scene::{GeometrySettings, Hit, TraceScene};
 
-use super::measure::{accuracy, primary_rays, throughput};
+use super::measure::{Accuracy, accuracy, primary_rays, throughput};
 use super::report::{Report, Row, Series, plot};
 use super::scenes;
 use crate::progress;
@@ -35,6 +35,39 @@ fn tessellated(scene: &Scene, n: u32) -> Scene {
         patches: Vec::new(),
         triangles: tris.into_iter().map(|tri| SceneTriangle { tri, normals: None, material: 0 }).collect(),
         ..Scene::default()
+    }
+}
+
+/// The row of one configuration measured on `threads` threads.
+#[allow(clippy::too_many_arguments)]
+fn measured(
+    scene: &str,
+    method: &str,
+    setting: &str,
+    threads: usize,
+    mrays: f64,
+    build: f64,
+    ts: &TraceScene,
+    primitives: usize,
+    acc: &Accuracy,
+) -> Row {
+    let patch_stats = acc.avg_newton_steps > 0.0;
+    Row {
+        group: "geometry".into(),
+        scene: scene.into(),
+        method: method.into(),
+        setting: setting.into(),
+        threads: Some(threads),
+        mrays_per_s: Some(mrays),
+        build_s: Some(build),
+        memory_bytes: Some(ts.stats.memory_bytes),
+        primitives: Some(primitives),
+        max_error: Some(acc.max_error),
+        rms_error: Some(acc.rms_error),
+        mismatches: Some(acc.mismatches),
+        rays: Some(acc.rays),
+        avg_newton_steps: patch_stats.then_some(acc.avg_newton_steps),
+        fallback_share: patch_stats.then_some(acc.fallback_share),
     }
 }
 
@@ -141,23 +174,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             let acc = accuracy(&ts, &ref_rays, &reference);
             for &th in threads {
                 let (mr, _) = throughput(th, &rays, min_s, |r| ts.intersect(r).is_some())?;
-                rep.rows.push(Row {
-                    group: "geometry".into(),
-                    scene: case.name.into(),
-                    method: "direct".into(),
-                    setting: label.clone(),
-                    threads: Some(th),
-                    mrays_per_s: Some(mr),
-                    build_s: Some(build),
-                    memory_bytes: Some(ts.stats.memory_bytes),
-                    primitives: Some(ts.stats.subpatches),
-                    max_error: Some(acc.max_error),
-                    rms_error: Some(acc.rms_error),
-                    mismatches: Some(acc.mismatches),
-                    rays: Some(acc.rays),
-                    avg_newton_steps: Some(acc.avg_newton_steps),
-                    fallback_share: Some(acc.fallback_share),
-                });
+                rep.rows.push(measured(case.name, "direct", label, th, mr, build, &ts, ts.stats.subpatches, &acc));
                 if th == 2 && s.subdivision == Subdivision::default() {
                     direct.points.push((acc.max_error.max(1e-16 * diag), mr));
                 }
@@ -195,22 +212,18 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             let acc = accuracy(&ts, &ref_rays, &reference);
             for &th in threads {
                 let (mr, _) = throughput(th, &rays, min_s, |r| ts.intersect(r).is_some())?;
-                rep.rows.push(Row {
-                    group: "geometry".into(),
-                    scene: case.name.into(),
-                    method: "tessellated".into(),
-                    setting: format!("{n}x{n} per patch"),
-                    threads: Some(th),
-                    mrays_per_s: Some(mr),
-                    build_s: Some(build),
-                    memory_bytes: Some(ts.stats.memory_bytes),
-                    primitives: Some(ts.stats.triangles),
-                    max_error: Some(acc.max_error),
-                    rms_error: Some(acc.rms_error),
-                    mismatches: Some(acc.mismatches),
-                    rays: Some(acc.rays),
-                    ..Default::default()
-                });
+                let setting = format!("{n}x{n} per patch");
+                rep.rows.push(measured(
+                    case.name,
+                    "tessellated",
+                    &setting,
+                    th,
+                    mr,
+                    build,
+                    &ts,
+                    ts.stats.triangles,
+                    &acc,
+                ));
                 if th == 2 {
                     tess.points.push((acc.max_error.max(1e-16 * diag), mr));
                 }
