@@ -176,7 +176,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                 let (mr, _) = throughput(th, &rays, min_s, |r| ts.intersect(r).is_some())?;
                 rep.rows.push(measured(case.name, "direct", label, th, mr, build, &ts, ts.stats.subpatches, &acc));
                 if th == 2 && s.subdivision == Subdivision::default() {
-                    direct.points.push((acc.max_error.max(1e-16 * diag), mr));
+                    direct.points.push((acc.rms_error.max(1e-16 * diag), mr));
                 }
                 if *s == GeometrySettings::default() {
                     let (sr, _) = throughput(th, &shadow_rays, min_s, |r| ts.occluded(r))?;
@@ -225,7 +225,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                     &acc,
                 ));
                 if th == 2 {
-                    tess.points.push((acc.max_error.max(1e-16 * diag), mr));
+                    tess.points.push((acc.rms_error.max(1e-16 * diag), mr));
                 }
             }
         }
@@ -248,7 +248,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     plot(
         &out.join("geometry_speed_vs_error.png"),
         "Primary rays, 2 threads: speed against error",
-        "max hit error (scene units)",
+        "RMS hit error (scene units; a hit on another surface counts its distance)",
         "Mrays/s",
         &series,
     )?;

@@ -200,6 +200,7 @@ pub fn plot(path: &Path, title: &str, x_label: &str, y_label: &str, series: &[Se
         }
         chart
             .configure_series_labels()
+            .position(SeriesLabelPosition::UpperLeft)
             .label_font((FONT, 15))
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK)
