@@ -27,8 +27,15 @@ pub fn default_scene() -> Scene {
         diffuse: DVec3::new(0.80, 0.42, 0.24),
         specular: DVec3::splat(0.35),
         shininess: 80.0,
+        shader: None,
     };
-    let ground = Material { name: "ground".into(), diffuse: DVec3::splat(0.5), specular: DVec3::ZERO, shininess: 1.0 };
+    let ground = Material {
+        name: "ground".into(),
+        diffuse: DVec3::splat(0.5),
+        specular: DVec3::ZERO,
+        shininess: 1.0,
+        shader: None,
+    };
     Scene {
         patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(p), material: 0 }).collect(),
         triangles: square(DVec3::ZERO, DVec3::Y, 100.0, 1).to_vec(),

@@ -11,7 +11,8 @@ use glam::DVec3;
 use renderer::camera::Camera;
 use renderer::geometry::bezier_patch::BezierPatch;
 use renderer::glam::DVec2;
-use renderer::scene::{Light, Material, Scene, ScenePatch};
+use renderer::material::shaders::Shader;
+use renderer::scene::{Environment, Light, Material, Scene, ScenePatch};
 use renderer::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -19,6 +20,7 @@ use toml::Spanned;
 
 use crate::Loaded;
 use crate::bezier_text::parse_bezier_text;
+use crate::envmap::load_envmap;
 use crate::error::ImportError;
 use crate::obj::parse_obj;
 use crate::shapes::square;
@@ -36,6 +38,19 @@ struct SceneDef {
     light: Vec<Spanned<LightDef>>,
     #[serde(default)]
     object: Vec<Spanned<ObjectDef>>,
+    environment: Option<EnvironmentDef>,
+}
+
+/// `[environment] file = "sky.hdr"`: an HDR lat-long map lighting the scene.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct EnvironmentDef {
+    file: Spanned<String>,
+    intensity: Option<Spanned<f64>>,
+    /// Degrees about the up axis.
+    rotation: Option<f64>,
+    /// Directional light samples per camera sample.
+    samples: Option<Spanned<u32>>,
 }
 
 #[derive(Deserialize)]
@@ -51,9 +66,18 @@ struct CameraDef {
 #[serde(deny_unknown_fields)]
 struct MaterialDef {
     name: Spanned<String>,
+    /// "phong" (the default), "car_paint", "glass", "thin_glass" or "mirror".
+    kind: Option<Spanned<String>>,
     diffuse: Option<Spanned<Triple>>,
     specular: Option<Spanned<Triple>>,
     shininess: Option<Spanned<f64>>,
+    /// Car paint's flake lobe.
+    flake: Option<Spanned<Triple>>,
+    flake_shininess: Option<Spanned<f64>>,
+    /// Refractive index of glass or of car paint's clear coat.
+    ior: Option<Spanned<f64>>,
+    /// Glass transmittance (per unit length when solid, once when thin); mirror reflectance.
+    tint: Option<Spanned<Triple>>,
 }
 
 #[derive(Clone, Copy, Deserialize)]
@@ -170,6 +194,9 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
     for o in &def.object {
         b.object(o, &names, &mut scene, &mut warnings)?;
     }
+    if let Some(e) = &def.environment {
+        scene.environment = Some(b.environment(e, &mut warnings)?);
+    }
     scene.validate().map_err(|e| ImportError::in_file(file, e.to_string()))?;
     if let Some(c) = &def.camera {
         scene.camera = Some(b.camera(c, &scene)?);
@@ -200,6 +227,66 @@ impl Builder<'_> {
             return Err(self.err(c.span(), format!("`{what}` must be finite and not negative, found {v}")));
         }
         Ok(v)
+    }
+
+    /// The paper's shader a material names with `kind`, if any.
+    fn shader(&self, d: &MaterialDef, diffuse: DVec3) -> Result<Option<Shader>, ImportError> {
+        let Some(kind) = &d.kind else { return Ok(None) };
+        let num =
+            |v: &Option<Spanned<f64>>, what: &str, default: f64, min: f64| -> Result<f64, ImportError> {
+                match v {
+                    Some(x) if !(x.get_ref().is_finite() && *x.get_ref() >= min) => Err(self
+                        .err(x.span(), format!("`{what}` must be finite and at least {min}, found {}", x.get_ref()))),
+                    Some(x) => Ok(*x.get_ref()),
+                    None => Ok(default),
+                }
+            };
+        let tint = |default: f64| d.tint.as_ref().map_or(Ok(DVec3::splat(default)), |c| self.color(c, "tint"));
+        let ior = num(&d.ior, "ior", 1.5, 1.0)?;
+        Ok(match kind.get_ref().as_str() {
+            "phong" => None,
+            "car_paint" => Some(Shader::CarPaint {
+                base: diffuse,
+                flake: d.flake.as_ref().map_or(Ok(DVec3::splat(0.2)), |c| self.color(c, "flake"))?,
+                flake_shininess: num(&d.flake_shininess, "flake_shininess", 60.0, 0.0)?,
+                coat_ior: ior,
+            }),
+            "glass" => Some(Shader::Glass { ior, tint: tint(1.0)?, thin: false }),
+            "thin_glass" => Some(Shader::Glass { ior, tint: tint(1.0)?, thin: true }),
+            "mirror" => Some(Shader::Mirror { tint: tint(0.9)? }),
+            other => {
+                return Err(self.err(
+                    kind.span(),
+                    format!(
+                        "unknown material kind `{other}`; the kinds are phong, car_paint, glass, thin_glass, mirror"
+                    ),
+                ));
+            }
+        })
+    }
+
+    /// The `[environment]` map, loaded relative to the scene file.
+    fn environment(&self, e: &EnvironmentDef, warnings: &mut Vec<String>) -> Result<Environment, ImportError> {
+        let path = self.dir.join(e.file.get_ref());
+        let (mut map, w) = load_envmap(&path)?;
+        warnings.extend(w);
+        if let Some(i) = &e.intensity {
+            if !(i.get_ref().is_finite() && *i.get_ref() >= 0.0) {
+                return Err(
+                    self.err(i.span(), format!("`intensity` must be finite and not negative, found {}", i.get_ref()))
+                );
+            }
+            map.intensity = *i.get_ref() as f32;
+        }
+        map.rotation = e.rotation.unwrap_or(0.0).to_radians();
+        let samples = match &e.samples {
+            Some(s) if *s.get_ref() == 0 || *s.get_ref() > 4096 => {
+                return Err(self.err(s.span(), format!("`samples` must be 1 to 4096, found {}", s.get_ref())));
+            }
+            Some(s) => *s.get_ref(),
+            None => 16,
+        };
+        Ok(Environment::new(map, samples))
     }
 
     fn nonzero(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, ImportError> {
@@ -233,11 +320,13 @@ impl Builder<'_> {
                 Some(s) => *s.get_ref(),
                 None => base.shininess,
             };
+            let diffuse = d.diffuse.as_ref().map_or(Ok(base.diffuse), |c| self.color(c, "diffuse"))?;
             let m = Material {
                 name: name.clone(),
-                diffuse: d.diffuse.as_ref().map_or(Ok(base.diffuse), |c| self.color(c, "diffuse"))?,
+                diffuse,
                 specular: d.specular.as_ref().map_or(Ok(base.specular), |c| self.color(c, "specular"))?,
                 shininess,
+                shader: self.shader(d, diffuse)?,
             };
             match names.get(name) {
                 Some(0) if !default_given => {

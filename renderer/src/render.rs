@@ -89,6 +89,13 @@ pub fn tile_rect(index: u32, width: u32, height: u32) -> TileRect {
     TileRect { x0, y0, w: (x0 + TILE).min(width).saturating_sub(x0), h: (y0 + TILE).min(height).saturating_sub(y0) }
 }
 
+/// The seed of the environment light samples for sample `i` of pixel `(x, y)`: a fresh,
+/// reproducible set for every pixel and sample.
+#[inline]
+fn light_key(x: u32, y: u32, i: u32) -> u64 {
+    crate::sampling::mix64(((x as u64) << 40) ^ ((y as u64) << 20) ^ i as u64 ^ 0x5eed)
+}
+
 /// The sum of the radiance of samples `start..start + count` of pixel `(x, y)`, added in
 /// sample order.
 #[inline]
@@ -97,7 +104,7 @@ pub fn pixel_sum(ts: &TraceScene, scene: &Scene, f: &FrameSetup, x: u32, y: u32,
     for i in start..start + count {
         let (jx, jy) = if f.total_spp == 1 { (0.5, 0.5) } else { (sample_1d(x, y, i, 0), sample_1d(x, y, i, 1)) };
         let ray = f.frame.ray(x as f64 + jx, y as f64 + jy);
-        c += radiance(ts, scene, &f.lights, &ray);
+        c += radiance(ts, scene, &f.lights, &ray, light_key(x, y, i));
     }
     c
 }
@@ -121,7 +128,7 @@ pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect
     for y in (r.y0..r.y0 + r.h).step_by(s as usize) {
         for x in (r.x0..r.x0 + r.w).step_by(s as usize) {
             let ray = f.frame.ray(x as f64 + 0.5, y as f64 + 0.5);
-            out.push(radiance(ts, scene, &f.lights, &ray).as_vec3());
+            out.push(radiance(ts, scene, &f.lights, &ray, light_key(x, y, 0)).as_vec3());
         }
     }
     out

@@ -1,14 +1,20 @@
 //! The scene description the renderer traces: patches, triangles, materials, lights, camera.
 //! File formats live in the `import` crate; this is only the data.
 
+use std::sync::Arc;
+
 use glam::DVec3;
 
 use crate::camera::Camera;
+use crate::environment::EnvMap;
+use crate::environment::samples::LightDistribution;
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::triangle::Triangle;
+use crate::material::shaders::Shader;
 use crate::trim::{PatchTrim, TrimSurface};
 
-/// A Phong material (Lambert when `specular` is zero).
+/// A material: Phong (Lambert when `specular` is zero) unless `shader` names one of the
+/// paper's shaders (car paint, glass, mirror).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     pub name: String,
@@ -16,11 +22,41 @@ pub struct Material {
     pub diffuse: DVec3,
     pub specular: DVec3,
     pub shininess: f64,
+    pub shader: Option<Shader>,
 }
 
 impl Default for Material {
     fn default() -> Self {
-        Self { name: "default".into(), diffuse: DVec3::splat(0.7), specular: DVec3::splat(0.2), shininess: 40.0 }
+        Self {
+            name: "default".into(),
+            diffuse: DVec3::splat(0.7),
+            specular: DVec3::splat(0.2),
+            shininess: 40.0,
+            shader: None,
+        }
+    }
+}
+
+/// HDR environment lighting: the map that rays leaving the scene see, and `samples`
+/// directional light samples of it per camera sample (paper section 4.1), a fresh set for
+/// every sample index so that accumulation converges to the whole map.
+#[derive(Clone, Debug)]
+pub struct Environment {
+    pub map: Arc<EnvMap>,
+    pub distribution: Arc<LightDistribution>,
+    pub samples: u32,
+}
+
+impl Environment {
+    pub fn new(map: EnvMap, samples: u32) -> Self {
+        let distribution = Arc::new(LightDistribution::new(&map));
+        Self { map: Arc::new(map), distribution, samples }
+    }
+}
+
+impl PartialEq for Environment {
+    fn eq(&self, o: &Self) -> bool {
+        self.map == o.map && self.samples == o.samples
     }
 }
 
@@ -62,6 +98,8 @@ pub struct Scene {
     /// Which patches are trimmed, by which surface, over which `(s, t)` rectangle (at most one
     /// entry per patch; patches without one are untrimmed).
     pub patch_trims: Vec<PatchTrim>,
+    /// HDR environment lighting; `None`: the background colour and the lights only.
+    pub environment: Option<Environment>,
 }
 
 impl Default for Scene {
@@ -76,6 +114,7 @@ impl Default for Scene {
             ambient: DVec3::splat(0.05),
             trim_surfaces: Vec::new(),
             patch_trims: Vec::new(),
+            environment: None,
         }
     }
 }
@@ -186,5 +225,8 @@ impl Scene {
             t
         }));
         self.lights.extend(other.lights);
+        if self.environment.is_none() {
+            self.environment = other.environment;
+        }
     }
 }

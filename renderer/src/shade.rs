@@ -1,11 +1,19 @@
-//! Phong shading (Phong 1975, Blinn's half-vector form) with shadow rays to directional and
-//! point lights.
+//! Shading: Phong (Phong 1975, Blinn's half-vector form) for plain materials, the paper's
+//! shaders (car paint, glass, mirror: section 3) for the others, lit by point and
+//! directional lights and by the environment's directional light samples (section 4.1),
+//! all with shadow rays; specular continuations are traced recursively up to a depth, and
+//! paths whose weight falls below a threshold end (section 3.2).
 
 use glam::DVec3;
 
+use crate::material::shaders::{Shader, absorption};
 use crate::math::Ray;
 use crate::scene::{Light, Scene};
 use crate::trace_scene::TraceScene;
+
+/// Recursion ends at this depth or when a path carries less than `MIN_WEIGHT`.
+pub const MAX_DEPTH: u32 = 6;
+pub const MIN_WEIGHT: f64 = 0.01;
 
 /// The lights used when a scene names none: a key light over the camera's shoulder and a
 /// dimmer fill light from the other side.
@@ -17,40 +25,107 @@ pub fn default_lights(view_dir: DVec3, up: DVec3) -> Vec<Light> {
     ]
 }
 
-/// Radiance arriving along `ray` (linear RGB).
-pub fn radiance(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray) -> DVec3 {
+/// Radiance arriving along `ray` (linear RGB); `key` seeds the environment's light samples
+/// (a fresh, reproducible set per pixel and camera sample).
+pub fn radiance(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64) -> DVec3 {
+    trace(ts, scene, lights, ray, key, 0, DVec3::ONE)
+}
+
+fn trace(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64, depth: u32, weight: DVec3) -> DVec3 {
     let Some(hit) = ts.intersect(ray) else {
-        return scene.background;
+        return match &scene.environment {
+            Some(env) => env.map.radiance(ray.dir).as_dvec3(),
+            None => scene.background,
+        };
     };
     let s = ts.surface(&hit);
     let m = &scene.materials[s.material as usize];
-    let view = -ray.dir.normalize();
+    let dir = ray.dir.normalize();
+    let view = -dir;
     // Two-sided: shade the side the ray sees.
     let n = if s.normal.dot(view) < 0.0 { -s.normal } else { s.normal };
     let ng = if s.geometric_normal.dot(view) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
     let eps = ts.self_epsilon();
     let origin = hit.point + ng * eps * 4.0;
-    let mut c = m.diffuse * scene.ambient;
-    for l in lights {
-        let (wi, dist, e) = match l {
-            Light::Directional { towards, intensity } => (towards.normalize(), f64::INFINITY, *intensity),
-            Light::Point { position, intensity } => {
-                let d = *position - hit.point;
-                let r2 = d.length_squared().max(1e-300);
-                (d / r2.sqrt(), r2.sqrt(), *intensity / r2)
+    let visible = |wi: DVec3, dist: f64| !ts.occluded(&Ray::new(origin, wi).with_range(eps, dist * (1.0 - 1e-9)));
+    let Some(shader) = m.shader else {
+        // Plain Phong, in the intensity convention of the lights (no 1/pi).
+        let mut c = m.diffuse * scene.ambient;
+        for (wi, dist, e) in light_rays(lights, hit.point) {
+            let cos = n.dot(wi);
+            if cos > 0.0 && visible(wi, dist) {
+                let h = (wi + view).normalize_or_zero();
+                c += e * (m.diffuse * cos + m.specular * n.dot(h).max(0.0).powf(m.shininess));
             }
-        };
-        let cos = n.dot(wi);
-        if cos <= 0.0 {
-            continue;
         }
-        let shadow = Ray::new(origin, wi).with_range(eps, dist * (1.0 - 1e-9));
-        if ts.occluded(&shadow) {
-            continue;
+        if let Some(env) = &scene.environment {
+            let phong = Shader::Phong { diffuse: m.diffuse, specular: m.specular, shininess: m.shininess };
+            c += environment_light(env, &phong, n, view, key, &visible);
         }
-        let h = (wi + view).normalize_or_zero();
-        let spec = m.specular * n.dot(h).max(0.0).powf(m.shininess);
-        c += e * (m.diffuse * cos + spec);
+        return c;
+    };
+    let mut c = DVec3::ZERO;
+    for (wi, dist, e) in light_rays(lights, hit.point) {
+        let f = shader.direct(n, view, wi);
+        if f != DVec3::ZERO && visible(wi, dist) {
+            // The lights' intensity convention: a white Lambertian facing a unit light is 1.
+            c += e * f * std::f64::consts::PI;
+        }
+    }
+    if let Some(env) = &scene.environment {
+        c += environment_light(env, &shader, n, view, key, &visible);
+    }
+    if depth + 1 < MAX_DEPTH {
+        for k in shader.specular(dir, s.normal) {
+            let w = weight * k.weight;
+            if w.max_element() < MIN_WEIGHT {
+                continue;
+            }
+            // Leave from the side the continuation goes to.
+            let side = if k.dir.dot(ng) >= 0.0 { ng } else { -ng };
+            let next = Ray::new(hit.point + side * eps * 4.0, k.dir).with_range(eps, f64::INFINITY);
+            let mut l = trace(ts, scene, lights, &next, key, depth + 1, w);
+            if let (true, Shader::Glass { tint, thin: false, .. }) = (k.transmits, shader) {
+                // Inside solid glass: Beer-Lambert over the distance to the next surface.
+                if let Some(h) = ts.intersect(&next) {
+                    l *= absorption(tint, h.t * next.dir.length());
+                }
+            }
+            c += k.weight * l;
+        }
+    }
+    if c.is_finite() { c } else { DVec3::ZERO }
+}
+
+/// Direction towards each light, its distance, and the irradiance it brings.
+fn light_rays(lights: &[Light], p: DVec3) -> impl Iterator<Item = (DVec3, f64, DVec3)> + '_ {
+    lights.iter().map(move |l| match l {
+        Light::Directional { towards, intensity } => (towards.normalize(), f64::INFINITY, *intensity),
+        Light::Point { position, intensity } => {
+            let d = *position - p;
+            let r2 = d.length_squared().max(1e-300);
+            (d / r2.sqrt(), r2.sqrt(), *intensity / r2)
+        }
+    })
+}
+
+/// The environment's light samples for this camera sample, each a directional light with a
+/// shadow ray (paper section 4.1).
+fn environment_light(
+    env: &crate::scene::Environment,
+    shader: &Shader,
+    n: DVec3,
+    view: DVec3,
+    key: u64,
+    visible: &impl Fn(DVec3, f64) -> bool,
+) -> DVec3 {
+    let k = env.samples as usize;
+    let mut c = DVec3::ZERO;
+    for ls in env.distribution.samples(&env.map, k, 0, k, key | 1) {
+        let f = shader.direct(n, view, ls.dir);
+        if f != DVec3::ZERO && visible(ls.dir, f64::INFINITY) {
+            c += ls.power * f;
+        }
     }
     c
 }

@@ -9,6 +9,7 @@ use anyhow::{Context, bail};
 use clap::Args;
 use renderer::render::scene_camera;
 use renderer::session::{RenderSession, SessionConfig, SessionSettings, WorkerCommand};
+use renderer::tonemap::{Operator, ToneMap};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 use crate::{load_scene, output::write_image, progress};
@@ -45,6 +46,30 @@ pub struct RenderArgs {
     /// Seconds a worker may stay silent with tiles in flight before it is dropped.
     #[arg(long, default_value_t = 30.0)]
     pub worker_timeout: f64,
+    /// Tone mapping of the PNG: auto (filmic with automatic exposure under an HDR
+    /// environment, else linear), linear, log (the paper's), reinhard or filmic. EXR output
+    /// stays linear.
+    #[arg(long, default_value = "auto")]
+    pub tonemap: String,
+    /// Exposure in stops, before the tone mapping.
+    #[arg(long, default_value_t = 0.0)]
+    pub exposure: f32,
+}
+
+/// The tone mapping `--tonemap` and `--exposure` ask for.
+pub fn tone_map(a: &RenderArgs, hdr_scene: bool) -> anyhow::Result<ToneMap> {
+    let (operator, auto_exposure) = match a.tonemap.as_str() {
+        "auto" if hdr_scene => (Operator::Filmic, true),
+        "auto" | "linear" => (Operator::Linear, false),
+        "log" => (Operator::Logarithmic { white: 100.0 }, true),
+        "reinhard" => (Operator::Reinhard { white: 8.0 }, true),
+        "filmic" => (Operator::Filmic, true),
+        other => bail!("unknown tone mapping `{other}`; use auto, linear, log, reinhard or filmic"),
+    };
+    if !a.exposure.is_finite() {
+        bail!("--exposure must be a finite number of stops");
+    }
+    Ok(ToneMap { operator, exposure_ev: a.exposure, auto_exposure })
 }
 
 /// The worker commands `--workers` and `--worker-cmd` ask for.
@@ -73,6 +98,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
         bail!("--worker-timeout must be a positive number of seconds");
     }
     let scene = load_scene(a.scene.as_deref())?;
+    let tone = tone_map(a, scene.environment.is_some())?;
     scene.validate()?;
     let t0 = Instant::now();
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
@@ -101,7 +127,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
         }
         let st = session.stats();
         pb.set_position(st.tiles_done);
-        if st.workers_alive() == 0 {
+        if !st.workers.is_empty() && st.workers_alive() == 0 {
             pb.finish_and_clear();
             bail!("every worker was dropped; the image cannot finish (see the log above)");
         }
@@ -109,7 +135,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     pb.finish_and_clear();
     let secs = t1.elapsed().as_secs_f64();
     let st = session.stop();
-    write_image(&view.to_film(), &a.out)?;
+    write_image(&view.to_film(), &a.out, &tone)?;
     eprintln!(
         "{}: {}x{} at {} spp; {} patches -> {} sub-patches, {} triangles; build {:.3} s, render {:.3} s ({:.2} Mrays/s primary)",
         a.out.display(),

@@ -10,11 +10,13 @@ use glam::DVec3;
 
 use crate::accel::bvh::BvhSettings;
 use crate::camera::Camera;
+use crate::environment::EnvMap;
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::subpatch::Subdivision;
 use crate::geometry::triangle::Triangle;
 use crate::intersect::IntersectSettings;
-use crate::scene::{Light, Material, Scene, ScenePatch, SceneTriangle};
+use crate::material::shaders::Shader;
+use crate::scene::{Environment, Light, Material, Scene, ScenePatch, SceneTriangle};
 use crate::trace_scene::GeometrySettings;
 use crate::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 
@@ -82,11 +84,96 @@ pub fn get_geometry_settings(r: &mut WireReader) -> Result<GeometrySettings, Wir
 }
 
 fn put_material(w: &mut WireWriter, m: &Material) {
-    let Material { name, diffuse, specular, shininess } = m;
+    let Material { name, diffuse, specular, shininess, shader } = m;
     w.str(name);
     w.dvec3(*diffuse);
     w.dvec3(*specular);
     w.f64(*shininess);
+    match *shader {
+        None => w.u8(0),
+        Some(Shader::Phong { diffuse, specular, shininess }) => {
+            w.u8(1);
+            w.dvec3(diffuse);
+            w.dvec3(specular);
+            w.f64(shininess);
+        }
+        Some(Shader::CarPaint { base, flake, flake_shininess, coat_ior }) => {
+            w.u8(2);
+            w.dvec3(base);
+            w.dvec3(flake);
+            w.f64(flake_shininess);
+            w.f64(coat_ior);
+        }
+        Some(Shader::Glass { ior, tint, thin }) => {
+            w.u8(3);
+            w.f64(ior);
+            w.dvec3(tint);
+            w.u8(thin as u8);
+        }
+        Some(Shader::Mirror { tint }) => {
+            w.u8(4);
+            w.dvec3(tint);
+        }
+    }
+}
+
+fn get_shader(r: &mut WireReader) -> Result<Option<Shader>, WireError> {
+    Ok(match r.u8("shader kind")? {
+        0 => None,
+        1 => Some(Shader::Phong {
+            diffuse: r.dvec3("shader")?,
+            specular: r.dvec3("shader")?,
+            shininess: r.f64("shader")?,
+        }),
+        2 => Some(Shader::CarPaint {
+            base: r.dvec3("shader")?,
+            flake: r.dvec3("shader")?,
+            flake_shininess: r.f64("shader")?,
+            coat_ior: r.f64("shader")?,
+        }),
+        3 => Some(Shader::Glass { ior: r.f64("shader")?, tint: r.dvec3("shader")?, thin: r.bool("shader")? }),
+        4 => Some(Shader::Mirror { tint: r.dvec3("shader")? }),
+        k => return Err(WireError::Invalid { what: "shader kind", value: k as u64 }),
+    })
+}
+
+fn put_environment(w: &mut WireWriter, e: &Option<Environment>) {
+    let Some(e) = e else {
+        w.u8(0);
+        return;
+    };
+    w.u8(1);
+    let EnvMap { width, height, texels, rotation, intensity } = &*e.map;
+    w.u32(*width);
+    w.u32(*height);
+    w.f64(*rotation);
+    w.f64(*intensity as f64);
+    w.u32(e.samples);
+    w.u64(texels.len() as u64);
+    for t in texels {
+        w.dvec3(t.as_dvec3());
+    }
+}
+
+fn get_environment(r: &mut WireReader) -> Result<Option<Environment>, WireError> {
+    if !r.bool("environment flag")? {
+        return Ok(None);
+    }
+    let (width, height) = (r.u32("environment")?, r.u32("environment")?);
+    let (rotation, intensity, samples) = (r.f64("environment")?, r.f64("environment")? as f32, r.u32("environment")?);
+    let n = r.count(24, "environment texels")?;
+    if n as u64 != width as u64 * height as u64 {
+        return Err(WireError::Invalid { what: "environment size", value: n as u64 });
+    }
+    let mut texels = Vec::with_capacity(n);
+    for _ in 0..n {
+        texels.push(r.dvec3("environment texel")?.as_vec3());
+    }
+    let mut map =
+        EnvMap::new(width, height, texels).ok_or(WireError::Invalid { what: "environment map", value: n as u64 })?;
+    map.rotation = rotation;
+    map.intensity = intensity;
+    Ok(Some(Environment::new(map, samples)))
 }
 
 fn put_light(w: &mut WireWriter, l: &Light) {
@@ -106,7 +193,18 @@ fn put_light(w: &mut WireWriter, l: &Light) {
 
 /// The whole scene as bytes.
 pub fn encode_scene(s: &Scene) -> Vec<u8> {
-    let Scene { patches, triangles, materials, lights, camera, background, ambient, trim_surfaces, patch_trims } = s;
+    let Scene {
+        patches,
+        triangles,
+        materials,
+        lights,
+        camera,
+        background,
+        ambient,
+        trim_surfaces,
+        patch_trims,
+        environment,
+    } = s;
     let mut w = WireWriter { buf: Vec::with_capacity(64 + patches.len() * 388 + triangles.len() * 150) };
     w.u64(patches.len() as u64);
     for p in patches {
@@ -141,6 +239,7 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
     w.dvec3(*background);
     w.dvec3(*ambient);
     put_trims(&mut w, trim_surfaces, patch_trims);
+    put_environment(&mut w, environment);
     w.buf
 }
 
@@ -226,6 +325,7 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
             diffuse: r.dvec3("material")?,
             specular: r.dvec3("material")?,
             shininess: r.f64("material")?,
+            shader: get_shader(&mut r)?,
         });
     }
     let n = r.count(49, "lights")?;
@@ -241,8 +341,20 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
     let background = r.dvec3("background")?;
     let ambient = r.dvec3("ambient")?;
     let (trim_surfaces, patch_trims) = get_trims(&mut r)?;
+    let environment = get_environment(&mut r)?;
     r.finish()?;
-    Ok(Scene { patches, triangles, materials, lights, camera, background, ambient, trim_surfaces, patch_trims })
+    Ok(Scene {
+        patches,
+        triangles,
+        materials,
+        lights,
+        camera,
+        background,
+        ambient,
+        trim_surfaces,
+        patch_trims,
+        environment,
+    })
 }
 
 #[cfg(test)]

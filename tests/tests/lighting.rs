@@ -1,0 +1,72 @@
+//! HDR environment lighting and the paper's shaders through the whole pipeline: scene file,
+//! wire encoding for workers, and shading.
+
+use std::path::Path;
+
+use freeform_tests::{flat_grid, scene_of};
+use glam::{DVec3, Vec3};
+use renderer::environment::EnvMap;
+use renderer::material::shaders::Shader;
+use renderer::math::Ray;
+use renderer::render::{RenderSettings, render, scene_camera};
+use renderer::scene::{Environment, Material};
+use renderer::session::scene_wire::{decode_scene, encode_scene};
+use renderer::shade::radiance;
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+
+fn paint_scene() -> renderer::scene::Scene {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes/teapot_car_paint.toml");
+    import::load(&p).expect("the car paint scene loads").scene
+}
+
+#[test]
+fn the_scene_file_names_shaders_and_an_environment() {
+    let s = paint_scene();
+    let env = s.environment.as_ref().expect("an environment");
+    assert_eq!((env.map.width, env.map.height, env.samples), (1024, 512, 16));
+    assert!((env.map.rotation - 30f64.to_radians()).abs() < 1e-12);
+    let kinds: Vec<_> = s.materials.iter().map(|m| m.shader).collect();
+    assert!(kinds.iter().any(|k| matches!(k, Some(Shader::CarPaint { coat_ior, .. }) if *coat_ior == 1.5)));
+    assert!(kinds.iter().any(|k| matches!(k, Some(Shader::Glass { thin: false, .. }))));
+}
+
+#[test]
+fn shaders_and_environment_survive_the_wire() {
+    let s = paint_scene();
+    let back = decode_scene(&encode_scene(&s)).expect("decodes");
+    assert_eq!(back, s);
+}
+
+#[test]
+fn a_white_diffuse_object_in_a_white_sky_shows_its_albedo() {
+    // The furnace test: L = 1 everywhere, a flat white Lambertian (nothing occludes its
+    // upper hemisphere), no other light.
+    let mut scene = scene_of(&flat_grid(2));
+    scene.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0, ..Material::default() };
+    scene.ambient = DVec3::ZERO;
+    let map = EnvMap::new(64, 32, vec![Vec3::ONE; 64 * 32]).expect("map");
+    scene.environment = Some(Environment::new(map, 256));
+    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let mut worst: f64 = 0.0;
+    for k in 0..200u64 {
+        let target = DVec3::new(
+            0.2 + 1.6 * ((k as f64 * 0.37).sin() * 0.5 + 0.5),
+            0.2 + 1.6 * ((k as f64 * 0.91).cos() * 0.5 + 0.5),
+            0.0,
+        );
+        let ray = Ray::new(target + DVec3::new(0.3, -0.2, 1.0), DVec3::new(-0.3, 0.2, -1.0));
+        let l = radiance(&ts, &scene, &[], &ray, k + 1);
+        worst = worst.max((l - DVec3::ONE).abs().max_element());
+    }
+    assert!(worst < 0.03, "furnace: radiance differs from the albedo by {worst}");
+}
+
+#[test]
+fn no_nan_or_infinity_reaches_the_film() {
+    let s = paint_scene();
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    let film =
+        render(&ts, &s, &scene_camera(&s), &RenderSettings { width: 24, height: 18, samples_per_pixel: 1 }, &|_, _| {});
+    assert!(film.pixels.iter().all(|p| p.is_finite() && p.min_element() >= 0.0));
+    assert!(film.pixels.iter().any(|p| p.max_element() > 0.05), "the image is black");
+}
