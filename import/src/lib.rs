@@ -55,6 +55,7 @@ pub mod bezier_text;
 pub mod default_scene;
 pub mod envmap;
 pub mod error;
+pub mod iges;
 pub mod mtl;
 pub mod obj;
 pub mod scene_file;
@@ -76,12 +77,19 @@ pub struct Loaded {
     pub warnings: Vec<String>,
 }
 
-/// Loads `path` by its extension: `.toml` a scene file, `.obj` a mesh, anything else a
-/// Bézier patch text file. A bare model keeps its own coordinates and has no camera and no
+/// Loads `path` by its extension: `.toml` a scene file, `.obj` a mesh, `.igs`/`.iges` an IGES
+/// file ([`iges`]; the first warning is its conversion report), anything else a Bézier patch
+/// text file. A bare model keeps its own coordinates and has no camera and no
 /// lights.
 pub fn load(path: &Path) -> Result<Loaded, ImportError> {
-    let text = error::read_text(path)?;
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    if matches!(ext.as_deref(), Some("igs" | "iges")) {
+        let mut r = iges::load_iges(path, &iges::Options::default())?;
+        r.scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
+        r.warnings.insert(0, error::warning(path, None, &r.report.to_string()));
+        return Ok(Loaded { scene: r.scene, warnings: r.warnings });
+    }
+    let text = error::read_text(path)?;
     let (scene, warnings) = match ext.as_deref() {
         Some("toml") => return scene_file::parse_scene(&text, path),
         Some("obj") => {

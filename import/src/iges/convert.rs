@@ -1,0 +1,276 @@
+//! Rational Bézier pieces of any degree to bicubic Bézier patches, and curve pieces to trim
+//! segments of degree 1 to 3.
+//!
+//! - Polynomial pieces of degree <= 3: exact degree elevation.
+//! - Rational pieces, or degree > 3: the bicubic interpolating the piece at the 4 x 4 grid
+//!   `{0, 1/3, 2/3, 1}^2` (corners and edge curves shared with neighbours that are split the
+//!   same way), checked against the piece on a 6 x 6 grid of points between the nodes and split
+//!   in four until that error is under half the tolerance (at most depth 6). Curves likewise.
+//!
+//! The importer measures the final error independently against the original NURBS.
+
+use glam::{DVec2, DVec3};
+use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::trim::TrimSegment;
+
+use super::nurbs::{CurvePiece, H, SurfacePiece, project};
+
+const MAX_DEPTH: usize = 6;
+
+/// A converted patch: the bicubic and its `(s, t)` rectangle in the surface's domain.
+#[derive(Clone, Copy, Debug)]
+pub struct Converted {
+    pub patch: BezierPatch,
+    pub s: [f64; 2],
+    pub t: [f64; 2],
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ConvertStats {
+    pub exact_pieces: usize,
+    pub approximated_pieces: usize,
+    /// Approximated pieces that hit the depth limit above the tolerance.
+    pub unmet: usize,
+}
+
+fn bernstein(n: usize, t: f64) -> Vec<f64> {
+    // de Casteljau-style triangle: stable for any degree.
+    let mut b = vec![0.0; n + 1];
+    b[0] = 1.0;
+    let s = 1.0 - t;
+    for j in 1..=n {
+        let mut saved = 0.0;
+        for k in 0..j {
+            let tmp = b[k];
+            b[k] = saved + s * tmp;
+            saved = t * tmp;
+        }
+        b[j] = saved;
+    }
+    b
+}
+
+/// The rational piece at local `(u, v)` in `[0, 1]^2`.
+pub fn eval_piece(p: &SurfacePiece, u: f64, v: f64) -> DVec3 {
+    let (bu, bv) = (bernstein(p.deg[0], u), bernstein(p.deg[1], v));
+    let mut h = [0.0; 4];
+    for (j, wv) in bv.iter().enumerate() {
+        for (i, wu) in bu.iter().enumerate() {
+            let q = p.pts[i + (p.deg[0] + 1) * j];
+            for c in 0..4 {
+                h[c] += q[c] * wu * wv;
+            }
+        }
+    }
+    project(h)
+}
+
+fn eval_curve(p: &CurvePiece, t: f64) -> DVec2 {
+    let b = bernstein(p.pts.len() - 1, t);
+    let mut h = [0.0; 4];
+    for (q, w) in p.pts.iter().zip(b) {
+        for c in 0..4 {
+            h[c] += q[c] * w;
+        }
+    }
+    DVec2::new(h[0], h[1]) / h[3]
+}
+
+/// Raises a Bézier control polygon by one degree (exact).
+fn elevate<T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>>(p: &[T]) -> Vec<T> {
+    let n = p.len() - 1;
+    let mut q = Vec::with_capacity(n + 2);
+    q.push(p[0]);
+    for i in 1..=n {
+        let a = i as f64 / (n + 1) as f64;
+        q.push(p[i - 1] * a + p[i] * (1.0 - a));
+    }
+    q.push(p[n]);
+    q
+}
+
+fn to_cubic<T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>>(p: &[T]) -> Vec<T> {
+    let mut q = p.to_vec();
+    while q.len() < 4 {
+        q = elevate(&q);
+    }
+    q
+}
+
+fn polynomial(pts: &[H]) -> bool {
+    let w = pts[0][3];
+    pts.iter().all(|q| (q[3] - w).abs() <= 1e-12 * w.abs())
+}
+
+/// Inverse of `M[a][i] = B_i(a / 3)`.
+fn interp_inverse() -> [[f64; 4]; 4] {
+    let mut m = [[0.0; 8]; 4];
+    for (a, row) in m.iter_mut().enumerate() {
+        let b = bernstein(3, a as f64 / 3.0);
+        row[..4].copy_from_slice(&b);
+        row[4 + a] = 1.0;
+    }
+    for c in 0..4 {
+        let piv = (c..4).max_by(|&x, &y| m[x][c].abs().total_cmp(&m[y][c].abs())).unwrap_or(c);
+        m.swap(c, piv);
+        let d = m[c][c];
+        for x in m[c].iter_mut() {
+            *x /= d;
+        }
+        for r in 0..4 {
+            if r != c {
+                let f = m[r][c];
+                for k in 0..8 {
+                    m[r][k] -= f * m[c][k];
+                }
+            }
+        }
+    }
+    let mut inv = [[0.0; 4]; 4];
+    for r in 0..4 {
+        inv[r].copy_from_slice(&m[r][4..]);
+    }
+    inv
+}
+
+/// The bicubic interpolating `f` at the 4 x 4 grid of thirds.
+fn interpolate(f: &dyn Fn(f64, f64) -> DVec3, mi: &[[f64; 4]; 4]) -> BezierPatch {
+    let mut fv = [[DVec3::ZERO; 4]; 4];
+    for (b, row) in fv.iter_mut().enumerate() {
+        for (a, x) in row.iter_mut().enumerate() {
+            *x = f(a as f64 / 3.0, b as f64 / 3.0);
+        }
+    }
+    let mut tmp = [[DVec3::ZERO; 4]; 4]; // tmp[b][i] = sum_a F[b][a] Mi[i][a]
+    for b in 0..4 {
+        for i in 0..4 {
+            tmp[b][i] = (0..4).map(|a| fv[b][a] * mi[i][a]).sum();
+        }
+    }
+    let mut cp = [DVec3::ZERO; 16];
+    for j in 0..4 {
+        for i in 0..4 {
+            cp[4 * j + i] = (0..4).map(|b| tmp[b][i] * mi[j][b]).sum();
+        }
+    }
+    BezierPatch::new(cp)
+}
+
+/// Converts one piece, appending its patches (local sub-rectangles mapped to `(s, t)`).
+pub fn piece_to_bicubic(piece: &SurfacePiece, tol: f64, out: &mut Vec<Converted>, stats: &mut ConvertStats) {
+    let [p, q] = piece.deg;
+    if p <= 3 && q <= 3 && polynomial(&piece.pts) {
+        let w = piece.pts[0][3];
+        let grid: Vec<DVec3> = piece.pts.iter().map(|h| project([h[0], h[1], h[2], w])).collect();
+        let rows: Vec<Vec<DVec3>> = (0..=q).map(|j| to_cubic(&grid[(p + 1) * j..(p + 1) * (j + 1)])).collect();
+        let mut cp = [DVec3::ZERO; 16];
+        for i in 0..4 {
+            let col: Vec<DVec3> = rows.iter().map(|r| r[i]).collect();
+            for (j, x) in to_cubic(&col).into_iter().enumerate() {
+                cp[4 * j + i] = x;
+            }
+        }
+        out.push(Converted { patch: BezierPatch::new(cp), s: piece.s, t: piece.t });
+        stats.exact_pieces += 1;
+        return;
+    }
+    stats.approximated_pieces += 1;
+    let mi = interp_inverse();
+    approx(piece, [0.0, 1.0], [0.0, 1.0], tol, 0, &mi, out, stats);
+}
+
+#[allow(clippy::too_many_arguments)]
+fn approx(
+    piece: &SurfacePiece,
+    u: [f64; 2],
+    v: [f64; 2],
+    tol: f64,
+    depth: usize,
+    mi: &[[f64; 4]; 4],
+    out: &mut Vec<Converted>,
+    stats: &mut ConvertStats,
+) {
+    let f = |a: f64, b: f64| eval_piece(piece, u[0] + (u[1] - u[0]) * a, v[0] + (v[1] - v[0]) * b);
+    let patch = interpolate(&f, mi);
+    let mut err: f64 = 0.0;
+    for b in 0..6 {
+        for a in 0..6 {
+            let (x, y) = ((a as f64 + 0.5) / 6.0, (b as f64 + 0.5) / 6.0);
+            err = err.max((patch.eval(x, y) - f(x, y)).length());
+        }
+    }
+    // Half the tolerance between the nodes, so the independent denser measurement stays under it.
+    if err > 0.5 * tol && depth < MAX_DEPTH {
+        let (um, vm) = ((u[0] + u[1]) / 2.0, (v[0] + v[1]) / 2.0);
+        for (uu, vv) in
+            [([u[0], um], [v[0], vm]), ([um, u[1]], [v[0], vm]), ([u[0], um], [vm, v[1]]), ([um, u[1]], [vm, v[1]])]
+        {
+            approx(piece, uu, vv, tol, depth + 1, mi, out, stats);
+        }
+        return;
+    }
+    if err > tol {
+        stats.unmet += 1;
+    }
+    let map = |r: [f64; 2], x: [f64; 2]| [r[0] + (r[1] - r[0]) * x[0], r[0] + (r[1] - r[0]) * x[1]];
+    out.push(Converted { patch, s: map(piece.s, u), t: map(piece.t, v) });
+}
+
+/// Converts one curve piece to trim segments (exact for polynomial degree <= 3).
+pub fn curve_to_segments(piece: &CurvePiece, tol: f64, out: &mut Vec<TrimSegment>) {
+    let n = piece.pts.len() - 1;
+    if n <= 3 && polynomial(&piece.pts) {
+        let pts: Vec<DVec2> = piece.pts.iter().map(|h| DVec2::new(h[0], h[1]) / h[3]).collect();
+        if let Some(s) = TrimSegment::from_points(&pts) {
+            out.push(s);
+            return;
+        }
+    }
+    curve_approx(piece, [0.0, 1.0], tol, 0, out);
+}
+
+fn curve_approx(piece: &CurvePiece, r: [f64; 2], tol: f64, depth: usize, out: &mut Vec<TrimSegment>) {
+    let f = |x: f64| eval_curve(piece, r[0] + (r[1] - r[0]) * x);
+    let mi = interp_inverse();
+    let fv = [f(0.0), f(1.0 / 3.0), f(2.0 / 3.0), f(1.0)];
+    let c: Vec<DVec2> = (0..4).map(|i| (0..4).map(|a| fv[a] * mi[i][a]).sum()).collect();
+    let seg = TrimSegment::cubic(c[0], c[1], c[2], c[3]);
+    let err = (0..12).map(|k| (k as f64 + 0.5) / 12.0).map(|x| (seg.eval(x) - f(x)).length()).fold(0.0, f64::max);
+    if err > tol && depth < 12 {
+        let m = (r[0] + r[1]) / 2.0;
+        curve_approx(piece, [r[0], m], tol, depth + 1, out);
+        curve_approx(piece, [m, r[1]], tol, depth + 1, out);
+    } else {
+        out.push(seg);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn elevation_is_exact_and_interpolation_converges() {
+        // A polynomial biquadratic: elevation reproduces it exactly.
+        let pts: Vec<H> = (0..9).map(|k| [(k % 3) as f64, (k / 3) as f64, ((k * 7) % 5) as f64, 1.0]).collect();
+        let piece = SurfacePiece { deg: [2, 2], pts, s: [0.0, 1.0], t: [2.0, 3.0] };
+        let (mut out, mut st) = (Vec::new(), ConvertStats::default());
+        piece_to_bicubic(&piece, 1e-6, &mut out, &mut st);
+        assert_eq!((out.len(), st.exact_pieces), (1, 1));
+        for (u, v) in [(0.1, 0.7), (0.5, 0.5), (0.9, 0.2)] {
+            assert!((out[0].patch.eval(u, v) - eval_piece(&piece, u, v)).length() < 1e-13);
+        }
+        // A rational quarter cylinder: approximated to the tolerance.
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let arc = [[1.0, 0.0, 0.0, 1.0], [h, h, 0.0, h], [0.0, 1.0, 0.0, 1.0]];
+        let pts: Vec<H> = (0..2).flat_map(|j| arc.map(|a| [a[0], a[1], j as f64 * a[3], a[3]])).collect();
+        let piece = SurfacePiece { deg: [2, 1], pts, s: [0.0, 1.0], t: [0.0, 1.0] };
+        let (mut out, mut st) = (Vec::new(), ConvertStats::default());
+        piece_to_bicubic(&piece, 1e-6, &mut out, &mut st);
+        assert_eq!((st.approximated_pieces, st.unmet), (1, 0));
+        for c in &out {
+            let p = c.patch.eval(0.37, 0.61);
+            assert!((p.truncate().length() - 1.0).abs() < 1e-6, "{p}");
+        }
+    }
+}

@@ -1,0 +1,299 @@
+//! IGES 5.3 import: trimmed NURBS surfaces to bicubic Bézier patches with exact trim loops.
+//!
+//! - [`sections`]: the 80-column S/G/D/P/T records (LF, CRLF or bare records).
+//! - [`params`]: free-format parameters, delimiters from the global section, Hollerith strings.
+//! - [`model`]: directory entries (status, colour, 124 transform chains) and units.
+//! - [`nurbs`]: entities 128 and 126, evaluation, Bézier extraction by knot insertion.
+//! - [`convert`]: pieces to bicubic patches (exact elevation, or interpolation subdivided to the
+//!   tolerance) and trim curves to segments.
+//! - [`trim`]: entities 144/142 with 126, 110, 100 and 102 parameter-space curves.
+//!
+//! Drawn: every 128 and 144 that is neither blanked nor physically dependent (subordinate
+//! switch 1 or 3). Other entity types are skipped with one counted warning per type.
+//!
+//! Tolerance: [`Options::tolerance`] is relative to the diagonal of the bounding box of all
+//! drawn surfaces' control points (default 1e-4); trim curves use the same relative value of
+//! their surface's `(s, t)` domain diagonal. The conversion error is then measured against the
+//! original NURBS on a 9 x 9 grid per output patch and reported as maximum and RMS.
+
+pub mod convert;
+pub mod model;
+pub mod nurbs;
+pub mod params;
+pub mod sections;
+pub mod trim;
+
+use std::collections::BTreeMap;
+use std::fmt;
+use std::path::Path;
+use std::time::Instant;
+
+use glam::{DAffine3, DVec3};
+use renderer::scene::{Material, Scene, ScenePatch};
+use renderer::trim::{PatchTrim, TrimSurface};
+
+use crate::ImportError;
+use crate::error::warning;
+use convert::{ConvertStats, Converted, piece_to_bicubic};
+use model::{Entry, Model};
+use nurbs::NurbsSurface;
+use params::EntityError;
+
+#[derive(Clone, Copy, Debug)]
+pub struct Options {
+    /// Conversion tolerance relative to the model's bounding-box diagonal.
+    pub tolerance: f64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Self { tolerance: 1e-4 }
+    }
+}
+
+/// What the import converted and how accurately.
+#[derive(Clone, Debug, Default)]
+pub struct Report {
+    pub entities: usize,
+    pub nurbs_surfaces: usize,
+    pub trimmed_surfaces: usize,
+    pub trim_curves: usize,
+    pub loops: usize,
+    pub bezier_pieces: usize,
+    pub exact_pieces: usize,
+    pub approximated_pieces: usize,
+    pub patches: usize,
+    pub trim_segments: usize,
+    /// Entities not drawn because they are blanked.
+    pub blanked: usize,
+    /// Skipped entity types: count and first D line.
+    pub skipped: BTreeMap<i32, (usize, usize)>,
+    pub failed: usize,
+    pub tolerance: f64,
+    pub diagonal: f64,
+    pub max_error: f64,
+    pub rms_error: f64,
+    pub units: String,
+    pub seconds: f64,
+}
+
+impl fmt::Display for Report {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "IGES: {} NURBS surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated) \
+             -> {} bicubic patches, {} trim segments; max error {:.3e} (RMS {:.3e}) at tolerance {:.3e} {} \
+             (1e{:.1} of the diagonal {:.4}); {} failed, {} blanked; {:.2} s",
+            self.nurbs_surfaces,
+            self.trimmed_surfaces,
+            self.loops,
+            self.trim_curves,
+            self.bezier_pieces,
+            self.exact_pieces,
+            self.approximated_pieces,
+            self.patches,
+            self.trim_segments,
+            self.max_error,
+            self.rms_error,
+            self.tolerance,
+            self.units,
+            (self.tolerance / self.diagonal.max(1e-300)).log10(),
+            self.diagonal,
+            self.failed,
+            self.blanked,
+            self.seconds
+        )
+    }
+}
+
+#[derive(Debug)]
+pub struct IgesImport {
+    pub scene: Scene,
+    pub warnings: Vec<String>,
+    pub report: Report,
+}
+
+pub fn load_iges(path: &Path, opts: &Options) -> Result<IgesImport, ImportError> {
+    let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
+    parse_iges(&bytes, path, opts)
+}
+
+/// A surface to draw: its 128, the 144 trimming it (if any), transform and colour.
+struct Job<'a> {
+    top: &'a Entry,
+    surface: NurbsSurface,
+    xf: DAffine3,
+    colour: Option<DVec3>,
+}
+
+fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
+    let (surf_entry, xf) = if e.etype == 144 {
+        let p = model.params(e)?;
+        let s = model.entry(p.int(1)?, p.line(1))?;
+        if s.etype != 128 {
+            let msg = format!("144 at D {} trims a type {} surface, which is not supported yet", e.de, s.etype);
+            return Err(EntityError::new(e.line, msg));
+        }
+        (s, model.transform(e)? * model.transform(s)?)
+    } else {
+        (e, model.transform(e)?)
+    };
+    let surface = NurbsSurface::from_params(&model.params(surf_entry)?)?;
+    let colour = match model.colour(e)? {
+        Some(c) => Some(c),
+        None => model.colour(surf_entry)?,
+    };
+    Ok(Job { top: e, surface, xf, colour })
+}
+
+/// Whether the loops bound the surface (not just its domain rectangle).
+fn n1_explicit(t: &trim::Trims) -> bool {
+    !t.loops.is_empty() && !t.domain_outer
+}
+
+/// Entity types read as part of others or carrying no geometry: no warning.
+const QUIET: [i32; 11] = [0, 100, 102, 110, 124, 126, 142, 314, 402, 406, 116];
+
+pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImport, ImportError> {
+    let start = Instant::now();
+    let model = Model::parse(bytes, path)?;
+    let mut warnings: Vec<String> = Vec::new();
+    let mut warn = |line: usize, msg: &str| warnings.push(warning(path, Some(line), msg));
+    for (line, msg) in model.notes.iter().take(5) {
+        warn(*line, msg);
+    }
+    let mut report = Report { entities: model.entries.len(), units: model.global.units.clone(), ..Report::default() };
+    let mut jobs = Vec::new();
+    for e in &model.entries {
+        let drawn = matches!(e.etype, 128 | 144);
+        if !drawn {
+            if !QUIET.contains(&e.etype) && e.status.subordinate & 1 == 0 {
+                report.skipped.entry(e.etype).or_insert((0, e.line)).0 += 1;
+            }
+            continue;
+        }
+        if e.status.subordinate & 1 != 0 {
+            continue;
+        }
+        if e.status.blank == 1 {
+            report.blanked += 1;
+            continue;
+        }
+        match job(&model, e) {
+            Ok(j) => jobs.push(j),
+            Err(err) => {
+                report.failed += 1;
+                warn(err.line, &format!("{} at D {} skipped: {}", e.etype, e.de, err.message));
+            }
+        }
+    }
+    for (t, (n, line)) in &report.skipped {
+        warn(*line, &format!("skipped {n} entities of type {t} (not supported yet); the first is here"));
+    }
+    // Trim loops first: their tolerance is relative to the surface's own (s, t) domain, and
+    // the model's extent is measured on them (an untrimmed plane's control points may be huge).
+    let trims: Vec<Option<Result<trim::Trims, EntityError>>> = jobs
+        .iter()
+        .map(|j| {
+            (j.top.etype == 144).then(|| {
+                let domain = j.surface.domain();
+                let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
+                trim::trim_loops(&model, j.top, domain, opts.tolerance * d)
+            })
+        })
+        .collect();
+    let mut lo = DVec3::splat(f64::INFINITY);
+    let mut hi = -lo;
+    for (j, t) in jobs.iter().zip(&trims) {
+        let mut add = |p: DVec3| (lo, hi) = (lo.min(p), hi.max(p));
+        match t {
+            Some(Ok(t)) if n1_explicit(t) => {
+                for seg in t.loops.iter().flat_map(|l| &l.segments) {
+                    for x in [0.0, 0.5] {
+                        let q = seg.eval(x);
+                        add(j.xf.transform_point3(j.surface.eval(q.x, q.y)));
+                    }
+                }
+            }
+            _ => j.surface.pts.iter().for_each(|h| add(j.xf.transform_point3(nurbs::project(*h)))),
+        }
+    }
+    report.diagonal = if jobs.is_empty() { 0.0 } else { (hi - lo).length() };
+    report.tolerance = opts.tolerance * report.diagonal;
+    let mut scene = Scene::default();
+    let mut colours: Vec<(DVec3, u32)> = Vec::new();
+    let (mut sum_sq, mut samples) = (0.0, 0usize);
+    for (j, trims) in jobs.iter().zip(trims) {
+        let material = match j.colour {
+            None => 0,
+            Some(c) => match colours.iter().find(|(k, _)| *k == c) {
+                Some(&(_, m)) => m,
+                None => {
+                    let m = scene.materials.len() as u32;
+                    let name = format!("iges rgb {:.2} {:.2} {:.2}", c.x, c.y, c.z);
+                    scene.materials.push(Material { name, diffuse: c, ..Material::default() });
+                    colours.push((c, m));
+                    m
+                }
+            },
+        };
+        // The tolerance applies in model space; convert in the surface's own space.
+        let scale = j.xf.matrix3.determinant().abs().cbrt().max(1e-300);
+        let pieces = j.surface.bezier_pieces();
+        report.bezier_pieces += pieces.len();
+        let mut out: Vec<Converted> = Vec::new();
+        let mut stats = ConvertStats::default();
+        for piece in &pieces {
+            piece_to_bicubic(piece, report.tolerance / scale, &mut out, &mut stats);
+        }
+        report.exact_pieces += stats.exact_pieces;
+        report.approximated_pieces += stats.approximated_pieces;
+        report.nurbs_surfaces += 1;
+        let surface_index = scene.trim_surfaces.len() as u32;
+        let mut trimmed = false;
+        if let Some(t) = trims {
+            match t {
+                Ok(t) => {
+                    for (line, msg) in &t.warnings {
+                        warn(*line, &format!("144 at D {}: {msg}", j.top.de));
+                    }
+                    report.trimmed_surfaces += 1;
+                    report.trim_curves += t.curves;
+                    report.loops += t.loops.len();
+                    let ts = TrimSurface { loops: t.loops };
+                    report.trim_segments += ts.segment_count();
+                    scene.trim_surfaces.push(ts);
+                    trimmed = true;
+                }
+                Err(err) => warn(err.line, &format!("144 at D {}: trims left out: {}", j.top.de, err.message)),
+            }
+        }
+        for c in out {
+            for b in 0..9 {
+                for a in 0..9 {
+                    let (u, v) = (a as f64 / 8.0, b as f64 / 8.0);
+                    let s = c.s[0] + (c.s[1] - c.s[0]) * u;
+                    let t = c.t[0] + (c.t[1] - c.t[0]) * v;
+                    let e = (j.xf.transform_point3(c.patch.eval(u, v)) - j.xf.transform_point3(j.surface.eval(s, t)))
+                        .length();
+                    report.max_error = report.max_error.max(e);
+                    sum_sq += e * e;
+                    samples += 1;
+                }
+            }
+            let mut patch = c.patch;
+            for p in patch.cp.iter_mut() {
+                *p = j.xf.transform_point3(*p);
+            }
+            if trimmed {
+                let index = scene.patches.len() as u32;
+                scene.patch_trims.push(PatchTrim { patch: index, surface: surface_index, s: c.s, t: c.t });
+            }
+            scene.patches.push(ScenePatch { patch, material });
+        }
+    }
+    report.patches = scene.patches.len();
+    report.rms_error = if samples > 0 { (sum_sq / samples as f64).sqrt() } else { 0.0 };
+    report.seconds = start.elapsed().as_secs_f64();
+    Ok(IgesImport { scene, warnings, report })
+}

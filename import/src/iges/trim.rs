@@ -1,0 +1,144 @@
+//! Entity 144 (trimmed surface) with 142 (curve on a parametric surface): the boundary curves
+//! in the surface's `(s, t)` domain, from 126 (B-spline), 110 (line), 100 (circular arc) and
+//! 102 (composite) curves, as [`TrimLoop`]s of Bézier segments.
+
+use glam::DVec2;
+use renderer::trim::{TrimLoop, TrimSegment};
+
+use super::convert::curve_to_segments;
+use super::model::{Entry, Model};
+use super::nurbs::NurbsCurve;
+use super::params::{EntityError, R};
+
+/// A trimmed surface's loops, the number of curves converted and the warnings on the way.
+#[derive(Debug, Default)]
+pub struct Trims {
+    pub loops: Vec<TrimLoop>,
+    pub curves: usize,
+    /// The outer loop is the surface's domain rectangle (none given, or it failed).
+    pub domain_outer: bool,
+    pub warnings: Vec<(usize, String)>,
+}
+
+/// The 144's loops. `domain` is the surface's `[[s0, s1], [t0, t1]]`, used as the outer loop
+/// when the 144 has none (N1 = 0) or when its outer loop cannot be converted.
+pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> R<Trims> {
+    let p = model.params(e)?;
+    let n1 = p.int(2)?;
+    let n2 = p.count(3, 1 << 20)?;
+    let mut t = Trims::default();
+    let rect = TrimLoop::rect(DVec2::new(domain[0][0], domain[1][0]), DVec2::new(domain[0][1], domain[1][1]));
+    let outer = if n1 == 0 { None } else { Some(p.int(4)?) };
+    match outer {
+        None => {
+            t.loops.push(rect.clone());
+            t.domain_outer = true;
+        }
+        Some(ptr) => match curve_on_surface(model, ptr, p.line(4), tol, &mut t.curves) {
+            Ok(l) => t.loops.push(l),
+            Err(err) => {
+                t.warnings.push((err.line, format!("{}; the outer loop is the surface's domain", err.message)));
+                t.loops.push(rect.clone());
+                t.domain_outer = true;
+            }
+        },
+    }
+    for k in 0..n2 {
+        let ptr = p.int(5 + k)?;
+        match curve_on_surface(model, ptr, p.line(5 + k), tol, &mut t.curves) {
+            Ok(l) => t.loops.push(l),
+            Err(err) => t.warnings.push((err.line, format!("{}; hole {k} left out", err.message))),
+        }
+    }
+    Ok(t)
+}
+
+/// A 142's parameter-space curve as a loop.
+fn curve_on_surface(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut usize) -> R<TrimLoop> {
+    let e = model.entry(ptr, line)?;
+    if e.etype != 142 {
+        return Err(EntityError::new(e.line, format!("trim boundary D {} is entity type {}, not 142", e.de, e.etype)));
+    }
+    let p = model.params(e)?;
+    let bptr = p.int(3)?;
+    if bptr == 0 {
+        let msg = format!(
+            "142 at D {} has no parameter-space curve (projecting its model-space curve is not implemented)",
+            e.de
+        );
+        return Err(EntityError::new(e.line, msg));
+    }
+    let mut segments = Vec::new();
+    param_curve(model, bptr, p.line(3), tol, 0, &mut segments, curves)?;
+    if segments.is_empty() {
+        return Err(EntityError::new(e.line, format!("142 at D {}: its parameter-space curve is empty", e.de)));
+    }
+    Ok(TrimLoop { segments })
+}
+
+fn param_curve(
+    model: &Model,
+    ptr: i64,
+    line: usize,
+    tol: f64,
+    depth: usize,
+    out: &mut Vec<TrimSegment>,
+    curves: &mut usize,
+) -> R<()> {
+    if depth > 16 {
+        return Err(EntityError::new(line, "composite curves nested deeper than 16 (cyclic?)"));
+    }
+    let e = model.entry(ptr, line)?;
+    let p = model.params(e)?;
+    match e.etype {
+        126 => {
+            let c = NurbsCurve::from_params(&p)?;
+            for piece in c.bezier_pieces() {
+                curve_to_segments(&piece, tol, out);
+            }
+            *curves += 1;
+        }
+        110 => {
+            let (a, b) = (DVec2::new(p.real(1)?, p.real(2)?), DVec2::new(p.real(4)?, p.real(5)?));
+            out.push(TrimSegment::line(a, b));
+            *curves += 1;
+        }
+        100 => {
+            let c = DVec2::new(p.real(2)?, p.real(3)?);
+            let (a, b) = (DVec2::new(p.real(4)?, p.real(5)?), DVec2::new(p.real(6)?, p.real(7)?));
+            arc(c, a, b, out);
+            *curves += 1;
+        }
+        102 => {
+            let n = p.count(1, 1 << 20)?;
+            for k in 0..n {
+                param_curve(model, p.int(2 + k)?, p.line(2 + k), tol, depth + 1, out, curves)?;
+            }
+        }
+        t => {
+            let msg = format!("parameter-space curve D {} is entity type {t}, which is not supported yet", e.de);
+            return Err(EntityError::new(e.line, msg));
+        }
+    }
+    Ok(())
+}
+
+/// A counter-clockwise circular arc from `a` to `b` about `c` (a full circle when they meet),
+/// as cubic pieces of at most 90 degrees.
+fn arc(c: DVec2, a: DVec2, b: DVec2, out: &mut Vec<TrimSegment>) {
+    let r = (a - c).length();
+    let a0 = (a - c).to_angle();
+    let mut a1 = (b - c).to_angle();
+    while a1 <= a0 + 1e-12 {
+        a1 += std::f64::consts::TAU;
+    }
+    let n = ((a1 - a0) / std::f64::consts::FRAC_PI_2).ceil().max(1.0) as usize;
+    let da = (a1 - a0) / n as f64;
+    let k = 4.0 / 3.0 * (da / 4.0).tan();
+    for i in 0..n {
+        let (t0, t1) = (a0 + da * i as f64, a0 + da * (i + 1) as f64);
+        let (d0, d1) = (DVec2::from_angle(t0), DVec2::from_angle(t1));
+        let (p0, p3) = (c + d0 * r, c + d1 * r);
+        out.push(TrimSegment::cubic(p0, p0 + d0.perp() * (k * r), p3 - d1.perp() * (k * r), p3));
+    }
+}

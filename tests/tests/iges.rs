@@ -1,0 +1,177 @@
+//! IGES import end to end: a hand-made file (custom delimiters, Hollerith strings holding
+//! them, a 124 chain, a 314 colour, a blanked and an unsupported entity) in LF and CRLF,
+//! a truncated file, the sunglasses lens (1,521 exact Bézier patches, error measured against
+//! the original NURBS) and a trimmed blade root (144 -> 142 -> 102 of 126 and 110 curves).
+
+use std::path::{Path, PathBuf};
+
+use glam::DVec3;
+use import::iges::model::Model;
+use import::iges::nurbs::NurbsSurface;
+use import::iges::{Options, load_iges, parse_iges};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/iges").join(name)
+}
+
+/// 80-column records of one section from free text (split into 72- or 64-column chunks).
+fn records(letter: char, chunks: &[String]) -> Vec<String> {
+    chunks.iter().enumerate().map(|(k, c)| format!("{c:<72}{letter}{:>7}", k + 1)).collect()
+}
+
+fn d_entry(etype: i32, pdata: usize, xf: i64, status: &str, colour: i64, pcount: usize) -> [String; 2] {
+    [
+        format!("{etype:>8}{pdata:>8}{:>8}{:>8}{:>8}{:>8}{xf:>8}{:>8}{status:>8}", 0, 0, 0, 0, 0),
+        format!("{etype:>8}{:>8}{colour:>8}{pcount:>8}{:>8}{:>8}{:>8}{:>8}{:>8}", 0, 0, "", "", "", 0),
+    ]
+}
+
+/// A bilinear 128 (unit square, z = 0), translated by a 124 that is itself rotated by another
+/// 124, coloured by a 314; a blanked copy; an unsupported 120. Delimiters `/` and `#`.
+fn hand_made() -> String {
+    let p = [
+        "128/1/1/1/1/0/0/1/0/0/0./0./1./1./0./0./1./1./1./1./1./1./0./0./0./1./0./0./0./1./0./1./1./0./0./1./0./1.#",
+        "124/1./0./0./10./0./1./0./0./0./0./1./0.#",
+        "124/0./-1./0./0./1./0./0./0./0./0./1./0.#",
+        "314/100./50./0./11HRED/WITH#/;#",
+        "128/1/1/1/1/0/0/1/0/0/0./0./1./1./0./0./1./1./1./1./1./1./0./0./5./1./0./5./0./1./5./1./1./5./0./1./0./1.#",
+        "120/1/3/0./1.#",
+    ];
+    let mut plines: Vec<String> = Vec::new();
+    let mut d = Vec::new();
+    let entities: [(i32, i64, &str, i64); 6] = [
+        (128, 3, "00000000", -7),
+        (124, 5, "00000000", 0),
+        (124, 0, "00000000", 0),
+        (314, 0, "00000200", 0),
+        (128, 0, "01000000", 0),
+        (120, 0, "00000000", 0),
+    ];
+    for (k, (text, (etype, xf, status, colour))) in p.iter().zip(entities).enumerate() {
+        let chunks: Vec<String> = text.as_bytes().chunks(64).map(|c| String::from_utf8_lossy(c).into_owned()).collect();
+        d.extend(d_entry(etype, plines.len() + 1, xf, status, colour, chunks.len()));
+        for c in chunks {
+            plines.push(format!("{c:<64}{:>8}", 2 * k + 1));
+        }
+    }
+    let g = "1H/,1H#,5Hx/y#z,8Hhand.igs,4HTest,4Htest,32,38,6,308,15,4Htest,1.,2,2HMM,1,1.,13H260101.000000,1E-6,\
+             10.,1Hx,1Hy,11,0#";
+    let g = g.replace(',', "/");
+    let gch: Vec<String> = g.as_bytes().chunks(72).map(|c| String::from_utf8_lossy(c).into_owned()).collect();
+    let (s, g, d, p) =
+        (records('S', &["hand-made".into()]), records('G', &gch), records('D', &d), records('P', &plines));
+    let t = format!("S{:>7}G{:>7}D{:>7}P{:>7}", s.len(), g.len(), d.len(), p.len());
+    let t = records('T', &[t]);
+    [s, g, d, p, t].concat().join("\n") + "\n"
+}
+
+#[test]
+fn hand_made_file_in_lf_and_crlf() {
+    let text = hand_made();
+    let crlf = text.replace('\n', "\r\n");
+    for t in [&text, &crlf] {
+        let r = parse_iges(t.as_bytes(), Path::new("hand.igs"), &Options::default()).expect("hand-made file parses");
+        let m = Model::parse(t.as_bytes(), Path::new("hand.igs")).expect("model");
+        assert_eq!((m.global.param_delim, m.global.record_delim), (b'/', b'#'));
+        assert_eq!(m.global.fields[0].text, "x/y#z", "Hollerith with both delimiters inside");
+        assert_eq!(m.global.units, "MM");
+        let s = &r.scene;
+        assert_eq!(s.patches.len(), 1, "the blanked 128 is not drawn");
+        assert_eq!(r.report.blanked, 1);
+        assert!(r.warnings.iter().any(|w| w.contains("type 120") && w.starts_with("hand.igs:")), "{:?}", r.warnings);
+        // Translate by (10, 0, 0), then rotate 90 degrees about z: (x, y) -> (-y, x + 10).
+        let p = s.patches[0].patch.eval(1.0, 0.0); // (s, t) = (1, 0): the point (1, 0, 0)
+        assert!((p - DVec3::new(0.0, 11.0, 0.0)).length() < 1e-12, "{p}");
+        let m = &s.materials[s.patches[0].material as usize];
+        assert_eq!(m.diffuse, DVec3::new(1.0, 0.5, 0.0));
+        assert!(r.report.max_error < 1e-12);
+    }
+}
+
+#[test]
+fn truncated_file_names_file_and_line() {
+    let bytes = std::fs::read(data("sunglasses_lens.igs")).expect("read");
+    let cut = &bytes[..bytes.len() / 2];
+    let lines = cut.iter().filter(|b| **b == b'\n').count();
+    let e = parse_iges(cut, Path::new("cut.igs"), &Options::default()).expect_err("truncated").to_string();
+    assert!(e.starts_with("cut.igs:") && e.contains("truncated"), "{e}");
+    let line: usize = e.split(':').nth(1).and_then(|l| l.parse().ok()).unwrap_or(0);
+    assert!(line == lines || line == lines + 1, "{e} (file has {lines} full lines)");
+    // A parameter pointer out of range names the D line.
+    let text = hand_made().replacen("     128       1       0", "     128    9999       0", 1);
+    let r = parse_iges(text.as_bytes(), Path::new("bad.igs"), &Options::default()).expect("the rest imports");
+    assert_eq!(r.report.failed, 1);
+    assert!(r.warnings.iter().any(|w| w.contains("bad.igs:") && w.contains("out of range")), "{:?}", r.warnings);
+}
+
+#[test]
+fn sunglasses_lens_converts_exactly() {
+    let path = data("sunglasses_lens.igs");
+    let r = load_iges(&path, &Options::default()).expect("lens loads");
+    assert_eq!(r.report.nurbs_surfaces, 9);
+    assert_eq!(r.scene.patches.len(), 1521);
+    assert_eq!((r.report.exact_pieces, r.report.approximated_pieces), (1521, 0));
+    assert!(r.report.max_error < r.report.tolerance, "{}", r.report);
+    assert!(r.report.max_error < 1e-9 * r.report.diagonal, "exact conversion: {}", r.report);
+    assert_eq!(r.report.units, "IN");
+    // Independent dense check: every patch against the original surface on a 17 x 17 grid.
+    let bytes = std::fs::read(&path).expect("read");
+    let m = Model::parse(&bytes, &path).expect("model");
+    let surfaces: Vec<NurbsSurface> = m
+        .entries
+        .iter()
+        .filter(|e| e.etype == 128)
+        .map(|e| NurbsSurface::from_params(&m.params(e).expect("params")).expect("128"))
+        .collect();
+    let mut k = 0;
+    let mut max: f64 = 0.0;
+    for s in &surfaces {
+        let [ds, dt] = s.domain();
+        let (ns, nt) = (s.n[0] - s.deg[0], s.n[1] - s.deg[1]);
+        let (ks, kt) = (&s.knots[0], &s.knots[1]);
+        for j in 0..nt {
+            for i in 0..ns {
+                let patch = &r.scene.patches[k].patch;
+                let (s0, s1) = (ks[s.deg[0] + i], ks[s.deg[0] + i + 1]);
+                let (t0, t1) = (kt[s.deg[1] + j], kt[s.deg[1] + j + 1]);
+                for b in 0..17 {
+                    for a in 0..17 {
+                        let (u, v) = (a as f64 / 16.0, b as f64 / 16.0);
+                        let want = s.eval(s0 + (s1 - s0) * u, t0 + (t1 - t0) * v);
+                        max = max.max((patch.eval(u, v) - want).length());
+                    }
+                }
+                k += 1;
+            }
+        }
+        assert!(ds[0] < ds[1] && dt[0] < dt[1]);
+    }
+    assert_eq!(k, 1521);
+    assert!(max < 1e-9 * r.report.diagonal, "dense max error {max}");
+}
+
+#[test]
+fn trimmed_blade_root_loads_with_its_loop() {
+    let r = load_iges(&data("bladex_root.iges"), &Options::default()).expect("root loads");
+    let s = &r.scene;
+    assert_eq!(r.report.trimmed_surfaces, 1, "{}", r.report);
+    assert_eq!(s.trim_surfaces.len(), 1);
+    assert_eq!(s.trim_surfaces[0].loops.len(), 1);
+    assert_eq!(s.patches.len(), 79);
+    assert_eq!(s.patch_trims.len(), 79);
+    assert!(s.trim_surfaces[0].segment_count() >= 4, "{}", r.report);
+    assert!(r.report.max_error < r.report.tolerance, "{}", r.report);
+    s.validate().expect("valid scene");
+    // The loop is closed: each segment starts where the previous one ends.
+    let segs = &s.trim_surfaces[0].loops[0].segments;
+    let gap = (0..segs.len()).map(|i| (segs[i].start() - segs[(i + segs.len() - 1) % segs.len()].end()).length());
+    let d = s.trim_surfaces[0].loops[0].segments.iter().map(|g| g.start().length()).fold(0.0, f64::max);
+    assert!(gap.fold(0.0, f64::max) < 1e-6 * d.max(1.0), "open loop");
+}
+
+#[test]
+fn crlf_rhino_file_loads() {
+    let l = import::load(&data("testfile.igs")).expect("testfile loads");
+    assert_eq!(l.scene.patches.len(), 1);
+    assert!(l.warnings[0].contains("IGES: 1 NURBS surfaces"), "{:?}", l.warnings);
+}
