@@ -36,6 +36,15 @@ fn settings() -> SessionSettings {
 }
 
 fn run(local: usize, workers: Vec<WorkerCommand>, cam: Option<Camera>) -> (FilmView, SessionStats, Vec<String>) {
+    run_with(settings(), local, workers, cam)
+}
+
+fn run_with(
+    settings: SessionSettings,
+    local: usize,
+    workers: Vec<WorkerCommand>,
+    cam: Option<Camera>,
+) -> (FilmView, SessionStats, Vec<String>) {
     let (s, ts, c) = scene();
     let config = SessionConfig {
         local_threads: local,
@@ -43,7 +52,7 @@ fn run(local: usize, workers: Vec<WorkerCommand>, cam: Option<Camera>) -> (FilmV
         stall_timeout: Duration::from_secs(2),
         ..SessionConfig::default()
     };
-    let session = RenderSession::start(s, ts, cam.unwrap_or(c), settings(), config).expect("start");
+    let session = RenderSession::start(s, ts, cam.unwrap_or(c), settings, config).expect("start");
     let v = session.wait_converged(Duration::from_secs(300));
     let log = session.log();
     let st = session.stop();
@@ -87,8 +96,11 @@ fn a_worker_sending_garbage_is_dropped_and_the_frame_completes() {
 
 #[test]
 fn a_stalled_worker_is_dropped_and_its_tiles_traced_elsewhere() {
-    let want = reference();
-    let (got, st, log) = run(0, vec![worker(&["--stall-after-tiles", "2"]), worker(&[])], None);
+    // The worker stalls on its first tile; the frame is long enough (128 passes on one local
+    // thread) that tiles are still left when the worker is ready, however loaded the machine.
+    let long = SessionSettings { samples_per_pass: 1, preview: false, ..SessionSettings::new(96, 72, 128) };
+    let (want, _, _) = run_with(long, 2, Vec::new(), None);
+    let (got, st, log) = run_with(long, 1, vec![worker(&["--stall-after-tiles", "0"])], None);
     assert!(got.pixels == want.pixels);
     assert!(log.iter().any(|l| l.contains("dropped: stalled")), "{log:#?}");
     assert!(st.retraced_tiles > 0);
