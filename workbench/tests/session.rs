@@ -59,6 +59,12 @@ fn run_with(
     (v.unwrap_or_else(|| panic!("the frame did not converge; log: {log:#?}")), st, log)
 }
 
+/// A frame long enough (128 passes) that a faulty worker gets its tiles however late it
+/// becomes ready on a loaded machine.
+fn long_frame() -> SessionSettings {
+    SessionSettings { samples_per_pass: 1, preview: false, ..SessionSettings::new(96, 72, 128) }
+}
+
 fn reference() -> FilmView {
     run(2, Vec::new(), None).0
 }
@@ -78,8 +84,8 @@ fn zero_one_and_two_workers_give_the_same_bits() {
 
 #[test]
 fn a_worker_killed_mid_frame_changes_nothing() {
-    let want = reference();
-    let (got, st, log) = run(0, vec![worker(&["--die-after-tiles", "5"]), worker(&[])], None);
+    let (want, _, _) = run_with(long_frame(), 2, Vec::new(), None);
+    let (got, st, log) = run_with(long_frame(), 0, vec![worker(&["--die-after-tiles", "5"]), worker(&[])], None);
     assert!(got.pixels == want.pixels, "the image differs after a worker died");
     assert!(log.iter().any(|l| l.contains("dropped") && l.contains("exited")), "{log:#?}");
     assert_eq!(st.workers.iter().filter(|w| !w.alive).count(), 1);
@@ -87,20 +93,18 @@ fn a_worker_killed_mid_frame_changes_nothing() {
 
 #[test]
 fn a_worker_sending_garbage_is_dropped_and_the_frame_completes() {
-    let want = reference();
-    // No local threads: the faulty worker starts with the healthy one, so it surely gets tiles.
-    let (got, _, log) = run(0, vec![worker(&["--garbage-after-tiles", "3"]), worker(&[])], None);
+    let (want, _, _) = run_with(long_frame(), 2, Vec::new(), None);
+    // No local threads, and a long frame: the faulty worker surely gets its tiles.
+    let (got, _, log) = run_with(long_frame(), 0, vec![worker(&["--garbage-after-tiles", "3"]), worker(&[])], None);
     assert!(got.pixels == want.pixels);
     assert!(log.iter().any(|l| l.contains("dropped: malformed message")), "{log:#?}");
 }
 
 #[test]
 fn a_stalled_worker_is_dropped_and_its_tiles_traced_elsewhere() {
-    // The worker stalls on its first tile; the frame is long enough (128 passes on one local
-    // thread) that tiles are still left when the worker is ready, however loaded the machine.
-    let long = SessionSettings { samples_per_pass: 1, preview: false, ..SessionSettings::new(96, 72, 128) };
-    let (want, _, _) = run_with(long, 2, Vec::new(), None);
-    let (got, st, log) = run_with(long, 1, vec![worker(&["--stall-after-tiles", "0"])], None);
+    // The worker stalls on its first tile.
+    let (want, _, _) = run_with(long_frame(), 2, Vec::new(), None);
+    let (got, st, log) = run_with(long_frame(), 1, vec![worker(&["--stall-after-tiles", "0"])], None);
     assert!(got.pixels == want.pixels);
     assert!(log.iter().any(|l| l.contains("dropped: stalled")), "{log:#?}");
     assert!(st.retraced_tiles > 0);
