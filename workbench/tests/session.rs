@@ -73,8 +73,11 @@ fn reference() -> FilmView {
 fn zero_one_and_two_workers_give_the_same_bits() {
     let want = reference();
     assert!(want.pixels.iter().any(|p| p.x > 0.3), "the teapot is in view");
+    // Beside a local thread, workers get tiles only if the frame outlasts their start: a long one.
+    let (want_long, _, _) = run_with(long_frame(), 2, Vec::new(), None);
     for (local, n) in [(1, 1), (0, 1), (0, 2), (1, 2)] {
-        let (got, st, log) = run(local, vec![worker(&[]); n], None);
+        let (frame, want) = if local > 0 { (long_frame(), &want_long) } else { (settings(), &want) };
+        let (got, st, log) = run_with(frame, local, vec![worker(&[]); n], None);
         assert!(got.pixels == want.pixels && got.aux == want.aux, "{local} local threads and {n} workers differ");
         let remote_tiles: u64 = st.workers.iter().filter(|w| w.label.contains("worker")).map(|w| w.tiles).sum();
         assert!(remote_tiles > 0, "the workers traced nothing: {st:#?} {log:#?}");
