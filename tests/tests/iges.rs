@@ -27,7 +27,7 @@ fn d_entry(etype: i32, pdata: usize, xf: i64, status: &str, colour: i64, pcount:
 }
 
 /// A bilinear 128 (unit square, z = 0), translated by a 124 that is itself rotated by another
-/// 124, coloured by a 314; a blanked copy; an unsupported 120. Delimiters `/` and `#`.
+/// 124, coloured by a 314; a blanked copy; an unsupported 114. Delimiters `/` and `#`.
 fn hand_made() -> String {
     let p = [
         "128/1/1/1/1/0/0/1/0/0/0./0./1./1./0./0./1./1./1./1./1./1./0./0./0./1./0./0./0./1./0./1./1./0./0./1./0./1.#",
@@ -35,7 +35,7 @@ fn hand_made() -> String {
         "124/0./-1./0./0./1./0./0./0./0./0./1./0.#",
         "314/100./50./0./11HRED/WITH#/;#",
         "128/1/1/1/1/0/0/1/0/0/0./0./1./1./0./0./1./1./1./1./1./1./0./0./5./1./0./5./0./1./5./1./1./5./0./1./0./1.#",
-        "120/1/3/0./1.#",
+        "114/1/3/0./1.#",
     ];
     let mut plines: Vec<String> = Vec::new();
     let mut d = Vec::new();
@@ -45,7 +45,7 @@ fn hand_made() -> String {
         (124, 0, "00000000", 0),
         (314, 0, "00000200", 0),
         (128, 0, "01000000", 0),
-        (120, 0, "00000000", 0),
+        (114, 0, "00000000", 0),
     ];
     for (k, (text, (etype, xf, status, colour))) in p.iter().zip(entities).enumerate() {
         let chunks: Vec<String> = text.as_bytes().chunks(64).map(|c| String::from_utf8_lossy(c).into_owned()).collect();
@@ -78,7 +78,7 @@ fn hand_made_file_in_lf_and_crlf() {
         let s = &r.scene;
         assert_eq!(s.patches.len(), 1, "the blanked 128 is not drawn");
         assert_eq!(r.report.blanked, 1);
-        assert!(r.warnings.iter().any(|w| w.contains("type 120") && w.starts_with("hand.igs:")), "{:?}", r.warnings);
+        assert!(r.warnings.iter().any(|w| w.contains("type 114") && w.starts_with("hand.igs:")), "{:?}", r.warnings);
         // Translate by (10, 0, 0), then rotate 90 degrees about z: (x, y) -> (-y, x + 10).
         let p = s.patches[0].patch.eval(1.0, 0.0); // (s, t) = (1, 0): the point (1, 0, 0)
         assert!((p - DVec3::new(0.0, 11.0, 0.0)).length() < 1e-12, "{p}");
@@ -173,5 +173,5 @@ fn trimmed_blade_root_loads_with_its_loop() {
 fn crlf_rhino_file_loads() {
     let l = import::load(&data("testfile.igs")).expect("testfile loads");
     assert_eq!(l.scene.patches.len(), 1);
-    assert!(l.warnings[0].contains("IGES: 1 NURBS surfaces"), "{:?}", l.warnings);
+    assert!(l.warnings[0].contains("IGES: 1 surfaces"), "{:?}", l.warnings);
 }

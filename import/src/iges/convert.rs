@@ -175,45 +175,46 @@ pub fn piece_to_bicubic(piece: &SurfacePiece, tol: f64, out: &mut Vec<Converted>
         return;
     }
     stats.approximated_pieces += 1;
-    let mi = interp_inverse();
-    approx(piece, [0.0, 1.0], [0.0, 1.0], tol, 0, &mi, out, stats);
+    let (ds, dt) = (piece.s[1] - piece.s[0], piece.t[1] - piece.t[0]);
+    let f = |s: f64, t: f64| eval_piece(piece, (s - piece.s[0]) / ds, (t - piece.t[0]) / dt);
+    fit(&f, piece.s, piece.t, tol, 0, out, stats);
 }
 
-#[allow(clippy::too_many_arguments)]
-fn approx(
-    piece: &SurfacePiece,
-    u: [f64; 2],
-    v: [f64; 2],
+/// Fits bicubics to `f` over `[s0, s1] x [t0, t1]` (surface parameters), splitting in four
+/// until the error between the interpolation nodes is under half of `tol`.
+pub fn fit(
+    f: &dyn Fn(f64, f64) -> DVec3,
+    s: [f64; 2],
+    t: [f64; 2],
     tol: f64,
     depth: usize,
-    mi: &[[f64; 4]; 4],
     out: &mut Vec<Converted>,
     stats: &mut ConvertStats,
 ) {
-    let f = |a: f64, b: f64| eval_piece(piece, u[0] + (u[1] - u[0]) * a, v[0] + (v[1] - v[0]) * b);
-    let patch = interpolate(&f, mi);
+    let mi = interp_inverse();
+    let g = |a: f64, b: f64| f(s[0] + (s[1] - s[0]) * a, t[0] + (t[1] - t[0]) * b);
+    let patch = interpolate(&g, &mi);
     let mut err: f64 = 0.0;
     for b in 0..6 {
         for a in 0..6 {
             let (x, y) = ((a as f64 + 0.5) / 6.0, (b as f64 + 0.5) / 6.0);
-            err = err.max((patch.eval(x, y) - f(x, y)).length());
+            err = err.max((patch.eval(x, y) - g(x, y)).length());
         }
     }
     // Half the tolerance between the nodes, so the independent denser measurement stays under it.
     if err > 0.5 * tol && depth < MAX_DEPTH {
-        let (um, vm) = ((u[0] + u[1]) / 2.0, (v[0] + v[1]) / 2.0);
-        for (uu, vv) in
-            [([u[0], um], [v[0], vm]), ([um, u[1]], [v[0], vm]), ([u[0], um], [vm, v[1]]), ([um, u[1]], [vm, v[1]])]
+        let (sm, tm) = ((s[0] + s[1]) / 2.0, (t[0] + t[1]) / 2.0);
+        for (ss, tt) in
+            [([s[0], sm], [t[0], tm]), ([sm, s[1]], [t[0], tm]), ([s[0], sm], [tm, t[1]]), ([sm, s[1]], [tm, t[1]])]
         {
-            approx(piece, uu, vv, tol, depth + 1, mi, out, stats);
+            fit(f, ss, tt, tol, depth + 1, out, stats);
         }
         return;
     }
     if err > tol {
         stats.unmet += 1;
     }
-    let map = |r: [f64; 2], x: [f64; 2]| [r[0] + (r[1] - r[0]) * x[0], r[0] + (r[1] - r[0]) * x[1]];
-    out.push(Converted { patch, s: map(piece.s, u), t: map(piece.t, v) });
+    out.push(Converted { patch, s, t });
 }
 
 /// Converts one curve piece to trim segments (exact for polynomial degree <= 3).

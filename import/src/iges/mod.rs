@@ -6,9 +6,10 @@
 //! - [`nurbs`]: entities 128 and 126, evaluation, Bézier extraction by knot insertion.
 //! - [`convert`]: pieces to bicubic patches (exact elevation, or interpolation subdivided to the
 //!   tolerance) and trim curves to segments.
+//! - [`surface`]: the surfaces drawn: 128, and 120 surfaces of revolution of a line.
 //! - [`trim`]: entities 144/142 with 126, 110, 100 and 102 parameter-space curves.
 //!
-//! Drawn: every 128 and 144 that is neither blanked nor physically dependent (subordinate
+//! Drawn: every 128, 120 and 144 that is neither blanked nor physically dependent (subordinate
 //! switch 1 or 3). Other entity types are skipped with one counted warning per type.
 //!
 //! Tolerance: [`Options::tolerance`] is relative to the diagonal of the bounding box of all
@@ -21,6 +22,7 @@ pub mod model;
 pub mod nurbs;
 pub mod params;
 pub mod sections;
+pub mod surface;
 pub mod trim;
 
 use std::collections::BTreeMap;
@@ -34,10 +36,10 @@ use renderer::trim::{PatchTrim, TrimSurface};
 
 use crate::ImportError;
 use crate::error::warning;
-use convert::{ConvertStats, Converted, piece_to_bicubic};
+use convert::{ConvertStats, Converted};
 use model::{Entry, Model};
-use nurbs::NurbsSurface;
 use params::EntityError;
+use surface::Surface;
 
 #[derive(Clone, Copy, Debug)]
 pub struct Options {
@@ -55,6 +57,7 @@ impl Default for Options {
 #[derive(Clone, Debug, Default)]
 pub struct Report {
     pub entities: usize,
+    /// Surfaces drawn (128 and 120).
     pub nurbs_surfaces: usize,
     pub trimmed_surfaces: usize,
     pub trim_curves: usize,
@@ -81,7 +84,7 @@ impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "IGES: {} NURBS surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated) \
+            "IGES: {} surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated) \
              -> {} bicubic patches, {} trim segments; max error {:.3e} (RMS {:.3e}) at tolerance {:.3e} {} \
              (1e{:.1} of the diagonal {:.4}); {} failed, {} blanked; {:.2} s",
             self.nurbs_surfaces,
@@ -121,7 +124,7 @@ pub fn load_iges(path: &Path, opts: &Options) -> Result<IgesImport, ImportError>
 /// A surface to draw: its 128, the 144 trimming it (if any), transform and colour.
 struct Job<'a> {
     top: &'a Entry,
-    surface: NurbsSurface,
+    surface: Surface,
     xf: DAffine3,
     colour: Option<DVec3>,
 }
@@ -130,15 +133,11 @@ fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
     let (surf_entry, xf) = if e.etype == 144 {
         let p = model.params(e)?;
         let s = model.entry(p.int(1)?, p.line(1))?;
-        if s.etype != 128 {
-            let msg = format!("144 at D {} trims a type {} surface, which is not supported yet", e.de, s.etype);
-            return Err(EntityError::new(e.line, msg));
-        }
         (s, model.transform(e)? * model.transform(s)?)
     } else {
         (e, model.transform(e)?)
     };
-    let surface = NurbsSurface::from_params(&model.params(surf_entry)?)?;
+    let surface = Surface::read(model, surf_entry)?;
     let colour = match model.colour(e)? {
         Some(c) => Some(c),
         None => model.colour(surf_entry)?,
@@ -165,7 +164,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
     let mut report = Report { entities: model.entries.len(), units: model.global.units.clone(), ..Report::default() };
     let mut jobs = Vec::new();
     for e in &model.entries {
-        let drawn = matches!(e.etype, 128 | 144);
+        let drawn = matches!(e.etype, 120 | 128 | 144);
         if !drawn {
             if !QUIET.contains(&e.etype) && e.status.subordinate & 1 == 0 {
                 report.skipped.entry(e.etype).or_insert((0, e.line)).0 += 1;
@@ -183,7 +182,15 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             Ok(j) => jobs.push(j),
             Err(err) => {
                 report.failed += 1;
-                warn(err.line, &format!("{} at D {} skipped: {}", e.etype, e.de, err.message));
+                warn(
+                    err.line,
+                    &format!(
+                        "{} at D {} skipped: {}",
+                        e.etype,
+                        e.de,
+                        err.message.trim_start_matches(&format!("{} at D {}: ", e.etype, e.de))
+                    ),
+                );
             }
         }
     }
@@ -215,7 +222,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     }
                 }
             }
-            _ => j.surface.pts.iter().for_each(|h| add(j.xf.transform_point3(nurbs::project(*h)))),
+            _ => j.surface.hull_points().into_iter().for_each(|p| add(j.xf.transform_point3(p))),
         }
     }
     report.diagonal = if jobs.is_empty() { 0.0 } else { (hi - lo).length() };
@@ -239,13 +246,9 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
         };
         // The tolerance applies in model space; convert in the surface's own space.
         let scale = j.xf.matrix3.determinant().abs().cbrt().max(1e-300);
-        let pieces = j.surface.bezier_pieces();
-        report.bezier_pieces += pieces.len();
         let mut out: Vec<Converted> = Vec::new();
         let mut stats = ConvertStats::default();
-        for piece in &pieces {
-            piece_to_bicubic(piece, report.tolerance / scale, &mut out, &mut stats);
-        }
+        report.bezier_pieces += j.surface.to_patches(report.tolerance / scale, &mut out, &mut stats);
         report.exact_pieces += stats.exact_pieces;
         report.approximated_pieces += stats.approximated_pieces;
         report.nurbs_surfaces += 1;
