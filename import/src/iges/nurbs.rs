@@ -218,6 +218,19 @@ impl NurbsCurve {
         DVec2::new(h[0], h[1]) / h[3]
     }
 
+    /// The curve's model-space point (the parameter-space curves use only x and y).
+    pub fn eval3(&self, u: f64) -> DVec3 {
+        let n = self.pts.len();
+        let (i0, b) = basis(&self.knots, self.deg, n, u);
+        let mut h = [0.0; 4];
+        for (a, &w) in b.iter().enumerate() {
+            for c in 0..4 {
+                h[c] += self.pts[i0 + a][c] * w;
+            }
+        }
+        project(h)
+    }
+
     pub fn domain(&self) -> [f64; 2] {
         [self.knots[self.deg], self.knots[self.pts.len()]]
     }
