@@ -85,6 +85,14 @@ pub fn load(path: &Path) -> Result<Loaded, ImportError> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if matches!(ext.as_deref(), Some("igs" | "iges")) {
         let mut r = iges::load_iges(path, &iges::Options::default())?;
+        if r.scene.patches.is_empty() {
+            let msg = format!(
+                "no surface this importer supports ({} failed; skipped entity types: {})",
+                r.report.failed,
+                r.report.skipped_summary()
+            );
+            return Err(ImportError::in_file(path, msg));
+        }
         r.scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
         r.warnings.insert(0, error::warning(path, None, &r.report.to_string()));
         return Ok(Loaded { scene: r.scene, warnings: r.warnings });

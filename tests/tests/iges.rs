@@ -175,3 +175,58 @@ fn crlf_rhino_file_loads() {
     assert_eq!(l.scene.patches.len(), 1);
     assert!(l.warnings[0].contains("IGES: 1 surfaces"), "{:?}", l.warnings);
 }
+
+#[test]
+fn damaged_files_never_panic() {
+    let bytes = std::fs::read(data("bladex_root.iges")).expect("read");
+    let mut seed = 0x1e55u64;
+    let mut next = |n: usize| {
+        seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((seed >> 33) as usize) % n
+    };
+    let opts = Options::default();
+    let (mut ok, mut err) = (0, 0);
+    for k in 0..400 {
+        let mut b = bytes.clone();
+        match k % 4 {
+            0 => b.truncate(next(bytes.len())),
+            1 => {
+                for _ in 0..4 {
+                    let i = next(b.len());
+                    b[i] = b"0123456789,;.-+HED 9"[next(20)];
+                }
+            }
+            2 => {
+                let i = next(b.len());
+                b.drain(i..(i + 1 + next(40)).min(b.len()));
+            }
+            _ => {
+                let i = next(b.len());
+                b[i] = next(256) as u8;
+            }
+        }
+        match parse_iges(&b, Path::new("damaged.igs"), &opts) {
+            Ok(_) => ok += 1,
+            Err(e) => {
+                assert!(e.to_string().starts_with("damaged.igs"), "{e}");
+                err += 1;
+            }
+        }
+    }
+    assert!(ok > 0 && err > 0, "{ok} loaded, {err} refused");
+}
+
+#[test]
+fn unsupported_only_file_says_what_was_skipped() {
+    let text = hand_made().replacen("     128       1       0", "     128    9999       0", 1);
+    let dir = std::env::temp_dir().join(format!("iges-test-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("dir");
+    let p = dir.join("only114.igs");
+    std::fs::write(&p, text).expect("write");
+    let e = import::load(&p).err().map(|e| e.to_string()).unwrap_or_default();
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(
+        e.contains("only114.igs: no surface this importer supports (1 failed; skipped entity types: type 114: 1)"),
+        "{e}"
+    );
+}

@@ -80,6 +80,14 @@ pub struct Report {
     pub seconds: f64,
 }
 
+impl Report {
+    /// `type 114: 4, type 186: 2` for the skipped entity types.
+    pub fn skipped_summary(&self) -> String {
+        let v: Vec<String> = self.skipped.iter().map(|(t, (n, _))| format!("type {t}: {n}")).collect();
+        if v.is_empty() { "none".into() } else { v.join(", ") }
+    }
+}
+
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(

@@ -96,6 +96,21 @@ fn read_points(p: &Params, wat: usize, pat: usize, count: usize, polynomial: boo
     Ok((pts, rational))
 }
 
+/// Fails early (before allocating) when the record is shorter than its counts say.
+fn need(p: &Params, count: usize) -> R<()> {
+    if p.len() < count {
+        let msg = format!(
+            "entity {} (D {}): the counts need {} parameters, the record has {}",
+            p.etype,
+            p.de,
+            count - 1,
+            p.len() - 1
+        );
+        return Err(EntityError::new(p.last_line, msg));
+    }
+    Ok(())
+}
+
 fn check_degree(p: &Params, at: usize, deg: usize, n: usize) -> R<()> {
     if deg == 0 || deg > 30 || n < deg + 1 {
         let msg = format!("entity {} (D {}): degree {deg} with {n} control points is not supported", p.etype, p.de);
@@ -125,6 +140,7 @@ impl NurbsSurface {
             return Err(EntityError::new(p.line(1), format!("{n1} x {n2} control points is too many")));
         }
         let (a, b) = (n1 + m1 + 1, n2 + m2 + 1);
+        need(p, 10 + a + b + 4 * n1 * n2 - if polynomial { n1 * n2 } else { 0 })?;
         let ks = read_knots(p, 10, a)?;
         let kt = read_knots(p, 10 + a, b)?;
         let count = n1 * n2;
@@ -200,6 +216,7 @@ impl NurbsCurve {
         let n = k + 1;
         check_degree(p, 2, m, n)?;
         let a = n + m + 1;
+        need(p, 7 + a + 3 * n + if polynomial { 0 } else { n })?;
         let knots = read_knots(p, 7, a)?;
         let (pts, rational) = read_points(p, 7 + a, 7 + a + n, n, polynomial)?;
         check_domain(p, &knots, m, n)?;
