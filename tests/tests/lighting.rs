@@ -70,3 +70,22 @@ fn no_nan_or_infinity_reaches_the_film() {
     assert!(film.pixels.iter().all(|p| p.is_finite() && p.min_element() >= 0.0));
     assert!(film.pixels.iter().any(|p| p.max_element() > 0.05), "the image is black");
 }
+
+#[test]
+fn a_white_diffuse_convex_solid_in_a_white_sky_shows_its_albedo() {
+    // The same on the closed blob, whose faces meet at creases: shadow rays from the creases
+    // must not see the neighbouring patch.
+    let mut scene = scene_of(&freeform_tests::blob());
+    scene.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0, ..Material::default() };
+    scene.ambient = DVec3::ZERO;
+    let map = EnvMap::new(64, 32, vec![Vec3::ONE; 64 * 32]).expect("map");
+    scene.environment = Some(Environment::new(map, 256));
+    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let mut worst: f64 = 0.0;
+    for k in 0..400u64 {
+        let d = DVec3::new((k as f64 * 0.37).sin(), (k as f64 * 0.91).cos(), 0.3 * (k as f64 * 0.13).sin()).normalize();
+        let ray = Ray::new(d * 4.0, -d + DVec3::splat(0.01));
+        worst = worst.max((radiance(&ts, &scene, &[], &ray, k + 1) - DVec3::ONE).abs().max_element());
+    }
+    assert!(worst < 0.03, "furnace: radiance differs from the albedo by {worst}");
+}

@@ -54,3 +54,39 @@ fn a_thin_shell_1e_4_away_is_found() {
         assert!(ts.intersect(&Ray::new(o, -DVec3::Z).with_range(eps, f64::INFINITY)).is_none(), "ray {k} downwards");
     }
 }
+
+#[test]
+fn rays_leaving_a_sharp_edge_do_not_hit_the_neighbouring_patch() {
+    // The blob's faces meet at creases. A primary ray that lands on a shared edge may land a
+    // hair outside its patch (the edge margin); a shadow ray from there must not see the
+    // neighbour's polynomial extension just beyond the neighbour's edge.
+    use freeform_tests::blob;
+    let patches = blob();
+    let ts = trace_scene(&patches);
+    let eps = ts.self_epsilon();
+    let mut checked = 0;
+    for k in 0..4_000u64 {
+        let mut rng = Rng(k + 17);
+        let p = &patches[(k % 6) as usize];
+        let s = rng.range(0.02, 0.98);
+        let (u, v) = [(s, 0.0), (s, 1.0), (0.0, s), (1.0, s)][(k / 6 % 4) as usize];
+        let target = p.eval(u, v);
+        let eye = target * 3.0 + rng.direction() * 0.5;
+        let Some(hit) = ts.intersect(&Ray::new(eye, target - eye)) else { continue };
+        let n = ts.surface(&hit).normal;
+        let n = if n.dot(eye - hit.point) < 0.0 { -n } else { n };
+        for _ in 0..8 {
+            let mut d = rng.direction();
+            if d.dot(n) < 0.0 {
+                d = -d;
+            }
+            if d.dot(n) < 0.05 || d.dot(hit.point.normalize()) < 0.05 {
+                continue; // grazing: the neighbouring face may truly be in the way
+            }
+            checked += 1;
+            let shadow = Ray::new(hit.point + n * 4.0 * eps, d).with_range(eps, f64::INFINITY);
+            assert!(!ts.occluded(&shadow), "ray {k}: from {:?} along {d}: {:?}", hit, ts.intersect(&shadow));
+        }
+    }
+    assert!(checked > 10_000, "only {checked} shadow rays checked");
+}

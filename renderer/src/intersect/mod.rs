@@ -101,6 +101,7 @@ pub fn intersect_subpatch(
 ) {
     let all = query == Query::All;
     let tol = s.newton_tolerance * diag;
+    let guard = EDGE_GUARD * s.edge_margin * diag;
     let (u0, u1, v0, v1) = (sub.u0 as f64, sub.u1 as f64, sub.v0 as f64, sub.v1 as f64);
     let dir = rp.dir.normalize().as_vec3();
     let graph = !s.robust_only && !sub.may_fold_for(dir);
@@ -117,7 +118,14 @@ pub fn intersect_subpatch(
             let hit = if inside && rp.t_of(point) > t_min {
                 let (u, v, point) = newton::polish(patch, u, v, next);
                 let t = rp.t_of(point);
-                (t > t_min && t < t_max).then_some(PatchHit { t, u, v, point, steps: steps + 1, fallback: false })
+                (t > t_min && t < t_max && admissible(u, v, point, rp, guard)).then_some(PatchHit {
+                    t,
+                    u,
+                    v,
+                    point,
+                    steps: steps + 1,
+                    fallback: false,
+                })
             } else {
                 None
             };
@@ -136,7 +144,7 @@ pub fn intersect_subpatch(
             if let (Some(h), Query::Closest) = (hit, query) {
                 // The piece may fold: only a root before this one can be closer.
                 let mut closer = None;
-                subdivision::solve(patch, rp, (u0, u1), (v0, v1), false, tol, t_min, h.t, false, s, &mut |c| {
+                subdivision::solve(patch, rp, (u0, u1), (v0, v1), false, tol, guard, t_min, h.t, false, s, &mut |c| {
                     closer = Some(c)
                 });
                 found(closer.unwrap_or(h));
@@ -144,7 +152,22 @@ pub fn intersect_subpatch(
             }
         }
     }
-    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, t_min, t_max, all, s, found);
+    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, guard, t_min, t_max, all, s, found);
+}
+
+/// Hits in a patch's outer edge margin closer to the ray's origin than this many margins
+/// (in units of the patch size) are the ray's own edge: see [`admissible`].
+const EDGE_GUARD: f64 = 16.0;
+
+/// Whether a hit may count. The edge margin lets a ray through a shared edge hit both
+/// patches; but a ray that starts on a sharp edge (a crease where trimmed surfaces meet)
+/// would also see the neighbour's polynomial extension a margin away from its origin.
+/// A hit outside `[0, 1]^2` within `guard` of the origin is that, never a real surface: a
+/// real hit on the edge lies inside one of the two patches.
+#[inline]
+pub fn admissible(u: f64, v: f64, point: DVec3, rp: &RayPlanes, guard: f64) -> bool {
+    let outside = !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v);
+    !outside || (point - rp.origin).length_squared() > guard * guard
 }
 
 /// A cheap, conservative look at a sub-patch from its corners: `None` where the ray surely

@@ -8,7 +8,7 @@ use glam::DVec3;
 
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::subpatch::single_valued_in_ray_space;
-use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, newton};
+use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, admissible, newton};
 
 const MAX_DEPTH: u32 = 64;
 
@@ -16,6 +16,8 @@ struct Search<'a, F: FnMut(PatchHit)> {
     patch: &'a BezierPatch,
     rp: &'a RayPlanes,
     tol: f64,
+    /// See [`crate::intersect::admissible`].
+    guard: f64,
     newton_below: f64,
     t_min: f64,
     best: f64,
@@ -34,6 +36,7 @@ pub fn solve(
     v: (f64, f64),
     graph: bool,
     tol: f64,
+    guard: f64,
     t_min: f64,
     t_max: f64,
     all: bool,
@@ -47,7 +50,7 @@ pub fn solve(
     let b = q.bounds();
     let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
     let mut search =
-        Search { patch, rp, tol, newton_below: ext / 16.0, t_min, best: t_max, all, s, hits: Vec::new(), found };
+        Search { patch, rp, tol, guard, newton_below: ext / 16.0, t_min, best: t_max, all, s, hits: Vec::new(), found };
     search.rec(&q, u, v, 0, graph, graph);
     let Search { mut hits, found, all, .. } = search;
     if all {
@@ -65,7 +68,8 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
     fn accept_polished(&mut self, u: f64, v: f64, steps: u32, next: (f64, f64)) {
         let (u, v, point) = newton::polish(self.patch, u, v, next);
         let t = self.rp.t_of(point);
-        if t > self.t_min && t < self.best && !self.near_known(u, v) {
+        let ok = admissible(u, v, point, self.rp, self.guard);
+        if t > self.t_min && t < self.best && ok && !self.near_known(u, v) {
             self.accept(PatchHit { t, u, v, point, steps: steps + 1, fallback: true });
         }
     }
