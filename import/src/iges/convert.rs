@@ -40,9 +40,9 @@ fn bernstein(n: usize, t: f64) -> Vec<f64> {
     let s = 1.0 - t;
     for j in 1..=n {
         let mut saved = 0.0;
-        for k in 0..j {
-            let tmp = b[k];
-            b[k] = saved + s * tmp;
+        for x in b.iter_mut().take(j) {
+            let tmp = *x;
+            *x = saved + s * tmp;
             saved = t * tmp;
         }
         b[j] = saved;
@@ -57,8 +57,8 @@ pub fn eval_piece(p: &SurfacePiece, u: f64, v: f64) -> DVec3 {
     for (j, wv) in bv.iter().enumerate() {
         for (i, wu) in bu.iter().enumerate() {
             let q = p.pts[i + (p.deg[0] + 1) * j];
-            for c in 0..4 {
-                h[c] += q[c] * wu * wv;
+            for (hc, qc) in h.iter_mut().zip(q) {
+                *hc += qc * wu * wv;
             }
         }
     }
@@ -69,8 +69,8 @@ fn eval_curve(p: &CurvePiece, t: f64) -> DVec2 {
     let b = bernstein(p.pts.len() - 1, t);
     let mut h = [0.0; 4];
     for (q, w) in p.pts.iter().zip(b) {
-        for c in 0..4 {
-            h[c] += q[c] * w;
+        for (hc, qc) in h.iter_mut().zip(q) {
+            *hc += qc * w;
         }
     }
     DVec2::new(h[0], h[1]) / h[3]
@@ -117,11 +117,12 @@ fn interp_inverse() -> [[f64; 4]; 4] {
         for x in m[c].iter_mut() {
             *x /= d;
         }
-        for r in 0..4 {
+        let pivot_row = m[c];
+        for (r, row) in m.iter_mut().enumerate() {
             if r != c {
-                let f = m[r][c];
-                for k in 0..8 {
-                    m[r][k] -= f * m[c][k];
+                let f = row[c];
+                for (x, p) in row.iter_mut().zip(pivot_row) {
+                    *x -= f * p;
                 }
             }
         }

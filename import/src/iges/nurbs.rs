@@ -163,8 +163,8 @@ impl NurbsSurface {
         for (b, &wt) in bt.iter().enumerate() {
             for (a, &ws) in bs.iter().enumerate() {
                 let q = self.pts[(i0 + a) + self.n[0] * (j0 + b)];
-                for c in 0..4 {
-                    h[c] += q[c] * ws * wt;
+                for (hc, qc) in h.iter_mut().zip(q) {
+                    *hc += qc * ws * wt;
                 }
             }
         }
@@ -228,8 +228,8 @@ impl NurbsCurve {
         let (i0, b) = basis(&self.knots, self.deg, n, u);
         let mut h = [0.0; 4];
         for (a, &w) in b.iter().enumerate() {
-            for c in 0..4 {
-                h[c] += self.pts[i0 + a][c] * w;
+            for (hc, qc) in h.iter_mut().zip(self.pts[i0 + a]) {
+                *hc += qc * w;
             }
         }
         DVec2::new(h[0], h[1]) / h[3]
@@ -241,8 +241,8 @@ impl NurbsCurve {
         let (i0, b) = basis(&self.knots, self.deg, n, u);
         let mut h = [0.0; 4];
         for (a, &w) in b.iter().enumerate() {
-            for c in 0..4 {
-                h[c] += self.pts[i0 + a][c] * w;
+            for (hc, qc) in h.iter_mut().zip(self.pts[i0 + a]) {
+                *hc += qc * w;
             }
         }
         project(h)
@@ -350,8 +350,8 @@ mod tests {
                 let _ = y;
                 let mut h = [0.0; 4];
                 for (i, w) in m.iter().enumerate() {
-                    for d in 0..4 {
-                        h[d] += piece.pts[i][d] * w;
+                    for (hc, qc) in h.iter_mut().zip(piece.pts[i]) {
+                        *hc += qc * w;
                     }
                 }
                 let got = DVec2::new(h[0], h[1]) / h[3];

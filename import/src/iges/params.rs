@@ -212,13 +212,13 @@ mod tests {
 
     #[test]
     fn fields_hollerith_and_defaults() {
-        assert_eq!(toks("128,1, 2.5D0,,4Ha,;b,7;junk").unwrap(), ["128", "1", "2.5D0", "", "a,;b", "7"]);
-        assert_eq!(toks("3H;;;;").unwrap(), [";;;"]);
+        assert_eq!(toks("128,1, 2.5D0,,4Ha,;b,7;junk").expect("ok"), ["128", "1", "2.5D0", "", "a,;b", "7"]);
+        assert_eq!(toks("3H;;;;").expect("ok"), [";;;"]);
         // A wrong count (as Rhino writes file names): the string ends at its delimiter.
-        assert_eq!(toks("6Hab,   12,3;").unwrap(), ["ab", "12", "3"]);
-        let e = toks("1,2,3").unwrap_err();
+        assert_eq!(toks("6Hab,   12,3;").expect("ok"), ["ab", "12", "3"]);
+        let e = toks("1,2,3").expect_err("error");
         assert!(e.message.contains("without the record delimiter"), "{e}");
-        let e = toks("1,9Habc;").unwrap_err();
+        let e = toks("1,9Habc;").expect_err("error");
         assert!(e.message.contains("runs past the end"), "{e}");
         assert_eq!(e.line, 10);
     }

@@ -101,7 +101,8 @@ impl Surface {
                 };
                 let angles = [p.real(3)?, p.real(4)?];
                 let d = (p1 - p0).normalize_or_zero();
-                if d == DVec3::ZERO || !(angles[1] > angles[0]) || angles[1] - angles[0] > 7.0 {
+                let span = angles[1] - angles[0];
+                if d == DVec3::ZERO || span.is_nan() || span <= 0.0 || span > 7.0 {
                     let msg = format!("120 at D {}: a zero-length axis (D {}) or bad angles {angles:?}", e.de, axis.de);
                     return Err(EntityError::new(e.line, msg));
                 }
