@@ -161,6 +161,7 @@ fn trimmed_blade_root_loads_with_its_loop() {
     assert_eq!(s.patch_trims.len(), 79);
     assert!(s.trim_surfaces[0].segment_count() >= 4, "{}", r.report);
     assert!(r.report.max_error < r.report.tolerance, "{}", r.report);
+    assert!(r.report.max_trim_error < 1e-4, "{}", r.report);
     s.validate().expect("valid scene");
     // The loop is closed: each segment starts where the previous one ends.
     let segs = &s.trim_surfaces[0].loops[0].segments;

@@ -218,32 +218,34 @@ pub fn fit(
     out.push(Converted { patch, s, t });
 }
 
-/// Converts one curve piece to trim segments (exact for polynomial degree <= 3).
-pub fn curve_to_segments(piece: &CurvePiece, tol: f64, out: &mut Vec<TrimSegment>) {
+/// Converts one curve piece to trim segments (exact for polynomial degree <= 3), each with
+/// the curve parameter range it covers.
+pub fn curve_to_segments(piece: &CurvePiece, tol: f64, out: &mut Vec<(TrimSegment, [f64; 2])>) {
     let n = piece.pts.len() - 1;
     if n <= 3 && polynomial(&piece.pts) {
         let pts: Vec<DVec2> = piece.pts.iter().map(|h| DVec2::new(h[0], h[1]) / h[3]).collect();
         if let Some(s) = TrimSegment::from_points(&pts) {
-            out.push(s);
+            out.push((s, piece.span));
             return;
         }
     }
     curve_approx(piece, [0.0, 1.0], tol, 0, out);
 }
 
-fn curve_approx(piece: &CurvePiece, r: [f64; 2], tol: f64, depth: usize, out: &mut Vec<TrimSegment>) {
+fn curve_approx(piece: &CurvePiece, r: [f64; 2], tol: f64, depth: usize, out: &mut Vec<(TrimSegment, [f64; 2])>) {
     let f = |x: f64| eval_curve(piece, r[0] + (r[1] - r[0]) * x);
     let mi = interp_inverse();
     let fv = [f(0.0), f(1.0 / 3.0), f(2.0 / 3.0), f(1.0)];
     let c: Vec<DVec2> = (0..4).map(|i| (0..4).map(|a| fv[a] * mi[i][a]).sum()).collect();
     let seg = TrimSegment::cubic(c[0], c[1], c[2], c[3]);
     let err = (0..12).map(|k| (k as f64 + 0.5) / 12.0).map(|x| (seg.eval(x) - f(x)).length()).fold(0.0, f64::max);
-    if err > tol && depth < 12 {
+    if err > 0.5 * tol && depth < 12 {
         let m = (r[0] + r[1]) / 2.0;
         curve_approx(piece, [r[0], m], tol, depth + 1, out);
         curve_approx(piece, [m, r[1]], tol, depth + 1, out);
     } else {
-        out.push(seg);
+        let [a, b] = piece.span;
+        out.push((seg, [a + (b - a) * r[0], a + (b - a) * r[1]]));
     }
 }
 

@@ -76,6 +76,8 @@ pub struct Report {
     pub diagonal: f64,
     pub max_error: f64,
     pub rms_error: f64,
+    /// Max trim-curve conversion error, relative to its surface's `(s, t)` domain diagonal.
+    pub max_trim_error: f64,
     pub units: String,
     pub seconds: f64,
 }
@@ -94,7 +96,7 @@ impl fmt::Display for Report {
             f,
             "IGES: {} surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated) \
              -> {} bicubic patches, {} trim segments; max error {:.3e} (RMS {:.3e}) at tolerance {:.3e} {} \
-             (1e{:.1} of the diagonal {:.4}); {} failed, {} blanked; {:.2} s",
+             (1e{:.1} of the diagonal {:.4}); trim curves max error {:.1e} of their domain; {} failed, {} blanked; {:.2} s",
             self.nurbs_surfaces,
             self.trimmed_surfaces,
             self.loops,
@@ -110,6 +112,7 @@ impl fmt::Display for Report {
             self.units,
             (self.tolerance / self.diagonal.max(1e-300)).log10(),
             self.diagonal,
+            self.max_trim_error,
             self.failed,
             self.blanked,
             self.seconds
@@ -270,6 +273,9 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     }
                     report.trimmed_surfaces += 1;
                     report.trim_curves += t.curves;
+                    let domain = j.surface.domain();
+                    let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
+                    report.max_trim_error = report.max_trim_error.max(t.max_error / d.max(1e-300));
                     report.loops += t.loops.len();
                     let ts = TrimSurface { loops: t.loops };
                     report.trim_segments += ts.segment_count();

@@ -51,6 +51,8 @@ pub struct SurfacePiece {
 #[derive(Clone, Debug)]
 pub struct CurvePiece {
     pub pts: Vec<H>,
+    /// The knot span `[a, b]` it covers.
+    pub span: [f64; 2],
 }
 
 fn read_knots(p: &Params, at: usize, count: usize) -> R<Vec<f64>> {
@@ -254,7 +256,10 @@ impl NurbsCurve {
 
     pub fn bezier_pieces(&self) -> Vec<CurvePiece> {
         let (k, pts) = refine(&self.knots, self.deg, &self.pts);
-        spans(&k, self.deg).into_iter().map(|(s, _, _)| CurvePiece { pts: pts[s - self.deg..=s].to_vec() }).collect()
+        spans(&k, self.deg)
+            .into_iter()
+            .map(|(s, a, b)| CurvePiece { pts: pts[s - self.deg..=s].to_vec(), span: [a, b] })
+            .collect()
     }
 }
 

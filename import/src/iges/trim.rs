@@ -15,6 +15,8 @@ use super::params::{EntityError, R};
 pub struct Trims {
     pub loops: Vec<TrimLoop>,
     pub curves: usize,
+    /// Max distance in `(s, t)` between the segments and the original 126 curves (sampled).
+    pub max_error: f64,
     /// The outer loop is the surface's domain rectangle (none given, or it failed).
     pub domain_outer: bool,
     pub warnings: Vec<(usize, String)>,
@@ -34,7 +36,7 @@ pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> 
             t.loops.push(rect.clone());
             t.domain_outer = true;
         }
-        Some(ptr) => match curve_on_surface(model, ptr, p.line(4), tol, &mut t.curves) {
+        Some(ptr) => match curve_on_surface(model, ptr, p.line(4), tol, &mut t) {
             Ok(l) => t.loops.push(l),
             Err(err) => {
                 t.warnings.push((err.line, format!("{}; the outer loop is the surface's domain", err.message)));
@@ -45,7 +47,7 @@ pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> 
     }
     for k in 0..n2 {
         let ptr = p.int(5 + k)?;
-        match curve_on_surface(model, ptr, p.line(5 + k), tol, &mut t.curves) {
+        match curve_on_surface(model, ptr, p.line(5 + k), tol, &mut t) {
             Ok(l) => t.loops.push(l),
             Err(err) => t.warnings.push((err.line, format!("{}; hole {k} left out", err.message))),
         }
@@ -54,7 +56,7 @@ pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> 
 }
 
 /// A 142's parameter-space curve as a loop.
-fn curve_on_surface(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut usize) -> R<TrimLoop> {
+fn curve_on_surface(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut Trims) -> R<TrimLoop> {
     let e = model.entry(ptr, line)?;
     if e.etype != 142 {
         return Err(EntityError::new(e.line, format!("trim boundary D {} is entity type {}, not 142", e.de, e.etype)));
@@ -83,7 +85,7 @@ fn param_curve(
     tol: f64,
     depth: usize,
     out: &mut Vec<TrimSegment>,
-    curves: &mut usize,
+    curves: &mut Trims,
 ) -> R<()> {
     if depth > 16 {
         return Err(EntityError::new(line, "composite curves nested deeper than 16 (cyclic?)"));
@@ -93,21 +95,30 @@ fn param_curve(
     match e.etype {
         126 => {
             let c = NurbsCurve::from_params(&p)?;
+            let mut segs = Vec::new();
             for piece in c.bezier_pieces() {
-                curve_to_segments(&piece, tol, out);
+                curve_to_segments(&piece, tol, &mut segs);
             }
-            *curves += 1;
+            for (seg, [a, b]) in segs {
+                for k in 0..=16 {
+                    let x = k as f64 / 16.0;
+                    let e = (seg.eval(x) - c.eval(a + (b - a) * x)).length();
+                    curves.max_error = curves.max_error.max(e);
+                }
+                out.push(seg);
+            }
+            curves.curves += 1;
         }
         110 => {
             let (a, b) = (DVec2::new(p.real(1)?, p.real(2)?), DVec2::new(p.real(4)?, p.real(5)?));
             out.push(TrimSegment::line(a, b));
-            *curves += 1;
+            curves.curves += 1;
         }
         100 => {
             let c = DVec2::new(p.real(2)?, p.real(3)?);
             let (a, b) = (DVec2::new(p.real(4)?, p.real(5)?), DVec2::new(p.real(6)?, p.real(7)?));
             arc(c, a, b, out);
-            *curves += 1;
+            curves.curves += 1;
         }
         102 => {
             let n = p.count(1, 1 << 20)?;
