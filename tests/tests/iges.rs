@@ -231,3 +231,58 @@ fn unsupported_only_file_says_what_was_skipped() {
         "{e}"
     );
 }
+
+/// Dense points of a model-space curve (126, 110 or a 102 of them).
+fn model_curve_points(m: &Model, ptr: i64, out: &mut Vec<DVec3>) {
+    let e = m.entry(ptr, 0).expect("curve entry");
+    let p = m.params(e).expect("curve params");
+    match e.etype {
+        102 => {
+            for k in 0..p.int(1).expect("count") as usize {
+                model_curve_points(m, p.int(2 + k).expect("member"), out);
+            }
+        }
+        110 => {
+            let a = DVec3::new(p.real(1).expect("x"), p.real(2).expect("y"), p.real(3).expect("z"));
+            let b = DVec3::new(p.real(4).expect("x"), p.real(5).expect("y"), p.real(6).expect("z"));
+            out.extend((0..=2000).map(|k| a.lerp(b, k as f64 / 2000.0)));
+        }
+        126 => {
+            let c = import::iges::nurbs::NurbsCurve::from_params(&p).expect("126");
+            let [a, b] = c.domain();
+            out.extend((0..=4000).map(|k| c.eval3(a + (b - a) * k as f64 / 4000.0)));
+        }
+        t => panic!("model-space curve type {t}"),
+    }
+}
+
+#[test]
+fn trim_loops_lie_on_the_model_space_curves() {
+    // The (s, t) convention end to end: each trim segment point, mapped through the patch
+    // whose rectangle holds it, must lie on the 142's own model-space curve.
+    let path = data("bladex_root.iges");
+    let r = load_iges(&path, &Options::default()).expect("root loads");
+    let bytes = std::fs::read(&path).expect("read");
+    let m = Model::parse(&bytes, &path).expect("model");
+    let c142 = m.entries.iter().find(|e| e.etype == 142).expect("a 142");
+    let cptr = m.params(c142).expect("142 params").int(4).expect("CPTR");
+    let mut curve = Vec::new();
+    model_curve_points(&m, cptr, &mut curve);
+    let s = &r.scene;
+    let mut max: f64 = 0.0;
+    for seg in &s.trim_surfaces[0].loops[0].segments {
+        for k in 0..=20 {
+            let q = seg.eval(k as f64 / 20.0);
+            let pt = s.patch_trims.iter().find(|t| {
+                let inside = |x: f64, r: [f64; 2]| x >= r[0].min(r[1]) - 1e-12 && x <= r[0].max(r[1]) + 1e-12;
+                inside(q.x, t.s) && inside(q.y, t.t)
+            });
+            let t = pt.expect("a patch holds every trim point");
+            let (u, v) = ((q.x - t.s[0]) / (t.s[1] - t.s[0]), (q.y - t.t[0]) / (t.t[1] - t.t[0]));
+            let p = s.patches[t.patch as usize].patch.eval(u.clamp(0.0, 1.0), v.clamp(0.0, 1.0));
+            let d = curve.iter().map(|c| (*c - p).length()).fold(f64::INFINITY, f64::min);
+            max = max.max(d);
+        }
+    }
+    assert!(max < 1e-6 * r.report.diagonal, "trim points {max} from the model-space curve ({})", r.report);
+}
