@@ -277,4 +277,26 @@ mod tests {
             assert!((p.truncate().length() - 1.0).abs() < 1e-6, "{p}");
         }
     }
+
+    #[test]
+    fn rational_trim_curve_is_fitted_to_the_tolerance() {
+        // A rational quadratic quarter circle of radius 2 over the knot span [1, 3].
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let pts = vec![[2.0, 0.0, 0.0, 1.0], [2.0 * h, 2.0 * h, 0.0, h], [0.0, 2.0, 0.0, 1.0]];
+        let piece = CurvePiece { pts, span: [1.0, 3.0] };
+        let mut out = Vec::new();
+        curve_to_segments(&piece, 1e-7, &mut out);
+        assert!(out.len() > 1 && out.len() < 64, "{} segments", out.len());
+        assert_eq!((out[0].1[0], out[out.len() - 1].1[1]), (1.0, 3.0));
+        for (seg, _) in &out {
+            for k in 0..=10 {
+                let r = seg.eval(k as f64 / 10.0).length();
+                assert!((r - 2.0).abs() < 1e-7, "radius {r}");
+            }
+        }
+        for w in out.windows(2) {
+            assert_eq!(w[0].1[1], w[1].1[0]);
+            assert!((w[0].0.end() - w[1].0.start()).length() < 1e-15, "segments meet");
+        }
+    }
 }
