@@ -102,6 +102,12 @@ fn truncated_file_names_file_and_line() {
     let r = parse_iges(text.as_bytes(), Path::new("bad.igs"), &Options::default()).expect("the rest imports");
     assert_eq!(r.report.failed, 1);
     assert!(r.warnings.iter().any(|w| w.contains("bad.igs:") && w.contains("out of range")), "{:?}", r.warnings);
+    // A bad number names its P line.
+    let text = hand_made().replacen("128/1/1/1/1/0/0/1/0/0/0./0./1./", "128/1/1/1/1/0/0/1/0/0/0./0x/1./", 1);
+    let line = text.lines().position(|l| l.contains("0x/")).expect("edited line") + 1;
+    let r = parse_iges(text.as_bytes(), Path::new("num.igs"), &Options::default()).expect("the rest imports");
+    let want = format!("num.igs:{line}: 128 at D 1 skipped: entity 128 (D 1): parameter 11 `0x` is not a number");
+    assert!(r.warnings.iter().any(|w| *w == want), "{want} not in {:?}", r.warnings);
 }
 
 #[test]
