@@ -37,16 +37,22 @@ fn shaders_and_environment_survive_the_wire() {
     assert_eq!(back, s);
 }
 
-#[test]
-fn a_white_diffuse_object_in_a_white_sky_shows_its_albedo() {
-    // The furnace test: L = 1 everywhere, a flat white Lambertian (nothing occludes its
-    // upper hemisphere), no other light.
-    let mut scene = scene_of(&flat_grid(2));
+/// White Lambertian patches under a uniform white sky of 256 light samples, no other light.
+fn furnace(patches: &[renderer::geometry::bezier_patch::BezierPatch]) -> (renderer::scene::Scene, TraceScene) {
+    let mut scene = scene_of(patches);
     scene.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0, ..Material::default() };
     scene.ambient = DVec3::ZERO;
     let map = EnvMap::new(64, 32, vec![Vec3::ONE; 64 * 32]).expect("map");
     scene.environment = Some(Environment::new(map, 256));
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    (scene, ts)
+}
+
+#[test]
+fn a_white_diffuse_object_in_a_white_sky_shows_its_albedo() {
+    // The furnace test: L = 1 everywhere, a flat white Lambertian (nothing occludes its
+    // upper hemisphere), no other light.
+    let (scene, ts) = furnace(&flat_grid(2));
     let mut worst: f64 = 0.0;
     for k in 0..200u64 {
         let target = DVec3::new(
@@ -75,12 +81,7 @@ fn no_nan_or_infinity_reaches_the_film() {
 fn a_white_diffuse_convex_solid_in_a_white_sky_shows_its_albedo() {
     // The same on the closed blob, whose faces meet at creases: shadow rays from the creases
     // must not see the neighbouring patch.
-    let mut scene = scene_of(&freeform_tests::blob());
-    scene.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0, ..Material::default() };
-    scene.ambient = DVec3::ZERO;
-    let map = EnvMap::new(64, 32, vec![Vec3::ONE; 64 * 32]).expect("map");
-    scene.environment = Some(Environment::new(map, 256));
-    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let (scene, ts) = furnace(&freeform_tests::blob());
     let mut worst: f64 = 0.0;
     for k in 0..400u64 {
         let d = DVec3::new((k as f64 * 0.37).sin(), (k as f64 * 0.91).cos(), 0.3 * (k as f64 * 0.13).sin()).normalize();
