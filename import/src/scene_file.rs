@@ -533,7 +533,7 @@ impl Builder<'_> {
         Ok(())
     }
 
-    /// An object file, relative to the scene file: `.obj` or Bézier patch text.
+    /// An object file, relative to the scene file: `.obj`, `.igs`/`.iges` or Bézier patch text.
     fn model(
         &self,
         f: &Spanned<String>,
@@ -549,6 +549,30 @@ impl Builder<'_> {
             return Err(
                 self.err(f.span(), format!("object file `{name}` is a scene file; scenes cannot include scenes"))
             );
+        }
+        if matches!(ext.as_deref(), Some("igs" | "iges")) {
+            // Trimmed CAD surfaces: their trims map each patch's (u, v) onto the surface's
+            // (s, t), which a mirroring transform (reversing u) would break.
+            if xf.mirrors() {
+                return Err(
+                    self.err(f.span(), format!("object file `{name}`: IGES models cannot take a mirroring scale"))
+                );
+            }
+            if !path.exists() {
+                return Err(self.err(f.span(), format!("cannot read object file `{name}` ({})", path.display())));
+            }
+            let imported = crate::iges::load_iges(&path, &crate::iges::Options::default())?;
+            warnings.extend(imported.warnings);
+            let mut model = imported.scene;
+            for p in model.patches.iter_mut() {
+                p.patch = xf.patch(&p.patch);
+            }
+            let first = scene.patches.len();
+            scene.append(model);
+            if let Some(m) = material {
+                scene.patches[first..].iter_mut().for_each(|p| p.material = m);
+            }
+            return Ok(());
         }
         let text = std::fs::read_to_string(&path)
             .map_err(|e| self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())))?;

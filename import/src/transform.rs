@@ -19,6 +19,11 @@ pub struct Transform {
 impl Transform {
     pub const IDENTITY: Self = Self { affine: DAffine3::IDENTITY, normal_matrix: DMat3::IDENTITY, mirrors: false };
 
+    /// Whether the transform mirrors (a negative determinant).
+    pub fn mirrors(&self) -> bool {
+        self.mirrors
+    }
+
     /// `T * Rz * Ry * Rx * S`. Returns `None` when a scale factor is zero or anything is not
     /// finite.
     pub fn new(translate: DVec3, rotate_degrees: DVec3, scale: DVec3) -> Option<Self> {

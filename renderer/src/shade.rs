@@ -34,7 +34,7 @@ pub fn radiance(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key
 fn trace(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64, depth: u32, weight: DVec3) -> DVec3 {
     let Some(hit) = ts.intersect(ray) else {
         return match &scene.environment {
-            Some(env) => env.map.radiance(ray.dir).as_dvec3(),
+            Some(env) => env.map.radiance_filtered(ray.dir).as_dvec3(),
             None => scene.background,
         };
     };

@@ -90,3 +90,19 @@ fn a_white_diffuse_convex_solid_in_a_white_sky_shows_its_albedo() {
     }
     assert!(worst < 0.03, "furnace: radiance differs from the albedo by {worst}");
 }
+
+#[test]
+fn an_iges_model_in_a_scene_file_takes_its_material_and_the_map() {
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes/sunglasses_glass.toml");
+    let s = import::load(&p).expect("the sunglasses scene loads").scene;
+    assert_eq!(s.patches.len(), 1521);
+    let lens = s.patches[0].material as usize;
+    assert!(matches!(s.materials[lens].shader, Some(Shader::Glass { thin: true, .. })));
+    assert!(s.patches.iter().all(|q| q.material as usize == lens));
+    let env = s.environment.as_ref().expect("the EXR map");
+    assert_eq!((env.map.width, env.map.height), (1024, 512));
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    let film =
+        render(&ts, &s, &scene_camera(&s), &RenderSettings { width: 16, height: 12, samples_per_pixel: 1 }, &|_, _| {});
+    assert!(film.pixels.iter().all(|p| p.is_finite()));
+}

@@ -58,6 +58,24 @@ impl EnvMap {
         self.texels[(y * self.width + x) as usize] * self.intensity
     }
 
+    /// Radiance from direction `d`, bilinearly filtered between texel centres (wrapping in
+    /// azimuth): what a camera sees of the map, without the texel blocks.
+    pub fn radiance_filtered(&self, d: DVec3) -> Vec3 {
+        let (s, t) = self.position(d);
+        let (w, h) = (self.width as f64, self.height as f64);
+        let (x, y) = (s * w - 0.5, (t * h - 0.5).clamp(0.0, h - 1.0));
+        let (x0, y0) = (x.floor(), y.floor());
+        let (fx, fy) = ((x - x0) as f32, (y - y0) as f32);
+        let texel = |xi: f64, yi: f64| {
+            let xi = (xi.rem_euclid(w)) as u32;
+            let yi = (yi.min(h - 1.0)) as u32;
+            self.texels[(yi * self.width + xi) as usize]
+        };
+        let top = texel(x0, y0).lerp(texel(x0 + 1.0, y0), fx);
+        let bottom = texel(x0, y0 + 1.0).lerp(texel(x0 + 1.0, y0 + 1.0), fx);
+        top.lerp(bottom, fy) * self.intensity
+    }
+
     /// Solid angle of a texel in row `y`.
     pub fn texel_solid_angle(&self, y: u32) -> f64 {
         let (h, w) = (self.height as f64, self.width as f64);
@@ -92,6 +110,21 @@ mod tests {
             }
         }
         assert!((m.direction(0.3, 0.0) - DVec3::Y).length() < 1e-12);
+    }
+
+    #[test]
+    fn filtered_lookup_matches_texel_centres_and_interpolates_between() {
+        let t: Vec<Vec3> = (0..32).map(|i| Vec3::splat(i as f32)).collect();
+        let m = EnvMap::new(8, 4, t).expect("map");
+        // At a texel centre the filtered and the nearest lookups agree.
+        let c = m.direction(2.5 / 8.0, 1.5 / 4.0);
+        assert!((m.radiance_filtered(c) - m.radiance(c)).length() < 1e-4);
+        // Half-way between texels 2 and 3 of row 1: their mean.
+        let mid = m.direction(3.0 / 8.0, 1.5 / 4.0);
+        assert!((m.radiance_filtered(mid).x - 10.5).abs() < 1e-3);
+        // Across the azimuth seam: between texel 7 and texel 0 of the same row.
+        let seam = m.direction(0.0, 1.5 / 4.0);
+        assert!((m.radiance_filtered(seam).x - 11.5).abs() < 1e-3);
     }
 
     #[test]
