@@ -196,24 +196,9 @@ impl TraceScene {
                 point: h.point,
                 kind: HitKind::Patch { patch: sub.patch, u: h.u, v: h.v, steps: h.steps, fallback: h.fallback },
             };
-            if let Some(m) = self.trims.patch(pi) {
-                // Trimmed patch: every root of the piece is wanted (a trimmed-away closest root
-                // may hide a kept farther one), and the trim decides before a hit is accepted.
-                intersect_subpatch(
-                    &self.patches[pi],
-                    self.patch_diag[pi],
-                    sub,
-                    rp,
-                    ray.t_min,
-                    t_max,
-                    Query::All,
-                    &self.settings.intersect,
-                    &mut |h: PatchHit| {
-                        if self.trims.keeps(m, h.u, h.v) { out(hit(h)) } else { trimmed(hit(h)) }
-                    },
-                );
-                return;
-            }
+            // A trimmed patch wants every root of the piece (a trimmed-away closest root may
+            // hide a kept farther one), and the trim decides before a hit is accepted.
+            let trim = self.trims.patch(pi);
             intersect_subpatch(
                 &self.patches[pi],
                 self.patch_diag[pi],
@@ -221,9 +206,12 @@ impl TraceScene {
                 rp,
                 ray.t_min,
                 t_max,
-                query,
+                if trim.is_some() { Query::All } else { query },
                 &self.settings.intersect,
-                &mut |h: PatchHit| out(hit(h)),
+                &mut |h: PatchHit| match trim {
+                    Some(m) if !self.trims.keeps(m, h.u, h.v) => trimmed(hit(h)),
+                    _ => out(hit(h)),
+                },
             );
         }
     }

@@ -14,13 +14,13 @@ use renderer::glam::{DVec2, DVec3};
 use renderer::math::Ray;
 use renderer::sampling::mix64;
 use renderer::scene::{Scene, ScenePatch, SceneTriangle};
-use renderer::trace_scene::{GeometrySettings, HitKind, TraceScene};
+use renderer::trace_scene::{GeometrySettings, Hit, HitKind, TraceScene};
 use renderer::trim::grid::{TrimGrid, TrimGridSettings};
 use renderer::trim::prepared::TrimBuildSettings;
 use renderer::trim::reference::Reference;
 use renderer::trim::{PatchTrim, TrimLoop, TrimState, TrimSurface};
 
-use super::measure::{primary_rays, throughput};
+use super::measure::{accuracy, primary_rays, throughput};
 use super::report::{Report, Row};
 
 /// The plate's height over `(s, t)`: a gentle bump, so the patches are truly bicubic.
@@ -278,19 +278,7 @@ fn render_rows(rep: &mut Report, quick: bool) -> anyhow::Result<String> {
         let ts = TraceScene::build_with_trims(&scene, &GeometrySettings::default(), tb);
         let build = t0.elapsed().as_secs_f64();
         let (mr, hits) = throughput(2, &rays, min_s, |r| ts.intersect(r).is_some())?;
-        let (mut max_err, mut mism, mut sum2, mut n) = (0.0f64, 0usize, 0.0, 0usize);
-        for (r, href) in ref_rays.iter().zip(&refs) {
-            match (ts.intersect(r), href) {
-                (Some(a), Some(b)) => {
-                    let e = (a.point - b.point).length();
-                    max_err = max_err.max(e);
-                    sum2 += e * e;
-                    n += 1;
-                }
-                (None, None) => {}
-                _ => mism += 1,
-            }
-        }
+        let acc = accuracy(&ts, &ref_rays, &refs);
         let (kept, trimmed) = hit_shares(&ts, &rays);
         let st = ts.trims.stats;
         rep.rows.push(Row {
@@ -303,10 +291,10 @@ fn render_rows(rep: &mut Report, quick: bool) -> anyhow::Result<String> {
             build_s: Some(build),
             memory_bytes: Some(st.memory_bytes),
             primitives: Some(ts.stats.subpatches),
-            max_error: Some(max_err),
-            rms_error: Some(if n > 0 { (sum2 / n as f64).sqrt() } else { 0.0 }),
-            mismatches: Some(mism),
-            rays: Some(ref_rays.len()),
+            max_error: Some(acc.max_error),
+            rms_error: Some(acc.rms_error),
+            mismatches: Some(acc.mismatches),
+            rays: Some(acc.rays),
             ..Default::default()
         });
         text.push_str(&format!(
@@ -379,22 +367,14 @@ fn cutout_rows(rep: &mut Report, quick: bool) -> anyhow::Result<String> {
         ("cull + shrink", TrimBuildSettings::default()),
     ];
     // Errors of each configuration against the first (nothing culled or shrunk).
-    let mut reference: Vec<Option<DVec3>> = Vec::new();
+    let mut reference: Vec<Option<Hit>> = Vec::new();
     for (label, tb) in &configs {
         let ts = TraceScene::build_with_trims(&scene, &GeometrySettings::default(), tb);
         let (mr, _) = throughput(2, &rays, min_s, |r| ts.intersect(r).is_some())?;
-        let points: Vec<Option<DVec3>> = rays.par_iter().map(|r| ts.intersect(r).map(|h| h.point)).collect();
         if reference.is_empty() {
-            reference = points.clone();
+            reference = rays.par_iter().map(|r| ts.intersect(r)).collect();
         }
-        let (mut max_err, mut mism) = (0.0f64, 0usize);
-        for (a, b) in points.iter().zip(&reference) {
-            match (a, b) {
-                (Some(a), Some(b)) => max_err = max_err.max((*a - *b).length()),
-                (None, None) => {}
-                _ => mism += 1,
-            }
-        }
+        let acc = accuracy(&ts, &rays, &reference);
         let (kept, trimmed) = hit_shares(&ts, &rays);
         let st = ts.trims.stats;
         rep.rows.push(Row {
@@ -405,9 +385,9 @@ fn cutout_rows(rep: &mut Report, quick: bool) -> anyhow::Result<String> {
             threads: Some(2),
             mrays_per_s: Some(mr),
             primitives: Some(ts.stats.subpatches),
-            max_error: Some(max_err),
-            mismatches: Some(mism),
-            rays: Some(rays.len()),
+            max_error: Some(acc.max_error),
+            mismatches: Some(acc.mismatches),
+            rays: Some(acc.rays),
             ..Default::default()
         });
         text.push_str(&format!(
