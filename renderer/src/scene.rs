@@ -1,6 +1,7 @@
 //! The scene description the renderer traces: patches, triangles, materials, lights, camera.
 //! File formats live in the `import` crate; this is only the data.
 
+use std::ops::Range;
 use std::sync::Arc;
 
 use glam::DVec3;
@@ -100,6 +101,42 @@ pub struct Scene {
     pub patch_trims: Vec<PatchTrim>,
     /// HDR environment lighting; `None`: the background colour and the lights only.
     pub environment: Option<Environment>,
+    /// The named pieces the workbench lists, hides and moves (scene objects, IGES groups).
+    /// Geometry in no part belongs to an implicit unnamed one.
+    pub parts: Vec<Part>,
+    /// Where runs of patches came from, sorted by `patches.start` ([`Scene::origin_of`]).
+    pub origins: Vec<PatchOrigin>,
+}
+
+/// A named piece of the scene: a scene-file object, an IGES group or named entity.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Part {
+    pub name: String,
+    pub patches: Vec<Range<u32>>,
+    pub triangles: Vec<Range<u32>>,
+}
+
+/// The source of a run of patches, for the patch inspector: one IGES surface (or one
+/// patch file) and what its conversion did.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct PatchOrigin {
+    pub patches: Range<u32>,
+    pub file: String,
+    /// IGES entity type (128, 144, 120, ...) and its directory-entry line; 0 for other files.
+    pub entity: i32,
+    pub de_line: usize,
+    /// The entity's name (406 or the DE label), or the object's name.
+    pub name: String,
+    /// Degree in u and v of the source surface (3, 3 for Bézier files).
+    pub degree: (u32, u32),
+    pub rational: bool,
+    /// Bézier pieces from knot insertion (before subdivision to meet the tolerance).
+    pub pieces: u32,
+    /// Whether the patches approximate the source (degree reduction or a rational surface)
+    /// rather than represent it exactly.
+    pub approximated: bool,
+    /// Measured conversion error, model units (0 where exact).
+    pub max_error: f64,
 }
 
 impl Default for Scene {
@@ -115,6 +152,8 @@ impl Default for Scene {
             trim_surfaces: Vec::new(),
             patch_trims: Vec::new(),
             environment: None,
+            parts: Vec::new(),
+            origins: Vec::new(),
         }
     }
 }
@@ -205,10 +244,24 @@ impl Scene {
         self.triangles.iter().fold(b, |b, t| b.union(t.tri.bounds()))
     }
 
+    /// Where patch `patch` came from, if recorded.
+    pub fn origin_of(&self, patch: u32) -> Option<&PatchOrigin> {
+        let i = self.origins.partition_point(|o| o.patches.start <= patch).checked_sub(1)?;
+        self.origins[i].patches.contains(&patch).then(|| &self.origins[i])
+    }
+
     /// Appends `other`'s geometry and materials (material indices are shifted).
     pub fn append(&mut self, other: Scene) {
         let base = self.materials.len() as u32;
         let (patch_base, surface_base) = (self.patches.len() as u32, self.trim_surfaces.len() as u32);
+        let triangle_base = self.triangles.len() as u32;
+        let shift = |r: &Range<u32>, by: u32| r.start + by..r.end + by;
+        self.parts.extend(other.parts.into_iter().map(|p| Part {
+            name: p.name,
+            patches: p.patches.iter().map(|r| shift(r, patch_base)).collect(),
+            triangles: p.triangles.iter().map(|r| shift(r, triangle_base)).collect(),
+        }));
+        self.origins.extend(other.origins.into_iter().map(|o| PatchOrigin { patches: shift(&o.patches, patch_base), ..o }));
         self.trim_surfaces.extend(other.trim_surfaces);
         self.patch_trims.extend(other.patch_trims.into_iter().map(|mut t| {
             t.patch += patch_base;

@@ -204,6 +204,9 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
         trim_surfaces,
         patch_trims,
         environment,
+        // Names and provenance are the workbench's: workers only render.
+        parts: _,
+        origins: _,
     } = s;
     let mut w = WireWriter { buf: Vec::with_capacity(64 + patches.len() * 388 + triangles.len() * 150) };
     w.u64(patches.len() as u64);
@@ -354,6 +357,8 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
         trim_surfaces,
         patch_trims,
         environment,
+        parts: Vec::new(),
+        origins: Vec::new(),
     })
 }
 
