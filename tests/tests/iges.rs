@@ -8,6 +8,7 @@ use std::path::{Path, PathBuf};
 use glam::DVec3;
 use import::iges::model::Model;
 use import::iges::nurbs::NurbsSurface;
+use import::iges::spline::SplineSurface;
 use import::iges::{Options, load_iges, parse_iges};
 
 fn data(name: &str) -> PathBuf {
@@ -154,6 +155,50 @@ fn sunglasses_lens_converts_exactly() {
     }
     assert_eq!(k, 1521);
     assert!(max < 1e-9 * r.report.diagonal, "dense max error {max}");
+}
+
+#[test]
+fn parametric_spline_surfaces_convert_exactly() {
+    // surf114.igs: four entity-114 surfaces of 8x3, 6x3, 8x3 and 8x6 power-basis patches.
+    let path = data("surf114.igs");
+    let r = load_iges(&path, &Options::default()).expect("surf114 loads");
+    assert_eq!(r.report.nurbs_surfaces, 4, "{}", r.report);
+    assert_eq!(r.scene.patches.len(), 114);
+    assert_eq!((r.report.exact_pieces, r.report.approximated_pieces), (114, 0));
+    assert!(r.report.max_error < r.report.tolerance, "{}", r.report);
+    assert_eq!(r.report.units, "INCH");
+    // Inside each patch the Bézier form equals the file's power form to rounding; the patch
+    // order (u segments outer) is right when neighbours meet: the file's own seams are C0 to
+    // a few 1e-6 inch, a wrong order would open gaps of the model's size.
+    let bytes = std::fs::read(&path).expect("read");
+    let m = Model::parse(&bytes, &path).expect("model");
+    let mut k = 0;
+    let (mut inside, mut seam): (f64, f64) = (0.0, 0.0);
+    for e in m.entries.iter().filter(|e| e.etype == 114) {
+        let s = SplineSurface::from_params(&m.params(e).expect("params")).expect("114");
+        let (nu, nv) = (s.tu.len() - 1, s.tv.len() - 1);
+        for i in 0..nu {
+            for j in 0..nv {
+                let patch = &r.scene.patches[k].patch;
+                let (u0, u1, v0, v1) = (s.tu[i], s.tu[i + 1], s.tv[j], s.tv[j + 1]);
+                for (a, b) in [(0.25, 0.5), (0.5, 0.5), (0.9, 0.1), (0.1, 0.9)] {
+                    let want = s.eval(u0 + (u1 - u0) * a, v0 + (v1 - v0) * b);
+                    inside = inside.max((patch.eval(a, b) - want).length());
+                }
+                if i + 1 < nu {
+                    let next = &r.scene.patches[k + nv].patch;
+                    seam = seam.max((patch.eval(1.0, 0.5) - next.eval(0.0, 0.5)).length());
+                }
+                if j + 1 < nv {
+                    seam = seam.max((patch.eval(0.5, 1.0) - r.scene.patches[k + 1].patch.eval(0.5, 0.0)).length());
+                }
+                k += 1;
+            }
+        }
+    }
+    assert_eq!(k, 114);
+    assert!(inside < 1e-12 * r.report.diagonal, "inside {inside}");
+    assert!(seam < 1e-4, "seam gap {seam}");
 }
 
 #[test]

@@ -22,6 +22,7 @@ pub mod model;
 pub mod nurbs;
 pub mod params;
 pub mod sections;
+pub mod spline;
 pub mod surface;
 pub mod trim;
 
@@ -175,7 +176,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
     let mut report = Report { entities: model.entries.len(), units: model.global.units.clone(), ..Report::default() };
     let mut jobs = Vec::new();
     for e in &model.entries {
-        let drawn = matches!(e.etype, 120 | 128 | 144);
+        let drawn = matches!(e.etype, 114 | 120 | 128 | 144);
         if !drawn {
             if !QUIET.contains(&e.etype) && e.status.subordinate & 1 == 0 {
                 report.skipped.entry(e.etype).or_insert((0, e.line)).0 += 1;

@@ -7,8 +7,9 @@ use glam::{DAffine3, DVec3};
 
 use super::convert::{ConvertStats, Converted, fit, piece_to_bicubic};
 use super::model::{Entry, Model};
-use super::nurbs::{NurbsCurve, NurbsSurface, project};
+use super::nurbs::{NurbsCurve, NurbsSurface, SurfacePiece, project};
 use super::params::{EntityError, R};
+use super::spline::SplineSurface;
 
 /// The curve a 120 rotates: a 110 line `a + u (b - a)`, `u` in `[0, 1]`, or a 126 B-spline
 /// over its knot domain (transformed by its own 124).
@@ -68,6 +69,7 @@ impl Revolution {
 pub enum Surface {
     Nurbs(NurbsSurface),
     Revolution(Revolution),
+    Spline(SplineSurface),
 }
 
 fn line(model: &Model, ptr: i64, from: usize) -> R<(DVec3, DVec3, &Entry)> {
@@ -89,6 +91,7 @@ impl Surface {
         let p = model.params(e)?;
         match e.etype {
             128 => Ok(Self::Nurbs(NurbsSurface::from_params(&p)?)),
+            114 => Ok(Self::Spline(SplineSurface::from_params(&p)?)),
             120 => {
                 let (p0, p1, axis) = line(model, p.int(1)?, p.line(1))?;
                 let g = model.entry(p.int(2)?, p.line(2))?;
@@ -119,6 +122,7 @@ impl Surface {
         match self {
             Self::Nurbs(s) => s.domain(),
             Self::Revolution(r) => [r.generatrix.domain(), r.angles],
+            Self::Spline(s) => s.domain(),
         }
     }
 
@@ -126,6 +130,7 @@ impl Surface {
         match self {
             Self::Nurbs(n) => n.eval(s, t),
             Self::Revolution(r) => r.eval(s, t),
+            Self::Spline(p) => p.eval(s, t),
         }
     }
 
@@ -133,6 +138,7 @@ impl Surface {
     pub fn hull_points(&self) -> Vec<DVec3> {
         match self {
             Self::Nurbs(n) => n.pts.iter().map(|h| project(*h)).collect(),
+            Self::Spline(s) => s.pieces().iter().flat_map(|piece| piece.pts.iter().map(|h| project(*h))).collect(),
             Self::Revolution(r) => {
                 let [u0, u1] = r.generatrix.domain();
                 let mut pts = Vec::new();
@@ -150,13 +156,8 @@ impl Surface {
     /// Converts to bicubic patches; returns the number of Bézier pieces before subdivision.
     pub fn to_patches(&self, tol: f64, out: &mut Vec<Converted>, stats: &mut ConvertStats) -> usize {
         match self {
-            Self::Nurbs(n) => {
-                let pieces = n.bezier_pieces();
-                for piece in &pieces {
-                    piece_to_bicubic(piece, tol, out, stats);
-                }
-                pieces.len()
-            }
+            Self::Nurbs(n) => pieces_to_bicubic(&n.bezier_pieces(), tol, out, stats),
+            Self::Spline(s) => pieces_to_bicubic(&s.pieces(), tol, out, stats),
             Self::Revolution(r) => {
                 let [t0, t1] = r.angles;
                 let n = ((t1 - t0) / std::f64::consts::FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
@@ -172,6 +173,13 @@ impl Surface {
             }
         }
     }
+}
+
+fn pieces_to_bicubic(pieces: &[SurfacePiece], tol: f64, out: &mut Vec<Converted>, stats: &mut ConvertStats) -> usize {
+    for piece in pieces {
+        piece_to_bicubic(piece, tol, out, stats);
+    }
+    pieces.len()
 }
 
 #[cfg(test)]

@@ -7,8 +7,9 @@ use renderer::trim::{TrimLoop, TrimSegment};
 
 use super::convert::curve_to_segments;
 use super::model::{Entry, Model};
-use super::nurbs::NurbsCurve;
+use super::nurbs::{CurvePiece, NurbsCurve};
 use super::params::{EntityError, R};
+use super::spline::SplineCurve;
 
 /// A trimmed surface's loops, the number of curves converted and the warnings on the way.
 #[derive(Debug, Default)]
@@ -95,19 +96,11 @@ fn param_curve(
     match e.etype {
         126 => {
             let c = NurbsCurve::from_params(&p)?;
-            let mut segs = Vec::new();
-            for piece in c.bezier_pieces() {
-                curve_to_segments(&piece, tol, &mut segs);
-            }
-            for (seg, [a, b]) in segs {
-                for k in 0..=16 {
-                    let x = k as f64 / 16.0;
-                    let e = (seg.eval(x) - c.eval(a + (b - a) * x)).length();
-                    curves.max_error = curves.max_error.max(e);
-                }
-                out.push(seg);
-            }
-            curves.curves += 1;
+            pieces_to_segments(&c.bezier_pieces(), &|x| c.eval(x), tol, out, curves);
+        }
+        112 => {
+            let c = SplineCurve::from_params(&p)?;
+            pieces_to_segments(&c.pieces(), &|x| c.eval(x), tol, out, curves);
         }
         110 => {
             let (a, b) = (DVec2::new(p.real(1)?, p.real(2)?), DVec2::new(p.real(4)?, p.real(5)?));
@@ -132,6 +125,29 @@ fn param_curve(
         }
     }
     Ok(())
+}
+
+/// Converts a curve's rational Bézier pieces to trim segments, measuring the distance from
+/// `exact` (the original curve by its own parameter) on 17 points a segment.
+fn pieces_to_segments(
+    pieces: &[CurvePiece],
+    exact: &dyn Fn(f64) -> DVec2,
+    tol: f64,
+    out: &mut Vec<TrimSegment>,
+    curves: &mut Trims,
+) {
+    let mut segs = Vec::new();
+    for piece in pieces {
+        curve_to_segments(piece, tol, &mut segs);
+    }
+    for (seg, [a, b]) in segs {
+        for k in 0..=16 {
+            let x = k as f64 / 16.0;
+            curves.max_error = curves.max_error.max((seg.eval(x) - exact(a + (b - a) * x)).length());
+        }
+        out.push(seg);
+    }
+    curves.curves += 1;
 }
 
 /// A counter-clockwise circular arc from `a` to `b` about `c` (a full circle when they meet),
