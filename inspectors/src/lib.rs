@@ -37,6 +37,10 @@
 //!   light samples, the first `k` highlighted, marker size by power; `N`, `k` and rotation
 //!   edited through commands).
 
+pub mod light_samples;
+pub mod patch;
+pub mod trim_view;
+
 /// What a panel asks the app to do. The app applies these; panels never change the scene.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Command {

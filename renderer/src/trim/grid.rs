@@ -296,6 +296,19 @@ impl TrimGrid {
         (self.nx, self.ny)
     }
 
+    /// The grid's lower corner and cell size in `(s, t)` (for the trimming-loop view).
+    pub fn cell_layout(&self) -> (DVec2, DVec2) {
+        (self.origin, self.cell)
+    }
+
+    /// Cell `(i, j)`'s number of listed pieces and whether its centre is inside the trim.
+    pub fn cell_info(&self, i: u32, j: u32) -> Option<(usize, bool)> {
+        (i < self.nx && j < self.ny).then(|| {
+            let c = (j * self.nx + i) as usize;
+            ((self.cell_start[c + 1] - self.cell_start[c]) as usize, self.center_in[c])
+        })
+    }
+
     /// Average pieces listed per cell.
     pub fn avg_items_per_cell(&self) -> f64 {
         self.items.len() as f64 / (self.nx * self.ny) as f64

@@ -1,0 +1,360 @@
+//! The patch inspector: everything known about the point under a click (which patch, where it
+//! came from, how the ray found it, what the trim made of it), and an overlay that draws the
+//! patch's control net and its sub-patch outlines over the viewport.
+
+use egui::{Color32, Painter, Pos2, Rect, Stroke};
+use glam::{DVec2, DVec3};
+use renderer::camera::Camera;
+use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::scene::{PatchOrigin, Scene};
+use renderer::trace_scene::{Hit, HitKind, TraceScene};
+use renderer::trim::TrimState;
+
+use crate::Command;
+
+/// Points per sub-patch edge in the outline overlay.
+const EDGE_SAMPLES: usize = 12;
+
+/// What was clicked on a patch.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PatchPick {
+    pub patch: u32,
+    /// The source surface (file, IGES entity and DE line, name, degree, conversion error).
+    pub origin: Option<PatchOrigin>,
+    pub u: f64,
+    pub v: f64,
+    /// Newton steps of the ray/patch solver, and whether its subdivision fallback ran.
+    pub steps: u32,
+    pub fallback: bool,
+    pub trim: TrimState,
+    /// The trim surface the patch belongs to and the hit in its `(s, t)` domain.
+    pub surface: Option<u32>,
+    pub st: Option<DVec2>,
+    pub bezier: BezierPatch,
+    /// The `(u0, u1, v0, v1)` of the patch's sub-patches that survived trim culling.
+    pub subpatches: Vec<[f64; 4]>,
+    /// The sub-patch outlines as polylines on the surface (model space), four per sub-patch.
+    pub outlines: Vec<Vec<DVec3>>,
+}
+
+/// What was clicked: a patch or a mesh triangle.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    Patch(Box<PatchPick>),
+    Triangle { index: u32, b1: f64, b2: f64 },
+}
+
+/// One picked point of the scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pick {
+    pub t: f64,
+    pub point: DVec3,
+    pub normal: DVec3,
+    pub material: u32,
+    pub target: Target,
+}
+
+/// A sub-patch rectangle's boundary, sampled on the surface.
+fn outline(p: &BezierPatch, r: [f64; 4]) -> [Vec<DVec3>; 4] {
+    let [u0, u1, v0, v1] = r;
+    let lerp = |a: f64, b: f64, k: usize| a + (b - a) * k as f64 / EDGE_SAMPLES as f64;
+    let edge = |f: &dyn Fn(usize) -> (f64, f64)| {
+        (0..=EDGE_SAMPLES)
+            .map(|k| {
+                let (u, v) = f(k);
+                p.eval(u, v)
+            })
+            .collect::<Vec<_>>()
+    };
+    [
+        edge(&|k| (lerp(u0, u1, k), v0)),
+        edge(&|k| (u1, lerp(v0, v1, k))),
+        edge(&|k| (lerp(u1, u0, k), v1)),
+        edge(&|k| (u0, lerp(v1, v0, k))),
+    ]
+}
+
+impl Pick {
+    /// Everything about `hit`, found in the prepared scene and its source `scene`.
+    pub fn new(hit: &Hit, trace: &TraceScene, scene: &Scene) -> Pick {
+        let s = trace.surface(hit);
+        let target = match hit.kind {
+            HitKind::Patch { patch, u, v, steps, fallback } => {
+                let bezier = trace.patches[patch as usize];
+                let subpatches: Vec<[f64; 4]> = trace
+                    .subpatches
+                    .iter()
+                    .filter(|sp| sp.patch == patch)
+                    .map(|sp| [sp.u0 as f64, sp.u1 as f64, sp.v0 as f64, sp.v1 as f64])
+                    .collect();
+                let outlines = subpatches.iter().flat_map(|r| outline(&bezier, *r)).collect();
+                let map = trace.trims.patch(patch as usize);
+                Target::Patch(Box::new(PatchPick {
+                    patch,
+                    origin: scene.origin_of(patch).cloned(),
+                    u,
+                    v,
+                    steps,
+                    fallback,
+                    trim: trace.trim_state(hit),
+                    surface: map.map(|m| m.grid),
+                    st: map.map(|m| m.st(u, v)),
+                    bezier,
+                    subpatches,
+                    outlines,
+                }))
+            }
+            HitKind::Triangle { index, b1, b2 } => Target::Triangle { index, b1, b2 },
+        };
+        Pick { t: hit.t, point: hit.point, normal: s.normal, material: s.material, target }
+    }
+
+    pub fn patch(&self) -> Option<&PatchPick> {
+        match &self.target {
+            Target::Patch(p) => Some(p),
+            Target::Triangle { .. } => None,
+        }
+    }
+
+    /// The inspector's rows: a label and its value.
+    pub fn rows(&self) -> Vec<(&'static str, String)> {
+        let v3 = |p: DVec3| format!("({:.6}, {:.6}, {:.6})", p.x, p.y, p.z);
+        let mut r = Vec::new();
+        match &self.target {
+            Target::Patch(p) => {
+                r.push(("Patch", p.patch.to_string()));
+                match &p.origin {
+                    Some(o) => {
+                        r.push(("File", if o.file.is_empty() { "(built in)".into() } else { o.file.clone() }));
+                        if o.entity != 0 {
+                            r.push(("Entity", format!("type {} at DE line {}", o.entity, o.de_line)));
+                        }
+                        r.push(("Name", if o.name.is_empty() { "(none)".into() } else { o.name.clone() }));
+                        r.push((
+                            "Degree",
+                            format!("{} x {}{}", o.degree.0, o.degree.1, if o.rational { ", rational" } else { "" }),
+                        ));
+                        let count = o.patches.end - o.patches.start;
+                        r.push((
+                            "Conversion",
+                            format!(
+                                "{}; {} Bezier piece(s) -> {} patch(es){}",
+                                if o.approximated { "approximated" } else { "exact" },
+                                o.pieces,
+                                count,
+                                if count > o.pieces { ", split to meet the tolerance" } else { "" }
+                            ),
+                        ));
+                        r.push(("Measured error", format!("{:.3e}", o.max_error)));
+                    }
+                    None => r.push(("Source", "not recorded".into())),
+                }
+                r.push(("Hit (u, v)", format!("({:.6}, {:.6})", p.u, p.v)));
+                r.push(("Newton steps", p.steps.to_string()));
+                r.push(("Fallback", if p.fallback { "ran (subdivision)".into() } else { "no".into() }));
+                r.push(("Trim", p.trim.label().into()));
+                if let (Some(s), Some(st)) = (p.surface, p.st) {
+                    r.push(("Trim surface", format!("{s} at (s, t) = ({:.6}, {:.6})", st.x, st.y)));
+                }
+                r.push(("Sub-patches", p.subpatches.len().to_string()));
+            }
+            Target::Triangle { index, b1, b2 } => {
+                r.push(("Triangle", index.to_string()));
+                r.push(("Barycentrics", format!("({b1:.6}, {b2:.6})")));
+            }
+        }
+        r.push(("t", format!("{:.6}", self.t)));
+        r.push(("Point", v3(self.point)));
+        r.push(("Normal", v3(self.normal)));
+        r.push(("Material", self.material.to_string()));
+        r
+    }
+
+    /// Draws the picked patch's control net and sub-patch outlines (as `style` asks) and the
+    /// hit point over the viewport `rect`, seen by `camera`; the film is assumed to fill `rect`.
+    pub fn draw_overlay(&self, painter: &Painter, rect: Rect, camera: &Camera, style: &Overlay) {
+        let Some(proj) = Projector::new(camera, rect) else { return };
+        if let Some(p) = self.patch() {
+            if style.subpatches {
+                let stroke = Stroke::new(1.0, style.outline_color);
+                for line in &p.outlines {
+                    proj.polyline(painter, line, stroke);
+                }
+            }
+            if style.control_net {
+                let stroke = Stroke::new(1.0, style.net_color);
+                for k in 0..4 {
+                    proj.polyline(painter, &p.bezier.row(k), stroke);
+                    proj.polyline(painter, &p.bezier.column(k), stroke);
+                }
+                for c in &p.bezier.cp {
+                    if let Some(q) = proj.project(*c) {
+                        painter.circle_filled(q, 2.5, style.net_color);
+                    }
+                }
+            }
+        }
+        if let Some(q) = proj.project(self.point) {
+            painter.circle_stroke(q, 5.0, Stroke::new(2.0, style.hit_color));
+        }
+    }
+}
+
+/// What [`Pick::draw_overlay`] draws.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Overlay {
+    pub control_net: bool,
+    pub subpatches: bool,
+    pub net_color: Color32,
+    pub outline_color: Color32,
+    pub hit_color: Color32,
+}
+
+impl Default for Overlay {
+    fn default() -> Self {
+        Self {
+            control_net: true,
+            subpatches: true,
+            net_color: Color32::from_rgb(255, 200, 40),
+            outline_color: Color32::from_rgb(60, 220, 255),
+            hit_color: Color32::from_rgb(255, 60, 60),
+        }
+    }
+}
+
+/// The camera's projection onto a viewport rectangle: the inverse of `Camera::frame`'s rays.
+#[derive(Clone, Copy, Debug)]
+pub struct Projector {
+    eye: DVec3,
+    u: DVec3,
+    v: DVec3,
+    w: DVec3,
+    h: f64,
+    aspect: f64,
+    rect: Rect,
+    near: f64,
+}
+
+impl Projector {
+    /// `None` for a degenerate camera or an empty rectangle.
+    pub fn new(camera: &Camera, rect: Rect) -> Option<Projector> {
+        let w = (camera.eye - camera.target).normalize_or_zero();
+        let u = camera.up.cross(w).normalize_or_zero();
+        let h = (0.5 * camera.fov_y.to_radians()).tan();
+        if w == DVec3::ZERO || u == DVec3::ZERO || !(h > 0.0 && h.is_finite()) || rect.width() <= 0.0 {
+            return None;
+        }
+        let near = 1e-6 * (camera.eye - camera.target).length();
+        let aspect = rect.width() as f64 / rect.height().max(1.0) as f64;
+        Some(Projector { eye: camera.eye, u, v: w.cross(u), w, h, aspect, rect, near })
+    }
+
+    /// Camera-space `(x, y, depth)`.
+    fn view(&self, p: DVec3) -> DVec3 {
+        let d = p - self.eye;
+        DVec3::new(d.dot(self.u), d.dot(self.v), -d.dot(self.w))
+    }
+
+    fn to_screen(&self, c: DVec3) -> Pos2 {
+        let x = c.x / (c.z * self.h * self.aspect);
+        let y = c.y / (c.z * self.h);
+        let r = self.rect;
+        Pos2::new(r.left() + ((x + 1.0) * 0.5) as f32 * r.width(), r.top() + ((1.0 - y) * 0.5) as f32 * r.height())
+    }
+
+    /// Where `p` appears in the viewport; `None` behind the camera.
+    pub fn project(&self, p: DVec3) -> Option<Pos2> {
+        let c = self.view(p);
+        (c.z > self.near && c.is_finite()).then(|| self.to_screen(c))
+    }
+
+    /// Draws the 3D polyline `pts`, clipped at the near plane.
+    pub fn polyline(&self, painter: &Painter, pts: &[DVec3], stroke: Stroke) {
+        let mut run: Vec<Pos2> = Vec::with_capacity(pts.len());
+        let flush = |run: &mut Vec<Pos2>| {
+            if run.len() >= 2 {
+                painter.add(egui::Shape::line(std::mem::take(run), stroke));
+            }
+            run.clear();
+        };
+        for w in pts.windows(2) {
+            let (a0, b0) = (self.view(w[0]), self.view(w[1]));
+            let (a_in, b_in) = (a0.z > self.near, b0.z > self.near);
+            if !(a0.is_finite() && b0.is_finite()) || !(a_in || b_in) {
+                flush(&mut run);
+                continue;
+            }
+            let cut = |p: DVec3, q: DVec3| p + (q - p) * ((self.near - p.z) / (q.z - p.z));
+            if !a_in {
+                flush(&mut run);
+            }
+            if run.is_empty() {
+                run.push(self.to_screen(if a_in { a0 } else { cut(a0, b0) }));
+            }
+            run.push(self.to_screen(if b_in { b0 } else { cut(b0, a0) }));
+            if !b_in {
+                flush(&mut run);
+            }
+        }
+        flush(&mut run);
+    }
+}
+
+/// The patch inspector panel: the pick's rows and the overlay switches.
+#[derive(Clone, Debug)]
+pub struct PatchInspector {
+    pub show_control_net: bool,
+    pub show_subpatches: bool,
+}
+
+impl Default for PatchInspector {
+    fn default() -> Self {
+        Self { show_control_net: true, show_subpatches: true }
+    }
+}
+
+impl PatchInspector {
+    /// What the overlay should draw, from the panel's switches.
+    pub fn overlay(&self) -> Overlay {
+        Overlay { control_net: self.show_control_net, subpatches: self.show_subpatches, ..Overlay::default() }
+    }
+
+    pub fn ui(&mut self, ui: &mut egui::Ui, pick: Option<&Pick>) -> Vec<Command> {
+        let mut out = Vec::new();
+        ui.heading("Patch inspector");
+        let Some(pick) = pick else {
+            ui.label("Click a surface in the viewport to inspect it.");
+            return out;
+        };
+        egui::Grid::new("patch_inspector_rows").num_columns(2).striped(true).show(ui, |ui| {
+            for (k, v) in pick.rows() {
+                ui.label(k);
+                ui.label(v);
+                ui.end_row();
+            }
+        });
+        ui.separator();
+        if ui.checkbox(&mut self.show_control_net, "Control net").changed() {
+            out.push(Command::ShowControlNet(self.show_control_net));
+        }
+        if ui.checkbox(&mut self.show_subpatches, "Sub-patch outlines").changed() {
+            out.push(Command::ShowSubPatches(self.show_subpatches));
+        }
+        ui.horizontal(|ui| {
+            if let Some(p) = pick.patch() {
+                if let Some(s) = p.surface
+                    && ui.button("Show trim loops").clicked()
+                {
+                    out.push(Command::SelectSurface(Some(s)));
+                }
+                if ui.button("Select patch").clicked() {
+                    out.push(Command::SelectPatch(Some(p.patch)));
+                }
+            }
+            if ui.button("Clear selection").clicked() {
+                out.push(Command::SelectPatch(None));
+            }
+        });
+        out
+    }
+}
