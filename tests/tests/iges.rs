@@ -226,6 +226,28 @@ fn crlf_rhino_file_loads() {
     let l = import::load(&data("testfile.igs")).expect("testfile loads");
     assert_eq!(l.scene.patches.len(), 1);
     assert!(l.warnings[0].contains("IGES: 1 surfaces"), "{:?}", l.warnings);
+    // Its surface is named by a 406 form 15 property pointer after the 128's parameters.
+    let o = l.scene.origin_of(0).expect("origin of patch 0");
+    assert_eq!((o.entity, o.de_line, o.name.as_str(), o.degree, o.rational), (128, 7, "test", (1, 1), false));
+    assert!(!o.approximated && o.max_error < 1e-12, "{o:?}");
+    assert_eq!(l.scene.parts.len(), 1);
+    assert_eq!((l.scene.parts[0].name.as_str(), &l.scene.parts[0].patches[..]), ("testfile", &[0..1][..]));
+}
+
+#[test]
+fn every_patch_has_its_source_surface() {
+    let r = load_iges(&data("surf114.igs"), &Options::default()).expect("surf114 loads");
+    let s = &r.scene;
+    assert_eq!(s.origins.len(), 4);
+    let des: Vec<usize> = s.origins.iter().map(|o| o.de_line).collect();
+    assert_eq!(des, [1, 3, 5, 7]);
+    for p in 0..s.patches.len() as u32 {
+        let o = s.origin_of(p).expect("every patch has an origin");
+        assert_eq!((o.entity, o.degree, o.approximated), (114, (3, 3), false));
+        assert!(o.max_error <= r.report.max_error);
+    }
+    assert_eq!(s.origins.iter().map(|o| o.patches.len()).sum::<usize>(), 114);
+    assert!(s.origin_of(114).is_none());
 }
 
 #[test]

@@ -19,6 +19,7 @@
 
 pub mod convert;
 pub mod model;
+pub mod names;
 pub mod nurbs;
 pub mod params;
 pub mod sections;
@@ -32,7 +33,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use glam::{DAffine3, DVec3};
-use renderer::scene::{Material, Scene, ScenePatch};
+use renderer::scene::{Material, Part, PatchOrigin, Scene, ScenePatch};
 use renderer::trim::{PatchTrim, TrimSurface};
 
 use crate::ImportError;
@@ -136,9 +137,12 @@ pub fn load_iges(path: &Path, opts: &Options) -> Result<IgesImport, ImportError>
 /// A surface to draw: its 128, the 144 trimming it (if any), transform and colour.
 struct Job<'a> {
     top: &'a Entry,
+    /// The D sequence number of the surface a 144 trims (the top entry's own otherwise).
+    surface_de: usize,
     surface: Surface,
     xf: DAffine3,
     colour: Option<DVec3>,
+    name: String,
 }
 
 fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
@@ -154,7 +158,45 @@ fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
         Some(c) => Some(c),
         None => model.colour(surf_entry)?,
     };
-    Ok(Job { top: e, surface, xf, colour })
+    let mut name = names::entity_name(model, e);
+    if name.is_empty() && surf_entry.de != e.de {
+        name = names::entity_name(model, surf_entry);
+    }
+    Ok(Job { top: e, surface_de: surf_entry.de, surface, xf, colour, name })
+}
+
+/// The scene's parts: the file's 402 groups of drawn surfaces; the rest by level when it
+/// uses several, else one part named after the file.
+fn parts(model: &Model, jobs: &[Job], origins: &[PatchOrigin], path: &Path) -> Vec<Part> {
+    let mut parts = Vec::new();
+    let mut grouped = vec![false; jobs.len()];
+    for g in names::groups(model) {
+        let members: Vec<usize> = (jobs.iter().enumerate())
+            .filter(|(_, j)| g.members.contains(&j.top.de) || g.members.contains(&j.surface_de))
+            .map(|(k, _)| k)
+            .collect();
+        if members.is_empty() {
+            continue;
+        }
+        members.iter().for_each(|&k| grouped[k] = true);
+        parts.push(Part {
+            name: g.name,
+            patches: members.iter().map(|&k| origins[k].patches.clone()).collect(),
+            ..Part::default()
+        });
+    }
+    let rest: Vec<usize> = (0..jobs.len()).filter(|&k| !grouped[k]).collect();
+    let mut levels: Vec<i64> = rest.iter().map(|&k| jobs[k].top.level).collect();
+    levels.sort_unstable();
+    levels.dedup();
+    let stem = path.file_stem().map_or_else(|| "model".to_string(), |s| s.to_string_lossy().into_owned());
+    for &level in &levels {
+        let name = if levels.len() == 1 { stem.clone() } else { format!("{stem} level {level}") };
+        let patches =
+            rest.iter().filter(|&&k| jobs[k].top.level == level).map(|&k| origins[k].patches.clone()).collect();
+        parts.push(Part { name, patches, ..Part::default() });
+    }
+    parts
 }
 
 /// Whether the loops bound the surface (not just its domain rectangle).
@@ -260,11 +302,14 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
         let scale = j.xf.matrix3.determinant().abs().cbrt().max(1e-300);
         let mut out: Vec<Converted> = Vec::new();
         let mut stats = ConvertStats::default();
-        report.bezier_pieces += j.surface.to_patches(report.tolerance / scale, &mut out, &mut stats);
+        let pieces = j.surface.to_patches(report.tolerance / scale, &mut out, &mut stats);
+        report.bezier_pieces += pieces;
         report.exact_pieces += stats.exact_pieces;
         report.approximated_pieces += stats.approximated_pieces;
         report.nurbs_surfaces += 1;
         let surface_index = scene.trim_surfaces.len() as u32;
+        let first_patch = scene.patches.len() as u32;
+        let mut surface_error: f64 = 0.0;
         let mut trimmed = false;
         if let Some(t) = trims {
             match t {
@@ -294,7 +339,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     let t = c.t[0] + (c.t[1] - c.t[0]) * v;
                     let e = (j.xf.transform_point3(c.patch.eval(u, v)) - j.xf.transform_point3(j.surface.eval(s, t)))
                         .length();
-                    report.max_error = report.max_error.max(e);
+                    surface_error = surface_error.max(e);
                     sum_sq += e * e;
                     samples += 1;
                 }
@@ -309,7 +354,22 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             }
             scene.patches.push(ScenePatch { patch, material });
         }
+        report.max_error = report.max_error.max(surface_error);
+        let (degree, rational) = j.surface.degree();
+        scene.origins.push(PatchOrigin {
+            patches: first_patch..scene.patches.len() as u32,
+            file: path.display().to_string(),
+            entity: j.top.etype,
+            de_line: j.top.de,
+            name: j.name.clone(),
+            degree,
+            rational,
+            pieces: pieces as u32,
+            approximated: stats.approximated_pieces > 0,
+            max_error: surface_error,
+        });
     }
+    scene.parts = parts(&model, &jobs, &scene.origins, path);
     report.patches = scene.patches.len();
     report.rms_error = if samples > 0 { (sum_sq / samples as f64).sqrt() } else { 0.0 };
     report.seconds = start.elapsed().as_secs_f64();

@@ -118,6 +118,18 @@ impl Surface {
         }
     }
 
+    /// Degrees in s and t of the source, and whether it is rational.
+    pub fn degree(&self) -> ((u32, u32), bool) {
+        match self {
+            Self::Nurbs(n) => ((n.deg[0] as u32, n.deg[1] as u32), n.rational),
+            Self::Revolution(r) => match &r.generatrix {
+                Generatrix::Line(..) => ((1, 2), true),
+                Generatrix::Curve(c, _) => ((c.deg as u32, 2), true),
+            },
+            Self::Spline(_) => ((3, 3), false),
+        }
+    }
+
     pub fn domain(&self) -> [[f64; 2]; 2] {
         match self {
             Self::Nurbs(s) => s.domain(),
