@@ -1,0 +1,332 @@
+//! Interpolation of the 81 sampled directions (paper section 5.2). For one direction a
+//! scheme gives its *taps*: up to four sample indices with weights. A BTF look-up takes the
+//! taps of the incident and of the outgoing direction and sums the products of their weights
+//! over the stored pairs.
+//!
+//! - [`Scheme::Nearest`]: the nearest sample direction (1 x 1 = 1 decompression).
+//! - [`Scheme::Quadrilinear`]: the paper's scheme: linear in azimuth on each of the two
+//!   nearest theta rings, then linear in theta; for both directions 4 x 4 = 16 decompressions.
+//! - [`Scheme::Barycentric`]: barycentric weights in the Delaunay triangulation (spade) of the
+//!   directions projected to the disk by `r = theta` (azimuthal equidistant); 3 x 3 = 9.
+//!
+//! Beyond the 75-degree ring: stored values are cosine weighted, `f cos theta_i`, so an
+//! incident direction fades linearly to the implicit zero ring at 90 degrees; an outgoing
+//! direction takes the value at 75 degrees. The pole has one sample; azimuth wraps.
+
+use std::sync::LazyLock;
+
+use glam::{DVec2, DVec3};
+use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
+
+use super::directions::{
+    DIRECTIONS, RING_COUNT, RING_START, RING_STEP, THETA_MAX, angles, to_angles, to_vector, vectors,
+};
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Scheme {
+    Nearest,
+    Quadrilinear,
+    Barycentric,
+}
+
+impl Scheme {
+    pub const ALL: [Scheme; 3] = [Scheme::Nearest, Scheme::Quadrilinear, Scheme::Barycentric];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Scheme::Nearest => "nearest",
+            Scheme::Quadrilinear => "quadrilinear",
+            Scheme::Barycentric => "barycentric",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Scheme> {
+        Scheme::ALL.into_iter().find(|k| k.name() == s)
+    }
+}
+
+/// Whether a direction is the light's (cosine weighted: zero at 90 degrees) or the view's.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Role {
+    Incident,
+    Outgoing,
+}
+
+/// Up to four sample directions and their weights; `len` of them are used.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Taps {
+    pub index: [u8; 4],
+    pub weight: [f32; 4],
+    pub len: u8,
+}
+
+impl Taps {
+    fn push(&mut self, index: usize, weight: f64) {
+        if weight != 0.0 && (self.len as usize) < 4 {
+            self.index[self.len as usize] = index as u8;
+            self.weight[self.len as usize] = weight as f32;
+            self.len += 1;
+        }
+    }
+
+    pub fn iter(&self) -> impl Iterator<Item = (usize, f32)> + '_ {
+        (0..self.len as usize).map(|k| (self.index[k] as usize, self.weight[k]))
+    }
+
+    /// The weight of sample `index` (summed over repeats).
+    pub fn weight_of(&self, index: usize) -> f32 {
+        self.iter().filter(|t| t.0 == index).map(|t| t.1).sum()
+    }
+}
+
+/// Clamps theta to the stored rings; the factor is the incident fade towards 90 degrees.
+#[inline]
+fn clamp_theta(theta: f64, role: Role) -> (f64, f64) {
+    let theta = theta.max(0.0);
+    if theta <= THETA_MAX {
+        (theta, 1.0)
+    } else if role == Role::Incident {
+        (THETA_MAX, ((std::f64::consts::FRAC_PI_2 - theta) / RING_STEP).max(0.0))
+    } else {
+        (THETA_MAX, 1.0)
+    }
+}
+
+/// The two samples of `ring` bracketing azimuth `phi` (in `[0, 2 pi)`), and the weight of
+/// the second; the pole ring's single sample twice.
+#[inline]
+fn ring_pair(ring: usize, phi: f64) -> (usize, usize, f64) {
+    let n = RING_COUNT[ring];
+    if n == 1 {
+        return (0, 0, 0.0);
+    }
+    let y = phi * (n as f64 / std::f64::consts::TAU);
+    let j = y.floor();
+    let f = y - j;
+    let j = (j as i64).rem_euclid(n as i64) as usize;
+    (RING_START[ring] + j, RING_START[ring] + (j + 1) % n, f)
+}
+
+/// The paper's scheme for one direction: linear in phi on the rings below and above theta,
+/// then linear in theta.
+#[inline]
+pub fn quadrilinear(theta: f64, phi: f64, role: Role) -> Taps {
+    let (theta, fade) = clamp_theta(theta, role);
+    let x = theta / RING_STEP;
+    let r0 = (x.floor() as usize).min(5);
+    let t = if r0 == 5 { 0.0 } else { x - r0 as f64 };
+    let mut taps = Taps::default();
+    let (a, b, f) = ring_pair(r0, phi);
+    taps.push(a, (1.0 - f) * (1.0 - t) * fade);
+    taps.push(b, f * (1.0 - t) * fade);
+    if t > 0.0 {
+        let (a, b, f) = ring_pair(r0 + 1, phi);
+        taps.push(a, (1.0 - f) * t * fade);
+        taps.push(b, f * t * fade);
+    }
+    taps
+}
+
+/// The nearest sample by angle (among the quadrilinear neighbours, which bracket the
+/// direction); an incident direction nearer the 90-degree ring than the 75-degree one has none.
+pub fn nearest(theta: f64, phi: f64, role: Role) -> Taps {
+    let mut taps = Taps::default();
+    if role == Role::Incident && theta > THETA_MAX + RING_STEP * 0.5 {
+        return taps;
+    }
+    let (theta, _) = clamp_theta(theta, Role::Outgoing);
+    let d = to_vector(theta, phi);
+    let q = quadrilinear(theta, phi, Role::Outgoing);
+    let v = &INTERPOLATOR.vectors;
+    let best = q.iter().map(|t| t.0).max_by(|&a, &b| v[a].dot(d).total_cmp(&v[b].dot(d)));
+    if let Some(i) = best {
+        taps.push(i, 1.0);
+    }
+    taps
+}
+
+/// The taps of `scheme` for direction `(theta, phi)` (radians, phi in `[0, 2 pi)`).
+#[inline]
+pub fn taps(scheme: Scheme, theta: f64, phi: f64, role: Role) -> Taps {
+    match scheme {
+        Scheme::Nearest => nearest(theta, phi, role),
+        Scheme::Quadrilinear => quadrilinear(theta, phi, role),
+        Scheme::Barycentric => INTERPOLATOR.barycentric(theta, phi, role),
+    }
+}
+
+/// The taps for a local direction (z along the normal; need not be unit).
+#[inline]
+pub fn taps_dir(scheme: Scheme, d: DVec3, role: Role) -> Taps {
+    let (theta, phi) = to_angles(d);
+    taps(scheme, theta, phi, role)
+}
+
+#[derive(Clone, Copy, Debug)]
+struct Vertex {
+    p: Point2<f64>,
+    index: usize,
+}
+
+impl HasPosition for Vertex {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        self.p
+    }
+}
+
+/// Cells per side of the grid over the projected disk that lists the triangles per cell.
+const GRID: usize = 24;
+
+/// The precomputed tables: sample vectors, the triangulation of the projected directions and
+/// a grid over it so a point finds its triangle among one to four candidates.
+pub struct Interpolator {
+    pub vectors: [DVec3; DIRECTIONS],
+    /// Projected sample positions and triangles (direction indices, counter-clockwise).
+    pub points: [DVec2; DIRECTIONS],
+    pub triangles: Vec<[usize; 3]>,
+    cells: Vec<Vec<u16>>,
+}
+
+pub static INTERPOLATOR: LazyLock<Interpolator> = LazyLock::new(Interpolator::new);
+
+/// A direction's position on the projected disk.
+#[inline]
+pub fn project(theta: f64, phi: f64) -> DVec2 {
+    let (s, c) = phi.sin_cos();
+    DVec2::new(theta * c, theta * s)
+}
+
+fn cell_of(p: DVec2) -> (usize, usize) {
+    let f = |x: f64| (((x + THETA_MAX) / (2.0 * THETA_MAX) * GRID as f64).floor().max(0.0) as usize).min(GRID - 1);
+    (f(p.x), f(p.y))
+}
+
+impl Interpolator {
+    fn new() -> Self {
+        let points: [DVec2; DIRECTIONS] = std::array::from_fn(|i| {
+            let (_, t, p) = angles(i);
+            project(t, p)
+        });
+        let mut dt: DelaunayTriangulation<Vertex> = DelaunayTriangulation::new();
+        for (index, p) in points.iter().enumerate() {
+            // 81 distinct finite points: insertion cannot fail.
+            let _ = dt.insert(Vertex { p: Point2::new(p.x, p.y), index });
+        }
+        let triangles: Vec<[usize; 3]> = dt.inner_faces().map(|f| f.vertices().map(|v| v.data().index)).collect();
+        let mut cells = vec![Vec::new(); GRID * GRID];
+        for (k, t) in triangles.iter().enumerate() {
+            let lo = t.iter().fold(DVec2::INFINITY, |a, &i| a.min(points[i])) - 1e-9;
+            let hi = t.iter().fold(DVec2::NEG_INFINITY, |a, &i| a.max(points[i])) + 1e-9;
+            let (x0, y0) = cell_of(lo);
+            let (x1, y1) = cell_of(hi);
+            for y in y0..=y1 {
+                for x in x0..=x1 {
+                    cells[y * GRID + x].push(k as u16);
+                }
+            }
+        }
+        Self { vectors: vectors(), points, triangles, cells }
+    }
+
+    /// Barycentric coordinates of `p` in triangle `k`.
+    #[inline]
+    fn bary(&self, k: usize, p: DVec2) -> [f64; 3] {
+        let [a, b, c] = self.triangles[k].map(|i| self.points[i]);
+        let d = (b - a).perp_dot(c - a);
+        let l1 = (p - a).perp_dot(c - a) / d;
+        let l2 = (b - a).perp_dot(p - a) / d;
+        [1.0 - l1 - l2, l1, l2]
+    }
+
+    /// Barycentric interpolation in the triangle holding the projected direction; outside
+    /// the hull (the 75-degree ring's polygon) the direction moves radially onto it.
+    pub fn barycentric(&self, theta: f64, phi: f64, role: Role) -> Taps {
+        let (theta, fade) = clamp_theta(theta, role);
+        let p = project(theta, phi);
+        let (cx, cy) = cell_of(p);
+        let mut best: Option<(usize, [f64; 3])> = None;
+        for &k in &self.cells[cy * GRID + cx] {
+            let l = self.bary(k as usize, p);
+            let m = l[0].min(l[1]).min(l[2]);
+            if best.as_ref().is_none_or(|b| m > b.1[0].min(b.1[1]).min(b.1[2])) {
+                best = Some((k as usize, l));
+            }
+            if m >= 0.0 {
+                break;
+            }
+        }
+        let mut taps = Taps::default();
+        match best {
+            Some((k, l)) if l.iter().all(|&x| x >= -1e-12) => {
+                for (j, &i) in self.triangles[k].iter().enumerate() {
+                    taps.push(i, l[j].max(0.0) * fade);
+                }
+            }
+            _ => {
+                // Outside the hull: the chord between the bracketing 75-degree samples,
+                // crossed by the ray from the pole at azimuth phi.
+                let (a, b, _) = ring_pair(5, phi);
+                let (pa, pb) = (self.points[a], self.points[b]);
+                let dir = DVec2::new(phi.cos(), phi.sin());
+                let e = pb - pa;
+                let s = (dir.perp_dot(pa) / e.perp_dot(dir)).clamp(0.0, 1.0);
+                taps.push(a, (1.0 - s) * fade);
+                taps.push(b, s * fade);
+            }
+        }
+        taps
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_scheme_puts_all_weight_on_a_sample_direction() {
+        for scheme in Scheme::ALL {
+            for i in 0..DIRECTIONS {
+                let (_, t, p) = angles(i);
+                for role in [Role::Incident, Role::Outgoing] {
+                    let taps = taps(scheme, t, p, role);
+                    assert!((taps.weight_of(i) - 1.0).abs() < 1e-6, "{scheme:?} at sample {i}: {taps:?}");
+                    // Through a vector too (fast atan2): still all of it, to 1e-6.
+                    let v = taps_dir(scheme, to_vector(t, p), role);
+                    assert!((v.weight_of(i) - 1.0).abs() < 1e-6, "{scheme:?} at vector {i}: {v:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn weights_sum_to_one_up_to_75_degrees_and_fade_to_zero_at_90() {
+        for scheme in [Scheme::Quadrilinear, Scheme::Barycentric] {
+            for k in 0..500 {
+                let t = (k as f64 * 0.1847).rem_euclid(std::f64::consts::FRAC_PI_2);
+                let p = (k as f64 * 2.3999).rem_euclid(std::f64::consts::TAU);
+                let s: f32 = taps(scheme, t, p, Role::Incident).iter().map(|x| x.1).sum();
+                let want = if t <= THETA_MAX { 1.0 } else { (std::f64::consts::FRAC_PI_2 - t) / RING_STEP };
+                assert!((s as f64 - want).abs() < 1e-5, "{scheme:?} at ({t}, {p}): {s} vs {want}");
+                let s: f32 = taps(scheme, t, p, Role::Outgoing).iter().map(|x| x.1).sum();
+                assert!((s - 1.0).abs() < 1e-5);
+            }
+            assert_eq!(taps(scheme, std::f64::consts::FRAC_PI_2, 0.3, Role::Incident).len, 0);
+        }
+    }
+
+    #[test]
+    fn the_triangulation_covers_the_hull_once() {
+        let it = &*INTERPOLATOR;
+        // Euler for a triangulated convex polygon: 2 n - h - 2 triangles for h hull points.
+        assert_eq!(it.triangles.len(), 2 * DIRECTIONS - 24 - 2);
+        let area: f64 = (0..it.triangles.len())
+            .map(|k| {
+                let [a, b, c] = it.triangles[k].map(|i| it.points[i]);
+                0.5 * (b - a).perp_dot(c - a)
+            })
+            .sum();
+        let polygon = 0.5 * 24.0 * THETA_MAX * THETA_MAX * (std::f64::consts::TAU / 24.0).sin();
+        assert!((area - polygon).abs() < 1e-9, "{area} vs {polygon}");
+    }
+}
