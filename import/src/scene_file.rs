@@ -12,7 +12,7 @@ use renderer::camera::Camera;
 use renderer::geometry::bezier_patch::BezierPatch;
 use renderer::glam::DVec2;
 use renderer::material::shaders::Shader;
-use renderer::scene::{Environment, Light, Material, Scene, ScenePatch};
+use renderer::scene::{Environment, Light, Material, Part, Scene, ScenePatch, Variant};
 use renderer::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -39,6 +39,17 @@ struct SceneDef {
     #[serde(default)]
     object: Vec<Spanned<ObjectDef>>,
     environment: Option<EnvironmentDef>,
+    #[serde(default)]
+    variant: Vec<VariantDef>,
+}
+
+/// `[[variant]] name = "red"` with `[[variant.material]]` replacements.
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct VariantDef {
+    name: Spanned<String>,
+    #[serde(default)]
+    material: Vec<MaterialDef>,
 }
 
 /// `[environment] file = "sky.hdr"`: an HDR lat-long map lighting the scene.
@@ -99,6 +110,8 @@ struct LightDef {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct ObjectDef {
+    /// The part's name in the workbench (absent: the file name, or "plane" / "patches").
+    name: Option<String>,
     file: Option<Spanned<String>>,
     plane: Option<PlaneDef>,
     /// Inline bicubic patches: 16 control points each, row by row.
@@ -193,6 +206,9 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
     }
     for o in &def.object {
         b.object(o, &names, &mut scene, &mut warnings)?;
+    }
+    for v in &def.variant {
+        scene.variants.push(b.variant(v, &names)?);
     }
     if let Some(e) = &def.environment {
         scene.environment = Some(b.environment(e, &mut warnings)?);
@@ -308,26 +324,7 @@ impl Builder<'_> {
         let mut default_given = false;
         for d in defs {
             let name = d.name.get_ref();
-            if name.is_empty() {
-                return Err(self.err(d.name.span(), "a material needs a non-empty `name`"));
-            }
-            let base = Material::default();
-            let shininess = match &d.shininess {
-                Some(s) if !(s.get_ref().is_finite() && *s.get_ref() >= 0.0) => {
-                    return Err(self
-                        .err(s.span(), format!("`shininess` must be finite and not negative, found {}", s.get_ref())));
-                }
-                Some(s) => *s.get_ref(),
-                None => base.shininess,
-            };
-            let diffuse = d.diffuse.as_ref().map_or(Ok(base.diffuse), |c| self.color(c, "diffuse"))?;
-            let m = Material {
-                name: name.clone(),
-                diffuse,
-                specular: d.specular.as_ref().map_or(Ok(base.specular), |c| self.color(c, "specular"))?,
-                shininess,
-                shader: self.shader(d, diffuse)?,
-            };
+            let m = self.material(d)?;
             match names.get(name) {
                 Some(0) if !default_given => {
                     materials[0] = m;
@@ -341,6 +338,52 @@ impl Builder<'_> {
             }
         }
         Ok(names)
+    }
+
+    fn material(&self, d: &MaterialDef) -> Result<Material, ImportError> {
+        let name = d.name.get_ref();
+        if name.is_empty() {
+            return Err(self.err(d.name.span(), "a material needs a non-empty `name`"));
+        }
+        let base = Material::default();
+        let shininess = match &d.shininess {
+            Some(s) if !(s.get_ref().is_finite() && *s.get_ref() >= 0.0) => {
+                return Err(
+                    self.err(s.span(), format!("`shininess` must be finite and not negative, found {}", s.get_ref()))
+                );
+            }
+            Some(s) => *s.get_ref(),
+            None => base.shininess,
+        };
+        let diffuse = d.diffuse.as_ref().map_or(Ok(base.diffuse), |c| self.color(c, "diffuse"))?;
+        Ok(Material {
+            name: name.clone(),
+            diffuse,
+            specular: d.specular.as_ref().map_or(Ok(base.specular), |c| self.color(c, "specular"))?,
+            shininess,
+            shader: self.shader(d, diffuse)?,
+        })
+    }
+
+    /// `[[variant]]`: a name and `[[variant.material]]` entries, each replacing the scene's
+    /// material of the same name.
+    fn variant(&self, v: &VariantDef, names: &HashMap<String, u32>) -> Result<Variant, ImportError> {
+        if v.name.get_ref().is_empty() {
+            return Err(self.err(v.name.span(), "a variant needs a non-empty `name`"));
+        }
+        let mut materials = Vec::new();
+        for d in &v.material {
+            let Some(&i) = names.get(d.name.get_ref()) else {
+                let msg = format!(
+                    "variant `{}` replaces material `{}`, which the scene does not define",
+                    v.name.get_ref(),
+                    d.name.get_ref()
+                );
+                return Err(self.err(d.name.span(), msg));
+            };
+            materials.push((i, self.material(d)?));
+        }
+        Ok(Variant { name: v.name.get_ref().clone(), materials })
     }
 
     fn light(&self, l: &Spanned<LightDef>) -> Result<Light, ImportError> {
@@ -418,7 +461,7 @@ impl Builder<'_> {
             })?),
             None => None,
         };
-        let first_patch = scene.patches.len();
+        let (first_patch, first_triangle, parts) = (scene.patches.len(), scene.triangles.len(), scene.parts.len());
         let placed = match (&d.file, &d.plane, &d.patches) {
             (Some(f), None, None) => self.model(f, material, &xf, scene, warnings),
             (None, None, Some(ps)) => {
@@ -451,6 +494,16 @@ impl Builder<'_> {
             _ => Err(self.err(o.span(), "an object needs exactly one of `file`, `plane` and `patches`")),
         };
         placed?;
+        // One part per object, unless its model brought its own (IGES groups).
+        if scene.parts.len() == parts {
+            let kind = if d.plane.is_some() { "plane" } else { "patches" };
+            let file = d.file.as_ref().map(|f| f.get_ref().rsplit(['/', '\\']).next().unwrap_or(kind).to_owned());
+            scene.parts.push(Part {
+                name: d.name.clone().or(file).unwrap_or_else(|| kind.to_owned()),
+                patches: vec![first_patch as u32..scene.patches.len() as u32],
+                triangles: vec![first_triangle as u32..scene.triangles.len() as u32],
+            });
+        }
         if let Some(t) = &d.trim {
             let mirrored = scale.x * scale.y * scale.z < 0.0;
             self.trim(t, first_patch..scene.patches.len(), mirrored, scene, warnings)?;

@@ -259,3 +259,29 @@ fn trimmed_objects_inline_patches_and_their_errors() {
     let e = crate::load(&dir.join("scene.toml")).err().map(|e| e.to_string()).unwrap_or_default();
     assert!(e.contains("1 control points, not 16"), "{e}");
 }
+
+#[test]
+fn variants_replace_materials_by_name_and_objects_are_parts() {
+    let text = "[[material]]\nname = \"body\"\ndiffuse = [0.8, 0.1, 0.1]\n\
+                [[object]]\nname = \"floor\"\nplane = { size = 2 }\nmaterial = \"body\"\n\
+                [[object]]\nplane = { size = 1, center = [0, 1, 0] }\n\
+                [[variant]]\nname = \"blue\"\n[[variant.material]]\nname = \"body\"\nkind = \"car_paint\"\ndiffuse = [0.1, 0.2, 0.8]\n\
+                [[variant]]\nname = \"plain\"\n";
+    let dir = fixture("variants", &[("scene.toml", text)]);
+    let l = crate::load(&dir.join("scene.toml")).expect("scene with variants loads");
+    let s = &l.scene;
+    assert_eq!(s.variants.len(), 2);
+    assert_eq!((s.variants[0].name.as_str(), s.variants[0].materials.len()), ("blue", 1));
+    assert_eq!(s.variants[0].materials[0].0, 1, "replaces `body`, material 1");
+    let mut m = s.materials.clone();
+    s.variants[0].apply(&mut m);
+    assert_eq!(m[1].diffuse, DVec3::new(0.1, 0.2, 0.8));
+    assert!(matches!(m[1].shader, Some(Shader::CarPaint { .. })));
+    assert!(s.variants[1].materials.is_empty());
+    let parts: Vec<_> = s.parts.iter().map(|p| (p.name.as_str(), p.triangles.clone())).collect();
+    assert_eq!(parts, [("floor", vec![0..2]), ("plane", vec![2..4])]);
+    let bad = "[[variant]]\nname = \"x\"\n[[variant.material]]\nname = \"chrome\"\n";
+    let dir = fixture("variants-bad", &[("scene.toml", bad)]);
+    let e = crate::load(&dir.join("scene.toml")).err().map(|e| e.to_string()).unwrap_or_default();
+    assert!(e.contains("scene.toml:4") && e.contains("`chrome`, which the scene does not define"), "{e}");
+}

@@ -11,8 +11,9 @@ use rayon::prelude::*;
 
 use crate::camera::{Camera, CameraFrame};
 use crate::film::Film;
+use crate::math::Ray;
 use crate::sampling::sample_1d;
-use crate::scene::{Light, Scene};
+use crate::scene::{ClipPlane, Light, Scene, clip_ray};
 use crate::shade::{default_lights, radiance};
 use crate::trace_scene::{HitKind, TraceScene};
 
@@ -48,6 +49,8 @@ pub struct FrameSetup {
     pub width: u32,
     pub height: u32,
     pub total_spp: u32,
+    /// The scene's cutting planes, applied to every primary ray.
+    pub clip: Vec<ClipPlane>,
 }
 
 impl FrameSetup {
@@ -58,7 +61,15 @@ impl FrameSetup {
             width,
             height,
             total_spp: total_spp.max(1),
+            clip: scene.clip_planes.clone(),
         }
+    }
+
+    /// The primary ray through image position `(x, y)`, cut by the cutting planes.
+    #[inline]
+    pub fn primary(&self, x: f64, y: f64) -> Ray {
+        let ray = self.frame.ray(x, y);
+        if self.clip.is_empty() { ray } else { clip_ray(&self.clip, ray) }
     }
 }
 
@@ -92,7 +103,7 @@ pub fn tile_rect(index: u32, width: u32, height: u32) -> TileRect {
 /// The seed of the environment light samples for sample `i` of pixel `(x, y)`: a fresh,
 /// reproducible set for every pixel and sample.
 #[inline]
-fn light_key(x: u32, y: u32, i: u32) -> u64 {
+pub(crate) fn light_key(x: u32, y: u32, i: u32) -> u64 {
     crate::sampling::mix64(((x as u64) << 40) ^ ((y as u64) << 20) ^ i as u64 ^ 0x5eed)
 }
 
@@ -102,11 +113,17 @@ fn light_key(x: u32, y: u32, i: u32) -> u64 {
 pub fn pixel_sum(ts: &TraceScene, scene: &Scene, f: &FrameSetup, x: u32, y: u32, start: u32, count: u32) -> DVec3 {
     let mut c = DVec3::ZERO;
     for i in start..start + count {
-        let (jx, jy) = if f.total_spp == 1 { (0.5, 0.5) } else { (sample_1d(x, y, i, 0), sample_1d(x, y, i, 1)) };
-        let ray = f.frame.ray(x as f64 + jx, y as f64 + jy);
-        c += radiance(ts, scene, &f.lights, &ray, light_key(x, y, i));
+        c += radiance(ts, scene, &f.lights, &sample_ray(f, x, y, i), light_key(x, y, i));
     }
     c
+}
+
+/// The camera ray of sample `i` of pixel `(x, y)`: through the centre when the frame has
+/// one sample per pixel, jittered otherwise.
+#[inline]
+pub fn sample_ray(f: &FrameSetup, x: u32, y: u32, i: u32) -> crate::math::Ray {
+    let (jx, jy) = if f.total_spp == 1 { (0.5, 0.5) } else { (sample_1d(x, y, i, 0), sample_1d(x, y, i, 1)) };
+    f.primary(x as f64 + jx, y as f64 + jy)
 }
 
 /// Sums of samples `start..start + count` over a tile's pixels, row by row.
@@ -127,7 +144,7 @@ pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect
     let mut out = Vec::new();
     for y in (r.y0..r.y0 + r.h).step_by(s as usize) {
         for x in (r.x0..r.x0 + r.w).step_by(s as usize) {
-            let ray = f.frame.ray(x as f64 + 0.5, y as f64 + 0.5);
+            let ray = f.primary(x as f64 + 0.5, y as f64 + 0.5);
             out.push(radiance(ts, scene, &f.lights, &ray, light_key(x, y, 0)).as_vec3());
         }
     }
@@ -158,7 +175,7 @@ pub fn trace_aux(ts: &TraceScene, f: &FrameSetup, r: TileRect) -> Vec<PixelAux> 
     let mut out = Vec::with_capacity(r.pixels());
     for y in r.y0..r.y0 + r.h {
         for x in r.x0..r.x0 + r.w {
-            let ray = f.frame.ray(x as f64 + 0.5, y as f64 + 0.5);
+            let ray = f.primary(x as f64 + 0.5, y as f64 + 0.5);
             out.push(match ts.intersect(&ray) {
                 None => PixelAux::BACKGROUND,
                 Some(hit) => {
@@ -211,4 +228,64 @@ pub fn render(
         }
     }
     film
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::geometry::triangle::Triangle;
+    use crate::scene::SceneTriangle;
+
+    /// Two squares, at z = 0 and z = 1, seen from z = 5 straight down.
+    fn stacked() -> (Scene, Camera) {
+        let square = |z: f64| {
+            let p = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(x, y)| DVec3::new(x, y, z));
+            [[p[0], p[1], p[2]], [p[0], p[2], p[3]]].map(|v| SceneTriangle {
+                tri: Triangle { v },
+                normals: None,
+                material: 0,
+            })
+        };
+        let triangles = [square(0.0), square(1.0)].concat();
+        let cam = Camera::look_at(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, DVec3::Y, 20.0);
+        (Scene { triangles, ..Scene::default() }, cam)
+    }
+
+    fn centre_depth(scene: &Scene, cam: &Camera) -> f32 {
+        let ts = TraceScene::build(scene, &crate::trace_scene::GeometrySettings::default());
+        let f = FrameSetup::new(scene, cam, 16, 16, 1);
+        let aux = trace_aux(&ts, &f, tile_rect(0, 16, 16));
+        aux[8 * 16 + 8].depth
+    }
+
+    #[test]
+    fn cutting_planes_clip_the_primary_ray_interval() {
+        let (mut scene, cam) = stacked();
+        assert!((centre_depth(&scene, &cam) - 4.0).abs() < 1e-2, "the top square is seen first");
+        // Cut away what lies above z = 0.5: the lower square shows through.
+        scene.clip_planes = vec![ClipPlane { point: DVec3::new(0.0, 0.0, 0.5), normal: DVec3::Z }];
+        assert!((centre_depth(&scene, &cam) - 5.0).abs() < 1e-2);
+        // Flipped, it cuts the lower one away, and the top one is seen again.
+        scene.clip_planes[0].normal = -DVec3::Z;
+        assert!((centre_depth(&scene, &cam) - 4.0).abs() < 1e-2);
+        // A second plane cutting the rest leaves only the background.
+        scene.clip_planes.push(ClipPlane { point: DVec3::new(0.0, 0.0, 1.5), normal: -DVec3::Z });
+        assert_eq!(centre_depth(&scene, &cam), f32::INFINITY);
+        // The radiance sees the background too.
+        let ts = TraceScene::build(&scene, &crate::trace_scene::GeometrySettings::default());
+        let f = FrameSetup::new(&scene, &cam, 16, 16, 1);
+        assert_eq!(pixel_sum(&ts, &scene, &f, 8, 8, 0, 1), scene.background);
+    }
+
+    #[test]
+    fn a_ray_parallel_to_a_cutting_plane_is_kept_or_cut_whole() {
+        let p = ClipPlane { point: DVec3::ZERO, normal: DVec3::Z };
+        let behind = p.clip(Ray::new(DVec3::new(0.0, 0.0, -1.0), DVec3::X));
+        assert_eq!((behind.t_min, behind.t_max), (0.0, f64::INFINITY));
+        let front = p.clip(Ray::new(DVec3::new(0.0, 0.0, 1.0), DVec3::X));
+        assert!(front.t_min > front.t_max);
+        // Crossing from the front: the interval starts at the plane.
+        let r = p.clip(Ray::new(DVec3::new(0.0, 0.0, 2.0), -DVec3::Z));
+        assert_eq!((r.t_min, r.t_max), (2.0, f64::INFINITY));
+    }
 }

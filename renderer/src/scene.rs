@@ -106,6 +106,61 @@ pub struct Scene {
     pub parts: Vec<Part>,
     /// Where runs of patches came from, sorted by `patches.start` ([`Scene::origin_of`]).
     pub origins: Vec<PatchOrigin>,
+    /// Cutting planes: what lies in front of any of them is not seen by primary rays.
+    pub clip_planes: Vec<ClipPlane>,
+    /// Alternative material sets the workbench switches between ([`Variant::apply`]).
+    pub variants: Vec<Variant>,
+}
+
+/// A cutting plane through `point`: the half-space its `normal` points into ("in front") is
+/// cut away from primary rays by shortening their `[t_min, t_max]` interval, so the surfaces
+/// behind it show as they are (their shading and shadows are unchanged).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ClipPlane {
+    pub point: DVec3,
+    pub normal: DVec3,
+}
+
+impl ClipPlane {
+    /// `ray` with its interval cut to the kept half-space `(p - point) . normal <= 0`; the
+    /// interval is empty (`t_min > t_max`) where the ray runs wholly in front.
+    pub fn clip(&self, mut ray: crate::math::Ray) -> crate::math::Ray {
+        let a = (ray.origin - self.point).dot(self.normal);
+        let b = ray.dir.dot(self.normal);
+        if b == 0.0 {
+            if a > 0.0 {
+                ray.t_max = f64::NEG_INFINITY;
+            }
+        } else if b > 0.0 {
+            ray.t_max = ray.t_max.min(-a / b);
+        } else {
+            ray.t_min = ray.t_min.max(-a / b);
+        }
+        ray
+    }
+}
+
+/// `ray` cut by every plane of `planes`.
+pub fn clip_ray(planes: &[ClipPlane], ray: crate::math::Ray) -> crate::math::Ray {
+    planes.iter().fold(ray, |r, p| p.clip(r))
+}
+
+/// A named alternative material set: each `(index, material)` replaces material `index`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Variant {
+    pub name: String,
+    pub materials: Vec<(u32, Material)>,
+}
+
+impl Variant {
+    /// `materials` with this variant's replacements (indices out of range are ignored).
+    pub fn apply(&self, materials: &mut [Material]) {
+        for (i, m) in &self.materials {
+            if let Some(slot) = materials.get_mut(*i as usize) {
+                *slot = m.clone();
+            }
+        }
+    }
 }
 
 /// A named piece of the scene: a scene-file object, an IGES group or named entity.
@@ -154,6 +209,8 @@ impl Default for Scene {
             environment: None,
             parts: Vec::new(),
             origins: Vec::new(),
+            clip_planes: Vec::new(),
+            variants: Vec::new(),
         }
     }
 }
@@ -261,7 +318,8 @@ impl Scene {
             patches: p.patches.iter().map(|r| shift(r, patch_base)).collect(),
             triangles: p.triangles.iter().map(|r| shift(r, triangle_base)).collect(),
         }));
-        self.origins.extend(other.origins.into_iter().map(|o| PatchOrigin { patches: shift(&o.patches, patch_base), ..o }));
+        self.origins
+            .extend(other.origins.into_iter().map(|o| PatchOrigin { patches: shift(&o.patches, patch_base), ..o }));
         self.trim_surfaces.extend(other.trim_surfaces);
         self.patch_trims.extend(other.patch_trims.into_iter().map(|mut t| {
             t.patch += patch_base;
@@ -278,6 +336,13 @@ impl Scene {
             t
         }));
         self.lights.extend(other.lights);
+        self.clip_planes.extend(other.clip_planes);
+        self.variants.extend(
+            other
+                .variants
+                .into_iter()
+                .map(|v| Variant { materials: v.materials.into_iter().map(|(i, m)| (i + base, m)).collect(), ..v }),
+        );
         if self.environment.is_none() {
             self.environment = other.environment;
         }

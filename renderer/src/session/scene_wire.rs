@@ -16,7 +16,7 @@ use crate::geometry::subpatch::Subdivision;
 use crate::geometry::triangle::Triangle;
 use crate::intersect::IntersectSettings;
 use crate::material::shaders::Shader;
-use crate::scene::{Environment, Light, Material, Scene, ScenePatch, SceneTriangle};
+use crate::scene::{ClipPlane, Environment, Light, Material, Scene, ScenePatch, SceneTriangle};
 use crate::trace_scene::GeometrySettings;
 use crate::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 
@@ -207,6 +207,9 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
         // Names and provenance are the workbench's: workers only render.
         parts: _,
         origins: _,
+        // Variants are applied to `materials` before a scene is sent.
+        variants: _,
+        clip_planes,
     } = s;
     let mut w = WireWriter { buf: Vec::with_capacity(64 + patches.len() * 388 + triangles.len() * 150) };
     w.u64(patches.len() as u64);
@@ -243,6 +246,11 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
     w.dvec3(*ambient);
     put_trims(&mut w, trim_surfaces, patch_trims);
     put_environment(&mut w, environment);
+    w.u64(clip_planes.len() as u64);
+    for c in clip_planes {
+        w.dvec3(c.point);
+        w.dvec3(c.normal);
+    }
     w.buf
 }
 
@@ -345,6 +353,11 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
     let ambient = r.dvec3("ambient")?;
     let (trim_surfaces, patch_trims) = get_trims(&mut r)?;
     let environment = get_environment(&mut r)?;
+    let n = r.count(48, "clip planes")?;
+    let mut clip_planes = Vec::with_capacity(n);
+    for _ in 0..n {
+        clip_planes.push(ClipPlane { point: r.dvec3("clip plane")?, normal: r.dvec3("clip plane")? });
+    }
     r.finish()?;
     Ok(Scene {
         patches,
@@ -359,6 +372,8 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
         environment,
         parts: Vec::new(),
         origins: Vec::new(),
+        clip_planes,
+        variants: Vec::new(),
     })
 }
 
@@ -383,6 +398,7 @@ mod tests {
                 loops: vec![TrimLoop { segments: vec![TrimSegment::line(glam::DVec2::ZERO, glam::DVec2::X)] }],
             }],
             patch_trims: vec![PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 2.0] }],
+            clip_planes: vec![ClipPlane { point: DVec3::new(0.5, 0.0, 0.0), normal: -DVec3::X }],
             ..Scene::default()
         }
     }
