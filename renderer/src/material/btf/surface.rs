@@ -1,0 +1,110 @@
+//! The BTF at a hit point: texture coordinates from the patch `(u, v)` (or, on triangles, a
+//! planar projection of the hit point), scaled and rotated, and the tangent frame the
+//! directions are expressed in. [`BtfPoint::direct`] has the meaning of
+//! [`crate::material::shaders::Shader::direct`]: BRDF times cosine, for light from `wi`.
+
+use glam::DVec3;
+
+use super::compressed::Btf;
+use super::interpolate::{Role, Scheme, Taps, taps_dir};
+
+/// How a BTF is laid on a surface: `scale` tiles per unit of `(u, v)` (or of world length
+/// on triangles), the texture turned by `rotation` radians, and the interpolation scheme.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BtfMapping {
+    pub scale: f64,
+    pub rotation: f64,
+    pub scheme: Scheme,
+}
+
+/// Texture coordinates and texture-aligned tangent at a surface point: from `(u, v)` and
+/// `dP/du` on a patch.
+pub fn patch_mapping(m: &BtfMapping, u: f64, v: f64, dpdu: DVec3, n: DVec3) -> (f64, f64, DVec3) {
+    let (sr, cr) = m.rotation.sin_cos();
+    let tu = (dpdu - n * n.dot(dpdu)).normalize_or(crate::math::orthonormal_basis(n).0);
+    let tv = n.cross(tu);
+    let s = m.scale * (u * cr + v * sr);
+    let t = m.scale * (v * cr - u * sr);
+    (s, t, tu * cr + tv * sr)
+}
+
+/// On a triangle (no parametrisation): the hit point projected along the normal's dominant
+/// axis, in world units.
+pub fn planar_mapping(m: &BtfMapping, p: DVec3, n: DVec3) -> (f64, f64, DVec3) {
+    let a = n.abs();
+    let (x, y) = if a.x >= a.y && a.x >= a.z {
+        (DVec3::Y, DVec3::Z)
+    } else if a.y >= a.z {
+        (DVec3::Z, DVec3::X)
+    } else {
+        (DVec3::X, DVec3::Y)
+    };
+    patch_mapping(m, p.dot(x), p.dot(y), x, n)
+}
+
+/// A BTF ready to be lit at one point seen from one direction.
+pub struct BtfPoint<'a> {
+    btf: &'a Btf,
+    s: f64,
+    t: f64,
+    tangent: DVec3,
+    bitangent: DVec3,
+    normal: DVec3,
+    scheme: Scheme,
+    outgoing: Taps,
+}
+
+impl<'a> BtfPoint<'a> {
+    /// `n` is the shading normal on the viewer's side, `wo` the unit direction to the viewer.
+    pub fn new(btf: &'a Btf, scheme: Scheme, (s, t, tangent): (f64, f64, DVec3), n: DVec3, wo: DVec3) -> Self {
+        let tangent = (tangent - n * n.dot(tangent)).normalize_or(crate::math::orthonormal_basis(n).0);
+        let bitangent = n.cross(tangent);
+        let local = DVec3::new(wo.dot(tangent), wo.dot(bitangent), wo.dot(n));
+        let outgoing = taps_dir(scheme, local, Role::Outgoing);
+        Self { btf, s, t, tangent, bitangent, normal: n, scheme, outgoing }
+    }
+
+    /// The BTF value (reflectance-factor units) for light from world direction `wi`.
+    #[inline]
+    pub fn value(&self, wi: DVec3) -> DVec3 {
+        let local = DVec3::new(wi.dot(self.tangent), wi.dot(self.bitangent), wi.dot(self.normal));
+        if local.z <= 0.0 {
+            return DVec3::ZERO;
+        }
+        let incident = taps_dir(self.scheme, local, Role::Incident);
+        self.btf.lookup_filtered(self.s, self.t, &incident, &self.outgoing)
+    }
+
+    /// BRDF times cosine (the value over pi), clamped at zero: PCA can ring below it.
+    #[inline]
+    pub fn direct(&self, _n: DVec3, _wo: DVec3, wi: DVec3) -> DVec3 {
+        (self.value(wi) / std::f64::consts::PI).max(DVec3::ZERO)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::compress::{CompressSettings, compress};
+    use super::super::measure::RawBtf;
+    use super::super::microgeometry::{MaterialKind, MicroGeometry};
+    use super::*;
+
+    #[test]
+    fn a_flat_lambertian_btf_shades_as_lambert_in_any_frame() {
+        let raw = RawBtf::measure(&MicroGeometry::new(MaterialKind::Flat, 2, 2));
+        let btf = compress(&raw, &CompressSettings { clusters: 1, components: 2, iterations: 1 }, None);
+        let m = BtfMapping { scale: 3.0, rotation: 0.7, scheme: Scheme::Quadrilinear };
+        let n = DVec3::new(0.3, 0.5, 0.8).normalize();
+        let frame = patch_mapping(&m, 0.25, 0.6, DVec3::new(1.0, 0.2, -0.1), n);
+        let wo = DVec3::new(-0.2, 0.1, 0.9).normalize();
+        let p = BtfPoint::new(&btf, m.scheme, frame, n, wo);
+        for wi in [n, DVec3::new(0.9, 0.1, 0.4).normalize(), DVec3::new(-0.3, 0.8, 0.3).normalize()] {
+            let cos = n.dot(wi).max(0.0);
+            // Quadrilinear in theta is exact for cos theta only at the rings: within 1.5 %.
+            let want = MaterialKind::FLAT_ALBEDO * cos / std::f64::consts::PI;
+            let got = p.direct(n, wo, wi);
+            assert!((got - want).abs().max_element() < 0.015 * want.max_element() + 1e-6, "{wi}: {got} vs {want}");
+        }
+        assert_eq!(p.direct(n, wo, -n), DVec3::ZERO);
+    }
+}
