@@ -6,8 +6,10 @@
 //! - [`bench`]: `freeform bench`, speed against error, written as tables, CSV and plots.
 //! - [`worker`]: `freeform worker`, a render worker for sessions (locally or over SSH).
 //! - [`output`]: PNG and EXR writing.
+//! - [`gui`]: the workbench window (`freeform`, `freeform gui [FILE]`).
 
 pub mod bench;
+pub mod gui;
 pub mod output;
 pub mod progress;
 pub mod render_cmd;

@@ -11,12 +11,19 @@ use clap::{Parser, Subcommand};
     about = "Direct ray tracing of freeform CAD surfaces: render, trace, bench, worker."
 )]
 struct Cli {
+    /// None: open the workbench window on the default scene.
     #[command(subcommand)]
-    command: Command,
+    command: Option<Command>,
 }
 
 #[derive(Subcommand)]
 enum Command {
+    /// Open the workbench window on FILE (a model, scene or environment map) or the default scene.
+    ///
+    /// Example: freeform gui data/models/iges/bladex_root.iges
+    Gui {
+        file: Option<std::path::PathBuf>,
+    },
     /// Render a scene to a PNG (8-bit sRGB) or EXR (linear float) image.
     ///
     /// Example: freeform render scene.toml --width 1280 --height 960 --spp 16 --out teapot.png
@@ -44,10 +51,12 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(a) => workbench::render_cmd::run(&a),
-        Command::Trace(a) => workbench::trace_cmd::run(&a),
-        Command::Bench(a) => workbench::bench::run(&a),
-        Command::Worker(a) => workbench::worker::run(&a),
+        None => workbench::gui::run(None),
+        Some(Command::Gui { file }) => workbench::gui::run(file),
+        Some(Command::Render(a)) => workbench::render_cmd::run(&a),
+        Some(Command::Trace(a)) => workbench::trace_cmd::run(&a),
+        Some(Command::Bench(a)) => workbench::bench::run(&a),
+        Some(Command::Worker(a)) => workbench::worker::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

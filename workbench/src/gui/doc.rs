@@ -1,0 +1,335 @@
+//! The document the workbench edits: the scene as loaded, and what the user changed on top of
+//! it (part visibility and placement, the variant, material edits, cutting planes). The
+//! renderer's scene is composed from both ([`Document::compose`]), so every change can be
+//! undone by changing it back and the loaded scene is never modified.
+
+use std::ops::Range;
+use std::path::PathBuf;
+
+use glam::{DMat3, DVec3};
+use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::math::Aabb;
+use renderer::scene::{ClipPlane, Material, Part, PatchOrigin, Scene};
+
+/// A part as the scene panel shows it, with the user's changes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartState {
+    pub part: Part,
+    pub visible: bool,
+    /// Degrees about x, then y, then z, about the part's own centre (of its loaded bounds).
+    pub rotate: DVec3,
+    /// Applied after the rotation.
+    pub translate: DVec3,
+    pub centre: DVec3,
+}
+
+impl PartState {
+    pub fn is_moved(&self) -> bool {
+        self.rotate != DVec3::ZERO || self.translate != DVec3::ZERO
+    }
+
+    /// The part's placement as a rotation matrix and the map of a point.
+    fn rotation(&self) -> DMat3 {
+        let r = self.rotate * (std::f64::consts::PI / 180.0);
+        DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x)
+    }
+}
+
+/// The name the geometry in no part gets.
+pub const UNNAMED_PART: &str = "(unnamed)";
+
+#[derive(Clone, Debug)]
+pub struct Document {
+    /// The file it came from; `None`: the built-in default scene.
+    pub path: Option<PathBuf>,
+    /// The scene as loaded (materials before any variant).
+    pub base: Scene,
+    pub parts: Vec<PartState>,
+    /// Index into `base.variants`; `None`: the scene's own materials.
+    pub variant: Option<usize>,
+    /// The materials in use: the base ones with the variant applied, then the user's edits.
+    pub materials: Vec<Material>,
+    pub clip_planes: Vec<ClipPlane>,
+    /// Warnings met while loading.
+    pub warnings: Vec<String>,
+}
+
+impl Document {
+    pub fn new(base: Scene, path: Option<PathBuf>, warnings: Vec<String>) -> Self {
+        let parts = part_states(&base);
+        let materials = base.materials.clone();
+        Self { path, base, parts, variant: None, materials, clip_planes: Vec::new(), warnings }
+    }
+
+    pub fn title(&self) -> String {
+        match &self.path {
+            Some(p) => p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned()),
+            None => "default scene".into(),
+        }
+    }
+
+    /// Switches to variant `v` (`None`: the scene's own materials); material edits are dropped.
+    pub fn set_variant(&mut self, v: Option<usize>) {
+        self.variant = v.filter(|&i| i < self.base.variants.len());
+        self.materials = self.base.materials.clone();
+        if let Some(i) = self.variant {
+            self.base.variants[i].apply(&mut self.materials);
+        }
+    }
+
+    /// The bounds of the visible geometry as placed.
+    pub fn bounds(&self) -> Aabb {
+        self.compose().bounds()
+    }
+
+    /// The scene to render: visible parts only, each placed, with the current materials and
+    /// cutting planes. Trims, origins and parts are renumbered to the kept patches.
+    pub fn compose(&self) -> Scene {
+        let b = &self.base;
+        let mut patch_part = vec![u32::MAX; b.patches.len()];
+        let mut tri_part = vec![u32::MAX; b.triangles.len()];
+        for (k, p) in self.parts.iter().enumerate() {
+            for r in &p.part.patches {
+                mark(&mut patch_part, r, k as u32);
+            }
+            for r in &p.part.triangles {
+                mark(&mut tri_part, r, k as u32);
+            }
+        }
+        let visible = |k: u32| self.parts.get(k as usize).is_none_or(|p| p.visible);
+        let patch_map = renumber(&patch_part, visible);
+        let tri_map = renumber(&tri_part, visible);
+        let placements: Vec<Option<(DMat3, DVec3, DVec3)>> =
+            self.parts.iter().map(|p| p.is_moved().then(|| (p.rotation(), p.centre, p.translate))).collect();
+        let place = |k: u32, x: DVec3| match placements.get(k as usize) {
+            Some(Some((m, c, t))) => *m * (x - *c) + *c + *t,
+            _ => x,
+        };
+        let turn = |k: u32, n: DVec3| match placements.get(k as usize) {
+            Some(Some((m, _, _))) => *m * n,
+            _ => n,
+        };
+        let mut s = Scene {
+            materials: self.materials.clone(),
+            lights: b.lights.clone(),
+            camera: b.camera,
+            background: b.background,
+            ambient: b.ambient,
+            trim_surfaces: b.trim_surfaces.clone(),
+            environment: b.environment.clone(),
+            clip_planes: self.clip_planes.clone(),
+            variants: b.variants.clone(),
+            ..Scene::default()
+        };
+        for (i, p) in b.patches.iter().enumerate() {
+            if patch_map[i] != u32::MAX {
+                let k = patch_part[i];
+                let mut q = *p;
+                if matches!(placements.get(k as usize), Some(Some(_))) {
+                    q.patch = BezierPatch::new(p.patch.cp.map(|c| place(k, c)));
+                }
+                s.patches.push(q);
+            }
+        }
+        for (i, t) in b.triangles.iter().enumerate() {
+            if tri_map[i] != u32::MAX {
+                let k = tri_part[i];
+                let mut q = *t;
+                q.tri.v = t.tri.v.map(|v| place(k, v));
+                q.normals = t.normals.map(|ns| ns.map(|n| turn(k, n)));
+                s.triangles.push(q);
+            }
+        }
+        s.patch_trims = b
+            .patch_trims
+            .iter()
+            .filter(|t| patch_map.get(t.patch as usize).is_some_and(|&m| m != u32::MAX))
+            .map(|t| renderer::trim::PatchTrim { patch: patch_map[t.patch as usize], ..*t })
+            .collect();
+        s.origins = b
+            .origins
+            .iter()
+            .filter_map(|o| Some(PatchOrigin { patches: map_range(&patch_map, &o.patches)?, ..o.clone() }))
+            .collect();
+        s.parts = self
+            .parts
+            .iter()
+            .filter(|p| p.visible)
+            .map(|p| Part {
+                name: p.part.name.clone(),
+                patches: p.part.patches.iter().filter_map(|r| map_range(&patch_map, r)).collect(),
+                triangles: p.part.triangles.iter().filter_map(|r| map_range(&tri_map, r)).collect(),
+            })
+            .collect();
+        s
+    }
+
+    /// Which part holds patch `patch` of the composed scene (as [`Document::compose`] numbers it).
+    pub fn part_of_composed_patch(&self, patch: u32) -> Option<usize> {
+        let mut n = 0u32;
+        let mut owner = vec![u32::MAX; self.base.patches.len()];
+        for (k, p) in self.parts.iter().enumerate() {
+            for r in &p.part.patches {
+                mark(&mut owner, r, k as u32);
+            }
+        }
+        for o in owner {
+            if self.parts.get(o as usize).is_none_or(|p| p.visible) {
+                if n == patch {
+                    return (o != u32::MAX).then_some(o as usize);
+                }
+                n += 1;
+            }
+        }
+        None
+    }
+}
+
+fn mark(owner: &mut [u32], r: &Range<u32>, k: u32) {
+    let (a, b) = (r.start as usize, (r.end as usize).min(owner.len()));
+    if a < b {
+        owner[a..b].iter_mut().for_each(|o| *o = k);
+    }
+}
+
+/// New index of every kept element (`u32::MAX`: dropped), in order.
+fn renumber(owner: &[u32], keep: impl Fn(u32) -> bool) -> Vec<u32> {
+    let mut n = 0;
+    owner
+        .iter()
+        .map(|&k| {
+            if keep(k) {
+                n += 1;
+                n - 1
+            } else {
+                u32::MAX
+            }
+        })
+        .collect()
+}
+
+/// The kept elements of a contiguous range, which stay contiguous after renumbering.
+fn map_range(map: &[u32], r: &Range<u32>) -> Option<Range<u32>> {
+    let slice = map.get(r.start as usize..(r.end as usize).min(map.len()))?;
+    let first = slice.iter().find(|&&m| m != u32::MAX)?;
+    let last = slice.iter().rev().find(|&&m| m != u32::MAX)?;
+    Some(*first..*last + 1)
+}
+
+/// The scene's parts, and one unnamed part for the geometry in none.
+fn part_states(s: &Scene) -> Vec<PartState> {
+    let mut patch_free = vec![true; s.patches.len()];
+    let mut tri_free = vec![true; s.triangles.len()];
+    for p in &s.parts {
+        for r in &p.patches {
+            mark_free(&mut patch_free, r);
+        }
+        for r in &p.triangles {
+            mark_free(&mut tri_free, r);
+        }
+    }
+    let mut parts = s.parts.clone();
+    let rest = Part { name: UNNAMED_PART.into(), patches: runs(&patch_free), triangles: runs(&tri_free) };
+    if !rest.patches.is_empty() || !rest.triangles.is_empty() {
+        parts.push(rest);
+    }
+    parts
+        .into_iter()
+        .map(|part| {
+            let b = part_bounds(s, &part);
+            let centre = if b.is_empty() { DVec3::ZERO } else { b.center() };
+            PartState { part, visible: true, rotate: DVec3::ZERO, translate: DVec3::ZERO, centre }
+        })
+        .collect()
+}
+
+fn mark_free(free: &mut [bool], r: &Range<u32>) {
+    let (a, b) = (r.start as usize, (r.end as usize).min(free.len()));
+    if a < b {
+        free[a..b].iter_mut().for_each(|f| *f = false);
+    }
+}
+
+fn runs(free: &[bool]) -> Vec<Range<u32>> {
+    let mut out: Vec<Range<u32>> = Vec::new();
+    for (i, &f) in free.iter().enumerate() {
+        let i = i as u32;
+        match out.last_mut() {
+            Some(r) if f && r.end == i => r.end = i + 1,
+            _ if f => out.push(i..i + 1),
+            _ => {}
+        }
+    }
+    out
+}
+
+pub fn part_bounds(s: &Scene, p: &Part) -> Aabb {
+    let mut b = Aabb::EMPTY;
+    for r in &p.patches {
+        for q in s.patches.get(r.start as usize..(r.end as usize).min(s.patches.len())).unwrap_or(&[]) {
+            b = b.union(q.patch.bounds());
+        }
+    }
+    for r in &p.triangles {
+        for t in s.triangles.get(r.start as usize..(r.end as usize).min(s.triangles.len())).unwrap_or(&[]) {
+            b = b.union(t.tri.bounds());
+        }
+    }
+    b
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use renderer::scene::ScenePatch;
+
+    fn patch_at(x: f64) -> ScenePatch {
+        let cp = std::array::from_fn(|k| DVec3::new(x + (k % 4) as f64 / 3.0, (k / 4) as f64 / 3.0, 0.0));
+        ScenePatch { patch: BezierPatch::new(cp), material: 0 }
+    }
+
+    fn doc() -> Document {
+        let base = Scene {
+            patches: (0..5).map(|i| patch_at(2.0 * i as f64)).collect(),
+            parts: vec![Part { name: "a".into(), patches: vec![1..3], triangles: vec![] }],
+            origins: vec![PatchOrigin { patches: 2..5, name: "src".into(), ..PatchOrigin::default() }],
+            ..Scene::default()
+        };
+        Document::new(base, None, Vec::new())
+    }
+
+    #[test]
+    fn geometry_in_no_part_is_one_unnamed_part() {
+        let d = doc();
+        let names: Vec<_> = d.parts.iter().map(|p| (p.part.name.as_str(), p.part.patches.clone())).collect();
+        assert_eq!(names, [("a", vec![1..3]), (UNNAMED_PART, vec![0..1, 3..5])]);
+    }
+
+    #[test]
+    fn hiding_a_part_renumbers_patches_origins_and_parts() {
+        let mut d = doc();
+        d.parts[0].visible = false;
+        let s = d.compose();
+        assert_eq!(s.patches.len(), 3);
+        assert_eq!(s.patches[1].patch.cp[0].x, 6.0, "patch 3 becomes patch 1");
+        assert_eq!(s.origins[0].patches, 1..3);
+        assert_eq!(s.parts.len(), 1);
+        assert_eq!(s.parts[0].patches, vec![0..1, 1..3]);
+        assert_eq!(d.part_of_composed_patch(1), Some(1));
+        assert!(s.validate().is_ok());
+    }
+
+    #[test]
+    fn moving_a_part_moves_only_its_patches() {
+        let mut d = doc();
+        d.parts[0].translate = DVec3::new(0.0, 0.0, 1.0);
+        d.parts[0].rotate = DVec3::new(0.0, 0.0, 180.0);
+        let s = d.compose();
+        let c = d.parts[0].centre;
+        // Patch 1 (x from 2 to 3) turns about the part's centre (x = 3.5 for patches 1, 2).
+        assert!((c.x - 3.5).abs() < 1e-12);
+        let p = s.patches[1].patch.cp[0];
+        assert!((p - DVec3::new(5.0, 2.0 * c.y, 1.0)).length() < 1e-9, "{p}");
+        assert_eq!(s.patches[0], d.base.patches[0]);
+    }
+}

@@ -1,0 +1,101 @@
+//! Long work off the UI thread: importing a file and building the `TraceScene`. One job runs at
+//! a time on its own thread; the UI polls it every frame and never waits. Cancelling drops the
+//! job: the UI carries on at once, and the thread's result, when it comes, is thrown away.
+
+use std::path::PathBuf;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, TryRecvError, channel};
+use std::time::Instant;
+
+use renderer::scene::{Environment, Scene};
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+
+/// What a finished job hands back.
+pub enum Output {
+    /// A model or scene file, imported and built.
+    Opened { path: PathBuf, scene: Scene, warnings: Vec<String>, trace: TraceScene },
+    /// An environment map for the current scene.
+    Environment { path: PathBuf, env: Environment, warnings: Vec<String> },
+    /// The document's scene after a geometry edit (visibility, a moved part), built.
+    Rebuilt { scene: Scene, trace: TraceScene },
+}
+
+pub struct Job {
+    pub label: String,
+    pub started: Instant,
+    cancel: Arc<AtomicBool>,
+    rx: Receiver<Result<Output, String>>,
+}
+
+impl Job {
+    fn spawn(label: String, work: impl FnOnce(&AtomicBool) -> Result<Output, String> + Send + 'static) -> Job {
+        let (tx, rx) = channel();
+        let cancel = Arc::new(AtomicBool::new(false));
+        let flag = cancel.clone();
+        let spawned = std::thread::Builder::new().name("workbench-job".into()).spawn(move || {
+            let r = work(&flag);
+            if !flag.load(Ordering::Acquire) {
+                let _ = tx.send(r);
+            }
+        });
+        let job = Job { label, started: Instant::now(), cancel, rx };
+        if let Err(e) = spawned {
+            // No thread: the job reports the failure at the next poll.
+            let (tx, rx) = channel();
+            let _ = tx.send(Err(format!("cannot start a thread: {e}")));
+            return Job { rx, ..job };
+        }
+        job
+    }
+
+    /// Imports `path` (by its extension, as `import::load` does) and builds it.
+    pub fn open(path: PathBuf) -> Job {
+        let label = format!("opening {}", path.display());
+        Job::spawn(label, move |cancel| {
+            let loaded = import::load(&path).map_err(|e| e.to_string())?;
+            if cancel.load(Ordering::Acquire) {
+                return Err("cancelled".into());
+            }
+            let trace = TraceScene::build(&loaded.scene, &GeometrySettings::default());
+            Ok(Output::Opened { path, scene: loaded.scene, warnings: loaded.warnings, trace })
+        })
+    }
+
+    /// Loads an HDR (.hdr) or OpenEXR (.exr) lat-long map with `samples` light samples.
+    pub fn environment(path: PathBuf, samples: u32) -> Job {
+        let label = format!("loading {}", path.display());
+        Job::spawn(label, move |_| {
+            let (map, warnings) = import::envmap::load_envmap(&path).map_err(|e| e.to_string())?;
+            Ok(Output::Environment { path, env: Environment::new(map, samples.max(1)), warnings })
+        })
+    }
+
+    /// Builds the `TraceScene` of an edited scene.
+    pub fn rebuild(scene: Scene) -> Job {
+        Job::spawn("building the scene".into(), move |_| {
+            scene.validate().map_err(|e| e.to_string())?;
+            let trace = TraceScene::build(&scene, &GeometrySettings::default());
+            Ok(Output::Rebuilt { scene, trace })
+        })
+    }
+
+    /// The result, once there is one (`Some(Err)` also when the thread died).
+    pub fn poll(&self) -> Option<Result<Output, String>> {
+        match self.rx.try_recv() {
+            Ok(r) => Some(r),
+            Err(TryRecvError::Empty) => None,
+            Err(TryRecvError::Disconnected) => Some(Err(format!("{} stopped without a result", self.label))),
+        }
+    }
+
+    pub fn cancel(&self) {
+        self.cancel.store(true, Ordering::Release);
+    }
+}
+
+/// Whether a path names an environment map rather than a model or scene.
+pub fn is_environment(path: &std::path::Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    matches!(ext.as_deref(), Some("hdr" | "exr"))
+}

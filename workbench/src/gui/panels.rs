@@ -1,0 +1,283 @@
+//! The scene panel (parts, placement, variants, cutting planes, lights) and the material panel.
+//! Each returns what it changed, and the workbench re-renders accordingly.
+
+use egui::{DragValue, Slider, Ui};
+use glam::DVec3;
+use renderer::material::shaders::Shader;
+use renderer::scene::{ClipPlane, Light, Material};
+
+use super::doc::Document;
+
+/// What a panel changed this frame.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Changed {
+    /// Geometry: the `TraceScene` must be built again (visibility, placement).
+    pub geometry: bool,
+    /// Shading only (materials, variant, cutting planes, lights): the same `TraceScene` with
+    /// a new scene.
+    pub shading: bool,
+}
+
+impl Changed {
+    pub fn any(&self) -> bool {
+        self.geometry || self.shading
+    }
+
+    pub fn merge(&mut self, o: Changed) {
+        self.geometry |= o.geometry;
+        self.shading |= o.shading;
+    }
+}
+
+/// The scene panel. `selected` is the selected part; `size` the scene's diagonal.
+pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>, size: f64) -> Changed {
+    let mut ch = Changed::default();
+    ui.heading("Parts");
+    let n = doc.parts.len();
+    for k in 0..n {
+        let p = &mut doc.parts[k];
+        ui.horizontal(|ui| {
+            if ui.checkbox(&mut p.visible, "").on_hover_text("visible").changed() {
+                ch.geometry = true;
+            }
+            let label =
+                format!("{} ({} patches, {} triangles)", p.part.name, count(&p.part.patches), count(&p.part.triangles));
+            if ui.selectable_label(*selected == Some(k), label).clicked() {
+                *selected = if *selected == Some(k) { None } else { Some(k) };
+            }
+        });
+    }
+    if let Some(k) = selected.filter(|&k| k < n) {
+        let p = &mut doc.parts[k];
+        ui.separator();
+        ui.label(format!("Move {}", p.part.name));
+        let step = (size * 0.002).max(1e-6);
+        ui.horizontal(|ui| {
+            ui.label("translate");
+            for (axis, v) in ["x", "y", "z"].iter().zip([&mut p.translate.x, &mut p.translate.y, &mut p.translate.z]) {
+                ch.geometry |= ui.add(DragValue::new(v).speed(step).prefix(format!("{axis} "))).changed();
+            }
+        });
+        ui.horizontal(|ui| {
+            ui.label("rotate °");
+            for (axis, v) in ["x", "y", "z"].iter().zip([&mut p.rotate.x, &mut p.rotate.y, &mut p.rotate.z]) {
+                ch.geometry |=
+                    ui.add(DragValue::new(v).speed(0.5).range(-360.0..=360.0).prefix(format!("{axis} "))).changed();
+            }
+        });
+        if ui.add_enabled(p.is_moved(), egui::Button::new("Reset placement")).clicked() {
+            p.translate = DVec3::ZERO;
+            p.rotate = DVec3::ZERO;
+            ch.geometry = true;
+        }
+    } else {
+        *selected = None;
+    }
+    ui.separator();
+    ui.heading("Variants");
+    let names: Vec<String> = doc.base.variants.iter().map(|v| v.name.clone()).collect();
+    let current = doc.variant.map_or("(scene materials)".to_owned(), |i| names[i].clone());
+    let mut pick = doc.variant;
+    egui::ComboBox::from_label("variant").selected_text(current).show_ui(ui, |ui| {
+        ui.selectable_value(&mut pick, None, "(scene materials)");
+        for (i, n) in names.iter().enumerate() {
+            ui.selectable_value(&mut pick, Some(i), n);
+        }
+    });
+    if names.is_empty() {
+        ui.weak("the scene defines no [[variant]]");
+    }
+    if pick != doc.variant {
+        doc.set_variant(pick);
+        ch.shading = true;
+    }
+    ui.separator();
+    ch.merge(cutting_planes(ui, doc, size));
+    ui.separator();
+    ch.merge(lights(ui, &mut doc.base.lights));
+    ch
+}
+
+fn count(rs: &[std::ops::Range<u32>]) -> u32 {
+    rs.iter().map(|r| r.end.saturating_sub(r.start)).sum()
+}
+
+fn cutting_planes(ui: &mut Ui, doc: &mut Document, size: f64) -> Changed {
+    let mut ch = Changed::default();
+    ui.heading("Cutting planes");
+    let b = doc.bounds();
+    let centre = if b.is_empty() { DVec3::ZERO } else { b.center() };
+    let mut remove = None;
+    for (i, c) in doc.clip_planes.iter_mut().enumerate() {
+        ui.push_id(("clip", i), |ui| {
+            ui.horizontal(|ui| {
+                ui.label(format!("plane {}", i + 1));
+                let axis = dominant_axis(c.normal);
+                let mut offset = (c.point - centre).dot(c.normal.normalize_or(DVec3::X));
+                let r = ui.add(Slider::new(&mut offset, -size * 0.5..=size * 0.5).text("offset"));
+                if r.changed() {
+                    c.point = centre + c.normal.normalize_or(DVec3::X) * offset;
+                    ch.shading = true;
+                }
+                ui.label(axis);
+                if ui.button("Flip").clicked() {
+                    c.normal = -c.normal;
+                    ch.shading = true;
+                }
+                if ui.button("Remove").clicked() {
+                    remove = Some(i);
+                }
+            });
+        });
+    }
+    if let Some(i) = remove {
+        doc.clip_planes.remove(i);
+        ch.shading = true;
+    }
+    ui.horizontal(|ui| {
+        for (label, n) in [("Add X plane", DVec3::X), ("Add Y plane", DVec3::Y), ("Add Z plane", DVec3::Z)] {
+            if ui.button(label).clicked() {
+                doc.clip_planes.push(ClipPlane { point: centre, normal: n });
+                ch.shading = true;
+            }
+        }
+    });
+    ch
+}
+
+fn dominant_axis(n: DVec3) -> &'static str {
+    let a = n.abs();
+    let s = |v: f64| v >= 0.0;
+    if a.x >= a.y && a.x >= a.z {
+        if s(n.x) { "+x" } else { "-x" }
+    } else if a.y >= a.z {
+        if s(n.y) { "+y" } else { "-y" }
+    } else if s(n.z) {
+        "+z"
+    } else {
+        "-z"
+    }
+}
+
+fn lights(ui: &mut Ui, lights: &mut [Light]) -> Changed {
+    let mut ch = Changed::default();
+    ui.heading("Lights");
+    if lights.is_empty() {
+        ui.weak("default key and fill lights (the scene names none)");
+    }
+    for (i, l) in lights.iter_mut().enumerate() {
+        ui.push_id(("light", i), |ui| {
+            ui.horizontal(|ui| {
+                let (kind, v, e) = match l {
+                    Light::Directional { towards, intensity } => ("directional, towards", towards, intensity),
+                    Light::Point { position, intensity } => ("point at", position, intensity),
+                };
+                ui.label(format!("{} {kind} ({:.2}, {:.2}, {:.2})", i + 1, v.x, v.y, v.z));
+                let mut k = e.max_element();
+                let base = if k > 0.0 { *e / k } else { DVec3::ONE };
+                if ui.add(DragValue::new(&mut k).speed(0.01).range(0.0..=1e6).prefix("intensity ")).changed() {
+                    *e = base * k;
+                    ch.shading = true;
+                }
+            });
+        });
+    }
+    ch
+}
+
+fn color(ui: &mut Ui, label: &str, c: &mut DVec3) -> bool {
+    let mut rgb = c.as_vec3().to_array();
+    let changed = ui
+        .horizontal(|ui| {
+            let r = ui.color_edit_button_rgb(&mut rgb);
+            ui.label(label);
+            r.changed()
+        })
+        .inner;
+    if changed {
+        *c = glam::Vec3::from_array(rgb).as_dvec3();
+    }
+    changed
+}
+
+/// The kinds a material can be switched to, with their default parameters.
+fn kinds(m: &Material) -> [(&'static str, Option<Shader>); 5] {
+    [
+        ("phong", None),
+        (
+            "car paint",
+            Some(Shader::CarPaint { base: m.diffuse, flake: DVec3::splat(0.2), flake_shininess: 60.0, coat_ior: 1.5 }),
+        ),
+        ("glass", Some(Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: false })),
+        ("thin glass", Some(Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: true })),
+        ("mirror", Some(Shader::Mirror { tint: DVec3::splat(0.9) })),
+    ]
+}
+
+pub fn kind_name(m: &Material) -> &'static str {
+    match m.shader {
+        None | Some(Shader::Phong { .. }) => "phong",
+        Some(Shader::CarPaint { .. }) => "car paint",
+        Some(Shader::Glass { thin: false, .. }) => "glass",
+        Some(Shader::Glass { thin: true, .. }) => "thin glass",
+        Some(Shader::Mirror { .. }) => "mirror",
+        #[allow(unreachable_patterns)]
+        _ => "other",
+    }
+}
+
+/// The material panel: every material with its kind and parameters.
+pub fn material_panel(ui: &mut Ui, materials: &mut [Material]) -> Changed {
+    let mut ch = Changed::default();
+    ui.heading("Materials");
+    for (i, m) in materials.iter_mut().enumerate() {
+        ui.push_id(("material", i), |ui| {
+            egui::CollapsingHeader::new(format!("{} ({})", m.name, kind_name(m))).id_salt(("mat", i)).show(ui, |ui| {
+                let mut kind = kind_name(m);
+                egui::ComboBox::from_label("kind").selected_text(kind).show_ui(ui, |ui| {
+                    for (name, _) in kinds(m) {
+                        ui.selectable_value(&mut kind, name, name);
+                    }
+                });
+                if kind != kind_name(m) {
+                    if let Some((_, s)) = kinds(m).into_iter().find(|(n, _)| *n == kind) {
+                        m.shader = s;
+                        ch.shading = true;
+                    }
+                }
+                ch.shading |= shader_params(ui, m);
+            });
+        });
+    }
+    ch
+}
+
+fn shader_params(ui: &mut Ui, m: &mut Material) -> bool {
+    let mut c = false;
+    match &mut m.shader {
+        None | Some(Shader::Phong { .. }) => {
+            c |= color(ui, "diffuse", &mut m.diffuse);
+            c |= color(ui, "specular", &mut m.specular);
+            c |= ui.add(Slider::new(&mut m.shininess, 0.0..=1000.0).logarithmic(true).text("shininess")).changed();
+        }
+        Some(Shader::CarPaint { base, flake, flake_shininess, coat_ior }) => {
+            c |= color(ui, "base", base);
+            c |= color(ui, "flake", flake);
+            c |= ui.add(Slider::new(flake_shininess, 0.0..=1000.0).logarithmic(true).text("flake shininess")).changed();
+            c |= ui.add(Slider::new(coat_ior, 1.0..=3.0).text("clear coat index")).changed();
+            m.diffuse = *base;
+        }
+        Some(Shader::Glass { ior, tint, .. }) => {
+            c |= ui.add(Slider::new(ior, 1.0..=3.0).text("index of refraction")).changed();
+            c |= color(ui, "tint", tint);
+        }
+        Some(Shader::Mirror { tint }) => {
+            c |= color(ui, "reflectance", tint);
+        }
+        #[allow(unreachable_patterns)]
+        _ => {
+            ui.weak("no editable parameters");
+        }
+    }
+    c
+}

@@ -1,0 +1,162 @@
+//! The viewport's camera controls and the film texture.
+//!
+//! Mouse: left drag orbits about the target, right or middle drag pans, the wheel zooms
+//! (dollies towards the target); keys: W/S fly forward and back, A/D sideways, Q/E down and up
+//! (speed relative to the scene's size), F frames all. A click without a drag picks.
+
+use egui::{ColorImage, Key, TextureHandle, TextureOptions};
+use glam::DVec3;
+use renderer::camera::Camera;
+use renderer::math::Aabb;
+use renderer::session::FilmView;
+use renderer::tonemap::ToneMap;
+
+/// The input of one frame that moves the camera.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Motion {
+    /// Pointer drag in points: orbit (left button) and pan (right or middle button).
+    pub orbit: egui::Vec2,
+    pub pan: egui::Vec2,
+    /// Wheel, points.
+    pub zoom: f32,
+    /// Fly direction in camera space: x right, y up, z forward; each in -1..=1.
+    pub fly: DVec3,
+    /// Seconds this frame stands for (for flying).
+    pub dt: f32,
+}
+
+impl Motion {
+    pub fn is_still(&self) -> bool {
+        self.orbit == egui::Vec2::ZERO && self.pan == egui::Vec2::ZERO && self.zoom == 0.0 && self.fly == DVec3::ZERO
+    }
+
+    /// The fly keys held this frame.
+    pub fn fly_keys(i: &egui::InputState) -> DVec3 {
+        let axis = |plus: Key, minus: Key| (i.key_down(plus) as i32 - i.key_down(minus) as i32) as f64;
+        DVec3::new(axis(Key::D, Key::A), axis(Key::E, Key::Q), axis(Key::W, Key::S))
+    }
+}
+
+/// Radians of orbit per point of drag.
+const ORBIT_PER_POINT: f64 = 0.008;
+
+/// Applies one frame's motion to `cam`; `size` is the scene's diagonal (for speeds), `height`
+/// the viewport's height in points (for panning at the target's depth).
+pub fn apply(cam: &Camera, m: &Motion, size: f64, height: f32) -> Camera {
+    let mut c = *cam;
+    let up = c.up.normalize_or(DVec3::Y);
+    if m.orbit != egui::Vec2::ZERO {
+        let off = c.eye - c.target;
+        let r = off.length().max(1e-12);
+        // Yaw about the up axis, pitch about the camera's right axis, kept off the poles.
+        let yaw = -(m.orbit.x as f64) * ORBIT_PER_POINT;
+        let pitch = -(m.orbit.y as f64) * ORBIT_PER_POINT;
+        let dir = off / r;
+        let elev = dir.dot(up).clamp(-1.0, 1.0).asin();
+        let new_elev = (elev + pitch).clamp(-1.5, 1.5);
+        let flat = (dir - up * dir.dot(up)).normalize_or(up.any_orthonormal_vector());
+        let flat = glam::DQuat::from_axis_angle(up, yaw) * flat;
+        c.eye = c.target + (flat * new_elev.cos() + up * new_elev.sin()) * r;
+    }
+    let forward = (c.target - c.eye).normalize_or(-DVec3::Z);
+    let right = forward.cross(up).normalize_or(DVec3::X);
+    let cam_up = right.cross(forward);
+    if m.pan != egui::Vec2::ZERO {
+        let dist = (c.target - c.eye).length();
+        let per_point = 2.0 * dist * (0.5 * c.fov_y.to_radians()).tan() / height.max(1.0) as f64;
+        let d = (-right * m.pan.x as f64 + cam_up * m.pan.y as f64) * per_point;
+        c.eye += d;
+        c.target += d;
+    }
+    if m.zoom != 0.0 {
+        let dist = (c.target - c.eye).length();
+        let new = (dist * (-(m.zoom as f64) * 0.002).exp()).max(size * 1e-4);
+        c.eye = c.target - forward * new;
+    }
+    if m.fly != DVec3::ZERO {
+        let step = size * 0.4 * m.dt as f64;
+        let d = (right * m.fly.x + cam_up * m.fly.y + forward * m.fly.z) * step;
+        c.eye += d;
+        c.target += d;
+    }
+    c
+}
+
+/// A camera that shows all of `b`, looking the way `cam` looks.
+pub fn frame_all(cam: &Camera, b: &Aabb) -> Camera {
+    if b.is_empty() {
+        return *cam;
+    }
+    let from = (cam.eye - cam.target).normalize_or(DVec3::new(1.0, 0.8, 1.6));
+    Camera::framing(b, from, cam.up, cam.fov_y)
+}
+
+/// The film as a texture: re-uploaded only when the session has something new.
+#[derive(Default)]
+pub struct FilmTexture {
+    pub texture: Option<TextureHandle>,
+    /// (generation, samples per pixel, tiles done) of the uploaded film.
+    shown: Option<(u64, u32, u64)>,
+    /// Film size of the texture.
+    pub size: [u32; 2],
+    pub uploads: u64,
+}
+
+impl FilmTexture {
+    /// Whether the session's progress `key` differs from what is on show.
+    pub fn is_stale(&self, key: (u64, u32, u64)) -> bool {
+        self.shown != Some(key)
+    }
+
+    /// Uploads again at the next chance (after a tone mapping change).
+    pub fn invalidate(&mut self) {
+        self.shown = None;
+    }
+
+    pub fn upload(&mut self, ctx: &egui::Context, film: &FilmView, tone: &ToneMap, key: (u64, u32, u64)) {
+        let rgb = tone.to_srgb8(&film.pixels);
+        let img = ColorImage::from_rgb([film.width as usize, film.height as usize], &rgb);
+        match &mut self.texture {
+            Some(t) => t.set(img, TextureOptions::LINEAR),
+            None => self.texture = Some(ctx.load_texture("film", img, TextureOptions::LINEAR)),
+        }
+        self.shown = Some(key);
+        self.size = [film.width, film.height];
+        self.uploads += 1;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam() -> Camera {
+        Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, 40.0)
+    }
+
+    #[test]
+    fn orbit_keeps_the_distance_and_the_target() {
+        let m = Motion { orbit: egui::vec2(120.0, -40.0), ..Motion::default() };
+        let c = apply(&cam(), &m, 2.0, 600.0);
+        assert_eq!(c.target, DVec3::ZERO);
+        assert!(((c.eye - c.target).length() - 10.0).abs() < 1e-9);
+        assert!(c.eye.x.abs() > 1.0 && c.eye.y.abs() > 0.5, "{}", c.eye);
+    }
+
+    #[test]
+    fn pan_moves_eye_and_target_together_and_zoom_dollies() {
+        let c = apply(&cam(), &Motion { pan: egui::vec2(100.0, 0.0), ..Motion::default() }, 2.0, 600.0);
+        assert!((c.eye - c.target - DVec3::new(0.0, 0.0, 10.0)).length() < 1e-9);
+        assert!(c.target.x < 0.0, "dragging right moves the view left: {}", c.target);
+        let z = apply(&cam(), &Motion { zoom: 100.0, ..Motion::default() }, 2.0, 600.0);
+        assert!(z.eye.z < 10.0 && z.eye.z > 0.0 && z.target == DVec3::ZERO);
+    }
+
+    #[test]
+    fn flying_forward_moves_along_the_view() {
+        let m = Motion { fly: DVec3::Z, dt: 0.5, ..Motion::default() };
+        let c = apply(&cam(), &m, 10.0, 600.0);
+        assert!((c.eye - DVec3::new(0.0, 0.0, 8.0)).length() < 1e-9, "{}", c.eye);
+        assert!((c.target - DVec3::new(0.0, 0.0, -2.0)).length() < 1e-9);
+    }
+}
