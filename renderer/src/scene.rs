@@ -11,6 +11,7 @@ use crate::environment::EnvMap;
 use crate::environment::samples::LightDistribution;
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::triangle::Triangle;
+use crate::material::btf::Btf;
 use crate::material::shaders::Shader;
 use crate::trim::{PatchTrim, TrimSurface};
 
@@ -110,6 +111,8 @@ pub struct Scene {
     pub clip_planes: Vec<ClipPlane>,
     /// Alternative material sets the workbench switches between ([`Variant::apply`]).
     pub variants: Vec<Variant>,
+    /// The compressed BTFs that `Shader::Btf` materials name by index.
+    pub btfs: Vec<Arc<Btf>>,
 }
 
 /// A cutting plane through `point`: the half-space its `normal` points into ("in front") is
@@ -211,6 +214,7 @@ impl Default for Scene {
             origins: Vec::new(),
             clip_planes: Vec::new(),
             variants: Vec::new(),
+            btfs: Vec::new(),
         }
     }
 }
@@ -229,6 +233,8 @@ pub enum SceneError {
     BadLight { index: usize },
     #[error("patch trim {index}: {reason}")]
     BadTrim { index: usize, reason: String },
+    #[error("material {material} names BTF {btf}, but there are {count} BTFs")]
+    BadBtf { material: usize, btf: u32, count: usize },
 }
 
 impl Scene {
@@ -263,6 +269,13 @@ impl Scene {
             };
             if !ok {
                 return Err(SceneError::BadLight { index });
+            }
+        }
+        for (material, m) in self.materials.iter().enumerate() {
+            if let Some(Shader::Btf { btf, .. }) = m.shader {
+                if btf as usize >= self.btfs.len() {
+                    return Err(SceneError::BadBtf { material, btf, count: self.btfs.len() });
+                }
             }
         }
         self.validate_trims()
@@ -326,7 +339,14 @@ impl Scene {
             t.surface += surface_base;
             t
         }));
-        self.materials.extend(other.materials);
+        let btf_base = self.btfs.len() as u32;
+        self.btfs.extend(other.btfs);
+        self.materials.extend(other.materials.into_iter().map(|mut m| {
+            if let Some(Shader::Btf { btf, .. }) = &mut m.shader {
+                *btf += btf_base;
+            }
+            m
+        }));
         self.patches.extend(other.patches.into_iter().map(|mut p| {
             p.material += base;
             p

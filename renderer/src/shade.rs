@@ -6,6 +6,8 @@
 
 use glam::DVec3;
 
+use crate::material::Reflect;
+use crate::material::btf::surface::Reflector;
 use crate::material::shaders::{Shader, absorption};
 use crate::math::Ray;
 use crate::scene::{Light, Scene};
@@ -64,16 +66,17 @@ fn trace(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64, 
         }
         return c;
     };
+    let surf = Reflector::at(scene, ts, &hit, &shader, n, view);
     let mut c = DVec3::ZERO;
     for (wi, dist, e) in light_rays(lights, hit.point) {
-        let f = shader.direct(n, view, wi);
+        let f = surf.direct(n, view, wi);
         if f != DVec3::ZERO && visible(wi, dist) {
             // The lights' intensity convention: a white Lambertian facing a unit light is 1.
             c += e * f * std::f64::consts::PI;
         }
     }
     if let Some(env) = &scene.environment {
-        c += environment_light(env, &shader, n, view, key, &visible);
+        c += environment_light(env, &surf, n, view, key, &visible);
     }
     if depth + 1 < MAX_DEPTH {
         for k in shader.specular(dir, s.normal) {
@@ -113,7 +116,7 @@ fn light_rays(lights: &[Light], p: DVec3) -> impl Iterator<Item = (DVec3, f64, D
 /// shadow ray (paper section 4.1).
 fn environment_light(
     env: &crate::scene::Environment,
-    shader: &Shader,
+    shader: &impl Reflect,
     n: DVec3,
     view: DVec3,
     key: u64,

@@ -5,3 +5,17 @@
 pub mod btf;
 pub mod optics;
 pub mod shaders;
+
+use glam::DVec3;
+
+/// What light samples are weighted with at a hit: `f(wo, wi) (n . wi)`.
+pub trait Reflect {
+    fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3;
+}
+
+impl Reflect for shaders::Shader {
+    #[inline]
+    fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
+        shaders::Shader::direct(self, n, wo, wi)
+    }
+}

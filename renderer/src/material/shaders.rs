@@ -5,6 +5,7 @@
 
 use glam::DVec3;
 
+use crate::material::btf::surface::BtfMapping;
 use crate::material::optics::{fresnel_dielectric, reflect, refract, thin_pane};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,6 +21,11 @@ pub enum Shader {
     Glass { ior: f64, tint: DVec3, thin: bool },
     /// A perfect mirror of reflectance `tint`.
     Mirror { tint: DVec3 },
+    /// A measured-like material: BTF `btf` of the scene's `btfs`, laid on by `mapping`. Its
+    /// reflection depends on the hit point's texture coordinates and frame, so the integrator
+    /// evaluates it through [`crate::material::btf::surface::Reflector`]; here it reflects
+    /// nothing.
+    Btf { btf: u32, mapping: BtfMapping },
 }
 
 /// A specular continuation: direction and the throughput weight it carries.
@@ -57,7 +63,7 @@ impl Shader {
                     * (1.0 - fresnel_dielectric(n.dot(wo), 1.0, coat_ior));
                 (base * (cos_i / std::f64::consts::PI) + flake * blinn(n, wo, wi, flake_shininess)) * t
             }
-            Shader::Glass { .. } | Shader::Mirror { .. } => DVec3::ZERO,
+            Shader::Glass { .. } | Shader::Mirror { .. } | Shader::Btf { .. } => DVec3::ZERO,
         }
     }
 
@@ -68,7 +74,7 @@ impl Shader {
         let cos_i = -d.dot(n);
         let r = reflect(d, n);
         match *self {
-            Shader::Phong { .. } => Vec::new(),
+            Shader::Phong { .. } | Shader::Btf { .. } => Vec::new(),
             Shader::CarPaint { coat_ior, .. } => {
                 let f = fresnel_dielectric(cos_i, 1.0, coat_ior);
                 vec![Continuation { dir: r, weight: DVec3::splat(f), transmits: false }]

@@ -15,6 +15,9 @@ use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::subpatch::Subdivision;
 use crate::geometry::triangle::Triangle;
 use crate::intersect::IntersectSettings;
+use crate::material::btf::Scheme;
+use crate::material::btf::file as btf_file;
+use crate::material::btf::surface::BtfMapping;
 use crate::material::shaders::Shader;
 use crate::scene::{ClipPlane, Environment, Light, Material, Scene, ScenePatch, SceneTriangle};
 use crate::trace_scene::GeometrySettings;
@@ -114,6 +117,13 @@ fn put_material(w: &mut WireWriter, m: &Material) {
             w.u8(4);
             w.dvec3(tint);
         }
+        Some(Shader::Btf { btf, mapping: BtfMapping { scale, rotation, scheme } }) => {
+            w.u8(5);
+            w.u32(btf);
+            w.f64(scale);
+            w.f64(rotation);
+            w.u8(Scheme::ALL.iter().position(|&s| s == scheme).unwrap_or(0) as u8);
+        }
     }
 }
 
@@ -133,6 +143,13 @@ fn get_shader(r: &mut WireReader) -> Result<Option<Shader>, WireError> {
         }),
         3 => Some(Shader::Glass { ior: r.f64("shader")?, tint: r.dvec3("shader")?, thin: r.bool("shader")? }),
         4 => Some(Shader::Mirror { tint: r.dvec3("shader")? }),
+        5 => {
+            let (btf, scale, rotation) = (r.u32("shader")?, r.f64("shader")?, r.f64("shader")?);
+            let k = r.u8("btf scheme")?;
+            let scheme =
+                *Scheme::ALL.get(k as usize).ok_or(WireError::Invalid { what: "btf scheme", value: k as u64 })?;
+            Some(Shader::Btf { btf, mapping: BtfMapping { scale, rotation, scheme } })
+        }
         k => return Err(WireError::Invalid { what: "shader kind", value: k as u64 }),
     })
 }
@@ -210,6 +227,7 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
         // Variants are applied to `materials` before a scene is sent.
         variants: _,
         clip_planes,
+        btfs,
     } = s;
     let mut w = WireWriter { buf: Vec::with_capacity(64 + patches.len() * 388 + triangles.len() * 150) };
     w.u64(patches.len() as u64);
@@ -251,6 +269,9 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
         w.dvec3(c.point);
         w.dvec3(c.normal);
     }
+    // BTFs in their own file format (checked on the way in).
+    w.u64(btfs.len() as u64);
+    btfs.iter().for_each(|b| w.bytes(&btf_file::encode(b)));
     w.buf
 }
 
@@ -358,6 +379,12 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
     for _ in 0..n {
         clip_planes.push(ClipPlane { point: r.dvec3("clip plane")?, normal: r.dvec3("clip plane")? });
     }
+    let n = r.count(8, "btfs")?;
+    let mut btfs = Vec::with_capacity(n);
+    for k in 0..n {
+        let b = btf_file::decode(r.bytes("btf")?).map_err(|_| WireError::Invalid { what: "btf", value: k as u64 })?;
+        btfs.push(std::sync::Arc::new(b));
+    }
     r.finish()?;
     Ok(Scene {
         patches,
@@ -374,6 +401,7 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
         origins: Vec::new(),
         clip_planes,
         variants: Vec::new(),
+        btfs,
     })
 }
 
@@ -408,6 +436,21 @@ mod tests {
         let s = sample_scene();
         let bytes = encode_scene(&s);
         assert_eq!(decode_scene(&bytes), Ok(s));
+    }
+
+    #[test]
+    fn btf_materials_reach_the_workers_intact() {
+        use crate::material::btf::{CompressSettings, MaterialKind, generate};
+        let mut s = sample_scene();
+        let settings = CompressSettings { clusters: 1, components: 1, iterations: 1 };
+        s.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 1, &settings))];
+        let mapping = BtfMapping { scale: 4.0, rotation: 0.5, scheme: Scheme::Barycentric };
+        s.materials[1].shader = Some(Shader::Btf { btf: 0, mapping });
+        let bytes = encode_scene(&s);
+        assert_eq!(decode_scene(&bytes), Ok(s));
+        for n in [bytes.len() - 1, bytes.len() - 9, bytes.len() / 2] {
+            assert!(decode_scene(&bytes[..n]).is_err(), "prefix of {n} bytes decoded");
+        }
     }
 
     #[test]

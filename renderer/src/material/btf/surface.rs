@@ -7,6 +7,10 @@ use glam::DVec3;
 
 use super::compressed::Btf;
 use super::interpolate::{Role, Scheme, Taps, taps_dir};
+use crate::material::Reflect;
+use crate::material::shaders::Shader;
+use crate::scene::Scene;
+use crate::trace_scene::{Hit, HitKind, TraceScene};
 
 /// How a BTF is laid on a surface: `scale` tiles per unit of `(u, v)` (or of world length
 /// on triangles), the texture turned by `rotation` radians, and the interpolation scheme.
@@ -79,6 +83,39 @@ impl<'a> BtfPoint<'a> {
     #[inline]
     pub fn direct(&self, _n: DVec3, _wo: DVec3, wi: DVec3) -> DVec3 {
         (self.value(wi) / std::f64::consts::PI).max(DVec3::ZERO)
+    }
+}
+
+/// What a hit reflects light with: its shader, or its BTF at the hit point.
+pub enum Reflector<'a> {
+    Shader(&'a Shader),
+    Btf(BtfPoint<'a>),
+}
+
+impl<'a> Reflector<'a> {
+    /// The reflector at `hit`, with `n` the shading normal on the viewer's side and `wo`
+    /// the unit direction to the viewer.
+    pub fn at(scene: &'a Scene, ts: &TraceScene, hit: &Hit, shader: &'a Shader, n: DVec3, wo: DVec3) -> Self {
+        let Shader::Btf { btf, mapping } = shader else { return Reflector::Shader(shader) };
+        let Some(btf) = scene.btfs.get(*btf as usize) else { return Reflector::Shader(shader) };
+        let frame = match hit.kind {
+            HitKind::Patch { patch, u, v, .. } => {
+                let dpdu = ts.patches[patch as usize].eval_derivs(u, v).du;
+                patch_mapping(mapping, u, v, dpdu, n)
+            }
+            HitKind::Triangle { .. } => planar_mapping(mapping, hit.point, n),
+        };
+        Reflector::Btf(BtfPoint::new(btf, mapping.scheme, frame, n, wo))
+    }
+}
+
+impl Reflect for Reflector<'_> {
+    #[inline]
+    fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
+        match self {
+            Reflector::Shader(s) => s.direct(n, wo, wi),
+            Reflector::Btf(b) => b.direct(n, wo, wi),
+        }
     }
 }
 
