@@ -32,6 +32,7 @@
 //! direction = [1, 2, 1]     # towards the light
 //! intensity = 1.0
 //! [[object]]
+//! name = "pot"              # the part's name in the workbench; absent: the file name
 //! file = "teapot.txt"       # relative to the scene file; .obj or Bézier text
 //! material = "red"          # absent: the OBJ's own materials, else "default"
 //! translate = [0, 0, 0]     # applied last
@@ -46,12 +47,19 @@
 //! loops = [[ [[0, 0], [1, 0]], [[1, 0], [1, 1]], [[1, 1], [0, 1]], [[0, 1], [0, 0]] ]]
 //! circles = [[0.5, 0.5, 0.2]]   # [s, t, radius], four cubic arcs
 //! polygons = [[[0.1, 0.1], [0.2, 0.1], [0.15, 0.2]]]
+//! [[variant]]               # an alternative material set, switched live in the workbench
+//! name = "blue"
+//! [[variant.material]]      # replaces the material of this name; keys as in [[material]]
+//! name = "red"
+//! kind = "car_paint"
+//! diffuse = [0.1, 0.2, 0.8]
 //! ```
 //!
 //! Trim loops are Bézier segments of 2 to 4 `[s, t]` points; a point is kept when it lies
 //! inside an odd number of loops. Gaps and degenerate segments are repaired with warnings.
 
 pub mod bezier_text;
+pub mod cache;
 pub mod default_scene;
 pub mod envmap;
 pub mod error;
@@ -75,6 +83,64 @@ pub use error::ImportError;
 pub struct Loaded {
     pub scene: Scene,
     pub warnings: Vec<String>,
+    /// An IGES file's conversion report.
+    pub report: Option<iges::Report>,
+}
+
+/// How models are loaded.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LoadOptions {
+    /// IGES conversion tolerance relative to the model's bounding-box diagonal.
+    pub tolerance: f64,
+    /// Folder of the converted-model cache ([`cache`]); `None`: always convert.
+    pub cache_dir: Option<std::path::PathBuf>,
+}
+
+impl Default for LoadOptions {
+    fn default() -> Self {
+        Self { tolerance: iges::Options::default().tolerance, cache_dir: None }
+    }
+}
+
+/// An IGES file, converted or read from the cache; a cache that is absent, stale or corrupt
+/// is rebuilt (corrupt ones with a warning).
+fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
+    let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
+    let key = cache::CacheKey::new(&bytes, opts.tolerance);
+    let mut notes = Vec::new();
+    if let Some(dir) = &opts.cache_dir {
+        let cp = cache::cache_path(dir, path, &key);
+        match cache::read(&cp, Some(&key)) {
+            Ok(c) => {
+                let mut warnings = c.warnings;
+                warnings.push(error::warning(path, None, &format!("read from the model cache {}", cp.display())));
+                return Ok(Loaded { scene: c.scene, warnings, report: Some(c.report) });
+            }
+            Err(cache::CacheMiss::Absent | cache::CacheMiss::OtherKey) => {}
+            Err(miss) => {
+                notes.push(error::warning(path, None, &format!("model cache {} {miss}; rebuilt", cp.display())))
+            }
+        }
+    }
+    let r = iges::parse_iges(&bytes, path, &iges::Options { tolerance: opts.tolerance })?;
+    if r.scene.patches.is_empty() {
+        let msg = format!(
+            "no surface this importer supports ({} failed; skipped entity types: {})",
+            r.report.failed,
+            r.report.skipped_summary()
+        );
+        return Err(ImportError::in_file(path, msg));
+    }
+    r.scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
+    let mut warnings = r.warnings;
+    if let Some(dir) = &opts.cache_dir {
+        let cp = cache::cache_path(dir, path, &key);
+        if let Err(e) = cache::write(&cp, &key, &r.scene, &r.report, &warnings) {
+            notes.push(error::warning(path, None, &format!("cannot write the model cache {}: {e}", cp.display())));
+        }
+    }
+    warnings.extend(notes);
+    Ok(Loaded { scene: r.scene, warnings, report: Some(r.report) })
 }
 
 /// Loads `path` by its extension: `.toml` a scene file, `.obj` a mesh, `.igs`/`.iges` an IGES
@@ -82,20 +148,18 @@ pub struct Loaded {
 /// text file. A bare model keeps its own coordinates and has no camera and no
 /// lights.
 pub fn load(path: &Path) -> Result<Loaded, ImportError> {
+    load_with(path, &LoadOptions::default())
+}
+
+/// [`load`] with a tolerance and a model cache for IGES files.
+pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     if matches!(ext.as_deref(), Some("igs" | "iges")) {
-        let mut r = iges::load_iges(path, &iges::Options::default())?;
-        if r.scene.patches.is_empty() {
-            let msg = format!(
-                "no surface this importer supports ({} failed; skipped entity types: {})",
-                r.report.failed,
-                r.report.skipped_summary()
-            );
-            return Err(ImportError::in_file(path, msg));
-        }
-        r.scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
-        r.warnings.insert(0, error::warning(path, None, &r.report.to_string()));
-        return Ok(Loaded { scene: r.scene, warnings: r.warnings });
+        return load_iges_cached(path, opts);
+    }
+    if ext.as_deref() == Some("ffmodel") {
+        let c = cache::read(path, None).map_err(|e| ImportError::in_file(path, format!("converted model: {e}")))?;
+        return Ok(Loaded { scene: c.scene, warnings: c.warnings, report: Some(c.report) });
     }
     let text = error::read_text(path)?;
     let (scene, warnings) = match ext.as_deref() {
@@ -112,7 +176,7 @@ pub fn load(path: &Path) -> Result<Loaded, ImportError> {
         }
     };
     scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
-    Ok(Loaded { scene, warnings })
+    Ok(Loaded { scene, warnings, report: None })
 }
 
 #[cfg(test)]

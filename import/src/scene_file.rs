@@ -229,7 +229,7 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
     if let Some(c) = &def.camera {
         scene.camera = Some(b.camera(c, &scene)?);
     }
-    Ok(Loaded { scene, warnings })
+    Ok(Loaded { scene, warnings, report: None })
 }
 
 /// The 1-based line holding byte `offset` of `text`.

@@ -78,7 +78,7 @@ fn every_feature_round_trips() {
     let dir = fixture("all", &[("scene.toml", SCENE), ("patch.txt", PATCH), ("tri.obj", OBJ), ("tri.mtl", MTL)]);
     let l = load_scene(&dir);
     let _ = std::fs::remove_dir_all(&dir);
-    let Loaded { scene: s, warnings } = l.expect("scene loads");
+    let Loaded { scene: s, warnings, .. } = l.expect("scene loads");
     assert!(warnings.is_empty(), "{warnings:?}");
     assert_eq!(s.background, DVec3::new(0.1, 0.2, 0.3));
     assert_eq!(s.ambient, DVec3::splat(0.02));

@@ -126,7 +126,8 @@ impl LightSampleView {
         Some(Pos2::new(r.left() + s as f32 * r.width(), r.top() + t as f32 * r.height()))
     }
 
-    /// Adopts the environment's `k` and rotation when they change outside the panel.
+    /// Adopts the environment's `k` and rotation when they change (the panel's own edits
+    /// arrive there a frame later, as the same values).
     fn sync(&mut self, env: &Environment) {
         let now = (env.samples, env.map.rotation);
         if self.seen != Some(now) {
@@ -188,12 +189,10 @@ impl LightSampleView {
         self.k = self.k.clamp(1, self.n);
         if (self.n, self.k) != (n0, k0) {
             out.push(Command::SetLightSamples { n: self.n, k: self.k });
-            self.seen = Some((self.k, env.map.rotation));
         }
         if ui.add(egui::Slider::new(&mut self.rotation_degrees, -180.0..=180.0).text("Rotation (degrees)")).changed() {
             let r = self.rotation_degrees.to_radians();
             out.push(Command::SetEnvironmentRotation(r));
-            self.seen = Some((self.seen.map_or(self.k, |s| s.0), r));
         }
         ui.add(egui::Slider::new(&mut self.exposure_ev, -8.0..=8.0).text("Display exposure (EV)"));
         self.refresh(ui, env);

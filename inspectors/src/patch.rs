@@ -255,7 +255,7 @@ impl Projector {
         DVec3::new(d.dot(self.u), d.dot(self.v), -d.dot(self.w))
     }
 
-    fn to_screen(&self, c: DVec3) -> Pos2 {
+    fn screen(&self, c: DVec3) -> Pos2 {
         let x = c.x / (c.z * self.h * self.aspect);
         let y = c.y / (c.z * self.h);
         let r = self.rect;
@@ -265,7 +265,7 @@ impl Projector {
     /// Where `p` appears in the viewport; `None` behind the camera.
     pub fn project(&self, p: DVec3) -> Option<Pos2> {
         let c = self.view(p);
-        (c.z > self.near && c.is_finite()).then(|| self.to_screen(c))
+        (c.z > self.near && c.is_finite()).then(|| self.screen(c))
     }
 
     /// Draws the 3D polyline `pts`, clipped at the near plane.
@@ -289,9 +289,9 @@ impl Projector {
                 flush(&mut run);
             }
             if run.is_empty() {
-                run.push(self.to_screen(if a_in { a0 } else { cut(a0, b0) }));
+                run.push(self.screen(if a_in { a0 } else { cut(a0, b0) }));
             }
-            run.push(self.to_screen(if b_in { b0 } else { cut(b0, a0) }));
+            run.push(self.screen(if b_in { b0 } else { cut(b0, a0) }));
             if !b_in {
                 flush(&mut run);
             }

@@ -44,7 +44,7 @@ pub struct LoopView {
 
 impl LoopView {
     pub fn is_outer(&self) -> bool {
-        self.depth % 2 == 0
+        self.depth.is_multiple_of(2)
     }
 
     pub fn is_ccw(&self) -> bool {
@@ -293,12 +293,12 @@ struct View {
 }
 
 impl View {
-    fn to_screen(&self, p: DVec2) -> Pos2 {
+    fn screen(&self, p: DVec2) -> Pos2 {
         let d = (p - self.center) * self.scale;
         self.rect.center() + Vec2::new(d.x as f32, -d.y as f32)
     }
 
-    fn to_domain(&self, q: Pos2) -> DVec2 {
+    fn domain(&self, q: Pos2) -> DVec2 {
         let d = q - self.rect.center();
         self.center + DVec2::new(d.x as f64, -d.y as f64) / self.scale
     }
@@ -317,7 +317,7 @@ impl TrimView {
     /// The screen position of `(s, t)` in the last frame's canvas (for tests and the app).
     pub fn screen_of(&self, st: DVec2) -> Option<Pos2> {
         let v = self.view()?;
-        Some(v.to_screen(st))
+        Some(v.screen(st))
     }
 
     fn view(&self) -> Option<View> {
@@ -359,8 +359,8 @@ impl TrimView {
         }
         ui.horizontal(|ui| {
             let mut k = self.surface.unwrap_or(0).min(count as u32 - 1);
-            ui.label("Surface");
-            let r = ui.add(egui::DragValue::new(&mut k).range(0..=count as u32 - 1));
+            let label = ui.label("Surface");
+            let r = ui.add(egui::DragValue::new(&mut k).range(0..=count as u32 - 1)).labelled_by(label.id);
             if r.changed() || self.surface.is_none() {
                 if r.changed() {
                     out.push(Command::SelectSurface(Some(k)));
@@ -419,10 +419,10 @@ impl TrimView {
             if zoom != 1.0
                 && let Some(q) = response.hover_pos()
             {
-                let before = view.to_domain(q);
+                let before = view.domain(q);
                 self.zoom = (self.zoom * zoom).clamp(0.05, 1e7);
                 let v2 = View { scale: view.scale * zoom, ..view };
-                self.center = Some(view.center + (before - v2.to_domain(q)));
+                self.center = Some(view.center + (before - v2.domain(q)));
             }
         }
         if response.dragged() {
@@ -438,7 +438,7 @@ impl TrimView {
             for tri in &mesh.triangles {
                 let base = m.vertices.len() as u32;
                 for p in tri {
-                    m.colored_vertex(view.to_screen(*p), KEPT_FILL);
+                    m.colored_vertex(view.screen(*p), KEPT_FILL);
                 }
                 m.add_triangle(base, base + 1, base + 2);
             }
@@ -448,7 +448,7 @@ impl TrimView {
             if self.show_edges {
                 let s = Stroke::new(0.5, Color32::from_gray(140));
                 for [a, b, c] in &mesh.triangles {
-                    let (a, b, c) = (view.to_screen(*a), view.to_screen(*b), view.to_screen(*c));
+                    let (a, b, c) = (view.screen(*a), view.screen(*b), view.screen(*c));
                     painter.add(egui::Shape::closed_line(vec![a, b, c], s));
                 }
             }
@@ -461,17 +461,11 @@ impl TrimView {
                 let top = origin + cell * DVec2::new(nx as f64, ny as f64);
                 for i in 0..=nx {
                     let x = origin.x + cell.x * i as f64;
-                    painter.line_segment(
-                        [view.to_screen(DVec2::new(x, origin.y)), view.to_screen(DVec2::new(x, top.y))],
-                        s,
-                    );
+                    painter.line_segment([view.screen(DVec2::new(x, origin.y)), view.screen(DVec2::new(x, top.y))], s);
                 }
                 for j in 0..=ny {
                     let y = origin.y + cell.y * j as f64;
-                    painter.line_segment(
-                        [view.to_screen(DVec2::new(origin.x, y)), view.to_screen(DVec2::new(top.x, y))],
-                        s,
-                    );
+                    painter.line_segment([view.screen(DVec2::new(origin.x, y)), view.screen(DVec2::new(top.x, y))], s);
                 }
             }
         }
@@ -479,21 +473,21 @@ impl TrimView {
             for pt in scene.patch_trims.iter().filter(|p| p.surface == surface) {
                 let sel = picked.map(|p| p.0) == Some(pt.patch);
                 let (a, b) = (DVec2::new(pt.s[0], pt.t[0]), DVec2::new(pt.s[1], pt.t[1]));
-                let r = Rect::from_two_pos(view.to_screen(a), view.to_screen(b));
+                let r = Rect::from_two_pos(view.screen(a), view.screen(b));
                 let c = if sel { Color32::WHITE } else { Color32::from_rgba_unmultiplied(160, 160, 255, 50) };
                 painter.rect_stroke(r, 0.0, Stroke::new(if sel { 1.5 } else { 0.5 }, c), egui::StrokeKind::Middle);
             }
         }
         for l in &mesh.loops {
             let color = if l.is_outer() { OUTER } else { INNER };
-            let pts: Vec<Pos2> = l.points.iter().map(|p| view.to_screen(*p)).collect();
+            let pts: Vec<Pos2> = l.points.iter().map(|p| view.screen(*p)).collect();
             painter.add(egui::Shape::closed_line(pts.clone(), Stroke::new(1.5, color)));
             draw_arrows(&painter, &pts, color);
         }
         if let Some(p) = pick.and_then(|p| p.patch()).filter(|p| p.surface == Some(surface))
             && let Some(st) = p.st
         {
-            let q = view.to_screen(st);
+            let q = view.screen(st);
             let c = if grid.contains(st) { Color32::GREEN } else { Color32::RED };
             painter.circle_stroke(q, 6.0, Stroke::new(2.0, c));
             painter.line_segment([q - Vec2::X * 9.0, q + Vec2::X * 9.0], Stroke::new(1.0, c));
@@ -501,7 +495,7 @@ impl TrimView {
         }
         // Live classification under the cursor.
         self.hover = response.hover_pos().map(|q| {
-            let st = view.to_domain(q);
+            let st = view.domain(q);
             let (origin, cell) = grid.cell_layout();
             let f = ((st - origin) / cell).floor();
             let cell = (f.x >= 0.0 && f.y >= 0.0)

@@ -28,7 +28,7 @@ fn d_entry(etype: i32, pdata: usize, xf: i64, status: &str, colour: i64, pcount:
 }
 
 /// A bilinear 128 (unit square, z = 0), translated by a 124 that is itself rotated by another
-/// 124, coloured by a 314; a blanked copy; an unsupported 114. Delimiters `/` and `#`.
+/// 124, coloured by a 314; a blanked copy; an unsupported 196 (sphere). Delimiters `/` and `#`.
 fn hand_made() -> String {
     let p = [
         "128/1/1/1/1/0/0/1/0/0/0./0./1./1./0./0./1./1./1./1./1./1./0./0./0./1./0./0./0./1./0./1./1./0./0./1./0./1.#",
@@ -36,7 +36,7 @@ fn hand_made() -> String {
         "124/0./-1./0./0./1./0./0./0./0./0./1./0.#",
         "314/100./50./0./11HRED/WITH#/;#",
         "128/1/1/1/1/0/0/1/0/0/0./0./1./1./0./0./1./1./1./1./1./1./0./0./5./1./0./5./0./1./5./1./1./5./0./1./0./1.#",
-        "114/1/3/0./1.#",
+        "196/1/3/0./1.#",
     ];
     let mut plines: Vec<String> = Vec::new();
     let mut d = Vec::new();
@@ -46,7 +46,7 @@ fn hand_made() -> String {
         (124, 0, "00000000", 0),
         (314, 0, "00000200", 0),
         (128, 0, "01000000", 0),
-        (114, 0, "00000000", 0),
+        (196, 0, "00000000", 0),
     ];
     for (k, (text, (etype, xf, status, colour))) in p.iter().zip(entities).enumerate() {
         let chunks: Vec<String> = text.as_bytes().chunks(64).map(|c| String::from_utf8_lossy(c).into_owned()).collect();
@@ -79,7 +79,7 @@ fn hand_made_file_in_lf_and_crlf() {
         let s = &r.scene;
         assert_eq!(s.patches.len(), 1, "the blanked 128 is not drawn");
         assert_eq!(r.report.blanked, 1);
-        assert!(r.warnings.iter().any(|w| w.contains("type 114") && w.starts_with("hand.igs:")), "{:?}", r.warnings);
+        assert!(r.warnings.iter().any(|w| w.contains("type 196") && w.starts_with("hand.igs:")), "{:?}", r.warnings);
         // Translate by (10, 0, 0), then rotate 90 degrees about z: (x, y) -> (-y, x + 10).
         let p = s.patches[0].patch.eval(1.0, 0.0); // (s, t) = (1, 0): the point (1, 0, 0)
         assert!((p - DVec3::new(0.0, 11.0, 0.0)).length() < 1e-12, "{p}");
@@ -225,7 +225,7 @@ fn trimmed_blade_root_loads_with_its_loop() {
 fn crlf_rhino_file_loads() {
     let l = import::load(&data("testfile.igs")).expect("testfile loads");
     assert_eq!(l.scene.patches.len(), 1);
-    assert!(l.warnings[0].contains("IGES: 1 surfaces"), "{:?}", l.warnings);
+    assert!(l.report.expect("a report").to_string().starts_with("IGES: 1 surfaces"));
     // Its surface is named by a 406 form 15 property pointer after the 128's parameters.
     let o = l.scene.origin_of(0).expect("origin of patch 0");
     assert_eq!((o.entity, o.de_line, o.name.as_str(), o.degree, o.rational), (128, 7, "test", (1, 1), false));
@@ -295,12 +295,12 @@ fn unsupported_only_file_says_what_was_skipped() {
     let text = hand_made().replacen("     128       1       0", "     128    9999       0", 1);
     let dir = std::env::temp_dir().join(format!("iges-test-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("dir");
-    let p = dir.join("only114.igs");
+    let p = dir.join("only196.igs");
     std::fs::write(&p, text).expect("write");
     let e = import::load(&p).err().map(|e| e.to_string()).unwrap_or_default();
     let _ = std::fs::remove_dir_all(&dir);
     assert!(
-        e.contains("only114.igs: no surface this importer supports (1 failed; skipped entity types: type 114: 1)"),
+        e.contains("only196.igs: no surface this importer supports (1 failed; skipped entity types: type 196: 1)"),
         "{e}"
     );
 }
@@ -358,4 +358,55 @@ fn trim_loops_lie_on_the_model_space_curves() {
         }
     }
     assert!(max < 1e-6 * r.report.diagonal, "trim points {max} from the model-space curve ({})", r.report);
+}
+
+#[test]
+fn model_cache_round_trips_and_is_never_trusted_blindly() {
+    use import::{LoadOptions, load_with};
+    let dir = std::env::temp_dir().join(format!("freeform-cache-test-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let path = data("bladex_root.iges");
+    let opts = LoadOptions { cache_dir: Some(dir.clone()), ..LoadOptions::default() };
+    let from_cache = |l: &import::Loaded| l.warnings.iter().any(|w| w.contains("read from the model cache"));
+    let first = load_with(&path, &opts).expect("converts");
+    assert!(!from_cache(&first));
+    let second = load_with(&path, &opts).expect("reads the cache");
+    assert!(from_cache(&second), "{:?}", second.warnings);
+    assert_eq!(second.scene.patches, first.scene.patches);
+    assert_eq!(second.scene.trim_surfaces, first.scene.trim_surfaces);
+    assert_eq!(second.scene.patch_trims, first.scene.patch_trims);
+    assert_eq!((&second.scene.origins, &second.scene.parts), (&first.scene.origins, &first.scene.parts));
+    let (a, b) = (first.report.expect("report"), second.report.expect("report"));
+    assert_eq!((a.patches, a.trim_segments, a.max_error, a.units), (b.patches, b.trim_segments, b.max_error, b.units));
+    // Another tolerance is another conversion.
+    let finer = load_with(&path, &LoadOptions { tolerance: 1e-6, ..opts.clone() }).expect("converts");
+    assert!(!from_cache(&finer));
+    // A flipped byte in the payload: detected, converted again, warned, and the file rewritten.
+    let files: Vec<_> = std::fs::read_dir(&dir).expect("cache dir").map(|e| e.expect("entry").path()).collect();
+    assert_eq!(files.len(), 2, "{files:?}");
+    for f in &files {
+        let mut bytes = std::fs::read(f).expect("read cache");
+        let k = bytes.len() / 2;
+        bytes[k] ^= 0x40;
+        std::fs::write(f, &bytes).expect("write");
+    }
+    let rebuilt = load_with(&path, &opts).expect("rebuilds");
+    assert!(!from_cache(&rebuilt));
+    assert!(rebuilt.warnings.iter().any(|w| w.contains("corrupt") && w.contains("rebuilt")), "{:?}", rebuilt.warnings);
+    assert_eq!(rebuilt.scene.patches, first.scene.patches);
+    assert!(from_cache(&load_with(&path, &opts).expect("cached again")));
+    // A truncated cache and one of another format version are rebuilt too.
+    let source = std::fs::read(&path).expect("read source");
+    let f = import::cache::cache_path(&dir, &path, &import::cache::CacheKey::new(&source, opts.tolerance));
+    let bytes = std::fs::read(&f).expect("read cache");
+    std::fs::write(&f, &bytes[..bytes.len() / 3]).expect("truncate");
+    assert!(!from_cache(&load_with(&path, &opts).expect("rebuilds after truncation")));
+    let mut bytes = std::fs::read(&f).expect("read cache");
+    bytes[8] = bytes[8].wrapping_add(1); // the format version
+    std::fs::write(&f, &bytes).expect("write");
+    let l = load_with(&path, &opts).expect("rebuilds an old version");
+    assert!(!from_cache(&l));
+    assert!(l.warnings.iter().any(|w| w.contains("cache format")), "{:?}", l.warnings);
+    assert!(from_cache(&load_with(&path, &opts).expect("cached again")));
+    let _ = std::fs::remove_dir_all(&dir);
 }

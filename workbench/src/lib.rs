@@ -10,6 +10,7 @@
 
 pub mod bench;
 pub mod gui;
+pub mod import_cmd;
 pub mod output;
 pub mod progress;
 pub mod render_cmd;
@@ -21,13 +22,54 @@ use std::path::Path;
 use anyhow::Context;
 use renderer::scene::Scene;
 
+/// How the command line loads models: the IGES tolerance and the model cache.
+#[derive(clap::Args, Debug, Clone)]
+pub struct ModelArgs {
+    /// IGES conversion tolerance, relative to the model's bounding-box diagonal.
+    #[arg(long, default_value_t = 1e-4, value_parser = positive)]
+    pub tolerance: f64,
+    /// Convert IGES files again instead of reading (and writing) the model cache in
+    /// $FREEFORM_CACHE_DIR, $XDG_CACHE_HOME/freeform or ~/.cache/freeform.
+    #[arg(long)]
+    pub no_cache: bool,
+}
+
+impl Default for ModelArgs {
+    fn default() -> Self {
+        Self { tolerance: 1e-4, no_cache: false }
+    }
+}
+
+impl ModelArgs {
+    pub fn options(&self) -> import::LoadOptions {
+        let cache_dir = if self.no_cache { None } else { import::cache::default_dir() };
+        import::LoadOptions { tolerance: self.tolerance, cache_dir }
+    }
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v > 0.0 && v.is_finite() => Ok(v),
+        _ => Err(format!("`{s}` is not a positive number")),
+    }
+}
+
 /// Loads a scene or model file, or the built-in default scene when `path` is `None`;
-/// warnings go to stderr.
+/// warnings (and an IGES file's conversion report) go to stderr.
 pub fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
+    load_scene_with(path, &ModelArgs::default())
+}
+
+/// [`load_scene`] with the command line's model options.
+pub fn load_scene_with(path: Option<&Path>, model: &ModelArgs) -> anyhow::Result<Scene> {
     let Some(path) = path else {
         return Ok(import::default_scene());
     };
-    let loaded = import::load(path).with_context(|| format!("cannot load {}", path.display()))?;
+    let loaded =
+        import::load_with(path, &model.options()).with_context(|| format!("cannot load {}", path.display()))?;
+    if let Some(r) = &loaded.report {
+        eprintln!("{}: {r}", path.display());
+    }
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }

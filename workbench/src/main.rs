@@ -39,6 +39,11 @@ enum Command {
     ///
     /// Example: freeform trace data/models/teapot_newell_32patches_306verts.txt --rays rays.txt --out hits.txt
     Trace(workbench::trace_cmd::TraceArgs),
+    /// Convert an IGES file and print the conversion report (counts, measured error, time,
+    /// memory); --out also writes the converted model (.ffmodel), which loads like a model.
+    ///
+    /// Example: freeform import model.igs --tolerance 1e-5 --out model.ffmodel
+    Import(workbench::import_cmd::ImportArgs),
     /// Measure speed against error and write DIR/report.md, DIR/results.csv and PNG plots.
     ///
     /// Example: freeform bench --out bench-out --only geometry
@@ -55,6 +60,7 @@ fn main() -> ExitCode {
         Some(Command::Gui { file }) => workbench::gui::run(file),
         Some(Command::Render(a)) => workbench::render_cmd::run(&a),
         Some(Command::Trace(a)) => workbench::trace_cmd::run(&a),
+        Some(Command::Import(a)) => workbench::import_cmd::run(&a),
         Some(Command::Bench(a)) => workbench::bench::run(&a),
         Some(Command::Worker(a)) => workbench::worker::run(&a),
     };

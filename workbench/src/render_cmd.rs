@@ -12,12 +12,14 @@ use renderer::session::{RenderSession, SessionConfig, SessionSettings, WorkerCom
 use renderer::tonemap::{Operator, ToneMap};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
-use crate::{load_scene, output::write_image, progress};
+use crate::{load_scene_with, output::write_image, progress};
 
 #[derive(Args, Debug, Clone)]
 pub struct RenderArgs {
     /// Scene file (.toml), Bézier patch text file or OBJ mesh; none: the built-in teapot scene.
     pub scene: Option<PathBuf>,
+    #[command(flatten)]
+    pub model: crate::ModelArgs,
     #[arg(long, default_value_t = 640)]
     pub width: u32,
     #[arg(long, default_value_t = 480)]
@@ -97,7 +99,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     if !(a.worker_timeout > 0.0 && a.worker_timeout.is_finite()) {
         bail!("--worker-timeout must be a positive number of seconds");
     }
-    let scene = load_scene(a.scene.as_deref())?;
+    let scene = load_scene_with(a.scene.as_deref(), &a.model)?;
     let tone = tone_map(a, scene.environment.is_some())?;
     scene.validate()?;
     let t0 = Instant::now();

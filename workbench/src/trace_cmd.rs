@@ -11,12 +11,14 @@ use renderer::math::Ray;
 use renderer::trace_scene::{GeometrySettings, Hit, HitKind, TraceScene};
 use renderer::trim::TrimState;
 
-use crate::load_scene;
+use crate::load_scene_with;
 
 #[derive(Args, Debug, Clone)]
 pub struct TraceArgs {
     /// Scene file (.toml), Bézier patch text file or OBJ mesh.
     pub scene: PathBuf,
+    #[command(flatten)]
+    pub model: crate::ModelArgs,
     /// Rays, one `ox oy oz dx dy dz` per line; `-` reads standard input.
     #[arg(long)]
     pub rays: PathBuf,
@@ -107,7 +109,7 @@ pub fn answer(ts: &TraceScene, rays: &[Ray], all: bool, details: bool) -> String
 }
 
 pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
-    let scene = load_scene(Some(&a.scene))?;
+    let scene = load_scene_with(Some(&a.scene), &a.model)?;
     scene.validate().with_context(|| format!("{}", a.scene.display()))?;
     let text = if a.rays.as_os_str() == "-" {
         std::io::read_to_string(std::io::stdin()).context("cannot read rays from standard input")?

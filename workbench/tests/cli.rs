@@ -162,3 +162,33 @@ fn bench_quick_writes_report_csv_and_plot() {
     let o = freeform(&["bench", "--only", "nonsense"]);
     assert!(!o.status.success() && stderr(&o).contains("unknown bench group"));
 }
+
+#[test]
+fn import_reports_and_writes_a_model_that_traces_like_the_iges_file() {
+    let d = scratch("import");
+    let iges = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/iges/bladex_root.iges");
+    let model = d.join("root.ffmodel");
+    let iges_s = iges.to_str().expect("utf-8 path");
+    let o = freeform(&["import", iges_s, "--no-cache", "--tolerance", "1e-5", "--out", model.to_str().expect("path")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    for want in ["| output bicubic patches | 79 |", "| trimmed surfaces | 1 |", "(1e-5 of the diagonal"] {
+        assert!(out.contains(want), "{want} not in\n{out}");
+    }
+    // The same rays give the same answers from the IGES file and from the converted model.
+    let rays = d.join("rays.txt");
+    let lines: Vec<String> =
+        (0..40).map(|k| format!("{} -50 {} 0 1 0", -5.0 + k as f64 * 0.5, -5.0 + k as f64 * 0.2)).collect();
+    std::fs::write(&rays, lines.join("\n")).expect("rays");
+    let trace = |scene: &str| {
+        let o =
+            freeform(&["trace", scene, "--no-cache", "--tolerance", "1e-5", "--rays", rays.to_str().expect("path")]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let (a, b) = (trace(iges_s), trace(model.to_str().expect("path")));
+    assert_eq!(a, b);
+    let bad = freeform(&["import", iges_s, "--tolerance=-1"]);
+    assert!(!bad.status.success() && stderr(&bad).contains("not a positive number"), "{}", stderr(&bad));
+    let _ = std::fs::remove_dir_all(&d);
+}

@@ -1,0 +1,292 @@
+//! The converted-model cache: an IGES file's conversion (patches, trims, materials, parts,
+//! patch origins, report, warnings) in a versioned binary file, keyed by the source's content
+//! hash and the tolerance, so a large model opens without converting it again.
+//!
+//! Layout (little endian, the worker protocol's [`WireWriter`] encoding): magic `FFMODEL\0`,
+//! format version, key (source hash, source length, tolerance bits), payload length, payload,
+//! then a hash of the payload. A file with another magic, version or key is stale and rebuilt;
+//! one whose payload hash or decoding fails is corrupt and rebuilt, with a warning: a cache is
+//! never trusted blindly.
+
+use std::path::{Path, PathBuf};
+
+use renderer::scene::{Part, PatchOrigin, Scene};
+use renderer::session::scene_wire::{decode_scene, encode_scene};
+use renderer::session::wire::{WireError, WireReader, WireWriter, content_hash};
+
+use crate::iges::Report;
+
+const MAGIC: &[u8; 8] = b"FFMODEL\0";
+/// Bump on any change to the payload or to the conversion itself.
+pub const CACHE_VERSION: u32 = 1;
+
+/// What identifies one conversion of one source file.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CacheKey {
+    pub source_hash: u64,
+    pub source_len: u64,
+    pub tolerance: f64,
+}
+
+impl CacheKey {
+    pub fn new(source: &[u8], tolerance: f64) -> Self {
+        Self { source_hash: content_hash(source), source_len: source.len() as u64, tolerance }
+    }
+
+    fn put(&self, w: &mut WireWriter) {
+        w.u64(self.source_hash);
+        w.u64(self.source_len);
+        w.f64(self.tolerance);
+    }
+}
+
+/// A cached conversion.
+#[derive(Clone, Debug)]
+pub struct Cached {
+    pub scene: Scene,
+    pub report: Report,
+    pub warnings: Vec<String>,
+}
+
+/// Why a cache file was not used.
+#[derive(Debug, thiserror::Error)]
+pub enum CacheMiss {
+    #[error("no cache file")]
+    Absent,
+    #[error("written by cache format {0}, this program reads {CACHE_VERSION}")]
+    OldVersion(u32),
+    #[error("made from another version of the source file or another tolerance")]
+    OtherKey,
+    #[error("corrupt: {0}")]
+    Corrupt(String),
+}
+
+/// Where the cache for `source` converted at `tolerance` lives in `dir`.
+pub fn cache_path(dir: &Path, source: &Path, key: &CacheKey) -> PathBuf {
+    let stem = source.file_stem().map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
+    dir.join(format!("{stem}-{:016x}-{:016x}.ffmodel", key.source_hash, key.tolerance.to_bits()))
+}
+
+/// The default cache folder: `$FREEFORM_CACHE_DIR`, else `$XDG_CACHE_HOME/freeform`, else
+/// `~/.cache/freeform`.
+pub fn default_dir() -> Option<PathBuf> {
+    let var = |k: &str| std::env::var_os(k).filter(|v| !v.is_empty()).map(PathBuf::from);
+    var("FREEFORM_CACHE_DIR")
+        .or_else(|| var("XDG_CACHE_HOME").map(|d| d.join("freeform")))
+        .or_else(|| var("HOME").map(|d| d.join(".cache/freeform")))
+}
+
+fn put_report(w: &mut WireWriter, r: &Report) {
+    for v in [
+        r.entities,
+        r.nurbs_surfaces,
+        r.trimmed_surfaces,
+        r.trim_curves,
+        r.loops,
+        r.bezier_pieces,
+        r.exact_pieces,
+        r.approximated_pieces,
+        r.patches,
+        r.trim_segments,
+        r.blanked,
+        r.failed,
+    ] {
+        w.u64(v as u64);
+    }
+    w.u64(r.skipped.len() as u64);
+    for (t, (n, line)) in &r.skipped {
+        w.u64(*t as i64 as u64);
+        w.u64(*n as u64);
+        w.u64(*line as u64);
+    }
+    for v in [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.seconds] {
+        w.f64(v);
+    }
+    w.str(&r.units);
+}
+
+fn get_report(rd: &mut WireReader) -> Result<Report, WireError> {
+    let mut n = [0usize; 12];
+    for x in &mut n {
+        *x = rd.u64("report count")? as usize;
+    }
+    let mut r = Report {
+        entities: n[0],
+        nurbs_surfaces: n[1],
+        trimmed_surfaces: n[2],
+        trim_curves: n[3],
+        loops: n[4],
+        bezier_pieces: n[5],
+        exact_pieces: n[6],
+        approximated_pieces: n[7],
+        patches: n[8],
+        trim_segments: n[9],
+        blanked: n[10],
+        failed: n[11],
+        ..Report::default()
+    };
+    for _ in 0..rd.count(24, "skipped types")? {
+        let t = rd.u64("skipped type")? as i64 as i32;
+        let count = rd.u64("skipped count")? as usize;
+        r.skipped.insert(t, (count, rd.u64("skipped line")? as usize));
+    }
+    let mut f = [0.0; 6];
+    for x in &mut f {
+        *x = rd.f64("report value")?;
+    }
+    [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.seconds] = f;
+    r.units = rd.str("units")?;
+    Ok(r)
+}
+
+fn put_range(w: &mut WireWriter, r: &std::ops::Range<u32>) {
+    w.u32(r.start);
+    w.u32(r.end);
+}
+
+fn get_range(rd: &mut WireReader, what: &'static str) -> Result<std::ops::Range<u32>, WireError> {
+    let (a, b) = (rd.u32(what)?, rd.u32(what)?);
+    if a > b {
+        return Err(WireError::Invalid { what, value: a as u64 });
+    }
+    Ok(a..b)
+}
+
+fn encode_payload(scene: &Scene, report: &Report, warnings: &[String]) -> Vec<u8> {
+    let mut w = WireWriter::default();
+    w.bytes(&encode_scene(scene));
+    w.u64(scene.origins.len() as u64);
+    for o in &scene.origins {
+        put_range(&mut w, &o.patches);
+        w.str(&o.file);
+        w.u64(o.entity as i64 as u64);
+        w.u64(o.de_line as u64);
+        w.str(&o.name);
+        w.u32(o.degree.0);
+        w.u32(o.degree.1);
+        w.u8(o.rational as u8);
+        w.u32(o.pieces);
+        w.u8(o.approximated as u8);
+        w.f64(o.max_error);
+    }
+    w.u64(scene.parts.len() as u64);
+    for p in &scene.parts {
+        w.str(&p.name);
+        for ranges in [&p.patches, &p.triangles] {
+            w.u64(ranges.len() as u64);
+            ranges.iter().for_each(|r| put_range(&mut w, r));
+        }
+    }
+    put_report(&mut w, report);
+    w.u64(warnings.len() as u64);
+    warnings.iter().for_each(|s| w.str(s));
+    w.buf
+}
+
+fn decode_payload(bytes: &[u8]) -> Result<Cached, WireError> {
+    let mut rd = WireReader::new(bytes);
+    let mut scene = decode_scene(rd.bytes("scene")?)?;
+    for _ in 0..rd.count(40, "origins")? {
+        scene.origins.push(PatchOrigin {
+            patches: get_range(&mut rd, "origin patches")?,
+            file: rd.str("origin file")?,
+            entity: rd.u64("origin entity")? as i64 as i32,
+            de_line: rd.u64("origin DE")? as usize,
+            name: rd.str("origin name")?,
+            degree: (rd.u32("degree")?, rd.u32("degree")?),
+            rational: rd.bool("rational")?,
+            pieces: rd.u32("pieces")?,
+            approximated: rd.bool("approximated")?,
+            max_error: rd.f64("origin error")?,
+        });
+    }
+    for _ in 0..rd.count(24, "parts")? {
+        let name = rd.str("part name")?;
+        let mut ranges = [Vec::new(), Vec::new()];
+        for r in &mut ranges {
+            for _ in 0..rd.count(8, "part ranges")? {
+                r.push(get_range(&mut rd, "part range")?);
+            }
+        }
+        let [patches, triangles] = ranges;
+        scene.parts.push(Part { name, patches, triangles });
+    }
+    let report = get_report(&mut rd)?;
+    let mut warnings = Vec::new();
+    for _ in 0..rd.count(8, "warnings")? {
+        warnings.push(rd.str("warning")?);
+    }
+    rd.finish()?;
+    let n = scene.patches.len() as u32;
+    if scene.origins.iter().any(|o| o.patches.end > n) || scene.parts.iter().flat_map(|p| &p.patches).any(|r| r.end > n)
+    {
+        return Err(WireError::Invalid { what: "patch range", value: n as u64 });
+    }
+    Ok(Cached { scene, report, warnings })
+}
+
+/// The cache file's bytes.
+pub fn encode(key: &CacheKey, scene: &Scene, report: &Report, warnings: &[String]) -> Vec<u8> {
+    let payload = encode_payload(scene, report, warnings);
+    let mut w = WireWriter::default();
+    w.buf.extend_from_slice(MAGIC);
+    w.u32(CACHE_VERSION);
+    key.put(&mut w);
+    w.bytes(&payload);
+    w.u64(content_hash(&payload));
+    w.buf
+}
+
+/// Reads a cache file's bytes made for `key` (`None`: any source, as for a model file
+/// written by `freeform import --out`).
+pub fn decode(bytes: &[u8], key: Option<&CacheKey>) -> Result<Cached, CacheMiss> {
+    let corrupt = |e: WireError| CacheMiss::Corrupt(e.to_string());
+    if bytes.len() < 12 || &bytes[..8] != MAGIC {
+        return Err(CacheMiss::Corrupt("not a Freeform model cache (bad magic)".into()));
+    }
+    let mut rd = WireReader::new(&bytes[8..]);
+    let version = rd.u32("version").map_err(corrupt)?;
+    if version != CACHE_VERSION {
+        return Err(CacheMiss::OldVersion(version));
+    }
+    let mut stored = WireWriter::default();
+    for _ in 0..2 {
+        stored.u64(rd.u64("key").map_err(corrupt)?);
+    }
+    stored.f64(rd.f64("key").map_err(corrupt)?);
+    if let Some(key) = key {
+        let mut k = WireWriter::default();
+        key.put(&mut k);
+        if stored.buf != k.buf {
+            return Err(CacheMiss::OtherKey);
+        }
+    }
+    let payload = rd.bytes("payload").map_err(corrupt)?;
+    let hash = rd.u64("payload hash").map_err(corrupt)?;
+    rd.finish().map_err(corrupt)?;
+    if hash != content_hash(payload) {
+        return Err(CacheMiss::Corrupt("the payload hash does not match".into()));
+    }
+    decode_payload(payload).map_err(corrupt)
+}
+
+/// Reads the cache at `path` (for `key`, if given).
+pub fn read(path: &Path, key: Option<&CacheKey>) -> Result<Cached, CacheMiss> {
+    match std::fs::read(path) {
+        Ok(bytes) => decode(&bytes, key),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Err(CacheMiss::Absent),
+        Err(e) => Err(CacheMiss::Corrupt(format!("cannot read: {e}"))),
+    }
+}
+
+/// Writes the cache atomically (a temporary file renamed into place).
+pub fn write(path: &Path, key: &CacheKey, scene: &Scene, report: &Report, warnings: &[String]) -> std::io::Result<()> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir)?;
+    }
+    let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+    std::fs::write(&tmp, encode(key, scene, report, warnings))?;
+    std::fs::rename(&tmp, path).inspect_err(|_| {
+        let _ = std::fs::remove_file(&tmp);
+    })
+}
