@@ -9,6 +9,7 @@
 //! - [`gui`]: the workbench window (`freeform`, `freeform gui [FILE]`).
 
 pub mod bench;
+pub mod btf_cmd;
 pub mod gui;
 pub mod import_cmd;
 pub mod output;

@@ -51,6 +51,10 @@ enum Command {
     /// Serve a render session on stdin and stdout (started by `freeform render --workers`,
     /// or through `--worker-cmd 'ssh HOST freeform worker'`; not for interactive use).
     Worker(workbench::worker::WorkerArgs),
+    /// Make a BTF from procedural micro-geometry (`btf make`) or show a BTF file (`btf info`).
+    ///
+    /// Example: freeform btf make leather --out leather.btf
+    Btf(workbench::btf_cmd::BtfArgs),
 }
 
 fn main() -> ExitCode {
@@ -63,6 +67,7 @@ fn main() -> ExitCode {
         Some(Command::Import(a)) => workbench::import_cmd::run(&a),
         Some(Command::Bench(a)) => workbench::bench::run(&a),
         Some(Command::Worker(a)) => workbench::worker::run(&a),
+        Some(Command::Btf(a)) => workbench::btf_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
