@@ -6,7 +6,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use renderer::camera::Camera;
-use renderer::scene::{Light, Material, Scene, ScenePatch};
+use renderer::scene::{Light, Material, Part, Scene, ScenePatch};
 
 use crate::bezier_text::parse_newell;
 use crate::shapes::square;
@@ -49,6 +49,10 @@ pub fn default_scene() -> Scene {
         camera: Some(Camera::look_at(DVec3::new(3.6, 3.4, 7.6), DVec3::new(0.6, 1.35, 0.0), DVec3::Y, 35.0)),
         background: DVec3::new(0.05, 0.06, 0.08),
         ambient: DVec3::splat(0.06),
+        parts: vec![
+            Part { name: "teapot".into(), patches: vec![0..patches.len() as u32], triangles: Vec::new() },
+            Part { name: "ground".into(), patches: Vec::new(), triangles: vec![0..2] },
+        ],
         ..Scene::default()
     }
 }

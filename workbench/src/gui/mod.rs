@@ -149,6 +149,8 @@ pub struct Workbench {
     last_frame: Instant,
     /// Smoothed UI frames per second.
     pub ui_fps: f32,
+    /// Where the viewport was drawn last frame.
+    pub viewport_rect: egui::Rect,
 }
 
 impl Workbench {
@@ -181,6 +183,7 @@ impl Workbench {
             last_upload: Instant::now(),
             last_frame: Instant::now(),
             ui_fps: 0.0,
+            viewport_rect: egui::Rect::NOTHING,
         };
         wb.start_session();
         if let Some(p) = open {
@@ -674,6 +677,7 @@ impl Workbench {
     fn viewport(&mut self, ui: &mut Ui, dt: f32) {
         let rect = ui.available_rect_before_wrap();
         let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.viewport_rect = rect;
         // The film follows the viewport's size in pixels, times the render scale.
         let ppp = ui.ctx().pixels_per_point();
         let scale = self.settings.render_scale.clamp(0.05, 1.0);

@@ -37,12 +37,12 @@ pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>
     for k in 0..n {
         let p = &mut doc.parts[k];
         ui.horizontal(|ui| {
-            if ui.checkbox(&mut p.visible, "").on_hover_text("visible").changed() {
+            // The checkbox shows and hides, the label beside it selects.
+            if ui.checkbox(&mut p.visible, &p.part.name).on_hover_text("visible").changed() {
                 ch.geometry = true;
             }
-            let label =
-                format!("{} ({} patches, {} triangles)", p.part.name, count(&p.part.patches), count(&p.part.triangles));
-            if ui.selectable_label(*selected == Some(k), label).clicked() {
+            let label = format!("{} patches, {} triangles", count(&p.part.patches), count(&p.part.triangles));
+            if ui.selectable_label(*selected == Some(k), label).on_hover_text("select to move").clicked() {
                 *selected = if *selected == Some(k) { None } else { Some(k) };
             }
         });
@@ -110,16 +110,14 @@ fn cutting_planes(ui: &mut Ui, doc: &mut Document, size: f64) -> Changed {
     let mut remove = None;
     for (i, c) in doc.clip_planes.iter_mut().enumerate() {
         ui.push_id(("clip", i), |ui| {
+            let axis = dominant_axis(c.normal);
+            ui.label(format!("plane {}: cuts away {axis}", i + 1));
+            let mut offset = (c.point - centre).dot(c.normal.normalize_or(DVec3::X));
+            if ui.add(Slider::new(&mut offset, -size * 0.5..=size * 0.5).text("offset")).changed() {
+                c.point = centre + c.normal.normalize_or(DVec3::X) * offset;
+                ch.shading = true;
+            }
             ui.horizontal(|ui| {
-                ui.label(format!("plane {}", i + 1));
-                let axis = dominant_axis(c.normal);
-                let mut offset = (c.point - centre).dot(c.normal.normalize_or(DVec3::X));
-                let r = ui.add(Slider::new(&mut offset, -size * 0.5..=size * 0.5).text("offset"));
-                if r.changed() {
-                    c.point = centre + c.normal.normalize_or(DVec3::X) * offset;
-                    ch.shading = true;
-                }
-                ui.label(axis);
                 if ui.button("Flip").clicked() {
                     c.normal = -c.normal;
                     ch.shading = true;

@@ -1,0 +1,210 @@
+//! The workbench's panels and viewport driven through egui_kittest's plain harness (no GPU, no
+//! display): widgets are found by label, clicked and dragged, and the app's state and what it
+//! sent to the render session are asserted.
+
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+use egui::{Key, Role};
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use glam::DVec3;
+use renderer::material::shaders::Shader;
+use workbench::gui::{Settings, Workbench};
+
+fn small() -> Settings {
+    Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() }
+}
+
+fn harness(wb: Workbench) -> Harness<'static, Workbench> {
+    Harness::builder().with_size(egui::vec2(1100.0, 700.0)).build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), wb)
+}
+
+/// Steps the UI until `done` holds (the UI thread never blocks, so background work needs
+/// frames and a little time to arrive).
+fn settle(h: &mut Harness<'_, Workbench>, what: &str, done: impl Fn(&Workbench) -> bool) {
+    for _ in 0..4000 {
+        h.step();
+        if done(h.state()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("gave up waiting for {what}; status: {}", h.state().status);
+}
+
+/// Clicks the widget labelled `label` and lets the UI react (a popup or a new row shows in
+/// the frame after the click).
+fn click(h: &mut Harness<'_, Workbench>, label: &str) {
+    h.get_by_label(label).click();
+    h.run_steps(3);
+}
+
+fn idle(h: &mut Harness<'_, Workbench>) {
+    settle(h, "the job", |w| w.job.is_none());
+}
+
+fn fixture(name: &str, files: &[(&str, &str)]) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("freeform-gui-{name}-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for (f, text) in files {
+        std::fs::write(dir.join(f), text).expect("write fixture");
+    }
+    dir
+}
+
+fn teapot() -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("../data/models/teapot_newell_32patches_306verts.txt")
+        .display()
+        .to_string()
+        .replace('\\', "/")
+}
+
+#[test]
+fn gui_scene_panel_hides_and_moves_parts_and_cuts() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    assert_eq!(h.state().scene.patches.len(), 32);
+    assert_eq!(h.state().scene.triangles.len(), 2);
+    // Hide the ground: the scene is built again off the UI thread, without its triangles.
+    click(&mut h, "ground");
+    assert!(!h.state().doc.parts[1].visible);
+    settle(&mut h, "the ground to go", |w| w.scene.triangles.is_empty());
+    assert_eq!(h.state().scene.patches.len(), 32);
+    // Select the teapot and move it 1.5 along x.
+    click(&mut h, "32 patches, 0 triangles");
+    assert_eq!(h.state().selected_part, Some(0));
+    let before = h.state().scene.patches[0].patch.cp[0];
+    h.get_all_by_role(Role::SpinButton).next().expect("the translate x field").set_value_accesskit(1.5);
+    h.step();
+    assert_eq!(h.state().doc.parts[0].translate, DVec3::new(1.5, 0.0, 0.0));
+    settle(&mut h, "the teapot to move", |w| w.scene.patches[0].patch.cp[0] != before);
+    let moved = h.state().scene.patches[0].patch.cp[0] - before;
+    assert!((moved - DVec3::new(1.5, 0.0, 0.0)).length() < 1e-12, "{moved}");
+    // A cutting plane: added through the centre, flipped, removed; each sent at once.
+    let sent = h.state().scenes_sent;
+    click(&mut h, "Add Y plane");
+    assert_eq!(h.state().scene.clip_planes.len(), 1);
+    assert_eq!(h.state().scene.clip_planes[0].normal, DVec3::Y);
+    click(&mut h, "Flip");
+    assert_eq!(h.state().scene.clip_planes[0].normal, -DVec3::Y);
+    click(&mut h, "Remove");
+    assert!(h.state().scene.clip_planes.is_empty());
+    assert_eq!(h.state().scenes_sent, sent + 3);
+}
+
+#[test]
+fn gui_variants_switch_live_from_the_scene_file() {
+    let text = format!(
+        "[[material]]\nname = \"body\"\ndiffuse = [0.8, 0.1, 0.1]\n\
+         [[object]]\nname = \"pot\"\nfile = \"{}\"\nmaterial = \"body\"\n\
+         [[variant]]\nname = \"blue\"\n[[variant.material]]\nname = \"body\"\ndiffuse = [0.1, 0.2, 0.8]\n",
+        teapot()
+    );
+    let dir = fixture("variants", &[("scene.toml", &text)]);
+    let mut h = harness(Workbench::new(small(), Some(dir.join("scene.toml"))));
+    idle(&mut h);
+    assert_eq!(h.state().doc.parts[0].part.name, "pot", "{}", h.state().status);
+    h.get_by_role_and_label(Role::ComboBox, "variant").click();
+    h.run_steps(3);
+    click(&mut h, "blue");
+    assert_eq!(h.state().doc.variant, Some(0));
+    assert_eq!(h.state().scene.materials[1].diffuse, DVec3::new(0.1, 0.2, 0.8));
+    assert_eq!(h.state().settings.recent.len(), 1, "the scene is a recent file");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn gui_material_panel_edits_re_render_at_once() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    h.get_by_label("ceramic (phong)").click();
+    h.run_steps(10);
+    let (sent, trace) = (h.state().scenes_sent, h.state().trace.clone());
+    h.get_by_role_and_label(Role::Slider, "shininess").set_value_accesskit(200.0);
+    h.step();
+    assert_eq!(h.state().scene.materials[0].shininess, 200.0);
+    assert_eq!(h.state().scenes_sent, sent + 1);
+    // Switch the kind to car paint: the base keeps the diffuse colour.
+    h.get_by_role_and_label(Role::ComboBox, "kind").click();
+    h.run_steps(3);
+    click(&mut h, "car paint");
+    let m = &h.state().scene.materials[0];
+    assert!(matches!(m.shader, Some(Shader::CarPaint { base, .. }) if base == m.diffuse), "{:?}", m.shader);
+    assert!(std::sync::Arc::ptr_eq(&h.state().trace, &trace), "material edits keep the built geometry");
+}
+
+#[test]
+fn gui_viewport_keys_drag_and_pick() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    let c0 = h.state().camera;
+    let r = h.state().viewport_rect;
+    assert!(r.width() > 100.0 && r.height() > 100.0, "{r:?}");
+    // W flies forward along the view while held.
+    h.key_down(Key::W);
+    for _ in 0..5 {
+        h.step();
+    }
+    h.key_up(Key::W);
+    h.step();
+    let c1 = h.state().camera;
+    let fwd = (c0.target - c0.eye).normalize();
+    let d = c1.eye - c0.eye;
+    assert!(d.length() > 0.0 && d.normalize().dot(fwd) > 0.999, "moved {d}");
+    // A left drag orbits about the target.
+    let p = r.center();
+    h.hover_at(p);
+    h.step();
+    h.drag_at(p);
+    h.step();
+    for k in 1..=5 {
+        h.hover_at(p + egui::vec2(12.0 * k as f32, 0.0));
+        h.step();
+    }
+    h.drop_at(p + egui::vec2(60.0, 0.0));
+    h.step();
+    let c2 = h.state().camera;
+    assert_eq!(c2.target, c1.target);
+    assert!(((c2.eye - c2.target).length() - (c1.eye - c1.target).length()).abs() < 1e-9);
+    assert!((c2.eye - c1.eye).length() > 1e-3, "the drag orbits");
+    // F frames all: the whole scene in view, looking the same way.
+    h.key_press(Key::F);
+    h.step();
+    let c3 = h.state().camera;
+    let b = h.state().scene.bounds();
+    assert!((c3.target - b.center()).length() < 1e-9);
+    // A click on the teapot picks a patch for the inspector.
+    click(&mut h, "ground"); // hide the ground so the centre is the pot
+    settle(&mut h, "the ground to go", |w| w.scene.triangles.is_empty());
+    h.key_press(Key::F);
+    h.step();
+    let c = h.state().viewport_rect.center();
+    h.hover_at(c);
+    h.step();
+    h.drag_at(c);
+    h.step();
+    h.drop_at(c);
+    h.step();
+    let pick = h.state().pick.as_ref().expect("the click picked something");
+    assert!(pick.patch().is_some_and(|p| p.patch < 32), "{}", h.state().status);
+}
+
+#[test]
+fn gui_file_load_errors_leave_the_scene_and_say_why() {
+    let dir = fixture("bad", &[("broken.igs", "this is not an IGES file\n"), ("bad.toml", "[[object]]\nplane = 3\n")]);
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    for (name, want) in [("broken.igs", "broken.igs"), ("bad.toml", "bad.toml:2"), ("missing.obj", "missing.obj")] {
+        h.state_mut().open(dir.join(name));
+        h.step();
+        idle(&mut h);
+        let s = &h.state().status;
+        assert!(s.contains("failed") && s.contains(want), "{name}: {s}");
+        assert_eq!(h.state().doc.title(), "default scene");
+        assert_eq!(h.state().scene.patches.len(), 32);
+    }
+    assert!(h.state().settings.recent.is_empty(), "failed files are not recent");
+    let _ = std::fs::remove_dir_all(&dir);
+}
