@@ -1,0 +1,67 @@
+//! Every IGES model in `data/models/` (real files from SolidWorks, Euclid-Quantum, Autodesk
+//! Studio, Rapidform, Open CASCADE, Geomagic, Rhino and a 1995 test suite): the input counts
+//! the files hold, the patches the conversion makes, the measured error within the
+//! tolerance, every patch with its source surface, and a framed view in which the model
+//! covers a fair share of the pixels (no surface lost, no trim cutting everything away).
+
+use std::path::Path;
+
+use glam::DVec3;
+use import::iges::{Options, load_iges};
+use renderer::camera::Camera;
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+
+/// file, input surfaces, trimmed surfaces, loops, 2D curves, output patches.
+const MODELS: [(&str, usize, usize, usize, usize, usize); 19] = [
+    ("iges/bearing.iges", 213, 213, 213, 941, 252),
+    ("iges/beetle_front_hood.igs", 134, 134, 134, 600, 284),
+    ("iges/bladex_root.iges", 1, 1, 1, 4, 79),
+    ("iges/bladex_shaft.iges", 7, 7, 7, 30, 161),
+    ("iges/bladex_tip.iges", 1, 1, 1, 4, 83),
+    ("iges/bladex_upper.iges", 1, 1, 1, 4, 5753),
+    ("iges/bracket.iges", 73, 73, 88, 370, 568),
+    ("iges/example_45_faces.iges", 45, 45, 45, 188, 103),
+    ("iges/hammer.iges", 45, 45, 48, 208, 366),
+    ("iges/impeller.igs", 277, 277, 279, 1424, 9619),
+    ("iges/single_rounded_cube.iges", 7, 7, 7, 30, 22),
+    ("iges/sunglasses_lens.igs", 9, 0, 0, 0, 1521),
+    ("iges/surf114.igs", 4, 0, 0, 0, 114),
+    ("iges/testfile.igs", 1, 0, 0, 0, 1),
+    ("occ/bottle.igs", 72, 72, 75, 276, 725),
+    ("occ/bracket.igs", 65, 65, 81, 314, 972),
+    ("occ/carbody.igs", 17, 17, 24, 79, 19792),
+    ("occ/holeplate.igs", 1, 1, 401, 404, 25),
+    ("occ/knob.igs", 10, 10, 18, 46, 512),
+];
+
+#[test]
+fn every_model_imports_within_tolerance_and_is_seen() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models");
+    let mut failures = Vec::new();
+    for (file, surfaces, trimmed, loops, curves, patches) in MODELS {
+        let r = load_iges(&root.join(file), &Options::default()).unwrap_or_else(|e| panic!("{file}: {e}"));
+        let rep = &r.report;
+        let got = (rep.nurbs_surfaces, rep.trimmed_surfaces, rep.loops, rep.trim_curves, rep.patches);
+        if got != (surfaces, trimmed, loops, curves, patches) {
+            failures.push(format!("{file}: counts {got:?}"));
+        }
+        if rep.failed != 0 || !rep.skipped.is_empty() || rep.max_error > rep.tolerance || rep.max_trim_error > 1e-4 {
+            failures.push(format!("{file}: {rep}"));
+        }
+        let covered: usize = r.scene.origins.iter().map(|o| o.patches.len()).sum();
+        if covered != r.scene.patches.len() || r.scene.parts.is_empty() {
+            failures.push(format!("{file}: {covered} of {} patches have an origin", r.scene.patches.len()));
+        }
+        // A 48 x 36 view from a corner direction: the model must be seen (a long thin shaft fills
+        // 16 pixels of it, a lost surface or an everything-cutting trim none).
+        let ts = TraceScene::build(&r.scene, &GeometrySettings::default());
+        let cam = Camera::framing(&ts.bounds, DVec3::new(1.0, 0.7, 1.3), DVec3::Y, 40.0).frame(48, 36);
+        let hits = (0..36 * 48)
+            .filter(|k| ts.intersect(&cam.ray((k % 48) as f64 + 0.5, (k / 48) as f64 + 0.5)).is_some())
+            .count();
+        if hits < 12 {
+            failures.push(format!("{file}: only {hits} of {} pixels see the model", 48 * 36));
+        }
+    }
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+}
