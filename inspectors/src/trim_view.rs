@@ -99,12 +99,33 @@ fn signed_area(p: &[DVec2]) -> f64 {
 
 type Cdt = ConstrainedDelaunayTriangulation<Point2<f64>>;
 
+/// The domain mapped into `[-1, 1]^2` for spade, which rejects coordinates below `2^-142`
+/// in magnitude (real files have `-4.6e-46` where they mean 0): relative precision is kept
+/// and values far below it snap to 0.
+#[derive(Clone, Copy, Debug)]
+struct Local {
+    center: DVec2,
+    scale: f64,
+}
+
+impl Local {
+    fn to_spade(self, p: DVec2) -> Point2<f64> {
+        let q = (p - self.center) / self.scale;
+        let snap = |x: f64| if x.abs() < 1e-30 { 0.0 } else { x };
+        Point2::new(snap(q.x), snap(q.y))
+    }
+
+    fn from_spade(self, p: Point2<f64>) -> DVec2 {
+        self.center + DVec2::new(p.x, p.y) * self.scale
+    }
+}
+
 /// Inserts the loops as constraints; `split`: split edges at crossings (otherwise skip them).
 /// Returns (split, dropped) edge counts.
-fn insert_loops(cdt: &mut Cdt, loops: &[LoopView], split: bool) -> (usize, usize) {
+fn insert_loops(cdt: &mut Cdt, loops: &[LoopView], local: Local, split: bool) -> (usize, usize) {
     let (mut split_edges, mut dropped) = (0, 0);
     for l in loops {
-        let handles: Vec<_> = l.points.iter().filter_map(|p| cdt.insert(Point2::new(p.x, p.y)).ok()).collect();
+        let handles: Vec<_> = l.points.iter().filter_map(|p| cdt.insert(local.to_spade(*p)).ok()).collect();
         dropped += l.points.len() - handles.len();
         let n = handles.len();
         for i in 0..n {
@@ -181,12 +202,13 @@ impl TrimMesh {
             l.depth = d;
         }
         let mut mesh = TrimMesh { lo, hi, tolerance: tol, ..Default::default() };
+        let local = Local { center: (lo + hi) * 0.5, scale: ((hi - lo).max_element() * 0.5).max(f64::MIN_POSITIVE) };
         // spade may panic on near-degenerate input when splitting crossings; fall back to
         // skipping crossing edges, and report either way rather than fail.
         let build = |split: bool| {
             std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                 let mut cdt = Cdt::new();
-                let counts = insert_loops(&mut cdt, &loops, split);
+                let counts = insert_loops(&mut cdt, &loops, local, split);
                 (cdt, counts)
             }))
         };
@@ -208,7 +230,7 @@ impl TrimMesh {
                     warnings.push(format!("{dropped} loop edge(s) or point(s) could not be triangulated"));
                 }
                 for f in cdt.inner_faces() {
-                    let [a, b, c] = f.positions().map(|p| DVec2::new(p.x, p.y));
+                    let [a, b, c] = f.positions().map(|p| local.from_spade(p));
                     mesh.all_triangles += 1;
                     if grid.contains((a + b + c) / 3.0) {
                         mesh.triangles.push([a, b, c]);

@@ -139,6 +139,13 @@ fn touching_crossing_and_repaired_loops_never_panic() {
             2.0 * PI - 2.0 * lens
         }),
         (TrimSurface { loops: vec![messy] }, 1.0),
+        // Rounding noise far below spade's smallest coordinate (as in OCC's bottle.igs).
+        (
+            TrimSurface {
+                loops: vec![TrimLoop::polygon(&[v(0.0, 0.0), v(1.57, 0.0), v(1.57, 6.13), v(-4.6e-46, 6.13)])],
+            },
+            1.57 * 6.13,
+        ),
     ];
     for (k, (surface, exact)) in cases.iter().enumerate() {
         let (grid, mesh) = build(surface);
