@@ -285,6 +285,8 @@ impl Workbench {
                     format!("{} patches, {} triangles in view", self.scene.patches.len(), self.scene.triangles.len());
             }
         }
+        // The log on stderr: what was opened or went wrong (the smoke test waits for it).
+        eprintln!("freeform: {}", self.status);
         if self.rebuild_pending {
             self.rebuild_pending = false;
             self.geometry_changed();
