@@ -18,6 +18,7 @@ pub mod camera;
 pub mod environment;
 pub mod film;
 pub mod geometry;
+pub mod interleave;
 pub mod intersect;
 pub mod material;
 pub mod math;

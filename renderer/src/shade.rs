@@ -27,13 +27,76 @@ pub fn default_lights(view_dir: DVec3, up: DVec3) -> Vec<Light> {
     ]
 }
 
+/// Which of the environment's light samples a camera sample uses. Alone (`sets == 1`):
+/// `env.samples` of a fresh set seeded by `seed`. Interleaved (paper section 4.2, Keller &
+/// Heidrich 2001): part `set` of a set `sets` times as large that the `sets` pixels of a
+/// block share, each part carrying `sets` times its power, so that every part alone is a
+/// consistent estimate and the parts together are the whole set.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LightPick {
+    pub seed: u64,
+    pub sets: u32,
+    pub set: u32,
+}
+
+impl LightPick {
+    pub fn alone(seed: u64) -> Self {
+        Self { seed, sets: 1, set: 0 }
+    }
+}
+
+/// What the discontinuity buffer needs of a camera sample besides its radiance: the
+/// environment's direct light at the first surface as the untextured material would reflect
+/// it (`light`), and the factor the texture makes of it (`albedo`, one without a texture), so
+/// that the filter smooths light and never texture: `light * albedo` is what the radiance
+/// holds.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Split {
+    pub light: DVec3,
+    pub albedo: DVec3,
+}
+
 /// Radiance arriving along `ray` (linear RGB); `key` seeds the environment's light samples
 /// (a fresh, reproducible set per pixel and camera sample).
 pub fn radiance(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64) -> DVec3 {
-    trace(ts, scene, lights, ray, key, 0, DVec3::ONE)
+    trace(ts, scene, lights, ray, LightPick::alone(key), 0, DVec3::ONE, None)
 }
 
-fn trace(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64, depth: u32, weight: DVec3) -> DVec3 {
+/// As [`radiance`] with the light samples `pick` names, and the first surface's environment
+/// light kept in `split` for the discontinuity buffer.
+pub fn radiance_split(
+    ts: &TraceScene,
+    scene: &Scene,
+    lights: &[Light],
+    ray: &Ray,
+    pick: LightPick,
+    split: &mut Split,
+) -> DVec3 {
+    *split = Split { light: DVec3::ZERO, albedo: DVec3::ONE };
+    trace(ts, scene, lights, ray, pick, 0, DVec3::ONE, Some(split))
+}
+
+/// Keeps the first surface's environment light: `e` as shaded, `plain` as the untextured
+/// material would reflect it.
+fn keep(split: Option<&mut Split>, e: DVec3, plain: DVec3) {
+    if let Some(s) = split {
+        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 1.0 };
+        s.light = plain;
+        s.albedo = DVec3::new(ratio(e.x, plain.x), ratio(e.y, plain.y), ratio(e.z, plain.z));
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn trace(
+    ts: &TraceScene,
+    scene: &Scene,
+    lights: &[Light],
+    ray: &Ray,
+    key: LightPick,
+    depth: u32,
+    weight: DVec3,
+    split: Option<&mut Split>,
+) -> DVec3 {
     let Some(hit) = ts.intersect(ray) else {
         return match &scene.environment {
             Some(env) => env.map.radiance_filtered(ray.dir).as_dvec3(),
@@ -62,7 +125,9 @@ fn trace(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64, 
         }
         if let Some(env) = &scene.environment {
             let phong = Shader::Phong { diffuse: m.diffuse, specular: m.specular, shininess: m.shininess };
-            c += environment_light(env, &phong, n, view, key, &visible);
+            let e = environment_light(env, &phong, n, view, key, &visible);
+            keep(split, e, e);
+            c += e;
         }
         return c;
     };
@@ -76,7 +141,9 @@ fn trace(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64, 
         }
     }
     if let Some(env) = &scene.environment {
-        c += environment_light(env, &surf, n, view, key, &visible);
+        let e = environment_light(env, &surf, n, view, key, &visible);
+        keep(split, e, e);
+        c += e;
     }
     if depth + 1 < MAX_DEPTH {
         for k in shader.specular(dir, s.normal) {
@@ -87,7 +154,7 @@ fn trace(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, key: u64, 
             // Leave from the side the continuation goes to.
             let side = if k.dir.dot(ng) >= 0.0 { ng } else { -ng };
             let next = Ray::new(hit.point + side * eps * 4.0, k.dir).with_range(eps, f64::INFINITY);
-            let mut l = trace(ts, scene, lights, &next, key, depth + 1, w);
+            let mut l = trace(ts, scene, lights, &next, key, depth + 1, w, None);
             if let (true, Shader::Glass { tint, thin: false, .. }) = (k.transmits, shader) {
                 // Inside solid glass: Beer-Lambert over the distance to the next surface.
                 if let Some(h) = ts.intersect(&next) {
@@ -119,16 +186,17 @@ fn environment_light(
     shader: &impl Reflect,
     n: DVec3,
     view: DVec3,
-    key: u64,
+    key: LightPick,
     visible: &impl Fn(DVec3, f64) -> bool,
 ) -> DVec3 {
-    let k = env.samples as usize;
+    let (k, sets) = (env.samples as usize, key.sets.max(1) as usize);
+    let first = k * (key.set as usize % sets);
     let mut c = DVec3::ZERO;
-    for ls in env.distribution.samples(&env.map, k, 0, k, key | 1) {
+    for ls in env.distribution.samples(&env.map, k * sets, first, k, key.seed | 1) {
         let f = shader.direct(n, view, ls.dir);
         if f != DVec3::ZERO && visible(ls.dir, f64::INFINITY) {
             c += ls.power * f;
         }
     }
-    c
+    c * sets as f64
 }

@@ -56,6 +56,17 @@ pub struct RenderArgs {
     /// Exposure in stops, before the tone mapping.
     #[arg(long, default_value_t = 0.0)]
     pub exposure: f32,
+    /// Interleaved sampling of the environment light over blocks of 3x3 or 5x5 pixels with
+    /// the discontinuity buffer (paper 4.2); 0: off. The filter fades as samples accumulate.
+    #[arg(long, default_value_t = 0, value_parser = parse_interleave)]
+    pub interleave: u32,
+}
+
+fn parse_interleave(s: &str) -> Result<u32, String> {
+    match s.parse::<u32>() {
+        Ok(b) if renderer::interleave::valid_block(b) => Ok(b),
+        _ => Err(format!("`{s}`: the block size is 0 (off), 3 or 5")),
+    }
 }
 
 /// The tone mapping `--tonemap` and `--exposure` ask for.
@@ -109,6 +120,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     let settings = SessionSettings {
         samples_per_pass: a.spp_per_pass.unwrap_or(spp).clamp(1, spp),
         preview: false,
+        interleave: a.interleave,
         ..SessionSettings::new(a.width, a.height, spp)
     };
     let config = SessionConfig {

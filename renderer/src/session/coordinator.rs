@@ -364,7 +364,11 @@ impl Coordinator {
                     JobKind::Pass { .. } => rect.pixels(),
                 };
                 let aux_ok = r.aux.is_empty() || r.aux.len() == rect.pixels();
-                if r.values.len() != want || !aux_ok {
+                // Interleaved passes carry the light and texture sums the filter needs.
+                let interleaved = self.ctx.spec.settings.interleave > 1 && matches!(job.kind, JobKind::Pass { .. });
+                let split = if interleaved { rect.pixels() } else { 0 };
+                let split_ok = r.light.len() == split && r.albedo.len() == split;
+                if r.values.len() != want || !aux_ok || !split_ok {
                     return self.drop_worker(
                         id,
                         format!("malformed message: tile {} has {} values", job.tile, r.values.len()),

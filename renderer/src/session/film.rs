@@ -12,6 +12,7 @@ use std::sync::{Condvar, Mutex};
 use glam::{DVec3, Vec3};
 
 use crate::film::Film;
+use crate::interleave::{FilterPixel, affected, filter_pixel};
 use crate::render::{PixelAux, TileRect, tile_rect};
 
 use super::job::{JobKind, SessionSettings, TileResult};
@@ -88,9 +89,13 @@ impl SharedFilm {
 struct TileAcc {
     rect: TileRect,
     sum: Vec<DVec3>,
+    /// With interleaving: sums of the environment light and of the texture factor.
+    light: Vec<DVec3>,
+    albedo: Vec<DVec3>,
     passes_done: u32,
-    /// Passes that arrived before an earlier one: added when their turn comes.
-    pending: BTreeMap<u32, Vec<Vec3>>,
+    /// Passes that arrived before an earlier one (values, light, albedo): added when their
+    /// turn comes.
+    pending: BTreeMap<u32, [Vec<Vec3>; 3]>,
 }
 
 /// The accumulation of one generation.
@@ -102,19 +107,33 @@ pub(crate) struct Accumulator {
     /// How many tiles have each count of passes (for the view's samples per pixel).
     passes_hist: Vec<u32>,
     pub passes_completed: u64,
+    /// With interleaving: every pixel's means, for the discontinuity buffer, which runs here
+    /// on the whole film (see [`crate::interleave`]); empty otherwise.
+    filter: Vec<FilterPixel>,
 }
 
 impl Accumulator {
     pub fn new(settings: SessionSettings, generation: u64) -> Self {
+        let interleaved = settings.interleave > 1;
         let tiles = (0..settings.tiles())
             .map(|t| {
                 let rect = tile_rect(t, settings.width, settings.height);
-                TileAcc { rect, sum: vec![DVec3::ZERO; rect.pixels()], passes_done: 0, pending: BTreeMap::new() }
+                let split = vec![DVec3::ZERO; if interleaved { rect.pixels() } else { 0 }];
+                TileAcc {
+                    rect,
+                    sum: vec![DVec3::ZERO; rect.pixels()],
+                    light: split.clone(),
+                    albedo: split,
+                    passes_done: 0,
+                    pending: BTreeMap::new(),
+                }
             })
             .collect::<Vec<_>>();
         let mut passes_hist = vec![0; settings.passes() as usize + 1];
         passes_hist[0] = tiles.len() as u32;
-        Self { settings, generation, tiles, tiles_converged: 0, passes_hist, passes_completed: 0 }
+        let n = if interleaved { settings.width as usize * settings.height as usize } else { 0 };
+        let filter = vec![FilterPixel::default(); n];
+        Self { settings, generation, tiles, tiles_converged: 0, passes_hist, passes_completed: 0, filter }
     }
 
     pub fn converged(&self) -> bool {
@@ -158,7 +177,12 @@ impl Accumulator {
                 }
             }
             JobKind::Pass { pass } => {
-                if pass < t.passes_done || r.values.len() != rect.pixels() {
+                let split_len = if s.interleave > 1 { rect.pixels() } else { 0 };
+                if pass < t.passes_done
+                    || r.values.len() != rect.pixels()
+                    || r.light.len() != split_len
+                    || r.albedo.len() != split_len
+                {
                     return;
                 }
                 if !r.aux.is_empty() && r.aux.len() == rect.pixels() {
@@ -168,11 +192,13 @@ impl Accumulator {
                         v.aux[(y * s.width + x) as usize] = *a;
                     }
                 }
-                t.pending.insert(pass, r.values);
+                t.pending.insert(pass, [r.values, r.light, r.albedo]);
                 let before = t.passes_done;
-                while let Some(values) = t.pending.remove(&t.passes_done) {
-                    for (acc, v) in t.sum.iter_mut().zip(values) {
-                        *acc += v.as_dvec3();
+                while let Some(parts) = t.pending.remove(&t.passes_done) {
+                    for (sums, values) in [&mut t.sum, &mut t.light, &mut t.albedo].into_iter().zip(parts) {
+                        for (acc, v) in sums.iter_mut().zip(values) {
+                            *acc += v.as_dvec3();
+                        }
                     }
                     t.passes_done += 1;
                 }
@@ -190,10 +216,29 @@ impl Accumulator {
                 }
                 let t = &self.tiles[r.job.tile as usize];
                 let min_passes = self.passes_hist.iter().position(|&n| n > 0).unwrap_or(0) as u32;
-                let mut v = shared.lock();
-                for (k, acc) in t.sum.iter().enumerate() {
-                    let (x, y) = (rect.x0 + k as u32 % rect.w, rect.y0 + k as u32 / rect.w);
-                    v.pixels[(y * s.width + x) as usize] = (*acc * inv).as_vec3();
+                let mut guard = shared.lock();
+                let v = &mut *guard;
+                if self.filter.is_empty() {
+                    for (k, acc) in t.sum.iter().enumerate() {
+                        let (x, y) = (rect.x0 + k as u32 % rect.w, rect.y0 + k as u32 / rect.w);
+                        v.pixels[(y * s.width + x) as usize] = (*acc * inv).as_vec3();
+                    }
+                } else {
+                    for (k, acc) in t.sum.iter().enumerate() {
+                        let (x, y) = (rect.x0 + k as u32 % rect.w, rect.y0 + k as u32 / rect.w);
+                        self.filter[(y * s.width + x) as usize] =
+                            FilterPixel::from_sums(*acc, t.light[k], t.albedo[k], samples);
+                    }
+                    // The tile's neighbours within half a block see its new light too.
+                    let a = affected(rect, s.interleave, s.width, s.height);
+                    for y in a.y0..a.y0 + a.h {
+                        for x in a.x0..a.x0 + a.w {
+                            let i = (y * s.width + x) as usize;
+                            if self.filter[i].samples > 0 {
+                                v.pixels[i] = filter_pixel(s.width, s.height, s.interleave, &self.filter, &v.aux, x, y);
+                            }
+                        }
+                    }
                 }
                 v.samples_per_pixel = s.pass_samples(min_passes).0.min(s.samples_per_pixel);
                 v.converged = self.tiles_converged as usize == self.tiles.len();
@@ -210,7 +255,14 @@ mod tests {
 
     fn result(tile: u32, pass: u32, v: f32, n: usize) -> TileResult {
         let job = Job { generation: 1, tile, kind: JobKind::Pass { pass } };
-        TileResult { job, values: vec![Vec3::splat(v); n], aux: Vec::new(), samples: n as u64 }
+        TileResult {
+            job,
+            values: vec![Vec3::splat(v); n],
+            aux: Vec::new(),
+            light: Vec::new(),
+            albedo: Vec::new(),
+            samples: n as u64,
+        }
     }
 
     #[test]

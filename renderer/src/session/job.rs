@@ -7,12 +7,14 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::camera::Camera;
+use crate::interleave::trace_tile_interleaved;
 use crate::render::{FrameSetup, PixelAux, tile_count, tile_rect, trace_aux, trace_preview, trace_tile};
 use crate::scene::Scene;
 use crate::trace_scene::TraceScene;
 
 /// What the session renders: image size, the samples per pixel to converge to, how many
-/// samples one pass adds, and whether a coarse preview comes first after every change.
+/// samples one pass adds, whether a coarse preview comes first after every change, and the
+/// block size of interleaved sampling with the discontinuity buffer ([`crate::interleave`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct SessionSettings {
     pub width: u32,
@@ -20,11 +22,21 @@ pub struct SessionSettings {
     pub samples_per_pixel: u32,
     pub samples_per_pass: u32,
     pub preview: bool,
+    /// 0: every pixel uses its own light samples, unfiltered; 3 or 5: interleaved over
+    /// `3 x 3` or `5 x 5` blocks and filtered.
+    pub interleave: u32,
 }
 
 impl SessionSettings {
     pub fn new(width: u32, height: u32, samples_per_pixel: u32) -> Self {
-        Self { width, height, samples_per_pixel: samples_per_pixel.max(1), samples_per_pass: 1, preview: true }
+        Self {
+            width,
+            height,
+            samples_per_pixel: samples_per_pixel.max(1),
+            samples_per_pass: 1,
+            preview: true,
+            interleave: 0,
+        }
     }
 
     pub fn passes(&self) -> u32 {
@@ -65,6 +77,11 @@ pub struct TileResult {
     pub job: Job,
     pub values: Vec<Vec3>,
     pub aux: Vec<PixelAux>,
+    /// With interleaving (passes only): per pixel the sums of the first surface's environment
+    /// light without texture and of the texture factor ([`crate::shade::Split`]); empty
+    /// otherwise.
+    pub light: Vec<Vec3>,
+    pub albedo: Vec<Vec3>,
     /// Primary samples traced.
     pub samples: u64,
 }
@@ -111,13 +128,19 @@ impl GenContext {
             JobKind::Preview { stride } => {
                 let values = trace_preview(ts, scene, f, r, stride);
                 let samples = values.len() as u64;
-                TileResult { job, values, aux: Vec::new(), samples }
+                TileResult { job, values, aux: Vec::new(), light: Vec::new(), albedo: Vec::new(), samples }
             }
             JobKind::Pass { pass } => {
                 let (start, count) = s.pass_samples(pass);
-                let values = trace_tile(ts, scene, f, r, start, count);
                 let aux = if pass == 0 { trace_aux(ts, f, r) } else { Vec::new() };
-                TileResult { job, values, aux, samples: r.pixels() as u64 * count as u64 }
+                let samples = r.pixels() as u64 * count as u64;
+                if s.interleave > 1 {
+                    let t = trace_tile_interleaved(ts, scene, f, r, start, count, s.interleave);
+                    TileResult { job, values: t.color, aux, light: t.light, albedo: t.albedo, samples }
+                } else {
+                    let values = trace_tile(ts, scene, f, r, start, count);
+                    TileResult { job, values, aux, light: Vec::new(), albedo: Vec::new(), samples }
+                }
             }
         }
     }

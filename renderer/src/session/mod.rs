@@ -55,6 +55,8 @@ pub enum SessionError {
     NoWorkers,
     #[error("the session thread has stopped")]
     Stopped,
+    #[error("interleaved sampling takes blocks of 3 or 5 pixels (0: off), not {0}")]
+    BadInterleave(u32),
 }
 
 /// How a session runs: where tiles are traced and how patient it is.
@@ -197,6 +199,9 @@ impl RenderSession {
         if config.local_threads == 0 && config.workers.is_empty() {
             return Err(SessionError::NoWorkers);
         }
+        if !crate::interleave::valid_block(settings.interleave) {
+            return Err(SessionError::BadInterleave(settings.interleave));
+        }
         let shared = Arc::new(Shared {
             film: film::SharedFilm::new(settings.width, settings.height),
             stats: Mutex::new(SessionStats::default()),
@@ -225,6 +230,9 @@ impl RenderSession {
     }
 
     pub fn set_settings(&self, settings: SessionSettings) -> Result<u64, SessionError> {
+        if !crate::interleave::valid_block(settings.interleave) {
+            return Err(SessionError::BadInterleave(settings.interleave));
+        }
         self.send(Command::Settings(settings))
     }
 

@@ -21,7 +21,7 @@ use super::scene_wire::{get_camera, get_geometry_settings, put_camera, put_geome
 use super::wire::{WireError, WireReader, WireWriter, f32_at, u32_at};
 
 /// Bumped on every change to the messages.
-pub const PROTOCOL_VERSION: u32 = 3;
+pub const PROTOCOL_VERSION: u32 = 4;
 pub const MAGIC: [u8; 4] = *b"FFWK";
 /// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
 pub const MAX_FRAME: u64 = 1 << 31;
@@ -155,9 +155,11 @@ impl ToWorker {
                 w.u64(*scene_hash);
                 w.u64(spec.generation);
                 put_camera(&mut w, &spec.camera);
-                let SessionSettings { width, height, samples_per_pixel, samples_per_pass, preview } = spec.settings;
+                let SessionSettings { width, height, samples_per_pixel, samples_per_pass, preview, interleave } =
+                    spec.settings;
                 [width, height, samples_per_pixel, samples_per_pass].into_iter().for_each(|v| w.u32(v));
                 w.u8(preview as u8);
+                w.u32(interleave);
             }
             ToWorker::Tile(j) => {
                 w.u8(3);
@@ -187,6 +189,10 @@ impl ToWorker {
                     samples_per_pixel: r.u32("spp")?.max(1),
                     samples_per_pass: r.u32("spp per pass")?.max(1),
                     preview: r.bool("preview")?,
+                    interleave: match r.u32("interleave")? {
+                        b if crate::interleave::valid_block(b) => b,
+                        b => return Err(WireError::Invalid { what: "interleave block", value: b as u64 }.into()),
+                    },
                 };
                 ToWorker::Frame { scene_hash, spec: FrameSpec { generation, camera, settings } }
             }
@@ -219,6 +225,10 @@ impl FromWorker {
                 w.u64(t.samples);
                 w.u64(t.values.len() as u64);
                 t.values.iter().for_each(|v| w.vec3(*v));
+                for v in [&t.light, &t.albedo] {
+                    w.u64(v.len() as u64);
+                    v.iter().for_each(|x| w.vec3(*x));
+                }
                 w.u64(t.aux.len() as u64);
                 for a in &t.aux {
                     let PixelAux { depth, normal, material, patch } = *a;
@@ -256,11 +266,13 @@ impl FromWorker {
                 let job = get_job(&mut r)?;
                 let samples = r.u64("samples")?;
                 // Whole blocks at once: results are most of the bytes on the pipes.
-                let n = r.count(12, "tile values")?;
-                let values = r
-                    .records(n, 12, "tile values")?
-                    .map(|c| Vec3::new(f32_at(c, 0), f32_at(c, 4), f32_at(c, 8)))
-                    .collect();
+                let mut vec3s = |what: &'static str| -> Result<Vec<Vec3>, WireError> {
+                    let n = r.count(12, what)?;
+                    Ok(r.records(n, 12, what)?.map(|c| Vec3::new(f32_at(c, 0), f32_at(c, 4), f32_at(c, 8))).collect())
+                };
+                let values = vec3s("tile values")?;
+                let light = vec3s("tile light")?;
+                let albedo = vec3s("tile albedo")?;
                 let n = r.count(24, "tile aux")?;
                 let aux = r
                     .records(n, 24, "tile aux")?
@@ -271,7 +283,7 @@ impl FromWorker {
                         patch: u32_at(c, 20),
                     })
                     .collect();
-                FromWorker::Tile(TileResult { job, values, aux, samples })
+                FromWorker::Tile(TileResult { job, values, aux, light, albedo, samples })
             }
             3 => FromWorker::Skipped(get_job(&mut r)?),
             4 => FromWorker::Error(r.str("error")?),
@@ -294,7 +306,7 @@ mod tests {
         let spec = FrameSpec {
             generation: 7,
             camera: Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 40.0),
-            settings: SessionSettings::new(64, 48, 4),
+            settings: SessionSettings { interleave: 3, ..SessionSettings::new(64, 48, 4) },
         };
         let job = Job { generation: 7, tile: 3, kind: JobKind::Pass { pass: 2 } };
         let to = [
@@ -311,6 +323,8 @@ mod tests {
                 job,
                 values: vec![Vec3::ONE, Vec3::X],
                 aux: vec![PixelAux::BACKGROUND],
+                light: vec![Vec3::Y, Vec3::Z],
+                albedo: vec![Vec3::ONE, Vec3::splat(0.5)],
                 samples: 8,
             }),
             FromWorker::Skipped(job),

@@ -220,7 +220,14 @@ fn codec_seconds(w: u32, h: u32) -> (f64, usize) {
             let n = tile_rect(t, w, h).pixels();
             let job = Job { generation: 1, tile: t, kind: JobKind::Pass { pass: 0 } };
             let values = (0..n).map(|k| Vec3::splat(k as f32 * 0.01)).collect();
-            FromWorker::Tile(TileResult { job, values, aux: vec![PixelAux::BACKGROUND; n], samples: n as u64 })
+            FromWorker::Tile(TileResult {
+                job,
+                values,
+                aux: vec![PixelAux::BACKGROUND; n],
+                light: Vec::new(),
+                albedo: Vec::new(),
+                samples: n as u64,
+            })
         })
         .collect();
     let t0 = Instant::now();

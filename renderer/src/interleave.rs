@@ -1,0 +1,192 @@
+//! Interleaved sampling and the discontinuity buffer (paper section 4.2, after Keller &
+//! Heidrich 2001, "Interleaved Sampling", and Wald, Kollig, Benthin, Keller & Slusallek 2002,
+//! "Interactive Global Illumination using Fast Ray Tracing").
+//!
+//! In every `B x B` block of pixels (B = 3 or 5) the pixel at block position
+//! `j = (x mod B) + B (y mod B)` lights its first surface with part `j` of a light-sample set
+//! `B^2` times as large as one pixel's ([`LightPick`]), a set of the block's own and a fresh
+//! one for every sample index, so accumulation keeps converging. (One set for the whole image,
+//! as in Keller & Heidrich's tiling, measured lower error at 4 to 64 samples here but errors
+//! correlated over the image that left 1.5 times the unfiltered error at 256.) Each part is a
+//! stratified (0, 2)-net of its own and carries `B^2` times its power, so every pixel alone is
+//! a consistent estimate; a `B x B` window centred anywhere holds each part once.
+//!
+//! The filter then averages the first surface's environment light (never the shaded colour:
+//! the texture is divided out, see [`Split`]) over the window's pixels whose surface agrees
+//! with the centre's: the same material, a normal within [`NORMAL_COS`] and a depth within
+//! [`DEPTH_TOLERANCE`] of it. Everything else in the pixel (reflections, refractions, point
+//! and directional lights, the background) is kept as traced.
+//!
+//! Where the filter runs: on the film, not in the tiles. A tile is traced anywhere (a local
+//! thread or a worker process) and returns, per pixel, its radiance sum plus the sums of the
+//! environment light and of the texture factor; the session's accumulator holds these for the
+//! whole image beside the pass-0 auxiliary data (depth, normal, material of the pixel centre).
+//! When a tile's pass lands, the display pixels of the tile and of a half-block apron around it
+//! are recomputed from the current means of their neighbours, whichever tile those belong to.
+//! So tiles need no apron of their own, no pixel is traced twice, tile size need not be a
+//! multiple of the block (the pattern is anchored to image coordinates), and the bits do not
+//! depend on which worker traced what.
+//!
+//! Progressive refinement: as a pixel's samples accumulate, its neighbours' weight falls as
+//! `(FADE / (FADE + n - 1))^2` for `n` samples (1 for the first), so the filter's blur
+//! (a bias) fades faster than the noise it removes (which falls as `1 / n`), and the image
+//! converges to the unfiltered many-sample reference; the centre always counts fully, and at
+//! weight 0 the pixel is exactly its own unfiltered mean.
+
+use glam::{DVec3, Vec3};
+
+use crate::render::{FrameSetup, PixelAux, TileRect, light_key, sample_ray};
+use crate::scene::Scene;
+use crate::shade::{LightPick, Split, radiance_split};
+use crate::trace_scene::TraceScene;
+
+/// Neighbours whose unit normals are further apart than this cosine (about 25 degrees) are
+/// not filtered with the centre.
+pub const NORMAL_COS: f32 = 0.9;
+/// Neighbours whose depth differs from the centre's by more than this fraction of it are
+/// not filtered with it (a grazing ground plane changes by about 1% per pixel at 5 degrees).
+pub const DEPTH_TOLERANCE: f32 = 0.05;
+/// Samples per pixel at which the neighbours' weight has fallen to a quarter.
+pub const FADE: f32 = 16.0;
+
+/// The block sizes the settings accept: 0 (off), 3 and 5.
+pub fn valid_block(b: u32) -> bool {
+    matches!(b, 0 | 3 | 5)
+}
+
+/// The light samples sample `i` of pixel `(x, y)` uses in blocks of `block x block`.
+#[inline]
+pub fn block_pick(x: u32, y: u32, i: u32, block: u32) -> LightPick {
+    let b = block.max(1);
+    LightPick { seed: light_key(x / b, y / b, i) ^ 0x1ea5, sets: b * b, set: x % b + b * (y % b) }
+}
+
+/// Sums over a tile's pixels, row by row, of samples `start..start + count`: radiance, the
+/// first surface's environment light without texture, and the texture factor.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TileSums {
+    pub color: Vec<Vec3>,
+    pub light: Vec<Vec3>,
+    pub albedo: Vec<Vec3>,
+}
+
+/// Traces samples `start..start + count` of a tile's pixels with interleaved light samples.
+pub fn trace_tile_interleaved(
+    ts: &TraceScene,
+    scene: &Scene,
+    f: &FrameSetup,
+    r: TileRect,
+    start: u32,
+    count: u32,
+    block: u32,
+) -> TileSums {
+    let n = r.pixels();
+    let mut out =
+        TileSums { color: Vec::with_capacity(n), light: Vec::with_capacity(n), albedo: Vec::with_capacity(n) };
+    for y in r.y0..r.y0 + r.h {
+        for x in r.x0..r.x0 + r.w {
+            let (mut c, mut l, mut a) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+            let mut split = Split::default();
+            for i in start..start + count {
+                let ray = sample_ray(f, x, y, i);
+                c += radiance_split(ts, scene, &f.lights, &ray, block_pick(x, y, i, block), &mut split);
+                l += split.light;
+                a += split.albedo;
+            }
+            out.color.push(c.as_vec3());
+            out.light.push(l.as_vec3());
+            out.albedo.push(a.as_vec3());
+        }
+    }
+    out
+}
+
+/// A pixel's means so far, as the filter reads them.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct FilterPixel {
+    pub color: Vec3,
+    pub light: Vec3,
+    pub albedo: Vec3,
+    /// Samples the means are over; 0: nothing traced yet.
+    pub samples: u32,
+}
+
+impl FilterPixel {
+    /// The means of `samples` samples from their sums.
+    pub fn from_sums(color: DVec3, light: DVec3, albedo: DVec3, samples: u32) -> Self {
+        let inv = 1.0 / samples.max(1) as f64;
+        Self {
+            color: (color * inv).as_vec3(),
+            light: (light * inv).as_vec3(),
+            albedo: (albedo * inv).as_vec3(),
+            samples,
+        }
+    }
+}
+
+/// The weight of a neighbour's light when the centre has `samples` samples.
+#[inline]
+pub fn neighbour_weight(samples: u32) -> f32 {
+    let w = FADE / (FADE + samples.saturating_sub(1) as f32);
+    w * w
+}
+
+/// Whether neighbour `b` shows the same smooth surface as centre `a`.
+#[inline]
+fn agrees(a: &PixelAux, b: &PixelAux) -> bool {
+    a.material == b.material
+        && (b.depth - a.depth).abs() <= DEPTH_TOLERANCE * a.depth
+        && a.normal.dot(b.normal) >= NORMAL_COS
+}
+
+/// The filtered colour of pixel `(x, y)` of a `width`-wide image whose pixels and auxiliary
+/// data are `px` and `aux`, with blocks of `block x block`.
+pub fn filter_pixel(width: u32, height: u32, block: u32, px: &[FilterPixel], aux: &[PixelAux], x: u32, y: u32) -> Vec3 {
+    let i = (y * width + x) as usize;
+    let (p, a) = (px[i], aux[i]);
+    if p.samples == 0 || a.material == u32::MAX || block < 2 {
+        return p.color;
+    }
+    let w = neighbour_weight(p.samples);
+    let r = (block / 2) as i64;
+    let (mut sum, mut wsum) = (p.light, 1.0f32);
+    for dy in -r..=r {
+        let yy = y as i64 + dy;
+        if yy < 0 || yy >= height as i64 {
+            continue;
+        }
+        for dx in -r..=r {
+            let xx = x as i64 + dx;
+            if (dx == 0 && dy == 0) || xx < 0 || xx >= width as i64 {
+                continue;
+            }
+            let j = (yy as u32 * width + xx as u32) as usize;
+            if px[j].samples > 0 && agrees(&a, &aux[j]) {
+                sum += px[j].light * w;
+                wsum += w;
+            }
+        }
+    }
+    let out = p.color + p.albedo * (sum / wsum - p.light);
+    if out.is_finite() { out.max(Vec3::ZERO) } else { p.color }
+}
+
+/// The pixels whose filtered colour changes when tile `r` changes: the tile and a
+/// half-block apron around it, clipped to the image.
+pub fn affected(r: TileRect, block: u32, width: u32, height: u32) -> TileRect {
+    let a = block / 2;
+    let (x0, y0) = (r.x0.saturating_sub(a), r.y0.saturating_sub(a));
+    let (x1, y1) = ((r.x0 + r.w + a).min(width), (r.y0 + r.h + a).min(height));
+    TileRect { x0, y0, w: x1 - x0, h: y1 - y0 }
+}
+
+/// The whole image filtered (for stills and tests): every pixel with samples, row by row.
+pub fn filter_image(width: u32, height: u32, block: u32, px: &[FilterPixel], aux: &[PixelAux]) -> Vec<Vec3> {
+    let mut out = Vec::with_capacity(px.len());
+    for y in 0..height {
+        for x in 0..width {
+            out.push(filter_pixel(width, height, block, px, aux, x, y));
+        }
+    }
+    out
+}
