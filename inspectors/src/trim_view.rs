@@ -274,6 +274,9 @@ pub struct TrimView {
     pub show_grid: bool,
     pub show_edges: bool,
     pub show_patches: bool,
+    /// One scale for `s` and `t` (otherwise the domain is stretched to fill the canvas, as
+    /// parameter domains are often long and thin).
+    pub equal_axes: bool,
     /// Flattening tolerance relative to the trim's diagonal.
     pub tolerance: f64,
     /// The point under the cursor, if it is over the domain.
@@ -295,6 +298,7 @@ impl Default for TrimView {
             show_grid: true,
             show_edges: false,
             show_patches: true,
+            equal_axes: false,
             tolerance: DEFAULT_TOLERANCE,
             hover: None,
             center: None,
@@ -311,7 +315,8 @@ impl Default for TrimView {
 struct View {
     rect: Rect,
     center: DVec2,
-    scale: f64,
+    /// Pixels per unit of `s` and of `t`.
+    scale: DVec2,
 }
 
 impl View {
@@ -346,7 +351,8 @@ impl TrimView {
         let rect = self.canvas?;
         let m = self.mesh()?;
         let ext = (m.hi - m.lo).max(DVec2::splat(1e-300));
-        let fit = (rect.width() as f64 / ext.x).min(rect.height() as f64 / ext.y) * 0.92;
+        let fit = DVec2::new(rect.width() as f64 / ext.x, rect.height() as f64 / ext.y) * 0.92;
+        let fit = if self.equal_axes { DVec2::splat(fit.min_element()) } else { fit };
         Some(View { rect, center: self.center.unwrap_or((m.lo + m.hi) * 0.5), scale: fit * self.zoom })
     }
 
@@ -400,6 +406,7 @@ impl TrimView {
             ui.checkbox(&mut self.show_edges, "Triangles");
             ui.checkbox(&mut self.show_grid, "Grid cells");
             ui.checkbox(&mut self.show_patches, "Patches");
+            ui.checkbox(&mut self.equal_axes, "Equal axes");
         });
         let Some(surface) = self.surface else { return out };
         if !self.refresh(surface, scene, trace) {
@@ -421,7 +428,7 @@ impl TrimView {
                 m.area(),
                 m.exact_area()
             ));
-            for w in m.warnings.iter().chain(&grid.warnings) {
+            for w in &m.warnings {
                 ui.colored_label(Color32::YELLOW, w);
             }
         }
@@ -430,13 +437,16 @@ impl TrimView {
         {
             ui.label(format!("Hit of patch {} at (s, t) = ({:.6}, {:.6}): {}", p.patch, st.x, st.y, p.trim.label()));
         }
-        let size = ui.available_size().max(Vec2::splat(120.0));
+        // Square-ish, as wide as the panel (inside a scroll area the height is unbounded).
+        let w = ui.available_width().max(120.0);
+        let size = Vec2::new(w, ui.available_height().clamp(200.0, w.max(200.0)));
         let (response, painter) = ui.allocate_painter(size, Sense::click_and_drag());
         self.canvas = Some(response.rect);
         let Some(view) = self.view() else { return out };
         // Zoom about the cursor, pan by dragging.
         if response.hovered() {
-            let scroll = ui.input(|i| i.smooth_scroll_delta.y);
+            // The wheel zooms the view, not an enclosing scroll area.
+            let scroll = ui.input_mut(|i| std::mem::take(&mut i.smooth_scroll_delta).y);
             let zoom = ui.input(|i| i.zoom_delta()) as f64 * (scroll as f64 / 200.0).exp();
             if zoom != 1.0
                 && let Some(q) = response.hover_pos()
@@ -479,7 +489,7 @@ impl TrimView {
             let (origin, cell) = grid.cell_layout();
             let s = Stroke::new(0.5, Color32::from_rgba_unmultiplied(200, 200, 200, 60));
             // Only where the lines stay apart on screen.
-            if cell.min_element() * view.scale >= 4.0 {
+            if (cell * view.scale).min_element() >= 4.0 {
                 let top = origin + cell * DVec2::new(nx as f64, ny as f64);
                 for i in 0..=nx {
                     let x = origin.x + cell.x * i as f64;
@@ -535,13 +545,13 @@ impl TrimView {
             );
             let color = if h.inside { Color32::GREEN } else { Color32::from_rgb(255, 90, 90) };
             painter.circle_filled(q, 3.0, color);
-            painter.text(
-                q + Vec2::new(12.0, -12.0),
-                egui::Align2::LEFT_BOTTOM,
-                text,
-                egui::FontId::monospace(12.0),
-                color,
-            );
+            // Beside the cursor, on the side with room.
+            let (offset, align) = if q.x > response.rect.right() - 220.0 {
+                (Vec2::new(-12.0, -12.0), egui::Align2::RIGHT_BOTTOM)
+            } else {
+                (Vec2::new(12.0, -12.0), egui::Align2::LEFT_BOTTOM)
+            };
+            painter.text(q + offset, align, text, egui::FontId::monospace(12.0), color);
             if response.clicked()
                 && let Some(pt) = scene.patch_trims.iter().find(|p| {
                     p.surface == surface
