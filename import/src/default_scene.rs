@@ -50,8 +50,12 @@ pub fn default_scene() -> Scene {
         background: DVec3::new(0.05, 0.06, 0.08),
         ambient: DVec3::splat(0.06),
         parts: vec![
-            Part { name: "teapot".into(), patches: vec![0..patches.len() as u32], triangles: Vec::new() },
-            Part { name: "ground".into(), patches: Vec::new(), triangles: vec![0..2] },
+            Part {
+                name: "teapot".into(),
+                patches: std::iter::once(0..patches.len() as u32).collect(),
+                triangles: Vec::new(),
+            },
+            Part { name: "ground".into(), patches: Vec::new(), triangles: std::iter::once(0..2).collect() },
         ],
         ..Scene::default()
     }

@@ -575,8 +575,8 @@ impl Builder<'_> {
             let file = d.file.as_ref().map(|f| f.get_ref().rsplit(['/', '\\']).next().unwrap_or(kind).to_owned());
             scene.parts.push(Part {
                 name: d.name.clone().or(file).unwrap_or_else(|| kind.to_owned()),
-                patches: vec![first_patch as u32..scene.patches.len() as u32],
-                triangles: vec![first_triangle as u32..scene.triangles.len() as u32],
+                patches: std::iter::once(first_patch as u32..scene.patches.len() as u32).collect(),
+                triangles: std::iter::once(first_triangle as u32..scene.triangles.len() as u32).collect(),
             });
         }
         if let Some(t) = &d.trim {

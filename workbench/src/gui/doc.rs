@@ -291,7 +291,7 @@ mod tests {
     fn doc() -> Document {
         let base = Scene {
             patches: (0..5).map(|i| patch_at(2.0 * i as f64)).collect(),
-            parts: vec![Part { name: "a".into(), patches: vec![1..3], triangles: vec![] }],
+            parts: vec![Part { name: "a".into(), patches: std::iter::once(1..3).collect(), triangles: vec![] }],
             origins: vec![PatchOrigin { patches: 2..5, name: "src".into(), ..PatchOrigin::default() }],
             ..Scene::default()
         };
@@ -302,7 +302,7 @@ mod tests {
     fn geometry_in_no_part_is_one_unnamed_part() {
         let d = doc();
         let names: Vec<_> = d.parts.iter().map(|p| (p.part.name.as_str(), p.part.patches.clone())).collect();
-        assert_eq!(names, [("a", vec![1..3]), (UNNAMED_PART, vec![0..1, 3..5])]);
+        assert_eq!(names, [("a", std::iter::once(1..3).collect::<Vec<_>>()), (UNNAMED_PART, vec![0..1, 3..5])]);
     }
 
     #[test]

@@ -211,10 +211,10 @@ impl Workbench {
     }
 
     fn send(&mut self, f: impl FnOnce(&RenderSession) -> Result<u64, renderer::session::SessionError>) {
-        if let Some(s) = &self.session {
-            if let Err(e) = f(s) {
-                self.status = format!("renderer: {e}");
-            }
+        if let Some(s) = &self.session
+            && let Err(e) = f(s)
+        {
+            self.status = format!("renderer: {e}");
         }
     }
 
@@ -343,8 +343,7 @@ impl Workbench {
     }
 
     pub fn frame_all(&mut self) {
-        let b = self.scene.bounds();
-        let cam = viewport::frame_all(&self.camera, &b);
+        let cam = viewport::frame_all(&self.camera, &self.trace.bounds);
         self.set_camera(cam);
     }
 
@@ -728,18 +727,18 @@ impl Workbench {
             }
         }
         if !m.is_still() {
-            let size = self.scene.bounds().diagonal().max(1e-9);
+            let size = self.trace.bounds.diagonal().max(1e-9);
             let cam = viewport::apply(&self.camera, &m, size, rect.height());
             self.set_camera(cam);
             ui.ctx().request_repaint();
         }
-        if response.clicked() {
-            if let Some(pos) = response.interact_pointer_pos() {
-                let [w, h] = self.film_size;
-                let x = (pos.x - rect.left()) / rect.width().max(1.0) * w as f32;
-                let y = (pos.y - rect.top()) / rect.height().max(1.0) * h as f32;
-                self.pick_pixel(x as f64, y as f64);
-            }
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let [w, h] = self.film_size;
+            let x = (pos.x - rect.left()) / rect.width().max(1.0) * w as f32;
+            let y = (pos.y - rect.top()) / rect.height().max(1.0) * h as f32;
+            self.pick_pixel(x as f64, y as f64);
         }
     }
 }

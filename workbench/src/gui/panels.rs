@@ -237,11 +237,11 @@ pub fn material_panel(ui: &mut Ui, materials: &mut [Material]) -> Changed {
                         ui.selectable_value(&mut kind, name, name);
                     }
                 });
-                if kind != kind_name(m) {
-                    if let Some((_, s)) = kinds(m).into_iter().find(|(n, _)| *n == kind) {
-                        m.shader = s;
-                        ch.shading = true;
-                    }
+                if kind != kind_name(m)
+                    && let Some((_, s)) = kinds(m).into_iter().find(|(n, _)| *n == kind)
+                {
+                    m.shader = s;
+                    ch.shading = true;
                 }
                 ch.shading |= shader_params(ui, m);
             });
