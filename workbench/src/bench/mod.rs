@@ -1,7 +1,9 @@
 //! `freeform bench`: speed against error, per group, into DIR/report.md, DIR/results.csv and
 //! PNG plots. Each group runs alone with `--only GROUP` in a few minutes at most.
 
+pub mod btf;
 pub mod geometry;
+pub mod lighting;
 pub mod measure;
 pub mod report;
 pub mod scenes;
@@ -18,7 +20,7 @@ pub struct BenchArgs {
     /// Output folder.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
-    /// Run one group only: geometry, session or trimming.
+    /// Run one group only: geometry, session, trimming, btf or lighting.
     #[arg(long)]
     pub only: Option<String>,
     /// Fewer settings and rays: a smoke run in seconds (numbers are noisier).
@@ -26,7 +28,7 @@ pub struct BenchArgs {
     pub quick: bool,
 }
 
-pub const GROUPS: &[&str] = &["geometry", "session", "trimming"];
+pub const GROUPS: &[&str] = &["geometry", "session", "trimming", "btf", "lighting"];
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(g) = &a.only {
@@ -53,6 +55,12 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     }
     if wants("trimming") {
         trimming::run(&mut rep, a.quick)?;
+    }
+    if wants("lighting") {
+        lighting::run(&mut rep, &a.out, a.quick)?;
+    }
+    if wants("btf") {
+        btf::run(&mut rep, &a.out, a.quick)?;
     }
     rep.write(&a.out)?;
     eprintln!("wrote {}", a.out.join("report.md").display());

@@ -37,8 +37,40 @@ pub struct Btf {
     pub stats: CompressionStats,
 }
 
-/// Components stored per texel beyond which [`Btf::lookup`] falls back to a heap buffer.
+/// Components stored per texel beyond which [`Btf::lookup_filtered`] blends on the heap.
 pub const MAX_STRIDE: usize = 64;
+
+/// The tap pairs: product weight and pair index (`i * 81 + o`).
+#[inline]
+fn pairs<'a>(ti: &'a Taps, to: &'a Taps) -> impl Iterator<Item = (f32, usize)> + 'a {
+    ti.iter().flat_map(move |(i, wi)| to.iter().map(move |(o, wo)| (wi * wo, i * DIRECTIONS + o)))
+}
+
+/// `sum_k w_k acc_k` over RGB rows.
+#[inline]
+fn decompress(acc: &[f32], w: &[f32]) -> DVec3 {
+    let mut c = [0f32; 3];
+    for (k, x) in acc.chunks_exact(3).zip(w) {
+        c[0] += k[0] * x;
+        c[1] += k[1] * x;
+        c[2] += k[2] * x;
+    }
+    DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)
+}
+
+/// The pairs' rows of length `N` (`stride x 3`) summed by their weights, then decompressed.
+#[inline]
+fn combine<const N: usize>(base: &[f32], w: &[f32], ti: &Taps, to: &Taps) -> DVec3 {
+    let mut acc = [0f32; N];
+    for (g, pair) in pairs(ti, to) {
+        if let Some(rows) = base.get(pair * N..(pair + 1) * N) {
+            for k in 0..N {
+                acc[k] += g * rows[k];
+            }
+        }
+    }
+    decompress(&acc, w)
+}
 
 impl Btf {
     pub fn stride(&self) -> usize {
@@ -82,31 +114,29 @@ impl Btf {
     }
 
     /// As [`Btf::lookup`] with explicit cluster and weights (a blend of texels' weights
-    /// within one cluster is exact, PCA being linear).
+    /// within one cluster is exact, PCA being linear). The tap pairs' weights are combined in
+    /// the compressed domain first, `a = sum_j g_j B(pair_j)` over the `stride x 3` rows,
+    /// and `a` is decompressed once, `sum_k w_k a_k`.
     #[inline]
     pub fn lookup_weights(&self, cluster: usize, w: &[f32], ti: &Taps, to: &Taps) -> DVec3 {
-        let s = self.stride();
-        let base = &self.basis[cluster * PAIRS * s * 3..(cluster + 1) * PAIRS * s * 3];
-        let mut c = [0f32; 3];
-        for a in 0..ti.len as usize {
-            let row_i = ti.index[a] as usize * DIRECTIONS;
-            let wa = ti.weight[a];
-            for b in 0..to.len as usize {
-                let g = wa * to.weight[b];
-                let pair = row_i + to.index[b] as usize;
-                let rows = &base[pair * s * 3..(pair + 1) * s * 3];
-                let (mut r, mut gr, mut bl) = (0f32, 0f32, 0f32);
-                for (k, x) in rows.chunks_exact(3).zip(w) {
-                    r += k[0] * x;
-                    gr += k[1] * x;
-                    bl += k[2] * x;
+        let len = self.stride() * 3;
+        let base = &self.basis[cluster * PAIRS * len..(cluster + 1) * PAIRS * len];
+        // Fixed row lengths for the usual component counts, so the sums unroll into SIMD.
+        match len {
+            9 => combine::<9>(base, w, ti, to),
+            15 => combine::<15>(base, w, ti, to),
+            27 => combine::<27>(base, w, ti, to),
+            51 => combine::<51>(base, w, ti, to),
+            _ => {
+                let mut acc = vec![0f32; len];
+                for (g, pair) in pairs(ti, to) {
+                    for (x, r) in acc.iter_mut().zip(&base[pair * len..(pair + 1) * len]) {
+                        *x += g * r;
+                    }
                 }
-                c[0] += g * r;
-                c[1] += g * gr;
-                c[2] += g * bl;
+                decompress(&acc, w)
             }
         }
-        DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)
     }
 
     /// Bilinear texture filtering at `(s, t)`: the four nearest texels, with the weights of

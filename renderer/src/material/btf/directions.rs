@@ -74,7 +74,7 @@ pub fn fast_atan2_positive(y: f64, x: f64) -> f64 {
     }
     let a = if ay <= ax { atan_unit(ay / ax) } else { FRAC_PI_2 - atan_unit(ax / ay) };
     let a = if x < 0.0 { PI - a } else { a };
-    if y < 0.0 { (TAU - a) % TAU } else { a }
+    if y < 0.0 && a > 0.0 { TAU - a } else { a }
 }
 
 /// `(theta, phi)` of a local direction (need not be unit), phi in `[0, 2 pi)`.

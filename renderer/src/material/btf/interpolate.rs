@@ -18,9 +18,7 @@ use std::sync::LazyLock;
 use glam::{DVec2, DVec3};
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
-use super::directions::{
-    DIRECTIONS, RING_COUNT, RING_START, RING_STEP, THETA_MAX, angles, to_angles, to_vector, vectors,
-};
+use super::directions::{DIRECTIONS, RING_COUNT, RING_START, RING_STEP, THETA_MAX, angles, to_angles, vectors};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Scheme {
@@ -100,11 +98,13 @@ fn ring_pair(ring: usize, phi: f64) -> (usize, usize, f64) {
     if n == 1 {
         return (0, 0, 0.0);
     }
-    let y = phi * (n as f64 / std::f64::consts::TAU);
-    let j = y.floor();
-    let f = y - j;
-    let j = (j as i64).rem_euclid(n as i64) as usize;
-    (RING_START[ring] + j, RING_START[ring] + (j + 1) % n, f)
+    // phi in [0, 2 pi): no negative or wrapped index but at 2 pi itself.
+    let y = phi.max(0.0) * (n as f64 / std::f64::consts::TAU);
+    let j = y as usize;
+    let f = y - j as f64;
+    let j = if j >= n { j - n } else { j };
+    let k = if j + 1 == n { 0 } else { j + 1 };
+    (RING_START[ring] + j, RING_START[ring] + k, f)
 }
 
 /// The paper's scheme for one direction: linear in phi on the rings below and above theta,
@@ -112,8 +112,8 @@ fn ring_pair(ring: usize, phi: f64) -> (usize, usize, f64) {
 #[inline]
 pub fn quadrilinear(theta: f64, phi: f64, role: Role) -> Taps {
     let (theta, fade) = clamp_theta(theta, role);
-    let x = theta / RING_STEP;
-    let r0 = (x.floor() as usize).min(5);
+    let x = theta * (1.0 / RING_STEP);
+    let r0 = (x as usize).min(5);
     let t = if r0 == 5 { 0.0 } else { x - r0 as f64 };
     let mut taps = Taps::default();
     let (a, b, f) = ring_pair(r0, phi);
@@ -127,16 +127,42 @@ pub fn quadrilinear(theta: f64, phi: f64, role: Role) -> Taps {
     taps
 }
 
+/// A direction as the schemes need it: its angles and the unit vector of its azimuth.
+#[derive(Clone, Copy, Debug)]
+pub struct Dir {
+    pub theta: f64,
+    pub phi: f64,
+    pub cos_phi: f64,
+    pub sin_phi: f64,
+}
+
+impl Dir {
+    pub fn from_angles(theta: f64, phi: f64) -> Dir {
+        let (sin_phi, cos_phi) = phi.sin_cos();
+        Dir { theta, phi, cos_phi, sin_phi }
+    }
+
+    /// From a local vector (z along the normal; need not be unit), without trigonometry.
+    #[inline]
+    pub fn from_vector(d: DVec3) -> Dir {
+        let (theta, phi) = to_angles(d);
+        let r = (d.x * d.x + d.y * d.y).sqrt();
+        let (cos_phi, sin_phi) = if r > 0.0 { (d.x / r, d.y / r) } else { (1.0, 0.0) };
+        Dir { theta, phi, cos_phi, sin_phi }
+    }
+}
+
 /// The nearest sample by angle (among the quadrilinear neighbours, which bracket the
 /// direction); an incident direction nearer the 90-degree ring than the 75-degree one has none.
-pub fn nearest(theta: f64, phi: f64, role: Role) -> Taps {
+pub fn nearest(dir: &Dir, role: Role) -> Taps {
     let mut taps = Taps::default();
-    if role == Role::Incident && theta > THETA_MAX + RING_STEP * 0.5 {
+    if role == Role::Incident && dir.theta > THETA_MAX + RING_STEP * 0.5 {
         return taps;
     }
-    let (theta, _) = clamp_theta(theta, Role::Outgoing);
-    let d = to_vector(theta, phi);
-    let q = quadrilinear(theta, phi, Role::Outgoing);
+    let (theta, _) = clamp_theta(dir.theta, Role::Outgoing);
+    let (st, ct) = theta.sin_cos();
+    let d = DVec3::new(st * dir.cos_phi, st * dir.sin_phi, ct);
+    let q = quadrilinear(theta, dir.phi, Role::Outgoing);
     let v = &INTERPOLATOR.vectors;
     let best = q.iter().map(|t| t.0).max_by(|&a, &b| v[a].dot(d).total_cmp(&v[b].dot(d)));
     if let Some(i) = best {
@@ -145,21 +171,25 @@ pub fn nearest(theta: f64, phi: f64, role: Role) -> Taps {
     taps
 }
 
-/// The taps of `scheme` for direction `(theta, phi)` (radians, phi in `[0, 2 pi)`).
+/// The taps of `scheme` for a direction.
 #[inline]
-pub fn taps(scheme: Scheme, theta: f64, phi: f64, role: Role) -> Taps {
+pub fn taps_of(scheme: Scheme, dir: &Dir, role: Role) -> Taps {
     match scheme {
-        Scheme::Nearest => nearest(theta, phi, role),
-        Scheme::Quadrilinear => quadrilinear(theta, phi, role),
-        Scheme::Barycentric => INTERPOLATOR.barycentric(theta, phi, role),
+        Scheme::Nearest => nearest(dir, role),
+        Scheme::Quadrilinear => quadrilinear(dir.theta, dir.phi, role),
+        Scheme::Barycentric => INTERPOLATOR.barycentric(dir, role),
     }
+}
+
+/// The taps of `scheme` for direction `(theta, phi)` (radians, phi in `[0, 2 pi)`).
+pub fn taps(scheme: Scheme, theta: f64, phi: f64, role: Role) -> Taps {
+    taps_of(scheme, &Dir::from_angles(theta, phi), role)
 }
 
 /// The taps for a local direction (z along the normal; need not be unit).
 #[inline]
 pub fn taps_dir(scheme: Scheme, d: DVec3, role: Role) -> Taps {
-    let (theta, phi) = to_angles(d);
-    taps(scheme, theta, phi, role)
+    taps_of(scheme, &Dir::from_vector(d), role)
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -241,9 +271,9 @@ impl Interpolator {
 
     /// Barycentric interpolation in the triangle holding the projected direction; outside
     /// the hull (the 75-degree ring's polygon) the direction moves radially onto it.
-    pub fn barycentric(&self, theta: f64, phi: f64, role: Role) -> Taps {
-        let (theta, fade) = clamp_theta(theta, role);
-        let p = project(theta, phi);
+    pub fn barycentric(&self, dir: &Dir, role: Role) -> Taps {
+        let (theta, fade) = clamp_theta(dir.theta, role);
+        let p = DVec2::new(theta * dir.cos_phi, theta * dir.sin_phi);
         let (cx, cy) = cell_of(p);
         let mut best: Option<(usize, [f64; 3])> = None;
         for &k in &self.cells[cy * GRID + cx] {
@@ -266,9 +296,9 @@ impl Interpolator {
             _ => {
                 // Outside the hull: the chord between the bracketing 75-degree samples,
                 // crossed by the ray from the pole at azimuth phi.
-                let (a, b, _) = ring_pair(5, phi);
+                let (a, b, _) = ring_pair(5, dir.phi);
                 let (pa, pb) = (self.points[a], self.points[b]);
-                let dir = DVec2::new(phi.cos(), phi.sin());
+                let dir = DVec2::new(dir.cos_phi, dir.sin_phi);
                 let e = pb - pa;
                 let s = (dir.perp_dot(pa) / e.perp_dot(dir)).clamp(0.0, 1.0);
                 taps.push(a, (1.0 - s) * fade);
@@ -281,6 +311,7 @@ impl Interpolator {
 
 #[cfg(test)]
 mod tests {
+    use super::super::directions::to_vector;
     use super::*;
 
     #[test]

@@ -13,6 +13,7 @@ use glam::DVec3;
 use rayon::prelude::*;
 
 use super::directions::{DIRECTIONS, PAIRS, vectors};
+use super::interpolate::Taps;
 use super::microgeometry::{MicroGeometry, MicroHit};
 use crate::sampling::mix64;
 
@@ -44,6 +45,18 @@ impl RawBtf {
     pub fn value(&self, texel: usize, i: usize, o: usize) -> DVec3 {
         let k = texel * TEXEL_LEN + (i * DIRECTIONS + o) * 3;
         DVec3::new(self.values[k] as f64, self.values[k + 1] as f64, self.values[k + 2] as f64)
+    }
+
+    /// The value interpolated by taps over the uncompressed table (the interpolation error
+    /// alone, without the compression's).
+    pub fn lookup(&self, texel: usize, ti: &Taps, to: &Taps) -> DVec3 {
+        let mut c = DVec3::ZERO;
+        for (i, wi) in ti.iter() {
+            for (o, wo) in to.iter() {
+                c += self.value(texel, i, o) * (wi * wo) as f64;
+            }
+        }
+        c
     }
 
     /// Renders every texel of `geo` for all 6,561 direction pairs (in parallel).

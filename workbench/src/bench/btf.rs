@@ -1,0 +1,308 @@
+//! The `btf` group: look-ups per second per core for each interpolation scheme beside its
+//! RMS error to ground truth at random off-sample direction pairs (the micro-geometry
+//! rendered at exactly those directions); compression ratio against error over a sweep of
+//! clusters and components; and the cost of BTF shading in a rendered frame.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::time::Instant;
+
+use anyhow::Context;
+use rayon::prelude::*;
+use renderer::glam::DVec3;
+use renderer::material::btf::directions::PAIRS;
+use renderer::material::btf::interpolate::taps_dir;
+use renderer::material::btf::measure::{RawBtf, TEXEL_LEN, ground_truth};
+use renderer::material::btf::microgeometry::MicroGeometry;
+use renderer::material::btf::surface::BtfMapping;
+use renderer::material::btf::{Btf, CompressSettings, MaterialKind, Role, Scheme, compress};
+use renderer::material::shaders::Shader;
+use renderer::render::{RenderSettings, render};
+use renderer::sampling::mix64;
+use renderer::scene::{Environment, Light, Material};
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+
+use super::report::{Report, Row, Series, plot};
+use super::scenes;
+
+fn unit(k: u64) -> f64 {
+    (mix64(k) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// A direction uniform in solid angle over the hemisphere up to 88 degrees.
+fn hemisphere(k: u64) -> DVec3 {
+    let z = 88f64.to_radians().cos() + unit(k) * (1.0 - 88f64.to_radians().cos());
+    let phi = unit(k ^ 0x9e37) * std::f64::consts::TAU;
+    let r = (1.0 - z * z).sqrt();
+    DVec3::new(r * phi.cos(), r * phi.sin(), z)
+}
+
+struct Query {
+    texel: usize,
+    wi: DVec3,
+    wo: DVec3,
+}
+
+fn queries(btf: &Btf, n: usize, seed: u64) -> Vec<Query> {
+    (0..n as u64)
+        .map(|k| Query {
+            texel: (mix64(seed ^ k) % btf.texels() as u64) as usize,
+            wi: hemisphere(seed ^ (k * 3 + 1)),
+            wo: hemisphere(seed ^ (k * 3 + 2)),
+        })
+        .collect()
+}
+
+/// Millions of look-ups per second on one thread (taps of both directions and the
+/// decompression), repeated for at least `seconds`. With `per_hit`, as when shading: the
+/// texel and outgoing taps of the first of each `per_hit` queries serve them all (the light
+/// samples of one hit), only the incident taps are new.
+fn lookups_per_second(btf: &Btf, scheme: Scheme, q: &[Query], seconds: f64, per_hit: usize) -> f64 {
+    let pass = || {
+        q.chunks(per_hit)
+            .map(|c| {
+                let to = taps_dir(scheme, c[0].wo, Role::Outgoing);
+                c.iter().map(|x| btf.lookup(c[0].texel, &taps_dir(scheme, x.wi, Role::Incident), &to).x).sum::<f64>()
+            })
+            .sum::<f64>()
+    };
+    std::hint::black_box(pass());
+    let t0 = Instant::now();
+    let mut n = 0usize;
+    while n == 0 || t0.elapsed().as_secs_f64() < seconds {
+        std::hint::black_box(pass());
+        n += 1;
+    }
+    (n * q.len()) as f64 / t0.elapsed().as_secs_f64() / 1e6
+}
+
+/// RMS and max error (over RGB values) of `f` against the ground truth.
+fn errors(truth: &[DVec3], q: &[Query], f: impl Fn(&Query) -> DVec3 + Sync) -> (f64, f64) {
+    let d: Vec<DVec3> = q.par_iter().zip(truth).map(|(x, t)| f(x) - *t).collect();
+    let sum2: f64 = d.iter().map(|v| v.length_squared()).sum();
+    let max = d.iter().map(|v| v.abs().max_element()).fold(0.0, f64::max);
+    ((sum2 / (3 * d.len().max(1)) as f64).sqrt(), max)
+}
+
+fn data(p: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data").join(p)
+}
+
+pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
+    let size = if quick { 8 } else { 32 };
+    let kind = MaterialKind::Leather;
+    let geo = MicroGeometry::new(kind, size, size);
+    let t0 = Instant::now();
+    let raw = RawBtf::measure(&geo);
+    let measure_s = t0.elapsed().as_secs_f64();
+    let t1 = Instant::now();
+    let btf = compress(&raw, &CompressSettings::default(), Some(kind));
+    let compress_s = t1.elapsed().as_secs_f64();
+
+    // 1. Schemes: speed per core against error at random off-sample pairs.
+    let n = if quick { 300 } else { 3000 };
+    let q = queries(&btf, n, 0xb7f);
+    let truth: Vec<DVec3> =
+        q.par_iter().map(|x| ground_truth(&geo, x.texel % size, x.texel / size, x.wi, x.wo)).collect();
+    let rms_truth = (truth.iter().map(|t| t.length_squared()).sum::<f64>() / (3 * n) as f64).sqrt();
+    let speed_q = queries(&btf, 100_000, 0x5eed);
+    // The same directions on one texel: one cluster's bases (708 KB at 8 components) stay in
+    // cache, as they largely do for the light samples of one pixel.
+    let one_texel: Vec<Query> = speed_q.iter().map(|x| Query { texel: 0, wi: x.wi, wo: x.wo }).collect();
+    let mut md = String::from(
+        "| scheme | tap pairs | M look-ups/s, random texels (1 core) | ns / look-up | M look-ups/s, one texel | M look-ups/s, shading pattern | RMS error | relative RMS | max error | RMS error, uncompressed table |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let mut speed_series = Vec::new();
+    let mut best: Option<(f64, &str)> = None;
+    for scheme in Scheme::ALL {
+        let secs = if quick { 0.2 } else { 1.0 };
+        let rate = lookups_per_second(&btf, scheme, &speed_q, secs, 1);
+        let rate_one = lookups_per_second(&btf, scheme, &one_texel, secs, 1);
+        let rate_hit = lookups_per_second(&btf, scheme, &speed_q, secs, 17);
+        let look = |x: &Query| {
+            btf.lookup(x.texel, &taps_dir(scheme, x.wi, Role::Incident), &taps_dir(scheme, x.wo, Role::Outgoing))
+        };
+        let (rms, max) = errors(&truth, &q, look);
+        let (rms_raw, _) = errors(&truth, &q, |x| {
+            raw.lookup(x.texel, &taps_dir(scheme, x.wi, Role::Incident), &taps_dir(scheme, x.wo, Role::Outgoing))
+        });
+        let taps = [1, 16, 9][Scheme::ALL.iter().position(|&s| s == scheme).unwrap_or(0)];
+        let ns = 1e3 / rate;
+        let _ = writeln!(
+            md,
+            "| {} | {taps} | {rate:.2} | {ns:.1} | {rate_one:.2} | {rate_hit:.2} | {rms:.3e} | {:.2} % | {max:.3e} | {rms_raw:.3e} |",
+            scheme.name(),
+            100.0 * rms / rms_truth
+        );
+        if best.is_none_or(|b| rms * ns < b.0) {
+            best = Some((rms * ns, scheme.name()));
+        }
+        speed_series.push(Series { label: scheme.name().into(), points: vec![(rms, rate)] });
+        rep.rows.push(Row {
+            group: "btf".into(),
+            scene: format!("{} {size}x{size}", kind.name()),
+            method: scheme.name().into(),
+            setting: format!("look-ups, random texels; {taps} tap pairs; one texel {rate_one:.2} M/s; shading pattern {rate_hit:.2} M/s; uncompressed-table rms {rms_raw:.3e}"),
+            threads: Some(1),
+            mrays_per_s: Some(rate),
+            memory_bytes: Some(btf.bytes()),
+            max_error: Some(max),
+            rms_error: Some(rms),
+            rays: Some(n),
+            ..Row::default()
+        });
+    }
+    let text = format!(
+        "Leather, {size} x {size} texels, measured in {measure_s:.1} s (all cores), compressed (32 clusters x 8 \
+         components) in {compress_s:.1} s. Each look-up: the taps of a random incident and outgoing direction \
+         (uniform over the hemisphere to 88 degrees, so some beyond the 75-degree ring) and the decompression of \
+         every tap pair, on one thread over 100,000 random texel and direction pairs (and the same directions \
+         on one texel, whose cluster stays in cache; and the shading pattern: 17 light directions per random \
+         texel and outgoing direction, whose taps are computed once). Errors against the \
+         micro-geometry rendered at exactly those directions ({n} pairs; RMS of the true values {rms_truth:.3e}); \
+         the last column interpolates the uncompressed table, so it holds the interpolation error alone. \
+         Least error x time: {}.",
+        best.map_or("-", |b| b.1)
+    );
+    rep.section("BTF: interpolation schemes", &text);
+    rep.markdown.push_str(&md);
+    plot(
+        &out.join("btf_lookups_vs_error.png"),
+        "BTF look-ups: speed against error",
+        "RMS error to ground truth",
+        "M look-ups / s per core",
+        &speed_series,
+    )?;
+
+    // 2. Compression: ratio against error over clusters and components.
+    let sweep_raw = if quick { raw.clone() } else { RawBtf::measure(&MicroGeometry::new(kind, 16, 16)) };
+    let clusters: &[usize] = if quick { &[1, 8] } else { &[1, 4, 16, 32] };
+    let components: &[usize] = if quick { &[2, 8] } else { &[2, 4, 8, 16] };
+    let mut md = String::from(
+        "| clusters | components | MB | ratio | ratio at 256 x 256 | RMS error | relative RMS | max error | seconds |\n|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let mut series = Vec::new();
+    for &c in clusters {
+        let mut pts = Vec::new();
+        for &k in components {
+            let t = Instant::now();
+            let b = compress(&sweep_raw, &CompressSettings { clusters: c, components: k, iterations: 12 }, None);
+            let secs = t.elapsed().as_secs_f64();
+            let ratio = b.raw_bytes() as f64 / b.bytes() as f64;
+            // The same settings on the paper's 256 x 256 texels: bases shared by 16 x more texels.
+            let big = 65_536usize;
+            let big_ratio =
+                (big * TEXEL_LEN * 4) as f64 / (big * (2 + 4 * (k + 1)) + b.clusters * PAIRS * (k + 1) * 12) as f64;
+            let s = b.stats;
+            let _ = writeln!(
+                md,
+                "| {} | {k} | {:.2} | {ratio:.2} | {big_ratio:.0} | {:.3e} | {:.2} % | {:.3e} | {secs:.1} |",
+                b.clusters,
+                b.bytes() as f64 / 1e6,
+                s.rms_error,
+                100.0 * s.rms_error / s.rms_value,
+                s.max_error
+            );
+            pts.push((big_ratio, s.rms_error));
+            rep.rows.push(Row {
+                group: "btf".into(),
+                scene: format!("{} {}x{}", kind.name(), sweep_raw.width, sweep_raw.height),
+                method: "clustered PCA".into(),
+                setting: format!(
+                    "{} clusters x {k} components; ratio {ratio:.2} (at 256x256: {big_ratio:.0})",
+                    b.clusters
+                ),
+                memory_bytes: Some(b.bytes()),
+                build_s: Some(secs),
+                max_error: Some(s.max_error),
+                rms_error: Some(s.rms_error),
+                ..Row::default()
+            });
+        }
+        series.push(Series { label: format!("{c} clusters"), points: pts });
+    }
+    rep.section(
+        "BTF: compression",
+        &format!(
+            "Clustered PCA of leather at {0} x {0} texels (k-means, then PCA per cluster). Errors over all \
+             {0} x {0} x 81 x 81 x 3 values. The bases do not grow with the texture, so the measured ratio is low \
+             at this size; the next column gives the ratio the same settings reach on 256 x 256 texels, the \
+             paper's size (32 x 8 there: about 24 MB per material).",
+            sweep_raw.width
+        ),
+    );
+    rep.markdown.push_str(&md);
+    plot(
+        &out.join("btf_compression.png"),
+        "BTF clustered PCA: error against ratio (at 256 x 256)",
+        "compression ratio",
+        "RMS error",
+        &series,
+    )?;
+
+    // 3. The cost of BTF shading in a frame: the teapot in leather against plain Phong.
+    frame_cost(rep, &btf, quick)
+}
+
+fn frame_cost(rep: &mut Report, btf: &Btf, quick: bool) -> anyhow::Result<()> {
+    let mut scene = scenes::teapot()?;
+    let cam = scenes::teapot_camera(&scene);
+    let path = data("envmaps/studio_small_03_1k.hdr");
+    let (map, _) = import::envmap::load_envmap(&path).with_context(|| format!("bench data {}", path.display()))?;
+    let samples = 16;
+    scene.environment = Some(Environment::new(map, samples));
+    scene.lights = vec![Light::Point { position: DVec3::new(2.0, -4.0, 6.0), intensity: DVec3::splat(20.0) }];
+    scene.btfs = vec![Arc::new(btf.clone())];
+    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let (w, h) = if quick { (160, 120) } else { (480, 360) };
+    let settings = RenderSettings { width: w, height: h, samples_per_pixel: 1 };
+    let mut md = String::from("| material | ms / frame | M samples/s | shading share |\n|---|---:|---:|---:|\n");
+    let mut base = None;
+    let plain = Material { diffuse: DVec3::new(0.25, 0.13, 0.07), specular: DVec3::ZERO, ..Material::default() };
+    let mut cases = vec![(
+        "phong".to_string(),
+        Some(Shader::Phong { diffuse: plain.diffuse, specular: DVec3::splat(0.05), shininess: 18.0 }),
+    )];
+    for scheme in Scheme::ALL {
+        let mapping = BtfMapping { scale: 3.0, rotation: 0.0, scheme };
+        cases.push((format!("btf {}", scheme.name()), Some(Shader::Btf { btf: 0, mapping })));
+    }
+    for (label, shader) in cases {
+        scene.materials[0] = Material { shader, ..plain.clone() };
+        let frame = || render(&ts, &scene, &cam, &settings, &|_, _| {});
+        std::hint::black_box(frame());
+        let runs = if quick { 1 } else { 3 };
+        let mut best = f64::INFINITY;
+        for _ in 0..runs {
+            let t = Instant::now();
+            std::hint::black_box(frame());
+            best = best.min(t.elapsed().as_secs_f64());
+        }
+        let rate = (w * h) as f64 / best / 1e6;
+        let b = *base.get_or_insert(best);
+        let share = if label == "phong" { "-".to_string() } else { format!("{:.0} %", 100.0 * (best - b) / best) };
+        let _ = writeln!(md, "| {label} | {:.1} | {rate:.3} | {share} |", best * 1e3);
+        rep.rows.push(Row {
+            group: "btf".into(),
+            scene: "teapot frame".into(),
+            method: label,
+            setting: format!("{w}x{h} 1 spp; {samples} env samples + 1 point light"),
+            threads: Some(rayon::current_num_threads()),
+            mrays_per_s: Some(rate),
+            ..Row::default()
+        });
+    }
+    rep.section(
+        "BTF: shading cost in a frame",
+        &format!(
+            "The 32-patch teapot at {w} x {h}, 1 sample per pixel, on {} threads, lit by {samples} light samples of \
+             the studio map and one point light, each with a shadow ray: plain Phong against the leather BTF \
+             (texture 3 tiles per patch, bilinear texel filtering, weights blended per cluster). The share is the \
+             part of the frame time the BTF adds; the errors of each scheme are those of the table above.",
+            rayon::current_num_threads()
+        ),
+    );
+    rep.markdown.push_str(&md);
+    Ok(())
+}
