@@ -4,6 +4,7 @@
 pub mod btf;
 pub mod geometry;
 pub mod lighting;
+pub mod lighting;
 pub mod measure;
 pub mod report;
 pub mod scenes;
@@ -55,6 +56,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     }
     if wants("trimming") {
         trimming::run(&mut rep, a.quick)?;
+    }
+    if wants("lighting") {
+        lighting::run(&mut rep, &a.out, a.quick)?;
     }
     if wants("lighting") {
         lighting::run(&mut rep, &a.out, a.quick)?;

@@ -29,7 +29,7 @@ fn worker(threads: usize) -> anyhow::Result<WorkerCommand> {
 }
 
 /// Root mean square and largest difference of linear RGB (clamped to [0, 1]).
-fn rmse(a: &[Vec3], b: &[Vec3]) -> (f64, f64) {
+pub(crate) fn rmse(a: &[Vec3], b: &[Vec3]) -> (f64, f64) {
     let (mut s, mut m) = (0.0, 0.0f64);
     for (p, q) in a.iter().zip(b) {
         let d = (p.clamp(Vec3::ZERO, Vec3::ONE) - q.clamp(Vec3::ZERO, Vec3::ONE)).as_dvec3();
