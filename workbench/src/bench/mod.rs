@@ -4,7 +4,6 @@
 pub mod btf;
 pub mod geometry;
 pub mod lighting;
-pub mod lighting;
 pub mod measure;
 pub mod report;
 pub mod scenes;
@@ -56,9 +55,6 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     }
     if wants("trimming") {
         trimming::run(&mut rep, a.quick)?;
-    }
-    if wants("lighting") {
-        lighting::run(&mut rep, &a.out, a.quick)?;
     }
     if wants("lighting") {
         lighting::run(&mut rep, &a.out, a.quick)?;
