@@ -184,3 +184,47 @@ pub fn brute_hits(patch: &BezierPatch, ray: &renderer::math::Ray, n: usize) -> V
     hits.dedup_by(|a, b| (a.point - b.point).length() < 1e-9);
     hits
 }
+
+/// One entity of a hand-written IGES file: type, form, parameters after the type (comma
+/// separated, no terminator), 124 pointer, status digits (8 characters).
+pub struct IgesEntity<'a> {
+    pub etype: i32,
+    pub form: i32,
+    pub params: &'a str,
+    pub transform: i64,
+    pub status: &'a str,
+}
+
+impl<'a> IgesEntity<'a> {
+    pub fn new(etype: i32, form: i32, params: &'a str) -> Self {
+        Self { etype, form, params, transform: 0, status: "00000000" }
+    }
+
+    /// A subordinate (physically dependent) entity: not drawn on its own.
+    pub fn sub(etype: i32, form: i32, params: &'a str) -> Self {
+        Self { status: "00010000", ..Self::new(etype, form, params) }
+    }
+}
+
+/// A valid IGES 5.3 file (units MM, delimiters `,` and `;`) of `entities`; entity `k` has the
+/// directory pointer `2 k + 1`.
+pub fn iges_file(entities: &[IgesEntity]) -> String {
+    let rec = |letter: char, chunks: &[String]| -> Vec<String> {
+        chunks.iter().enumerate().map(|(k, c)| format!("{c:<72}{letter}{:>7}", k + 1)).collect()
+    };
+    let (mut d, mut p) = (Vec::new(), Vec::<String>::new());
+    for (k, e) in entities.iter().enumerate() {
+        let text = format!("{},{};", e.etype, e.params);
+        let chunks: Vec<String> = text.as_bytes().chunks(64).map(|c| String::from_utf8_lossy(c).into_owned()).collect();
+        let (t, form, xf, st) = (e.etype, e.form, e.transform, e.status);
+        d.push(format!("{t:>8}{:>8}{:>8}{:>8}{:>8}{:>8}{xf:>8}{:>8}{st:>8}", p.len() + 1, 0, 0, 0, 0, 0));
+        d.push(format!("{t:>8}{:>8}{:>8}{:>8}{form:>8}{:>8}{:>8}{:>8}{:>8}", 0, 0, chunks.len(), "", "", "", 0));
+        p.extend(chunks.into_iter().map(|c| format!("{c:<64}{:>8}", 2 * k + 1)));
+    }
+    let g = "1H,,1H;,4Htest,8Htest.igs,4Htest,4Htest,32,38,6,308,15,4Htest,1.,2,2HMM,1,1.,13H260101.000000,\
+             1E-6,10.,1Hx,1Hy,11,0;";
+    let gch: Vec<String> = g.as_bytes().chunks(72).map(|c| String::from_utf8_lossy(c).into_owned()).collect();
+    let (s, g, d, p) = (rec('S', &["hand-written".into()]), rec('G', &gch), rec('D', &d), rec('P', &p));
+    let t = rec('T', &[format!("S{:>7}G{:>7}D{:>7}P{:>7}", s.len(), g.len(), d.len(), p.len())]);
+    [s, g, d, p, t].concat().join("\n") + "\n"
+}

@@ -233,19 +233,34 @@ pub fn curve_to_segments(piece: &CurvePiece, tol: f64, out: &mut Vec<(TrimSegmen
 }
 
 fn curve_approx(piece: &CurvePiece, r: [f64; 2], tol: f64, depth: usize, out: &mut Vec<(TrimSegment, [f64; 2])>) {
-    let f = |x: f64| eval_curve(piece, r[0] + (r[1] - r[0]) * x);
+    let [a, b] = piece.span;
+    let mut segs = Vec::new();
+    fit_curve(&|x| eval_curve(piece, x), r, tol, depth, &mut segs);
+    out.extend(segs.into_iter().map(|(seg, [x0, x1])| (seg, [a + (b - a) * x0, a + (b - a) * x1])));
+}
+
+/// Cubic segments within `tol` of the curve `f` over `span` (interpolating it at thirds,
+/// checked at 12 points between, halved until under half the tolerance), each with the
+/// parameter range it covers.
+pub fn fit_curve(
+    f: &dyn Fn(f64) -> DVec2,
+    r: [f64; 2],
+    tol: f64,
+    depth: usize,
+    out: &mut Vec<(TrimSegment, [f64; 2])>,
+) {
+    let g = |x: f64| f(r[0] + (r[1] - r[0]) * x);
     let mi = interp_inverse();
-    let fv = [f(0.0), f(1.0 / 3.0), f(2.0 / 3.0), f(1.0)];
+    let fv = [g(0.0), g(1.0 / 3.0), g(2.0 / 3.0), g(1.0)];
     let c: Vec<DVec2> = (0..4).map(|i| (0..4).map(|a| fv[a] * mi[i][a]).sum()).collect();
     let seg = TrimSegment::cubic(c[0], c[1], c[2], c[3]);
-    let err = (0..12).map(|k| (k as f64 + 0.5) / 12.0).map(|x| (seg.eval(x) - f(x)).length()).fold(0.0, f64::max);
+    let err = (0..12).map(|k| (k as f64 + 0.5) / 12.0).map(|x| (seg.eval(x) - g(x)).length()).fold(0.0, f64::max);
     if err > 0.5 * tol && depth < 12 {
         let m = (r[0] + r[1]) / 2.0;
-        curve_approx(piece, [r[0], m], tol, depth + 1, out);
-        curve_approx(piece, [m, r[1]], tol, depth + 1, out);
+        fit_curve(f, [r[0], m], tol, depth + 1, out);
+        fit_curve(f, [m, r[1]], tol, depth + 1, out);
     } else {
-        let [a, b] = piece.span;
-        out.push((seg, [a + (b - a) * r[0], a + (b - a) * r[1]]));
+        out.push((seg, r));
     }
 }
 

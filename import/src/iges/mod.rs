@@ -6,11 +6,16 @@
 //! - [`nurbs`]: entities 128 and 126, evaluation, Bézier extraction by knot insertion.
 //! - [`convert`]: pieces to bicubic patches (exact elevation, or interpolation subdivided to the
 //!   tolerance) and trim curves to segments.
-//! - [`surface`]: the surfaces drawn: 128, and 120 surfaces of revolution of a line.
-//! - [`trim`]: entities 144/142 with 126, 110, 100 and 102 parameter-space curves.
+//! - [`spline`]: entities 114 and 112, power-basis cubics converted to Bézier exactly.
+//! - [`surface`]: the surfaces drawn: 128, 114, 122 (exact NURBS of its directrix), 120
+//!   surfaces of revolution and 118 ruled surfaces (fitted to the tolerance).
+//! - [`trim`]: entities 144/142 and 143/141 with 126, 112, 110, 100, 104, 106 and 102
+//!   parameter-space curves.
+//! - [`names`]: 406 names and 402 groups (the scene's parts).
 //!
-//! Drawn: every 128, 120 and 144 that is neither blanked nor physically dependent (subordinate
-//! switch 1 or 3). Other entity types are skipped with one counted warning per type.
+//! Drawn: every 128, 114, 118, 120, 122, 143 and 144 that is neither blanked nor physically
+//! dependent (subordinate switch 1 or 3), and the surfaces of 308 subfigures placed by 408
+//! instances. Other entity types are skipped with one counted warning per type.
 //!
 //! Tolerance: [`Options::tolerance`] is relative to the diagonal of the bounding box of all
 //! drawn surfaces' control points (default 1e-4); trim curves use the same relative value of
@@ -146,9 +151,10 @@ struct Job<'a> {
 }
 
 fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
-    let (surf_entry, xf) = if e.etype == 144 {
+    let (surf_entry, xf) = if matches!(e.etype, 143 | 144) {
         let p = model.params(e)?;
-        let s = model.entry(p.int(1)?, p.line(1))?;
+        let at = if e.etype == 143 { 2 } else { 1 };
+        let s = model.entry(p.int(at)?, p.line(at))?;
         (s, model.transform(e)? * model.transform(s)?)
     } else {
         (e, model.transform(e)?)
@@ -204,8 +210,45 @@ fn n1_explicit(t: &trim::Trims) -> bool {
     !t.loops.is_empty() && !t.domain_outer
 }
 
+/// Surfaces drawn on their own (when neither blanked nor physically dependent).
+const DRAWN: [i32; 7] = [114, 118, 120, 122, 128, 143, 144];
+
+/// A 408 singular subfigure instance: the surfaces of its 308 definition (and of nested
+/// instances), each with the instance's placement `T(408) * translate(X, Y, Z) * scale(S)`.
+fn instance_members<'a>(
+    model: &'a Model,
+    e: &'a Entry,
+    outer: DAffine3,
+    depth: usize,
+    out: &mut Vec<(&'a Entry, DAffine3)>,
+) -> Result<(), EntityError> {
+    if depth > 16 {
+        return Err(EntityError::new(e.line, "subfigure instances nested deeper than 16 (cyclic?)"));
+    }
+    let p = model.params(e)?;
+    let def = model.entry(p.int(1)?, p.line(1))?;
+    if def.etype != 308 {
+        return Err(EntityError::new(e.line, format!("408 names D {}, entity type {}, not 308", def.de, def.etype)));
+    }
+    let place = DVec3::new(p.real_or(2, 0.0)?, p.real_or(3, 0.0)?, p.real_or(4, 0.0)?);
+    let scale = p.real_or(5, 1.0)?;
+    let scale = if scale == 0.0 { 1.0 } else { scale };
+    let xf =
+        outer * model.transform(e)? * DAffine3::from_translation(place) * DAffine3::from_scale(DVec3::splat(scale));
+    let q = model.params(def)?;
+    for k in 0..q.count(3, 1 << 20)? {
+        let m = model.entry(q.int(4 + k)?, q.line(4 + k))?;
+        if m.etype == 408 {
+            instance_members(model, m, xf, depth + 1, out)?;
+        } else if DRAWN.contains(&m.etype) && m.status.blank != 1 {
+            out.push((m, xf));
+        }
+    }
+    Ok(())
+}
+
 /// Entity types read as part of others or carrying no geometry: no warning.
-const QUIET: [i32; 11] = [0, 100, 102, 110, 124, 126, 142, 314, 402, 406, 116];
+const QUIET: [i32; 16] = [0, 100, 102, 104, 106, 110, 112, 124, 126, 141, 142, 308, 314, 402, 406, 116];
 
 pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImport, ImportError> {
     let start = Instant::now();
@@ -216,9 +259,9 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
         warn(*line, msg);
     }
     let mut report = Report { entities: model.entries.len(), units: model.global.units.clone(), ..Report::default() };
-    let mut jobs = Vec::new();
+    let mut candidates: Vec<(&Entry, DAffine3)> = Vec::new();
     for e in &model.entries {
-        let drawn = matches!(e.etype, 114 | 120 | 128 | 144);
+        let drawn = DRAWN.contains(&e.etype) || e.etype == 408;
         if !drawn {
             if !QUIET.contains(&e.etype) && e.status.subordinate & 1 == 0 {
                 report.skipped.entry(e.etype).or_insert((0, e.line)).0 += 1;
@@ -232,8 +275,22 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             report.blanked += 1;
             continue;
         }
+        if e.etype != 408 {
+            candidates.push((e, DAffine3::IDENTITY));
+            continue;
+        }
+        if let Err(err) = instance_members(&model, e, DAffine3::IDENTITY, 0, &mut candidates) {
+            report.failed += 1;
+            warn(err.line, &format!("408 at D {} skipped: {}", e.de, err.message));
+        }
+    }
+    let mut jobs = Vec::new();
+    for (e, pre) in candidates {
         match job(&model, e) {
-            Ok(j) => jobs.push(j),
+            Ok(mut j) => {
+                j.xf = pre * j.xf;
+                jobs.push(j);
+            }
             Err(err) => {
                 report.failed += 1;
                 warn(
@@ -256,10 +313,13 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
     let trims: Vec<Option<Result<trim::Trims, EntityError>>> = jobs
         .iter()
         .map(|j| {
-            (j.top.etype == 144).then(|| {
+            matches!(j.top.etype, 143 | 144).then(|| {
                 let domain = j.surface.domain();
                 let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
-                trim::trim_loops(&model, j.top, domain, opts.tolerance * d)
+                match j.top.etype {
+                    143 => trim::bounded_loops(&model, j.top, domain, opts.tolerance * d),
+                    _ => trim::trim_loops(&model, j.top, domain, opts.tolerance * d),
+                }
             })
         })
         .collect();
@@ -315,7 +375,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             match t {
                 Ok(t) => {
                     for (line, msg) in &t.warnings {
-                        warn(*line, &format!("144 at D {}: {msg}", j.top.de));
+                        warn(*line, &format!("{} at D {}: {msg}", j.top.etype, j.top.de));
                     }
                     report.trimmed_surfaces += 1;
                     report.trim_curves += t.curves;
@@ -328,7 +388,9 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     scene.trim_surfaces.push(ts);
                     trimmed = true;
                 }
-                Err(err) => warn(err.line, &format!("144 at D {}: trims left out: {}", j.top.de, err.message)),
+                Err(err) => {
+                    warn(err.line, &format!("{} at D {}: trims left out: {}", j.top.etype, j.top.de, err.message))
+                }
             }
         }
         for c in out {

@@ -65,11 +65,129 @@ impl Revolution {
     }
 }
 
+/// A 118 ruled surface `S(u, v) = (1 - v) C1(t1(u)) + v C2(t2(u))`, `u, v in [0, 1]`: form 1
+/// joins equal relative parameter values, form 0 equal relative arc lengths (IGES 5.3, 4.16).
+#[derive(Clone, Debug)]
+pub struct Ruled {
+    pub curves: [(NurbsCurve, DAffine3); 2],
+    /// DIRFLG = 1: the second curve runs backwards.
+    pub reversed: bool,
+    /// Form 0: per curve, the cumulative arc length at 512 equal parameter steps (normalized).
+    pub arc_tables: Option<[Vec<f64>; 2]>,
+}
+
+const ARC_STEPS: usize = 512;
+
+fn arc_table(c: &(NurbsCurve, DAffine3)) -> Vec<f64> {
+    let [a, b] = c.0.domain();
+    let p = |k: usize| c.1.transform_point3(c.0.eval3(a + (b - a) * k as f64 / ARC_STEPS as f64));
+    let mut t = vec![0.0];
+    for k in 1..=ARC_STEPS {
+        let last = t[k - 1];
+        t.push(last + (p(k) - p(k - 1)).length());
+    }
+    let total = t[ARC_STEPS].max(1e-300);
+    t.iter_mut().for_each(|x| *x /= total);
+    t
+}
+
+impl Ruled {
+    /// The parameter of curve `k` at relative position `u`.
+    fn param(&self, k: usize, u: f64) -> f64 {
+        let [a, b] = self.curves[k].0.domain();
+        let u = if k == 1 && self.reversed { 1.0 - u } else { u };
+        let x = match &self.arc_tables {
+            None => u,
+            Some(tables) => {
+                let t = &tables[k];
+                let i = t.partition_point(|&l| l <= u).clamp(1, ARC_STEPS);
+                let f = ((u - t[i - 1]) / (t[i] - t[i - 1]).max(1e-300)).clamp(0.0, 1.0);
+                (i - 1) as f64 / ARC_STEPS as f64 + f / ARC_STEPS as f64
+            }
+        };
+        a + (b - a) * x
+    }
+
+    pub fn eval(&self, u: f64, v: f64) -> DVec3 {
+        let at = |k: usize| {
+            let (c, xf) = &self.curves[k];
+            xf.transform_point3(c.eval3(self.param(k, u)))
+        };
+        at(0) * (1.0 - v) + at(1) * v
+    }
+
+    /// Both curves' Bézier span breaks as relative positions (form 1), or 8 equal spans.
+    fn breaks(&self) -> Vec<f64> {
+        if self.arc_tables.is_some() {
+            return (0..=8).map(|k| k as f64 / 8.0).collect();
+        }
+        let mut b: Vec<f64> = Vec::new();
+        for (k, (c, _)) in self.curves.iter().enumerate() {
+            let [lo, hi] = c.domain();
+            for &x in &c.knots[c.deg..=c.pts.len()] {
+                let r = (x - lo) / (hi - lo);
+                b.push(if k == 1 && self.reversed { 1.0 - r } else { r });
+            }
+        }
+        b.sort_by(f64::total_cmp);
+        b.dedup_by(|x, y| (*x - *y).abs() < 1e-12);
+        b
+    }
+}
+
 #[derive(Clone, Debug)]
 pub enum Surface {
     Nurbs(NurbsSurface),
     Revolution(Revolution),
     Spline(SplineSurface),
+    Ruled(Ruled),
+}
+
+/// A model-space curve that a 118 or 122 is built from: a 126, or a 110 as a degree-1
+/// B-spline over `[0, 1]`, with its own 124 transform.
+fn model_curve(model: &Model, ptr: i64, from: usize) -> R<(NurbsCurve, DAffine3)> {
+    let e = model.entry(ptr, from)?;
+    let p = model.params(e)?;
+    let c = match e.etype {
+        126 => NurbsCurve::from_params(&p)?,
+        110 => {
+            let h = |i: usize| -> R<[f64; 4]> { Ok([p.real(i)?, p.real(i + 1)?, p.real(i + 2)?, 1.0]) };
+            NurbsCurve { deg: 1, knots: vec![0.0, 0.0, 1.0, 1.0], pts: vec![h(1)?, h(4)?], rational: false }
+        }
+        t => {
+            let msg = format!("curve D {} is entity type {t}; only 126 and 110 are supported here", e.de);
+            return Err(EntityError::new(e.line, msg));
+        }
+    };
+    Ok((c, model.transform(e)?))
+}
+
+/// A 122 tabulated cylinder `S(u, v) = C(t) + v (L - C(t0))`, `t = t0 + u (t1 - t0)`, as the
+/// exact NURBS of degree 1 in v over the directrix (knots normalized to `[0, 1]`).
+fn tabulated_cylinder(model: &Model, p: &super::params::Params) -> R<NurbsSurface> {
+    let (c, xf) = model_curve(model, p.int(1)?, p.line(1))?;
+    let l = DVec3::new(p.real(2)?, p.real(3)?, p.real(4)?);
+    let [t0, t1] = c.domain();
+    let offset = l - xf.transform_point3(c.eval3(t0));
+    let knots: Vec<f64> = c.knots.iter().map(|k| (k - t0) / (t1 - t0)).collect();
+    let row: Vec<[f64; 4]> = c
+        .pts
+        .iter()
+        .map(|h| {
+            let q = xf.transform_point3(project(*h)) * h[3];
+            [q.x, q.y, q.z, h[3]]
+        })
+        .collect();
+    let top: Vec<[f64; 4]> =
+        row.iter().map(|h| [h[0] + offset.x * h[3], h[1] + offset.y * h[3], h[2] + offset.z * h[3], h[3]]).collect();
+    let n = row.len();
+    Ok(NurbsSurface {
+        deg: [c.deg, 1],
+        n: [n, 2],
+        knots: [knots, vec![0.0, 0.0, 1.0, 1.0]],
+        pts: [row, top].concat(),
+        rational: c.rational,
+    })
 }
 
 fn line(model: &Model, ptr: i64, from: usize) -> R<(DVec3, DVec3, &Entry)> {
@@ -92,6 +210,13 @@ impl Surface {
         match e.etype {
             128 => Ok(Self::Nurbs(NurbsSurface::from_params(&p)?)),
             114 => Ok(Self::Spline(SplineSurface::from_params(&p)?)),
+            122 => Ok(Self::Nurbs(tabulated_cylinder(model, &p)?)),
+            118 => {
+                let curves = [model_curve(model, p.int(1)?, p.line(1))?, model_curve(model, p.int(2)?, p.line(2))?];
+                let reversed = p.int(3)? == 1;
+                let arc_tables = (e.form == 0).then(|| [arc_table(&curves[0]), arc_table(&curves[1])]);
+                Ok(Self::Ruled(Ruled { curves, reversed, arc_tables }))
+            }
             120 => {
                 let (p0, p1, axis) = line(model, p.int(1)?, p.line(1))?;
                 let g = model.entry(p.int(2)?, p.line(2))?;
@@ -127,6 +252,10 @@ impl Surface {
                 Generatrix::Curve(c, _) => ((c.deg as u32, 2), true),
             },
             Self::Spline(_) => ((3, 3), false),
+            Self::Ruled(r) => {
+                let [(a, _), (b, _)] = &r.curves;
+                ((a.deg.max(b.deg) as u32, 1), a.rational || b.rational || r.arc_tables.is_some())
+            }
         }
     }
 
@@ -135,6 +264,7 @@ impl Surface {
             Self::Nurbs(s) => s.domain(),
             Self::Revolution(r) => [r.generatrix.domain(), r.angles],
             Self::Spline(s) => s.domain(),
+            Self::Ruled(_) => [[0.0, 1.0], [0.0, 1.0]],
         }
     }
 
@@ -143,6 +273,7 @@ impl Surface {
             Self::Nurbs(n) => n.eval(s, t),
             Self::Revolution(r) => r.eval(s, t),
             Self::Spline(p) => p.eval(s, t),
+            Self::Ruled(r) => r.eval(s, t),
         }
     }
 
@@ -151,6 +282,9 @@ impl Surface {
         match self {
             Self::Nurbs(n) => n.pts.iter().map(|h| project(*h)).collect(),
             Self::Spline(s) => s.pieces().iter().flat_map(|piece| piece.pts.iter().map(|h| project(*h))).collect(),
+            Self::Ruled(r) => {
+                (0..=32).flat_map(|k| [r.eval(k as f64 / 32.0, 0.0), r.eval(k as f64 / 32.0, 1.0)]).collect()
+            }
             Self::Revolution(r) => {
                 let [u0, u1] = r.generatrix.domain();
                 let mut pts = Vec::new();
@@ -170,6 +304,14 @@ impl Surface {
         match self {
             Self::Nurbs(n) => pieces_to_bicubic(&n.bezier_pieces(), tol, out, stats),
             Self::Spline(s) => pieces_to_bicubic(&s.pieces(), tol, out, stats),
+            Self::Ruled(r) => {
+                let breaks = r.breaks();
+                for u in breaks.windows(2) {
+                    stats.approximated_pieces += 1;
+                    fit(&|s, t| r.eval(s, t), [u[0], u[1]], [0.0, 1.0], tol, 0, out, stats);
+                }
+                breaks.len() - 1
+            }
             Self::Revolution(r) => {
                 let [t0, t1] = r.angles;
                 let n = ((t1 - t0) / std::f64::consts::FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;

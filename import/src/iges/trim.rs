@@ -5,7 +5,7 @@
 use glam::DVec2;
 use renderer::trim::{TrimLoop, TrimSegment};
 
-use super::convert::curve_to_segments;
+use super::convert::{curve_to_segments, fit_curve};
 use super::model::{Entry, Model};
 use super::nurbs::{CurvePiece, NurbsCurve};
 use super::params::{EntityError, R};
@@ -54,6 +54,63 @@ pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> 
         }
     }
     Ok(t)
+}
+
+/// A 143's loops: each of its 141 boundaries, from the parameter-space curves of its model
+/// edges (reversed where SENSE = 2). Even-odd classification makes their order irrelevant.
+pub fn bounded_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> R<Trims> {
+    let p = model.params(e)?;
+    let n = p.count(3, 1 << 20)?;
+    let mut t = Trims::default();
+    for k in 0..n {
+        match boundary(model, p.int(4 + k)?, p.line(4 + k), tol, &mut t) {
+            Ok(l) => t.loops.push(l),
+            Err(err) => t.warnings.push((err.line, format!("{}; boundary {k} left out", err.message))),
+        }
+    }
+    if t.loops.is_empty() {
+        let rect = TrimLoop::rect(DVec2::new(domain[0][0], domain[1][0]), DVec2::new(domain[0][1], domain[1][1]));
+        t.loops.push(rect);
+        t.domain_outer = true;
+    }
+    Ok(t)
+}
+
+/// One 141 boundary as a loop.
+fn boundary(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut Trims) -> R<TrimLoop> {
+    let e = model.entry(ptr, line)?;
+    if e.etype != 141 {
+        return Err(EntityError::new(e.line, format!("143 boundary D {} is entity type {}, not 141", e.de, e.etype)));
+    }
+    let p = model.params(e)?;
+    if p.int(1)? == 0 {
+        let msg = format!("141 at D {} has only model-space curves (projecting them is not implemented)", e.de);
+        return Err(EntityError::new(e.line, msg));
+    }
+    let n = p.count(4, 1 << 20)?;
+    let mut segments = Vec::new();
+    let mut at = 5;
+    for _ in 0..n {
+        let sense = p.int(at + 1)?;
+        let k = p.count(at + 2, 1 << 16)?;
+        let mut edge = Vec::new();
+        for j in 0..k {
+            param_curve(model, p.int(at + 3 + j)?, p.line(at + 3 + j), tol, 0, &mut edge, curves)?;
+        }
+        if sense == 2 {
+            edge.reverse();
+            for seg in &mut edge {
+                let pts: Vec<DVec2> = seg.points().iter().rev().copied().collect();
+                *seg = TrimSegment::from_points(&pts).unwrap_or(*seg);
+            }
+        }
+        segments.extend(edge);
+        at += 3 + k;
+    }
+    if segments.is_empty() {
+        return Err(EntityError::new(e.line, format!("141 at D {}: no parameter-space curve", e.de)));
+    }
+    Ok(TrimLoop { segments })
 }
 
 /// A 142's parameter-space curve as a loop.
@@ -113,6 +170,42 @@ fn param_curve(
             arc(c, a, b, out);
             curves.curves += 1;
         }
+        104 => {
+            let xf = model.transform(e)?;
+            let at = |x: f64, y: f64| xf.transform_point3(glam::DVec3::new(x, y, 0.0)).truncate();
+            let (f, span) = conic(&p)?;
+            let mut segs = Vec::new();
+            fit_curve(
+                &|x| {
+                    let q = f(x);
+                    at(q.x, q.y)
+                },
+                span,
+                tol,
+                0,
+                &mut segs,
+            );
+            for (seg, [a, b]) in segs {
+                for k in 0..=16 {
+                    let x = a + (b - a) * k as f64 / 16.0;
+                    let q = f(x);
+                    curves.max_error = curves.max_error.max((seg.eval(k as f64 / 16.0) - at(q.x, q.y)).length());
+                }
+                out.push(seg);
+            }
+            curves.curves += 1;
+        }
+        106 => {
+            let xf = model.transform(e)?;
+            let pts = copious_points(&p)?;
+            let pts: Vec<DVec2> =
+                pts.iter().map(|q| xf.transform_point3(glam::DVec3::new(q.x, q.y, 0.0)).truncate()).collect();
+            out.extend(pts.windows(2).filter(|w| w[0] != w[1]).map(|w| TrimSegment::line(w[0], w[1])));
+            if e.form == 63 && pts.len() > 2 && pts[0] != pts[pts.len() - 1] {
+                out.push(TrimSegment::line(pts[pts.len() - 1], pts[0]));
+            }
+            curves.curves += 1;
+        }
         102 => {
             let n = p.count(1, 1 << 20)?;
             for k in 0..n {
@@ -125,6 +218,64 @@ fn param_curve(
         }
     }
     Ok(())
+}
+
+/// Entity 104 in standard position (IGES 5.3, 4.7): the arc from (X1, Y1) to (X2, Y2) as a
+/// curve of a parameter `x` over a span: the angle of an ellipse (counter-clockwise), the
+/// hyperbolic parameter of a hyperbola's branch, `x` or `y` along a parabola.
+fn conic(p: &super::params::Params) -> R<(Box<dyn Fn(f64) -> DVec2>, [f64; 2])> {
+    let c: Vec<f64> = (1..=6).map(|i| p.real(i)).collect::<R<_>>()?;
+    let (a, b, cc, d, ee, f) = (c[0], c[1], c[2], c[3], c[4], c[5]);
+    let (p0, p1) = (DVec2::new(p.real(8)?, p.real(9)?), DVec2::new(p.real(10)?, p.real(11)?));
+    let bad = |why: &str| Err(EntityError::new(p.line(1), format!("104 at D {}: {why}", p.de)));
+    let tiny = 1e-12 * c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
+    let centred = b.abs() <= tiny && d.abs() <= tiny && ee.abs() <= tiny;
+    if centred && a * cc > 0.0 && f * a < 0.0 {
+        let (ra, rb) = ((-f / a).sqrt(), (-f / cc).sqrt());
+        let ang = |q: DVec2| (q.y / rb).atan2(q.x / ra);
+        let t0 = ang(p0);
+        let mut t1 = ang(p1);
+        while t1 <= t0 + 1e-12 {
+            t1 += std::f64::consts::TAU;
+        }
+        return Ok((Box::new(move |t: f64| DVec2::new(ra * t.cos(), rb * t.sin())), [t0, t1]));
+    }
+    if centred && a * cc < 0.0 && f != 0.0 {
+        if -f / a > 0.0 {
+            let (ra, rb) = ((-f / a).sqrt(), (f / cc).sqrt());
+            let sx = p0.x.signum();
+            let (t0, t1) = ((p0.y / rb).asinh(), (p1.y / rb).asinh());
+            return Ok((Box::new(move |t: f64| DVec2::new(sx * ra * t.cosh(), rb * t.sinh())), [t0, t1]));
+        }
+        let (ra, rb) = ((f / a).sqrt(), (-f / cc).sqrt());
+        let sy = p0.y.signum();
+        let (t0, t1) = ((p0.x / ra).asinh(), (p1.x / ra).asinh());
+        return Ok((Box::new(move |t: f64| DVec2::new(ra * t.sinh(), sy * rb * t.cosh())), [t0, t1]));
+    }
+    if b.abs() <= tiny && a != 0.0 && ee != 0.0 && cc.abs() <= tiny && d.abs() <= tiny && f.abs() <= tiny {
+        return Ok((Box::new(move |x: f64| DVec2::new(x, -a * x * x / ee)), [p0.x, p1.x]));
+    }
+    if b.abs() <= tiny && cc != 0.0 && d != 0.0 && a.abs() <= tiny && ee.abs() <= tiny && f.abs() <= tiny {
+        return Ok((Box::new(move |y: f64| DVec2::new(-cc * y * y / d, y)), [p0.y, p1.y]));
+    }
+    bad("the conic is not in IGES standard position (A x^2 + C y^2 + F = 0 or a parabola A x^2 + E y = 0)")
+}
+
+/// Entity 106's points (forms 1-3, 11-13, 63): x and y of each.
+fn copious_points(p: &super::params::Params) -> R<Vec<DVec2>> {
+    let ip = p.int(1)?;
+    let n = p.count(2, 1 << 22)?;
+    let (first, stride) = match ip {
+        1 => (4, 2),
+        2 => (3, 3),
+        3 => (3, 6),
+        _ => return Err(EntityError::new(p.line(1), format!("106 at D {}: interpretation flag {ip}", p.de))),
+    };
+    if p.len() < first + stride * n {
+        let msg = format!("106 at D {}: {n} points need {} parameters", p.de, first - 1 + stride * n);
+        return Err(EntityError::new(p.last_line, msg));
+    }
+    (0..n).map(|k| Ok(DVec2::new(p.real(first + stride * k)?, p.real(first + stride * k + 1)?))).collect()
 }
 
 /// Converts a curve's rational Bézier pieces to trim segments, measuring the distance from

@@ -1,0 +1,148 @@
+//! IGES entities checked on hand-written files against their closed forms: 122 tabulated
+//! cylinders and 118 ruled surfaces (both flags, both forms), 143/141 bounded surfaces with
+//! 106 polylines and 104 ellipses as boundaries, 408 instances of 308 subfigures.
+
+use freeform_tests::{IgesEntity as E, iges_file};
+use glam::DVec3;
+use import::iges::{Options, Report, parse_iges};
+use renderer::math::Ray;
+use renderer::scene::Scene;
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+
+fn load(entities: &[E]) -> (Scene, Report, Vec<String>) {
+    let text = iges_file(entities);
+    let r = parse_iges(text.as_bytes(), std::path::Path::new("hand.igs"), &Options::default()).expect("parses");
+    (r.scene, r.report, r.warnings)
+}
+
+/// The height of the first surface a ray straight down through `(x, y)` hits.
+fn height(ts: &TraceScene, x: f64, y: f64) -> Option<f64> {
+    ts.intersect(&Ray::new(DVec3::new(x, y, 10.0), DVec3::NEG_Z)).map(|h| h.point.z)
+}
+
+#[test]
+fn tabulated_cylinder_is_its_directrix_swept_exactly() {
+    // Directrix: the quadratic B-spline (0,0,0) (1,2,0) (2,0,0); generatrix to L = (0,0,3).
+    let (s, r, w) =
+        load(&[E::sub(126, 0, "2,2,1,0,1,0,0,0,0,1,1,1,1,1,1,0,0,0,1,2,0,2,0,0,0,1,0,0,1"), E::new(122, 0, "1,0,0,3")]);
+    assert_eq!((r.nurbs_surfaces, r.failed), (1, 0), "{w:?}");
+    assert!(r.max_error < 1e-12, "{r}");
+    let o = &s.origins[0];
+    assert_eq!((o.entity, o.degree, o.approximated), (122, (2, 1), false));
+    // S(u, v) = C(u) + v (L - C(0)); C(1/2) = (1, 1, 0).
+    let p = s.patches[0].patch.eval(0.5, 0.5);
+    assert!((p - DVec3::new(1.0, 1.0, 1.5)).length() < 1e-12, "{p}");
+}
+
+#[test]
+fn ruled_surfaces_join_their_curves_by_parameter_or_arc_length() {
+    let lines = |form: i32, dirflg: &'static str| {
+        let ruled = match dirflg {
+            "0" => "1,3,0,0",
+            _ => "1,3,1,0",
+        };
+        load(&[E::sub(110, 0, "0,0,0,1,0,0"), E::sub(110, 0, "0,1,1,1,1,1"), E::new(118, form, ruled)])
+    };
+    for form in [0, 1] {
+        let (s, r, w) = lines(form, "0");
+        assert_eq!((r.nurbs_surfaces, r.failed), (1, 0), "{w:?}");
+        assert!(r.max_error < 1e-9, "{r}");
+        let q = s.patches.iter().find_map(|p| {
+            let a = p.patch.eval(0.0, 0.0);
+            (a.length() < 1e-12).then(|| p.patch.eval(1.0, 1.0))
+        });
+        assert!(q.is_some());
+        // Same direction: S(u, v) = (u, v, v) everywhere.
+        for p in &s.patches {
+            for (u, v) in [(0.3, 0.6), (0.9, 0.1)] {
+                let x = p.patch.eval(u, v);
+                assert!((x.z - x.y).abs() < 1e-9, "form {form}: {x}");
+            }
+        }
+        // DIRFLG = 1: the second line runs backwards, so S(u, 1/2) = (1/2, 1/2, 1/2) for all u.
+        let (s, r, _) = lines(form, "1");
+        assert!(r.max_error < 1e-9, "{r}");
+        for p in &s.patches {
+            let x = p.patch.eval(0.37, 0.5);
+            assert!((x - DVec3::splat(0.5)).length() < 1e-9, "form {form} reversed: {x}");
+        }
+    }
+}
+
+/// The unit square z = 0 as a bilinear 128.
+const SQUARE: &str = "1,1,1,1,0,0,1,0,0,0,0,1,1,0,0,1,1,1,1,1,1,0,0,0,1,0,0,0,1,0,1,1,0,0,1,0,1";
+
+#[test]
+fn bounded_surfaces_trim_by_their_boundaries() {
+    // 143 on the square bounded by one 141 whose parameter-space curve is a 106 polygon
+    // around [0.25, 0.75]^2, and a second 143 with an ellipse (104 moved by a 124) hole.
+    let (s, r, w) = load(&[
+        E::sub(128, 0, SQUARE),
+        E::sub(106, 11, "1,5,0,0.25,0.25,0.75,0.25,0.75,0.75,0.25,0.75,0.25,0.25"),
+        E::sub(141, 0, "1,1,1,1,0,1,1,3"),
+        E::new(143, 0, "1,1,1,5"),
+    ]);
+    assert_eq!((r.nurbs_surfaces, r.trimmed_surfaces, r.loops, r.failed), (1, 1, 1, 0), "{w:?} {r}");
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    assert_eq!(height(&ts, 0.5, 0.5), Some(0.0));
+    assert_eq!(height(&ts, 0.7, 0.3), Some(0.0));
+    assert_eq!(height(&ts, 0.1, 0.5), None);
+    assert_eq!(height(&ts, 0.8, 0.8), None);
+
+    // Ellipse x^2/0.3^2 + y^2/0.2^2 = 1 (A = 1/0.09, C = 1/0.04, F = -1), full (start = end),
+    // moved to (0.5, 0.5); SENSE = 2 reverses it, which even-odd classification ignores.
+    let mut ellipse = E::sub(104, 1, "11.111111111111111,0,25,0,0,-1,0,0.3,0,0.3,0");
+    ellipse.transform = 5;
+    let (s, r, w) = load(&[
+        E::sub(128, 0, SQUARE),
+        ellipse,
+        E::sub(124, 0, "1,0,0,0.5,0,1,0,0.5,0,0,1,0"),
+        E::sub(141, 0, "1,1,1,1,0,2,1,3"),
+        E::new(143, 0, "1,1,1,7"),
+    ]);
+    assert_eq!((r.trimmed_surfaces, r.failed), (1, 0), "{w:?} {r}");
+    assert!(r.max_trim_error < 1e-4, "{r}");
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    assert_eq!(height(&ts, 0.5, 0.5), Some(0.0));
+    assert_eq!(height(&ts, 0.5 + 0.29, 0.5), Some(0.0));
+    assert_eq!(height(&ts, 0.5, 0.5 + 0.19), Some(0.0));
+    assert_eq!(height(&ts, 0.5 + 0.31, 0.5), None);
+    assert_eq!(height(&ts, 0.5 + 0.25, 0.5 + 0.15), None); // outside: 0.69 + 0.56 > 1
+}
+
+#[test]
+fn subfigure_instances_place_their_definition() {
+    // A 308 holding the square, placed twice by 408s: at (10, 0, 0) scaled 2, and as is.
+    let (s, r, w) = load(&[
+        E::sub(128, 0, SQUARE),
+        E::sub(308, 0, "0,3Hsq,1,1"),
+        E::new(408, 0, "3,10,0,0,2"),
+        E::new(408, 0, "3,0,0,0,1"),
+    ]);
+    assert_eq!((r.nurbs_surfaces, r.failed, r.skipped.len()), (2, 0, 0), "{w:?} {r}");
+    let b = s.bounds();
+    assert!((b.min - DVec3::ZERO).length() < 1e-12 && (b.max - DVec3::new(12.0, 2.0, 0.0)).length() < 1e-12, "{b:?}");
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    assert_eq!(height(&ts, 11.5, 1.5), Some(0.0));
+    assert_eq!(height(&ts, 5.0, 0.5), None);
+}
+
+#[test]
+fn bad_analytic_entities_are_named_and_skipped() {
+    // A 122 whose directrix is a point entity, a 118 naming a missing D entry, a 104 that is
+    // not in standard position: each skipped with its DE in the warning, the square kept.
+    let (s, r, w) = load(&[
+        E::new(128, 0, SQUARE),
+        E::sub(116, 0, "0,0,0"),
+        E::new(122, 0, "3,0,0,1"),
+        E::new(118, 1, "99,3,0,0"),
+        E::sub(104, 1, "1,2,1,0,0,-1,0,1,0,1,0"),
+        E::sub(141, 0, "1,1,1,1,0,1,1,9"),
+        E::new(143, 0, "1,1,1,11"),
+    ]);
+    assert_eq!(s.patches.len() as usize, r.patches);
+    assert_eq!(r.failed, 2, "{w:?}");
+    assert!(w.iter().any(|m| m.contains("122 at D 5") && m.contains("116")), "{w:?}");
+    assert!(w.iter().any(|m| m.contains("118 at D 7") && m.contains("out of range")), "{w:?}");
+    assert!(w.iter().any(|m| m.contains("standard position")), "{w:?}");
+}
