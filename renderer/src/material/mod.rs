@@ -5,6 +5,7 @@
 pub mod btf;
 pub mod optics;
 pub mod shaders;
+pub mod texture;
 
 use glam::DVec3;
 
