@@ -11,6 +11,10 @@ use renderer::trace_scene::{Hit, HitKind, TraceScene};
 use renderer::trim::TrimState;
 
 use crate::Command;
+use crate::trim_view::{LoopHit, TrimMesh};
+
+/// Flattening tolerance (relative to the trim's size) for locating a pick among its loops.
+const PICK_TOLERANCE: f64 = 1e-6;
 
 /// Points per sub-patch edge in the outline overlay.
 const EDGE_SAMPLES: usize = 12;
@@ -30,6 +34,10 @@ pub struct PatchPick {
     /// The trim surface the patch belongs to and the hit in its `(s, t)` domain.
     pub surface: Option<u32>,
     pub st: Option<DVec2>,
+    /// The hit among its surface's loops (enclosing loops, nearest loop; indices into the
+    /// repaired loops, as the trimming-loop view numbers them), and each loop's nesting depth.
+    pub loop_hit: Option<LoopHit>,
+    pub loop_depths: Vec<usize>,
     pub bezier: BezierPatch,
     /// The `(u0, u1, v0, v1)` of the patch's sub-patches that survived trim culling.
     pub subpatches: Vec<[f64; 4]>,
@@ -89,6 +97,12 @@ impl Pick {
                     .collect();
                 let outlines = subpatches.iter().flat_map(|r| outline(&bezier, *r)).collect();
                 let map = trace.trims.patch(patch as usize);
+                let st = map.map(|m| m.st(u, v));
+                let loops = map
+                    .and_then(|m| scene.trim_surfaces.get(m.grid as usize))
+                    .map(|s| TrimMesh::loops_only(s, PICK_TOLERANCE));
+                let loop_hit = loops.as_ref().zip(st).map(|(l, st)| l.locate(st));
+                let loop_depths = loops.map(|l| l.loops.iter().map(|l| l.depth).collect()).unwrap_or_default();
                 Target::Patch(Box::new(PatchPick {
                     patch,
                     origin: scene.origin_of(patch).cloned(),
@@ -98,7 +112,9 @@ impl Pick {
                     fallback,
                     trim: trace.trim_state(hit),
                     surface: map.map(|m| m.grid),
-                    st: map.map(|m| m.st(u, v)),
+                    st,
+                    loop_hit,
+                    loop_depths,
                     bezier,
                     subpatches,
                     outlines,
@@ -155,6 +171,16 @@ impl Pick {
                 r.push(("Trim", p.trim.label().into()));
                 if let (Some(s), Some(st)) = (p.surface, p.st) {
                     r.push(("Trim surface", format!("{s} at (s, t) = ({:.6}, {:.6})", st.x, st.y)));
+                }
+                if let Some(h) = &p.loop_hit {
+                    let kind = |i: usize| if p.loop_depths[i] % 2 == 0 { "outer" } else { "inner" };
+                    let inside: Vec<String> = h.enclosing.iter().map(|&i| format!("{i} ({})", kind(i))).collect();
+                    let inside = if inside.is_empty() { "none".to_string() } else { inside.join(", ") };
+                    let nearest = h
+                        .nearest
+                        .map(|(i, d)| format!("; nearest loop {i} ({}) at {d:.3e}", kind(i)))
+                        .unwrap_or_default();
+                    r.push(("Trim loops", format!("inside {inside} of {}{nearest}", p.loop_depths.len())));
                 }
                 r.push(("Sub-patches", p.subpatches.len().to_string()));
             }

@@ -56,7 +56,7 @@ impl LoopView {
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TrimMesh {
     pub loops: Vec<LoopView>,
-    /// The kept triangles.
+    /// The kept triangles (empty from [`TrimMesh::loops_only`]).
     pub triangles: Vec<[DVec2; 3]>,
     /// Triangles of the whole triangulation (kept or not).
     pub all_triangles: usize,
@@ -151,58 +151,14 @@ impl TrimMesh {
     /// times their bounding-box diagonal, and the triangles of their constrained Delaunay
     /// triangulation that `grid` (the renderer's classifier for this surface) keeps.
     pub fn build(surface: &TrimSurface, grid: &TrimGrid, tolerance: f64) -> TrimMesh {
-        let (fixed, mut warnings) = repair(surface);
-        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
-        for p in fixed.loops.iter().flat_map(|l| &l.segments).flat_map(|s| s.points()) {
-            lo = lo.min(*p);
-            hi = hi.max(*p);
+        let mut mesh = Self::loops_only(surface, tolerance);
+        if mesh.loops.is_empty() {
+            return mesh;
         }
-        if fixed.loops.is_empty() {
-            return TrimMesh { lo: DVec2::ZERO, hi: DVec2::ONE, warnings, ..Default::default() };
-        }
-        let tol = (tolerance.max(1e-9) * (hi - lo).length()).max(f64::MIN_POSITIVE);
-        let mut loops: Vec<LoopView> = fixed
-            .loops
-            .iter()
-            .map(|l| {
-                let mut pts = Vec::new();
-                if let Some(first) = l.segments.first() {
-                    pts.push(first.start());
-                }
-                for s in &l.segments {
-                    flatten(&s.to_cubic(), tol, 16, &mut pts);
-                }
-                // Closed: drop the repeated start and any repeated points.
-                pts.dedup();
-                while pts.len() > 1 && pts.last() == pts.first() {
-                    pts.pop();
-                }
-                let exact_area = l.segments.iter().map(|s| green_area(&s.to_cubic())).sum();
-                LoopView {
-                    signed_area: signed_area(&pts),
-                    exact_area,
-                    points: pts,
-                    depth: 0,
-                    segments: l.segments.len(),
-                }
-            })
-            .filter(|l| l.points.len() >= 3)
-            .collect();
-        // Nesting: a point of each loop (its first vertex, moved a hair along the first edge
-        // so that touching loops rarely matter) against every other loop.
-        let depths: Vec<usize> = loops
-            .iter()
-            .enumerate()
-            .map(|(i, l)| {
-                let q = l.points[0].lerp(l.points[1], 0.5);
-                loops.iter().enumerate().filter(|(j, o)| *j != i && winding(&o.points, q).0 != 0).count()
-            })
-            .collect();
-        for (l, d) in loops.iter_mut().zip(depths) {
-            l.depth = d;
-        }
-        let mut mesh = TrimMesh { lo, hi, tolerance: tol, ..Default::default() };
+        let (lo, hi) = (mesh.lo, mesh.hi);
         let local = Local { center: (lo + hi) * 0.5, scale: ((hi - lo).max_element() * 0.5).max(f64::MIN_POSITIVE) };
+        let mut warnings = std::mem::take(&mut mesh.warnings);
+        let loops = std::mem::take(&mut mesh.loops);
         // spade may panic on near-degenerate input when splitting crossings; fall back to
         // skipping crossing edges, and report either way rather than fail.
         let build = |split: bool| {
@@ -244,6 +200,76 @@ impl TrimMesh {
         mesh
     }
 
+    /// The loops alone, repaired, flattened and nested, with no triangulation.
+    pub fn loops_only(surface: &TrimSurface, tolerance: f64) -> TrimMesh {
+        let (fixed, warnings) = repair(surface);
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for p in fixed.loops.iter().flat_map(|l| &l.segments).flat_map(|s| s.points()) {
+            lo = lo.min(*p);
+            hi = hi.max(*p);
+        }
+        if fixed.loops.is_empty() {
+            return TrimMesh { lo: DVec2::ZERO, hi: DVec2::ONE, warnings, ..Default::default() };
+        }
+        let tol = (tolerance.max(1e-9) * (hi - lo).length()).max(f64::MIN_POSITIVE);
+        let mut loops: Vec<LoopView> = fixed
+            .loops
+            .iter()
+            .map(|l| {
+                let mut pts = Vec::new();
+                if let Some(first) = l.segments.first() {
+                    pts.push(first.start());
+                }
+                for s in &l.segments {
+                    flatten(&s.to_cubic(), tol, 16, &mut pts);
+                }
+                // Closed: drop the repeated start and any repeated points.
+                pts.dedup();
+                while pts.len() > 1 && pts.last() == pts.first() {
+                    pts.pop();
+                }
+                let exact_area = l.segments.iter().map(|s| green_area(&s.to_cubic())).sum();
+                LoopView {
+                    signed_area: signed_area(&pts),
+                    exact_area,
+                    points: pts,
+                    depth: 0,
+                    segments: l.segments.len(),
+                }
+            })
+            .filter(|l| l.points.len() >= 3)
+            .collect();
+        // Nesting: a point of each loop (the middle of its first edge, so that loops touching
+        // at vertices rarely matter) against every other loop.
+        let depths: Vec<usize> = loops
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let q = l.points[0].lerp(l.points[1], 0.5);
+                loops.iter().enumerate().filter(|(j, o)| *j != i && winding(&o.points, q).0 != 0).count()
+            })
+            .collect();
+        for (l, d) in loops.iter_mut().zip(depths) {
+            l.depth = d;
+        }
+        TrimMesh { loops, lo, hi, tolerance: tol, warnings, ..Default::default() }
+    }
+
+    /// Where `st` lies among the loops: the loops enclosing it and the nearest one.
+    pub fn locate(&self, st: DVec2) -> LoopHit {
+        let mut hit = LoopHit::default();
+        for (i, l) in self.loops.iter().enumerate() {
+            let (w, d) = winding(&l.points, st);
+            if w != 0 {
+                hit.enclosing.push(i);
+            }
+            if hit.nearest.is_none_or(|n| d < n.1) {
+                hit.nearest = Some((i, d));
+            }
+        }
+        hit
+    }
+
     /// The kept area from the exact curves: each loop's enclosed area, added for outer loops
     /// and subtracted for holes (exact for loops that do not cross each other).
     pub fn exact_area(&self) -> f64 {
@@ -256,11 +282,22 @@ impl TrimMesh {
     }
 }
 
+/// A point's place among a surface's loops (indices into [`TrimMesh::loops`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct LoopHit {
+    /// The loops winding around it: an odd count keeps it.
+    pub enclosing: Vec<usize>,
+    /// The nearest loop and the distance to it in `(s, t)` (to the flattened curve).
+    pub nearest: Option<(usize, f64)>,
+}
+
 /// The point under the cursor, classified live.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Hover {
     pub st: DVec2,
     pub inside: bool,
+    /// The nearest loop and the distance to it.
+    pub nearest_loop: Option<(usize, f64)>,
     /// The grid cell under it: `(i, j)`, pieces listed, whether its centre is inside.
     pub cell: Option<(u32, u32, usize, bool)>,
 }
@@ -510,10 +547,15 @@ impl TrimView {
                 painter.rect_stroke(r, 0.0, Stroke::new(if sel { 1.5 } else { 0.5 }, c), egui::StrokeKind::Middle);
             }
         }
-        for l in &mesh.loops {
+        let picked_loop = pick
+            .and_then(|p| p.patch())
+            .filter(|p| p.surface == Some(surface))
+            .and_then(|p| p.loop_hit.as_ref()?.nearest.map(|n| n.0));
+        for (i, l) in mesh.loops.iter().enumerate() {
             let color = if l.is_outer() { OUTER } else { INNER };
             let pts: Vec<Pos2> = l.points.iter().map(|p| view.screen(*p)).collect();
-            painter.add(egui::Shape::closed_line(pts.clone(), Stroke::new(1.5, color)));
+            let width = if picked_loop == Some(i) { 3.0 } else { 1.5 };
+            painter.add(egui::Shape::closed_line(pts.clone(), Stroke::new(width, color)));
             draw_arrows(&painter, &pts, color);
         }
         if let Some(p) = pick.and_then(|p| p.patch()).filter(|p| p.surface == Some(surface))
@@ -533,14 +575,16 @@ impl TrimView {
             let cell = (f.x >= 0.0 && f.y >= 0.0)
                 .then(|| grid.cell_info(f.x as u32, f.y as u32).map(|(n, c)| (f.x as u32, f.y as u32, n, c)))
                 .flatten();
-            Hover { st, inside: grid.contains(st), cell }
+            let nearest_loop = self.mesh().and_then(|m| m.locate(st).nearest);
+            Hover { st, inside: grid.contains(st), nearest_loop, cell }
         });
         if let (Some(h), Some(q)) = (self.hover, response.hover_pos()) {
             let text = format!(
-                "({:.6}, {:.6}) {}{}",
+                "({:.6}, {:.6}) {}{}{}",
                 h.st.x,
                 h.st.y,
                 if h.inside { "in" } else { "out" },
+                h.nearest_loop.map(|(i, d)| format!("\nnearest loop {i} at {d:.3e}")).unwrap_or_default(),
                 h.cell.map(|(i, j, n, _)| format!("\ncell ({i}, {j}): {n} piece(s)")).unwrap_or_default()
             );
             let color = if h.inside { Color32::GREEN } else { Color32::from_rgb(255, 90, 90) };

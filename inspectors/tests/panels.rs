@@ -100,6 +100,14 @@ fn pick_reports_patch_origin_hit_and_trim_and_projects_back_to_its_pixel() {
     assert_eq!(row("Entity"), "type 128 at DE line 7");
     assert_eq!(row("Trim"), "kept");
     assert_eq!(row("Newton steps"), p.steps.to_string());
+    // Inside the outer loop only; nearest is its edge s = 0 about 0.15 away (the hole is
+    // about 0.21 away).
+    let h = p.loop_hit.as_ref().expect("loops");
+    assert_eq!(h.enclosing, [0]);
+    let (i, d) = h.nearest.expect("nearest");
+    let edge = p.u.min(p.v).min(1.0 - p.u).min(1.0 - p.v);
+    assert!(i == 0 && (d - edge).abs() < 1e-12 && (d - 0.15).abs() < 0.01, "{h:?}");
+    assert_eq!(row("Trim loops"), format!("inside 0 (outer) of 2; nearest loop 0 (outer) at {d:.3e}"));
 }
 
 #[test]
@@ -190,6 +198,8 @@ fn trim_view_follows_the_pick_classifies_under_the_cursor_and_selects() {
     harness.run();
     let hv = harness.state().0.hover.expect("hover");
     assert!(!hv.inside && (hv.st - DVec2::new(0.5, 0.55)).length() < 0.01, "{hv:?}");
+    let (i, d) = hv.nearest_loop.expect("nearest loop");
+    assert!(i == 1 && (d - 0.2).abs() < 0.01, "{hv:?}");
     let q = at(&harness, 0.1, 0.9);
     harness.hover_at(q);
     harness.run();
