@@ -37,6 +37,7 @@
 //!   light samples, the first `k` highlighted, marker size by power; `N`, `k` and rotation
 //!   edited through commands).
 
+pub mod btf_sphere;
 pub mod light_samples;
 pub mod patch;
 pub mod trim_view;
