@@ -64,7 +64,16 @@ pub fn report_table(r: &import::iges::Report, ts: &TraceScene, load_seconds: f64
     row(&mut s, "load", conversion);
     row(&mut s, "preprocess (split + BVH)", format!("{:.3} s", ts.stats.split_seconds + ts.stats.bvh_seconds));
     row(&mut s, "renderer memory", format!("{:.2} MB", ts.stats.memory_bytes as f64 / 1e6));
+    row(&mut s, "peak memory (process)", peak_memory_mb().map_or_else(|| "n/a".into(), |m| format!("{m:.1} MB")));
     s
+}
+
+/// The process's peak resident memory (`VmHWM` in /proc/self/status; Linux only).
+pub fn peak_memory_mb() -> Option<f64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb / 1024.0)
 }
 
 pub fn run(a: &ImportArgs) -> anyhow::Result<()> {

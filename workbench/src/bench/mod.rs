@@ -3,6 +3,7 @@
 
 pub mod btf;
 pub mod geometry;
+pub mod import;
 pub mod lighting;
 pub mod measure;
 pub mod report;
@@ -20,7 +21,7 @@ pub struct BenchArgs {
     /// Output folder.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
-    /// Run one group only: geometry, session, trimming, btf or lighting.
+    /// Run one group only: geometry, session, trimming, import, btf or lighting.
     #[arg(long)]
     pub only: Option<String>,
     /// Fewer settings and rays: a smoke run in seconds (numbers are noisier).
@@ -28,7 +29,7 @@ pub struct BenchArgs {
     pub quick: bool,
 }
 
-pub const GROUPS: &[&str] = &["geometry", "session", "trimming", "btf", "lighting"];
+pub const GROUPS: &[&str] = &["geometry", "session", "trimming", "import", "btf", "lighting"];
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(g) = &a.only {
@@ -55,6 +56,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     }
     if wants("trimming") {
         trimming::run(&mut rep, a.quick)?;
+    }
+    if wants("import") {
+        import::run(&mut rep, &a.out, a.quick)?;
     }
     if wants("lighting") {
         lighting::run(&mut rep, &a.out, a.quick)?;

@@ -1,0 +1,135 @@
+//! The `import` group: IGES conversion time, patches and measured error against the
+//! tolerance (1e-2 to 1e-5 of the model's diagonal), the trade-off `--tolerance` offers; peak
+//! memory of a whole `freeform import` process for the largest file; and the time to open the
+//! converted model from the cache.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::time::Instant;
+
+use anyhow::Context;
+use import::LoadOptions;
+
+use super::report::{Report, Row, Series, plot};
+
+const TOLERANCES: [f64; 4] = [1e-2, 1e-3, 1e-4, 1e-5];
+
+/// The models measured: the repo's largest files, and the shared propeller when present.
+fn models() -> Vec<PathBuf> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mut v: Vec<PathBuf> = [
+        "data/models/iges/impeller.igs",
+        "data/models/occ/carbody.igs",
+        "data/models/iges/beetle_front_hood.igs",
+        "data/models/iges/bearing.iges",
+        "data/models/occ/knob.igs",
+    ]
+    .iter()
+    .map(|f| root.join(f))
+    .collect();
+    let shared = root.join("../shared/data/models/iges/bladex_propeller_and_shaft.iges");
+    if shared.exists() {
+        v.push(shared);
+    }
+    v
+}
+
+/// Peak memory of `freeform import FILE --tolerance T --no-cache` in its own process (MB).
+fn peak_memory(file: &Path, tol: f64) -> Option<f64> {
+    let exe = std::env::current_exe().ok()?;
+    let out = Command::new(exe)
+        .args(["import", &file.to_string_lossy(), "--no-cache", &format!("--tolerance={tol}")])
+        .output()
+        .ok()?;
+    let text = String::from_utf8_lossy(&out.stdout);
+    let line = text.lines().find(|l| l.starts_with("| peak memory"))?;
+    line.split('|').nth(2)?.trim().trim_end_matches(" MB").parse().ok()
+}
+
+pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
+    let mut md = String::from(
+        "| model | tolerance (of diagonal) | patches | trim segments | max error / tolerance | RMS error (of diagonal) | convert s | peak MB (process) |\n|---|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let mut series = Vec::new();
+    let models = models();
+    let models = if quick { &models[..1] } else { &models[..] };
+    for (k, file) in models.iter().enumerate() {
+        let name = file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let mut points = Vec::new();
+        for tol in TOLERANCES {
+            let start = Instant::now();
+            let l = import::load_with(file, &LoadOptions { tolerance: tol, cache_dir: None })
+                .with_context(|| format!("bench model {}", file.display()))?;
+            let seconds = start.elapsed().as_secs_f64();
+            let r = l.report.context("an IGES report")?;
+            let peak = if k == 0 && !quick { peak_memory(file, tol) } else { None };
+            md.push_str(&format!(
+                "| {name} | {tol:.0e} | {} | {} | {:.3} | {:.2e} | {seconds:.3} | {} |\n",
+                r.patches,
+                r.trim_segments,
+                r.max_error / r.tolerance.max(1e-300),
+                r.rms_error / r.diagonal.max(1e-300),
+                peak.map_or_else(String::new, |m| format!("{m:.1}"))
+            ));
+            points.push((r.patches as f64, r.max_error / r.diagonal.max(1e-300)));
+            rep.rows.push(Row {
+                group: "import".into(),
+                scene: name.clone(),
+                method: "convert".into(),
+                setting: format!("tolerance {tol:.0e}"),
+                build_s: Some(seconds),
+                memory_bytes: peak.map(|m| (m * 1024.0 * 1024.0) as usize),
+                primitives: Some(r.patches),
+                max_error: Some(r.max_error / r.diagonal.max(1e-300)),
+                rms_error: Some(r.rms_error / r.diagonal.max(1e-300)),
+                ..Row::default()
+            });
+        }
+        series.push(Series { label: name, points });
+    }
+    // Opening from the cache: the first load converts and writes it, the second reads it.
+    let dir = std::env::temp_dir().join(format!("freeform-bench-cache-{}", std::process::id()));
+    let opts = LoadOptions { cache_dir: Some(dir.clone()), ..LoadOptions::default() };
+    let mut cache_md =
+        String::from("| model | convert and write s | read from cache s | speed-up |\n|---|---:|---:|---:|\n");
+    for file in models {
+        let name = file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let t0 = Instant::now();
+        import::load_with(file, &opts)?;
+        let write = t0.elapsed().as_secs_f64();
+        let t1 = Instant::now();
+        let l = import::load_with(file, &opts)?;
+        let read = t1.elapsed().as_secs_f64();
+        anyhow::ensure!(
+            l.warnings.iter().any(|w| w.contains("read from the model cache")),
+            "{name}: the cache was not used"
+        );
+        cache_md.push_str(&format!("| {name} | {write:.3} | {read:.4} | {:.0}x |\n", write / read.max(1e-9)));
+        rep.rows.push(Row {
+            group: "import".into(),
+            scene: name,
+            method: "cache read".into(),
+            setting: "tolerance 1e-4".into(),
+            build_s: Some(read),
+            ..Row::default()
+        });
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    plot(
+        &out.join("import_error_vs_patches.png"),
+        "IGES conversion: max error against patches (tolerance 1e-2 .. 1e-5)",
+        "bicubic patches",
+        "max error / diagonal",
+        &series,
+    )?;
+    rep.section(
+        "Import (IGES to bicubic Bézier patches)",
+        &format!(
+            "Each model converted at each tolerance (relative to its bounding-box diagonal); the error is measured \
+             (every output patch sampled on a 9 x 9 grid against its source surface), never estimated. Peak memory \
+             is that of a whole `freeform import --no-cache` process. Plot: `import_error_vs_patches.png`.\n\n{md}\n\
+             Opening a converted model from the cache (default tolerance 1e-4):\n\n{cache_md}"
+        ),
+    );
+    Ok(())
+}
