@@ -208,3 +208,23 @@ fn gui_file_load_errors_leave_the_scene_and_say_why() {
     assert!(h.state().settings.recent.is_empty(), "failed files are not recent");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn gui_screenshot_waits_for_convergence_and_writes_png_and_exr() {
+    let dir = fixture("shot", &[]);
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    for name in ["shot.png", "shot.exr"] {
+        h.state_mut().request_screenshot(dir.join(name));
+        settle(&mut h, "the screenshot", |w| w.screenshot.is_none());
+        assert!(h.state().status.starts_with("wrote"), "{}", h.state().status);
+    }
+    let png = image::open(dir.join("shot.png")).expect("the PNG reads back").to_rgb8();
+    let [w, hgt] = h.state().film_size;
+    assert_eq!(png.dimensions(), (w, hgt));
+    // The teapot and the ground, not one flat colour.
+    let first = png.get_pixel(0, 0);
+    assert!(png.pixels().any(|p| p != first));
+    assert!(std::fs::metadata(dir.join("shot.exr")).is_ok_and(|m| m.len() > 0));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -151,6 +151,8 @@ pub struct Workbench {
     pub ui_fps: f32,
     /// Where the viewport was drawn last frame.
     pub viewport_rect: egui::Rect,
+    /// Milliseconds the last frame spent in [`Workbench::ui`] (smoothed), the film upload included.
+    pub ui_ms: f32,
 }
 
 impl Workbench {
@@ -184,6 +186,7 @@ impl Workbench {
             last_frame: Instant::now(),
             ui_fps: 0.0,
             viewport_rect: egui::Rect::NOTHING,
+            ui_ms: 0.0,
         };
         wb.start_session();
         if let Some(p) = open {
@@ -527,6 +530,10 @@ impl Workbench {
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui, dt));
         let rendering = self.update_film(&ctx);
         self.take_screenshot_if_converged();
+        if ctx.input(|i| i.modifiers.command && i.key_pressed(Key::Q)) {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Close);
+        }
+        self.ui_ms = 0.9 * self.ui_ms + 0.1 * now.elapsed().as_secs_f32() * 1e3;
         if rendering || self.job.is_some() || self.dialog.is_some() || self.screenshot.is_some() {
             ctx.request_repaint();
         } else {
@@ -556,6 +563,9 @@ impl Workbench {
                     });
                     if ui.button("Screenshot…").clicked() {
                         self.start_dialog(2);
+                    }
+                    if ui.button("Quit (Ctrl+Q)").clicked() {
+                        ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
                     }
                     if ui.button("Default scene").clicked() {
                         self.job = None;
@@ -616,7 +626,9 @@ impl Workbench {
                 }
                 if let Some(s) = &self.session {
                     let st = s.stats();
-                    ui.label(format!("{:.0} fps", self.ui_fps));
+                    ui.label(format!("{:.0} fps ({:.1} ms)", self.ui_fps, self.ui_ms)).on_hover_text(
+                        "frames per second of the window, and the time each spends in the workbench's code",
+                    );
                     ui.separator();
                     ui.label(format!("{:.2} Mrays/s", st.rays_per_second / 1e6));
                     ui.separator();
@@ -655,7 +667,6 @@ impl Workbench {
             SideTab::Inspector => {
                 let mut cmds = self.patch_inspector.ui(ui, self.pick.as_ref());
                 ui.separator();
-                ui.heading("Trimming loops");
                 cmds.extend(self.trim_view.ui(ui, &self.scene, &self.trace, self.pick.as_ref()));
                 for c in cmds {
                     self.apply_inspector(c);

@@ -2,7 +2,7 @@
 //!
 //! Mouse: left drag orbits about the target, right or middle drag pans, the wheel zooms
 //! (dollies towards the target); keys: W/S fly forward and back, A/D sideways, Q/E down and up
-//! (speed relative to the scene's size), F frames all. A click without a drag picks.
+//! (0.4 of the distance to the target per second), F frames all. A click without a drag picks.
 
 use egui::{ColorImage, Key, TextureHandle, TextureOptions};
 use glam::DVec3;
@@ -40,7 +40,7 @@ impl Motion {
 /// Radians of orbit per point of drag.
 const ORBIT_PER_POINT: f64 = 0.008;
 
-/// Applies one frame's motion to `cam`; `size` is the scene's diagonal (for speeds), `height`
+/// Applies one frame's motion to `cam`; `size` is the scene's diagonal (the closest zoom), `height`
 /// the viewport's height in points (for panning at the target's depth).
 pub fn apply(cam: &Camera, m: &Motion, size: f64, height: f32) -> Camera {
     let mut c = *cam;
@@ -74,7 +74,8 @@ pub fn apply(cam: &Camera, m: &Motion, size: f64, height: f32) -> Camera {
         c.eye = c.target - forward * new;
     }
     if m.fly != DVec3::ZERO {
-        let step = size * 0.4 * m.dt as f64;
+        // 0.4 of the distance to the target per second: the same feel at any scale.
+        let step = (c.target - c.eye).length() * 0.4 * m.dt as f64;
         let d = (right * m.fly.x + cam_up * m.fly.y + forward * m.fly.z) * step;
         c.eye += d;
         c.target += d;
