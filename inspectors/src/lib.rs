@@ -25,17 +25,27 @@
 //! for c in commands { app.apply(c) }
 //! ```
 //!
-//! - [`patch`]: [`patch::Pick`] (everything known about one clicked point: patch id, its origin
-//!   in the source file, the hit's `(u, v)`, `t`, Newton steps, fallback, trim state, the
-//!   control net and sub-patch rectangles), [`patch::PatchInspector`] (the panel) and
-//!   [`patch::Pick::draw_overlay`] (control net and sub-patch outlines projected with the
-//!   camera onto a painter over the viewport).
-//! - [`trim_view`]: [`trim_view::TrimView`] (the panel: a surface's `(s, t)` domain, its loops,
-//!   the kept region as a constrained Delaunay triangulation, the grid cells, the hit and live
-//!   classification under the cursor) and [`trim_view::TrimMesh`] (the triangulation itself).
+//! - [`patch`]: [`patch::Pick`] (everything known about one clicked point: `t`, point,
+//!   normal, material and [`patch::Target`]: for a patch its id, its [`renderer::scene::PatchOrigin`]
+//!   (file, entity, DE line, name, degree, approximated or split, measured error), the hit's
+//!   `(u, v)`, Newton steps, fallback, trim state, its trim surface and `(s, t)`, the loops
+//!   enclosing it and the nearest one, the control net and the sub-patch rectangles);
+//!   [`patch::Pick::rows`] (the label/value rows the panel shows);
+//!   [`patch::PatchInspector`] (the panel; `show_control_net`, `show_subpatches` and
+//!   [`patch::PatchInspector::overlay`]); [`patch::Pick::draw_overlay`] (control net,
+//!   sub-patch outlines and the hit, projected by [`patch::Projector`], the inverse of
+//!   `Camera::frame`, onto a painter over the viewport; the film must fill the rectangle).
+//! - [`trim_view`]: [`trim_view::TrimView`] (the panel: a surface's `(s, t)` domain, its loops
+//!   with orientation arrows, outer in blue and inner in orange, the kept region as a
+//!   constrained Delaunay triangulation, the grid cells, the patches' rectangles, the hit and
+//!   live classification under the cursor in [`trim_view::TrimView::hover`]; the wheel zooms,
+//!   dragging pans, a click selects the patch there; `surface` is the surface shown and
+//!   follows each new pick) and [`trim_view::TrimMesh`] (the loops and the triangulation).
 //! - [`light_samples`]: [`light_samples::LightSampleView`] (the environment map with its `N`
 //!   light samples, the first `k` highlighted, marker size by power; `N`, `k` and rotation
-//!   edited through commands).
+//!   edited through commands; it adopts the environment's `samples` as `k` and its rotation
+//!   whenever they change there).
+//! - `btf_sphere`: the BTF sample sphere.
 
 pub mod btf_sphere;
 pub mod light_samples;

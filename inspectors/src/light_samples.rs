@@ -228,25 +228,42 @@ impl LightSampleView {
         let radius = |p: DVec3, s: f64| (2.0 * (p.element_sum() * s / mean.max(1e-300)).sqrt()).clamp(1.0, 14.0) as f32;
         let hover = response.hover_pos();
         let mut best: Option<(usize, f32)> = None;
-        for (i, x) in samples.iter().enumerate().rev() {
+        // The rest as one mesh of small squares (N reaches 65,536), then the first k on top:
+        // circles while there are few enough to draw one by one, squares beyond.
+        let mut dots = egui::Mesh::default();
+        let square = |m: &mut egui::Mesh, q: Pos2, r: f32, c: Color32| {
+            m.add_colored_rect(Rect::from_center_size(q, Vec2::splat(2.0 * r)), c);
+        };
+        let mut first_mesh = egui::Mesh::default();
+        let mut circles = Vec::new();
+        for (i, x) in samples.iter().enumerate() {
             let (s, t) = world_position(x.dir);
             let q = Pos2::new(rect.left() + s as f32 * rect.width(), rect.top() + t as f32 * rect.height());
             let first = i < k;
-            let r = if first { radius(x.power, scale) } else { radius(x.power, 1.0) };
+            let r = if first { radius(x.power, scale) } else { radius(x.power, 1.0).min(1.5) };
             if first {
                 let c = x.power / x.power.max_element().max(1e-300);
                 let fill = Color32::from_rgb((c.x * 255.0) as u8, (c.y * 255.0) as u8, (c.z * 255.0) as u8);
-                painter.circle(q, r, fill, Stroke::new(1.5, Color32::BLACK));
+                if k <= 2048 {
+                    circles.push(egui::Shape::circle_filled(q, r, fill));
+                    circles.push(egui::Shape::circle_stroke(q, r, Stroke::new(1.5, Color32::BLACK)));
+                } else {
+                    square(&mut first_mesh, q, r, fill);
+                }
             } else {
-                painter.circle_filled(q, r.min(2.0), Color32::from_rgba_unmultiplied(255, 255, 255, 140));
+                square(&mut dots, q, r, Color32::from_rgba_unmultiplied(255, 255, 255, 140));
             }
             if let Some(h) = hover {
                 let d = (h - q).length();
-                if d <= r.max(4.0) && best.is_none_or(|b| d < b.1) {
+                // The first k win ties: they are drawn on top.
+                if d <= r.max(4.0) && best.is_none_or(|b| d < b.1 || (first && b.0 >= k && d <= b.1 + 1.0)) {
                     best = Some((i, d));
                 }
             }
         }
+        painter.add(dots);
+        painter.add(first_mesh);
+        painter.extend(circles);
         let hovered = best.map(|b| b.0);
         if let Some(i) = hovered {
             let x = samples[i];

@@ -590,10 +590,14 @@ impl TrimView {
             let color = if h.inside { Color32::GREEN } else { Color32::from_rgb(255, 90, 90) };
             painter.circle_filled(q, 3.0, color);
             // Beside the cursor, on the side with room.
-            let (offset, align) = if q.x > response.rect.right() - 220.0 {
-                (Vec2::new(-12.0, -12.0), egui::Align2::RIGHT_BOTTOM)
-            } else {
-                (Vec2::new(12.0, -12.0), egui::Align2::LEFT_BOTTOM)
+            let right = q.x > response.rect.right() - 220.0;
+            let below = q.y < response.rect.top() + 60.0;
+            let offset = Vec2::new(if right { -12.0 } else { 12.0 }, if below { 12.0 } else { -12.0 });
+            let align = match (right, below) {
+                (false, false) => egui::Align2::LEFT_BOTTOM,
+                (true, false) => egui::Align2::RIGHT_BOTTOM,
+                (false, true) => egui::Align2::LEFT_TOP,
+                (true, true) => egui::Align2::RIGHT_TOP,
             };
             painter.text(q + offset, align, text, egui::FontId::monospace(12.0), color);
             if response.clicked()
