@@ -69,12 +69,24 @@ fn lookups_per_second(btf: &Btf, scheme: Scheme, q: &[Query], seconds: f64, per_
     };
     std::hint::black_box(pass());
     let t0 = Instant::now();
+    let c0 = cpu_seconds();
     let mut n = 0usize;
     while n == 0 || t0.elapsed().as_secs_f64() < seconds {
         std::hint::black_box(pass());
         n += 1;
     }
-    (n * q.len()) as f64 / t0.elapsed().as_secs_f64() / 1e6
+    let secs = match (c0, cpu_seconds()) {
+        (Some(a), Some(b)) if b > a => b - a,
+        _ => t0.elapsed().as_secs_f64(),
+    };
+    (n * q.len()) as f64 / secs / 1e6
+}
+
+/// This thread's time on a core (Linux `/proc/thread-self/schedstat`, nanoseconds), so that
+/// a rate per core does not count the time other processes hold the core.
+fn cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    Some(s.split_whitespace().next()?.parse::<f64>().ok()? * 1e-9)
 }
 
 /// RMS and max error (over RGB values) of `f` against the ground truth.
@@ -157,7 +169,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         "Leather, {size} x {size} texels, measured in {measure_s:.1} s (all cores), compressed (32 clusters x 8 \
          components) in {compress_s:.1} s. Each look-up: the taps of a random incident and outgoing direction \
          (uniform over the hemisphere to 88 degrees, so some beyond the 75-degree ring) and the decompression of \
-         every tap pair, on one thread over 100,000 random texel and direction pairs (and the same directions \
+         every tap pair, on one thread (time on the core, from the scheduler's account) over 100,000 random texel and direction pairs (and the same directions \
          on one texel, whose cluster stays in cache; and the shading pattern: 17 light directions per random \
          texel and outgoing direction, whose taps are computed once). Errors against the \
          micro-geometry rendered at exactly those directions ({n} pairs; RMS of the true values {rms_truth:.3e}); \

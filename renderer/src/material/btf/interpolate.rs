@@ -134,12 +134,15 @@ pub struct Dir {
     pub phi: f64,
     pub cos_phi: f64,
     pub sin_phi: f64,
+    /// The unit vector.
+    pub v: DVec3,
 }
 
 impl Dir {
     pub fn from_angles(theta: f64, phi: f64) -> Dir {
         let (sin_phi, cos_phi) = phi.sin_cos();
-        Dir { theta, phi, cos_phi, sin_phi }
+        let (st, ct) = theta.sin_cos();
+        Dir { theta, phi, cos_phi, sin_phi, v: DVec3::new(st * cos_phi, st * sin_phi, ct) }
     }
 
     /// From a local vector (z along the normal; need not be unit), without trigonometry.
@@ -148,7 +151,7 @@ impl Dir {
         let (theta, phi) = to_angles(d);
         let r = (d.x * d.x + d.y * d.y).sqrt();
         let (cos_phi, sin_phi) = if r > 0.0 { (d.x / r, d.y / r) } else { (1.0, 0.0) };
-        Dir { theta, phi, cos_phi, sin_phi }
+        Dir { theta, phi, cos_phi, sin_phi, v: d.normalize_or(DVec3::Z) }
     }
 }
 
@@ -160,8 +163,12 @@ pub fn nearest(dir: &Dir, role: Role) -> Taps {
         return taps;
     }
     let (theta, _) = clamp_theta(dir.theta, Role::Outgoing);
-    let (st, ct) = theta.sin_cos();
-    let d = DVec3::new(st * dir.cos_phi, st * dir.sin_phi, ct);
+    let d = if theta < dir.theta {
+        let (st, ct) = theta.sin_cos();
+        DVec3::new(st * dir.cos_phi, st * dir.sin_phi, ct)
+    } else {
+        dir.v
+    };
     let q = quadrilinear(theta, dir.phi, Role::Outgoing);
     let v = &INTERPOLATOR.vectors;
     let best = q.iter().map(|t| t.0).max_by(|&a, &b| v[a].dot(d).total_cmp(&v[b].dot(d)));
@@ -189,6 +196,11 @@ pub fn taps(scheme: Scheme, theta: f64, phi: f64, role: Role) -> Taps {
 /// The taps for a local direction (z along the normal; need not be unit).
 #[inline]
 pub fn taps_dir(scheme: Scheme, d: DVec3, role: Role) -> Taps {
+    if scheme == Scheme::Quadrilinear {
+        // The angles are all it needs.
+        let (theta, phi) = to_angles(d);
+        return quadrilinear(theta, phi, role);
+    }
     taps_of(scheme, &Dir::from_vector(d), role)
 }
 
@@ -215,6 +227,9 @@ pub struct Interpolator {
     /// Projected sample positions and triangles (direction indices, counter-clockwise).
     pub points: [DVec2; DIRECTIONS],
     pub triangles: Vec<[usize; 3]>,
+    /// Per triangle, the affine map to its 2nd and 3rd barycentric coordinates:
+    /// `l1 = a0 + a1 x + a2 y`, `l2 = b0 + b1 x + b2 y`.
+    maps: Vec<[f64; 6]>,
     cells: Vec<Vec<u16>>,
 }
 
@@ -256,16 +271,32 @@ impl Interpolator {
                 }
             }
         }
-        Self { vectors: vectors(), points, triangles, cells }
+        let maps = triangles
+            .iter()
+            .map(|t| {
+                let [a, b, c] = t.map(|i| points[i]);
+                let d = (b - a).perp_dot(c - a);
+                // l1 = (p - a) x (c - a) / d, l2 = (b - a) x (p - a) / d, expanded in p.
+                let (e, f) = (c - a, b - a);
+                [
+                    (-a.perp_dot(e)) / d,
+                    e.y / d,
+                    -e.x / d,
+                    (f.perp_dot(-a)) / d,
+                    -f.y / d,
+                    f.x / d,
+                ]
+            })
+            .collect();
+        Self { vectors: vectors(), points, triangles, maps, cells }
     }
 
     /// Barycentric coordinates of `p` in triangle `k`.
     #[inline]
     fn bary(&self, k: usize, p: DVec2) -> [f64; 3] {
-        let [a, b, c] = self.triangles[k].map(|i| self.points[i]);
-        let d = (b - a).perp_dot(c - a);
-        let l1 = (p - a).perp_dot(c - a) / d;
-        let l2 = (b - a).perp_dot(p - a) / d;
+        let m = &self.maps[k];
+        let l1 = m[0] + m[1] * p.x + m[2] * p.y;
+        let l2 = m[3] + m[4] * p.x + m[5] * p.y;
         [1.0 - l1 - l2, l1, l2]
     }
 
