@@ -52,13 +52,15 @@ pub struct Document {
     pub clip_planes: Vec<ClipPlane>,
     /// Warnings met while loading.
     pub warnings: Vec<String>,
+    /// An IGES file's conversion report.
+    pub report: Option<String>,
 }
 
 impl Document {
     pub fn new(base: Scene, path: Option<PathBuf>, warnings: Vec<String>) -> Self {
         let parts = part_states(&base);
         let materials = base.materials.clone();
-        Self { path, base, parts, variant: None, materials, clip_planes: Vec::new(), warnings }
+        Self { path, base, parts, variant: None, materials, clip_planes: Vec::new(), warnings, report: None }
     }
 
     pub fn title(&self) -> String {
@@ -109,18 +111,12 @@ impl Document {
             Some(Some((m, _, _))) => *m * n,
             _ => n,
         };
-        let mut s = Scene {
-            materials: self.materials.clone(),
-            lights: b.lights.clone(),
-            camera: b.camera,
-            background: b.background,
-            ambient: b.ambient,
-            trim_surfaces: b.trim_surfaces.clone(),
-            environment: b.environment.clone(),
-            clip_planes: self.clip_planes.clone(),
-            variants: b.variants.clone(),
-            ..Scene::default()
-        };
+        // Everything else (environment, BTFs, lights, ...) as loaded.
+        let mut s = b.clone();
+        s.materials = self.materials.clone();
+        s.clip_planes = self.clip_planes.clone();
+        s.patches.clear();
+        s.triangles.clear();
         for (i, p) in b.patches.iter().enumerate() {
             if patch_map[i] != u32::MAX {
                 let k = patch_part[i];

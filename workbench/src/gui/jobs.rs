@@ -14,7 +14,7 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 /// What a finished job hands back.
 pub enum Output {
     /// A model or scene file, imported and built.
-    Opened { path: PathBuf, scene: Scene, warnings: Vec<String>, trace: TraceScene },
+    Opened { path: PathBuf, scene: Scene, warnings: Vec<String>, report: Option<String>, trace: TraceScene },
     /// An environment map for the current scene.
     Environment { path: PathBuf, env: Environment, warnings: Vec<String> },
     /// The document's scene after a geometry edit (visibility, a moved part), built.
@@ -49,16 +49,20 @@ impl Job {
         job
     }
 
-    /// Imports `path` (by its extension, as `import::load` does) and builds it.
+    /// Imports `path` (by its extension, as `import::load` does; IGES through the converted-model
+    /// cache) and builds it.
     pub fn open(path: PathBuf) -> Job {
         let label = format!("opening {}", path.display());
         Job::spawn(label, move |cancel| {
-            let loaded = import::load(&path).map_err(|e| e.to_string())?;
+            let opts =
+                import::LoadOptions { cache_dir: import::cache::default_dir(), ..import::LoadOptions::default() };
+            let loaded = import::load_with(&path, &opts).map_err(|e| e.to_string())?;
             if cancel.load(Ordering::Acquire) {
                 return Err("cancelled".into());
             }
             let trace = TraceScene::build(&loaded.scene, &GeometrySettings::default());
-            Ok(Output::Opened { path, scene: loaded.scene, warnings: loaded.warnings, trace })
+            let report = loaded.report.map(|r| r.to_string());
+            Ok(Output::Opened { path, scene: loaded.scene, warnings: loaded.warnings, report, trace })
         })
     }
 

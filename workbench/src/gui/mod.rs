@@ -23,6 +23,7 @@ use std::time::{Duration, Instant};
 
 use egui::{Key, PointerButton, Sense, Ui};
 use inspectors::Command as Inspect;
+use inspectors::btf_sphere::BtfSphere;
 use inspectors::light_samples::LightSampleView;
 use inspectors::patch::{PatchInspector, Pick};
 use inspectors::trim_view::TrimView;
@@ -110,6 +111,7 @@ pub enum SideTab {
     Materials,
     Inspector,
     LightSamples,
+    Btf,
 }
 
 /// A file dialog running on its own thread.
@@ -139,6 +141,9 @@ pub struct Workbench {
     pub patch_inspector: PatchInspector,
     pub trim_view: TrimView,
     pub light_view: LightSampleView,
+    pub btf_view: BtfSphere,
+    /// The BTF the BTF tab shows.
+    pub btf_index: usize,
     pub side_tab: SideTab,
     pub film: FilmTexture,
     /// Scenes sent to the session (for the status line and the tests).
@@ -177,6 +182,8 @@ impl Workbench {
             patch_inspector: PatchInspector::default(),
             trim_view: TrimView::default(),
             light_view: LightSampleView::default(),
+            btf_view: BtfSphere::default(),
+            btf_index: 0,
             side_tab: SideTab::Materials,
             film: FilmTexture::default(),
             scenes_sent: 0,
@@ -249,7 +256,7 @@ impl Workbench {
         let label = self.job.take().map(|j| j.label).unwrap_or_default();
         match result {
             Err(e) => self.status = format!("{label} failed: {e}"),
-            Ok(Output::Opened { path, scene, warnings, trace }) => {
+            Ok(Output::Opened { path, scene, warnings, report, trace }) => {
                 self.settings.add_recent(&path);
                 let n = warnings.len();
                 self.status = format!(
@@ -264,6 +271,7 @@ impl Workbench {
                     self.status.push_str(&format!("; {w}"));
                 }
                 self.doc = Document::new(scene, Some(path), warnings);
+                self.doc.report = report;
                 self.camera = scene_camera(&self.doc.base);
                 self.selected_part = None;
                 self.pick = None;
@@ -307,11 +315,10 @@ impl Workbench {
     /// Materials, variant, lights or cutting planes changed: same geometry, new scene.
     pub fn shading_changed(&mut self) {
         let mut s = (*self.scene).clone();
-        let composed = self.doc.compose();
-        s.materials = composed.materials;
-        s.lights = composed.lights;
-        s.clip_planes = composed.clip_planes;
-        s.environment = composed.environment;
+        s.materials = self.doc.materials.clone();
+        s.lights = self.doc.base.lights.clone();
+        s.clip_planes = self.doc.clip_planes.clone();
+        s.environment = self.doc.base.environment.clone();
         let trace = self.trace.clone();
         self.set_scene(Arc::new(s), trace);
     }
@@ -512,6 +519,12 @@ impl Workbench {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     let size = self.trace.bounds.diagonal().max(1e-9);
                     let c = panels::scene_panel(ui, &mut self.doc, &mut self.selected_part, size);
+                    if let Some(r) = &self.doc.report {
+                        ui.separator();
+                        egui::CollapsingHeader::new("Import report").show(ui, |ui| {
+                            ui.label(egui::RichText::new(r).monospace());
+                        });
+                    }
                     if !self.doc.warnings.is_empty() {
                         ui.separator();
                         egui::CollapsingHeader::new(format!("{} warnings", self.doc.warnings.len())).show(ui, |ui| {
@@ -657,6 +670,7 @@ impl Workbench {
             ui.selectable_value(&mut self.side_tab, SideTab::Materials, "Materials");
             ui.selectable_value(&mut self.side_tab, SideTab::Inspector, "Inspector");
             ui.selectable_value(&mut self.side_tab, SideTab::LightSamples, "Light samples");
+            ui.selectable_value(&mut self.side_tab, SideTab::Btf, "BTF");
         });
         ui.separator();
         egui::ScrollArea::vertical().show(ui, |ui| match self.side_tab {
@@ -683,6 +697,24 @@ impl Workbench {
                     ui.label("No environment map: File > Open environment map, or drop a .hdr or .exr file.");
                 }
             },
+            SideTab::Btf => {
+                let btfs = self.scene.btfs.clone();
+                if btfs.is_empty() {
+                    ui.label("The scene has no BTF material.");
+                    return;
+                }
+                egui::ComboBox::from_label("BTF")
+                    .selected_text(format!("{}", self.btf_index.min(btfs.len() - 1)))
+                    .show_ui(ui, |ui| {
+                        for i in 0..btfs.len() {
+                            ui.selectable_value(&mut self.btf_index, i, format!("{i}"));
+                        }
+                    });
+                let btf = &btfs[self.btf_index.min(btfs.len() - 1)];
+                for c in self.btf_view.ui(ui, btf) {
+                    self.apply_inspector(c);
+                }
+            }
         });
     }
 
