@@ -43,6 +43,9 @@ pub struct PatchPick {
     pub subpatches: Vec<[f64; 4]>,
     /// The sub-patch outlines as polylines on the surface (model space), four per sub-patch.
     pub outlines: Vec<Vec<DVec3>>,
+    /// The surface's trim loops mapped onto its patches (model space), one polyline per run
+    /// of loop points that lies on some patch; the nearest loop first.
+    pub loop_curves: Vec<Vec<DVec3>>,
 }
 
 /// What was clicked: a patch or a mesh triangle.
@@ -82,6 +85,55 @@ fn outline(p: &BezierPatch, r: [f64; 4]) -> [Vec<DVec3>; 4] {
     ]
 }
 
+/// The loops of trim surface `surface` mapped through its patches onto the model: each
+/// flattened loop point is evaluated on the patch whose `(s, t)` rectangle holds it; runs of
+/// points on no patch break the polyline. Loop `first` comes first.
+fn loops_on_surface(
+    trace: &TraceScene,
+    scene: &Scene,
+    surface: u32,
+    loops: &TrimMesh,
+    first: usize,
+) -> Vec<Vec<DVec3>> {
+    let rects: Vec<_> = scene.patch_trims.iter().filter(|p| p.surface == surface).collect();
+    let eps = 1e-9 * (loops.hi - loops.lo).length();
+    let on = |q: DVec2| {
+        rects.iter().find_map(|r| {
+            let u = (q.x - r.s[0]) / (r.s[1] - r.s[0]);
+            let v = (q.y - r.t[0]) / (r.t[1] - r.t[0]);
+            let inside = |x: f64, d: f64| x >= -eps / d.abs() && x <= 1.0 + eps / d.abs();
+            (inside(u, r.s[1] - r.s[0]) && inside(v, r.t[1] - r.t[0]))
+                .then(|| trace.patches.get(r.patch as usize).map(|p| p.eval(u.clamp(0.0, 1.0), v.clamp(0.0, 1.0))))
+                .flatten()
+        })
+    };
+    let order = std::iter::once(first).chain((0..loops.loops.len()).filter(|&i| i != first));
+    let mut out = Vec::new();
+    for i in order {
+        let Some(l) = loops.loops.get(i) else { continue };
+        let mut run = Vec::new();
+        // The pick's fine polyline, thinned to what the viewport shows.
+        let step = 1e-3 * (loops.hi - loops.lo).length();
+        let mut last: Option<DVec2> = None;
+        let n = l.points.len();
+        for (k, q) in l.points.iter().chain(l.points.first()).enumerate() {
+            if k != 0 && k != n && last.is_some_and(|a| (*q - a).length() < step) {
+                continue;
+            }
+            last = Some(*q);
+            match on(*q) {
+                Some(p) => run.push(p),
+                None if run.len() >= 2 => out.push(std::mem::take(&mut run)),
+                None => run.clear(),
+            }
+        }
+        if run.len() >= 2 {
+            out.push(run);
+        }
+    }
+    out
+}
+
 impl Pick {
     /// Everything about `hit`, found in the prepared scene and its source `scene`.
     pub fn new(hit: &Hit, trace: &TraceScene, scene: &Scene) -> Pick {
@@ -102,6 +154,13 @@ impl Pick {
                     .and_then(|m| scene.trim_surfaces.get(m.grid as usize))
                     .map(|s| TrimMesh::loops_only(s, PICK_TOLERANCE));
                 let loop_hit = loops.as_ref().zip(st).map(|(l, st)| l.locate(st));
+                let loop_curves = match (map, &loops) {
+                    (Some(m), Some(l)) => {
+                        let nearest = loop_hit.as_ref().and_then(|h| h.nearest).map_or(0, |n| n.0);
+                        loops_on_surface(trace, scene, m.grid, l, nearest)
+                    }
+                    _ => Vec::new(),
+                };
                 let loop_depths = loops.map(|l| l.loops.iter().map(|l| l.depth).collect()).unwrap_or_default();
                 Target::Patch(Box::new(PatchPick {
                     patch,
@@ -118,6 +177,7 @@ impl Pick {
                     bezier,
                     subpatches,
                     outlines,
+                    loop_curves,
                 }))
             }
             HitKind::Triangle { index, b1, b2 } => Target::Triangle { index, b1, b2 },
@@ -207,6 +267,12 @@ impl Pick {
                     proj.polyline(painter, line, stroke);
                 }
             }
+            if style.trim_loops {
+                for (i, line) in p.loop_curves.iter().enumerate() {
+                    let w = if i == 0 { 2.0 } else { 1.0 };
+                    proj.polyline(painter, line, Stroke::new(w, style.loop_color));
+                }
+            }
             if style.control_net {
                 let stroke = Stroke::new(1.0, style.net_color);
                 for k in 0..4 {
@@ -231,7 +297,10 @@ impl Pick {
 pub struct Overlay {
     pub control_net: bool,
     pub subpatches: bool,
+    /// The trim loops of the patch's surface, drawn on the surface.
+    pub trim_loops: bool,
     pub net_color: Color32,
+    pub loop_color: Color32,
     pub outline_color: Color32,
     pub hit_color: Color32,
 }
@@ -241,7 +310,9 @@ impl Default for Overlay {
         Self {
             control_net: true,
             subpatches: true,
+            trim_loops: true,
             net_color: Color32::from_rgb(255, 200, 40),
+            loop_color: Color32::from_rgb(255, 120, 220),
             outline_color: Color32::from_rgb(60, 220, 255),
             hit_color: Color32::from_rgb(255, 60, 60),
         }
@@ -331,18 +402,24 @@ impl Projector {
 pub struct PatchInspector {
     pub show_control_net: bool,
     pub show_subpatches: bool,
+    pub show_trim_loops: bool,
 }
 
 impl Default for PatchInspector {
     fn default() -> Self {
-        Self { show_control_net: true, show_subpatches: true }
+        Self { show_control_net: true, show_subpatches: true, show_trim_loops: true }
     }
 }
 
 impl PatchInspector {
     /// What the overlay should draw, from the panel's switches.
     pub fn overlay(&self) -> Overlay {
-        Overlay { control_net: self.show_control_net, subpatches: self.show_subpatches, ..Overlay::default() }
+        Overlay {
+            control_net: self.show_control_net,
+            subpatches: self.show_subpatches,
+            trim_loops: self.show_trim_loops,
+            ..Overlay::default()
+        }
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, pick: Option<&Pick>) -> Vec<Command> {
@@ -366,6 +443,8 @@ impl PatchInspector {
         if ui.checkbox(&mut self.show_subpatches, "Sub-patch outlines").changed() {
             out.push(Command::ShowSubPatches(self.show_subpatches));
         }
+        // Read by `overlay()` alone: no scene state depends on it.
+        ui.checkbox(&mut self.show_trim_loops, "Trim loops on the surface");
         ui.horizontal(|ui| {
             if let Some(p) = pick.patch() {
                 if let Some(s) = p.surface

@@ -109,13 +109,13 @@ struct Local {
 }
 
 impl Local {
-    fn to_spade(self, p: DVec2) -> Point2<f64> {
+    fn spade_point(self, p: DVec2) -> Point2<f64> {
         let q = (p - self.center) / self.scale;
         let snap = |x: f64| if x.abs() < 1e-30 { 0.0 } else { x };
         Point2::new(snap(q.x), snap(q.y))
     }
 
-    fn from_spade(self, p: Point2<f64>) -> DVec2 {
+    fn point(self, p: Point2<f64>) -> DVec2 {
         self.center + DVec2::new(p.x, p.y) * self.scale
     }
 }
@@ -125,7 +125,7 @@ impl Local {
 fn insert_loops(cdt: &mut Cdt, loops: &[LoopView], local: Local, split: bool) -> (usize, usize) {
     let (mut split_edges, mut dropped) = (0, 0);
     for l in loops {
-        let handles: Vec<_> = l.points.iter().filter_map(|p| cdt.insert(local.to_spade(*p)).ok()).collect();
+        let handles: Vec<_> = l.points.iter().filter_map(|p| cdt.insert(local.spade_point(*p)).ok()).collect();
         dropped += l.points.len() - handles.len();
         let n = handles.len();
         for i in 0..n {
@@ -186,7 +186,7 @@ impl TrimMesh {
                     warnings.push(format!("{dropped} loop edge(s) or point(s) could not be triangulated"));
                 }
                 for f in cdt.inner_faces() {
-                    let [a, b, c] = f.positions().map(|p| local.from_spade(p));
+                    let [a, b, c] = f.positions().map(|p| local.point(p));
                     mesh.all_triangles += 1;
                     if grid.contains((a + b + c) / 3.0) {
                         mesh.triangles.push([a, b, c]);

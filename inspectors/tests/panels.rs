@@ -108,6 +108,17 @@ fn pick_reports_patch_origin_hit_and_trim_and_projects_back_to_its_pixel() {
     let edge = p.u.min(p.v).min(1.0 - p.u).min(1.0 - p.v);
     assert!(i == 0 && (d - edge).abs() < 1e-12 && (d - 0.15).abs() < 0.01, "{h:?}");
     assert_eq!(row("Trim loops"), format!("inside 0 (outer) of 2; nearest loop 0 (outer) at {d:.3e}"));
+    // The loops on the surface: the nearest (the plate's edge) first, then the hole, whose
+    // points lie on the patch at the circle (x = u and y = v on this plate).
+    assert_eq!(p.loop_curves.len(), 2);
+    assert!(p.loop_curves[0].iter().all(|q| q.x.min(q.y).min(1.0 - q.x).min(1.0 - q.y).abs() < 1e-9));
+    let hole = &p.loop_curves[1];
+    assert!(hole.len() > 16 && (hole[0] - hole[hole.len() - 1]).length() < 1e-12);
+    for q in hole {
+        let r = (DVec2::new(q.x, q.y) - DVec2::splat(0.5)).length();
+        assert!((r - 0.25).abs() < 1e-4, "{q}");
+        assert!((trace.patches[0].eval(q.x, q.y) - *q).length() < 1e-12);
+    }
 }
 
 #[test]
@@ -165,9 +176,11 @@ fn overlay_draws_net_and_outlines_only_when_asked() {
     let all = inspectors::patch::Overlay::default();
     let none = inspectors::patch::Overlay { control_net: false, subpatches: false, ..all };
     let net = inspectors::patch::Overlay { subpatches: false, ..all };
-    let (n_all, n_none, n_net) = (shapes(all), shapes(none), shapes(net));
+    let bare = inspectors::patch::Overlay { trim_loops: false, ..none };
+    let (n_all, n_none, n_net, n_bare) = (shapes(all), shapes(none), shapes(net), shapes(bare));
     let p = pick.patch().expect("patch");
-    // The hit marker alone; plus 8 net lines and 16 control points; plus the outlines.
+    assert_eq!(n_none - n_bare, p.loop_curves.len());
+    // The hit marker (and the loops); plus 8 net lines and 16 control points; plus the outlines.
     assert_eq!(n_net - n_none, 8 + 16);
     assert_eq!(n_all - n_net, p.outlines.len());
 }
