@@ -66,6 +66,8 @@ pub struct Settings {
     pub environment_samples: u32,
     pub show_scene_panel: bool,
     pub show_side_panel: bool,
+    /// Render threads; 0: one per core.
+    pub render_threads: usize,
 }
 
 impl Default for Settings {
@@ -79,6 +81,7 @@ impl Default for Settings {
             environment_samples: 16,
             show_scene_panel: true,
             show_side_panel: true,
+            render_threads: 0,
         }
     }
 }
@@ -212,7 +215,11 @@ impl Workbench {
     }
 
     fn start_session(&mut self) {
-        let config = SessionConfig::default();
+        let threads = match self.settings.render_threads {
+            0 => rayon::current_num_threads(),
+            n => n,
+        };
+        let config = SessionConfig { local_threads: threads, ..SessionConfig::default() };
         let s = self.session_settings();
         match RenderSession::start(self.scene.clone(), self.trace.clone(), self.camera, s, config) {
             Ok(session) => self.session = Some(session),
@@ -515,7 +522,7 @@ impl Workbench {
         self.menu_bar(ui);
         self.status_bar(ui);
         if self.settings.show_scene_panel {
-            egui::Panel::left("scene_panel").default_size(300.0).show(ui, |ui| {
+            egui::Panel::left("scene_panel").default_size(300.0).size_range(200.0..=520.0).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
                     let size = self.trace.bounds.diagonal().max(1e-9);
                     let c = panels::scene_panel(ui, &mut self.doc, &mut self.selected_part, size);
@@ -538,7 +545,10 @@ impl Workbench {
             });
         }
         if self.settings.show_side_panel {
-            egui::Panel::right("side_panel").default_size(340.0).show(ui, |ui| self.side_panel(ui));
+            egui::Panel::right("side_panel")
+                .default_size(360.0)
+                .size_range(240.0..=640.0)
+                .show(ui, |ui| self.side_panel(ui));
         }
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui, dt));
         let rendering = self.update_film(&ctx);
@@ -596,6 +606,18 @@ impl Workbench {
                     ui.checkbox(&mut self.settings.show_side_panel, "Side panel");
                     let mut scale = self.settings.render_scale;
                     ui.add(egui::Slider::new(&mut scale, 0.125..=1.0).text("render scale"));
+                    let mut threads = self.settings.render_threads;
+                    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                    let r = ui.add(egui::Slider::new(&mut threads, 0..=cores).text("render threads (0: all cores)"));
+                    if r.drag_stopped() || (r.changed() && !r.dragged()) {
+                        self.settings.render_threads = threads;
+                        // A new session with the new pool (the old one stops as it drops).
+                        self.session = None;
+                        self.start_session();
+                        self.film.invalidate();
+                    } else if r.changed() {
+                        self.settings.render_threads = threads;
+                    }
                     self.settings.render_scale = scale;
                     let mut spp = self.settings.samples_per_pixel;
                     if ui
