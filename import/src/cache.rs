@@ -18,7 +18,7 @@ use crate::iges::Report;
 
 const MAGIC: &[u8; 8] = b"FFMODEL\0";
 /// Bump on any change to the payload or to the conversion itself.
-pub const CACHE_VERSION: u32 = 1;
+pub const CACHE_VERSION: u32 = 2;
 
 /// What identifies one conversion of one source file.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -86,6 +86,7 @@ fn put_report(w: &mut WireWriter, r: &Report) {
         r.bezier_pieces,
         r.exact_pieces,
         r.approximated_pieces,
+        r.reduced_pieces,
         r.patches,
         r.trim_segments,
         r.blanked,
@@ -99,14 +100,14 @@ fn put_report(w: &mut WireWriter, r: &Report) {
         w.u64(*n as u64);
         w.u64(*line as u64);
     }
-    for v in [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.seconds] {
+    for v in [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.max_reduction_bound, r.seconds] {
         w.f64(v);
     }
     w.str(&r.units);
 }
 
 fn get_report(rd: &mut WireReader) -> Result<Report, WireError> {
-    let mut n = [0usize; 12];
+    let mut n = [0usize; 13];
     for x in &mut n {
         *x = rd.u64("report count")? as usize;
     }
@@ -119,10 +120,11 @@ fn get_report(rd: &mut WireReader) -> Result<Report, WireError> {
         bezier_pieces: n[5],
         exact_pieces: n[6],
         approximated_pieces: n[7],
-        patches: n[8],
-        trim_segments: n[9],
-        blanked: n[10],
-        failed: n[11],
+        reduced_pieces: n[8],
+        patches: n[9],
+        trim_segments: n[10],
+        blanked: n[11],
+        failed: n[12],
         ..Report::default()
     };
     for _ in 0..rd.count(24, "skipped types")? {
@@ -130,11 +132,11 @@ fn get_report(rd: &mut WireReader) -> Result<Report, WireError> {
         let count = rd.u64("skipped count")? as usize;
         r.skipped.insert(t, (count, rd.u64("skipped line")? as usize));
     }
-    let mut f = [0.0; 6];
+    let mut f = [0.0; 7];
     for x in &mut f {
         *x = rd.f64("report value")?;
     }
-    [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.seconds] = f;
+    [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.max_reduction_bound, r.seconds] = f;
     r.units = rd.str("units")?;
     Ok(r)
 }

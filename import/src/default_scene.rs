@@ -28,6 +28,7 @@ pub fn default_scene() -> Scene {
         specular: DVec3::splat(0.35),
         shininess: 80.0,
         shader: None,
+        texture: None,
     };
     let ground = Material {
         name: "ground".into(),
@@ -35,6 +36,7 @@ pub fn default_scene() -> Scene {
         specular: DVec3::ZERO,
         shininess: 1.0,
         shader: None,
+        texture: None,
     };
     Scene {
         patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(p), material: 0 }).collect(),

@@ -68,6 +68,7 @@ pub mod mtl;
 pub mod obj;
 pub mod scene_file;
 pub mod shapes;
+pub mod texture;
 mod text;
 pub mod transform;
 

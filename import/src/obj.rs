@@ -1,4 +1,4 @@
-//! Wavefront OBJ triangle meshes: `v`, `vn`, `vt` (checked, otherwise unused), `f` with
+//! Wavefront OBJ triangle meshes: `v`, `vn`, `vt` (texture coordinates `u v`), `f` with
 //! `v`, `v/vt`, `v//vn` or `v/vt/vn` and negative (relative) indices, polygons
 //! fan-triangulated; `g`, `o` and `s` accepted; `mtllib` libraries read next to the file and
 //! `usemtl` materials. Other statements are skipped with one warning per keyword.
@@ -6,7 +6,7 @@
 use std::collections::HashMap;
 use std::path::Path;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use renderer::geometry::triangle::Triangle;
 use renderer::scene::{Material, SceneTriangle};
 
@@ -28,7 +28,7 @@ pub struct ObjMesh {
 pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
     let mut positions: Vec<DVec3> = Vec::new();
     let mut normals: Vec<DVec3> = Vec::new();
-    let mut texcoords = 0usize;
+    let mut texcoords: Vec<DVec2> = Vec::new();
     let mut library: HashMap<String, Material> = HashMap::new();
     let mut used: HashMap<String, u32> = HashMap::new();
     let mut mesh = ObjMesh::default();
@@ -71,10 +71,11 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
                         format!("`vt` takes 1 to 3 numbers, found {}", args.len()),
                     ));
                 }
-                for a in &args {
-                    parse_f64(a, file, line, "texture coordinate")?;
-                }
-                texcoords += 1;
+                let c = args
+                    .iter()
+                    .map(|a| parse_f64(a, file, line, "texture coordinate"))
+                    .collect::<Result<Vec<_>, _>>()?;
+                texcoords.push(DVec2::new(c[0], c.get(1).copied().unwrap_or(0.0)));
             }
             "f" => {
                 if args.len() < 3 {
@@ -84,20 +85,22 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
                         format!("a face needs at least 3 vertices, found {}", args.len()),
                     ));
                 }
-                let counts = (positions.len(), texcoords, normals.len());
+                let counts = (positions.len(), texcoords.len(), normals.len());
                 let corners = args.iter().map(|a| corner(a, counts, file, line)).collect::<Result<Vec<_>, _>>()?;
                 let material = match current {
                     Some(m) => m,
                     None => *current.insert(use_material("default", &library, &mut used, &mut mesh.materials)),
                 };
                 let ns: Option<Vec<DVec3>> =
-                    corners.iter().map(|c| c.1.map(|n| normals[n].normalize_or_zero())).collect();
+                    corners.iter().map(|c| c.2.map(|n| normals[n].normalize_or_zero())).collect();
+                let uvs: Option<Vec<DVec2>> = corners.iter().map(|c| c.1.map(|t| texcoords[t])).collect();
                 let ns = ns.filter(|ns| ns.iter().all(|n| *n != DVec3::ZERO));
                 for k in 1..corners.len() - 1 {
                     let idx = [0, k, k + 1];
                     mesh.triangles.push(SceneTriangle {
                         tri: Triangle { v: idx.map(|j| positions[corners[j].0]) },
                         normals: ns.as_ref().map(|ns| idx.map(|j| ns[j])),
+                        uv: uvs.as_ref().map(|t| idx.map(|j| t[j])),
                         material,
                     });
                 }
@@ -159,13 +162,14 @@ fn use_material(
     })
 }
 
-/// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`: 0-based position and normal indices.
+/// One face corner `v`, `v/vt`, `v//vn` or `v/vt/vn`: 0-based position, texture coordinate
+/// and normal indices.
 fn corner(
     tok: &str,
     (nv, nt, nn): (usize, usize, usize),
     file: &Path,
     line: usize,
-) -> Result<(usize, Option<usize>), ImportError> {
+) -> Result<(usize, Option<usize>, Option<usize>), ImportError> {
     let parts: Vec<&str> = tok.split('/').collect();
     if parts.len() > 3 || parts[0].is_empty() {
         return Err(ImportError::at(
@@ -175,14 +179,15 @@ fn corner(
         ));
     }
     let v = resolve(parts[0], nv, tok, file, line, "vertex")?;
-    if let Some(t) = parts.get(1).filter(|t| !t.is_empty()) {
-        resolve(t, nt, tok, file, line, "texture coordinate")?;
-    }
+    let t = match parts.get(1).filter(|t| !t.is_empty()) {
+        Some(t) => Some(resolve(t, nt, tok, file, line, "texture coordinate")?),
+        None => None,
+    };
     let n = match parts.get(2).filter(|n| !n.is_empty()) {
         Some(n) => Some(resolve(n, nn, tok, file, line, "normal")?),
         None => None,
     };
-    Ok((v, n))
+    Ok((v, t, n))
 }
 
 /// A 1-based or negative (counted back from the last defined) OBJ index, made 0-based.

@@ -13,6 +13,7 @@ use renderer::geometry::bezier_patch::BezierPatch;
 use renderer::glam::DVec2;
 use renderer::material::btf;
 use renderer::material::shaders::Shader;
+use renderer::material::texture::Texture;
 use renderer::scene::{Environment, Light, Material, Part, Scene, ScenePatch, Variant};
 use renderer::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 use serde::Deserialize;
@@ -22,6 +23,7 @@ use toml::Spanned;
 use crate::Loaded;
 use crate::bezier_text::parse_bezier_text;
 use crate::envmap::load_envmap;
+use crate::texture::load_texture;
 use crate::error::ImportError;
 use crate::obj::parse_obj;
 use crate::shapes::square;
@@ -100,6 +102,19 @@ struct MaterialDef {
     btf_rotation: Option<f64>,
     /// nearest, quadrilinear (default) or barycentric.
     btf_scheme: Option<Spanned<String>>,
+    /// A PNG or JPEG image (relative to the scene) scaling a Phong material's `diffuse` at the
+    /// surface's `(u, v)`; unreadable: a warning, and the plain `diffuse`.
+    texture: Option<Spanned<String>>,
+    /// Repeats of the texture over `(u, v)` in `[0, 1]`: a number or `[su, sv]` (default 1).
+    texture_scale: Option<Spanned<Scale2>>,
+}
+
+/// A number `s` (meaning `[s, s]`) or an array of 2 numbers.
+#[derive(Clone, Copy, Deserialize)]
+#[serde(untagged)]
+enum Scale2 {
+    One(f64),
+    Two([f64; 2]),
 }
 
 #[derive(Clone, Copy, Deserialize)]
@@ -202,7 +217,7 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
         Some(s) => ImportError::at(file, line_at(text, s.start), e.message().trim()),
         None => ImportError::in_file(file, e.message().trim()),
     })?;
-    let b = Builder { text, file, dir: file.parent().unwrap_or(Path::new("")) };
+    let b = Builder { text, file, dir: file.parent().unwrap_or(Path::new("")), notes: Default::default() };
     let mut scene = Scene::default();
     let mut warnings = Vec::new();
     if let Some(c) = &def.background {
@@ -229,6 +244,7 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
     if let Some(c) = &def.camera {
         scene.camera = Some(b.camera(c, &scene)?);
     }
+    warnings.extend(b.notes.take());
     Ok(Loaded { scene, warnings, report: None })
 }
 
@@ -242,6 +258,8 @@ struct Builder<'a> {
     text: &'a str,
     file: &'a Path,
     dir: &'a Path,
+    /// Warnings from where no list is at hand (unreadable textures).
+    notes: std::cell::RefCell<Vec<String>>,
 }
 
 impl Builder<'_> {
@@ -431,13 +449,52 @@ impl Builder<'_> {
             None => base.shininess,
         };
         let diffuse = d.diffuse.as_ref().map_or(Ok(base.diffuse), |c| self.color(c, "diffuse"))?;
+        let shader = self.shader(d, diffuse)?;
         Ok(Material {
             name: name.clone(),
             diffuse,
             specular: d.specular.as_ref().map_or(Ok(base.specular), |c| self.color(c, "specular"))?,
             shininess,
-            shader: self.shader(d, diffuse)?,
+            texture: self.texture(d, shader.is_some())?,
+            shader,
         })
+    }
+
+    /// A material's `texture`: an error for a non-Phong kind or a bad scale; a file that cannot
+    /// be read is a warning naming it, and the material keeps its plain `diffuse` colour.
+    fn texture(&self, d: &MaterialDef, shaded: bool) -> Result<Option<Texture>, ImportError> {
+        let Some(f) = &d.texture else {
+            return match &d.texture_scale {
+                Some(s) => Err(self.err(s.span(), "`texture_scale` needs a `texture`")),
+                None => Ok(None),
+            };
+        };
+        if shaded {
+            return Err(self.err(f.span(), "`texture` is for Phong materials (no `kind`, or `kind = \"phong\"`)"));
+        }
+        let scale = match d.texture_scale.as_ref().map(|s| (s.span(), *s.get_ref())) {
+            None => DVec2::ONE,
+            Some((span, s)) => {
+                let v = match s {
+                    Scale2::One(x) => DVec2::splat(x),
+                    Scale2::Two(v) => DVec2::from_array(v),
+                };
+                if !(v.is_finite() && v.min_element() > 0.0) {
+                    return Err(self.err(span, format!("`texture_scale` must be positive and finite, found {v}")));
+                }
+                v
+            }
+        };
+        match load_texture(&self.dir.join(f.get_ref()), scale) {
+            Ok(t) => Ok(Some(t)),
+            Err(e) => {
+                let line = line_at(self.text, f.span().start);
+                let name = d.name.get_ref();
+                let msg = format!("{}:{line}: {e}; material `{name}` uses its `diffuse` colour", self.file.display());
+                self.notes.borrow_mut().push(msg);
+                Ok(None)
+            }
+        }
     }
 
     /// `[[variant]]`: a name and `[[variant.material]]` entries, each replacing the scene's

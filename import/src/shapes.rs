@@ -1,6 +1,6 @@
 //! Built-in shapes: a square made of two triangles (ground planes).
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use renderer::geometry::triangle::Triangle;
 use renderer::math::orthonormal_basis;
 use renderer::scene::SceneTriangle;
@@ -14,8 +14,15 @@ pub fn square(center: DVec3, normal: DVec3, size: f64, material: u32) -> [SceneT
     let b = if t.cross(b).dot(n) < 0.0 { -b } else { b };
     let (t, b) = (t * (0.5 * size), b * (0.5 * size));
     let p = [center - t - b, center + t - b, center + t + b, center - t + b];
-    let tri = |v: [DVec3; 3]| SceneTriangle { tri: Triangle { v }, normals: None, material };
-    [tri([p[0], p[1], p[2]]), tri([p[0], p[2], p[3]])]
+    // Texture coordinates run over the square: (0, 0) at p[0], (1, 1) at p[2].
+    let q = [DVec2::ZERO, DVec2::X, DVec2::ONE, DVec2::Y];
+    let tri = |k: [usize; 3]| SceneTriangle {
+        tri: Triangle { v: k.map(|i| p[i]) },
+        normals: None,
+        uv: Some(k.map(|i| q[i])),
+        material,
+    };
+    [tri([0, 1, 2]), tri([0, 2, 3])]
 }
 
 #[cfg(test)]

@@ -63,13 +63,17 @@ impl Transform {
     pub fn triangle(&self, t: &SceneTriangle) -> SceneTriangle {
         let mut v = t.tri.v.map(|p| self.point(p));
         let mut normals = t.normals.map(|ns| ns.map(|n| self.normal(n)));
+        let mut uv = t.uv;
         if self.mirrors {
             v.swap(1, 2);
             if let Some(ns) = normals.as_mut() {
                 ns.swap(1, 2);
             }
+            if let Some(uv) = uv.as_mut() {
+                uv.swap(1, 2);
+            }
         }
-        SceneTriangle { tri: Triangle { v }, normals, material: t.material }
+        SceneTriangle { tri: Triangle { v }, normals, uv, material: t.material }
     }
 }
 
@@ -100,7 +104,7 @@ mod tests {
         let n = t.normal(DVec3::new(1.0, 1.0, 0.0));
         assert!(close(n, DVec3::new(4.0, 1.0, 0.0).normalize()));
         let m = Transform::new(DVec3::ZERO, DVec3::ZERO, DVec3::new(-1.0, 1.0, 1.0)).unwrap_or(Transform::IDENTITY);
-        let tri = SceneTriangle { tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] }, normals: None, material: 0 };
+        let tri = SceneTriangle { tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] }, normals: None, uv: None, material: 0 };
         let out = m.triangle(&tri);
         assert!(close(out.tri.geometric_normal(), DVec3::Z));
     }

@@ -13,23 +13,23 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 /// file, input surfaces, trimmed surfaces, loops, 2D curves, output patches.
 const MODELS: [(&str, usize, usize, usize, usize, usize); 19] = [
-    ("iges/bearing.iges", 213, 213, 213, 941, 252),
-    ("iges/beetle_front_hood.igs", 134, 134, 134, 600, 284),
+    ("iges/bearing.iges", 213, 213, 213, 941, 285),
+    ("iges/beetle_front_hood.igs", 134, 134, 134, 600, 410),
     ("iges/bladex_root.iges", 1, 1, 1, 4, 79),
     ("iges/bladex_shaft.iges", 7, 7, 7, 30, 161),
     ("iges/bladex_tip.iges", 1, 1, 1, 4, 83),
     ("iges/bladex_upper.iges", 1, 1, 1, 4, 5753),
     ("iges/bracket.iges", 73, 73, 88, 370, 568),
-    ("iges/example_45_faces.iges", 45, 45, 45, 188, 103),
+    ("iges/example_45_faces.iges", 45, 45, 45, 188, 127),
     ("iges/hammer.iges", 45, 45, 48, 208, 366),
-    ("iges/impeller.igs", 277, 277, 279, 1424, 9619),
+    ("iges/impeller.igs", 277, 277, 279, 1424, 9751),
     ("iges/single_rounded_cube.iges", 7, 7, 7, 30, 22),
     ("iges/sunglasses_lens.igs", 9, 0, 0, 0, 1521),
     ("iges/surf114.igs", 4, 0, 0, 0, 114),
     ("iges/testfile.igs", 1, 0, 0, 0, 1),
     ("occ/bottle.igs", 72, 72, 75, 276, 725),
-    ("occ/bracket.igs", 65, 65, 81, 314, 972),
-    ("occ/carbody.igs", 17, 17, 24, 79, 19792),
+    ("occ/bracket.igs", 65, 65, 81, 314, 1008),
+    ("occ/carbody.igs", 17, 17, 24, 79, 21244),
     ("occ/holeplate.igs", 1, 1, 401, 404, 25),
     ("occ/knob.igs", 10, 10, 18, 46, 512),
 ];
@@ -45,7 +45,13 @@ fn every_model_imports_within_tolerance_and_is_seen() {
         if got != (surfaces, trimmed, loops, curves, patches) {
             failures.push(format!("{file}: counts {got:?}"));
         }
-        if rep.failed != 0 || !rep.skipped.is_empty() || rep.max_error > rep.tolerance || rep.max_trim_error > 1e-4 {
+        let bound_ok = rep.max_reduction_bound <= rep.tolerance * (1.0 + 1e-9);
+        if rep.failed != 0
+            || !rep.skipped.is_empty()
+            || rep.max_error > rep.tolerance
+            || rep.max_trim_error > 1e-4
+            || !bound_ok
+        {
             failures.push(format!("{file}: {rep}"));
         }
         let covered: usize = r.scene.origins.iter().map(|o| o.patches.len()).sum();

@@ -37,6 +37,11 @@ pub fn report_table(r: &import::iges::Report, ts: &TraceScene, load_seconds: f64
     row(&mut s, "input 2D trim curves", r.trim_curves.to_string());
     row(&mut s, "contours (loops)", r.loops.to_string());
     row(&mut s, "Bézier pieces (exact / approximated)", format!("{} / {}", r.exact_pieces, r.approximated_pieces));
+    row(
+        &mut s,
+        "degree-reduced pieces (guaranteed bound)",
+        format!("{} ({:.3e} {})", r.reduced_pieces, r.max_reduction_bound, r.units),
+    );
     row(&mut s, "output bicubic patches", r.patches.to_string());
     row(&mut s, "output trim segments", r.trim_segments.to_string());
     row(&mut s, "patches culled by their trims", trims.culled_patches.to_string());

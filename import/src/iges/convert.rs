@@ -29,6 +29,10 @@ pub struct Converted {
 pub struct ConvertStats {
     pub exact_pieces: usize,
     pub approximated_pieces: usize,
+    /// Polynomial pieces of degree above 3, reduced with a guaranteed error bound.
+    pub reduced_pieces: usize,
+    /// The largest of those bounds (in the surface's own coordinates).
+    pub max_bound: f64,
     /// Approximated pieces that hit the depth limit above the tolerance.
     pub unmet: usize,
 }
@@ -176,9 +180,122 @@ pub fn piece_to_bicubic(piece: &SurfacePiece, tol: f64, out: &mut Vec<Converted>
         return;
     }
     stats.approximated_pieces += 1;
+    if polynomial(&piece.pts) {
+        stats.reduced_pieces += 1;
+        let w = piece.pts[0][3];
+        let grid: Vec<DVec3> = piece.pts.iter().map(|h| project([h[0], h[1], h[2], w])).collect();
+        reduce(&grid, [p, q], [0.0, 1.0], [0.0, 1.0], piece, tol, 0, out, stats);
+        return;
+    }
     let (ds, dt) = (piece.s[1] - piece.s[0], piece.t[1] - piece.t[0]);
     let f = |s: f64, t: f64| eval_piece(piece, (s - piece.s[0]) / ds, (t - piece.t[0]) / dt);
     fit(&f, piece.s, piece.t, tol, 0, out, stats);
+}
+
+/// The control polygon of the Bézier curve `p` restricted to `[a, b]` (de Casteljau twice).
+fn restrict<T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>>(p: &[T], a: f64, b: f64) -> Vec<T> {
+    // Right part from a, then the left part of that up to (b - a) / (1 - a).
+    let split = |p: &[T], t: f64, left: bool| -> Vec<T> {
+        let mut work = p.to_vec();
+        let n = p.len();
+        let mut out = Vec::with_capacity(n);
+        for k in 0..n {
+            out.push(if left { work[0] } else { work[n - 1 - k] });
+            for i in 0..n - 1 - k {
+                work[i] = work[i] * (1.0 - t) + work[i + 1] * t;
+            }
+        }
+        if !left {
+            out.reverse();
+        }
+        out
+    };
+    let right = if a > 0.0 { split(p, a, false) } else { p.to_vec() };
+    if b < 1.0 { split(&right, (b - a) / (1.0 - a), true) } else { right }
+}
+
+/// Degree reduction of a polynomial piece of degree `deg` (control grid `grid`, `i` along u)
+/// over its local `[u0, u1] x [v0, v1]`: the bicubic interpolating it at the grid of thirds,
+/// with the guaranteed bound `max |P_ij - E_ij|`, where `E` is the bicubic elevated to the
+/// piece's degree (the difference of two Bézier surfaces of one degree is a Bézier surface
+/// whose values lie in the convex hull of its control points); split in four while the bound
+/// exceeds `tol`.
+#[allow(clippy::too_many_arguments)]
+fn reduce(
+    grid: &[DVec3],
+    deg: [usize; 2],
+    u: [f64; 2],
+    v: [f64; 2],
+    piece: &SurfacePiece,
+    tol: f64,
+    depth: usize,
+    out: &mut Vec<Converted>,
+    stats: &mut ConvertStats,
+) {
+    let [p, q] = deg;
+    let (pd, qd) = (p.max(3), q.max(3));
+    // The sub-piece's control grid at degree (pd, qd).
+    let rows: Vec<Vec<DVec3>> = (0..=q)
+        .map(|j| {
+            let mut r = restrict(&grid[(p + 1) * j..(p + 1) * (j + 1)], u[0], u[1]);
+            while r.len() < pd + 1 {
+                r = elevate(&r);
+            }
+            r
+        })
+        .collect();
+    let mut sub = vec![DVec3::ZERO; (pd + 1) * (qd + 1)];
+    for i in 0..=pd {
+        let mut c = restrict(&rows.iter().map(|r| r[i]).collect::<Vec<_>>(), v[0], v[1]);
+        while c.len() < qd + 1 {
+            c = elevate(&c);
+        }
+        for (j, x) in c.into_iter().enumerate() {
+            sub[i + (pd + 1) * j] = x;
+        }
+    }
+    let local = SurfacePiece {
+        deg: [pd, qd],
+        pts: sub.iter().map(|x| [x.x, x.y, x.z, 1.0]).collect(),
+        s: [0.0, 1.0],
+        t: [0.0, 1.0],
+    };
+    let patch = interpolate(&|a, b| eval_piece(&local, a, b), &interp_inverse());
+    // Elevate the bicubic to (pd, qd) and compare control points.
+    let erows: Vec<Vec<DVec3>> = (0..4)
+        .map(|j| {
+            let mut r = patch.cp[4 * j..4 * j + 4].to_vec();
+            while r.len() < pd + 1 {
+                r = elevate(&r);
+            }
+            r
+        })
+        .collect();
+    let mut bound: f64 = 0.0;
+    for i in 0..=pd {
+        let mut c: Vec<DVec3> = erows.iter().map(|r| r[i]).collect();
+        while c.len() < qd + 1 {
+            c = elevate(&c);
+        }
+        for (j, x) in c.into_iter().enumerate() {
+            bound = bound.max((x - sub[i + (pd + 1) * j]).length());
+        }
+    }
+    if bound > tol && depth < MAX_DEPTH {
+        let (um, vm) = ((u[0] + u[1]) / 2.0, (v[0] + v[1]) / 2.0);
+        for (uu, vv) in
+            [([u[0], um], [v[0], vm]), ([um, u[1]], [v[0], vm]), ([u[0], um], [vm, v[1]]), ([um, u[1]], [vm, v[1]])]
+        {
+            reduce(grid, deg, uu, vv, piece, tol, depth + 1, out, stats);
+        }
+        return;
+    }
+    if bound > tol {
+        stats.unmet += 1;
+    }
+    stats.max_bound = stats.max_bound.max(bound);
+    let map = |r: [f64; 2], d: [f64; 2]| [d[0] + (d[1] - d[0]) * r[0], d[0] + (d[1] - d[0]) * r[1]];
+    out.push(Converted { patch, s: map(u, piece.s), t: map(v, piece.t) });
 }
 
 /// Fits bicubics to `f` over `[s0, s1] x [t0, t1]` (surface parameters), splitting in four
@@ -290,6 +407,37 @@ mod tests {
         for c in &out {
             let p = c.patch.eval(0.37, 0.61);
             assert!((p.truncate().length() - 1.0).abs() < 1e-6, "{p}");
+        }
+    }
+
+    #[test]
+    fn degree_reduction_bound_holds_and_meets_the_tolerance() {
+        // A polynomial 5 x 4 piece with wavy control points.
+        let pts: Vec<H> = (0..30)
+            .map(|k| {
+                let (i, j) = ((k % 6) as f64, (k / 6) as f64);
+                [i, j, (1.7 * i).sin() * (1.3 * j).cos() + 0.1 * i * j, 1.0]
+            })
+            .collect();
+        let piece = SurfacePiece { deg: [5, 4], pts, s: [2.0, 4.0], t: [0.0, 0.5] };
+        for tol in [1e-2, 1e-4, 1e-6] {
+            let (mut out, mut st) = (Vec::new(), ConvertStats::default());
+            piece_to_bicubic(&piece, tol, &mut out, &mut st);
+            assert_eq!((st.reduced_pieces, st.unmet), (1, 0));
+            assert!(st.max_bound <= tol, "bound {} over {tol}", st.max_bound);
+            // The bound really bounds: the dense error of every patch is below it.
+            let mut dense: f64 = 0.0;
+            for c in &out {
+                for b in 0..=20 {
+                    for a in 0..=20 {
+                        let (u, v) = (a as f64 / 20.0, b as f64 / 20.0);
+                        let s = (c.s[0] + (c.s[1] - c.s[0]) * u - 2.0) / 2.0;
+                        let t = (c.t[0] + (c.t[1] - c.t[0]) * v) / 0.5;
+                        dense = dense.max((c.patch.eval(u, v) - eval_piece(&piece, s, t)).length());
+                    }
+                }
+            }
+            assert!(dense <= st.max_bound * (1.0 + 1e-9) + 1e-14, "dense {dense} above the bound {}", st.max_bound);
         }
     }
 

@@ -72,6 +72,10 @@ pub struct Report {
     pub bezier_pieces: usize,
     pub exact_pieces: usize,
     pub approximated_pieces: usize,
+    /// Approximated pieces that are polynomial of degree above 3: reduced to bicubics with a
+    /// guaranteed bound (see [`convert`]), the largest of which is `max_reduction_bound`.
+    pub reduced_pieces: usize,
+    pub max_reduction_bound: f64,
     pub patches: usize,
     pub trim_segments: usize,
     /// Entities not drawn because they are blanked.
@@ -101,7 +105,7 @@ impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
             f,
-            "IGES: {} surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated) \
+            "IGES: {} surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated, {} of them degree-reduced with bound {:.2e}) \
              -> {} bicubic patches, {} trim segments; max error {:.3e} (RMS {:.3e}) at tolerance {:.3e} {} \
              (1e{:.1} of the diagonal {:.4}); trim curves max error {:.1e} of their domain; {} failed, {} blanked; {:.2} s",
             self.nurbs_surfaces,
@@ -111,6 +115,8 @@ impl fmt::Display for Report {
             self.bezier_pieces,
             self.exact_pieces,
             self.approximated_pieces,
+            self.reduced_pieces,
+            self.max_reduction_bound,
             self.patches,
             self.trim_segments,
             self.max_error,
@@ -208,6 +214,22 @@ fn parts(model: &Model, jobs: &[Job], origins: &[PatchOrigin], path: &Path) -> V
 /// Whether the loops bound the surface (not just its domain rectangle).
 fn n1_explicit(t: &trim::Trims) -> bool {
     !t.loops.is_empty() && !t.domain_outer
+}
+
+/// The largest factor by which `m` stretches a distance (its spectral norm, by power
+/// iteration on `m^T m`, rounded up a little).
+fn stretch(m: glam::DMat3) -> f64 {
+    let g = m.transpose() * m;
+    let mut v = DVec3::new(1.0, 0.7, 0.3);
+    for _ in 0..64 {
+        let w = g * v;
+        let n = w.length();
+        if n == 0.0 || !n.is_finite() {
+            return n;
+        }
+        v = w / n;
+    }
+    (g * v).length().sqrt() * (1.0 + 1e-9)
 }
 
 /// Surfaces drawn on their own (when neither blanked nor physically dependent).
@@ -358,14 +380,17 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                 }
             },
         };
-        // The tolerance applies in model space; convert in the surface's own space.
-        let scale = j.xf.matrix3.determinant().abs().cbrt().max(1e-300);
+        // The tolerance applies in model space; convert in the surface's own space, where a
+        // distance is at most `scale` times smaller.
+        let scale = stretch(j.xf.matrix3).max(1e-300);
         let mut out: Vec<Converted> = Vec::new();
         let mut stats = ConvertStats::default();
         let pieces = j.surface.to_patches(report.tolerance / scale, &mut out, &mut stats);
         report.bezier_pieces += pieces;
         report.exact_pieces += stats.exact_pieces;
         report.approximated_pieces += stats.approximated_pieces;
+        report.reduced_pieces += stats.reduced_pieces;
+        report.max_reduction_bound = report.max_reduction_bound.max(stats.max_bound * scale);
         report.nurbs_surfaces += 1;
         let surface_index = scene.trim_surfaces.len() as u32;
         let first_patch = scene.patches.len() as u32;
