@@ -190,7 +190,7 @@ impl BtfSphere {
         let (ti, to) = self.taps();
         for (dir, tp, color) in [(self.incident, &ti, INCIDENT), (self.outgoing, &to, OUTGOING)] {
             let Some(q) = self.screen_of(dir) else { continue };
-            for (i, wgt) in tp.iter() {
+            for (i, wgt) in tp.iter().filter(|t| t.1 != 0.0) {
                 let (_, t, p) = angles(i);
                 if let Some(s) = self.screen_of((t, p)) {
                     painter.line_segment([q, s], Stroke::new(1.0, color));
@@ -223,7 +223,9 @@ impl BtfSphere {
         if !response.is_pointer_button_down_on() && !response.dragged() {
             self.dragging = None;
         }
-        let taps_text = |tp: &Taps| tp.iter().map(|(i, w)| format!("{i}: {w:.3}")).collect::<Vec<_>>().join(", ");
+        let taps_text = |tp: &Taps| {
+            tp.iter().filter(|t| t.1 != 0.0).map(|(i, w)| format!("{i}: {w:.3}")).collect::<Vec<_>>().join(", ")
+        };
         ui.colored_label(INCIDENT, format!("incident neighbours {}", taps_text(&ti)));
         ui.colored_label(OUTGOING, format!("outgoing neighbours {}", taps_text(&to)));
         egui::Grid::new("btf_values").striped(true).show(ui, |ui| {

@@ -55,12 +55,12 @@ fn atan_unit(x: f64) -> f64 {
         0.0218612288,
         -0.0040540580,
     ];
-    let x2 = x * x;
-    let mut p = A[7];
-    for a in A[..7].iter().rev() {
-        p = p * x2 + a;
-    }
-    x * p
+    // Estrin's scheme in x^2: a shorter dependency chain than Horner's.
+    let y = x * x;
+    let (y2, y4) = (y * y, y * y * y * y);
+    let p03 = (A[0] + A[1] * y) + (A[2] + A[3] * y) * y2;
+    let p47 = (A[4] + A[5] * y) + (A[6] + A[7] * y) * y2;
+    x * (p03 + p47 * y4)
 }
 
 /// `atan2(y, x)` in `[0, 2 pi)` without the library call: octant reduction and

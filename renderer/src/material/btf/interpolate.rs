@@ -95,11 +95,9 @@ fn clamp_theta(theta: f64, role: Role) -> (f64, f64) {
 #[inline]
 fn ring_pair(ring: usize, phi: f64) -> (usize, usize, f64) {
     let n = RING_COUNT[ring];
-    if n == 1 {
-        return (0, 0, 0.0);
-    }
-    // phi in [0, 2 pi): no negative or wrapped index but at 2 pi itself.
-    let y = phi.max(0.0) * (n as f64 / std::f64::consts::TAU);
+    // phi in [0, 2 pi): no negative or wrapped index but at 2 pi itself. The pole's scale
+    // is zero: its one sample twice, the second with weight zero.
+    let y = phi.max(0.0) * RING_SCALE[ring];
     let j = y as usize;
     let f = y - j as f64;
     let j = if j >= n { j - n } else { j };
@@ -107,24 +105,33 @@ fn ring_pair(ring: usize, phi: f64) -> (usize, usize, f64) {
     (RING_START[ring] + j, RING_START[ring] + k, f)
 }
 
+/// Azimuth samples per radian on each ring (zero at the pole, which has one).
+const RING_SCALE: [f64; 6] = {
+    let mut s = [0.0; 6];
+    let mut r = 1;
+    while r < 6 {
+        s[r] = RING_COUNT[r] as f64 / std::f64::consts::TAU;
+        r += 1;
+    }
+    s
+};
+
 /// The paper's scheme for one direction: linear in phi on the rings below and above theta,
-/// then linear in theta.
+/// then linear in theta. Always four taps, without branches (some may weigh zero).
 #[inline]
 pub fn quadrilinear(theta: f64, phi: f64, role: Role) -> Taps {
     let (theta, fade) = clamp_theta(theta, role);
     let x = theta * (1.0 / RING_STEP);
-    let r0 = (x as usize).min(5);
-    let t = if r0 == 5 { 0.0 } else { x - r0 as f64 };
-    let mut taps = Taps::default();
+    let r0 = (x as usize).min(4);
+    let t = (x - r0 as f64).min(1.0);
     let (a, b, f) = ring_pair(r0, phi);
-    taps.push(a, (1.0 - f) * (1.0 - t) * fade);
-    taps.push(b, f * (1.0 - t) * fade);
-    if t > 0.0 {
-        let (a, b, f) = ring_pair(r0 + 1, phi);
-        taps.push(a, (1.0 - f) * t * fade);
-        taps.push(b, f * t * fade);
+    let (c, d, g) = ring_pair(r0 + 1, phi);
+    let (lo, hi) = ((1.0 - t) * fade, t * fade);
+    Taps {
+        index: [a as u8, b as u8, c as u8, d as u8],
+        weight: [((1.0 - f) * lo) as f32, (f * lo) as f32, ((1.0 - g) * hi) as f32, (g * hi) as f32],
+        len: 4,
     }
-    taps
 }
 
 /// A direction as the schemes need it: its angles and the unit vector of its azimuth.
@@ -278,14 +285,7 @@ impl Interpolator {
                 let d = (b - a).perp_dot(c - a);
                 // l1 = (p - a) x (c - a) / d, l2 = (b - a) x (p - a) / d, expanded in p.
                 let (e, f) = (c - a, b - a);
-                [
-                    (-a.perp_dot(e)) / d,
-                    e.y / d,
-                    -e.x / d,
-                    (f.perp_dot(-a)) / d,
-                    -f.y / d,
-                    f.x / d,
-                ]
+                [(-a.perp_dot(e)) / d, e.y / d, -e.x / d, (f.perp_dot(-a)) / d, -f.y / d, f.x / d]
             })
             .collect();
         Self { vectors: vectors(), points, triangles, maps, cells }
@@ -373,7 +373,8 @@ mod tests {
                 let s: f32 = taps(scheme, t, p, Role::Outgoing).iter().map(|x| x.1).sum();
                 assert!((s - 1.0).abs() < 1e-5);
             }
-            assert_eq!(taps(scheme, std::f64::consts::FRAC_PI_2, 0.3, Role::Incident).len, 0);
+            let grazing = taps(scheme, std::f64::consts::FRAC_PI_2, 0.3, Role::Incident);
+            assert!(grazing.iter().all(|t| t.1 == 0.0), "{grazing:?}");
         }
     }
 
