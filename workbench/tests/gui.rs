@@ -228,3 +228,48 @@ fn gui_screenshot_waits_for_convergence_and_writes_png_and_exr() {
     assert!(std::fs::metadata(dir.join("shot.exr")).is_ok_and(|m| m.len() > 0));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// A file dropped on the window, as eframe hands it over.
+#[derive(Debug)]
+struct Dropped(PathBuf);
+
+impl egui::DroppedFile for Dropped {
+    fn path(&self) -> &Path {
+        &self.0
+    }
+
+    fn bytes(&self) -> Result<Vec<u8>, String> {
+        std::fs::read(&self.0).map_err(|e| e.to_string())
+    }
+}
+
+fn data(rel: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../data").join(rel)
+}
+
+#[test]
+fn gui_dropped_models_and_maps_open_and_a_long_import_can_be_cancelled() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(PathBuf::from(teapot()))));
+    h.step();
+    idle(&mut h);
+    assert_eq!(h.state().doc.title(), "teapot_newell_32patches_306verts.txt", "{}", h.state().status);
+    assert!(h.state().scene.triangles.is_empty() && h.state().scene.patches.len() == 32);
+    // An environment map lights the current scene.
+    h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(data("envmaps/studio.exr"))));
+    h.step();
+    idle(&mut h);
+    assert!(h.state().scene.environment.is_some(), "{}", h.state().status);
+    assert_eq!(h.state().doc.title(), "teapot_newell_32patches_306verts.txt");
+    // Cancel while the impeller converts: the UI carries on with the scene it had.
+    h.state_mut().open(data("models/iges/impeller.igs"));
+    h.step();
+    click(&mut h, "Cancel");
+    assert!(h.state().job.is_none());
+    assert!(h.state().status.starts_with("cancelled"), "{}", h.state().status);
+    for _ in 0..20 {
+        h.step();
+    }
+    assert_eq!(h.state().doc.title(), "teapot_newell_32patches_306verts.txt");
+}
