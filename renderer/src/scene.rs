@@ -272,10 +272,10 @@ impl Scene {
             }
         }
         for (material, m) in self.materials.iter().enumerate() {
-            if let Some(Shader::Btf { btf, .. }) = m.shader {
-                if btf as usize >= self.btfs.len() {
-                    return Err(SceneError::BadBtf { material, btf, count: self.btfs.len() });
-                }
+            if let Some(Shader::Btf { btf, .. }) = m.shader
+                && btf as usize >= self.btfs.len()
+            {
+                return Err(SceneError::BadBtf { material, btf, count: self.btfs.len() });
             }
         }
         self.validate_trims()
