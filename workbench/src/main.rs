@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "freeform",
     version,
-    about = "Direct ray tracing of freeform CAD surfaces: render, trace, bench, worker."
+    about = "Direct ray tracing of freeform CAD surfaces: the workbench window (no command, or gui), render, trace, import, bench, worker."
 )]
 struct Cli {
     /// None: open the workbench window on the default scene.
