@@ -599,7 +599,11 @@ impl TrimView {
                 (false, true) => egui::Align2::LEFT_TOP,
                 (true, true) => egui::Align2::RIGHT_TOP,
             };
-            painter.text(q + offset, align, text, egui::FontId::monospace(12.0), color);
+            // On a dark backing, readable over the fill and the loops.
+            let galley = painter.layout_no_wrap(text, egui::FontId::monospace(12.0), color);
+            let r = align.anchor_size(q + offset, galley.size());
+            painter.rect_filled(r.expand(3.0), 3.0, Color32::from_black_alpha(190));
+            painter.galley(r.min, galley, color);
             if response.clicked()
                 && let Some(pt) = scene.patch_trims.iter().find(|p| {
                     p.surface == surface
