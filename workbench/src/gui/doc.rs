@@ -79,11 +79,6 @@ impl Document {
         }
     }
 
-    /// The bounds of the visible geometry as placed.
-    pub fn bounds(&self) -> Aabb {
-        self.compose().bounds()
-    }
-
     /// The scene to render: visible parts only, each placed, with the current materials and
     /// cutting planes. Trims, origins and parts are renumbered to the kept patches.
     pub fn compose(&self) -> Scene {

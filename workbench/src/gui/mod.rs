@@ -524,8 +524,8 @@ impl Workbench {
         if self.settings.show_scene_panel {
             egui::Panel::left("scene_panel").default_size(300.0).size_range(200.0..=520.0).show(ui, |ui| {
                 egui::ScrollArea::vertical().show(ui, |ui| {
-                    let size = self.trace.bounds.diagonal().max(1e-9);
-                    let c = panels::scene_panel(ui, &mut self.doc, &mut self.selected_part, size);
+                    let bounds = self.trace.bounds;
+                    let c = panels::scene_panel(ui, &mut self.doc, &mut self.selected_part, &bounds);
                     if let Some(r) = &self.doc.report {
                         ui.separator();
                         egui::CollapsingHeader::new("Import report").show(ui, |ui| {

@@ -4,6 +4,7 @@
 use egui::{DragValue, Slider, Ui};
 use glam::DVec3;
 use renderer::material::shaders::Shader;
+use renderer::math::Aabb;
 use renderer::scene::{ClipPlane, Light, Material};
 
 use super::doc::Document;
@@ -29,8 +30,9 @@ impl Changed {
     }
 }
 
-/// The scene panel. `selected` is the selected part; `size` the scene's diagonal.
-pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>, size: f64) -> Changed {
+/// The scene panel. `selected` is the selected part; `bounds` those of the scene on show.
+pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>, bounds: &Aabb) -> Changed {
+    let size = if bounds.is_empty() { 1.0 } else { bounds.diagonal().max(1e-9) };
     let mut ch = Changed::default();
     ui.heading("Parts");
     let n = doc.parts.len();
@@ -92,7 +94,7 @@ pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>
         ch.shading = true;
     }
     ui.separator();
-    ch.merge(cutting_planes(ui, doc, size));
+    ch.merge(cutting_planes(ui, doc, bounds, size));
     ui.separator();
     ch.merge(lights(ui, &mut doc.base.lights));
     ch
@@ -102,10 +104,9 @@ fn count(rs: &[std::ops::Range<u32>]) -> u32 {
     rs.iter().map(|r| r.end.saturating_sub(r.start)).sum()
 }
 
-fn cutting_planes(ui: &mut Ui, doc: &mut Document, size: f64) -> Changed {
+fn cutting_planes(ui: &mut Ui, doc: &mut Document, b: &Aabb, size: f64) -> Changed {
     let mut ch = Changed::default();
     ui.heading("Cutting planes");
-    let b = doc.bounds();
     let centre = if b.is_empty() { DVec3::ZERO } else { b.center() };
     let mut remove = None;
     for (i, c) in doc.clip_planes.iter_mut().enumerate() {
