@@ -146,3 +146,34 @@ fn bad_analytic_entities_are_named_and_skipped() {
     assert!(w.iter().any(|m| m.contains("118 at D 7") && m.contains("out of range")), "{w:?}");
     assert!(w.iter().any(|m| m.contains("standard position")), "{w:?}");
 }
+
+#[test]
+fn model_space_only_trim_curves_are_projected_onto_the_surface() {
+    // A 144 on the square (moved by a 124 to x + 10) whose 142 has no parameter-space curve:
+    // its model-space circle (100, centre (10.5, 0.5), radius 0.25) is projected.
+    let mut square = E::sub(128, 0, SQUARE);
+    square.transform = 3;
+    let (s, r, w) = load(&[
+        square,
+        E::sub(124, 0, "1,0,0,10,0,1,0,0,0,0,1,0"),
+        E::sub(100, 0, "0,10.5,0.5,10.75,0.5,10.75,0.5"),
+        E::sub(142, 0, "0,1,0,5,2"),
+        E::new(144, 0, "1,1,0,7"),
+    ]);
+    assert_eq!((r.trimmed_surfaces, r.loops, r.failed), (1, 1, 0), "{w:?} {r}");
+    assert!(w.iter().any(|m| m.contains("1 loops projected")), "{w:?}");
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    assert_eq!(height(&ts, 10.5, 0.5), Some(0.0));
+    assert_eq!(height(&ts, 10.5 + 0.24, 0.5), Some(0.0));
+    assert_eq!(height(&ts, 10.5, 0.5 - 0.24), Some(0.0));
+    assert_eq!(height(&ts, 10.5 + 0.26, 0.5), None);
+    assert_eq!(height(&ts, 10.1, 0.1), None);
+    // The loop is the circle in (s, t): radius 0.25 about (0.5, 0.5) to the tolerance.
+    let l = &s.trim_surfaces[0].loops[0];
+    for seg in &l.segments {
+        for k in 0..=8 {
+            let q = seg.eval(k as f64 / 8.0);
+            assert!(((q - glam::DVec2::splat(0.5)).length() - 0.25).abs() < 1e-4, "{q}");
+        }
+    }
+}

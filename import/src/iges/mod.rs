@@ -27,6 +27,7 @@ pub mod model;
 pub mod names;
 pub mod nurbs;
 pub mod params;
+pub mod project;
 pub mod sections;
 pub mod spline;
 pub mod surface;
@@ -340,7 +341,13 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                 let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
                 match j.top.etype {
                     143 => trim::bounded_loops(&model, j.top, domain, opts.tolerance * d),
-                    _ => trim::trim_loops(&model, j.top, domain, opts.tolerance * d),
+                    _ => {
+                        let to_surface = model
+                            .entry(j.surface_de as i64, j.top.line)
+                            .and_then(|s| model.transform(s))
+                            .map_or(DAffine3::IDENTITY, |xf| xf.inverse());
+                        trim::trim_loops(&model, j.top, domain, opts.tolerance * d, Some((&j.surface, to_surface)))
+                    }
                 }
             })
         })
@@ -401,6 +408,13 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                 Ok(t) => {
                     for (line, msg) in &t.warnings {
                         warn(*line, &format!("{} at D {}: {msg}", j.top.etype, j.top.de));
+                    }
+                    if t.projected > 0 {
+                        let msg = format!(
+                            "{} at D {}: {} loops projected from their model-space curves (largest distance {:.2e} {})",
+                            j.top.etype, j.top.de, t.projected, t.max_projection_distance, report.units
+                        );
+                        warn(j.top.line, &msg);
                     }
                     report.trimmed_surfaces += 1;
                     report.trim_curves += t.curves;

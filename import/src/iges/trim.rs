@@ -9,7 +9,10 @@ use super::convert::{curve_to_segments, fit_curve};
 use super::model::{Entry, Model};
 use super::nurbs::{CurvePiece, NurbsCurve};
 use super::params::{EntityError, R};
+use super::project::{model_curve_pieces, project_pieces};
 use super::spline::SplineCurve;
+use super::surface::Surface;
+use glam::DAffine3;
 
 /// A trimmed surface's loops, the number of curves converted and the warnings on the way.
 #[derive(Debug, Default)]
@@ -20,12 +23,24 @@ pub struct Trims {
     pub max_error: f64,
     /// The outer loop is the surface's domain rectangle (none given, or it failed).
     pub domain_outer: bool,
+    /// Loops projected from model-space curves, and the largest model-space distance between
+    /// the surface at a projected segment and its curve.
+    pub projected: usize,
+    pub max_projection_distance: f64,
     pub warnings: Vec<(usize, String)>,
 }
 
 /// The 144's loops. `domain` is the surface's `[[s0, s1], [t0, t1]]`, used as the outer loop
 /// when the 144 has none (N1 = 0) or when its outer loop cannot be converted.
-pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> R<Trims> {
+/// `surface` (with the map from model space to its definition space) lets loops given only as
+/// model-space curves be projected onto it.
+pub fn trim_loops(
+    model: &Model,
+    e: &Entry,
+    domain: [[f64; 2]; 2],
+    tol: f64,
+    surface: Option<(&Surface, DAffine3)>,
+) -> R<Trims> {
     let p = model.params(e)?;
     let n1 = p.int(2)?;
     let n2 = p.count(3, 1 << 20)?;
@@ -37,7 +52,7 @@ pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> 
             t.loops.push(rect.clone());
             t.domain_outer = true;
         }
-        Some(ptr) => match curve_on_surface(model, ptr, p.line(4), tol, &mut t) {
+        Some(ptr) => match curve_on_surface(model, ptr, p.line(4), tol, surface, &mut t) {
             Ok(l) => t.loops.push(l),
             Err(err) => {
                 t.warnings.push((err.line, format!("{}; the outer loop is the surface's domain", err.message)));
@@ -48,7 +63,7 @@ pub fn trim_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> 
     }
     for k in 0..n2 {
         let ptr = p.int(5 + k)?;
-        match curve_on_surface(model, ptr, p.line(5 + k), tol, &mut t) {
+        match curve_on_surface(model, ptr, p.line(5 + k), tol, surface, &mut t) {
             Ok(l) => t.loops.push(l),
             Err(err) => t.warnings.push((err.line, format!("{}; hole {k} left out", err.message))),
         }
@@ -114,7 +129,14 @@ fn boundary(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut Trims) 
 }
 
 /// A 142's parameter-space curve as a loop.
-fn curve_on_surface(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut Trims) -> R<TrimLoop> {
+fn curve_on_surface(
+    model: &Model,
+    ptr: i64,
+    line: usize,
+    tol: f64,
+    surface: Option<(&Surface, DAffine3)>,
+    curves: &mut Trims,
+) -> R<TrimLoop> {
     let e = model.entry(ptr, line)?;
     if e.etype != 142 {
         return Err(EntityError::new(e.line, format!("trim boundary D {} is entity type {}, not 142", e.de, e.etype)));
@@ -122,11 +144,19 @@ fn curve_on_surface(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut
     let p = model.params(e)?;
     let bptr = p.int(3)?;
     if bptr == 0 {
-        let msg = format!(
-            "142 at D {} has no parameter-space curve (projecting its model-space curve is not implemented)",
-            e.de
-        );
-        return Err(EntityError::new(e.line, msg));
+        let Some((surface, to_surface)) = surface else {
+            return Err(EntityError::new(e.line, format!("142 at D {} has no parameter-space curve", e.de)));
+        };
+        let mut pieces = Vec::new();
+        model_curve_pieces(model, p.int(4)?, p.line(4), 0, &mut pieces)?;
+        let (segments, dist) = project_pieces(surface, to_surface, &pieces, tol);
+        curves.curves += 1;
+        curves.projected += 1;
+        curves.max_projection_distance = curves.max_projection_distance.max(dist);
+        if segments.is_empty() {
+            return Err(EntityError::new(e.line, format!("142 at D {}: its model-space curve is empty", e.de)));
+        }
+        return Ok(TrimLoop { segments });
     }
     let mut segments = Vec::new();
     param_curve(model, bptr, p.line(3), tol, 0, &mut segments, curves)?;
