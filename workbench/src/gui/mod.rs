@@ -547,7 +547,7 @@ impl Workbench {
         if self.settings.show_side_panel {
             egui::Panel::right("side_panel")
                 .default_size(360.0)
-                .size_range(240.0..=640.0)
+                .size_range(240.0..=460.0)
                 .show(ui, |ui| self.side_panel(ui));
         }
         egui::CentralPanel::no_frame().show(ui, |ui| self.viewport(ui, dt));
