@@ -525,17 +525,47 @@ impl TrimView {
         if self.show_grid {
             let (origin, cell) = grid.cell_layout();
             let s = Stroke::new(0.5, Color32::from_rgba_unmultiplied(200, 200, 200, 60));
-            // Only where the lines stay apart on screen.
+            // Only where the lines stay apart on screen: the visible cells, those listing
+            // curve pieces tinted by how many.
             if (cell * view.scale).min_element() >= 4.0 {
-                let top = origin + cell * DVec2::new(nx as f64, ny as f64);
-                for i in 0..=nx {
+                let (a, b) = (view.domain(response.rect.left_bottom()), view.domain(response.rect.right_top()));
+                let clamp = |x: f64, n: u32| x.clamp(0.0, n as f64) as u32;
+                let (i0, i1) =
+                    (clamp(((a.x - origin.x) / cell.x).floor(), nx), clamp(((b.x - origin.x) / cell.x).ceil(), nx));
+                let (j0, j1) =
+                    (clamp(((a.y - origin.y) / cell.y).floor(), ny), clamp(((b.y - origin.y) / cell.y).ceil(), ny));
+                let mut tint = egui::Mesh::default();
+                for j in j0..j1 {
+                    for i in i0..i1 {
+                        if let Some((n, _)) = grid.cell_info(i, j).filter(|c| c.0 > 0) {
+                            let lo = origin + cell * DVec2::new(i as f64, j as f64);
+                            let r = Rect::from_two_pos(view.screen(lo), view.screen(lo + cell));
+                            let alpha = (12 + 10 * n.min(8)) as u8;
+                            tint.add_colored_rect(r, Color32::from_rgba_unmultiplied(255, 255, 120, alpha));
+                        }
+                    }
+                }
+                painter.add(tint);
+                let (lo, hi) = (
+                    origin + cell * DVec2::new(i0 as f64, j0 as f64),
+                    origin + cell * DVec2::new(i1 as f64, j1 as f64),
+                );
+                for i in i0..=i1 {
                     let x = origin.x + cell.x * i as f64;
-                    painter.line_segment([view.screen(DVec2::new(x, origin.y)), view.screen(DVec2::new(x, top.y))], s);
+                    painter.line_segment([view.screen(DVec2::new(x, lo.y)), view.screen(DVec2::new(x, hi.y))], s);
                 }
-                for j in 0..=ny {
+                for j in j0..=j1 {
                     let y = origin.y + cell.y * j as f64;
-                    painter.line_segment([view.screen(DVec2::new(origin.x, y)), view.screen(DVec2::new(top.x, y))], s);
+                    painter.line_segment([view.screen(DVec2::new(lo.x, y)), view.screen(DVec2::new(hi.x, y))], s);
                 }
+            } else {
+                painter.text(
+                    response.rect.left_top() + Vec2::new(6.0, 4.0),
+                    egui::Align2::LEFT_TOP,
+                    format!("grid {nx} x {ny}: zoom in to see its cells"),
+                    egui::FontId::proportional(12.0),
+                    Color32::GRAY,
+                );
             }
         }
         if self.show_patches {
