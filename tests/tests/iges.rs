@@ -410,3 +410,20 @@ fn model_cache_round_trips_and_is_never_trusted_blindly() {
     assert!(from_cache(&load_with(&path, &opts).expect("cached again")));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn fuzzer_findings_stay_fixed() {
+    // Inputs `cargo fuzz run iges_parse` (import/fuzz) once crashed the reader with: each must
+    // now load or be refused with an error naming the file, without a panic.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/fuzz/iges_parse");
+    let mut n = 0;
+    for f in std::fs::read_dir(&dir).expect("fuzz regression folder") {
+        let path = f.expect("entry").path();
+        let bytes = std::fs::read(&path).expect("read");
+        if let Err(e) = parse_iges(&bytes, &path, &Options::default()) {
+            assert!(e.to_string().contains(&*path.to_string_lossy()), "{e}");
+        }
+        n += 1;
+    }
+    assert!(n >= 1);
+}

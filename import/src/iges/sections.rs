@@ -115,8 +115,12 @@ fn check_counts(s: &Sections, t: &Record, file: &Path) -> Result<(), ImportError
     for (k, (letter, count)) in actual.into_iter().enumerate() {
         let field = t.data.get(8 * k..8 * k + 8).unwrap_or(&[]);
         let text = String::from_utf8_lossy(field);
-        let (l, n) = text.split_at(text.len().min(1));
-        let stated = n.trim().parse::<usize>().ok().filter(|_| l.eq_ignore_ascii_case(&letter.to_string()));
+        // Split on bytes: a damaged file may hold any bytes here, not only ASCII.
+        let (l, n) = field.split_at(field.len().min(1));
+        let stated = std::str::from_utf8(n)
+            .ok()
+            .and_then(|n| n.trim().parse::<usize>().ok())
+            .filter(|_| l.eq_ignore_ascii_case(&[letter as u8]));
         match stated {
             Some(n) if n == count => {}
             Some(n) => {
