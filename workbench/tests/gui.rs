@@ -262,6 +262,11 @@ fn gui_dropped_models_and_maps_open_and_a_long_import_can_be_cancelled() {
     idle(&mut h);
     assert!(h.state().scene.environment.is_some(), "{}", h.state().status);
     assert_eq!(h.state().doc.title(), "teapot_newell_32patches_306verts.txt");
+    // The light-sample inspector shows the map's samples; its commands reach the scene.
+    click(&mut h, "Light samples");
+    assert!(h.state().light_view.canvas.is_some(), "the map is drawn");
+    h.state_mut().apply_inspector(inspectors::Command::SetLightSamples { n: 256, k: 4 });
+    assert_eq!(h.state().scene.environment.as_ref().map(|e| e.samples), Some(4));
     // Cancel while the impeller converts: the UI carries on with the scene it had.
     h.state_mut().open(data("models/iges/impeller.igs"));
     h.step();
