@@ -117,7 +117,8 @@ fn a_stalled_worker_is_dropped_and_its_tiles_traced_elsewhere() {
 fn a_worker_of_another_protocol_version_is_refused() {
     let (_, st, log) = run(1, vec![worker(&["--protocol-version", "999"])], None);
     let line = log.iter().find(|l| l.contains("refused")).unwrap_or_else(|| panic!("{log:#?}"));
-    assert!(line.contains("version 999") && line.contains("version 1"), "{line}");
+    let ours = format!("version {}", renderer::session::protocol::PROTOCOL_VERSION);
+    assert!(line.contains("version 999") && line.contains(&ours), "{line}");
     assert_eq!(st.workers_alive(), 1);
     // Through the command line, with no other worker: the render fails, and says why.
     let d = std::env::temp_dir().join(format!("freeform-session-{}", std::process::id()));
@@ -134,7 +135,8 @@ fn a_worker_of_another_protocol_version_is_refused() {
     assert!(!o.status.success() && !out.exists(), "{err}");
     assert!(err.contains("every worker was dropped"), "{err}");
     assert!(err.contains("refused") && err.contains("protocol version 7"), "{err}");
-    assert!(err.contains("the session speaks worker protocol version 1, this worker speaks version 7"), "{err}");
+    let said = format!("the session speaks worker protocol {ours}, this worker speaks version 7");
+    assert!(err.contains(&said), "{err}");
 }
 
 #[test]
