@@ -161,7 +161,7 @@ fn model_space_only_trim_curves_are_projected_onto_the_surface() {
         E::new(144, 0, "1,1,0,7"),
     ]);
     assert_eq!((r.trimmed_surfaces, r.loops, r.failed), (1, 1, 0), "{w:?} {r}");
-    assert!(w.iter().any(|m| m.contains("1 loops projected")), "{w:?}");
+    assert!(w.iter().any(|m| m.contains("1 trim curves projected")), "{w:?}");
     let ts = TraceScene::build(&s, &GeometrySettings::default());
     assert_eq!(height(&ts, 10.5, 0.5), Some(0.0));
     assert_eq!(height(&ts, 10.5 + 0.24, 0.5), Some(0.0));
@@ -176,4 +176,51 @@ fn model_space_only_trim_curves_are_projected_onto_the_surface() {
             assert!(((q - glam::DVec2::splat(0.5)).length() - 0.25).abs() < 1e-4, "{q}");
         }
     }
+}
+
+#[test]
+fn brep_faces_are_trimmed_by_their_loops() {
+    // A 186 solid -> 514 shell -> 510 face on the square, one 508 loop of four 504 edges
+    // (110 lines in model space, the third stored backwards and used with OF = 0), projected
+    // onto the surface; then the same loop with parameter-space curves given in the 508.
+    let brep = |pcurves: bool| {
+        let edge = |n: usize, of: i32, pc: usize| {
+            if pcurves { format!("0,13,{n},{of},1,0,{pc}") } else { format!("0,13,{n},{of},0") }
+        };
+        let lp = format!("4,{},{},{},{}", edge(1, 1, 23), edge(2, 1, 25), edge(3, 0, 27), edge(4, 1, 29));
+        let text = [
+            "0.2,0.2,0,0.8,0.2,0",
+            "0.8,0.2,0,0.8,0.8,0",
+            "0.2,0.8,0,0.8,0.8,0", // backwards: d -> c
+            "0.2,0.8,0,0.2,0.2,0",
+        ];
+        let uv = ["0.2,0.2,0,0.8,0.2,0", "0.8,0.2,0,0.8,0.8,0", "0.8,0.8,0,0.2,0.8,0", "0.2,0.8,0,0.2,0.2,0"];
+        let (s, r, w) = load(&[
+            E::sub(128, 0, SQUARE),
+            E::sub(502, 1, "4,0.2,0.2,0,0.8,0.2,0,0.8,0.8,0,0.2,0.8,0"),
+            E::sub(110, 0, text[0]),
+            E::sub(110, 0, text[1]),
+            E::sub(110, 0, text[2]),
+            E::sub(110, 0, text[3]),
+            E::sub(504, 1, "4,5,3,1,3,2,7,3,2,3,3,9,3,4,3,3,11,3,4,3,1"),
+            E::sub(508, 1, &lp),
+            E::sub(510, 1, "1,1,1,15"),
+            E::sub(514, 1, "1,17,1"),
+            E::new(186, 0, "19,1,0"),
+            E::sub(110, 0, uv[0]),
+            E::sub(110, 0, uv[1]),
+            E::sub(110, 0, uv[2]),
+            E::sub(110, 0, uv[3]),
+        ]);
+        assert_eq!((r.nurbs_surfaces, r.trimmed_surfaces, r.loops, r.failed), (1, 1, 1, 0), "{w:?} {r}");
+        assert!(!w.iter().any(|m| m.contains("gap")), "{w:?}");
+        assert_eq!(w.iter().any(|m| m.contains("4 trim curves projected")), !pcurves, "{w:?}");
+        let ts = TraceScene::build(&s, &GeometrySettings::default());
+        assert_eq!(height(&ts, 0.5, 0.5), Some(0.0));
+        assert_eq!(height(&ts, 0.75, 0.25), Some(0.0));
+        assert_eq!(height(&ts, 0.1, 0.1), None);
+        assert_eq!(height(&ts, 0.9, 0.5), None);
+    };
+    brep(false);
+    brep(true);
 }

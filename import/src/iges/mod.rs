@@ -22,6 +22,7 @@
 //! their surface's `(s, t)` domain diagonal. The conversion error is then measured against the
 //! original NURBS on a 9 x 9 grid per output patch and reported as maximum and RMS.
 
+pub mod brep;
 pub mod convert;
 pub mod model;
 pub mod names;
@@ -158,7 +159,7 @@ struct Job<'a> {
 }
 
 fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
-    let (surf_entry, xf) = if matches!(e.etype, 143 | 144) {
+    let (surf_entry, xf) = if matches!(e.etype, 143 | 144 | 510) {
         let p = model.params(e)?;
         let at = if e.etype == 143 { 2 } else { 1 };
         let s = model.entry(p.int(at)?, p.line(at))?;
@@ -271,7 +272,8 @@ fn instance_members<'a>(
 }
 
 /// Entity types read as part of others or carrying no geometry: no warning.
-const QUIET: [i32; 16] = [0, 100, 102, 104, 106, 110, 112, 124, 126, 141, 142, 308, 314, 402, 406, 116];
+const QUIET: [i32; 20] =
+    [0, 100, 102, 104, 106, 110, 112, 116, 124, 126, 141, 142, 308, 314, 402, 406, 502, 504, 508, 510];
 
 pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImport, ImportError> {
     let start = Instant::now();
@@ -284,7 +286,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
     let mut report = Report { entities: model.entries.len(), units: model.global.units.clone(), ..Report::default() };
     let mut candidates: Vec<(&Entry, DAffine3)> = Vec::new();
     for e in &model.entries {
-        let drawn = DRAWN.contains(&e.etype) || e.etype == 408;
+        let drawn = DRAWN.contains(&e.etype) || matches!(e.etype, 186 | 408 | 514);
         if !drawn {
             if !QUIET.contains(&e.etype) && e.status.subordinate & 1 == 0 {
                 report.skipped.entry(e.etype).or_insert((0, e.line)).0 += 1;
@@ -296,6 +298,18 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
         }
         if e.status.blank == 1 {
             report.blanked += 1;
+            continue;
+        }
+        if matches!(e.etype, 186 | 514) {
+            match brep::faces(&model, e) {
+                Ok(faces) => {
+                    candidates.extend(faces.into_iter().map(|f| (f, model.transform(e).unwrap_or(DAffine3::IDENTITY))))
+                }
+                Err(err) => {
+                    report.failed += 1;
+                    warn(err.line, &format!("{} at D {} skipped: {}", e.etype, e.de, err.message));
+                }
+            }
             continue;
         }
         if e.etype != 408 {
@@ -336,18 +350,17 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
     let trims: Vec<Option<Result<trim::Trims, EntityError>>> = jobs
         .iter()
         .map(|j| {
-            matches!(j.top.etype, 143 | 144).then(|| {
+            matches!(j.top.etype, 143 | 144 | 510).then(|| {
                 let domain = j.surface.domain();
                 let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
+                let to_surface = model
+                    .entry(j.surface_de as i64, j.top.line)
+                    .and_then(|s| model.transform(s))
+                    .map_or(DAffine3::IDENTITY, |xf| xf.inverse());
                 match j.top.etype {
                     143 => trim::bounded_loops(&model, j.top, domain, opts.tolerance * d),
-                    _ => {
-                        let to_surface = model
-                            .entry(j.surface_de as i64, j.top.line)
-                            .and_then(|s| model.transform(s))
-                            .map_or(DAffine3::IDENTITY, |xf| xf.inverse());
-                        trim::trim_loops(&model, j.top, domain, opts.tolerance * d, Some((&j.surface, to_surface)))
-                    }
+                    510 => brep::face_loops(&model, j.top, &j.surface, to_surface, opts.tolerance * d),
+                    _ => trim::trim_loops(&model, j.top, domain, opts.tolerance * d, Some((&j.surface, to_surface))),
                 }
             })
         })
@@ -411,7 +424,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     }
                     if t.projected > 0 {
                         let msg = format!(
-                            "{} at D {}: {} loops projected from their model-space curves (largest distance {:.2e} {})",
+                            "{} at D {}: {} trim curves projected from model space onto the surface (largest distance {:.2e} {})",
                             j.top.etype, j.top.de, t.projected, t.max_projection_distance, report.units
                         );
                         warn(j.top.line, &msg);

@@ -23,7 +23,7 @@ pub struct Trims {
     pub max_error: f64,
     /// The outer loop is the surface's domain rectangle (none given, or it failed).
     pub domain_outer: bool,
-    /// Loops projected from model-space curves, and the largest model-space distance between
+    /// Curves projected from model space, and the largest model-space distance between
     /// the surface at a projected segment and its curve.
     pub projected: usize,
     pub max_projection_distance: f64,
@@ -166,7 +166,7 @@ fn curve_on_surface(
     Ok(TrimLoop { segments })
 }
 
-fn param_curve(
+pub fn param_curve(
     model: &Model,
     ptr: i64,
     line: usize,
