@@ -241,6 +241,7 @@ mod tests {
         let square = |z: f64| {
             let p = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)].map(|(x, y)| DVec3::new(x, y, z));
             [[p[0], p[1], p[2]], [p[0], p[2], p[3]]].map(|v| SceneTriangle {
+                uv: None,
                 tri: Triangle { v },
                 normals: None,
                 material: 0,

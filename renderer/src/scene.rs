@@ -4,7 +4,7 @@
 use std::ops::Range;
 use std::sync::Arc;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use crate::camera::Camera;
 use crate::environment::EnvMap;
@@ -13,6 +13,7 @@ use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::triangle::Triangle;
 use crate::material::btf::Btf;
 use crate::material::shaders::Shader;
+use crate::material::texture::Texture;
 use crate::trim::{PatchTrim, TrimSurface};
 
 /// A material: Phong (Lambert when `specular` is zero) unless `shader` names one of the
@@ -25,6 +26,9 @@ pub struct Material {
     pub specular: DVec3,
     pub shininess: f64,
     pub shader: Option<Shader>,
+    /// An image texture scaling `diffuse` (Phong materials only), looked up at the surface's
+    /// `(u, v)`.
+    pub texture: Option<Texture>,
 }
 
 impl Default for Material {
@@ -35,6 +39,7 @@ impl Default for Material {
             specular: DVec3::splat(0.2),
             shininess: 40.0,
             shader: None,
+            texture: None,
         }
     }
 }
@@ -82,6 +87,8 @@ pub struct SceneTriangle {
     pub tri: Triangle,
     /// Vertex normals for smooth shading, if the mesh has them.
     pub normals: Option<[DVec3; 3]>,
+    /// Texture coordinates of the vertices (OBJ `vt`), if the mesh has them.
+    pub uv: Option<[DVec2; 3]>,
     pub material: u32,
 }
 

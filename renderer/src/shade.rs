@@ -77,12 +77,12 @@ pub fn radiance_split(
 }
 
 /// Keeps the first surface's environment light: `e` as shaded, `plain` as the untextured
-/// material would reflect it.
-fn keep(split: Option<&mut Split>, e: DVec3, plain: DVec3) {
+/// material would reflect it, and `texel`, the texture's factor, where no light came.
+fn keep(split: Option<&mut Split>, e: DVec3, plain: DVec3, texel: DVec3) {
     if let Some(s) = split {
-        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 1.0 };
+        let ratio = |a: f64, b: f64, t: f64| if b > 0.0 { a / b } else { t };
         s.light = plain;
-        s.albedo = DVec3::new(ratio(e.x, plain.x), ratio(e.y, plain.y), ratio(e.z, plain.z));
+        s.albedo = DVec3::new(ratio(e.x, plain.x, texel.x), ratio(e.y, plain.y, texel.y), ratio(e.z, plain.z, texel.z));
     }
 }
 
@@ -114,19 +114,35 @@ fn trace(
     let origin = hit.point + ng * eps * 4.0;
     let visible = |wi: DVec3, dist: f64| !ts.occluded(&Ray::new(origin, wi).with_range(eps, dist * (1.0 - 1e-9)));
     let Some(shader) = m.shader else {
-        // Plain Phong, in the intensity convention of the lights (no 1/pi).
-        let mut c = m.diffuse * scene.ambient;
+        // Plain Phong, in the intensity convention of the lights (no 1/pi); a texture scales
+        // the diffuse colour.
+        let texel = m.texture.as_ref().map(|t| t.sample(s.uv));
+        let diffuse = texel.map_or(m.diffuse, |t| m.diffuse * t);
+        let mut c = diffuse * scene.ambient;
         for (wi, dist, e) in light_rays(lights, hit.point) {
             let cos = n.dot(wi);
             if cos > 0.0 && visible(wi, dist) {
                 let h = (wi + view).normalize_or_zero();
-                c += e * (m.diffuse * cos + m.specular * n.dot(h).max(0.0).powf(m.shininess));
+                c += e * (diffuse * cos + m.specular * n.dot(h).max(0.0).powf(m.shininess));
             }
         }
         if let Some(env) = &scene.environment {
-            let phong = Shader::Phong { diffuse: m.diffuse, specular: m.specular, shininess: m.shininess };
-            let e = environment_light(env, &phong, n, view, key, &visible);
-            keep(split, e, e);
+            let phong = |diffuse, specular| Shader::Phong { diffuse, specular, shininess: m.shininess };
+            let (e, plain) = match texel {
+                None => {
+                    let [e] = environment_light(env, [&phong(m.diffuse, m.specular)], n, view, key, &visible);
+                    (e, e)
+                }
+                // The diffuse and specular lobes apart, so the filter sees the light without
+                // the texture.
+                Some(t) => {
+                    let (d, sp) = (phong(m.diffuse, DVec3::ZERO), phong(DVec3::ZERO, m.specular));
+                    let lobes: [&dyn Reflect; 2] = [&d, &sp];
+                    let [d, sp] = environment_light(env, lobes, n, view, key, &visible);
+                    (d * t + sp, d + sp)
+                }
+            };
+            keep(split, e, plain, texel.unwrap_or(DVec3::ONE));
             c += e;
         }
         return c;
@@ -141,8 +157,8 @@ fn trace(
         }
     }
     if let Some(env) = &scene.environment {
-        let e = environment_light(env, &surf, n, view, key, &visible);
-        keep(split, e, e);
+        let [e] = environment_light(env, [&surf], n, view, key, &visible);
+        keep(split, e, e, DVec3::ONE);
         c += e;
     }
     if depth + 1 < MAX_DEPTH {
@@ -180,23 +196,26 @@ fn light_rays(lights: &[Light], p: DVec3) -> impl Iterator<Item = (DVec3, f64, D
 }
 
 /// The environment's light samples for this camera sample, each a directional light with a
-/// shadow ray (paper section 4.1).
-fn environment_light(
+/// shadow ray (paper section 4.1), reflected by each of `lobes` (one shadow ray per sample
+/// for all of them).
+fn environment_light<const K: usize>(
     env: &crate::scene::Environment,
-    shader: &impl Reflect,
+    lobes: [&dyn Reflect; K],
     n: DVec3,
     view: DVec3,
     key: LightPick,
     visible: &impl Fn(DVec3, f64) -> bool,
-) -> DVec3 {
+) -> [DVec3; K] {
     let (k, sets) = (env.samples as usize, key.sets.max(1) as usize);
     let first = k * (key.set as usize % sets);
-    let mut c = DVec3::ZERO;
+    let mut c = [DVec3::ZERO; K];
     for ls in env.distribution.samples(&env.map, k * sets, first, k, key.seed | 1) {
-        let f = shader.direct(n, view, ls.dir);
-        if f != DVec3::ZERO && visible(ls.dir, f64::INFINITY) {
-            c += ls.power * f;
+        let f = lobes.map(|l| l.direct(n, view, ls.dir));
+        if f.iter().any(|f| *f != DVec3::ZERO) && visible(ls.dir, f64::INFINITY) {
+            for (c, f) in c.iter_mut().zip(f) {
+                *c += ls.power * f;
+            }
         }
     }
-    c * sets as f64
+    c.map(|c| c * sets as f64)
 }

@@ -4,7 +4,7 @@
 
 use std::time::Instant;
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
 use crate::accel::bvh::{BuildPrim, Bvh, BvhSettings, RayBox};
@@ -49,6 +49,9 @@ pub struct Surface {
     pub normal: DVec3,
     pub geometric_normal: DVec3,
     pub material: u32,
+    /// Texture coordinates: a patch's own `(u, v)`, a triangle's interpolated vertex
+    /// coordinates (its barycentrics `(b1, b2)` without them).
+    pub uv: DVec2,
 }
 
 /// Counts and timings of the preprocess.
@@ -71,6 +74,7 @@ pub struct TraceScene {
     pub subpatches: Vec<SubPatch>,
     pub triangles: Vec<Triangle>,
     triangle_normals: Vec<Option<[DVec3; 3]>>,
+    triangle_uvs: Vec<Option<[DVec2; 3]>>,
     triangle_material: Vec<u32>,
     pub bvh: Bvh4,
     pub bounds: Aabb,
@@ -138,6 +142,7 @@ impl TraceScene {
             patch_diag,
             subpatches,
             triangle_normals: scene.triangles.iter().map(|t| t.normals).collect(),
+            triangle_uvs: scene.triangles.iter().map(|t| t.uv).collect(),
             triangle_material: scene.triangles.iter().map(|t| t.material).collect(),
             triangles,
             bounds: scene.bounds(),
@@ -313,7 +318,8 @@ impl TraceScene {
         match hit.kind {
             HitKind::Patch { patch, u, v, .. } => {
                 let n = self.patches[patch as usize].normal(u, v).unwrap_or(DVec3::Z);
-                Surface { normal: n, geometric_normal: n, material: self.patch_material[patch as usize] }
+                let material = self.patch_material[patch as usize];
+                Surface { normal: n, geometric_normal: n, material, uv: DVec2::new(u, v) }
             }
             HitKind::Triangle { index, b1, b2 } => {
                 let i = index as usize;
@@ -322,7 +328,11 @@ impl TraceScene {
                     Some(vn) => (vn[0] * (1.0 - b1 - b2) + vn[1] * b1 + vn[2] * b2).normalize_or(g),
                     None => g,
                 };
-                Surface { normal: n, geometric_normal: g, material: self.triangle_material[i] }
+                let uv = match self.triangle_uvs[i] {
+                    Some(t) => t[0] * (1.0 - b1 - b2) + t[1] * b1 + t[2] * b2,
+                    None => DVec2::new(b1, b2),
+                };
+                Surface { normal: n, geometric_normal: g, material: self.triangle_material[i], uv }
             }
         }
     }

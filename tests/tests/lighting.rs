@@ -32,8 +32,10 @@ fn the_scene_file_names_shaders_and_an_environment() {
 
 #[test]
 fn shaders_and_environment_survive_the_wire() {
-    let s = paint_scene();
+    let mut s = paint_scene();
     let back = decode_scene(&encode_scene(&s)).expect("decodes");
+    // Part names and patch origins are the workbench's; workers only render.
+    (s.parts, s.origins) = (Vec::new(), Vec::new());
     assert_eq!(back, s);
 }
 

@@ -19,6 +19,7 @@ use crate::material::btf::Scheme;
 use crate::material::btf::file as btf_file;
 use crate::material::btf::surface::BtfMapping;
 use crate::material::shaders::Shader;
+use crate::material::texture::Texture;
 use crate::scene::{ClipPlane, Environment, Light, Material, Scene, ScenePatch, SceneTriangle};
 use crate::trace_scene::GeometrySettings;
 use crate::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
@@ -87,7 +88,7 @@ pub fn get_geometry_settings(r: &mut WireReader) -> Result<GeometrySettings, Wir
 }
 
 fn put_material(w: &mut WireWriter, m: &Material) {
-    let Material { name, diffuse, specular, shininess, shader } = m;
+    let Material { name, diffuse, specular, shininess, shader, texture } = m;
     w.str(name);
     w.dvec3(*diffuse);
     w.dvec3(*specular);
@@ -125,6 +126,39 @@ fn put_material(w: &mut WireWriter, m: &Material) {
             w.u8(Scheme::ALL.iter().position(|&s| s == scheme).unwrap_or(0) as u8);
         }
     }
+    put_texture(w, texture);
+}
+
+fn put_texture(w: &mut WireWriter, t: &Option<Texture>) {
+    let Some(Texture { file, width, height, texels, scale }) = t else {
+        w.u8(0);
+        return;
+    };
+    w.u8(1);
+    w.str(file);
+    w.u32(*width);
+    w.u32(*height);
+    w.f64(scale.x);
+    w.f64(scale.y);
+    w.u64(texels.len() as u64);
+    texels.iter().for_each(|t| w.vec3(*t));
+}
+
+fn get_texture(r: &mut WireReader) -> Result<Option<Texture>, WireError> {
+    if !r.bool("texture flag")? {
+        return Ok(None);
+    }
+    let file = r.str("texture file")?;
+    let (width, height) = (r.u32("texture")?, r.u32("texture")?);
+    let scale = glam::DVec2::new(r.f64("texture scale")?, r.f64("texture scale")?);
+    let n = r.count(12, "texture texels")?;
+    let mut texels = Vec::with_capacity(n);
+    for _ in 0..n {
+        texels.push(r.vec3("texture texel")?);
+    }
+    Texture::new(file, width, height, texels, scale)
+        .map(Some)
+        .ok_or(WireError::Invalid { what: "texture size", value: n as u64 })
 }
 
 fn get_shader(r: &mut WireReader) -> Result<Option<Shader>, WireError> {
@@ -238,12 +272,19 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
     }
     w.u64(triangles.len() as u64);
     for t in triangles {
-        let SceneTriangle { tri, normals, material } = t;
+        let SceneTriangle { tri, normals, uv, material } = t;
         tri.v.iter().for_each(|v| w.dvec3(*v));
         match normals {
             Some(n) => {
                 w.u8(1);
                 n.iter().for_each(|v| w.dvec3(*v));
+            }
+            None => w.u8(0),
+        }
+        match uv {
+            Some(uv) => {
+                w.u8(1);
+                uv.iter().for_each(|t| t.to_array().into_iter().for_each(|c| w.f64(c)));
             }
             None => w.u8(0),
         }
@@ -347,7 +388,16 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
         } else {
             None
         };
-        triangles.push(SceneTriangle { tri, normals, material: r.u32("triangle material")? });
+        let uv = if r.bool("triangle uv")? {
+            let mut t = [glam::DVec2::ZERO; 3];
+            for p in t.iter_mut() {
+                *p = glam::DVec2::new(r.f64("triangle uv")?, r.f64("triangle uv")?);
+            }
+            Some(t)
+        } else {
+            None
+        };
+        triangles.push(SceneTriangle { tri, normals, uv, material: r.u32("triangle material")? });
     }
     let n = r.count(8 + 56, "materials")?;
     let mut materials = Vec::with_capacity(n);
@@ -358,6 +408,7 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
             specular: r.dvec3("material")?,
             shininess: r.f64("material")?,
             shader: get_shader(&mut r)?,
+            texture: get_texture(&mut r)?,
         });
     }
     let n = r.count(49, "lights")?;
@@ -417,9 +468,23 @@ mod tests {
             triangles: vec![SceneTriangle {
                 tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] },
                 normals: Some([DVec3::Z; 3]),
+                uv: Some([glam::DVec2::ZERO, glam::DVec2::X, glam::DVec2::Y]),
                 material: 0,
             }],
-            materials: vec![Material::default(), Material { name: "red".into(), ..Material::default() }],
+            materials: vec![
+                Material::default(),
+                Material {
+                    name: "red".into(),
+                    texture: Texture::new(
+                        "wood.png".into(),
+                        2,
+                        1,
+                        vec![glam::Vec3::ONE, glam::Vec3::X],
+                        glam::DVec2::new(2.0, 3.0),
+                    ),
+                    ..Material::default()
+                },
+            ],
             lights: vec![Light::Point { position: DVec3::ONE, intensity: DVec3::splat(2.0) }],
             camera: Some(Camera::look_at(DVec3::Z * 5.0, DVec3::ZERO, DVec3::Y, 30.0)),
             trim_surfaces: vec![TrimSurface {

@@ -33,7 +33,7 @@ fn tessellated(scene: &Scene, n: u32) -> Scene {
     }
     Scene {
         patches: Vec::new(),
-        triangles: tris.into_iter().map(|tri| SceneTriangle { tri, normals: None, material: 0 }).collect(),
+        triangles: tris.into_iter().map(|tri| SceneTriangle { tri, normals: None, uv: None, material: 0 }).collect(),
         ..Scene::default()
     }
 }

@@ -103,7 +103,7 @@ pub fn ground(scene: &mut Scene) {
         (DVec3::new(-2.0, y, -2.0), DVec3::new(4.0, y, -2.0), DVec3::new(4.0, y, 4.0), DVec3::new(-2.0, y, 4.0));
     for tri in [[a, c, b], [a, d, c]] {
         let tri = renderer::geometry::triangle::Triangle { v: tri };
-        scene.triangles.push(SceneTriangle { tri, normals: None, material: 0 });
+        scene.triangles.push(SceneTriangle { tri, normals: None, uv: None, material: 0 });
     }
 }
 
