@@ -23,10 +23,10 @@ use toml::Spanned;
 use crate::Loaded;
 use crate::bezier_text::parse_bezier_text;
 use crate::envmap::load_envmap;
-use crate::texture::load_texture;
 use crate::error::ImportError;
 use crate::obj::parse_obj;
 use crate::shapes::square;
+use crate::texture::load_texture;
 use crate::transform::Transform;
 
 #[derive(Deserialize)]

@@ -104,7 +104,12 @@ mod tests {
         let n = t.normal(DVec3::new(1.0, 1.0, 0.0));
         assert!(close(n, DVec3::new(4.0, 1.0, 0.0).normalize()));
         let m = Transform::new(DVec3::ZERO, DVec3::ZERO, DVec3::new(-1.0, 1.0, 1.0)).unwrap_or(Transform::IDENTITY);
-        let tri = SceneTriangle { tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] }, normals: None, uv: None, material: 0 };
+        let tri = SceneTriangle {
+            tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] },
+            normals: None,
+            uv: None,
+            material: 0,
+        };
         let out = m.triangle(&tri);
         assert!(close(out.tri.geometric_normal(), DVec3::Z));
     }
