@@ -201,7 +201,9 @@ impl Pick {
                 r.push(("Patch", p.patch.to_string()));
                 match &p.origin {
                     Some(o) => {
-                        r.push(("File", if o.file.is_empty() { "(built in)".into() } else { o.file.clone() }));
+                        // The file's name (the panel shows the whole path on hover).
+                        let name = std::path::Path::new(&o.file).file_name().map(|n| n.to_string_lossy().into_owned());
+                        r.push(("File", name.unwrap_or_else(|| "(built in)".into())));
                         if o.entity != 0 {
                             r.push(("Entity", format!("type {} at DE line {}", o.entity, o.de_line)));
                         }
@@ -211,16 +213,12 @@ impl Pick {
                             format!("{} x {}{}", o.degree.0, o.degree.1, if o.rational { ", rational" } else { "" }),
                         ));
                         let count = o.patches.end - o.patches.start;
+                        let split = if count > o.pieces { ", split to meet the tolerance" } else { "" };
                         r.push((
                             "Conversion",
-                            format!(
-                                "{}; {} Bezier piece(s) -> {} patch(es){}",
-                                if o.approximated { "approximated" } else { "exact" },
-                                o.pieces,
-                                count,
-                                if count > o.pieces { ", split to meet the tolerance" } else { "" }
-                            ),
+                            format!("{}{split}", if o.approximated { "approximated" } else { "exact" }),
                         ));
+                        r.push(("Pieces", format!("{} Bezier -> {count} patch(es)", o.pieces)));
                         r.push(("Measured error", format!("{:.3e}", o.max_error)));
                     }
                     None => r.push(("Source", "not recorded".into())),
@@ -236,11 +234,10 @@ impl Pick {
                     let kind = |i: usize| if p.loop_depths[i] % 2 == 0 { "outer" } else { "inner" };
                     let inside: Vec<String> = h.enclosing.iter().map(|&i| format!("{i} ({})", kind(i))).collect();
                     let inside = if inside.is_empty() { "none".to_string() } else { inside.join(", ") };
-                    let nearest = h
-                        .nearest
-                        .map(|(i, d)| format!("; nearest loop {i} ({}) at {d:.3e}", kind(i)))
-                        .unwrap_or_default();
-                    r.push(("Trim loops", format!("inside {inside} of {}{nearest}", p.loop_depths.len())));
+                    r.push(("Enclosing loops", format!("{inside} of {}", p.loop_depths.len())));
+                    if let Some((i, d)) = h.nearest {
+                        r.push(("Nearest loop", format!("{i} ({}) at {d:.3e}", kind(i))));
+                    }
                 }
                 r.push(("Sub-patches", p.subpatches.len().to_string()));
             }
@@ -430,9 +427,13 @@ impl PatchInspector {
             return out;
         };
         egui::Grid::new("patch_inspector_rows").num_columns(2).striped(true).show(ui, |ui| {
+            let path = pick.patch().and_then(|p| p.origin.as_ref()).map(|o| o.file.as_str()).unwrap_or_default();
             for (k, v) in pick.rows() {
                 ui.label(k);
-                ui.label(v);
+                let r = ui.label(v);
+                if k == "File" && !path.is_empty() {
+                    r.on_hover_text(path);
+                }
                 ui.end_row();
             }
         });

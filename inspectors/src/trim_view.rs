@@ -438,7 +438,7 @@ impl TrimView {
                 self.zoom = 1.0;
             }
         });
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.checkbox(&mut self.show_fill, "Kept region");
             ui.checkbox(&mut self.show_edges, "Triangles");
             ui.checkbox(&mut self.show_grid, "Grid cells");

@@ -107,7 +107,9 @@ fn pick_reports_patch_origin_hit_and_trim_and_projects_back_to_its_pixel() {
     let (i, d) = h.nearest.expect("nearest");
     let edge = p.u.min(p.v).min(1.0 - p.u).min(1.0 - p.v);
     assert!(i == 0 && (d - edge).abs() < 1e-12 && (d - 0.15).abs() < 0.01, "{h:?}");
-    assert_eq!(row("Trim loops"), format!("inside 0 (outer) of 2; nearest loop 0 (outer) at {d:.3e}"));
+    assert_eq!(row("Enclosing loops"), "0 (outer) of 2");
+    assert_eq!(row("Nearest loop"), format!("0 (outer) at {d:.3e}"));
+    assert_eq!((row("Conversion").as_str(), row("Pieces").as_str()), ("exact", "1 Bezier -> 1 patch(es)"));
     // The loops on the surface: the nearest (the plate's edge) first, then the hole, whose
     // points lie on the patch at the circle (x = u and y = v on this plate).
     assert_eq!(p.loop_curves.len(), 2);
