@@ -27,3 +27,34 @@ fn every_example_scene_loads_and_renders() {
         assert!(film.pixels.iter().any(|p| p.max_element() > 0.05), "{}: the image is black", f.display());
     }
 }
+
+/// A white Lambertian floor under a point light of intensity `I` at height `h`: radiance
+/// `I cos / r^2` (the lights' convention: no 1/pi), and zero where a square occludes it.
+#[test]
+fn point_lights_fall_off_with_the_square_of_the_distance_and_cast_shadows() {
+    use renderer::glam::DVec3;
+    use renderer::math::Ray;
+    use renderer::scene::{Light, Material, Scene};
+    let mut s = Scene { ambient: DVec3::ZERO, ..Scene::default() };
+    s.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, ..Material::default() };
+    s.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 20.0, 0));
+    // A small square at height 1 over x = 4.
+    s.triangles.extend(import::shapes::square(DVec3::new(4.0, 1.0, 0.0), DVec3::Y, 0.5, 0));
+    let (h, i) = (2.0, 8.0);
+    let lights = [Light::Point { position: DVec3::new(0.0, h, 0.0), intensity: DVec3::splat(i) }];
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    let seen = |x: f64| {
+        let target = DVec3::new(x, 0.0, 0.3);
+        let eye = target + DVec3::new(0.1, 5.0, 0.2);
+        renderer::shade::radiance(&ts, &s, &lights, &Ray::new(eye, target - eye), 1).x
+    };
+    for x in [0.0, 1.0, 2.5] {
+        let d = DVec3::new(x, -h, 0.3);
+        let want = i * (h / d.length()) / d.length_squared();
+        assert!((seen(x) - want).abs() < 1e-9 * want, "x = {x}: {} against {want}", seen(x));
+    }
+    // Behind the small square, seen from the light: x = 8 at the floor (the square is at
+    // x = 4, half way down).
+    assert_eq!(seen(8.0), 0.0, "the square's shadow");
+    assert!(seen(9.0) > 0.0, "lit past the shadow");
+}
