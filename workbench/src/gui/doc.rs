@@ -21,6 +21,8 @@ pub struct PartState {
     /// Applied after the rotation.
     pub translate: DVec3,
     pub centre: DVec3,
+    /// A material assigned to the whole part; `None`: the materials it was loaded with.
+    pub material: Option<u32>,
 }
 
 impl PartState {
@@ -102,6 +104,13 @@ impl Document {
             Some(Some((m, c, t))) => *m * (x - *c) + *c + *t,
             _ => x,
         };
+        let assigned = |k: u32, m: u32| {
+            self.parts
+                .get(k as usize)
+                .and_then(|p| p.material)
+                .filter(|&a| (a as usize) < self.materials.len())
+                .unwrap_or(m)
+        };
         let turn = |k: u32, n: DVec3| match placements.get(k as usize) {
             Some(Some((m, _, _))) => *m * n,
             _ => n,
@@ -116,6 +125,7 @@ impl Document {
             if patch_map[i] != u32::MAX {
                 let k = patch_part[i];
                 let mut q = *p;
+                q.material = assigned(k, p.material);
                 if matches!(placements.get(k as usize), Some(Some(_))) {
                     q.patch = BezierPatch::new(p.patch.cp.map(|c| place(k, c)));
                 }
@@ -126,6 +136,7 @@ impl Document {
             if tri_map[i] != u32::MAX {
                 let k = tri_part[i];
                 let mut q = *t;
+                q.material = assigned(k, t.material);
                 q.tri.v = t.tri.v.map(|v| place(k, v));
                 q.normals = t.normals.map(|ns| ns.map(|n| turn(k, n)));
                 s.triangles.push(q);
@@ -229,7 +240,7 @@ fn part_states(s: &Scene) -> Vec<PartState> {
         .map(|part| {
             let b = part_bounds(s, &part);
             let centre = if b.is_empty() { DVec3::ZERO } else { b.center() };
-            PartState { part, visible: true, rotate: DVec3::ZERO, translate: DVec3::ZERO, centre }
+            PartState { part, visible: true, rotate: DVec3::ZERO, translate: DVec3::ZERO, centre, material: None }
         })
         .collect()
 }
@@ -308,6 +319,18 @@ mod tests {
         assert_eq!(s.parts[0].patches, vec![0..1, 1..3]);
         assert_eq!(d.part_of_composed_patch(1), Some(1));
         assert!(s.validate().is_ok());
+    }
+
+    #[test]
+    fn an_assigned_material_covers_the_whole_part_and_a_bad_one_is_ignored() {
+        let mut d = doc();
+        d.materials.push(Material { name: "red".into(), ..Material::default() });
+        d.parts[0].material = Some(1);
+        let s = d.compose();
+        let m: Vec<u32> = s.patches.iter().map(|p| p.material).collect();
+        assert_eq!(m, [0, 1, 1, 0, 0]);
+        d.parts[0].material = Some(7);
+        assert!(d.compose().patches.iter().all(|p| p.material == 0));
     }
 
     #[test]

@@ -67,6 +67,21 @@ pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>
                     ui.add(DragValue::new(v).speed(0.5).range(-360.0..=360.0).prefix(format!("{axis} "))).changed();
             }
         });
+        let name = |m: Option<u32>| match m {
+            None => "(as loaded)".to_owned(),
+            Some(i) => doc.materials.get(i as usize).map_or_else(|| format!("{i}"), |m| m.name.clone()),
+        };
+        let mut m = p.material;
+        egui::ComboBox::from_label("material").selected_text(name(m)).show_ui(ui, |ui| {
+            ui.selectable_value(&mut m, None, name(None));
+            for i in 0..doc.materials.len() as u32 {
+                ui.selectable_value(&mut m, Some(i), name(Some(i)));
+            }
+        });
+        if m != p.material {
+            p.material = m;
+            ch.geometry = true;
+        }
         if ui.add_enabled(p.is_moved(), egui::Button::new("Reset placement")).clicked() {
             p.translate = DVec3::ZERO;
             p.rotate = DVec3::ZERO;
