@@ -224,3 +224,38 @@ fn brep_faces_are_trimmed_by_their_loops() {
     brep(false);
     brep(true);
 }
+
+#[test]
+fn planes_span_their_bounding_or_trim_curves() {
+    // A bounded 108 (z = 0) inside its 100 unit circle, and a 144 trimming an unbounded 108
+    // by a 142 whose model-space curve is a 102 of four 110 lines around [2, 4]^2.
+    let (s, r, w) = load(&[E::sub(100, 0, "0,0,0,1,0,1,0"), E::new(108, 1, "0,0,1,0,1,0,0,0,0")]);
+    assert_eq!((r.nurbs_surfaces, r.trimmed_surfaces, r.failed), (1, 1, 0), "{w:?} {r}");
+    assert_eq!(s.origins[0].entity, 108);
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    assert_eq!(height(&ts, 0.0, 0.0), Some(0.0));
+    assert_eq!(height(&ts, 0.95, 0.0), Some(0.0));
+    assert_eq!(height(&ts, 1.05, 0.0), None);
+    assert_eq!(height(&ts, 0.72, 0.72), None);
+
+    let (s, r, w) = load(&[
+        E::sub(108, 0, "0,0,1,0,0,0,0,0,0"),
+        E::sub(110, 0, "2,2,0,4,2,0"),
+        E::sub(110, 0, "4,2,0,4,4,0"),
+        E::sub(110, 0, "4,4,0,2,4,0"),
+        E::sub(110, 0, "2,4,0,2,2,0"),
+        E::sub(102, 0, "4,3,5,7,9"),
+        E::sub(142, 0, "0,1,0,11,2"),
+        E::new(144, 0, "1,1,0,13"),
+    ]);
+    assert_eq!((r.nurbs_surfaces, r.trimmed_surfaces, r.failed), (1, 1, 0), "{w:?} {r}");
+    let ts = TraceScene::build(&s, &GeometrySettings::default());
+    assert_eq!(height(&ts, 3.0, 3.0), Some(0.0));
+    assert_eq!(height(&ts, 3.9, 2.1), Some(0.0));
+    assert_eq!(height(&ts, 1.0, 1.0), None);
+    assert_eq!(height(&ts, 4.2, 3.0), None);
+    // An unbounded plane on its own has no extent: a warning naming it, not a panic.
+    let (_, r, w) = load(&[E::new(108, 0, "0,0,1,0,0,0,0,0,0"), E::new(128, 0, SQUARE)]);
+    assert_eq!(r.failed, 1);
+    assert!(w.iter().any(|m| m.contains("108 at D 1") && m.contains("extent")), "{w:?}");
+}

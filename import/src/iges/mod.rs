@@ -167,7 +167,18 @@ fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
     } else {
         (e, model.transform(e)?)
     };
-    let surface = Surface::read(model, surf_entry)?;
+    // A plane a 144 trims spans the 144's model-space trim curves.
+    let mut extent = Vec::new();
+    if surf_entry.etype == 108 && e.etype == 144 {
+        let p = model.params(e)?;
+        let curves = (p.int(2)? != 0).then_some(4).into_iter().chain((0..p.count(3, 1 << 20)?).map(|k| 5 + k));
+        for at in curves {
+            let c = model.entry(p.int(at)?, p.line(at))?;
+            let q = model.params(c)?;
+            extent.extend(project::model_curve_points(model, q.int(4)?, q.line(4))?);
+        }
+    }
+    let surface = Surface::read(model, surf_entry, &extent)?;
     let colour = match model.colour(e)? {
         Some(c) => Some(c),
         None => model.colour(surf_entry)?,
@@ -235,7 +246,7 @@ fn stretch(m: glam::DMat3) -> f64 {
 }
 
 /// Surfaces drawn on their own (when neither blanked nor physically dependent).
-const DRAWN: [i32; 7] = [114, 118, 120, 122, 128, 143, 144];
+const DRAWN: [i32; 8] = [108, 114, 118, 120, 122, 128, 143, 144];
 
 /// A 408 singular subfigure instance: the surfaces of its 308 definition (and of nested
 /// instances), each with the instance's placement `T(408) * translate(X, Y, Z) * scale(S)`.
@@ -350,7 +361,8 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
     let trims: Vec<Option<Result<trim::Trims, EntityError>>> = jobs
         .iter()
         .map(|j| {
-            matches!(j.top.etype, 143 | 144 | 510).then(|| {
+            let bounded_plane = j.top.etype == 108 && model.params(j.top).and_then(|p| p.int(5)).is_ok_and(|b| b != 0);
+            (matches!(j.top.etype, 143 | 144 | 510) || bounded_plane).then(|| {
                 let domain = j.surface.domain();
                 let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
                 let to_surface = model
@@ -360,6 +372,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                 match j.top.etype {
                     143 => trim::bounded_loops(&model, j.top, domain, opts.tolerance * d),
                     510 => brep::face_loops(&model, j.top, &j.surface, to_surface, opts.tolerance * d),
+                    108 => trim::plane_loop(&model, j.top, &j.surface, to_surface, opts.tolerance * d),
                     _ => trim::trim_loops(&model, j.top, domain, opts.tolerance * d, Some((&j.surface, to_surface))),
                 }
             })

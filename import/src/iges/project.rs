@@ -62,6 +62,16 @@ pub fn model_curve_pieces(model: &Model, ptr: i64, line: usize, depth: usize, ou
     Ok(())
 }
 
+/// Points along a model-space curve (33 per piece), for the extent of a plane.
+pub fn model_curve_points(model: &Model, ptr: i64, line: usize) -> R<Vec<DVec3>> {
+    let mut pieces = Vec::new();
+    model_curve_pieces(model, ptr, line, 0, &mut pieces)?;
+    Ok(pieces
+        .iter()
+        .flat_map(|p| (0..=32).map(move |k| (p.eval)(p.span[0] + (p.span[1] - p.span[0]) * k as f64 / 32.0)))
+        .collect())
+}
+
 /// Point inversion on one surface (in the surface's own definition space).
 pub struct Inverter<'a> {
     surface: &'a Surface,

@@ -3,7 +3,7 @@
 //! parameterized as IGES says, `(u, theta)` with `u` along the generatrix's own parameter
 //! and `theta` the angle in radians, so that 144 trims apply unchanged.
 
-use glam::{DAffine3, DVec3};
+use glam::{DAffine3, DVec2, DVec3};
 
 use super::convert::{ConvertStats, Converted, fit, piece_to_bicubic};
 use super::model::{Entry, Model};
@@ -162,6 +162,45 @@ fn model_curve(model: &Model, ptr: i64, from: usize) -> R<(NurbsCurve, DAffine3)
     Ok((c, model.transform(e)?))
 }
 
+/// A 108 plane `A x + B y + C z = D` as the exact bilinear NURBS `o + s e1 + t e2` (`o` the
+/// plane's point nearest the origin, `e1`, `e2` orthonormal in it) over the rectangle that
+/// holds `extent` (the bounding curve's points, or a 144's trim curves), padded by 1%.
+pub fn plane(p: &super::params::Params, extent: &[DVec3]) -> R<NurbsSurface> {
+    let n = DVec3::new(p.real(1)?, p.real(2)?, p.real(3)?);
+    let d = p.real(4)?;
+    let len = n.length();
+    if !len.is_normal() || extent.is_empty() {
+        let why = if extent.is_empty() {
+            "has no bounding curve and no trim curves to give its extent"
+        } else {
+            "has a zero normal"
+        };
+        return Err(EntityError::new(p.line(1), format!("108 at D {} {why}", p.de)));
+    }
+    let n = n / len;
+    let o = n * (d / len);
+    let (e1, e2) = n.any_orthonormal_pair();
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for q in extent {
+        let st = DVec2::new((*q - o).dot(e1), (*q - o).dot(e2));
+        (lo, hi) = (lo.min(st), hi.max(st));
+    }
+    let pad = (hi - lo).max_element().max(1e-12) * 0.01;
+    let (lo, hi) = (lo - pad, hi + pad);
+    let corner = |s: f64, t: f64| {
+        let q = o + e1 * s + e2 * t;
+        [q.x, q.y, q.z, 1.0]
+    };
+    let pts = vec![corner(lo.x, lo.y), corner(hi.x, lo.y), corner(lo.x, hi.y), corner(hi.x, hi.y)];
+    Ok(NurbsSurface {
+        deg: [1, 1],
+        n: [2, 2],
+        knots: [vec![lo.x, lo.x, hi.x, hi.x], vec![lo.y, lo.y, hi.y, hi.y]],
+        pts,
+        rational: false,
+    })
+}
+
 /// A 122 tabulated cylinder `S(u, v) = C(t) + v (L - C(t0))`, `t = t0 + u (t1 - t0)`, as the
 /// exact NURBS of degree 1 in v over the directrix (knots normalized to `[0, 1]`).
 fn tabulated_cylinder(model: &Model, p: &super::params::Params) -> R<NurbsSurface> {
@@ -205,9 +244,18 @@ fn line(model: &Model, ptr: i64, from: usize) -> R<(DVec3, DVec3, &Entry)> {
 
 impl Surface {
     /// Reads a 128 or a 120 (axis line, generatrix line, start and terminate angles).
-    pub fn read(model: &Model, e: &Entry) -> R<Self> {
+    /// Reads a surface entity; `extent`: model-space points a 108 plane must cover when it has
+    /// no bounding curve of its own (a 144's trim curves).
+    pub fn read(model: &Model, e: &Entry, extent: &[DVec3]) -> R<Self> {
         let p = model.params(e)?;
         match e.etype {
+            108 => {
+                let mut pts = extent.to_vec();
+                if p.int(5)? != 0 {
+                    pts.extend(super::project::model_curve_points(model, p.int(5)?, p.line(5))?);
+                }
+                Ok(Self::Nurbs(plane(&p, &pts)?))
+            }
             128 => Ok(Self::Nurbs(NurbsSurface::from_params(&p)?)),
             114 => Ok(Self::Spline(SplineSurface::from_params(&p)?)),
             122 => Ok(Self::Nurbs(tabulated_cylinder(model, &p)?)),

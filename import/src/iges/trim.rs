@@ -71,6 +71,17 @@ pub fn trim_loops(
     Ok(t)
 }
 
+/// A bounded 108 plane's loop: its bounding curve projected onto the plane.
+pub fn plane_loop(model: &Model, e: &Entry, surface: &Surface, to_surface: DAffine3, tol: f64) -> R<Trims> {
+    let p = model.params(e)?;
+    let mut pieces = Vec::new();
+    model_curve_pieces(model, p.int(5)?, p.line(5), 0, &mut pieces)?;
+    let (segments, dist) = project_pieces(surface, to_surface, &pieces, tol);
+    let mut t = Trims { curves: 1, projected: 1, max_projection_distance: dist, ..Trims::default() };
+    t.loops.push(TrimLoop { segments });
+    Ok(t)
+}
+
 /// A 143's loops: each of its 141 boundaries, from the parameter-space curves of its model
 /// edges (reversed where SENSE = 2). Even-odd classification makes their order irrelevant.
 pub fn bounded_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) -> R<Trims> {
@@ -143,7 +154,9 @@ fn curve_on_surface(
     }
     let p = model.params(e)?;
     let bptr = p.int(3)?;
-    if bptr == 0 {
+    // A plane (108) has no parameterization in IGES: its curves are always projected.
+    let on_plane = model.entry(p.int(2)?, p.line(2)).is_ok_and(|s| s.etype == 108);
+    if bptr == 0 || on_plane {
         let Some((surface, to_surface)) = surface else {
             return Err(EntityError::new(e.line, format!("142 at D {} has no parameter-space curve", e.de)));
         };
