@@ -5,7 +5,7 @@
 //! model-space curves projected onto the surface, in the loop's edge order and orientation.
 
 use glam::{DAffine3, DVec2};
-use renderer::trim::{TrimLoop, TrimSegment};
+use renderer::trim::TrimLoop;
 
 use super::model::{Entry, Model};
 use super::params::{EntityError, R};
@@ -65,14 +65,6 @@ pub fn face_loops(model: &Model, face: &Entry, surface: &Surface, to_surface: DA
     Ok(t)
 }
 
-fn reversed(segs: &mut Vec<TrimSegment>) {
-    segs.reverse();
-    for seg in segs.iter_mut() {
-        let pts: Vec<DVec2> = seg.points().iter().rev().copied().collect();
-        *seg = TrimSegment::from_points(&pts).unwrap_or(*seg);
-    }
-}
-
 /// One 508 loop: per edge TYPE, EDGE, NDX, OF, K, then K (ISOP, CURV) pairs.
 fn face_loop(
     model: &Model,
@@ -119,10 +111,7 @@ fn face_loop(
             curves.curves += 1;
             curves.projected += 1;
             curves.max_projection_distance = curves.max_projection_distance.max(dist);
-            edge = segs;
-            if !forward {
-                reversed(&mut edge);
-            }
+            edge = if forward { segs } else { TrimLoop { segments: segs }.reversed().segments };
         }
         segments.extend(edge);
         at += 5 + 2 * k;

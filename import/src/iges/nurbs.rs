@@ -99,7 +99,7 @@ fn read_points(p: &Params, wat: usize, pat: usize, count: usize, polynomial: boo
 }
 
 /// Fails early (before allocating) when the record is shorter than its counts say.
-fn need(p: &Params, count: usize) -> R<()> {
+pub fn need(p: &Params, count: usize) -> R<()> {
     if p.len() < count {
         let msg = format!(
             "entity {} (D {}): the counts need {} parameters, the record has {}",

@@ -5,7 +5,7 @@
 
 use glam::{DVec2, DVec3};
 
-use super::nurbs::{CurvePiece, H, SurfacePiece};
+use super::nurbs::{CurvePiece, H, SurfacePiece, need};
 use super::params::{EntityError, Params, R};
 
 /// Power-basis coefficients `c[a]` of `sum c[a] s^a` over `s in [0, h]` to the Bernstein
@@ -39,20 +39,6 @@ fn breaks(p: &Params, at: usize, count: usize) -> R<Vec<f64>> {
     Ok(t)
 }
 
-fn need(p: &Params, count: usize, what: &str) -> R<()> {
-    if p.len() < count {
-        let msg = format!(
-            "entity {} (D {}): {what} need {} parameters, the record has {}",
-            p.etype,
-            p.de,
-            count - 1,
-            p.len() - 1
-        );
-        return Err(EntityError::new(p.last_line, msg));
-    }
-    Ok(())
-}
-
 /// An entity 114: `M x N` bicubic patches in power form, `X(s, t) = sum c[a + 4 b] s^a t^b`
 /// with `s = u - TU(i)`, `t = v - TV(j)` (IGES 5.3, section 4.5).
 #[derive(Clone, Debug)]
@@ -74,7 +60,7 @@ impl SplineSurface {
         let at = 5 + m + 1 + n + 1;
         // Patch (i, j) starts after i full columns of N + 1 (the extra one arbitrary).
         let start = |i: usize, j: usize| at + 48 * (i * (n + 1) + j);
-        need(p, start(m - 1, n - 1) + 48, "its patches")?;
+        need(p, start(m - 1, n - 1) + 48)?;
         let tu = breaks(p, 5, m + 1)?;
         let tv = breaks(p, 6 + m, n + 1)?;
         let mut coeffs = Vec::with_capacity(m * n);
@@ -157,7 +143,7 @@ impl SplineCurve {
             return Err(EntityError::new(p.line(3), format!("112 at D {}: {n} segments of dimension {ndim}", p.de)));
         }
         let at = 5 + n + 1;
-        need(p, at + 12 * n, "its segments")?;
+        need(p, at + 12 * n)?;
         let t = breaks(p, 5, n + 1)?;
         let mut coeffs = Vec::with_capacity(n);
         for i in 0..n {

@@ -124,11 +124,7 @@ fn boundary(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut Trims) 
             param_curve(model, p.int(at + 3 + j)?, p.line(at + 3 + j), tol, 0, &mut edge, curves)?;
         }
         if sense == 2 {
-            edge.reverse();
-            for seg in &mut edge {
-                let pts: Vec<DVec2> = seg.points().iter().rev().copied().collect();
-                *seg = TrimSegment::from_points(&pts).unwrap_or(*seg);
-            }
+            edge = TrimLoop { segments: edge }.reversed().segments;
         }
         segments.extend(edge);
         at += 3 + k;
