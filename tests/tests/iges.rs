@@ -108,7 +108,7 @@ fn truncated_file_names_file_and_line() {
     let line = text.lines().position(|l| l.contains("0x/")).expect("edited line") + 1;
     let r = parse_iges(text.as_bytes(), Path::new("num.igs"), &Options::default()).expect("the rest imports");
     let want = format!("num.igs:{line}: 128 at D 1 skipped: entity 128 (D 1): parameter 11 `0x` is not a number");
-    assert!(r.warnings.iter().any(|w| *w == want), "{want} not in {:?}", r.warnings);
+    assert!(r.warnings.contains(&want), "{want} not in {:?}", r.warnings);
 }
 
 #[test]
@@ -231,7 +231,8 @@ fn crlf_rhino_file_loads() {
     assert_eq!((o.entity, o.de_line, o.name.as_str(), o.degree, o.rational), (128, 7, "test", (1, 1), false));
     assert!(!o.approximated && o.max_error < 1e-12, "{o:?}");
     assert_eq!(l.scene.parts.len(), 1);
-    assert_eq!((l.scene.parts[0].name.as_str(), &l.scene.parts[0].patches[..]), ("testfile", &[0..1][..]));
+    assert_eq!(l.scene.parts[0].name, "testfile");
+    assert_eq!(l.scene.parts[0].patches, vec![0..1]);
 }
 
 #[test]

@@ -140,7 +140,7 @@ fn bad_analytic_entities_are_named_and_skipped() {
         E::sub(141, 0, "1,1,1,1,0,1,1,9"),
         E::new(143, 0, "1,1,1,11"),
     ]);
-    assert_eq!(s.patches.len() as usize, r.patches);
+    assert_eq!(s.patches.len(), r.patches);
     assert_eq!(r.failed, 2, "{w:?}");
     assert!(w.iter().any(|m| m.contains("122 at D 5") && m.contains("116")), "{w:?}");
     assert!(w.iter().any(|m| m.contains("118 at D 7") && m.contains("out of range")), "{w:?}");

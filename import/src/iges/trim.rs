@@ -259,10 +259,13 @@ pub fn param_curve(
     Ok(())
 }
 
+/// A parameter-space curve as a function of its own parameter.
+type PlaneCurve = Box<dyn Fn(f64) -> DVec2>;
+
 /// Entity 104 in standard position (IGES 5.3, 4.7): the arc from (X1, Y1) to (X2, Y2) as a
 /// curve of a parameter `x` over a span: the angle of an ellipse (counter-clockwise), the
 /// hyperbolic parameter of a hyperbola's branch, `x` or `y` along a parabola.
-fn conic(p: &super::params::Params) -> R<(Box<dyn Fn(f64) -> DVec2>, [f64; 2])> {
+fn conic(p: &super::params::Params) -> R<(PlaneCurve, [f64; 2])> {
     let c: Vec<f64> = (1..=6).map(|i| p.real(i)).collect::<R<_>>()?;
     let (a, b, cc, d, ee, f) = (c[0], c[1], c[2], c[3], c[4], c[5]);
     let (p0, p1) = (DVec2::new(p.real(8)?, p.real(9)?), DVec2::new(p.real(10)?, p.real(11)?));
