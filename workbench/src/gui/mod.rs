@@ -841,6 +841,11 @@ pub fn run(file: Option<PathBuf>) -> anyhow::Result<()> {
             .with_drag_and_drop(true),
         ..eframe::NativeOptions::default()
     };
-    eframe::run_native("Freeform Workbench", options, Box::new(move |cc| Ok(Box::new(App::new(cc, file)))))
-        .map_err(|e| anyhow::anyhow!("cannot open the workbench window: {e}"))
+    eframe::run_native("Freeform Workbench", options, Box::new(move |cc| Ok(Box::new(App::new(cc, file))))).map_err(
+        |e| {
+            anyhow::anyhow!(
+                "cannot open the workbench window: {e} (without a display, `freeform render` writes an image)"
+            )
+        },
+    )
 }
