@@ -68,8 +68,8 @@ pub mod mtl;
 pub mod obj;
 pub mod scene_file;
 pub mod shapes;
-pub mod texture;
 mod text;
+pub mod texture;
 pub mod transform;
 
 use std::path::Path;
@@ -108,10 +108,10 @@ impl Default for LoadOptions {
 fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
     let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
     let key = cache::CacheKey::new(&bytes, opts.tolerance);
+    let cache_file = opts.cache_dir.as_ref().map(|dir| cache::cache_path(dir, path, &key));
     let mut notes = Vec::new();
-    if let Some(dir) = &opts.cache_dir {
-        let cp = cache::cache_path(dir, path, &key);
-        match cache::read(&cp, Some(&key)) {
+    if let Some(cp) = &cache_file {
+        match cache::read(cp, Some(&key)) {
             Ok(c) => {
                 let mut warnings = c.warnings;
                 warnings.push(error::warning(path, None, &format!("read from the model cache {}", cp.display())));
@@ -134,19 +134,18 @@ fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportErr
     }
     r.scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
     let mut warnings = r.warnings;
-    if let Some(dir) = &opts.cache_dir {
-        let cp = cache::cache_path(dir, path, &key);
-        if let Err(e) = cache::write(&cp, &key, &r.scene, &r.report, &warnings) {
-            notes.push(error::warning(path, None, &format!("cannot write the model cache {}: {e}", cp.display())));
-        }
+    if let Some(cp) = &cache_file
+        && let Err(e) = cache::write(cp, &key, &r.scene, &r.report, &warnings)
+    {
+        notes.push(error::warning(path, None, &format!("cannot write the model cache {}: {e}", cp.display())));
     }
     warnings.extend(notes);
     Ok(Loaded { scene: r.scene, warnings, report: Some(r.report) })
 }
 
 /// Loads `path` by its extension: `.toml` a scene file, `.obj` a mesh, `.igs`/`.iges` an IGES
-/// file ([`iges`]; the first warning is its conversion report), anything else a Bézier patch
-/// text file. A bare model keeps its own coordinates and has no camera and no
+/// file ([`iges`]; [`Loaded::report`] is its conversion report), `.ffmodel` a converted model
+/// ([`cache`]), anything else a Bézier patch text file. A bare model keeps its own coordinates and has no camera and no
 /// lights.
 pub fn load(path: &Path) -> Result<Loaded, ImportError> {
     load_with(path, &LoadOptions::default())

@@ -21,9 +21,7 @@ enum Command {
     /// Open the workbench window on FILE (a model, scene or environment map) or the default scene.
     ///
     /// Example: freeform gui data/models/iges/bladex_root.iges
-    Gui {
-        file: Option<std::path::PathBuf>,
-    },
+    Gui { file: Option<std::path::PathBuf> },
     /// Render a scene to a PNG (8-bit sRGB) or EXR (linear float) image.
     ///
     /// Example: freeform render scene.toml --width 1280 --height 960 --spp 16 --out teapot.png
