@@ -15,11 +15,16 @@
 //! the texture is divided out, see [`Split`]) over the window's pixels whose surface agrees
 //! with the centre's: the same material, a normal within [`NORMAL_COS`] and a depth within
 //! [`DEPTH_TOLERANCE`] of it. Everything else in the pixel (reflections, refractions, point
-//! and directional lights, the background) is kept as traced.
+//! and directional lights, the background) is kept as traced. With several jittered samples
+//! per pixel, a pixel on a silhouette has some samples on another surface: only the samples
+//! whose first hit agrees with the pixel centre's count towards its light, and the filter
+//! averages light per such sample (irradiance, not coverage times irradiance), so silhouettes
+//! get no halo.
 //!
 //! Where the filter runs: on the film, not in the tiles. A tile is traced anywhere (a local
 //! thread or a worker process) and returns, per pixel, its radiance sum plus the sums of the
-//! environment light and of the texture factor; the session's accumulator holds these for the
+//! environment light and of the texture factor and the count of samples on the centre's
+//! surface; the session's accumulator holds these for the
 //! whole image beside the pass-0 auxiliary data (depth, normal, material of the pixel centre).
 //! When a tile's pass lands, the display pixels of the tile and of a half-block apron around it
 //! are recomputed from the current means of their neighbours, whichever tile those belong to.
@@ -61,64 +66,82 @@ pub fn block_pick(x: u32, y: u32, i: u32, block: u32) -> LightPick {
     LightPick { seed: light_key(x / b, y / b, i) ^ 0x1ea5, sets: b * b, set: x % b + b * (y % b) }
 }
 
-/// Sums over a tile's pixels, row by row, of samples `start..start + count`: radiance, the
-/// first surface's environment light without texture, and the texture factor.
+/// Sums over a tile's pixels, row by row, of samples `start..start + count`: radiance; over
+/// the samples whose first surface agrees with the pixel centre's (see [`agrees`]), the
+/// environment light without texture and the texture factor; and how many those are.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TileSums {
     pub color: Vec<Vec3>,
     pub light: Vec<Vec3>,
     pub albedo: Vec<Vec3>,
+    pub cover: Vec<f32>,
 }
 
-/// Traces samples `start..start + count` of a tile's pixels with interleaved light samples.
+/// Traces samples `start..start + count` of a tile's pixels with interleaved light samples;
+/// `aux` is the tile's pixel-centre data ([`crate::render::trace_aux`]).
+#[allow(clippy::too_many_arguments)]
 pub fn trace_tile_interleaved(
     ts: &TraceScene,
     scene: &Scene,
     f: &FrameSetup,
     r: TileRect,
+    aux: &[PixelAux],
     start: u32,
     count: u32,
     block: u32,
 ) -> TileSums {
     let n = r.pixels();
-    let mut out =
-        TileSums { color: Vec::with_capacity(n), light: Vec::with_capacity(n), albedo: Vec::with_capacity(n) };
+    let mut out = TileSums {
+        color: Vec::with_capacity(n),
+        light: Vec::with_capacity(n),
+        albedo: Vec::with_capacity(n),
+        cover: Vec::with_capacity(n),
+    };
     for y in r.y0..r.y0 + r.h {
         for x in r.x0..r.x0 + r.w {
-            let (mut c, mut l, mut a) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO);
+            let centre = aux.get(out.color.len()).copied().unwrap_or(PixelAux::BACKGROUND);
+            let (mut c, mut l, mut a, mut m) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0u32);
             let mut split = Split::default();
             for i in start..start + count {
                 let ray = sample_ray(f, x, y, i);
                 c += radiance_split(ts, scene, &f.lights, &ray, block_pick(x, y, i, block), &mut split);
-                l += split.light;
-                a += split.albedo;
+                if centre.material != u32::MAX && agrees(&centre, &split.hit) {
+                    l += split.light;
+                    a += split.albedo;
+                    m += 1;
+                }
             }
             out.color.push(c.as_vec3());
             out.light.push(l.as_vec3());
             out.albedo.push(a.as_vec3());
+            out.cover.push(m as f32);
         }
     }
     out
 }
 
-/// A pixel's means so far, as the filter reads them.
+/// A pixel's means so far, as the filter reads them: over all samples, the radiance
+/// (`color`), and the light and texture factor of the samples on the centre's surface
+/// (counted as zero elsewhere), whose share of the samples is `cover`.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct FilterPixel {
     pub color: Vec3,
     pub light: Vec3,
     pub albedo: Vec3,
+    pub cover: f32,
     /// Samples the means are over; 0: nothing traced yet.
     pub samples: u32,
 }
 
 impl FilterPixel {
     /// The means of `samples` samples from their sums.
-    pub fn from_sums(color: DVec3, light: DVec3, albedo: DVec3, samples: u32) -> Self {
+    pub fn from_sums(color: DVec3, light: DVec3, albedo: DVec3, cover: f64, samples: u32) -> Self {
         let inv = 1.0 / samples.max(1) as f64;
         Self {
             color: (color * inv).as_vec3(),
             light: (light * inv).as_vec3(),
             albedo: (albedo * inv).as_vec3(),
+            cover: (cover * inv) as f32,
             samples,
         }
     }
@@ -131,25 +154,29 @@ pub fn neighbour_weight(samples: u32) -> f32 {
     w * w
 }
 
-/// Whether neighbour `b` shows the same smooth surface as centre `a`.
+/// Whether `b` (a neighbour's centre, or a sample's first hit) shows the same smooth
+/// surface as the pixel centre `a`.
 #[inline]
-fn agrees(a: &PixelAux, b: &PixelAux) -> bool {
+pub fn agrees(a: &PixelAux, b: &PixelAux) -> bool {
     a.material == b.material
         && (b.depth - a.depth).abs() <= DEPTH_TOLERANCE * a.depth
         && a.normal.dot(b.normal) >= NORMAL_COS
 }
 
 /// The filtered colour of pixel `(x, y)` of a `width`-wide image whose pixels and auxiliary
-/// data are `px` and `aux`, with blocks of `block x block`.
+/// data are `px` and `aux`, with blocks of `block x block`: the pixel's own light replaced by
+/// the mean irradiance per covered sample over the agreeing window, each pixel weighted by
+/// its cover (so the mean is over the samples that fell on the surface, and a pixel half on
+/// the background neither darkens its neighbours nor is brightened by them).
 pub fn filter_pixel(width: u32, height: u32, block: u32, px: &[FilterPixel], aux: &[PixelAux], x: u32, y: u32) -> Vec3 {
     let i = (y * width + x) as usize;
     let (p, a) = (px[i], aux[i]);
-    if p.samples == 0 || a.material == u32::MAX || block < 2 {
+    if p.samples == 0 || p.cover <= 0.0 || a.material == u32::MAX || block < 2 {
         return p.color;
     }
     let w = neighbour_weight(p.samples);
     let r = (block / 2) as i64;
-    let (mut sum, mut wsum) = (p.light, 1.0f32);
+    let (mut sum, mut wsum) = (p.light, p.cover);
     for dy in -r..=r {
         let yy = y as i64 + dy;
         if yy < 0 || yy >= height as i64 {
@@ -161,13 +188,13 @@ pub fn filter_pixel(width: u32, height: u32, block: u32, px: &[FilterPixel], aux
                 continue;
             }
             let j = (yy as u32 * width + xx as u32) as usize;
-            if px[j].samples > 0 && agrees(&a, &aux[j]) {
+            if px[j].samples > 0 && px[j].cover > 0.0 && agrees(&a, &aux[j]) {
                 sum += px[j].light * w;
-                wsum += w;
+                wsum += px[j].cover * w;
             }
         }
     }
-    let out = p.color + p.albedo * (sum / wsum - p.light);
+    let out = p.color + p.albedo * (sum / wsum - p.light / p.cover);
     if out.is_finite() { out.max(Vec3::ZERO) } else { p.color }
 }
 

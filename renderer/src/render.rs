@@ -1,5 +1,5 @@
-//! Tiled rendering: tiles of 16 x 16 pixels, each pixel's samples jittered with reproducible
-//! random numbers (one value per pixel, sample index and dimension, as in pbrt-v4).
+//! Tiled rendering: tiles of 16 x 16 pixels, each pixel's samples at reproducible,
+//! stratified positions (the pixel's own scrambled Sobol sequence, [`owen_sobol_2d`]).
 //!
 //! [`render`] traces a whole still on the rayon pool. The pieces it is made of,
 //! [`FrameSetup`], [`tile_rect`], [`pixel_sum`], [`trace_tile`] and [`trace_preview`], are
@@ -12,10 +12,10 @@ use rayon::prelude::*;
 use crate::camera::{Camera, CameraFrame};
 use crate::film::Film;
 use crate::math::Ray;
-use crate::sampling::sample_1d;
+use crate::sampling::owen_sobol_2d;
 use crate::scene::{ClipPlane, Light, Scene, clip_ray};
 use crate::shade::{default_lights, radiance};
-use crate::trace_scene::{HitKind, TraceScene};
+use crate::trace_scene::{Hit, HitKind, Surface, TraceScene};
 
 pub const TILE: u32 = 16;
 
@@ -119,10 +119,11 @@ pub fn pixel_sum(ts: &TraceScene, scene: &Scene, f: &FrameSetup, x: u32, y: u32,
 }
 
 /// The camera ray of sample `i` of pixel `(x, y)`: through the centre when the frame has
-/// one sample per pixel, jittered otherwise.
+/// one sample per pixel, otherwise at point `i` of the pixel's own Owen-scrambled Sobol
+/// sequence, so that any first `2^m` samples are stratified over the pixel.
 #[inline]
 pub fn sample_ray(f: &FrameSetup, x: u32, y: u32, i: u32) -> crate::math::Ray {
-    let (jx, jy) = if f.total_spp == 1 { (0.5, 0.5) } else { (sample_1d(x, y, i, 0), sample_1d(x, y, i, 1)) };
+    let (jx, jy) = if f.total_spp == 1 { (0.5, 0.5) } else { owen_sobol_2d(i, ((x as u64) << 32) | y as u64) };
     f.primary(x as f64 + jx, y as f64 + jy)
 }
 
@@ -168,6 +169,16 @@ pub struct PixelAux {
 impl PixelAux {
     pub const BACKGROUND: PixelAux =
         PixelAux { depth: f32::INFINITY, normal: Vec3::ZERO, material: u32::MAX, patch: u32::MAX };
+
+    /// The data of hit `hit` on surface `s` of a ray along `dir`.
+    pub fn at(hit: &Hit, s: &Surface, dir: DVec3) -> Self {
+        let n = if s.normal.dot(dir) > 0.0 { -s.normal } else { s.normal };
+        let patch = match hit.kind {
+            HitKind::Patch { patch, .. } => patch,
+            HitKind::Triangle { .. } => u32::MAX,
+        };
+        PixelAux { depth: hit.t as f32, normal: n.as_vec3(), material: s.material, patch }
+    }
 }
 
 /// The auxiliary data of a tile's pixels, row by row.
@@ -178,15 +189,7 @@ pub fn trace_aux(ts: &TraceScene, f: &FrameSetup, r: TileRect) -> Vec<PixelAux> 
             let ray = f.primary(x as f64 + 0.5, y as f64 + 0.5);
             out.push(match ts.intersect(&ray) {
                 None => PixelAux::BACKGROUND,
-                Some(hit) => {
-                    let s = ts.surface(&hit);
-                    let n = if s.normal.dot(ray.dir) > 0.0 { -s.normal } else { s.normal };
-                    let patch = match hit.kind {
-                        HitKind::Patch { patch, .. } => patch,
-                        HitKind::Triangle { .. } => u32::MAX,
-                    };
-                    PixelAux { depth: hit.t as f32, normal: n.as_vec3(), material: s.material, patch }
-                }
+                Some(hit) => PixelAux::at(&hit, &ts.surface(&hit), ray.dir),
             });
         }
     }

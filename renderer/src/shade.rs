@@ -10,6 +10,7 @@ use crate::material::Reflect;
 use crate::material::btf::surface::Reflector;
 use crate::material::shaders::{Shader, absorption};
 use crate::math::Ray;
+use crate::render::PixelAux;
 use crate::scene::{Light, Scene};
 use crate::trace_scene::TraceScene;
 
@@ -49,11 +50,19 @@ impl LightPick {
 /// environment's direct light at the first surface as the untextured material would reflect
 /// it (`light`), and the factor the texture makes of it (`albedo`, one without a texture), so
 /// that the filter smooths light and never texture: `light * albedo` is what the radiance
-/// holds.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+/// holds; and which surface that is (`hit`), so that the filter takes a sample's light only
+/// where it fell on the surface the pixel is filtered as.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Split {
     pub light: DVec3,
     pub albedo: DVec3,
+    pub hit: PixelAux,
+}
+
+impl Default for Split {
+    fn default() -> Self {
+        Self { light: DVec3::ZERO, albedo: DVec3::ONE, hit: PixelAux::BACKGROUND }
+    }
 }
 
 /// Radiance arriving along `ray` (linear RGB); `key` seeds the environment's light samples
@@ -72,7 +81,7 @@ pub fn radiance_split(
     pick: LightPick,
     split: &mut Split,
 ) -> DVec3 {
-    *split = Split { light: DVec3::ZERO, albedo: DVec3::ONE };
+    *split = Split::default();
     trace(ts, scene, lights, ray, pick, 0, DVec3::ONE, Some(split))
 }
 
@@ -95,7 +104,7 @@ fn trace(
     key: LightPick,
     depth: u32,
     weight: DVec3,
-    split: Option<&mut Split>,
+    mut split: Option<&mut Split>,
 ) -> DVec3 {
     let Some(hit) = ts.intersect(ray) else {
         return match &scene.environment {
@@ -104,6 +113,9 @@ fn trace(
         };
     };
     let s = ts.surface(&hit);
+    if let Some(sp) = split.as_deref_mut() {
+        sp.hit = PixelAux::at(&hit, &s, ray.dir);
+    }
     let m = &scene.materials[s.material as usize];
     let dir = ray.dir.normalize();
     let view = -dir;

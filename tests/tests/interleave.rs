@@ -95,3 +95,53 @@ fn the_filter_does_not_blur_across_materials() {
     let (want, got) = (count(&reference), count(&filtered));
     assert!(want > 20 && got.abs_diff(want) <= 4, "red pixels: {got} filtered, {want} in the reference");
 }
+
+#[test]
+fn silhouettes_get_no_halo_from_the_filter() {
+    // A white square lit by the bright upper half of the map, seen from above against the
+    // black lower half: its irradiance is the same everywhere, so a pixel that the square
+    // covers in part is, in expectation, its cover times the inside's radiance. The filter
+    // pools light per sample on the square, not per pixel, so the edge pixels keep that
+    // expectation (pooling per pixel lends them their neighbours' full cover: +7% of the
+    // inside's value on average over the edge here, measured).
+    let mut s = Scene::default();
+    s.materials = vec![Material {
+        name: "white".into(),
+        diffuse: DVec3::splat(0.8),
+        specular: DVec3::ZERO,
+        ..Material::default()
+    }];
+    s.ambient = DVec3::ZERO;
+    s.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 2.0, 0));
+    let (w, h) = (32u32, 16u32);
+    let texels = (0..w * h).map(|i| if i / w < h / 2 { Vec3::ONE } else { Vec3::ZERO }).collect();
+    s.environment = Some(Environment::new(EnvMap::new(w, h, texels).expect("map"), 4));
+    let ts = Arc::new(TraceScene::build(&s, &GeometrySettings::default()));
+    // The camera turned about its axis, so that the edges cross the pixels at all covers.
+    let cam = Camera::look_at(DVec3::new(0.0, 5.0, 0.0), DVec3::ZERO, DVec3::new(0.45, 0.0, 1.0), 30.0);
+    let s = Arc::new(s);
+    let frame = |spp: u32, interleave: u32| {
+        let settings = SessionSettings { preview: false, interleave, ..SessionSettings::new(40, 40, spp) };
+        let settings = SessionSettings { samples_per_pass: spp.min(16), ..settings };
+        let session =
+            RenderSession::start(s.clone(), ts.clone(), cam, settings, SessionConfig::default()).expect("start");
+        let v = session.wait_converged(Duration::from_secs(300)).expect("converges");
+        session.stop();
+        v
+    };
+    let reference = frame(256, 0);
+    let inside = reference.pixels[20 * 40 + 20].x;
+    assert!(inside > 0.3, "the square's inside: {inside}");
+    let edge: Vec<usize> = (0..reference.pixels.len())
+        .filter(|&i| (0.1 * inside..0.9 * inside).contains(&reference.pixels[i].x))
+        .collect();
+    assert!(edge.len() > 40, "{} edge pixels", edge.len());
+    for interleave in [3, 5] {
+        let v = frame(4, interleave);
+        let bias = edge.iter().map(|&i| v.pixels[i].x - reference.pixels[i].x).sum::<f32>() / edge.len() as f32;
+        assert!(
+            bias.abs() < 0.03 * inside,
+            "{interleave}x{interleave}: mean error {bias} on the edge, inside {inside}"
+        );
+    }
+}

@@ -29,18 +29,9 @@ pub struct LightDistribution {
 /// The `i`-th point of the 2D Sobol (0, 2) sequence, XOR-scrambled by `scramble`
 /// (a random digit scramble keeps the net property; Kollig & Keller 2002).
 fn sobol_02(i: u32, scramble: (u32, u32)) -> (f64, f64) {
-    let a = i.reverse_bits() ^ scramble.0;
-    let (mut b, mut v, mut k) = (0u32, 1u32 << 31, i);
-    while k != 0 {
-        if k & 1 == 1 {
-            b ^= v;
-        }
-        k >>= 1;
-        v ^= v >> 1;
-    }
-    let b = b ^ scramble.1;
+    let (a, b) = crate::sampling::sobol_02_bits(i);
     let f = |x: u32| x as f64 * (1.0 / 4_294_967_296.0);
-    (f(a), f(b))
+    (f(a ^ scramble.0), f(b ^ scramble.1))
 }
 
 fn upper_index(cdf: &[f64], x: f64) -> usize {

@@ -367,7 +367,7 @@ impl Coordinator {
                 // Interleaved passes carry the light and texture sums the filter needs.
                 let interleaved = self.ctx.spec.settings.interleave > 1 && matches!(job.kind, JobKind::Pass { .. });
                 let split = if interleaved { rect.pixels() } else { 0 };
-                let split_ok = r.light.len() == split && r.albedo.len() == split;
+                let split_ok = r.light.len() == split && r.albedo.len() == split && r.cover.len() == split;
                 if r.values.len() != want || !aux_ok || !split_ok {
                     return self.drop_worker(
                         id,

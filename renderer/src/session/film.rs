@@ -89,13 +89,15 @@ impl SharedFilm {
 struct TileAcc {
     rect: TileRect,
     sum: Vec<DVec3>,
-    /// With interleaving: sums of the environment light and of the texture factor.
+    /// With interleaving: sums of the environment light, of the texture factor and of the
+    /// samples on the pixel centre's surface.
     light: Vec<DVec3>,
     albedo: Vec<DVec3>,
+    cover: Vec<f64>,
     passes_done: u32,
-    /// Passes that arrived before an earlier one (values, light, albedo): added when their
-    /// turn comes.
-    pending: BTreeMap<u32, [Vec<Vec3>; 3]>,
+    /// Passes that arrived before an earlier one (values, light, albedo, cover): added when
+    /// their turn comes.
+    pending: BTreeMap<u32, ([Vec<Vec3>; 3], Vec<f32>)>,
 }
 
 /// The accumulation of one generation.
@@ -124,6 +126,7 @@ impl Accumulator {
                     sum: vec![DVec3::ZERO; rect.pixels()],
                     light: split.clone(),
                     albedo: split,
+                    cover: vec![0.0; if interleaved { rect.pixels() } else { 0 }],
                     passes_done: 0,
                     pending: BTreeMap::new(),
                 }
@@ -182,6 +185,7 @@ impl Accumulator {
                     || r.values.len() != rect.pixels()
                     || r.light.len() != split_len
                     || r.albedo.len() != split_len
+                    || r.cover.len() != split_len
                 {
                     return;
                 }
@@ -192,13 +196,16 @@ impl Accumulator {
                         v.aux[(y * s.width + x) as usize] = *a;
                     }
                 }
-                t.pending.insert(pass, [r.values, r.light, r.albedo]);
+                t.pending.insert(pass, ([r.values, r.light, r.albedo], r.cover));
                 let before = t.passes_done;
-                while let Some(parts) = t.pending.remove(&t.passes_done) {
+                while let Some((parts, cover)) = t.pending.remove(&t.passes_done) {
                     for (sums, values) in [&mut t.sum, &mut t.light, &mut t.albedo].into_iter().zip(parts) {
                         for (acc, v) in sums.iter_mut().zip(values) {
                             *acc += v.as_dvec3();
                         }
+                    }
+                    for (acc, c) in t.cover.iter_mut().zip(cover) {
+                        *acc += c as f64;
                     }
                     t.passes_done += 1;
                 }
@@ -227,7 +234,7 @@ impl Accumulator {
                     for (k, acc) in t.sum.iter().enumerate() {
                         let (x, y) = (rect.x0 + k as u32 % rect.w, rect.y0 + k as u32 / rect.w);
                         self.filter[(y * s.width + x) as usize] =
-                            FilterPixel::from_sums(*acc, t.light[k], t.albedo[k], samples);
+                            FilterPixel::from_sums(*acc, t.light[k], t.albedo[k], t.cover[k], samples);
                     }
                     // The tile's neighbours within half a block see its new light too.
                     let a = affected(rect, s.interleave, s.width, s.height);
@@ -261,6 +268,7 @@ mod tests {
             aux: Vec::new(),
             light: Vec::new(),
             albedo: Vec::new(),
+            cover: Vec::new(),
             samples: n as u64,
         }
     }

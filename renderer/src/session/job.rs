@@ -78,10 +78,12 @@ pub struct TileResult {
     pub values: Vec<Vec3>,
     pub aux: Vec<PixelAux>,
     /// With interleaving (passes only): per pixel the sums of the first surface's environment
-    /// light without texture and of the texture factor ([`crate::shade::Split`]); empty
-    /// otherwise.
+    /// light without texture and of the texture factor ([`crate::shade::Split`]) over the
+    /// samples on the pixel centre's surface, and how many those are
+    /// ([`crate::interleave::TileSums`]); empty otherwise.
     pub light: Vec<Vec3>,
     pub albedo: Vec<Vec3>,
+    pub cover: Vec<f32>,
     /// Primary samples traced.
     pub samples: u64,
 }
@@ -128,18 +130,29 @@ impl GenContext {
             JobKind::Preview { stride } => {
                 let values = trace_preview(ts, scene, f, r, stride);
                 let samples = values.len() as u64;
-                TileResult { job, values, aux: Vec::new(), light: Vec::new(), albedo: Vec::new(), samples }
+                TileResult {
+                    job,
+                    values,
+                    aux: Vec::new(),
+                    light: Vec::new(),
+                    albedo: Vec::new(),
+                    cover: Vec::new(),
+                    samples,
+                }
             }
             JobKind::Pass { pass } => {
                 let (start, count) = s.pass_samples(pass);
-                let aux = if pass == 0 { trace_aux(ts, f, r) } else { Vec::new() };
                 let samples = r.pixels() as u64 * count as u64;
                 if s.interleave > 1 {
-                    let t = trace_tile_interleaved(ts, scene, f, r, start, count, s.interleave);
-                    TileResult { job, values: t.color, aux, light: t.light, albedo: t.albedo, samples }
+                    // Every pass needs the pixel centres (one ray a pixel); pass 0 sends them.
+                    let aux = trace_aux(ts, f, r);
+                    let t = trace_tile_interleaved(ts, scene, f, r, &aux, start, count, s.interleave);
+                    let aux = if pass == 0 { aux } else { Vec::new() };
+                    TileResult { job, values: t.color, aux, light: t.light, albedo: t.albedo, cover: t.cover, samples }
                 } else {
+                    let aux = if pass == 0 { trace_aux(ts, f, r) } else { Vec::new() };
                     let values = trace_tile(ts, scene, f, r, start, count);
-                    TileResult { job, values, aux, light: Vec::new(), albedo: Vec::new(), samples }
+                    TileResult { job, values, aux, light: Vec::new(), albedo: Vec::new(), cover: Vec::new(), samples }
                 }
             }
         }

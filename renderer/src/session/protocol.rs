@@ -21,7 +21,7 @@ use super::scene_wire::{get_camera, get_geometry_settings, put_camera, put_geome
 use super::wire::{WireError, WireReader, WireWriter, f32_at, u32_at};
 
 /// Bumped on every change to the messages.
-pub const PROTOCOL_VERSION: u32 = 4;
+pub const PROTOCOL_VERSION: u32 = 5;
 pub const MAGIC: [u8; 4] = *b"FFWK";
 /// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
 pub const MAX_FRAME: u64 = 1 << 31;
@@ -229,6 +229,8 @@ impl FromWorker {
                     w.u64(v.len() as u64);
                     v.iter().for_each(|x| w.vec3(*x));
                 }
+                w.u64(t.cover.len() as u64);
+                t.cover.iter().for_each(|x| w.f32(*x));
                 w.u64(t.aux.len() as u64);
                 for a in &t.aux {
                     let PixelAux { depth, normal, material, patch } = *a;
@@ -273,6 +275,8 @@ impl FromWorker {
                 let values = vec3s("tile values")?;
                 let light = vec3s("tile light")?;
                 let albedo = vec3s("tile albedo")?;
+                let n = r.count(4, "tile cover")?;
+                let cover = r.records(n, 4, "tile cover")?.map(|c| f32_at(c, 0)).collect();
                 let n = r.count(24, "tile aux")?;
                 let aux = r
                     .records(n, 24, "tile aux")?
@@ -283,7 +287,7 @@ impl FromWorker {
                         patch: u32_at(c, 20),
                     })
                     .collect();
-                FromWorker::Tile(TileResult { job, values, aux, light, albedo, samples })
+                FromWorker::Tile(TileResult { job, values, aux, light, albedo, cover, samples })
             }
             3 => FromWorker::Skipped(get_job(&mut r)?),
             4 => FromWorker::Error(r.str("error")?),
@@ -325,6 +329,7 @@ mod tests {
                 aux: vec![PixelAux::BACKGROUND],
                 light: vec![Vec3::Y, Vec3::Z],
                 albedo: vec![Vec3::ONE, Vec3::splat(0.5)],
+                cover: vec![3.0, 0.0],
                 samples: 8,
             }),
             FromWorker::Skipped(job),

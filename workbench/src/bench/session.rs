@@ -226,6 +226,7 @@ fn codec_seconds(w: u32, h: u32) -> (f64, usize) {
                 aux: vec![PixelAux::BACKGROUND; n],
                 light: Vec::new(),
                 albedo: Vec::new(),
+                cover: Vec::new(),
                 samples: n as u64,
             })
         })
