@@ -40,7 +40,7 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::render::{FrameSetup, PixelAux, TileRect, light_key, sample_ray};
+use crate::render::{FrameSetup, PixelAux, TileRect, light_key, pixel_ray, sample_ray, trace_aux};
 use crate::scene::Scene;
 use crate::shade::{LightPick, Split, radiance_split};
 use crate::trace_scene::TraceScene;
@@ -66,55 +66,96 @@ pub fn block_pick(x: u32, y: u32, i: u32, block: u32) -> LightPick {
     LightPick { seed: light_key(x / b, y / b, i) ^ 0x1ea5, sets: b * b, set: x % b + b * (y % b) }
 }
 
+/// The most camera rays one sample of a pixel on a discontinuity may take.
+pub const MAX_EDGE_RAYS: u32 = 16;
+
 /// Sums over a tile's pixels, row by row, of samples `start..start + count`: radiance; over
 /// the samples whose first surface agrees with the pixel centre's (see [`agrees`]), the
-/// environment light without texture and the texture factor; and how many those are.
+/// environment light without texture and the texture factor; and how many those are. Also
+/// the tile's pixel-centre data and the camera rays traced.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TileSums {
     pub color: Vec<Vec3>,
     pub light: Vec<Vec3>,
     pub albedo: Vec<Vec3>,
     pub cover: Vec<f32>,
+    pub aux: Vec<PixelAux>,
+    pub rays: u64,
 }
 
-/// Traces samples `start..start + count` of a tile's pixels with interleaved light samples;
-/// `aux` is the tile's pixel-centre data ([`crate::render::trace_aux`]).
+/// Whether pixel `(x, y)` of a `w x h` array of pixel-centre data lies on a discontinuity:
+/// a pixel of its 3 x 3 neighbourhood shows another surface (see [`agrees`]) or background
+/// where it shows a surface, or the other way round.
+pub fn on_discontinuity(aux: &[PixelAux], w: u32, h: u32, x: u32, y: u32) -> bool {
+    let a = aux[(y * w + x) as usize];
+    let (x0, y0, x1, y1) = (x.saturating_sub(1), y.saturating_sub(1), (x + 1).min(w - 1), (y + 1).min(h - 1));
+    (y0..=y1).any(|yy| {
+        (x0..=x1).any(|xx| {
+            let b = &aux[(yy * w + xx) as usize];
+            a.material != b.material || (a.material != u32::MAX && !agrees(&a, b))
+        })
+    })
+}
+
+/// Traces samples `start..start + count` of a tile's pixels with interleaved light samples.
+/// With `edge_rays > 1` (at most [`MAX_EDGE_RAYS`]), a pixel on a discontinuity
+/// ([`on_discontinuity`]) takes that many camera rays per sample, points `edge_rays * i ..
+/// edge_rays * (i + 1)` of its stratified sequence ([`crate::render::pixel_ray`]), all lit by
+/// sample `i`'s light samples and averaged: the filter removes the light's noise inside
+/// surfaces, and the extra rays the sampling noise of edges, which no light filter can (an
+/// adaptive supersampling in the spirit of Mitchell 1987, "Generating Antialiased Images at
+/// Low Sampling Densities", driven by the discontinuity buffer's own test). Every pixel stays
+/// an unbiased estimate of the same box-filtered value, so accumulation converges as before.
 #[allow(clippy::too_many_arguments)]
 pub fn trace_tile_interleaved(
     ts: &TraceScene,
     scene: &Scene,
     f: &FrameSetup,
     r: TileRect,
-    aux: &[PixelAux],
     start: u32,
     count: u32,
     block: u32,
+    edge_rays: u32,
 ) -> TileSums {
     let n = r.pixels();
+    let edge_rays = edge_rays.clamp(1, MAX_EDGE_RAYS);
+    // The pixel centres of the tile and of a one-pixel apron around it.
+    let apron = affected(r, 3, f.width, f.height);
+    let around = trace_aux(ts, f, apron);
     let mut out = TileSums {
         color: Vec::with_capacity(n),
         light: Vec::with_capacity(n),
         albedo: Vec::with_capacity(n),
         cover: Vec::with_capacity(n),
+        aux: Vec::with_capacity(n),
+        rays: 0,
     };
     for y in r.y0..r.y0 + r.h {
         for x in r.x0..r.x0 + r.w {
-            let centre = aux.get(out.color.len()).copied().unwrap_or(PixelAux::BACKGROUND);
+            let (ax, ay) = (x - apron.x0, y - apron.y0);
+            let centre = around[(ay * apron.w + ax) as usize];
+            let rays = if edge_rays > 1 && on_discontinuity(&around, apron.w, apron.h, ax, ay) { edge_rays } else { 1 };
             let (mut c, mut l, mut a, mut m) = (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, 0u32);
             let mut split = Split::default();
             for i in start..start + count {
-                let ray = sample_ray(f, x, y, i);
-                c += radiance_split(ts, scene, &f.lights, &ray, block_pick(x, y, i, block), &mut split);
-                if centre.material != u32::MAX && agrees(&centre, &split.hit) {
-                    l += split.light;
-                    a += split.albedo;
-                    m += 1;
+                let pick = block_pick(x, y, i, block);
+                for k in 0..rays {
+                    let ray = if rays == 1 { sample_ray(f, x, y, i) } else { pixel_ray(f, x, y, i * rays + k) };
+                    c += radiance_split(ts, scene, &f.lights, &ray, pick, &mut split);
+                    if centre.material != u32::MAX && agrees(&centre, &split.hit) {
+                        l += split.light;
+                        a += split.albedo;
+                        m += 1;
+                    }
                 }
             }
-            out.color.push(c.as_vec3());
-            out.light.push(l.as_vec3());
-            out.albedo.push(a.as_vec3());
-            out.cover.push(m as f32);
+            let inv = 1.0 / rays as f64;
+            out.color.push((c * inv).as_vec3());
+            out.light.push((l * inv).as_vec3());
+            out.albedo.push((a * inv).as_vec3());
+            out.cover.push((m as f64 * inv) as f32);
+            out.aux.push(centre);
+            out.rays += (count * rays) as u64;
         }
     }
     out

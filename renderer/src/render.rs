@@ -119,11 +119,17 @@ pub fn pixel_sum(ts: &TraceScene, scene: &Scene, f: &FrameSetup, x: u32, y: u32,
 }
 
 /// The camera ray of sample `i` of pixel `(x, y)`: through the centre when the frame has
-/// one sample per pixel, otherwise at point `i` of the pixel's own Owen-scrambled Sobol
-/// sequence, so that any first `2^m` samples are stratified over the pixel.
+/// one sample per pixel, otherwise [`pixel_ray`] `i`.
 #[inline]
 pub fn sample_ray(f: &FrameSetup, x: u32, y: u32, i: u32) -> crate::math::Ray {
-    let (jx, jy) = if f.total_spp == 1 { (0.5, 0.5) } else { owen_sobol_2d(i, ((x as u64) << 32) | y as u64) };
+    if f.total_spp == 1 { f.primary(x as f64 + 0.5, y as f64 + 0.5) } else { pixel_ray(f, x, y, i) }
+}
+
+/// The camera ray through point `k` of pixel `(x, y)`'s own Owen-scrambled Sobol sequence:
+/// any first `2^m` of them are stratified over the pixel.
+#[inline]
+pub fn pixel_ray(f: &FrameSetup, x: u32, y: u32, k: u32) -> crate::math::Ray {
+    let (jx, jy) = owen_sobol_2d(k, ((x as u64) << 32) | y as u64);
     f.primary(x as f64 + jx, y as f64 + jy)
 }
 

@@ -49,8 +49,12 @@ fn scene() -> (Arc<Scene>, Arc<TraceScene>, Camera) {
 }
 
 fn render(spp: u32, interleave: u32) -> FilmView {
+    render_with(spp, interleave, 1)
+}
+
+fn render_with(spp: u32, interleave: u32, edge_rays: u32) -> FilmView {
     let (s, ts, cam) = scene();
-    let settings = SessionSettings { preview: false, interleave, ..SessionSettings::new(48, 36, spp) };
+    let settings = SessionSettings { preview: false, interleave, edge_rays, ..SessionSettings::new(48, 36, spp) };
     let settings = SessionSettings { samples_per_pass: spp.min(16), ..settings };
     let session = RenderSession::start(s, ts, cam, settings, SessionConfig::default()).expect("start");
     let v = session.wait_converged(Duration::from_secs(300)).expect("converges");
@@ -144,4 +148,31 @@ fn silhouettes_get_no_halo_from_the_filter() {
             "{interleave}x{interleave}: mean error {bias} on the edge, inside {inside}"
         );
     }
+}
+
+#[test]
+fn extra_rays_at_discontinuities_lower_their_error_and_converge() {
+    // The square's silhouette and its shadow's edge on the floor: at 4 samples, 4 rays a
+    // sample on the pixels where the discontinuity buffer's test fails (a 16-point
+    // stratified pattern there instead of 4) lower the error on those pixels, and with many
+    // samples the image still converges to the unfiltered reference.
+    let reference = render(512, 0);
+    let (w, h) = (reference.width, reference.height);
+    let edges: Vec<usize> = (0..w * h)
+        .filter(|i| renderer::interleave::on_discontinuity(&reference.aux, w, h, i % w, i / w))
+        .map(|i| i as usize)
+        .collect();
+    assert!(edges.len() > 60 && edges.len() < (w * h / 3) as usize, "{} discontinuity pixels", edges.len());
+    let on_edges = |v: &FilmView| {
+        let s: f64 = edges.iter().map(|&i| (v.pixels[i] - reference.pixels[i]).as_dvec3().length_squared() / 3.0).sum();
+        (s / edges.len() as f64).sqrt()
+    };
+    let (plain, edged) = (on_edges(&render_with(4, 3, 1)), on_edges(&render_with(4, 3, 4)));
+    assert!(edged < 0.8 * plain, "on the edges: {edged} with 4 rays a sample, {plain} with one");
+    let converged = rmse(&render_with(128, 3, 4), &reference);
+    let unfiltered = rmse(&render(128, 0), &reference);
+    assert!(
+        converged < 1.25 * unfiltered,
+        "128 spp: {converged} with the filter and edge rays, {unfiltered} unfiltered"
+    );
 }

@@ -60,6 +60,11 @@ pub struct RenderArgs {
     /// the discontinuity buffer (paper 4.2); 0: off. The filter fades as samples accumulate.
     #[arg(long, default_value_t = 0, value_parser = parse_interleave)]
     pub interleave: u32,
+    /// With --interleave: camera rays per sample on pixels at a discontinuity (an edge of
+    /// depth, normal or material), 1 to 16; the edges' sampling noise, which the filter
+    /// leaves, falls for a few percent more rays.
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
+    pub edge_rays: u32,
 }
 
 fn parse_interleave(s: &str) -> Result<u32, String> {
@@ -121,6 +126,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
         samples_per_pass: a.spp_per_pass.unwrap_or(spp).clamp(1, spp),
         preview: false,
         interleave: a.interleave,
+        edge_rays: a.edge_rays,
         ..SessionSettings::new(a.width, a.height, spp)
     };
     let config = SessionConfig {

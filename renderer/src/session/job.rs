@@ -25,6 +25,9 @@ pub struct SessionSettings {
     /// 0: every pixel uses its own light samples, unfiltered; 3 or 5: interleaved over
     /// `3 x 3` or `5 x 5` blocks and filtered.
     pub interleave: u32,
+    /// With interleaving: camera rays per sample at pixels on a discontinuity (1 to
+    /// [`crate::interleave::MAX_EDGE_RAYS`]; 1: as everywhere else).
+    pub edge_rays: u32,
 }
 
 impl SessionSettings {
@@ -36,6 +39,7 @@ impl SessionSettings {
             samples_per_pass: 1,
             preview: true,
             interleave: 0,
+            edge_rays: 1,
         }
     }
 
@@ -142,14 +146,14 @@ impl GenContext {
             }
             JobKind::Pass { pass } => {
                 let (start, count) = s.pass_samples(pass);
-                let samples = r.pixels() as u64 * count as u64;
                 if s.interleave > 1 {
-                    // Every pass needs the pixel centres (one ray a pixel); pass 0 sends them.
-                    let aux = trace_aux(ts, f, r);
-                    let t = trace_tile_interleaved(ts, scene, f, r, &aux, start, count, s.interleave);
-                    let aux = if pass == 0 { aux } else { Vec::new() };
-                    TileResult { job, values: t.color, aux, light: t.light, albedo: t.albedo, cover: t.cover, samples }
+                    // Every pass needs the pixel centres; pass 0 sends them.
+                    let t = trace_tile_interleaved(ts, scene, f, r, start, count, s.interleave, s.edge_rays);
+                    let aux = if pass == 0 { t.aux } else { Vec::new() };
+                    let (light, albedo, cover, samples) = (t.light, t.albedo, t.cover, t.rays);
+                    TileResult { job, values: t.color, aux, light, albedo, cover, samples }
                 } else {
+                    let samples = r.pixels() as u64 * count as u64;
                     let aux = if pass == 0 { trace_aux(ts, f, r) } else { Vec::new() };
                     let values = trace_tile(ts, scene, f, r, start, count);
                     TileResult { job, values, aux, light: Vec::new(), albedo: Vec::new(), cover: Vec::new(), samples }

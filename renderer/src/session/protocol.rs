@@ -155,11 +155,20 @@ impl ToWorker {
                 w.u64(*scene_hash);
                 w.u64(spec.generation);
                 put_camera(&mut w, &spec.camera);
-                let SessionSettings { width, height, samples_per_pixel, samples_per_pass, preview, interleave } =
-                    spec.settings;
+                let SessionSettings {
+                    width,
+                    height,
+                    samples_per_pixel,
+                    samples_per_pass,
+                    preview,
+                    interleave,
+                    edge_rays,
+                } = spec.settings;
                 [width, height, samples_per_pixel, samples_per_pass].into_iter().for_each(|v| w.u32(v));
                 w.u8(preview as u8);
                 w.u32(interleave);
+                // Clamped as the tracer clamps it, so workers trace what local threads do.
+                w.u32(edge_rays.clamp(1, crate::interleave::MAX_EDGE_RAYS));
             }
             ToWorker::Tile(j) => {
                 w.u8(3);
@@ -192,6 +201,10 @@ impl ToWorker {
                     interleave: match r.u32("interleave")? {
                         b if crate::interleave::valid_block(b) => b,
                         b => return Err(WireError::Invalid { what: "interleave block", value: b as u64 }.into()),
+                    },
+                    edge_rays: match r.u32("edge rays")? {
+                        k if (1..=crate::interleave::MAX_EDGE_RAYS).contains(&k) => k,
+                        k => return Err(WireError::Invalid { what: "edge rays", value: k as u64 }.into()),
                     },
                 };
                 ToWorker::Frame { scene_hash, spec: FrameSpec { generation, camera, settings } }
@@ -310,7 +323,7 @@ mod tests {
         let spec = FrameSpec {
             generation: 7,
             camera: Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 40.0),
-            settings: SessionSettings { interleave: 3, ..SessionSettings::new(64, 48, 4) },
+            settings: SessionSettings { interleave: 3, edge_rays: 4, ..SessionSettings::new(64, 48, 4) },
         };
         let job = Job { generation: 7, tile: 3, kind: JobKind::Pass { pass: 2 } };
         let to = [

@@ -1,7 +1,8 @@
 //! The `lighting` group: the speed-against-error curve of the environment lighting. Image
 //! RMSE against a long unfiltered reference as a function of samples per pixel (1 to 32) and of
 //! time, with every pixel on its own light samples and with interleaved sampling plus the
-//! discontinuity buffer (paper 4.2) over 3x3 and 5x5 blocks; and the frame time at 640x480 of
+//! discontinuity buffer (paper 4.2) over 3x3 and 5x5 blocks, and the 3x3 filter with
+//! [`EDGE_RAYS`] camera rays per sample at discontinuities; and the frame time at 640x480 of
 //! the exterior scene (car paint, glass, HDR map) at 4 samples per pixel.
 
 use std::path::{Path, PathBuf};
@@ -10,6 +11,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use renderer::camera::Camera;
+use renderer::interleave::on_discontinuity;
 use renderer::render::scene_camera;
 use renderer::scene::Scene;
 use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings};
@@ -21,6 +23,8 @@ use super::session::rmse;
 const TIMEOUT: Duration = Duration::from_secs(1200);
 /// Light samples per camera sample in every run.
 const LIGHT_SAMPLES: u32 = 8;
+/// Camera rays per sample at discontinuity pixels in the edge-sampled runs.
+const EDGE_RAYS: u32 = 2;
 
 fn exterior() -> anyhow::Result<Scene> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/exterior.toml");
@@ -31,23 +35,32 @@ fn exterior() -> anyhow::Result<Scene> {
     Ok(s)
 }
 
-/// One converged frame and its seconds (best of `rounds`, the cores being shared).
+/// One converged frame, its seconds (best of `rounds`, the cores being shared) and the
+/// camera rays it traced.
 fn frame(
     scene: &Arc<Scene>,
     ts: &Arc<TraceScene>,
     cam: Camera,
     settings: SessionSettings,
     rounds: usize,
-) -> anyhow::Result<(FilmView, f64)> {
-    let mut best: Option<(FilmView, f64)> = None;
+) -> anyhow::Result<(FilmView, f64, u64)> {
+    let mut best: Option<(FilmView, f64, u64)> = None;
     for _ in 0..rounds {
         let t0 = Instant::now();
         let session = RenderSession::start(scene.clone(), ts.clone(), cam, settings, SessionConfig::default())?;
         let v = session.wait_converged(TIMEOUT).context("the frame did not converge")?;
         let secs = t0.elapsed().as_secs_f64();
         session.stop();
+        let s = settings;
+        let mut rays = (s.width * s.height * s.samples_per_pixel) as u64;
+        if s.interleave > 1 && s.edge_rays > 1 {
+            let edges = (0..s.width * s.height)
+                .filter(|i| on_discontinuity(&v.aux, s.width, s.height, i % s.width, i / s.width))
+                .count() as u64;
+            rays += edges * (s.edge_rays - 1) as u64 * s.samples_per_pixel as u64;
+        }
         if best.as_ref().is_none_or(|b| secs < b.1) {
-            best = Some((v, secs));
+            best = Some((v, secs, rays));
         }
     }
     best.context("no run")
@@ -57,23 +70,32 @@ fn settings(w: u32, h: u32, spp: u32, interleave: u32) -> SessionSettings {
     SessionSettings { samples_per_pass: spp.min(8), preview: false, interleave, ..SessionSettings::new(w, h, spp) }
 }
 
+/// The methods compared: label, block size, camera rays per sample at discontinuities.
+const METHODS: [(&str, u32, u32); 4] = [
+    ("unfiltered", 0, 1),
+    ("interleaved 3x3 + filter", 3, 1),
+    ("interleaved 5x5 + filter", 5, 1),
+    ("interleaved 3x3 + filter, 2 rays at edges", 3, EDGE_RAYS),
+];
+
 pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     let scene = Arc::new(exterior()?);
     let ts = Arc::new(TraceScene::build(&scene, &GeometrySettings::default()));
     let cam = scene_camera(&scene);
     let (w, h, ref_spp) = if quick { (80, 60, 64) } else { (160, 120, 512) };
-    let (reference, ref_secs) = frame(&scene, &ts, cam, settings(w, h, ref_spp, 0), 1)?;
+    let (reference, ref_secs, _) = frame(&scene, &ts, cam, settings(w, h, ref_spp, 0), 1)?;
     let spps: &[u32] = if quick { &[1, 4, 16] } else { &[1, 2, 4, 8, 16, 32] };
     let rounds = if quick { 1 } else { 2 };
     let mut curves = Vec::new();
     let mut at = std::collections::HashMap::new();
-    for (interleave, label) in [(0, "unfiltered"), (3, "interleaved 3x3 + filter"), (5, "interleaved 5x5 + filter")] {
+    for (label, interleave, edge_rays) in METHODS {
         let mut by_spp = Series { label: label.into(), points: Vec::new() };
         let mut by_time = Series { label: label.into(), points: Vec::new() };
         for &spp in spps {
-            let (v, secs) = frame(&scene, &ts, cam, settings(w, h, spp, interleave), rounds)?;
+            let s = SessionSettings { edge_rays, ..settings(w, h, spp, interleave) };
+            let (v, secs, rays) = frame(&scene, &ts, cam, s, rounds)?;
             let (e, m) = rmse(&v.pixels, &reference.pixels);
-            at.insert((interleave, spp), (e, secs));
+            at.insert((interleave, edge_rays, spp), (e, secs, rays));
             by_spp.points.push((spp as f64, e));
             by_time.points.push((secs, e));
             rep.rows.push(Row {
@@ -82,11 +104,11 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                 method: label.into(),
                 setting: format!("{w}x{h}, {spp} spp x {LIGHT_SAMPLES} light samples"),
                 threads: Some(rayon::current_num_threads()),
-                mrays_per_s: Some((w * h * spp) as f64 / secs / 1e6),
+                mrays_per_s: Some(rays as f64 / secs / 1e6),
                 build_s: Some(secs),
                 max_error: Some(m),
                 rms_error: Some(e),
-                rays: Some((w * h * spp) as usize),
+                rays: Some(rays as usize),
                 ..Default::default()
             });
         }
@@ -101,20 +123,27 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         &spp_series,
     )?;
     plot(&out.join("lighting_rmse_vs_time.png"), "Lighting: RMSE against time", "seconds", "RMSE", &time_series)?;
-    let target = match (at.get(&(3, 4)), at.get(&(0, 16))) {
-        (Some(&(ef, tf)), Some(&(eu, tu))) => format!(
-            "Target (4 interleaved spp + filter: RMSE at most that of 16 unfiltered spp in at most 40% of their \
-             time): 3x3 RMSE {ef:.4} against {eu:.4} ({}), time {:.0}% ({}).",
+    let target = |key: (u32, u32, u32), what: &str| match (at.get(&key), at.get(&(0, 1, 16))) {
+        (Some(&(ef, tf, rf)), Some(&(eu, tu, ru))) => format!(
+            "{what}: RMSE {ef:.4} against {eu:.4} ({}), time {:.0}% ({}), camera rays {:.0}%.",
             if ef <= eu { "met" } else { "missed" },
             100.0 * tf / tu,
-            if tf <= 0.4 * tu { "met" } else { "missed" }
+            if tf <= 0.4 * tu { "met" } else { "missed" },
+            100.0 * rf as f64 / ru as f64
         ),
         _ => String::new(),
     };
+    let target = format!(
+        "Target (4 interleaved spp + filter: RMSE at most that of 16 unfiltered spp in at most 40% of their time): \
+         {} {} {}",
+        target((3, 1, 4), "3x3"),
+        target((5, 1, 4), "5x5"),
+        target((3, EDGE_RAYS, 4), "3x3 with 2 rays a sample at discontinuities")
+    );
     // The interactive case: one full frame at 640x480 and 4 spp.
     let (fw, fh) = if quick { (160, 120) } else { (640, 480) };
     for (interleave, label) in [(0, "unfiltered"), (3, "interleaved 3x3 + filter")] {
-        let (v, secs) = frame(&scene, &ts, cam, settings(fw, fh, 4, interleave), rounds)?;
+        let (v, secs, _) = frame(&scene, &ts, cam, settings(fw, fh, 4, interleave), rounds)?;
         let bad = v.pixels.iter().filter(|p| !p.is_finite()).count();
         rep.rows.push(Row {
             group: "lighting".into(),
@@ -136,7 +165,8 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             "scenes/exterior.toml (IGES hood in car paint, IGES lens in thin glass, ground, HDR map) with \
              {LIGHT_SAMPLES} light samples per camera sample. RMSE of linear RGB clamped to [0, 1] against \
              {ref_spp} unfiltered spp ({ref_secs:.1} s); `build_s` is the frame's seconds (session start to \
-             converged, best of {rounds}); `mrays_per_s` is millions of camera samples per second. {target}"
+             converged, best of {rounds}); `rays` counts camera rays (with 2 rays at edges, a sample of a pixel on a \
+             discontinuity takes 2) and `mrays_per_s` is millions of them per second. {target}"
         ),
     );
     rep.table(|r| r.group == "lighting");
