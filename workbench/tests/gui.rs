@@ -285,3 +285,19 @@ fn gui_dropped_models_and_maps_open_and_a_long_import_can_be_cancelled() {
     }
     assert_eq!(h.state().doc.title(), "teapot_newell_32patches_306verts.txt");
 }
+
+#[test]
+fn gui_interleaved_sampling_and_edge_rays_reach_the_session() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    assert_eq!(h.state().session_settings().interleave, 0);
+    click(&mut h, "View");
+    click(&mut h, "5x5 + filter");
+    assert_eq!(h.state().settings.interleave, 5);
+    let s = h.state().session_settings();
+    assert_eq!((s.interleave, s.edge_rays), (5, 2));
+    // A settings file's unusable values fall back to what the session takes.
+    let bad = Settings { interleave: 4, edge_rays: 99, ..small() };
+    let s = Workbench::new(bad, None).session_settings();
+    assert_eq!((s.interleave, s.edge_rays), (0, renderer::interleave::MAX_EDGE_RAYS));
+}

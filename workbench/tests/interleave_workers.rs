@@ -20,8 +20,15 @@ fn run(local: usize, workers: usize) -> FilmView {
     let exe = env!("CARGO_BIN_EXE_freeform").to_string();
     let cmd = WorkerCommand { program: exe, args: vec!["worker".into(), "--threads".into(), "1".into()] };
     let config = SessionConfig { local_threads: local, workers: vec![cmd; workers], ..SessionConfig::default() };
-    let settings =
-        SessionSettings { samples_per_pass: 1, preview: false, interleave: 3, ..SessionSettings::new(40, 30, 2) };
+    // With 2 camera rays a sample at discontinuities: the tiles find those from their own
+    // apron of pixel centres, the same on every side of a tile border.
+    let settings = SessionSettings {
+        samples_per_pass: 1,
+        preview: false,
+        interleave: 3,
+        edge_rays: 2,
+        ..SessionSettings::new(40, 30, 2)
+    };
     let session = RenderSession::start(Arc::new(s), Arc::new(ts), cam, settings, config).expect("start");
     let v = session.wait_converged(Duration::from_secs(300));
     let log = session.log();

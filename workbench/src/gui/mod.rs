@@ -68,6 +68,11 @@ pub struct Settings {
     pub show_side_panel: bool,
     /// Render threads; 0: one per core.
     pub render_threads: usize,
+    /// Interleaved light samples with the discontinuity buffer over blocks of 3x3 or 5x5
+    /// pixels; 0: off.
+    pub interleave: u32,
+    /// With interleaving: camera rays per sample on pixels at a discontinuity.
+    pub edge_rays: u32,
 }
 
 impl Default for Settings {
@@ -82,6 +87,8 @@ impl Default for Settings {
             show_scene_panel: true,
             show_side_panel: true,
             render_threads: 0,
+            interleave: 0,
+            edge_rays: 2,
         }
     }
 }
@@ -205,11 +212,16 @@ impl Workbench {
         wb
     }
 
-    fn session_settings(&self) -> SessionSettings {
+    /// What the render session is asked for (a settings file's unusable values fall back to
+    /// the defaults).
+    pub fn session_settings(&self) -> SessionSettings {
         let [w, h] = self.film_size;
+        let b = self.settings.interleave;
         SessionSettings {
             samples_per_pass: 1,
             preview: true,
+            interleave: if renderer::interleave::valid_block(b) { b } else { 0 },
+            edge_rays: self.settings.edge_rays.clamp(1, renderer::interleave::MAX_EDGE_RAYS),
             ..SessionSettings::new(w, h, self.settings.samples_per_pixel)
         }
     }
@@ -625,6 +637,30 @@ impl Workbench {
                         .changed()
                     {
                         self.settings.samples_per_pixel = spp;
+                        let s = self.session_settings();
+                        self.send(|x| x.set_settings(s));
+                    }
+                    let before = (self.settings.interleave, self.settings.edge_rays);
+                    let name = |b: u32| match b {
+                        3 => "3x3 + filter",
+                        5 => "5x5 + filter",
+                        _ => "off",
+                    };
+                    ui.label("interleaved light samples");
+                    ui.horizontal(|ui| {
+                        for b in [0, 3, 5] {
+                            ui.radio_value(&mut self.settings.interleave, b, name(b));
+                        }
+                    });
+                    let max = renderer::interleave::MAX_EDGE_RAYS;
+                    ui.add_enabled(
+                        self.settings.interleave > 1,
+                        egui::Slider::new(&mut self.settings.edge_rays, 1..=max).text("camera rays at edges"),
+                    )
+                    .on_hover_text(
+                        "rays per sample on pixels at a discontinuity, whose sampling noise the filter leaves",
+                    );
+                    if before != (self.settings.interleave, self.settings.edge_rays) {
                         let s = self.session_settings();
                         self.send(|x| x.set_settings(s));
                     }
