@@ -159,7 +159,7 @@ fn trace(
         }
         return c;
     };
-    let surf = Reflector::at(scene, ts, &hit, &shader, n, view);
+    let surf = Reflector::at(scene, ts, &hit, &shader, (n, view), key.seed);
     let mut c = DVec3::ZERO;
     for (wi, dist, e) in light_rays(lights, hit.point) {
         let f = surf.direct(n, view, wi);

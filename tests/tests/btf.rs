@@ -96,7 +96,7 @@ fn scene_files_name_generated_btfs_and_workers_receive_them() {
 fn a_missing_or_broken_btf_file_is_an_error_naming_file_and_line() {
     let dir = std::env::temp_dir().join(format!("freeform-btf-scene-{}", std::process::id()));
     std::fs::create_dir_all(&dir).expect("temp dir");
-    std::fs::write(dir.join("broken.btf"), b"FFBTF\x1a\n\0\x01\0\0\0").expect("write");
+    std::fs::write(dir.join("broken.btf"), b"FFBTF\x1a\n\0\x02\0\0\0").expect("write");
     for (file, says) in [("missing.btf", "missing.btf"), ("broken.btf", "truncated")] {
         let text = format!(
             "[[material]]\nname = \"m\"\nkind = \"btf\"\nbtf = \"{file}\"\n[[object]]\nplane = {{ size = 1 }}\nmaterial = \"m\"\n"

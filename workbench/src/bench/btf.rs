@@ -11,7 +11,6 @@ use std::time::Instant;
 use anyhow::Context;
 use rayon::prelude::*;
 use renderer::glam::DVec3;
-use renderer::material::btf::directions::PAIRS;
 use renderer::material::btf::interpolate::taps_dir;
 use renderer::material::btf::measure::{RawBtf, TEXEL_LEN, ground_truth};
 use renderer::material::btf::microgeometry::MicroGeometry;
@@ -38,32 +37,46 @@ fn hemisphere(k: u64) -> DVec3 {
     DVec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
+#[derive(Clone, Copy)]
 struct Query {
     texel: usize,
+    /// A texture position in the texel, and a uniform number for the stochastic filter.
+    s: f64,
+    t: f64,
+    u: f64,
     wi: DVec3,
     wo: DVec3,
 }
 
 fn queries(btf: &Btf, n: usize, seed: u64) -> Vec<Query> {
     (0..n as u64)
-        .map(|k| Query {
-            texel: (mix64(seed ^ k) % btf.texels() as u64) as usize,
-            wi: hemisphere(seed ^ (k * 3 + 1)),
-            wo: hemisphere(seed ^ (k * 3 + 2)),
+        .map(|k| {
+            let texel = (mix64(seed ^ k) % btf.texels() as u64) as usize;
+            let (x, y) = ((texel % btf.width) as f64, (texel / btf.width) as f64);
+            Query {
+                texel,
+                s: (x + unit(seed ^ (k * 5 + 3))) / btf.width as f64,
+                t: (y + unit(seed ^ (k * 5 + 4))) / btf.height as f64,
+                u: unit(seed ^ (k * 5 + 5)),
+                wi: hemisphere(seed ^ (k * 3 + 1)),
+                wo: hemisphere(seed ^ (k * 3 + 2)),
+            }
         })
         .collect()
 }
 
 /// Millions of look-ups per second on one thread (taps of both directions and the
-/// decompression), repeated for at least `seconds`. With `per_hit`, as when shading: the
-/// texel and outgoing taps of the first of each `per_hit` queries serve them all (the light
-/// samples of one hit), only the incident taps are new.
+/// decompression), repeated for at least `seconds`. With `per_hit > 1`, as the renderer
+/// shades: the first of each `per_hit` queries gives a hit, its texel (stochastic bilinear
+/// filtering at a random texture position) and its outgoing taps, which the light samples
+/// (the incident directions of all `per_hit` queries) share.
 fn lookups_per_second(btf: &Btf, scheme: Scheme, q: &[Query], seconds: f64, per_hit: usize) -> f64 {
     let pass = || {
         q.chunks(per_hit)
             .map(|c| {
                 let to = taps_dir(scheme, c[0].wo, Role::Outgoing);
-                c.iter().map(|x| btf.lookup(c[0].texel, &taps_dir(scheme, x.wi, Role::Incident), &to).x).sum::<f64>()
+                let texel = if per_hit == 1 { c[0].texel } else { btf.texel_stochastic(c[0].s, c[0].t, c[0].u) };
+                c.iter().map(|x| btf.lookup(texel, &taps_dir(scheme, x.wi, Role::Incident), &to).x).sum::<f64>()
             })
             .sum::<f64>()
     };
@@ -121,7 +134,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     let speed_q = queries(&btf, 100_000, 0x5eed);
     // The same directions on one texel: one cluster's bases (708 KB at 8 components) stay in
     // cache, as they largely do for the light samples of one pixel.
-    let one_texel: Vec<Query> = speed_q.iter().map(|x| Query { texel: 0, wi: x.wi, wo: x.wo }).collect();
+    let one_texel: Vec<Query> = speed_q.iter().map(|x| Query { texel: 0, s: 0.5, t: 0.5, ..*x }).collect();
     let mut md = String::from(
         "| scheme | tap pairs | M look-ups/s, random texels (1 core) | ns / look-up | M look-ups/s, one texel | M look-ups/s, shading pattern | RMS error | relative RMS | max error | RMS error, uncompressed table |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
@@ -167,14 +180,17 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     }
     let text = format!(
         "Leather, {size} x {size} texels, measured in {measure_s:.1} s (all cores), compressed (32 clusters x 8 \
-         components) in {compress_s:.1} s. Each look-up: the taps of a random incident and outgoing direction \
-         (uniform over the hemisphere to 88 degrees, so some beyond the 75-degree ring) and the decompression of \
-         every tap pair, on one thread (time on the core, from the scheduler's account) over 100,000 random texel and direction pairs (and the same directions \
-         on one texel, whose cluster stays in cache; and the shading pattern: 17 light directions per random \
-         texel and outgoing direction, whose taps are computed once). Errors against the \
+         components, 16-bit bases: {:.1} MB) in {compress_s:.1} s. Each look-up: the taps of a random incident and \
+         outgoing direction (uniform over the hemisphere to 88 degrees, so some beyond the 75-degree ring) and the \
+         decompression of every tap pair, on one thread (time on the core, from the scheduler's account), over \
+         100,000 random texel and direction pairs; then the same directions on one texel, whose cluster stays in \
+         cache; then the shading pattern, as the renderer shades: 17 light directions per hit, each hit at a random \
+         texture position (stochastic bilinear texel filter: one texel) seen from a random direction, whose \
+         outgoing taps its lights share. Errors against the \
          micro-geometry rendered at exactly those directions ({n} pairs; RMS of the true values {rms_truth:.3e}); \
          the last column interpolates the uncompressed table, so it holds the interpolation error alone. \
          Least error x time: {}.",
+        btf.bytes() as f64 / 1e6,
         best.map_or("-", |b| b.1)
     );
     rep.section("BTF: interpolation schemes", &text);
@@ -204,8 +220,8 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             let ratio = b.raw_bytes() as f64 / b.bytes() as f64;
             // The same settings on the paper's 256 x 256 texels: bases shared by 16 x more texels.
             let big = 65_536usize;
-            let big_ratio =
-                (big * TEXEL_LEN * 4) as f64 / (big * (2 + 4 * (k + 1)) + b.clusters * PAIRS * (k + 1) * 12) as f64;
+            let bases = b.bytes() - b.texels() * (2 + 4 * b.stride());
+            let big_ratio = (big * TEXEL_LEN * 4) as f64 / (big * (2 + 4 * b.stride()) + bases) as f64;
             let s = b.stats;
             let _ = writeln!(
                 md,
@@ -240,7 +256,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             "Clustered PCA of leather at {0} x {0} texels (k-means, then PCA per cluster). Errors over all \
              {0} x {0} x 81 x 81 x 3 values. The bases do not grow with the texture, so the measured ratio is low \
              at this size; the next column gives the ratio the same settings reach on 256 x 256 texels, the \
-             paper's size (32 x 8 there: about 24 MB per material).",
+             paper's size (32 x 8 there: about 16 MB per material with the 16-bit bases).",
             sweep_raw.width
         ),
     );

@@ -10,7 +10,7 @@
 
 use rayon::prelude::*;
 
-use super::compressed::{Btf, CompressionStats};
+use super::compressed::{Btf, MAX_COMPONENTS};
 use super::measure::{RawBtf, TEXEL_LEN};
 use super::microgeometry::MaterialKind;
 use crate::sampling::mix64;
@@ -19,7 +19,7 @@ use crate::sampling::mix64;
 pub struct CompressSettings {
     /// Clusters (the paper: 32); at most the number of texels and 65,535.
     pub clusters: usize,
-    /// Principal components per cluster (the paper: 8).
+    /// Principal components per cluster (the paper: 8; at most [`MAX_COMPONENTS`]).
     pub components: usize,
     /// Lloyd iterations of k-means.
     pub iterations: usize,
@@ -200,7 +200,7 @@ fn leading_eigen(g: &[f64], n: usize, m: usize) -> (Vec<f64>, Vec<f64>) {
 pub fn compress(raw: &RawBtf, settings: &CompressSettings, source: Option<MaterialKind>) -> Btf {
     let n = raw.texels();
     let clusters = settings.clusters.clamp(1, n.min(u16::MAX as usize));
-    let components = settings.components;
+    let components = settings.components.min(MAX_COMPONENTS);
     let stride = components + 1;
     let assign = if clusters == 1 { vec![0u16; n] } else { kmeans(raw, clusters, settings.iterations) };
     let mut basis = vec![0f32; clusters * TEXEL_LEN * stride];
@@ -259,17 +259,7 @@ pub fn compress(raw: &RawBtf, settings: &CompressSettings, source: Option<Materi
             weights[t * stride] = 1.0;
         }
     }
-    let mut btf = Btf {
-        width: raw.width,
-        height: raw.height,
-        clusters,
-        components,
-        texel_cluster: assign,
-        texel_weights: weights,
-        basis,
-        source,
-        stats: CompressionStats::default(),
-    };
+    let mut btf = Btf::from_pca((raw.width, raw.height), (clusters, components), assign, weights, &basis, source);
     btf.stats = btf.error_against(raw);
     btf
 }
@@ -285,7 +275,14 @@ mod tests {
         // 12 texels in 3 clusters: at most 12 members, so 12 components are all of them.
         let btf = compress(&raw, &CompressSettings { clusters: 3, components: 12, iterations: 8 }, None);
         let peak = raw.values.iter().fold(0f32, |a, &b| a.max(b.abs())) as f64;
-        assert!(btf.stats.max_error < 1e-5 * peak, "max error {} of peak {peak}", btf.stats.max_error);
+        // Exact but for the 16-bit storage of the bases, whose bound is small.
+        let bound = btf.quantization_bound();
+        assert!(bound < 2e-4 * peak, "quantization bound {bound} of peak {peak}");
+        assert!(
+            btf.stats.max_error <= bound + 1e-6 * peak,
+            "max error {} above the quantization bound {bound} (peak {peak})",
+            btf.stats.max_error
+        );
         // Fewer components lose something, and more components never lose more.
         let two = compress(&raw, &CompressSettings { clusters: 3, components: 2, iterations: 8 }, None);
         let four = compress(&raw, &CompressSettings { clusters: 3, components: 4, iterations: 8 }, None);

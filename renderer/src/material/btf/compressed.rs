@@ -19,6 +19,10 @@ pub struct CompressionStats {
     pub rms_value: f64,
 }
 
+/// A clustered-PCA BTF with 16-bit bases. Row `k` of a cluster (`k = 0` the mean, then the
+/// components) is stored as integers `q_k` in steps `s_k` (its largest magnitude over all
+/// pairs and channels / 32767); a texel's weights carry the steps, `w'_k = w_k s_k`, so a
+/// value is `sum_k w'_k q_k` with no step in the look-up.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Btf {
     pub width: usize,
@@ -27,52 +31,207 @@ pub struct Btf {
     pub components: usize,
     /// Cluster of each texel (`y * width + x`).
     pub texel_cluster: Vec<u16>,
-    /// Per texel `components + 1` weights; the first is 1 (for the cluster mean).
+    /// Per texel `components + 1` weights times their row's step in the texel's cluster
+    /// (the first: the mean's step).
     pub texel_weights: Vec<f32>,
-    /// Per cluster, per direction pair (`i * 81 + o`), `components + 1` RGB rows: the mean,
-    /// then the components.
-    pub basis: Vec<f32>,
+    basis: Basis,
     /// The micro-geometry it was measured from (ground truth can be re-rendered), if known.
     pub source: Option<MaterialKind>,
     pub stats: CompressionStats,
 }
 
-/// Components stored per texel beyond which [`Btf::lookup_filtered`] blends on the heap.
-pub const MAX_STRIDE: usize = 64;
+/// 16-bit values per cache line.
+const LANES: usize = 32;
+/// Cache lines per direction pair at most.
+const MAX_LINES: usize = 4;
+/// Principal components per cluster at most: a pair's rows fit in [`MAX_LINES`] lines.
+pub const MAX_COMPONENTS: usize = MAX_LINES * LANES / 3 - 1;
 
-/// The tap pairs: product weight and pair index (`i * 81 + o`).
-#[inline]
-fn pairs<'a>(ti: &'a Taps, to: &'a Taps) -> impl Iterator<Item = (f32, usize)> + 'a {
-    ti.iter().flat_map(move |(i, wi)| to.iter().map(move |(o, wo)| (wi * wo, i * DIRECTIONS + o)))
+/// One cache line of quantized basis values.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
+struct Line([i16; LANES]);
+
+/// The quantized bases as the look-up reads them: a pair's `stride x 3` values (`k * 3 +
+/// channel`) zero-padded to whole, aligned cache lines (one line up to 9 components), so a
+/// pair costs exactly `lines` line loads and the sums run over whole SIMD registers. Pairs
+/// are outgoing-major (`o * 81 + i`): the light samples of one hit share its outgoing taps,
+/// so their rows lie in four runs of 81 pairs (20 KB) rather than across the cluster.
+#[derive(Clone, Debug, PartialEq)]
+struct Basis {
+    /// Values per pair (`stride x 3`) and lines per pair.
+    len: usize,
+    lines: usize,
+    rows: Vec<Line>,
 }
 
-/// `sum_k w_k acc_k` over RGB rows.
-#[inline]
-fn decompress(acc: &[f32], w: &[f32]) -> DVec3 {
-    let mut c = [0f32; 3];
-    for (k, x) in acc.chunks_exact(3).zip(w) {
-        c[0] += k[0] * x;
-        c[1] += k[1] * x;
-        c[2] += k[2] * x;
+impl Basis {
+    fn new(clusters: usize, stride: usize) -> Basis {
+        let len = stride * 3;
+        let lines = len.div_ceil(LANES).clamp(1, MAX_LINES);
+        Basis { len, lines, rows: vec![Line([0; LANES]); clusters * PAIRS * lines] }
     }
-    DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64)
+
+    /// The first line of `(cluster, i, o)`.
+    #[inline]
+    fn at(&self, cluster: usize, i: usize, o: usize) -> usize {
+        (cluster * PAIRS + o * DIRECTIONS + i) * self.lines
+    }
+
+    /// The slot of value `n` of the file layout (per cluster, per pair `i * 81 + o`, `len`
+    /// values): its line and lane.
+    fn slot(&self, n: usize) -> (usize, usize) {
+        let (pair, k) = (n / self.len, n % self.len);
+        let at = self.at(pair / PAIRS, pair % PAIRS / DIRECTIONS, pair % DIRECTIONS);
+        (at + k / LANES, k % LANES)
+    }
+
+    /// From 16-bit values in the file layout.
+    fn from_values(values: &[i16], clusters: usize, stride: usize) -> Basis {
+        let mut b = Basis::new(clusters, stride);
+        for (n, &q) in values.iter().enumerate().take(clusters * PAIRS * b.len) {
+            let (line, lane) = b.slot(n);
+            b.rows[line].0[lane] = q;
+        }
+        b
+    }
+
+    /// The 16-bit values in the file layout.
+    fn values(&self, clusters: usize) -> Vec<i16> {
+        (0..clusters * PAIRS * self.len).map(|n| self.slot(n)).map(|(line, lane)| self.rows[line].0[lane]).collect()
+    }
 }
 
-/// The pairs' rows of length `N` (`stride x 3`) summed by their weights, then decompressed.
-#[inline]
-fn combine<const N: usize>(base: &[f32], w: &[f32], ti: &Taps, to: &Taps) -> DVec3 {
-    let mut acc = [0f32; N];
-    for (g, pair) in pairs(ti, to) {
-        if let Some(rows) = base.get(pair * N..(pair + 1) * N) {
-            for k in 0..N {
-                acc[k] += g * rows[k];
+/// `acc + a * b`, fused where the build targets FMA.
+#[inline(always)]
+fn mul_add(a: f32, b: f32, acc: f32) -> f32 {
+    if cfg!(target_feature = "fma") { a.mul_add(b, acc) } else { acc + a * b }
+}
+
+/// One cluster's rows (`L` lines a pair, from `rows[0]` = pair `(0, 0)`) for the tap pairs,
+/// summed by their weights, then decompressed once by the texel weights `w`:
+/// `sum_k w_k sum_i wi_i sum_o wo_o q_k(i, o)`. The sum over `o` runs per incident tap, so
+/// the dependent multiply-adds form chains of 4 + 4 rather than 16 (the look-up is bound by
+/// that latency more than by its arithmetic). A fixed `L`: the sums unroll over whole SIMD
+/// registers.
+#[inline(always)]
+fn combine<const L: usize>(rows: &[Line], w: &[f32], ti: &Taps, to: &Taps) -> DVec3 {
+    if ti.len == 4 && to.len == 4 {
+        // The quadrilinear case: fixed trip counts, unrolled.
+        combine_taps::<L, 4, 4>(rows, w, ti, to)
+    } else {
+        combine_taps::<L, 0, 0>(rows, w, ti, to)
+    }
+}
+
+/// [`combine`] over `NI x NO` tap pairs, or over the taps' own counts when those are 0.
+#[inline(always)]
+fn combine_taps<const L: usize, const NI: usize, const NO: usize>(
+    rows: &[Line],
+    w: &[f32],
+    ti: &Taps,
+    to: &Taps,
+) -> DVec3 {
+    let (ni, no) = (if NI > 0 { NI } else { ti.len as usize }, if NO > 0 { NO } else { to.len as usize });
+    let mut acc = [[0f32; LANES]; L];
+    for a in 0..ni.min(4) {
+        let (i, wi) = (ti.index[a] as usize, ti.weight[a]);
+        let mut part = [[0f32; LANES]; L];
+        for b in 0..no.min(4) {
+            let (o, wo) = (to.index[b] as usize, to.weight[b]);
+            let at = (o * DIRECTIONS + i) * L;
+            if let Some(r) = rows.get(at..at + L) {
+                for l in 0..L {
+                    for k in 0..LANES {
+                        part[l][k] = mul_add(wo, r[l].0[k] as f32, part[l][k]);
+                    }
+                }
+            }
+        }
+        for l in 0..L {
+            for k in 0..LANES {
+                acc[l][k] = mul_add(wi, part[l][k], acc[l][k]);
             }
         }
     }
-    decompress(&acc, w)
+    // Two partial sums per channel, for the same reason.
+    let mut c = [[0f32; 3]; 2];
+    for (k, (a, &x)) in acc.as_flattened().chunks_exact(3).zip(w).enumerate() {
+        for ch in 0..3 {
+            c[k & 1][ch] = mul_add(a[ch], x, c[k & 1][ch]);
+        }
+    }
+    DVec3::new((c[0][0] + c[1][0]) as f64, (c[0][1] + c[1][1]) as f64, (c[0][2] + c[1][2]) as f64)
 }
 
 impl Btf {
+    /// A BTF from its clustered PCA: `weights` per texel (`components + 1`, the first 1),
+    /// `basis` per cluster, per pair `i * 81 + o`, `(components + 1) x 3` values (the mean's
+    /// RGB, then each component's). The bases are quantized to 16 bits here (see
+    /// [`Btf::quantization_bound`]).
+    pub fn from_pca(
+        (width, height): (usize, usize),
+        (clusters, components): (usize, usize),
+        texel_cluster: Vec<u16>,
+        mut weights: Vec<f32>,
+        basis: &[f32],
+        source: Option<MaterialKind>,
+    ) -> Btf {
+        let (stride, len) = (components + 1, (components + 1) * 3);
+        let mut q = vec![0i16; clusters * PAIRS * len];
+        let mut steps = vec![0f32; clusters * stride];
+        for c in 0..clusters {
+            let values = basis.get(c * PAIRS * len..(c + 1) * PAIRS * len).unwrap_or(&[]);
+            for k in 0..stride {
+                let row = |pair: usize| values.get(pair * len + k * 3..pair * len + k * 3 + 3).unwrap_or(&[]);
+                let peak = (0..PAIRS).flat_map(row).fold(0f32, |m, x| m.max(x.abs()));
+                let step = peak / 32767.0;
+                steps[c * stride + k] = step;
+                for pair in 0..PAIRS {
+                    for (ch, &x) in row(pair).iter().enumerate() {
+                        let v = if step > 0.0 { (x / step).round().clamp(-32767.0, 32767.0) } else { 0.0 };
+                        q[(c * PAIRS + pair) * len + k * 3 + ch] = v as i16;
+                    }
+                }
+            }
+        }
+        for (t, &c) in texel_cluster.iter().enumerate() {
+            let step = steps.get(c as usize * stride..(c as usize + 1) * stride).unwrap_or(&[]);
+            weights.iter_mut().skip(t * stride).take(stride).zip(step).for_each(|(w, s)| *w *= s);
+        }
+        let basis = Basis::from_values(&q, clusters, stride);
+        let texel_weights = weights;
+        let stats = CompressionStats::default();
+        Btf { width, height, clusters, components, texel_cluster, texel_weights, basis, source, stats }
+    }
+
+    /// A BTF from its stored form: `texel_weights` as [`Btf::texel_weights`] holds them and
+    /// the 16-bit bases in the file layout (as [`Btf::basis_values`] gives them).
+    pub fn from_stored(
+        (width, height): (usize, usize),
+        (clusters, components): (usize, usize),
+        texel_cluster: Vec<u16>,
+        texel_weights: Vec<f32>,
+        basis: &[i16],
+        source: Option<MaterialKind>,
+        stats: CompressionStats,
+    ) -> Btf {
+        let basis = Basis::from_values(basis, clusters, components + 1);
+        Btf { width, height, clusters, components, texel_cluster, texel_weights, basis, source, stats }
+    }
+
+    /// The 16-bit bases: per cluster, per pair `i * 81 + o`, `(components + 1) x 3` values.
+    pub fn basis_values(&self) -> Vec<i16> {
+        self.basis.values(self.clusters)
+    }
+
+    /// An upper bound on the error the 16-bit bases add to any stored value: half a step
+    /// per row, times the texel's weights, `sum_k |w'_k| / 2`, for the worst texel.
+    pub fn quantization_bound(&self) -> f64 {
+        let s = self.stride();
+        self.texel_weights.chunks_exact(s).map(|w| w.iter().map(|x| 0.5 * x.abs() as f64).sum()).fold(0.0, f64::max)
+    }
+
     pub fn stride(&self) -> usize {
         self.components + 1
     }
@@ -81,9 +240,10 @@ impl Btf {
         self.width * self.height
     }
 
-    /// Bytes of the compressed data (cluster indices, weights, bases).
+    /// Bytes of the compressed data as held for look-ups (cluster indices, weights, bases
+    /// with their padding).
     pub fn bytes(&self) -> usize {
-        self.texel_cluster.len() * 2 + (self.texel_weights.len() + self.basis.len()) * 4
+        self.texel_cluster.len() * 2 + self.texel_weights.len() * 4 + self.basis.rows.len() * size_of::<Line>()
     }
 
     /// Bytes of the raw BTF as RGB float triples.
@@ -99,10 +259,9 @@ impl Btf {
         y.min(self.height - 1) * self.width + x.min(self.width - 1)
     }
 
-    /// The value at one stored pair: `mean + sum_k w_k B_k`.
+    /// The value at one stored pair: `sum_k w'_k q_k`.
     pub fn stored(&self, texel: usize, i: usize, o: usize) -> DVec3 {
-        let one = |k: usize| Taps { index: [k as u8, 0, 0, 0], weight: [1.0, 0.0, 0.0, 0.0], len: 1 };
-        self.lookup(texel, &one(i), &one(o))
+        self.lookup(texel, &Taps::single(i), &Taps::single(o))
     }
 
     /// The interpolated value of texel `texel` for incident taps `ti` and outgoing taps `to`.
@@ -113,74 +272,36 @@ impl Btf {
         self.lookup_weights(self.texel_cluster[texel] as usize, w, ti, to)
     }
 
-    /// As [`Btf::lookup`] with explicit cluster and weights (a blend of texels' weights
-    /// within one cluster is exact, PCA being linear). The tap pairs' weights are combined in
-    /// the compressed domain first, `a = sum_j g_j B(pair_j)` over the `stride x 3` rows,
-    /// and `a` is decompressed once, `sum_k w_k a_k`.
+    /// As [`Btf::lookup`] with explicit cluster and weights (as [`Btf::texel_weights`]
+    /// holds them; a blend of texels' weights within one cluster is exact, PCA being
+    /// linear). The tap pairs' weights are combined in the compressed domain first,
+    /// `a = sum_j g_j q(pair_j)` over the `stride x 3` rows, and `a` is decompressed once,
+    /// `sum_k w'_k a_k`.
     #[inline]
     pub fn lookup_weights(&self, cluster: usize, w: &[f32], ti: &Taps, to: &Taps) -> DVec3 {
-        let len = self.stride() * 3;
-        let base = &self.basis[cluster * PAIRS * len..(cluster + 1) * PAIRS * len];
-        // Fixed row lengths for the usual component counts, so the sums unroll into SIMD.
-        match len {
-            9 => combine::<9>(base, w, ti, to),
-            15 => combine::<15>(base, w, ti, to),
-            27 => combine::<27>(base, w, ti, to),
-            51 => combine::<51>(base, w, ti, to),
-            _ => {
-                let mut acc = vec![0f32; len];
-                for (g, pair) in pairs(ti, to) {
-                    for (x, r) in acc.iter_mut().zip(&base[pair * len..(pair + 1) * len]) {
-                        *x += g * r;
-                    }
-                }
-                decompress(&acc, w)
-            }
+        let b = &self.basis;
+        let rows = b.rows.get(b.at(cluster, 0, 0)..b.at(cluster + 1, 0, 0)).unwrap_or(&[]);
+        match b.lines {
+            1 => combine::<1>(rows, w, ti, to),
+            2 => combine::<2>(rows, w, ti, to),
+            3 => combine::<3>(rows, w, ti, to),
+            _ => combine::<MAX_LINES>(rows, w, ti, to),
         }
     }
 
-    /// Bilinear texture filtering at `(s, t)`: the four nearest texels, with the weights of
-    /// those in one cluster blended before decompressing (one decompression per cluster).
-    pub fn lookup_filtered(&self, s: f64, t: f64, ti: &Taps, to: &Taps) -> DVec3 {
+    /// Stochastic bilinear texture filtering (Pharr et al. 2024, "Filtering after shading
+    /// with stochastic texture filtering"): one of the four texels nearest `(s, t)`, picked
+    /// with probability its bilinear weight by `u` in `[0, 1)`. Averaged over samples it is
+    /// the bilinear filter, at the cost of one texel's decompression instead of up to four.
+    pub fn texel_stochastic(&self, s: f64, t: f64, u: f64) -> usize {
         let (x, y) = (s * self.width as f64 - 0.5, t * self.height as f64 - 0.5);
         let (fx, fy) = (x - x.floor(), y - y.floor());
+        // Split u into a choice in x, then a fresh uniform number for the choice in y.
+        let (dx, u) = if u < 1.0 - fx { (0, u / (1.0 - fx)) } else { (1, (u - (1.0 - fx)) / fx) };
+        let dy = i64::from(u >= 1.0 - fy);
         let (w, h) = (self.width as i64, self.height as i64);
-        let (x0, y0) = (x.floor() as i64, y.floor() as i64);
-        let at = |dx: i64, dy: i64| ((y0 + dy).rem_euclid(h) * w + (x0 + dx).rem_euclid(w)) as usize;
-        let texels = [
-            (at(0, 0), (1.0 - fx) * (1.0 - fy)),
-            (at(1, 0), fx * (1.0 - fy)),
-            (at(0, 1), (1.0 - fx) * fy),
-            (at(1, 1), fx * fy),
-        ];
-        let stride = self.stride();
-        let mut done = [false; 4];
-        let mut sum = DVec3::ZERO;
-        let mut blend = [0f32; MAX_STRIDE];
-        for k in 0..4 {
-            if done[k] {
-                continue;
-            }
-            let cluster = self.texel_cluster[texels[k].0];
-            let mut heap;
-            let w: &mut [f32] = if stride <= MAX_STRIDE {
-                &mut blend[..stride]
-            } else {
-                heap = vec![0f32; stride];
-                &mut heap
-            };
-            w.iter_mut().for_each(|x| *x = 0.0);
-            for j in k..4 {
-                let (t, a) = texels[j];
-                if !done[j] && self.texel_cluster[t] == cluster {
-                    done[j] = true;
-                    let tw = &self.texel_weights[t * stride..(t + 1) * stride];
-                    w.iter_mut().zip(tw).for_each(|(x, y)| *x += a as f32 * y);
-                }
-            }
-            sum += self.lookup_weights(cluster as usize, w, ti, to);
-        }
-        sum
+        let (tx, ty) = ((x.floor() as i64 + dx).rem_euclid(w), (y.floor() as i64 + dy).rem_euclid(h));
+        (ty * w + tx) as usize
     }
 
     /// RMS and maximum error of the reconstruction against `raw`.

@@ -43,7 +43,7 @@ pub fn vectors() -> [DVec3; DIRECTIONS] {
 }
 
 /// `atan(x)` for `0 <= x <= 1` (Abramowitz and Stegun 4.4.49, |error| <= 2e-8).
-#[inline]
+#[inline(always)]
 fn atan_unit(x: f64) -> f64 {
     const A: [f64; 8] = [
         0.9999993329,
@@ -64,24 +64,47 @@ fn atan_unit(x: f64) -> f64 {
 }
 
 /// `atan2(y, x)` in `[0, 2 pi)` without the library call: octant reduction and
-/// [`atan_unit`]. The BTF look-up calls it twice per direction.
-#[inline]
+/// [`atan_unit`], written as selects rather than branches (random directions would
+/// mispredict them).
+#[inline(always)]
 pub fn fast_atan2_positive(y: f64, x: f64) -> f64 {
     use std::f64::consts::{FRAC_PI_2, PI, TAU};
     let (ax, ay) = (x.abs(), y.abs());
-    if ax == 0.0 && ay == 0.0 {
-        return 0.0;
-    }
-    let a = if ay <= ax { atan_unit(ay / ax) } else { FRAC_PI_2 - atan_unit(ax / ay) };
+    let (lo, hi) = (ax.min(ay), ax.max(ay));
+    let a = atan_unit(if hi > 0.0 { lo / hi } else { 0.0 });
+    let a = if ay > ax { FRAC_PI_2 - a } else { a };
     let a = if x < 0.0 { PI - a } else { a };
     if y < 0.0 && a > 0.0 { TAU - a } else { a }
 }
 
-/// `(theta, phi)` of a local direction (need not be unit), phi in `[0, 2 pi)`.
-#[inline]
+/// `acos z` for a unit direction's `z`: Abramowitz and Stegun 4.4.46,
+/// `acos x = sqrt(1 - x) p(x)` for `0 <= x <= 1`, |error| <= 2e-8, and `pi - acos |z|`
+/// below the horizon.
+#[inline(always)]
+pub fn fast_acos(z: f64) -> f64 {
+    const A: [f64; 8] = [
+        1.5707963050,
+        -0.2145988016,
+        0.0889789874,
+        -0.0501743046,
+        0.0308918810,
+        -0.0170881256,
+        0.0066700901,
+        -0.0012624911,
+    ];
+    let x = z.abs().min(1.0);
+    let (x2, x4) = (x * x, x * x * x * x);
+    let p03 = (A[0] + A[1] * x) + (A[2] + A[3] * x) * x2;
+    let p47 = (A[4] + A[5] * x) + (A[6] + A[7] * x) * x2;
+    let a = (1.0 - x).sqrt() * (p03 + p47 * x4);
+    if z < 0.0 { std::f64::consts::PI - a } else { a }
+}
+
+/// `(theta, phi)` of a unit local direction, phi in `[0, 2 pi)`. Theta from `acos z`, a
+/// shorter chain than `atan2(r, z)`: the BTF look-up waits on it.
+#[inline(always)]
 pub fn to_angles(d: DVec3) -> (f64, f64) {
-    let r = (d.x * d.x + d.y * d.y).sqrt();
-    (fast_atan2_positive(r, d.z), fast_atan2_positive(d.y, d.x))
+    (fast_acos(d.z), fast_atan2_positive(d.y, d.x))
 }
 
 #[cfg(test)]
@@ -117,5 +140,9 @@ mod tests {
         assert_eq!(fast_atan2_positive(0.0, 0.0), 0.0);
         assert_eq!(fast_atan2_positive(0.0, 1.0), 0.0);
         assert!((fast_atan2_positive(0.0, -1.0) - std::f64::consts::PI).abs() < 1e-15);
+        for k in 0..=2000 {
+            let z = -1.0 + k as f64 * 1e-3;
+            assert!((fast_acos(z) - z.acos()).abs() < 5e-8, "acos {z}");
+        }
     }
 }

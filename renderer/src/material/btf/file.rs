@@ -2,31 +2,34 @@
 //!
 //! ```text
 //! 0   8 bytes  magic "FFBTF\x1a\n\0"
-//! 8   u32      version (1)
+//! 8   u32      version (2; version 1 stored f32 bases: re-make such files)
 //! 12  u32      directions per hemisphere (81, the UBO2003 table)
 //! 16  u32 x 5  width, height, clusters, components, source (0 unknown, else micro-geometry code)
 //! 36  f64 x 3  compression RMS error, max error, RMS of the raw values
 //! 60  u16      cluster per texel (width x height)
-//!     f32      weights per texel (components + 1, the first is 1)
-//!     f32      per cluster, per pair (i * 81 + o), components + 1 RGB rows (mean first)
+//!     f32      weights per texel (components + 1, times their rows' steps)
+//!     i16      per cluster, per pair (i * 81 + o), components + 1 RGB rows (mean first),
+//!              each row in its own step, which the weights carry
 //!     u64      FNV-1a hash of every byte before it
 //! ```
 
 use std::path::{Path, PathBuf};
 
-use super::compressed::{Btf, CompressionStats};
+use super::compressed::{Btf, CompressionStats, MAX_COMPONENTS};
 use super::directions::{DIRECTIONS, PAIRS};
 use super::microgeometry::MaterialKind;
 
 pub const MAGIC: [u8; 8] = *b"FFBTF\x1a\n\0";
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 const HEADER: usize = 60;
 
 #[derive(Debug, thiserror::Error, PartialEq)]
 pub enum FormatError {
     #[error("not a Freeform BTF file (bad magic bytes)")]
     BadMagic,
-    #[error("BTF file version {0}; this program reads version {VERSION}")]
+    #[error(
+        "BTF file version {0}; this program reads version {VERSION} (make the file again with `freeform btf make`)"
+    )]
     Version(u32),
     #[error("truncated: {what} needs {needed} bytes at offset {at}, the file has {len}")]
     Truncated { what: &'static str, needed: usize, at: usize, len: usize },
@@ -70,7 +73,8 @@ pub fn encode(b: &Btf) -> Vec<u8> {
         out.extend_from_slice(&v.to_le_bytes());
     }
     b.texel_cluster.iter().for_each(|c| out.extend_from_slice(&c.to_le_bytes()));
-    b.texel_weights.iter().chain(&b.basis).for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+    b.texel_weights.iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
+    b.basis_values().iter().for_each(|x| out.extend_from_slice(&x.to_le_bytes()));
     let h = fnv1a(&out);
     out.extend_from_slice(&h.to_le_bytes());
     out
@@ -132,8 +136,10 @@ pub fn decode(buf: &[u8]) -> Result<Btf, FormatError> {
     if !(1..=8192).contains(&width) || !(1..=8192).contains(&height) {
         return Err(FormatError::Invalid(format!("texture size {width} x {height} (1 to 8192 each)")));
     }
-    if !(1..=65_535).contains(&clusters) || components > 1024 {
-        return Err(FormatError::Invalid(format!("{clusters} clusters, {components} components")));
+    if !(1..=65_535).contains(&clusters) || components > MAX_COMPONENTS {
+        return Err(FormatError::Invalid(format!(
+            "{clusters} clusters, {components} components (1 to 65535 clusters, at most {MAX_COMPONENTS} components)"
+        )));
     }
     let source = match source {
         0 => None,
@@ -149,7 +155,7 @@ pub fn decode(buf: &[u8]) -> Result<Btf, FormatError> {
     let texels = width * height;
     let stride = components + 1;
     // The whole size first, so a truncated or lying header fails before allocating.
-    let body = texels * 2 + (texels * stride + clusters * PAIRS * stride * 3) * 4 + 8;
+    let body = texels * 2 + texels * stride * 4 + clusters * PAIRS * stride * 3 * 2 + 8;
     if buf.len() < HEADER + body {
         return Err(FormatError::Truncated { what: "the data", needed: body, at: HEADER, len: buf.len() });
     }
@@ -159,7 +165,8 @@ pub fn decode(buf: &[u8]) -> Result<Btf, FormatError> {
         return Err(FormatError::Invalid(format!("texel {t} names cluster {}, of {clusters}", texel_cluster[t])));
     }
     let texel_weights = r.f32s(texels * stride, "the texel weights")?;
-    let basis = r.f32s(clusters * PAIRS * stride * 3, "the cluster bases")?;
+    let q = r.take(clusters * PAIRS * stride * 3 * 2, "the cluster bases")?;
+    let values: Vec<i16> = q.chunks_exact(2).map(|c| i16::from_le_bytes([c[0], c[1]])).collect();
     let end = r.at;
     let s = r.take(8, "the checksum")?;
     if u64::from_le_bytes(std::array::from_fn(|k| s[k])) != fnv1a(&buf[..end]) {
@@ -168,7 +175,7 @@ pub fn decode(buf: &[u8]) -> Result<Btf, FormatError> {
     if r.at != buf.len() {
         return Err(FormatError::Trailing(buf.len() - r.at));
     }
-    Ok(Btf { width, height, clusters, components, texel_cluster, texel_weights, basis, source, stats })
+    Ok(Btf::from_stored((width, height), (clusters, components), texel_cluster, texel_weights, &values, source, stats))
 }
 
 pub fn read(path: &Path) -> Result<Btf, BtfFileError> {

@@ -18,7 +18,10 @@ use std::sync::LazyLock;
 use glam::{DVec2, DVec3};
 use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
-use super::directions::{DIRECTIONS, RING_COUNT, RING_START, RING_STEP, THETA_MAX, angles, to_angles, vectors};
+use super::directions::{
+    DIRECTIONS, RING_COUNT, RING_START, RING_STEP, THETA_MAX, angles, fast_acos, fast_atan2_positive, to_angles,
+    vectors,
+};
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum Scheme {
@@ -59,6 +62,11 @@ pub struct Taps {
 }
 
 impl Taps {
+    /// All weight on sample `index`.
+    pub fn single(index: usize) -> Taps {
+        Taps { index: [index as u8, 0, 0, 0], weight: [1.0, 0.0, 0.0, 0.0], len: 1 }
+    }
+
     fn push(&mut self, index: usize, weight: f64) {
         if weight != 0.0 && (self.len as usize) < 4 {
             self.index[self.len as usize] = index as u8;
@@ -91,17 +99,16 @@ fn clamp_theta(theta: f64, role: Role) -> (f64, f64) {
 }
 
 /// The two samples of `ring` bracketing azimuth `phi` (in `[0, 2 pi)`), and the weight of
-/// the second; the pole ring's single sample twice.
-#[inline]
+/// the second; the pole ring's single sample twice. Selects, no branches.
+#[inline(always)]
 fn ring_pair(ring: usize, phi: f64) -> (usize, usize, f64) {
     let n = RING_COUNT[ring];
-    // phi in [0, 2 pi): no negative or wrapped index but at 2 pi itself. The pole's scale
-    // is zero: its one sample twice, the second with weight zero.
+    // The pole's scale is zero: its one sample twice, the second with weight zero.
     let y = phi.max(0.0) * RING_SCALE[ring];
     let j = y as usize;
     let f = y - j as f64;
     let j = if j >= n { j - n } else { j };
-    let k = if j + 1 == n { 0 } else { j + 1 };
+    let k = if j + 1 >= n { 0 } else { j + 1 };
     (RING_START[ring] + j, RING_START[ring] + k, f)
 }
 
@@ -118,10 +125,17 @@ const RING_SCALE: [f64; 6] = {
 
 /// The paper's scheme for one direction: linear in phi on the rings below and above theta,
 /// then linear in theta. Always four taps, without branches (some may weigh zero).
-#[inline]
+#[inline(always)]
 pub fn quadrilinear(theta: f64, phi: f64, role: Role) -> Taps {
-    let (theta, fade) = clamp_theta(theta, role);
-    let x = theta * (1.0 / RING_STEP);
+    let theta = theta.max(0.0);
+    // Beyond 75 degrees an incident direction fades linearly to the implicit zero ring at
+    // 90 (the factor is exactly 1 up to 75); an outgoing one keeps the 75-degree values.
+    let fade = if role == Role::Incident {
+        ((std::f64::consts::FRAC_PI_2 - theta) * (1.0 / RING_STEP)).clamp(0.0, 1.0)
+    } else {
+        1.0
+    };
+    let x = theta.min(THETA_MAX) * (1.0 / RING_STEP);
     let r0 = (x as usize).min(4);
     let t = (x - r0 as f64).min(1.0);
     let (a, b, f) = ring_pair(r0, phi);
@@ -155,33 +169,47 @@ impl Dir {
     /// From a local vector (z along the normal; need not be unit), without trigonometry.
     #[inline]
     pub fn from_vector(d: DVec3) -> Dir {
-        let (theta, phi) = to_angles(d);
-        let r = (d.x * d.x + d.y * d.y).sqrt();
-        let (cos_phi, sin_phi) = if r > 0.0 { (d.x / r, d.y / r) } else { (1.0, 0.0) };
-        Dir { theta, phi, cos_phi, sin_phi, v: d.normalize_or(DVec3::Z) }
+        let v = d.normalize_or(DVec3::Z);
+        let (theta, phi) = to_angles(v);
+        let r = (v.x * v.x + v.y * v.y).sqrt();
+        let (cos_phi, sin_phi) = if r > 0.0 { (v.x / r, v.y / r) } else { (1.0, 0.0) };
+        Dir { theta, phi, cos_phi, sin_phi, v }
     }
 }
+
+/// `sin` and `cos` of the last ring's 75 degrees.
+const SIN_MAX: f64 = 0.965_925_826_289_068_3;
+const COS_MAX: f64 = 0.258_819_045_102_520_74;
 
 /// The nearest sample by angle (among the quadrilinear neighbours, which bracket the
 /// direction); an incident direction nearer the 90-degree ring than the 75-degree one has none.
 pub fn nearest(dir: &Dir, role: Role) -> Taps {
+    nearest_dir(dir.v, role)
+}
+
+/// [`nearest`] for a unit local direction.
+#[inline(always)]
+fn nearest_dir(d: DVec3, role: Role) -> Taps {
+    let (theta, phi) = to_angles(d);
     let mut taps = Taps::default();
-    if role == Role::Incident && dir.theta > THETA_MAX + RING_STEP * 0.5 {
+    if role == Role::Incident && theta > THETA_MAX + RING_STEP * 0.5 {
         return taps;
     }
-    let (theta, _) = clamp_theta(dir.theta, Role::Outgoing);
-    let d = if theta < dir.theta {
-        let (st, ct) = theta.sin_cos();
-        DVec3::new(st * dir.cos_phi, st * dir.sin_phi, ct)
+    // Beyond the last ring: the direction at 75 degrees with the same azimuth.
+    let d = if theta > THETA_MAX {
+        let r = (d.x * d.x + d.y * d.y).sqrt().max(f64::MIN_POSITIVE);
+        DVec3::new(d.x / r * SIN_MAX, d.y / r * SIN_MAX, COS_MAX)
     } else {
-        dir.v
+        d
     };
-    let q = quadrilinear(theta, dir.phi, Role::Outgoing);
+    let q = quadrilinear(theta.min(THETA_MAX), phi, Role::Outgoing);
     let v = &INTERPOLATOR.vectors;
-    let best = q.iter().map(|t| t.0).max_by(|&a, &b| v[a].dot(d).total_cmp(&v[b].dot(d)));
-    if let Some(i) = best {
-        taps.push(i, 1.0);
+    let (mut best, mut cos) = (q.index[0] as usize, -2.0);
+    for &i in &q.index {
+        let c = v[i as usize].dot(d);
+        (best, cos) = if c > cos { (i as usize, c) } else { (best, cos) };
     }
+    taps.push(best, 1.0);
     taps
 }
 
@@ -191,7 +219,7 @@ pub fn taps_of(scheme: Scheme, dir: &Dir, role: Role) -> Taps {
     match scheme {
         Scheme::Nearest => nearest(dir, role),
         Scheme::Quadrilinear => quadrilinear(dir.theta, dir.phi, role),
-        Scheme::Barycentric => INTERPOLATOR.barycentric(dir, role),
+        Scheme::Barycentric => INTERPOLATOR.barycentric(dir.theta, (dir.cos_phi, dir.sin_phi), role),
     }
 }
 
@@ -200,15 +228,28 @@ pub fn taps(scheme: Scheme, theta: f64, phi: f64, role: Role) -> Taps {
     taps_of(scheme, &Dir::from_angles(theta, phi), role)
 }
 
-/// The taps for a local direction (z along the normal; need not be unit).
-#[inline]
+/// The taps for a unit local direction (z along the normal). Inlined, so that the taps
+/// stay in registers; the other schemes are calls.
+#[inline(always)]
 pub fn taps_dir(scheme: Scheme, d: DVec3, role: Role) -> Taps {
-    if scheme == Scheme::Quadrilinear {
-        // The angles are all it needs.
-        let (theta, phi) = to_angles(d);
-        return quadrilinear(theta, phi, role);
+    match scheme {
+        Scheme::Quadrilinear => {
+            // The angles are all it needs.
+            let (theta, phi) = to_angles(d);
+            quadrilinear(theta, phi, role)
+        }
+        Scheme::Nearest => nearest_dir(d, role),
+        Scheme::Barycentric => barycentric_dir(d, role),
     }
-    taps_of(scheme, &Dir::from_vector(d), role)
+}
+
+/// The barycentric taps of a unit local direction: the projection needs theta and the
+/// azimuth's cosine and sine, not the azimuth itself.
+#[inline(never)]
+fn barycentric_dir(d: DVec3, role: Role) -> Taps {
+    let r = (d.x * d.x + d.y * d.y).sqrt();
+    let azimuth = if r > 0.0 { (d.x / r, d.y / r) } else { (1.0, 0.0) };
+    INTERPOLATOR.barycentric(fast_acos(d.z), azimuth, role)
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -237,7 +278,9 @@ pub struct Interpolator {
     /// Per triangle, the affine map to its 2nd and 3rd barycentric coordinates:
     /// `l1 = a0 + a1 x + a2 y`, `l2 = b0 + b1 x + b2 y`.
     maps: Vec<[f64; 6]>,
-    cells: Vec<Vec<u16>>,
+    /// The triangles of grid cell `c`: `cell_triangles[cell_start[c]..cell_start[c + 1]]`.
+    cell_start: Vec<u16>,
+    cell_triangles: Vec<u8>,
 }
 
 pub static INTERPOLATOR: LazyLock<Interpolator> = LazyLock::new(Interpolator::new);
@@ -288,7 +331,13 @@ impl Interpolator {
                 [(-a.perp_dot(e)) / d, e.y / d, -e.x / d, (f.perp_dot(-a)) / d, -f.y / d, f.x / d]
             })
             .collect();
-        Self { vectors: vectors(), points, triangles, maps, cells }
+        let mut cell_start = vec![0u16];
+        let mut cell_triangles = Vec::new();
+        for c in &cells {
+            cell_triangles.extend(c.iter().map(|&k| k as u8));
+            cell_start.push(cell_triangles.len() as u16);
+        }
+        Self { vectors: vectors(), points, triangles, maps, cell_start, cell_triangles }
     }
 
     /// Barycentric coordinates of `p` in triangle `k`.
@@ -302,12 +351,14 @@ impl Interpolator {
 
     /// Barycentric interpolation in the triangle holding the projected direction; outside
     /// the hull (the 75-degree ring's polygon) the direction moves radially onto it.
-    pub fn barycentric(&self, dir: &Dir, role: Role) -> Taps {
-        let (theta, fade) = clamp_theta(dir.theta, role);
-        let p = DVec2::new(theta * dir.cos_phi, theta * dir.sin_phi);
+    pub fn barycentric(&self, theta: f64, (cos_phi, sin_phi): (f64, f64), role: Role) -> Taps {
+        let (theta, fade) = clamp_theta(theta, role);
+        let p = DVec2::new(theta * cos_phi, theta * sin_phi);
         let (cx, cy) = cell_of(p);
         let mut best: Option<(usize, [f64; 3])> = None;
-        for &k in &self.cells[cy * GRID + cx] {
+        let c = cy * GRID + cx;
+        let range = self.cell_start[c] as usize..self.cell_start[c + 1] as usize;
+        for &k in &self.cell_triangles[range] {
             let l = self.bary(k as usize, p);
             let m = l[0].min(l[1]).min(l[2]);
             if best.as_ref().is_none_or(|b| m > b.1[0].min(b.1[1]).min(b.1[2])) {
@@ -327,9 +378,9 @@ impl Interpolator {
             _ => {
                 // Outside the hull: the chord between the bracketing 75-degree samples,
                 // crossed by the ray from the pole at azimuth phi.
-                let (a, b, _) = ring_pair(5, dir.phi);
+                let (a, b, _) = ring_pair(5, fast_atan2_positive(sin_phi, cos_phi));
                 let (pa, pb) = (self.points[a], self.points[b]);
-                let dir = DVec2::new(dir.cos_phi, dir.sin_phi);
+                let dir = DVec2::new(cos_phi, sin_phi);
                 let e = pb - pa;
                 let s = (dir.perp_dot(pa) / e.perp_dot(dir)).clamp(0.0, 1.0);
                 taps.push(a, (1.0 - s) * fade);
@@ -376,6 +427,12 @@ mod tests {
             let grazing = taps(scheme, std::f64::consts::FRAC_PI_2, 0.3, Role::Incident);
             assert!(grazing.iter().all(|t| t.1 == 0.0), "{grazing:?}");
         }
+    }
+
+    #[test]
+    fn the_last_ring_constants_are_its_sine_and_cosine() {
+        let (s, c) = THETA_MAX.sin_cos();
+        assert!((s - SIN_MAX).abs() < 1e-15 && (c - COS_MAX).abs() < 1e-15);
     }
 
     #[test]

@@ -72,6 +72,30 @@ mod tests {
     }
 
     #[test]
+    fn stochastic_texel_choice_has_the_bilinear_weights() {
+        let btf = compress(
+            &RawBtf::measure(&MicroGeometry::new(MaterialKind::Flat, 4, 3)),
+            &CompressSettings { clusters: 1, components: 1, iterations: 1 },
+            None,
+        );
+        // (s, t) between texels (1, 2), (2, 2), (1, 0), (2, 0): the t direction wraps.
+        let (s, t): (f64, f64) = (0.3 * 0.25 + 0.375, 1.0 - 0.4 / 3.0);
+        let (x, y) = (s * 4.0 - 0.5, t * 3.0 - 0.5);
+        let (fx, fy) = (x - x.floor(), y - y.floor());
+        let mut count = std::collections::HashMap::new();
+        let n = 100_000;
+        for k in 0..n {
+            *count.entry(btf.texel_stochastic(s, t, (k as f64 + 0.5) / n as f64)).or_insert(0usize) += 1;
+        }
+        let want = [(9, (1.0 - fx) * (1.0 - fy)), (10, fx * (1.0 - fy)), (1, (1.0 - fx) * fy), (2, fx * fy)];
+        assert_eq!(count.len(), 4, "{count:?}");
+        for (texel, w) in want {
+            let got = count.get(&texel).copied().unwrap_or(0) as f64 / n as f64;
+            assert!((got - w).abs() < 1e-3, "texel {texel}: {got} vs {w} ({count:?})");
+        }
+    }
+
+    #[test]
     fn interpolation_is_continuous_across_rings_and_the_azimuth_seam() {
         let (_, btf) = small();
         let eps = 1e-7;

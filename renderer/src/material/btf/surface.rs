@@ -9,6 +9,7 @@ use super::compressed::Btf;
 use super::interpolate::{Role, Scheme, Taps, taps_dir};
 use crate::material::Reflect;
 use crate::material::shaders::Shader;
+use crate::sampling::mix64;
 use crate::scene::Scene;
 use crate::trace_scene::{Hit, HitKind, TraceScene};
 
@@ -46,26 +47,27 @@ pub fn planar_mapping(m: &BtfMapping, p: DVec3, n: DVec3) -> (f64, f64, DVec3) {
     patch_mapping(m, p.dot(x), p.dot(y), x, n)
 }
 
-/// A BTF ready to be lit at one point seen from one direction.
+/// A BTF ready to be lit at one point seen from one direction: the texel (chosen by
+/// stochastic bilinear filtering) and the outgoing taps, which all lights of the hit share.
 pub struct BtfPoint<'a> {
     btf: &'a Btf,
-    s: f64,
-    t: f64,
+    texel: usize,
+    outgoing: Taps,
     tangent: DVec3,
     bitangent: DVec3,
     normal: DVec3,
     scheme: Scheme,
-    outgoing: Taps,
 }
 
 impl<'a> BtfPoint<'a> {
-    /// `n` is the shading normal on the viewer's side, `wo` the unit direction to the viewer.
-    pub fn new(btf: &'a Btf, scheme: Scheme, (s, t, tangent): (f64, f64, DVec3), n: DVec3, wo: DVec3) -> Self {
+    /// `n` is the shading normal on the viewer's side, `wo` the unit direction to the viewer,
+    /// `u` in `[0, 1)` picks the texel among the four around `(s, t)`.
+    pub fn new(btf: &'a Btf, scheme: Scheme, (s, t, tangent): (f64, f64, DVec3), n: DVec3, wo: DVec3, u: f64) -> Self {
         let tangent = (tangent - n * n.dot(tangent)).normalize_or(crate::math::orthonormal_basis(n).0);
         let bitangent = n.cross(tangent);
         let local = DVec3::new(wo.dot(tangent), wo.dot(bitangent), wo.dot(n));
-        let outgoing = taps_dir(scheme, local, Role::Outgoing);
-        Self { btf, s, t, tangent, bitangent, normal: n, scheme, outgoing }
+        let (texel, outgoing) = (btf.texel_stochastic(s, t, u), taps_dir(scheme, local, Role::Outgoing));
+        Self { btf, texel, outgoing, tangent, bitangent, normal: n, scheme }
     }
 
     /// The BTF value (reflectance-factor units) for light from world direction `wi`.
@@ -75,8 +77,7 @@ impl<'a> BtfPoint<'a> {
         if local.z <= 0.0 {
             return DVec3::ZERO;
         }
-        let incident = taps_dir(self.scheme, local, Role::Incident);
-        self.btf.lookup_filtered(self.s, self.t, &incident, &self.outgoing)
+        self.btf.lookup(self.texel, &taps_dir(self.scheme, local, Role::Incident), &self.outgoing)
     }
 
     /// BRDF times cosine (the value over pi), clamped at zero: PCA can ring below it.
@@ -95,7 +96,16 @@ pub enum Reflector<'a> {
 impl<'a> Reflector<'a> {
     /// The reflector at `hit`, with `n` the shading normal on the viewer's side and `wo`
     /// the unit direction to the viewer.
-    pub fn at(scene: &'a Scene, ts: &TraceScene, hit: &Hit, shader: &'a Shader, n: DVec3, wo: DVec3) -> Self {
+    /// `seed` (the camera sample's) picks a BTF's texel, mixed with the hit point so that
+    /// neighbouring pixels choose independently.
+    pub fn at(
+        scene: &'a Scene,
+        ts: &TraceScene,
+        hit: &Hit,
+        shader: &'a Shader,
+        (n, wo): (DVec3, DVec3),
+        seed: u64,
+    ) -> Self {
         let Shader::Btf { btf, mapping } = shader else { return Reflector::Shader(shader) };
         let Some(btf) = scene.btfs.get(*btf as usize) else { return Reflector::Shader(shader) };
         let frame = match hit.kind {
@@ -105,7 +115,10 @@ impl<'a> Reflector<'a> {
             }
             HitKind::Triangle { .. } => planar_mapping(mapping, hit.point, n),
         };
-        Reflector::Btf(BtfPoint::new(btf, mapping.scheme, frame, n, wo))
+        let p = hit.point;
+        let h = mix64(seed ^ mix64(p.x.to_bits() ^ p.y.to_bits().rotate_left(21) ^ p.z.to_bits().rotate_left(42)));
+        let u = (h >> 11) as f64 / (1u64 << 53) as f64;
+        Reflector::Btf(BtfPoint::new(btf, mapping.scheme, frame, n, wo, u))
     }
 }
 
@@ -134,7 +147,7 @@ mod tests {
         let n = DVec3::new(0.3, 0.5, 0.8).normalize();
         let frame = patch_mapping(&m, 0.25, 0.6, DVec3::new(1.0, 0.2, -0.1), n);
         let wo = DVec3::new(-0.2, 0.1, 0.9).normalize();
-        let p = BtfPoint::new(&btf, m.scheme, frame, n, wo);
+        let p = BtfPoint::new(&btf, m.scheme, frame, n, wo, 0.5);
         for wi in [n, DVec3::new(0.9, 0.1, 0.4).normalize(), DVec3::new(-0.3, 0.8, 0.3).normalize()] {
             let cos = n.dot(wi).max(0.0);
             // Quadrilinear in theta is exact for cos theta only at the rings: within 1.5 %.
