@@ -123,7 +123,8 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
                 for name in &args {
                     let path = dir.join(name);
                     match read_text(&path) {
-                        Ok(t) => library.extend(parse_mtl(&t, &path)?.into_iter().map(|m| (m.name.clone(), m))),
+                        Ok(t) => library
+                            .extend(parse_mtl(&t, &path, &mut mesh.warnings)?.into_iter().map(|m| (m.name.clone(), m))),
                         Err(e) => {
                             mesh.warnings.push(warning(file, Some(line), &format!("material library not loaded: {e}")))
                         }

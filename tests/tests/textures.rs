@@ -151,3 +151,32 @@ fn the_filter_smooths_the_light_and_keeps_the_texture() {
     assert!(want.iter().filter(|r| **r).count() > 200 && flipped <= 6, "{flipped} pixels changed colour");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn an_obj_mesh_takes_its_map_kd_texture_from_the_mtl_library() {
+    // A square of two triangles with vt corners, its material's map_Kd the checker (repeated
+    // twice by -s), loaded by a scene file: the same red and white squares as on the plane.
+    let dir = folder("mtl");
+    let obj = "mtllib quad.mtl\nv -2 0 2\nv 2 0 2\nv 2 0 -2\nv -2 0 -2\nvt 0 0\nvt 1 0\nvt 1 1\nvt 0 1\nvn 0 1 0\n\
+               usemtl mtlcheck\nf 1/1/1 2/2/1 3/3/1\nf 1/1/1 3/3/1 4/4/1\n";
+    std::fs::write(dir.join("quad.obj"), obj).expect("write obj");
+    std::fs::write(dir.join("quad.mtl"), "newmtl mtlcheck\nKd 1 1 1\nKs 0 0 0\nmap_Kd -s 2 2 checker.png\n")
+        .expect("write mtl");
+    let scene = scene_file(&dir, "checker.png", LIGHT);
+    let text = std::fs::read_to_string(&scene).expect("read");
+    let text = text.replace(
+        "plane = { center = [0, 0, 0], normal = [0, 1, 0], size = 4 }\nmaterial = \"checker\"",
+        "file = \"quad.obj\"",
+    );
+    assert!(text.contains("quad.obj"), "{text}");
+    std::fs::write(&scene, text).expect("write");
+    let loaded = import::load(&scene).expect("loads").scene;
+    let m = loaded.materials.iter().find(|m| m.name == "mtlcheck").expect("the library's material");
+    assert_eq!(m.texture.as_ref().map(|t| t.scale), Some(renderer::glam::DVec2::splat(2.0)));
+    let (px, warnings) = still(&scene);
+    assert!(warnings.is_empty(), "{warnings:?}");
+    let red = px.iter().filter(|p| is_red(p)).count();
+    let white = px.iter().filter(|p| p.min_element() > 0.95 && p.max_element() < 1.05).count();
+    assert!(red > 200 && white > 200, "{red} red and {white} white of {} pixels", px.len());
+    let _ = std::fs::remove_dir_all(&dir);
+}
