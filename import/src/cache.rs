@@ -10,6 +10,7 @@
 
 use std::path::{Path, PathBuf};
 
+use renderer::material::btf;
 use renderer::scene::{Part, PatchOrigin, Scene};
 use renderer::session::scene_wire::{decode_scene, encode_scene};
 use renderer::session::wire::{WireError, WireReader, WireWriter, content_hash};
@@ -291,4 +292,36 @@ pub fn write(path: &Path, key: &CacheKey, scene: &Scene, report: &Report, warnin
     std::fs::rename(&tmp, path).inspect_err(|_| {
         let _ = std::fs::remove_file(&tmp);
     })
+}
+
+/// A generated BTF (`btf::generate`: minutes of measuring and compressing at larger sizes),
+/// read from `dir` when made there before with the same material, size, settings and
+/// generator, else generated and stored there. A damaged cache file is made again with a
+/// note; a cache that cannot be written is noted and the BTF still returned.
+pub fn generated_btf(
+    dir: Option<&Path>,
+    kind: btf::MaterialKind,
+    size: usize,
+    settings: &btf::CompressSettings,
+    notes: &mut Vec<String>,
+) -> btf::Btf {
+    let Some(dir) = dir else { return btf::generate(kind, size, settings) };
+    let (c, k, it) = (settings.clusters, settings.components, settings.iterations);
+    let name =
+        format!("btf-{}-{size}-{c}x{k}-{it}-g{}-v{}.btf", kind.name(), btf::GENERATOR_VERSION, btf::file::VERSION);
+    let path = dir.join(name);
+    match btf::file::read(&path) {
+        Ok(b) if b.source == Some(kind) && (b.width, b.height) == (size, size) => return b,
+        Ok(_) => notes.push(format!("{}: not the BTF its name says; generated again", path.display())),
+        Err(e) if matches!(&e.kind, btf::file::FileErrorKind::Io(io) if io.kind() == std::io::ErrorKind::NotFound) => {}
+        Err(e) => notes.push(format!("{e}; generated again")),
+    }
+    let b = btf::generate(kind, size, settings);
+    if let Err(e) = std::fs::create_dir_all(dir)
+        .map_err(|e| e.to_string())
+        .and_then(|_| btf::file::write(&path, &b).map_err(|e| e.to_string()))
+    {
+        notes.push(format!("the generated BTF is not cached: {e}"));
+    }
+    b
 }

@@ -365,7 +365,12 @@ impl Builder<'_> {
                 Some(&i) => i,
                 None => {
                     let btf = match btf::MaterialKind::parse(source.get_ref()) {
-                        Some(kind) => btf::generate(kind, size as usize, &btf::CompressSettings::default()),
+                        Some(kind) => {
+                            let dir = crate::cache::default_dir();
+                            let settings = btf::CompressSettings::default();
+                            let mut notes = self.notes.borrow_mut();
+                            crate::cache::generated_btf(dir.as_deref(), kind, size as usize, &settings, &mut notes)
+                        }
                         None => {
                             let path = self.dir.join(source.get_ref());
                             btf::file::read(&path).map_err(|e| self.err(source.span(), e.to_string()))?

@@ -110,3 +110,29 @@ fn a_missing_or_broken_btf_file_is_an_error_naming_file_and_line() {
     assert!(e.contains("needs `btf"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn generated_btfs_are_cached_and_a_damaged_cache_is_made_again() {
+    let dir = std::env::temp_dir().join(format!("freeform-btf-cache-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let settings = CompressSettings { clusters: 2, components: 2, iterations: 2 };
+    let mut notes = Vec::new();
+    let made = import::cache::generated_btf(Some(&dir), MaterialKind::Plastic, 3, &settings, &mut notes);
+    assert!(notes.is_empty(), "{notes:?}");
+    let files: Vec<_> = std::fs::read_dir(&dir).expect("the cache folder").flatten().map(|e| e.path()).collect();
+    assert_eq!(files.len(), 1, "{files:?}");
+    // From the cache: the same BTF.
+    let again = import::cache::generated_btf(Some(&dir), MaterialKind::Plastic, 3, &settings, &mut notes);
+    assert!(again == made && notes.is_empty(), "{notes:?}");
+    // Another size is another entry.
+    let other = import::cache::generated_btf(Some(&dir), MaterialKind::Plastic, 2, &settings, &mut notes);
+    assert_eq!((other.width, std::fs::read_dir(&dir).expect("folder").count()), (2, 2));
+    // A damaged file: noted, made again, and the cache repaired.
+    let bytes = std::fs::read(&files[0]).expect("cache file");
+    std::fs::write(&files[0], &bytes[..bytes.len() / 2]).expect("damage");
+    let repaired = import::cache::generated_btf(Some(&dir), MaterialKind::Plastic, 3, &settings, &mut notes);
+    assert!(repaired == made, "made again differently");
+    assert!(notes.len() == 1 && notes[0].contains("truncated") && notes[0].contains("generated again"), "{notes:?}");
+    assert_eq!(std::fs::read(&files[0]).expect("cache file"), bytes);
+    let _ = std::fs::remove_dir_all(&dir);
+}

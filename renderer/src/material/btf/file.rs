@@ -184,8 +184,18 @@ pub fn read(path: &Path) -> Result<Btf, BtfFileError> {
     decode(&bytes).map_err(|e| err(e.into()))
 }
 
+/// Writes `b` to `path` atomically (a temporary file beside it, then renamed), so that a
+/// reader never sees half a file.
 pub fn write(path: &Path, b: &Btf) -> Result<(), BtfFileError> {
-    std::fs::write(path, encode(b)).map_err(|e| BtfFileError { path: path.to_owned(), kind: e.into() })
+    let err = |e: std::io::Error| BtfFileError { path: path.to_owned(), kind: e.into() };
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(format!(".{}.tmp", std::process::id()));
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, encode(b)).map_err(err)?;
+    std::fs::rename(&tmp, path).map_err(|e| {
+        let _ = std::fs::remove_file(&tmp);
+        err(e)
+    })
 }
 
 #[cfg(test)]

@@ -26,6 +26,10 @@ pub use compressed::Btf;
 pub use interpolate::{Role, Scheme};
 pub use microgeometry::MaterialKind;
 
+/// Bump when the micro-geometry, the measurement or the compression changes what
+/// [`generate`] makes (caches of generated BTFs name it).
+pub const GENERATOR_VERSION: u32 = 1;
+
 /// Measures `kind` on a `size x size` tile and compresses it.
 pub fn generate(kind: MaterialKind, size: usize, settings: &CompressSettings) -> Btf {
     let geo = microgeometry::MicroGeometry::new(kind, size, size);
