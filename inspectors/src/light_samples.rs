@@ -4,8 +4,10 @@
 //! uses, each scaled by `N / k`) highlighted, marker area by the power each carries. `N`, `k`
 //! and the rotation are edited through [`Command`]s.
 //!
-//! The markers show the canonical (unscrambled) set; the renderer draws a freshly scrambled
-//! set of the same distribution for every frame.
+//! The markers show the canonical (unscrambled) set, or, with [`LightSampleView::draw`] set,
+//! the set the renderer actually draws for one camera sample of one pixel (scrambled for that
+//! pixel and sample; with interleaving, the whole set of the pixel's block with the pixel's
+//! own part highlighted).
 
 use std::f64::consts::{PI, TAU};
 
@@ -81,8 +83,28 @@ pub struct LightSampleView {
     pub canvas: Option<Rect>,
     seen: Option<(u32, f64)>,
     texture: Option<(usize, f32, TextureHandle)>,
-    samples: Option<(usize, u32, f64, Vec<LightSample>)>,
+    samples: Option<(usize, u32, f64, Option<Draw>, Vec<LightSample>)>,
     pub stats: SampleStats,
+    /// Show the renderer's draw for this camera sample instead of the canonical set.
+    pub draw: Option<Draw>,
+    /// The interleaving block size the renderer uses (0: off), for [`Self::draw`].
+    pub block: u32,
+}
+
+/// One camera sample of one pixel, whose light samples the view shows.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Draw {
+    pub x: u32,
+    pub y: u32,
+    pub sample: u32,
+    /// The interleaving block size it was drawn with (0: off).
+    pub block: u32,
+}
+
+impl Draw {
+    fn pick(&self) -> renderer::shade::LightPick {
+        renderer::interleave::light_pick(self.x, self.y, self.sample, self.block)
+    }
 }
 
 impl std::fmt::Debug for LightSampleView {
@@ -111,12 +133,23 @@ impl LightSampleView {
             texture: None,
             samples: None,
             stats: SampleStats::default(),
+            draw: None,
+            block: 0,
         }
     }
 
-    /// The `N` samples shown (canonical set, the environment's current rotation).
+    /// The samples shown (the canonical `N`, or the renderer's whole draw), in the
+    /// environment's current rotation.
     pub fn samples(&self) -> &[LightSample] {
-        self.samples.as_ref().map(|s| s.3.as_slice()).unwrap_or(&[])
+        self.samples.as_ref().map(|s| s.4.as_slice()).unwrap_or(&[])
+    }
+
+    /// Which of [`Self::samples`] are highlighted: the first `k`, or the drawn pixel's part.
+    pub fn highlighted(&self) -> std::ops::Range<usize> {
+        match self.draw {
+            Some(d) => d.pick().part(self.k as usize),
+            None => 0..(self.k as usize).min(self.samples().len()),
+        }
     }
 
     /// Where sample `i` is drawn in the last frame.
@@ -147,20 +180,30 @@ impl LightSampleView {
             self.texture = Some((key, self.exposure_ev, tex));
         }
         let rot = env.map.rotation;
-        if !matches!(&self.samples, Some((k, n, r, _)) if *k == key && *n == self.n && *r == rot) {
+        if let Some(d) = &mut self.draw {
+            // The renderer draws the environment's own k a camera sample.
+            d.block = self.block;
+            self.k = env.samples.max(1);
+            self.n = self.k * d.pick().sets.max(1);
+        }
+        let draw = self.draw;
+        if !matches!(&self.samples, Some((k, n, r, d, _)) if *k == key && *n == self.n && *r == rot && *d == draw) {
             let n = self.n as usize;
-            let s = env.distribution.samples(&env.map, n, 0, n, 0);
+            let s = match draw {
+                Some(d) => d.pick().samples(env, 0..n),
+                None => env.distribution.samples(&env.map, n, 0, n, 0),
+            };
             let power: DVec3 = s.iter().map(|x| x.power).sum();
             let up = |x: &LightSample| lum(x.power) * x.dir.y.max(0.0);
             self.stats.power_sum = lum(power);
             self.stats.integral = lum(env.map.integral());
             self.stats.irradiance_n = s.iter().map(up).sum();
-            self.samples = Some((key, self.n, rot, s));
+            self.samples = Some((key, self.n, rot, draw, s));
         }
-        let k = (self.k as usize).min(self.samples().len());
+        let hi = self.highlighted();
         let scale = self.n as f64 / self.k.max(1) as f64;
-        self.stats.irradiance_k =
-            self.samples()[..k].iter().map(|x| lum(x.power) * x.dir.y.max(0.0)).sum::<f64>() * scale;
+        let part = self.samples().get(hi).unwrap_or(&[]);
+        self.stats.irradiance_k = part.iter().map(|x| lum(x.power) * x.dir.y.max(0.0)).sum::<f64>() * scale;
     }
 
     pub fn ui(&mut self, ui: &mut egui::Ui, env: &Environment) -> Vec<Command> {
@@ -195,7 +238,43 @@ impl LightSampleView {
             out.push(Command::SetEnvironmentRotation(r));
         }
         ui.add(egui::Slider::new(&mut self.exposure_ev, -8.0..=8.0).text("Display exposure (EV)"));
+        let mut drawn = self.draw.is_some();
+        ui.checkbox(&mut drawn, "Show the renderer's draw for one camera sample");
+        match (drawn, &mut self.draw) {
+            (true, None) => self.draw = Some(Draw { x: 0, y: 0, sample: 0, block: self.block }),
+            (false, Some(_)) => {
+                self.draw = None;
+                self.seen = None;
+            }
+            _ => {}
+        }
+        if let Some(d) = &mut self.draw {
+            ui.horizontal(|ui| {
+                ui.label("pixel");
+                ui.add(egui::DragValue::new(&mut d.x).prefix("x "));
+                ui.add(egui::DragValue::new(&mut d.y).prefix("y "));
+                ui.add(egui::DragValue::new(&mut d.sample).prefix("sample "));
+            });
+        }
         self.refresh(ui, env);
+        if let Some(d) = self.draw {
+            let hi = self.highlighted();
+            ui.label(if d.block > 1 {
+                format!(
+                    "The {} directions of the {b}x{b} block's set for sample {} (pixel ({}, {}) lights its surface with {}..{}, power x {}).",
+                    self.n,
+                    d.sample,
+                    d.x,
+                    d.y,
+                    hi.start,
+                    hi.end,
+                    d.block * d.block,
+                    b = d.block
+                )
+            } else {
+                format!("The {} directions pixel ({}, {}) is lit by in sample {}.", self.n, d.x, d.y, d.sample)
+            });
+        }
         let st = self.stats;
         let rel = |a: f64, b: f64| if b != 0.0 { (a - b) / b } else { 0.0 };
         ui.label(format!(
@@ -222,7 +301,8 @@ impl LightSampleView {
             painter.image(tex.id(), rect, uv, Color32::WHITE);
         }
         let samples = self.samples();
-        let k = (self.k as usize).min(samples.len());
+        let hi = self.highlighted();
+        let k = hi.len();
         let mean = samples.iter().map(|x| x.power.element_sum()).sum::<f64>() / samples.len().max(1) as f64;
         let scale = self.n as f64 / self.k.max(1) as f64;
         let radius = |p: DVec3, s: f64| (2.0 * (p.element_sum() * s / mean.max(1e-300)).sqrt()).clamp(1.0, 14.0) as f32;
@@ -239,7 +319,7 @@ impl LightSampleView {
         for (i, x) in samples.iter().enumerate() {
             let (s, t) = world_position(x.dir);
             let q = Pos2::new(rect.left() + s as f32 * rect.width(), rect.top() + t as f32 * rect.height());
-            let first = i < k;
+            let first = hi.contains(&i);
             let r = if first { radius(x.power, scale) } else { radius(x.power, 1.0).min(1.5) };
             if first {
                 let c = x.power / x.power.max_element().max(1e-300);
@@ -256,7 +336,7 @@ impl LightSampleView {
             if let Some(h) = hover {
                 let d = (h - q).length();
                 // The first k win ties: they are drawn on top.
-                if d <= r.max(4.0) && best.is_none_or(|b| d < b.1 || (first && b.0 >= k && d <= b.1 + 1.0)) {
+                if d <= r.max(4.0) && best.is_none_or(|b| d < b.1 || (first && !hi.contains(&b.0) && d <= b.1 + 1.0)) {
                     best = Some((i, d));
                 }
             }
@@ -268,10 +348,11 @@ impl LightSampleView {
         if let Some(i) = hovered {
             let x = samples[i];
             let (s, t) = world_position(x.dir);
-            let shown = if i < k { x.power * scale } else { x.power };
+            let shown = if hi.contains(&i) { x.power * scale } else { x.power };
+            let what = if self.draw.is_some() { "the pixel's part" } else { "the first k" };
             response.on_hover_text(format!(
                 "sample {i}{}\ndirection ({:.3}, {:.3}, {:.3}), map (s, t) = ({s:.3}, {t:.3})\npower ({:.4}, {:.4}, {:.4})",
-                if i < k { format!(" (in the first {k}, power x {scale:.1})") } else { String::new() },
+                if hi.contains(&i) { format!(" (in {what}, power x {scale:.1})") } else { String::new() },
                 x.dir.x,
                 x.dir.y,
                 x.dir.z,

@@ -328,3 +328,58 @@ fn light_sample_view_edits_k_n_and_rotation_and_markers_follow() {
     assert!((shift - 0.25).abs() < 1e-9, "{s_before} -> {s_after}");
     assert!((harness.state().0.rotation_degrees - 90.0).abs() < 1e-9);
 }
+
+#[test]
+fn light_sample_view_shows_the_set_the_renderer_lights_a_pixel_with() {
+    // With interleaving over 3x3 blocks the view shows the 9 k directions of a block's set
+    // for one camera sample, the pixel's own k highlighted; the 9 pixels' parts are disjoint
+    // and cover the set; and a white floor's environment light at that pixel is exactly the
+    // highlighted samples' (times 9), as the renderer computes it.
+    type State = (LightSampleView, Environment);
+    let mut view = LightSampleView::new(256);
+    view.block = 3;
+    view.draw = Some(inspectors::light_samples::Draw { x: 7, y: 4, sample: 2, block: 3 });
+    let mut harness = Harness::builder()
+        .with_size(egui::vec2(800.0, 700.0))
+        .build_ui_state(|ui, (view, env): &mut State| drop(view.ui(ui, env)), (view, sky()));
+    harness.run();
+    let (view, env) = harness.state();
+    let k = env.samples as usize;
+    assert_eq!((view.k as usize, view.n as usize, view.samples().len()), (k, 9 * k, 9 * k));
+    // Pixel (7, 4) is part 7 % 3 + 3 (4 % 3) = 4 of its block.
+    assert_eq!(view.highlighted(), 4 * k..5 * k);
+    let mut covered = vec![0; 9 * k];
+    for (x, y) in (6..9).flat_map(|x| (3..6).map(move |y| (x, y))) {
+        let pick = renderer::interleave::light_pick(x, y, 2, 3);
+        for i in pick.part(k) {
+            covered[i] += 1;
+        }
+        // Same block, same sample: the same directions.
+        assert_eq!(pick.samples(env, 0..9 * k)[0].dir, view.samples()[0].dir);
+    }
+    assert!(covered.iter().all(|&c| c == 1), "{covered:?}");
+    // Not the canonical set: it is scrambled for this block and sample.
+    let canonical = env.distribution.samples(&env.map, 9 * k, 0, 9 * k, 0);
+    assert!(canonical.iter().zip(view.samples()).all(|(a, b)| a.dir != b.dir));
+    // What the renderer computes at the pixel: a white Lambertian floor, nothing above it.
+    let mut scene = Scene::default();
+    scene.materials = vec![renderer::scene::Material {
+        diffuse: DVec3::ONE,
+        specular: DVec3::ZERO,
+        ..renderer::scene::Material::default()
+    }];
+    scene.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 100.0, 0));
+    scene.environment = Some(env.clone());
+    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let cam = Camera::look_at(DVec3::new(0.0, 2.0, 0.0), DVec3::ZERO, DVec3::Z, 40.0);
+    let f = renderer::render::FrameSetup::new(&scene, &cam, 16, 16, 4);
+    let mut split = renderer::shade::Split::default();
+    let ray = renderer::render::sample_ray(&f, 7, 4, 2);
+    let pick = renderer::interleave::light_pick(7, 4, 2, 3);
+    renderer::shade::radiance_split(&ts, &scene, &f.lights, &ray, pick, &mut split);
+    let expected: DVec3 = view.samples()[view.highlighted()]
+        .iter()
+        .map(|s| s.power * 9.0 * (s.dir.y.max(0.0) / std::f64::consts::PI))
+        .sum();
+    assert!((split.light - expected).length() < 1e-9 * expected.length(), "{} vs {expected}", split.light);
+}

@@ -59,6 +59,12 @@ pub fn valid_block(b: u32) -> bool {
     matches!(b, 0 | 3 | 5)
 }
 
+/// The light samples camera sample `i` of pixel `(x, y)` is lit by: its own set without
+/// interleaving (`block` 0 or 1), its part of its block's set with it.
+pub fn light_pick(x: u32, y: u32, i: u32, block: u32) -> LightPick {
+    if block > 1 { block_pick(x, y, i, block) } else { LightPick::alone(light_key(x, y, i)) }
+}
+
 /// The light samples sample `i` of pixel `(x, y)` uses in blocks of `block x block`.
 #[inline]
 pub fn block_pick(x: u32, y: u32, i: u32, block: u32) -> LightPick {

@@ -6,6 +6,7 @@
 
 use glam::DVec3;
 
+use crate::environment::samples::LightSample;
 use crate::material::Reflect;
 use crate::material::btf::surface::Reflector;
 use crate::material::shaders::{Shader, absorption};
@@ -43,6 +44,20 @@ pub struct LightPick {
 impl LightPick {
     pub fn alone(seed: u64) -> Self {
         Self { seed, sets: 1, set: 0 }
+    }
+
+    /// Which of the `k * sets` samples of the whole set are this pick's part, for `k`
+    /// samples a camera sample.
+    pub fn part(&self, k: usize) -> std::ops::Range<usize> {
+        let first = k * (self.set as usize % self.sets.max(1) as usize);
+        first..first + k
+    }
+
+    /// Samples `range` of the whole set, as the renderer draws them (each with the power of
+    /// one sample of the whole set; a part alone is scaled by `sets`).
+    pub fn samples(&self, env: &crate::scene::Environment, range: std::ops::Range<usize>) -> Vec<LightSample> {
+        let n = env.samples as usize * self.sets.max(1) as usize;
+        env.distribution.samples(&env.map, n, range.start, range.len(), self.seed | 1)
     }
 }
 
@@ -218,10 +233,9 @@ fn environment_light<const K: usize>(
     key: LightPick,
     visible: &impl Fn(DVec3, f64) -> bool,
 ) -> [DVec3; K] {
-    let (k, sets) = (env.samples as usize, key.sets.max(1) as usize);
-    let first = k * (key.set as usize % sets);
+    let sets = key.sets.max(1) as usize;
     let mut c = [DVec3::ZERO; K];
-    for ls in env.distribution.samples(&env.map, k * sets, first, k, key.seed | 1) {
+    for ls in key.samples(env, key.part(env.samples as usize)) {
         let f = lobes.map(|l| l.direct(n, view, ls.dir));
         if f.iter().any(|f| *f != DVec3::ZERO) && visible(ls.dir, f64::INFINITY) {
             for (c, f) in c.iter_mut().zip(f) {

@@ -379,6 +379,11 @@ impl Workbench {
     /// Casts the camera ray through film pixel `(x, y)` and inspects what it hits.
     pub fn pick_pixel(&mut self, x: f64, y: f64) {
         let [w, h] = self.film_size;
+        // The light-sample view showing the renderer's draw follows the picked pixel.
+        let light_draw = self.side_tab == SideTab::LightSamples && self.light_view.draw.is_some();
+        if let Some(d) = &mut self.light_view.draw {
+            (d.x, d.y) = (x.clamp(0.0, (w.max(1) - 1) as f64) as u32, y.clamp(0.0, (h.max(1) - 1) as f64) as u32);
+        }
         let ray = clip_ray(&self.scene.clip_planes, self.camera.frame(w, h).ray(x, y));
         match self.trace.intersect(&ray) {
             Some(hit) => {
@@ -390,7 +395,9 @@ impl Workbench {
                     self.status = format!("picked a triangle at t = {:.6}", hit.t);
                 }
                 self.pick = Some(p);
-                self.side_tab = SideTab::Inspector;
+                if !light_draw {
+                    self.side_tab = SideTab::Inspector;
+                }
             }
             None => {
                 self.pick = None;
@@ -410,6 +417,14 @@ impl Workbench {
             Inspect::SetLightSamples { k, .. } => {
                 if let Some(env) = &mut self.doc.base.environment {
                     env.samples = k.max(1);
+                    self.shading_changed();
+                }
+            }
+            Inspect::SetBtfScheme(scheme) => {
+                let btf = self.btf_index.min(self.scene.btfs.len().saturating_sub(1)) as u32;
+                let n = self.doc.set_btf_scheme(btf, scheme);
+                self.status = format!("{n} material(s) of BTF {btf} shaded with {}", scheme.name());
+                if n > 0 {
                     self.shading_changed();
                 }
             }
@@ -747,6 +762,7 @@ impl Workbench {
             SideTab::LightSamples => match &self.scene.environment {
                 Some(env) => {
                     let env = env.clone();
+                    self.light_view.block = self.session_settings().interleave;
                     for c in self.light_view.ui(ui, &env) {
                         self.apply_inspector(c);
                     }
