@@ -3,19 +3,20 @@
 //! chosen incident and outgoing directions (drag them), their interpolation neighbours with
 //! weights for the selected scheme, the reconstructed value of every scheme beside the ground
 //! truth (the micro-geometry rendered at exactly those directions, when the BTF names its
-//! source), and the whole texture at the chosen pair of directions.
-//!
-//! The panel only inspects: it returns no [`Command`]s yet.
+//! source), and the whole texture at the chosen pair of directions. A survey gives each
+//! scheme's cost (nanoseconds per look-up on this BTF) and RMS error at random off-sample
+//! pairs, and [`Command::SetBtfScheme`] shades the viewport with the chosen one.
 
 use std::f64::consts::{FRAC_PI_2, TAU};
+use std::time::Instant;
 
 use egui::{Align2, Color32, FontId, Pos2, Rect, Sense, Stroke, TextureHandle, TextureOptions, Vec2};
 use glam::DVec3;
 use renderer::material::btf::directions::{DIRECTIONS, angles};
-use renderer::material::btf::interpolate::{INTERPOLATOR, Taps, project, taps};
+use renderer::material::btf::interpolate::{INTERPOLATOR, Taps, project, taps, taps_dir};
 use renderer::material::btf::measure::ground_truth;
 use renderer::material::btf::microgeometry::MicroGeometry;
-use renderer::material::btf::{Btf, Role, Scheme};
+use renderer::material::btf::{Btf, Role, Scheme, random_pairs};
 
 use crate::Command;
 
@@ -39,9 +40,26 @@ pub struct BtfSphere {
     pub truth: Option<DVec3>,
     /// The disk's screen rectangle in the last frame.
     pub disk: Option<Rect>,
+    /// Cost and error of each scheme on the shown BTF (computed once per BTF).
+    pub survey: Option<(usize, Vec<SchemeSurvey>)>,
     geometry: Option<(usize, MicroGeometry)>,
     texture: Option<(TextureKey, TextureHandle)>,
 }
+
+/// One scheme's cost and error on a BTF.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SchemeSurvey {
+    pub scheme: Scheme,
+    /// Nanoseconds per look-up (taps of both directions and the decompression), timed here.
+    pub ns: f64,
+    /// RMS error against the micro-geometry's ground truth at random off-sample pairs, when
+    /// the BTF names its source.
+    pub rms: Option<f64>,
+}
+
+/// Pairs timed, and pairs compared with ground truth, in a survey.
+const TIMED: usize = 4000;
+const CHECKED: usize = 150;
 
 type TextureKey = (usize, Scheme, [u64; 4], u32);
 
@@ -67,6 +85,7 @@ impl Default for BtfSphere {
             values: Vec::new(),
             truth: None,
             disk: None,
+            survey: None,
             geometry: None,
             texture: None,
         }
@@ -126,6 +145,37 @@ impl BtfSphere {
         self.truth = self.geometry.as_ref().map(|(_, g)| {
             ground_truth(g, self.texel.0, self.texel.1, to_vector(self.incident), to_vector(self.outgoing))
         });
+    }
+
+    /// Times every scheme over random pairs and texels, and compares it with the ground truth.
+    fn survey(&self, btf: &Btf) -> Vec<SchemeSurvey> {
+        let pairs = random_pairs(TIMED, 0x5eed);
+        let texel = |k: usize| k * 7919 % btf.texels();
+        let truth: Option<Vec<DVec3>> = self.geometry.as_ref().map(|(_, g)| {
+            pairs[..CHECKED]
+                .iter()
+                .enumerate()
+                .map(|(k, &(wi, wo))| ground_truth(g, texel(k) % btf.width, texel(k) / btf.width, wi, wo))
+                .collect()
+        });
+        Scheme::ALL
+            .iter()
+            .map(|&scheme| {
+                let look = |k: usize, (wi, wo): (DVec3, DVec3)| {
+                    btf.lookup(texel(k), &taps_dir(scheme, wi, Role::Incident), &taps_dir(scheme, wo, Role::Outgoing))
+                };
+                let t0 = Instant::now();
+                let sum: f64 = pairs.iter().enumerate().map(|(k, &p)| look(k, p).x).sum();
+                std::hint::black_box(sum);
+                let ns = t0.elapsed().as_secs_f64() * 1e9 / TIMED as f64;
+                let rms = truth.as_ref().map(|truth| {
+                    let e2: f64 =
+                        truth.iter().enumerate().map(|(k, t)| (look(k, pairs[k]) - *t).length_squared()).sum();
+                    (e2 / (3 * CHECKED) as f64).sqrt()
+                });
+                SchemeSurvey { scheme, ns, rms }
+            })
+            .collect()
     }
 
     fn texture_image(&self, btf: &Btf) -> egui::ColorImage {
@@ -245,9 +295,35 @@ impl BtfSphere {
             );
             ui.end_row();
         });
+        let mut commands = Vec::new();
+        let key = btf as *const Btf as usize;
+        if self.survey.as_ref().is_none_or(|s| s.0 != key) {
+            self.survey = Some((key, self.survey(btf)));
+        }
+        if let Some((_, survey)) = &self.survey {
+            ui.label(format!(
+                "Cost and error of each scheme on this BTF ({TIMED} random look-ups timed here; RMS error at \
+                 {CHECKED} random off-sample pairs):"
+            ));
+            egui::Grid::new("btf_survey").striped(true).show(ui, |ui| {
+                ui.label("scheme");
+                ui.label("ns / look-up");
+                ui.label("RMS error");
+                ui.end_row();
+                for s in survey {
+                    ui.label(s.scheme.name());
+                    ui.label(format!("{:.0}", s.ns));
+                    ui.label(s.rms.map_or("no source".into(), |e| format!("{e:.2e}")));
+                    if ui.button(format!("Shade with {}", s.scheme.name())).clicked() {
+                        commands.push(Command::SetBtfScheme(s.scheme));
+                    }
+                    ui.end_row();
+                }
+            });
+        }
         ui.add(egui::Slider::new(&mut self.exposure_ev, -6.0..=6.0).text("Texture exposure (EV)"));
         let key: TextureKey = (
-            btf as *const Btf as usize,
+            key,
             self.scheme,
             [self.incident.0, self.incident.1, self.outgoing.0, self.outgoing.1].map(f64::to_bits),
             self.exposure_ev.to_bits(),
@@ -268,6 +344,6 @@ impl BtfSphere {
                 );
             }
         }
-        Vec::new()
+        commands
     }
 }

@@ -69,4 +69,7 @@ pub enum Command {
     SetLightSamples { n: u32, k: u32 },
     /// Environment map rotation about the up axis, radians (`EnvMap::rotation`).
     SetEnvironmentRotation(f64),
+    /// Shade the materials of the inspected BTF with this interpolation scheme
+    /// (`BtfMapping::scheme`).
+    SetBtfScheme(renderer::material::btf::Scheme),
 }

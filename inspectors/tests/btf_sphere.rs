@@ -53,6 +53,25 @@ fn btf_sphere_shows_neighbours_values_and_ground_truth_per_scheme() {
 }
 
 #[test]
+fn the_survey_gives_every_schemes_cost_and_error_and_shades_with_the_chosen_one() {
+    let mut h = harness();
+    h.run();
+    let survey = h.state().0.survey.as_ref().expect("a survey").1.clone();
+    assert_eq!(survey.iter().map(|s| s.scheme).collect::<Vec<_>>(), Scheme::ALL);
+    for s in &survey {
+        assert!(s.ns.is_finite() && s.ns > 0.0, "{s:?}");
+        // Cloth names its source: errors against the ground truth, of a sensible size.
+        let rms = s.rms.expect("ground truth");
+        assert!(rms > 0.0 && rms < 0.2, "{s:?}");
+    }
+    let rms = |k: Scheme| survey.iter().find(|s| s.scheme == k).and_then(|s| s.rms).unwrap_or(0.0);
+    assert!(rms(Scheme::Quadrilinear) < rms(Scheme::Nearest), "{survey:?}");
+    h.get_by_label("Shade with barycentric").click();
+    h.run();
+    assert_eq!(h.state().2, vec![Command::SetBtfScheme(Scheme::Barycentric)]);
+}
+
+#[test]
 fn dragging_moves_the_nearest_direction() {
     let mut h = harness();
     h.run();

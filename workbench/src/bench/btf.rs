@@ -15,7 +15,7 @@ use renderer::material::btf::interpolate::taps_dir;
 use renderer::material::btf::measure::{RawBtf, TEXEL_LEN, ground_truth};
 use renderer::material::btf::microgeometry::MicroGeometry;
 use renderer::material::btf::surface::BtfMapping;
-use renderer::material::btf::{Btf, CompressSettings, MaterialKind, Role, Scheme, compress};
+use renderer::material::btf::{Btf, CompressSettings, MaterialKind, Role, Scheme, compress, random_pairs};
 use renderer::material::shaders::Shader;
 use renderer::render::{RenderSettings, render};
 use renderer::sampling::mix64;
@@ -27,14 +27,6 @@ use super::scenes;
 
 fn unit(k: u64) -> f64 {
     (mix64(k) >> 11) as f64 / (1u64 << 53) as f64
-}
-
-/// A direction uniform in solid angle over the hemisphere up to 88 degrees.
-fn hemisphere(k: u64) -> DVec3 {
-    let z = 88f64.to_radians().cos() + unit(k) * (1.0 - 88f64.to_radians().cos());
-    let phi = unit(k ^ 0x9e37) * std::f64::consts::TAU;
-    let r = (1.0 - z * z).sqrt();
-    DVec3::new(r * phi.cos(), r * phi.sin(), z)
 }
 
 #[derive(Clone, Copy)]
@@ -49,17 +41,19 @@ struct Query {
 }
 
 fn queries(btf: &Btf, n: usize, seed: u64) -> Vec<Query> {
-    (0..n as u64)
-        .map(|k| {
-            let texel = (mix64(seed ^ k) % btf.texels() as u64) as usize;
+    random_pairs(n, seed)
+        .into_iter()
+        .zip(0u64..)
+        .map(|((wi, wo), k)| {
+            let texel = (mix64(seed ^ k.wrapping_mul(0x51)) % btf.texels() as u64) as usize;
             let (x, y) = ((texel % btf.width) as f64, (texel / btf.width) as f64);
             Query {
                 texel,
                 s: (x + unit(seed ^ (k * 5 + 3))) / btf.width as f64,
                 t: (y + unit(seed ^ (k * 5 + 4))) / btf.height as f64,
                 u: unit(seed ^ (k * 5 + 5)),
-                wi: hemisphere(seed ^ (k * 3 + 1)),
-                wo: hemisphere(seed ^ (k * 3 + 2)),
+                wi,
+                wo,
             }
         })
         .collect()

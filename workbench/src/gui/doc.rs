@@ -8,6 +8,8 @@ use std::path::PathBuf;
 
 use glam::{DMat3, DVec3};
 use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::material::btf::Scheme;
+use renderer::material::shaders::Shader;
 use renderer::math::Aabb;
 use renderer::scene::{ClipPlane, Material, Part, PatchOrigin, Scene};
 
@@ -79,6 +81,20 @@ impl Document {
         if let Some(i) = self.variant {
             self.base.variants[i].apply(&mut self.materials);
         }
+    }
+
+    /// Shades the materials of BTF `btf` with interpolation `scheme`; the number changed.
+    pub fn set_btf_scheme(&mut self, btf: u32, scheme: Scheme) -> usize {
+        let mut changed = 0;
+        for m in &mut self.materials {
+            if let Some(Shader::Btf { btf: b, mapping }) = &mut m.shader {
+                if *b == btf && mapping.scheme != scheme {
+                    mapping.scheme = scheme;
+                    changed += 1;
+                }
+            }
+        }
+        changed
     }
 
     /// The scene to render: visible parts only, each placed, with the current materials and
@@ -298,6 +314,32 @@ mod tests {
             ..Scene::default()
         };
         Document::new(base, None, Vec::new())
+    }
+
+    #[test]
+    fn a_btf_scheme_reaches_the_materials_of_that_btf_only() {
+        use renderer::material::btf::surface::BtfMapping;
+        let btf = |b: u32| Material {
+            shader: Some(Shader::Btf {
+                btf: b,
+                mapping: BtfMapping { scale: 1.0, rotation: 0.0, scheme: Scheme::Quadrilinear },
+            }),
+            ..Material::default()
+        };
+        let mut d = doc();
+        d.materials = vec![btf(0), Material::default(), btf(1), btf(0)];
+        assert_eq!(d.set_btf_scheme(0, Scheme::Barycentric), 2);
+        assert_eq!(d.set_btf_scheme(0, Scheme::Barycentric), 0, "nothing left to change");
+        let schemes: Vec<_> = d
+            .compose()
+            .materials
+            .iter()
+            .map(|m| match &m.shader {
+                Some(Shader::Btf { mapping, .. }) => Some(mapping.scheme),
+                _ => None,
+            })
+            .collect();
+        assert_eq!(schemes, [Some(Scheme::Barycentric), None, Some(Scheme::Quadrilinear), Some(Scheme::Barycentric)]);
     }
 
     #[test]

@@ -235,8 +235,7 @@ pub fn kind_name(m: &Material) -> &'static str {
         Some(Shader::Glass { thin: false, .. }) => "glass",
         Some(Shader::Glass { thin: true, .. }) => "thin glass",
         Some(Shader::Mirror { .. }) => "mirror",
-        #[allow(unreachable_patterns)]
-        _ => "other",
+        Some(Shader::Btf { .. }) => "BTF",
     }
 }
 
@@ -288,9 +287,19 @@ fn shader_params(ui: &mut Ui, m: &mut Material) -> bool {
         Some(Shader::Mirror { tint }) => {
             c |= color(ui, "reflectance", tint);
         }
-        #[allow(unreachable_patterns)]
-        _ => {
-            ui.weak("no editable parameters");
+        Some(Shader::Btf { btf, mapping }) => {
+            ui.label(format!("measured material: the scene's BTF {btf} (BTF tab: its sample sphere)"));
+            c |= ui.add(DragValue::new(&mut mapping.scale).speed(0.05).range(0.01..=1000.0).prefix("tiles ")).changed();
+            let mut deg = mapping.rotation.to_degrees();
+            if ui.add(Slider::new(&mut deg, -180.0..=180.0).text("rotation (degrees)")).changed() {
+                mapping.rotation = deg.to_radians();
+                c = true;
+            }
+            ui.horizontal(|ui| {
+                for s in renderer::material::btf::Scheme::ALL {
+                    c |= ui.radio_value(&mut mapping.scheme, s, s.name()).changed();
+                }
+            });
         }
     }
     c

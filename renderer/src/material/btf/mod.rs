@@ -30,6 +30,21 @@ pub use microgeometry::MaterialKind;
 /// [`generate`] makes (caches of generated BTFs name it).
 pub const GENERATOR_VERSION: u32 = 1;
 
+/// `n` random (incident, outgoing) pairs of unit local directions, uniform in solid angle
+/// over the hemisphere up to 88 degrees (so some beyond the 75-degree ring): the off-sample
+/// directions the speed and error surveys of the schemes use (bench, inspector).
+pub fn random_pairs(n: usize, seed: u64) -> Vec<(glam::DVec3, glam::DVec3)> {
+    let unit = |k: u64| (crate::sampling::mix64(seed ^ k) >> 11) as f64 / (1u64 << 53) as f64;
+    let cos_max = 88f64.to_radians().cos();
+    let dir = |k: u64| {
+        let z = cos_max + unit(k) * (1.0 - cos_max);
+        let phi = unit(k ^ 0x9e37_79b9) * std::f64::consts::TAU;
+        let r = (1.0 - z * z).sqrt();
+        glam::DVec3::new(r * phi.cos(), r * phi.sin(), z)
+    };
+    (0..n as u64).map(|k| (dir(2 * k + 1), dir(2 * k + 2))).collect()
+}
+
 /// Measures `kind` on a `size x size` tile and compresses it.
 pub fn generate(kind: MaterialKind, size: usize, settings: &CompressSettings) -> Btf {
     let geo = microgeometry::MicroGeometry::new(kind, size, size);
