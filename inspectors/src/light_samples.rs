@@ -278,11 +278,12 @@ impl LightSampleView {
         let st = self.stats;
         let rel = |a: f64, b: f64| if b != 0.0 { (a - b) / b } else { 0.0 };
         ui.label(format!(
-            "Sum of the {} powers {:.4} vs map integral {:.4} ({:+.2e}); upward irradiance: first {} x {:.1} {:.4} vs all {:.4} ({:+.2}%)",
+            "Sum of the {} powers {:.4} vs map integral {:.4} ({:+.2e}); upward irradiance: {} {} x {:.1} {:.4} vs all {:.4} ({:+.2}%)",
             self.n,
             st.power_sum,
             st.integral,
             rel(st.power_sum, st.integral),
+            if self.draw.is_some() { "the pixel's" } else { "first" },
             self.k,
             self.n as f64 / self.k as f64,
             st.irradiance_k,
@@ -320,7 +321,7 @@ impl LightSampleView {
             let (s, t) = world_position(x.dir);
             let q = Pos2::new(rect.left() + s as f32 * rect.width(), rect.top() + t as f32 * rect.height());
             let first = hi.contains(&i);
-            let r = if first { radius(x.power, scale) } else { radius(x.power, 1.0).min(1.5) };
+            let r = if first { radius(x.power, scale).max(4.0) } else { radius(x.power, 1.0).min(1.5) };
             if first {
                 let c = x.power / x.power.max_element().max(1e-300);
                 let fill = Color32::from_rgb((c.x * 255.0) as u8, (c.y * 255.0) as u8, (c.z * 255.0) as u8);
