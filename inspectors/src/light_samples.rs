@@ -83,12 +83,22 @@ pub struct LightSampleView {
     pub canvas: Option<Rect>,
     seen: Option<(u32, f64)>,
     texture: Option<(usize, f32, TextureHandle)>,
-    samples: Option<(usize, u32, f64, Option<Draw>, Vec<LightSample>)>,
+    samples: Option<Shown>,
     pub stats: SampleStats,
     /// Show the renderer's draw for this camera sample instead of the canonical set.
     pub draw: Option<Draw>,
     /// The interleaving block size the renderer uses (0: off), for [`Self::draw`].
     pub block: u32,
+}
+
+/// The samples on show and what they were made for: the map (by address), `N`, the
+/// rotation and the draw.
+struct Shown {
+    map: usize,
+    n: u32,
+    rotation: f64,
+    draw: Option<Draw>,
+    samples: Vec<LightSample>,
 }
 
 /// One camera sample of one pixel, whose light samples the view shows.
@@ -141,7 +151,7 @@ impl LightSampleView {
     /// The samples shown (the canonical `N`, or the renderer's whole draw), in the
     /// environment's current rotation.
     pub fn samples(&self) -> &[LightSample] {
-        self.samples.as_ref().map(|s| s.4.as_slice()).unwrap_or(&[])
+        self.samples.as_ref().map(|s| s.samples.as_slice()).unwrap_or(&[])
     }
 
     /// Which of [`Self::samples`] are highlighted: the first `k`, or the drawn pixel's part.
@@ -187,7 +197,7 @@ impl LightSampleView {
             self.n = self.k * d.pick().sets.max(1);
         }
         let draw = self.draw;
-        if !matches!(&self.samples, Some((k, n, r, d, _)) if *k == key && *n == self.n && *r == rot && *d == draw) {
+        if !matches!(&self.samples, Some(s) if s.map == key && s.n == self.n && s.rotation == rot && s.draw == draw) {
             let n = self.n as usize;
             let s = match draw {
                 Some(d) => d.pick().samples(env, 0..n),
@@ -198,7 +208,7 @@ impl LightSampleView {
             self.stats.power_sum = lum(power);
             self.stats.integral = lum(env.map.integral());
             self.stats.irradiance_n = s.iter().map(up).sum();
-            self.samples = Some((key, self.n, rot, draw, s));
+            self.samples = Some(Shown { map: key, n: self.n, rotation: rot, draw, samples: s });
         }
         let hi = self.highlighted();
         let scale = self.n as f64 / self.k.max(1) as f64;

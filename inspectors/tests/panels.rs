@@ -362,12 +362,8 @@ fn light_sample_view_shows_the_set_the_renderer_lights_a_pixel_with() {
     let canonical = env.distribution.samples(&env.map, 9 * k, 0, 9 * k, 0);
     assert!(canonical.iter().zip(view.samples()).all(|(a, b)| a.dir != b.dir));
     // What the renderer computes at the pixel: a white Lambertian floor, nothing above it.
-    let mut scene = Scene::default();
-    scene.materials = vec![renderer::scene::Material {
-        diffuse: DVec3::ONE,
-        specular: DVec3::ZERO,
-        ..renderer::scene::Material::default()
-    }];
+    let white = renderer::scene::Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, ..Default::default() };
+    let mut scene = Scene { materials: vec![white], ..Scene::default() };
     scene.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 100.0, 0));
     scene.environment = Some(env.clone());
     let ts = TraceScene::build(&scene, &GeometrySettings::default());

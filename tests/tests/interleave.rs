@@ -108,14 +108,9 @@ fn silhouettes_get_no_halo_from_the_filter() {
     // pools light per sample on the square, not per pixel, so the edge pixels keep that
     // expectation (pooling per pixel lends them their neighbours' full cover: +7% of the
     // inside's value on average over the edge here, measured).
-    let mut s = Scene::default();
-    s.materials = vec![Material {
-        name: "white".into(),
-        diffuse: DVec3::splat(0.8),
-        specular: DVec3::ZERO,
-        ..Material::default()
-    }];
-    s.ambient = DVec3::ZERO;
+    let white =
+        Material { name: "white".into(), diffuse: DVec3::splat(0.8), specular: DVec3::ZERO, ..Material::default() };
+    let mut s = Scene { materials: vec![white], ambient: DVec3::ZERO, ..Scene::default() };
     s.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 2.0, 0));
     let (w, h) = (32u32, 16u32);
     let texels = (0..w * h).map(|i| if i / w < h / 2 { Vec3::ONE } else { Vec3::ZERO }).collect();
