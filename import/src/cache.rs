@@ -306,9 +306,9 @@ pub fn generated_btf(
     notes: &mut Vec<String>,
 ) -> btf::Btf {
     let Some(dir) = dir else { return btf::generate(kind, size, settings) };
-    let (c, k, it) = (settings.clusters, settings.components, settings.iterations);
-    let name =
-        format!("btf-{}-{size}-{c}x{k}-{it}-g{}-v{}.btf", kind.name(), btf::GENERATOR_VERSION, btf::file::VERSION);
+    let (c, k, it, re) = (settings.clusters, settings.components, settings.iterations, settings.reassign);
+    let (g, v) = (btf::GENERATOR_VERSION, btf::file::VERSION);
+    let name = format!("btf-{}-{size}-{c}x{k}-{it}-{re}-g{g}-v{v}.btf", kind.name());
     let path = dir.join(name);
     match btf::file::read(&path) {
         Ok(b) if b.source == Some(kind) && (b.width, b.height) == (size, size) => return b,

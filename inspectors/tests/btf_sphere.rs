@@ -11,7 +11,8 @@ use renderer::material::btf::{Btf, CompressSettings, MaterialKind, Role, Scheme,
 type State = (BtfSphere, Btf, Vec<Command>);
 
 fn harness() -> Harness<'static, State> {
-    let btf = generate(MaterialKind::Cloth, 2, &CompressSettings { clusters: 1, components: 4, iterations: 1 });
+    let btf =
+        generate(MaterialKind::Cloth, 2, &CompressSettings { clusters: 1, components: 4, iterations: 1, reassign: 1 });
     Harness::builder().with_size(egui::vec2(600.0, 1100.0)).build_ui_state(
         |ui, (view, btf, out): &mut State| {
             let cmds = view.ui(ui, btf);

@@ -17,7 +17,7 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 fn flat_btf_scene(scheme: Scheme) -> Scene {
     let mut scene = scene_of(&flat_grid(2));
-    let settings = CompressSettings { clusters: 1, components: 2, iterations: 1 };
+    let settings = CompressSettings { clusters: 1, components: 2, iterations: 1, reassign: 1 };
     scene.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 2, &settings))];
     scene.materials[0].shader = Some(Shader::Btf { btf: 0, mapping: BtfMapping { scale: 3.0, rotation: 0.4, scheme } });
     scene.ambient = DVec3::ZERO;
@@ -115,7 +115,7 @@ fn a_missing_or_broken_btf_file_is_an_error_naming_file_and_line() {
 fn generated_btfs_are_cached_and_a_damaged_cache_is_made_again() {
     let dir = std::env::temp_dir().join(format!("freeform-btf-cache-{}", std::process::id()));
     let _ = std::fs::remove_dir_all(&dir);
-    let settings = CompressSettings { clusters: 2, components: 2, iterations: 2 };
+    let settings = CompressSettings { clusters: 2, components: 2, iterations: 2, reassign: 1 };
     let mut notes = Vec::new();
     let made = import::cache::generated_btf(Some(&dir), MaterialKind::Plastic, 3, &settings, &mut notes);
     assert!(notes.is_empty(), "{notes:?}");

@@ -507,7 +507,7 @@ mod tests {
     fn btf_materials_reach_the_workers_intact() {
         use crate::material::btf::{CompressSettings, MaterialKind, generate};
         let mut s = sample_scene();
-        let settings = CompressSettings { clusters: 1, components: 1, iterations: 1 };
+        let settings = CompressSettings { clusters: 1, components: 1, iterations: 1, reassign: 1 };
         s.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 1, &settings))];
         let mapping = BtfMapping { scale: 4.0, rotation: 0.5, scheme: Scheme::Barycentric };
         s.materials[1].shader = Some(Shader::Btf { btf: 0, mapping });

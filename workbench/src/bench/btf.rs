@@ -209,7 +209,11 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let mut pts = Vec::new();
         for &k in components {
             let t = Instant::now();
-            let b = compress(&sweep_raw, &CompressSettings { clusters: c, components: k, iterations: 12 }, None);
+            let b = compress(
+                &sweep_raw,
+                &CompressSettings { clusters: c, components: k, ..CompressSettings::default() },
+                None,
+            );
             let secs = t.elapsed().as_secs_f64();
             let ratio = b.raw_bytes() as f64 / b.bytes() as f64;
             // The same settings on the paper's 256 x 256 texels: bases shared by 16 x more texels.

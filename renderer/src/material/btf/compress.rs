@@ -23,11 +23,14 @@ pub struct CompressSettings {
     pub components: usize,
     /// Lloyd iterations of k-means.
     pub iterations: usize,
+    /// Rounds of reassigning texels to the cluster that reconstructs them best, each
+    /// followed by the clusters' PCA again (Müller et al. 2003); 0: k-means clusters as they are.
+    pub reassign: usize,
 }
 
 impl Default for CompressSettings {
     fn default() -> Self {
-        Self { clusters: 32, components: 8, iterations: 12 }
+        Self { clusters: 32, components: 8, iterations: 12, reassign: 2 }
     }
 }
 
@@ -195,6 +198,101 @@ fn leading_eigen(g: &[f64], n: usize, m: usize) -> (Vec<f64>, Vec<f64>) {
     (val[..m].to_vec(), vecs)
 }
 
+/// One cluster's PCA: its members, its rows in the interleaved layout (`(d / 3 * stride +
+/// k) * 3 + d % 3` for value `d`, row 0 the mean) and per member `stride` weights (the
+/// first 1).
+struct ClusterPca {
+    members: Vec<usize>,
+    rows: Vec<f32>,
+    weights: Vec<f32>,
+}
+
+fn cluster_pca(raw: &RawBtf, members: Vec<usize>, components: usize) -> ClusterPca {
+    let stride = components + 1;
+    let mut mean = vec![0f64; TEXEL_LEN];
+    for &t in &members {
+        mean.iter_mut().zip(raw.texel(t)).for_each(|(m, &x)| *m += x as f64);
+    }
+    let count = members.len().max(1) as f64;
+    mean.iter_mut().for_each(|m| *m /= count);
+    let centred: Vec<Vec<f64>> =
+        members.iter().map(|&t| raw.texel(t).iter().zip(&mean).map(|(&x, m)| x as f64 - m).collect()).collect();
+    let k = members.len();
+    let mut gram = vec![0.0; k * k];
+    for a in 0..k {
+        for b in a..k {
+            let d: f64 = centred[a].iter().zip(&centred[b]).map(|(x, y)| x * y).sum();
+            gram[a * k + b] = d;
+            gram[b * k + a] = d;
+        }
+    }
+    let (val, vec) = if k > 0 { leading_eigen(&gram, k, components) } else { (Vec::new(), Vec::new()) };
+    let m = val.len();
+    // Component j: X^T v_j / sqrt(lambda_j) (unit length); texel weight: sqrt(lambda_j) v_j[t].
+    let mut rows = vec![0f32; TEXEL_LEN * stride];
+    let mut weights = vec![0f32; k * stride];
+    let top = val.first().copied().unwrap_or(0.0).max(0.0);
+    for (d, m) in mean.iter().enumerate() {
+        rows[(d / 3 * stride) * 3 + d % 3] = *m as f32;
+    }
+    for j in 0..m.min(components) {
+        let lambda = val[j];
+        if !(lambda > 1e-12 * top && lambda > 0.0) {
+            continue;
+        }
+        let s = lambda.sqrt();
+        for d in 0..TEXEL_LEN {
+            let b: f64 = (0..k).map(|t| centred[t][d] * vec[t * m + j]).sum::<f64>() / s;
+            rows[(d / 3 * stride + j + 1) * 3 + d % 3] = b as f32;
+        }
+        for t in 0..k {
+            weights[t * stride + j + 1] = (s * vec[t * m + j]) as f32;
+        }
+    }
+    for t in 0..k {
+        weights[t * stride] = 1.0;
+    }
+    ClusterPca { members, rows, weights }
+}
+
+/// The PCA of every cluster of `assign`.
+fn all_pca(raw: &RawBtf, assign: &[u16], clusters: usize, components: usize) -> Vec<ClusterPca> {
+    (0..clusters)
+        .into_par_iter()
+        .map(|c| cluster_pca(raw, (0..assign.len()).filter(|&t| assign[t] as usize == c).collect(), components))
+        .collect()
+}
+
+/// A cluster's mean and unit components as contiguous vectors, for projections.
+struct Subspace {
+    mean: Vec<f32>,
+    axes: Vec<Vec<f32>>,
+}
+
+impl Subspace {
+    fn of(p: &ClusterPca, stride: usize) -> Subspace {
+        let row = |k: usize| (0..TEXEL_LEN).map(|d| p.rows[(d / 3 * stride + k) * 3 + d % 3]).collect::<Vec<f32>>();
+        Subspace { mean: row(0), axes: (1..stride).map(row).filter(|a| a.iter().any(|&x| x != 0.0)).collect() }
+    }
+
+    /// Squared distance from `x` to the affine subspace: `|x - m|^2 - sum_j ((x - m) . b_j)^2`.
+    fn residual(&self, x: &[f32]) -> f64 {
+        // Sums in f32 over chunks, then in f64: vectorized, and accurate enough to rank clusters.
+        let mut y = [0f32; 243];
+        let (mut r2, mut dots) = (0f64, vec![0f64; self.axes.len()]);
+        for (c, chunk) in x.chunks(243).enumerate() {
+            let at = c * 243;
+            let y = &mut y[..chunk.len()];
+            y.iter_mut().zip(chunk).zip(&self.mean[at..]).for_each(|((y, x), m)| *y = x - m);
+            r2 += y.iter().map(|v| v * v).sum::<f32>() as f64;
+            for (d, axis) in dots.iter_mut().zip(&self.axes) {
+                *d += y.iter().zip(&axis[at..]).map(|(a, b)| a * b).sum::<f32>() as f64;
+            }
+        }
+        r2 - dots.iter().map(|d| d * d).sum::<f64>()
+    }
+}
+
 /// Compresses `raw` by clustered PCA. `source` names the micro-geometry it was measured from
 /// (for ground truth later), if any.
 pub fn compress(raw: &RawBtf, settings: &CompressSettings, source: Option<MaterialKind>) -> Btf {
@@ -202,61 +300,40 @@ pub fn compress(raw: &RawBtf, settings: &CompressSettings, source: Option<Materi
     let clusters = settings.clusters.clamp(1, n.min(u16::MAX as usize));
     let components = settings.components.min(MAX_COMPONENTS);
     let stride = components + 1;
-    let assign = if clusters == 1 { vec![0u16; n] } else { kmeans(raw, clusters, settings.iterations) };
+    let mut assign = if clusters == 1 { vec![0u16; n] } else { kmeans(raw, clusters, settings.iterations) };
+    let mut per_cluster = all_pca(raw, &assign, clusters, components);
+    // Müller et al. 2003: move each texel to the cluster whose mean and components
+    // reconstruct it best, then compute the PCA again; the total error never grows.
+    for _ in 0..if clusters > 1 { settings.reassign } else { 0 } {
+        let spaces: Vec<Subspace> = per_cluster.iter().map(|p| Subspace::of(p, stride)).collect();
+        let next: Vec<u16> = (0..n)
+            .into_par_iter()
+            .map(|t| {
+                let x = raw.texel(t);
+                let own = assign[t] as usize;
+                let mut best = (spaces[own].residual(x), own);
+                let others = spaces.iter().enumerate().filter(|&(c, _)| c != own && !per_cluster[c].members.is_empty());
+                for (c, s) in others {
+                    let e = s.residual(x);
+                    if e < best.0 {
+                        best = (e, c);
+                    }
+                }
+                best.1 as u16
+            })
+            .collect();
+        if next == assign {
+            break;
+        }
+        assign = next;
+        per_cluster = all_pca(raw, &assign, clusters, components);
+    }
     let mut basis = vec![0f32; clusters * TEXEL_LEN * stride];
     let mut weights = vec![0f32; n * stride];
-    let per_cluster: Vec<(Vec<usize>, Vec<f32>, Vec<f32>)> = (0..clusters)
-        .into_par_iter()
-        .map(|c| {
-            let members: Vec<usize> = (0..n).filter(|&t| assign[t] as usize == c).collect();
-            let mut mean = vec![0f64; TEXEL_LEN];
-            for &t in &members {
-                mean.iter_mut().zip(raw.texel(t)).for_each(|(m, &x)| *m += x as f64);
-            }
-            let count = members.len().max(1) as f64;
-            mean.iter_mut().for_each(|m| *m /= count);
-            let centred: Vec<Vec<f64>> =
-                members.iter().map(|&t| raw.texel(t).iter().zip(&mean).map(|(&x, m)| x as f64 - m).collect()).collect();
-            let k = members.len();
-            let mut gram = vec![0.0; k * k];
-            for a in 0..k {
-                for b in a..k {
-                    let d: f64 = centred[a].iter().zip(&centred[b]).map(|(x, y)| x * y).sum();
-                    gram[a * k + b] = d;
-                    gram[b * k + a] = d;
-                }
-            }
-            let (val, vec) = if k > 0 { leading_eigen(&gram, k, components) } else { (Vec::new(), Vec::new()) };
-            let m = val.len();
-            // Component j: X^T v_j / sqrt(lambda_j); texel weight: sqrt(lambda_j) v_j[t].
-            let mut comp = vec![0f32; TEXEL_LEN * stride];
-            let mut w = vec![0f32; k * stride];
-            let top = val.first().copied().unwrap_or(0.0).max(0.0);
-            for (d, m) in mean.iter().enumerate() {
-                comp[(d / 3 * stride) * 3 + d % 3] = *m as f32;
-            }
-            for j in 0..m.min(components) {
-                let lambda = val[j];
-                if !(lambda > 1e-12 * top && lambda > 0.0) {
-                    continue;
-                }
-                let s = lambda.sqrt();
-                for d in 0..TEXEL_LEN {
-                    let b: f64 = (0..k).map(|t| centred[t][d] * vec[t * m + j]).sum::<f64>() / s;
-                    comp[(d / 3 * stride + j + 1) * 3 + d % 3] = b as f32;
-                }
-                for t in 0..k {
-                    w[t * stride + j + 1] = (s * vec[t * m + j]) as f32;
-                }
-            }
-            (members, comp, w)
-        })
-        .collect();
-    for (c, (members, comp, w)) in per_cluster.into_iter().enumerate() {
-        basis[c * TEXEL_LEN * stride..(c + 1) * TEXEL_LEN * stride].copy_from_slice(&comp);
-        for (j, &t) in members.iter().enumerate() {
-            weights[t * stride..(t + 1) * stride].copy_from_slice(&w[j * stride..(j + 1) * stride]);
-            weights[t * stride] = 1.0;
+    for (c, p) in per_cluster.into_iter().enumerate() {
+        basis[c * TEXEL_LEN * stride..(c + 1) * TEXEL_LEN * stride].copy_from_slice(&p.rows);
+        for (j, &t) in p.members.iter().enumerate() {
+            weights[t * stride..(t + 1) * stride].copy_from_slice(&p.weights[j * stride..(j + 1) * stride]);
         }
     }
     let mut btf = Btf::from_pca((raw.width, raw.height), (clusters, components), assign, weights, &basis, source);
@@ -273,7 +350,7 @@ mod tests {
     fn pca_with_all_components_reconstructs_the_raw_btf() {
         let raw = RawBtf::measure(&MicroGeometry::new(MaterialKind::Cloth, 4, 3));
         // 12 texels in 3 clusters: at most 12 members, so 12 components are all of them.
-        let btf = compress(&raw, &CompressSettings { clusters: 3, components: 12, iterations: 8 }, None);
+        let btf = compress(&raw, &CompressSettings { clusters: 3, components: 12, iterations: 8, reassign: 1 }, None);
         let peak = raw.values.iter().fold(0f32, |a, &b| a.max(b.abs())) as f64;
         // Exact but for the 16-bit storage of the bases, whose bound is small.
         let bound = btf.quantization_bound();
@@ -284,10 +361,23 @@ mod tests {
             btf.stats.max_error
         );
         // Fewer components lose something, and more components never lose more.
-        let two = compress(&raw, &CompressSettings { clusters: 3, components: 2, iterations: 8 }, None);
-        let four = compress(&raw, &CompressSettings { clusters: 3, components: 4, iterations: 8 }, None);
+        let two = compress(&raw, &CompressSettings { clusters: 3, components: 2, iterations: 8, reassign: 1 }, None);
+        let four = compress(&raw, &CompressSettings { clusters: 3, components: 4, iterations: 8, reassign: 1 }, None);
         assert!(two.stats.rms_error > 1e-4 * peak);
         assert!(four.stats.rms_error <= two.stats.rms_error * (1.0 + 1e-6));
+    }
+
+    #[test]
+    fn reassigning_texels_to_their_best_cluster_never_loses_accuracy() {
+        let raw = RawBtf::measure(&MicroGeometry::new(MaterialKind::Leather, 6, 6));
+        let at = |reassign| {
+            compress(&raw, &CompressSettings { clusters: 4, components: 2, iterations: 6, reassign }, None)
+                .stats
+                .rms_error
+        };
+        let (kmeans_only, refined) = (at(0), at(3));
+        // Up to the 16-bit storage, which adds far less than this slack.
+        assert!(refined <= kmeans_only * 1.001, "reassigned {refined} vs k-means {kmeans_only}");
     }
 
     #[test]

@@ -207,7 +207,11 @@ mod tests {
 
     fn small() -> Btf {
         let raw = RawBtf::measure(&MicroGeometry::new(MaterialKind::Plastic, 2, 2));
-        compress(&raw, &CompressSettings { clusters: 2, components: 2, iterations: 4 }, Some(MaterialKind::Plastic))
+        compress(
+            &raw,
+            &CompressSettings { clusters: 2, components: 2, iterations: 4, reassign: 1 },
+            Some(MaterialKind::Plastic),
+        )
     }
 
     #[test]

@@ -28,7 +28,7 @@ pub use microgeometry::MaterialKind;
 
 /// Bump when the micro-geometry, the measurement or the compression changes what
 /// [`generate`] makes (caches of generated BTFs name it).
-pub const GENERATOR_VERSION: u32 = 1;
+pub const GENERATOR_VERSION: u32 = 2;
 
 /// `n` random (incident, outgoing) pairs of unit local directions, uniform in solid angle
 /// over the hemisphere up to 88 degrees (so some beyond the 75-degree ring): the off-sample
@@ -63,7 +63,7 @@ mod tests {
 
     fn small() -> (RawBtf, Btf) {
         let raw = RawBtf::measure(&MicroGeometry::new(MaterialKind::Leather, 3, 2));
-        let btf = compress(&raw, &CompressSettings { clusters: 2, components: 6, iterations: 6 }, None);
+        let btf = compress(&raw, &CompressSettings { clusters: 2, components: 6, iterations: 6, reassign: 1 }, None);
         (raw, btf)
     }
 
@@ -94,7 +94,7 @@ mod tests {
     fn stochastic_texel_choice_has_the_bilinear_weights() {
         let btf = compress(
             &RawBtf::measure(&MicroGeometry::new(MaterialKind::Flat, 4, 3)),
-            &CompressSettings { clusters: 1, components: 1, iterations: 1 },
+            &CompressSettings { clusters: 1, components: 1, iterations: 1, reassign: 1 },
             None,
         );
         // (s, t) between texels (1, 2), (2, 2), (1, 0), (2, 0): the t direction wraps.
@@ -151,7 +151,7 @@ mod tests {
     fn quadrilinear_is_closer_to_ground_truth_than_nearest() {
         let geo = MicroGeometry::new(MaterialKind::Cloth, 2, 2);
         let raw = RawBtf::measure(&geo);
-        let btf = compress(&raw, &CompressSettings { clusters: 1, components: 4, iterations: 1 }, None);
+        let btf = compress(&raw, &CompressSettings { clusters: 1, components: 4, iterations: 1, reassign: 1 }, None);
         let (mut e_near, mut e_quad) = (0.0, 0.0);
         for k in 0..60 {
             let f = |s: f64| (crate::sampling::mix64(k * 4 + s as u64) >> 11) as f64 / (1u64 << 53) as f64;

@@ -142,7 +142,7 @@ mod tests {
     #[test]
     fn a_flat_lambertian_btf_shades_as_lambert_in_any_frame() {
         let raw = RawBtf::measure(&MicroGeometry::new(MaterialKind::Flat, 2, 2));
-        let btf = compress(&raw, &CompressSettings { clusters: 1, components: 2, iterations: 1 }, None);
+        let btf = compress(&raw, &CompressSettings { clusters: 1, components: 2, iterations: 1, reassign: 1 }, None);
         let m = BtfMapping { scale: 3.0, rotation: 0.7, scheme: Scheme::Quadrilinear };
         let n = DVec3::new(0.3, 0.5, 0.8).normalize();
         let frame = patch_mapping(&m, 0.25, 0.6, DVec3::new(1.0, 0.2, -0.1), n);
