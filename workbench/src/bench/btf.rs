@@ -324,8 +324,9 @@ fn frame_cost(rep: &mut Report, btf: &Btf, quick: bool) -> anyhow::Result<()> {
         &format!(
             "The 32-patch teapot at {w} x {h}, 1 sample per pixel, on {} threads, lit by {samples} light samples of \
              the studio map and one point light, each with a shadow ray: plain Phong against the leather BTF \
-             (texture 3 tiles per patch, bilinear texel filtering, weights blended per cluster). The share is the \
-             part of the frame time the BTF adds; the errors of each scheme are those of the table above.",
+             (texture 3 tiles per patch, stochastic bilinear texel filter: one texel per hit). The share is the \
+             part of the frame time the BTF adds (negative: a BTF that is zero towards grazing light needs fewer \
+             shadow rays than Phong's diffuse lobe); the errors of each scheme are those of the table above.",
             rayon::current_num_threads()
         ),
     );
