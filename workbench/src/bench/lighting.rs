@@ -142,8 +142,9 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     );
     // The interactive case: one full frame at 640x480 and 4 spp.
     let (fw, fh) = if quick { (160, 120) } else { (640, 480) };
-    for (interleave, label) in [(0, "unfiltered"), (3, "interleaved 3x3 + filter")] {
-        let (v, secs, _) = frame(&scene, &ts, cam, settings(fw, fh, 4, interleave), rounds)?;
+    for (label, interleave, edge_rays) in [METHODS[0], METHODS[1], METHODS[3]] {
+        let s = SessionSettings { edge_rays, ..settings(fw, fh, 4, interleave) };
+        let (v, secs, rays) = frame(&scene, &ts, cam, s, rounds)?;
         let bad = v.pixels.iter().filter(|p| !p.is_finite()).count();
         rep.rows.push(Row {
             group: "lighting".into(),
@@ -153,9 +154,9 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                 "{fw}x{fh}, 4 spp x {LIGHT_SAMPLES} light samples, paint + glass; {bad} non-finite pixels"
             ),
             threads: Some(rayon::current_num_threads()),
-            mrays_per_s: Some((fw * fh * 4) as f64 / secs / 1e6),
+            mrays_per_s: Some(rays as f64 / secs / 1e6),
             build_s: Some(secs),
-            rays: Some((fw * fh * 4) as usize),
+            rays: Some(rays as usize),
             ..Default::default()
         });
     }
