@@ -32,10 +32,10 @@ pub struct BenchArgs {
 pub const GROUPS: &[&str] = &["geometry", "session", "trimming", "import", "btf", "lighting"];
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
-    if let Some(g) = &a.only {
-        if !GROUPS.contains(&g.as_str()) {
-            bail!("unknown bench group `{g}`; the groups are: {}", GROUPS.join(", "));
-        }
+    if let Some(g) = &a.only
+        && !GROUPS.contains(&g.as_str())
+    {
+        bail!("unknown bench group `{g}`; the groups are: {}", GROUPS.join(", "));
     }
     std::fs::create_dir_all(&a.out).map_err(|e| anyhow::anyhow!("cannot create {}: {e}", a.out.display()))?;
     let mut rep = report::Report::default();

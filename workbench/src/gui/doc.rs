@@ -87,11 +87,12 @@ impl Document {
     pub fn set_btf_scheme(&mut self, btf: u32, scheme: Scheme) -> usize {
         let mut changed = 0;
         for m in &mut self.materials {
-            if let Some(Shader::Btf { btf: b, mapping }) = &mut m.shader {
-                if *b == btf && mapping.scheme != scheme {
-                    mapping.scheme = scheme;
-                    changed += 1;
-                }
+            if let Some(Shader::Btf { btf: b, mapping }) = &mut m.shader
+                && *b == btf
+                && mapping.scheme != scheme
+            {
+                mapping.scheme = scheme;
+                changed += 1;
             }
         }
         changed

@@ -141,17 +141,13 @@ fn combine_taps<const L: usize, const NI: usize, const NO: usize>(
             let (o, wo) = (to.index[b] as usize, to.weight[b]);
             let at = (o * DIRECTIONS + i) * L;
             if let Some(r) = rows.get(at..at + L) {
-                for l in 0..L {
-                    for k in 0..LANES {
-                        part[l][k] = mul_add(wo, r[l].0[k] as f32, part[l][k]);
-                    }
+                for (p, line) in part.iter_mut().zip(r) {
+                    p.iter_mut().zip(&line.0).for_each(|(x, &q)| *x = mul_add(wo, q as f32, *x));
                 }
             }
         }
-        for l in 0..L {
-            for k in 0..LANES {
-                acc[l][k] = mul_add(wi, part[l][k], acc[l][k]);
-            }
+        for (a, p) in acc.iter_mut().zip(&part) {
+            a.iter_mut().zip(p).for_each(|(x, &y)| *x = mul_add(wi, y, *x));
         }
     }
     // Two partial sums per channel, for the same reason.
