@@ -313,6 +313,11 @@ impl TraceScene {
         hits
     }
 
+    /// Triangle `index`'s texture coordinates at its corners, if its mesh gave any.
+    pub fn triangle_uv(&self, index: usize) -> Option<[DVec2; 3]> {
+        self.triangle_uvs.get(index).copied().flatten()
+    }
+
     /// Normal and material at a hit.
     pub fn surface(&self, hit: &Hit) -> Surface {
         match hit.kind {

@@ -3,7 +3,7 @@
 //! directions are expressed in. [`BtfPoint::direct`] has the meaning of
 //! [`crate::material::shaders::Shader::direct`]: BRDF times cosine, for light from `wi`.
 
-use glam::DVec3;
+use glam::{DVec2, DVec3};
 
 use super::compressed::Btf;
 use super::interpolate::{Role, Scheme, Taps, taps_dir};
@@ -13,8 +13,9 @@ use crate::sampling::mix64;
 use crate::scene::Scene;
 use crate::trace_scene::{Hit, HitKind, TraceScene};
 
-/// How a BTF is laid on a surface: `scale` tiles per unit of `(u, v)` (or of world length
-/// on triangles), the texture turned by `rotation` radians, and the interpolation scheme.
+/// How a BTF is laid on a surface: `scale` tiles per unit of `(u, v)` (a patch's, or a
+/// mesh's texture coordinates; on triangles without them, per unit of world length), the
+/// texture turned by `rotation` radians, and the interpolation scheme.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct BtfMapping {
     pub scale: f64,
@@ -33,8 +34,29 @@ pub fn patch_mapping(m: &BtfMapping, u: f64, v: f64, dpdu: DVec3, n: DVec3) -> (
     (s, t, tu * cr + tv * sr)
 }
 
-/// On a triangle (no parametrisation): the hit point projected along the normal's dominant
-/// axis, in world units.
+/// On a triangle with texture coordinates (a mesh's `vt`): the coordinates at barycentric
+/// `(b1, b2)` and the tangent `dP/du` of the triangle's linear map from texture to space;
+/// `None` when the coordinates are degenerate (the triangle's uv area is zero).
+pub fn triangle_mapping(
+    m: &BtfMapping,
+    v: &[DVec3; 3],
+    uv: &[DVec2; 3],
+    (b1, b2): (f64, f64),
+    n: DVec3,
+) -> Option<(f64, f64, DVec3)> {
+    let (e1, e2) = (v[1] - v[0], v[2] - v[0]);
+    let (d1, d2) = (uv[1] - uv[0], uv[2] - uv[0]);
+    let det = d1.perp_dot(d2);
+    if !det.is_finite() || det.abs() <= 1e-12 * d1.length_squared().max(d2.length_squared()) {
+        return None;
+    }
+    let dpdu = (e1 * d2.y - e2 * d1.y) / det;
+    let p = uv[0] * (1.0 - b1 - b2) + uv[1] * b1 + uv[2] * b2;
+    Some(patch_mapping(m, p.x, p.y, dpdu, n))
+}
+
+/// On a triangle without texture coordinates: the hit point projected along the normal's
+/// dominant axis, in world units.
 pub fn planar_mapping(m: &BtfMapping, p: DVec3, n: DVec3) -> (f64, f64, DVec3) {
     let a = n.abs();
     let (x, y) = if a.x >= a.y && a.x >= a.z {
@@ -113,7 +135,10 @@ impl<'a> Reflector<'a> {
                 let dpdu = ts.patches[patch as usize].eval_derivs(u, v).du;
                 patch_mapping(mapping, u, v, dpdu, n)
             }
-            HitKind::Triangle { .. } => planar_mapping(mapping, hit.point, n),
+            HitKind::Triangle { index, b1, b2 } => ts
+                .triangle_uv(index as usize)
+                .and_then(|uv| triangle_mapping(mapping, &ts.triangles[index as usize].v, &uv, (b1, b2), n))
+                .unwrap_or_else(|| planar_mapping(mapping, hit.point, n)),
         };
         let p = hit.point;
         let h = mix64(seed ^ mix64(p.x.to_bits() ^ p.y.to_bits().rotate_left(21) ^ p.z.to_bits().rotate_left(42)));
@@ -138,6 +163,21 @@ mod tests {
     use super::super::measure::RawBtf;
     use super::super::microgeometry::{MaterialKind, MicroGeometry};
     use super::*;
+
+    #[test]
+    fn a_triangle_with_texture_coordinates_maps_them_with_their_tangent() {
+        let m = BtfMapping { scale: 2.0, rotation: 0.0, scheme: Scheme::Quadrilinear };
+        // A right triangle in the plane z = 1, texture u along -y, v along +x, 3 units per tile.
+        let v = [DVec3::new(0.0, 0.0, 1.0), DVec3::new(0.0, -3.0, 1.0), DVec3::new(3.0, 0.0, 1.0)];
+        let uv = [DVec2::new(0.5, 0.25), DVec2::new(1.5, 0.25), DVec2::new(0.5, 1.25)];
+        let (s, t, tangent) = triangle_mapping(&m, &v, &uv, (0.25, 0.5), DVec3::Z).expect("a mapping");
+        // uv at the point: uv0 + 0.25 (1, 0) + 0.5 (0, 1).
+        assert!((s - 2.0 * 0.75).abs() < 1e-12 && (t - 2.0 * 0.75).abs() < 1e-12, "{s} {t}");
+        assert!((tangent - DVec3::new(0.0, -1.0, 0.0)).length() < 1e-12, "{tangent}");
+        // Degenerate coordinates: no mapping (the planar one stands in).
+        let flat = [DVec2::ZERO, DVec2::new(1.0, 1.0), DVec2::new(2.0, 2.0)];
+        assert!(triangle_mapping(&m, &v, &flat, (0.2, 0.2), DVec3::Z).is_none());
+    }
 
     #[test]
     fn a_flat_lambertian_btf_shades_as_lambert_in_any_frame() {
