@@ -65,7 +65,7 @@ fn queries(btf: &Btf, n: usize, seed: u64) -> Vec<Query> {
 /// filtering at a random texture position) and its outgoing taps, which the light samples
 /// (the incident directions of all `per_hit` queries) share.
 fn lookups_per_second(btf: &Btf, scheme: Scheme, q: &[Query], seconds: f64, per_hit: usize) -> f64 {
-    let pass = || {
+    rate(seconds, q.len(), || {
         q.chunks(per_hit)
             .map(|c| {
                 let to = taps_dir(scheme, c[0].wo, Role::Outgoing);
@@ -73,7 +73,39 @@ fn lookups_per_second(btf: &Btf, scheme: Scheme, q: &[Query], seconds: f64, per_
                 c.iter().map(|x| btf.lookup(texel, &taps_dir(scheme, x.wi, Role::Incident), &to).x).sum::<f64>()
             })
             .sum::<f64>()
-    };
+    })
+}
+
+/// Light samples per hit in the shading patterns.
+const LIGHTS: usize = 17;
+/// Pixels per side of the frame-like tile.
+const TILE: usize = 64;
+
+/// Look-ups as a rendered tile makes them: a `TILE x TILE` pixel tile on a flat surface
+/// seen from an eye 1.7 tile widths away, one texel per pixel (the texture tiled), the view
+/// direction per pixel, and `LIGHTS` light directions fixed in the world (one pass's
+/// environment samples), so neighbouring pixels share what a frame shares.
+fn tile_lookups_per_second(btf: &Btf, scheme: Scheme, seconds: f64) -> f64 {
+    let lights: Vec<DVec3> = random_pairs(LIGHTS, 0x11).into_iter().map(|p| p.0).collect();
+    let eye = DVec3::new(0.3, -0.8, 1.5);
+    rate(seconds, TILE * TILE * LIGHTS, || {
+        let mut sum = 0.0;
+        for y in 0..TILE {
+            for x in 0..TILE {
+                let p = DVec3::new(x as f64, y as f64, 0.0) / TILE as f64;
+                let to = taps_dir(scheme, (eye - p).normalize(), Role::Outgoing);
+                let texel = (y % btf.height) * btf.width + x % btf.width;
+                sum +=
+                    lights.iter().map(|&l| btf.lookup(texel, &taps_dir(scheme, l, Role::Incident), &to).x).sum::<f64>();
+            }
+        }
+        sum
+    })
+}
+
+/// Millions of `count` look-ups a `pass` makes per second on this thread, for at least
+/// `seconds` (time on the core where the scheduler tells it).
+fn rate(seconds: f64, count: usize, pass: impl Fn() -> f64) -> f64 {
     std::hint::black_box(pass());
     let t0 = Instant::now();
     let c0 = cpu_seconds();
@@ -86,7 +118,7 @@ fn lookups_per_second(btf: &Btf, scheme: Scheme, q: &[Query], seconds: f64, per_
         (Some(a), Some(b)) if b > a => b - a,
         _ => t0.elapsed().as_secs_f64(),
     };
-    (n * q.len()) as f64 / secs / 1e6
+    (n * count) as f64 / secs / 1e6
 }
 
 /// This thread's time on a core (Linux `/proc/thread-self/schedstat`, nanoseconds), so that
@@ -130,7 +162,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
     // cache, as they largely do for the light samples of one pixel.
     let one_texel: Vec<Query> = speed_q.iter().map(|x| Query { texel: 0, s: 0.5, t: 0.5, ..*x }).collect();
     let mut md = String::from(
-        "| scheme | tap pairs | M look-ups/s, random texels (1 core) | ns / look-up | M look-ups/s, one texel | M look-ups/s, shading pattern | RMS error | relative RMS | max error | RMS error, uncompressed table |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scheme | tap pairs | M look-ups/s, random texels (1 core) | ns / look-up | M look-ups/s, one texel | M look-ups/s, shading pattern | M look-ups/s, frame-like tile | RMS error | relative RMS | max error | RMS error, uncompressed table |\n|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let mut speed_series = Vec::new();
     let mut best: Option<(f64, &str)> = None;
@@ -138,7 +170,8 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let secs = if quick { 0.2 } else { 1.0 };
         let rate = lookups_per_second(&btf, scheme, &speed_q, secs, 1);
         let rate_one = lookups_per_second(&btf, scheme, &one_texel, secs, 1);
-        let rate_hit = lookups_per_second(&btf, scheme, &speed_q, secs, 17);
+        let rate_hit = lookups_per_second(&btf, scheme, &speed_q, secs, LIGHTS);
+        let rate_tile = tile_lookups_per_second(&btf, scheme, secs);
         let look = |x: &Query| {
             btf.lookup(x.texel, &taps_dir(scheme, x.wi, Role::Incident), &taps_dir(scheme, x.wo, Role::Outgoing))
         };
@@ -150,7 +183,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let ns = 1e3 / rate;
         let _ = writeln!(
             md,
-            "| {} | {taps} | {rate:.2} | {ns:.1} | {rate_one:.2} | {rate_hit:.2} | {rms:.3e} | {:.2} % | {max:.3e} | {rms_raw:.3e} |",
+            "| {} | {taps} | {rate:.2} | {ns:.1} | {rate_one:.2} | {rate_hit:.2} | {rate_tile:.2} | {rms:.3e} | {:.2} % | {max:.3e} | {rms_raw:.3e} |",
             scheme.name(),
             100.0 * rms / rms_truth
         );
@@ -162,7 +195,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             group: "btf".into(),
             scene: format!("{} {size}x{size}", kind.name()),
             method: scheme.name().into(),
-            setting: format!("look-ups, random texels; {taps} tap pairs; one texel {rate_one:.2} M/s; shading pattern {rate_hit:.2} M/s; uncompressed-table rms {rms_raw:.3e}"),
+            setting: format!("look-ups, random texels; {taps} tap pairs; one texel {rate_one:.2} M/s; shading pattern {rate_hit:.2} M/s; frame-like tile {rate_tile:.2} M/s; uncompressed-table rms {rms_raw:.3e}"),
             threads: Some(1),
             mrays_per_s: Some(rate),
             memory_bytes: Some(btf.bytes()),
@@ -180,7 +213,9 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
          100,000 random texel and direction pairs; then the same directions on one texel, whose cluster stays in \
          cache; then the shading pattern, as the renderer shades: 17 light directions per hit, each hit at a random \
          texture position (stochastic bilinear texel filter: one texel) seen from a random direction, whose \
-         outgoing taps its lights share. Errors against the \
+         outgoing taps its lights share; then a frame-like tile: 64 x 64 pixels of a flat surface, a texel per \
+         pixel, the view direction from an eye per pixel and 17 light directions fixed in the world (one pass's \
+         environment samples), the coherence a rendered frame has. Errors against the \
          micro-geometry rendered at exactly those directions ({n} pairs; RMS of the true values {rms_truth:.3e}); \
          the last column interpolates the uncompressed table, so it holds the interpolation error alone. \
          Least error x time: {}.",
