@@ -279,7 +279,8 @@ fn variants_replace_materials_by_name_and_objects_are_parts() {
     assert!(matches!(m[1].shader, Some(Shader::CarPaint { .. })));
     assert!(s.variants[1].materials.is_empty());
     let parts: Vec<_> = s.parts.iter().map(|p| (p.name.as_str(), p.triangles.clone())).collect();
-    assert_eq!(parts, [("floor", vec![0..2]), ("plane", vec![2..4])]);
+    let one = |r: std::ops::Range<u32>| std::iter::once(r).collect::<Vec<_>>();
+    assert_eq!(parts, [("floor", one(0..2)), ("plane", one(2..4))]);
     let bad = "[[variant]]\nname = \"x\"\n[[variant.material]]\nname = \"chrome\"\n";
     let dir = fixture("variants-bad", &[("scene.toml", bad)]);
     let e = crate::load(&dir.join("scene.toml")).err().map(|e| e.to_string()).unwrap_or_default();

@@ -15,17 +15,19 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 /// A white floor and a red square floating over it, under a sky with a small bright sun:
 /// the square casts a soft shadow whose penumbra the light samples must resolve.
 fn scene() -> (Arc<Scene>, Arc<TraceScene>, Camera) {
-    let mut s = Scene::default();
-    s.materials = vec![
-        Material { name: "floor".into(), diffuse: DVec3::splat(0.7), specular: DVec3::ZERO, ..Material::default() },
-        Material {
-            name: "red".into(),
-            diffuse: DVec3::new(0.7, 0.1, 0.1),
-            specular: DVec3::splat(0.1),
-            ..Material::default()
-        },
-    ];
-    s.ambient = DVec3::ZERO;
+    let mut s = Scene {
+        materials: vec![
+            Material { name: "floor".into(), diffuse: DVec3::splat(0.7), specular: DVec3::ZERO, ..Material::default() },
+            Material {
+                name: "red".into(),
+                diffuse: DVec3::new(0.7, 0.1, 0.1),
+                specular: DVec3::splat(0.1),
+                ..Material::default()
+            },
+        ],
+        ambient: DVec3::ZERO,
+        ..Scene::default()
+    };
     s.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 8.0, 0));
     s.triangles.extend(import::shapes::square(DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.2, 1.0, 0.1), 1.6, 1));
     let (w, h) = (64u32, 32u32);

@@ -336,7 +336,7 @@ fn surfaces_sharing_a_trim_edge_leave_no_crack() {
         // Points on the edge and within 1e-12 .. 1e-6 of it.
         // Away from the patch's own edges, which slanted rays would leave.
         let t = 0.02 + 0.96 * rng(&mut seed);
-        let p = edge.eval(t) + v(10f64.powi(-6 - (k % 7) as i32) * if k % 2 == 0 { 1.0 } else { -1.0 }, 0.0);
+        let p = edge.eval(t) + v(10f64.powi(-6 - k % 7) * if k % 2 == 0 { 1.0 } else { -1.0 }, 0.0);
         let p = if k % 10 == 0 { edge.eval(t) } else { p };
         let ray = Ray::new(DVec3::new(p.x, 1.0, p.y), DVec3::new(1e-3, -1.0, 2e-3));
         let hits = ts.intersect_all(&ray);

@@ -97,9 +97,8 @@ impl BezierPatch {
         let (bu, _) = bernstein3(u);
         let (bv, _) = bernstein3(v);
         let mut p = DVec3::ZERO;
-        for j in 0..4 {
-            let r = &self.cp[4 * j..4 * j + 4];
-            p += (r[0] * bu[0] + r[1] * bu[1] + r[2] * bu[2] + r[3] * bu[3]) * bv[j];
+        for (r, &b) in self.cp.chunks_exact(4).zip(&bv) {
+            p += (r[0] * bu[0] + r[1] * bu[1] + r[2] * bu[2] + r[3] * bu[3]) * b;
         }
         p
     }
@@ -112,13 +111,12 @@ impl BezierPatch {
         let mut p = DVec3::ZERO;
         let mut pu = DVec3::ZERO;
         let mut pv = DVec3::ZERO;
-        for j in 0..4 {
-            let r = &self.cp[4 * j..4 * j + 4];
+        for ((r, &b), &d) in self.cp.chunks_exact(4).zip(&bv).zip(&dv) {
             let c = r[0] * bu[0] + r[1] * bu[1] + r[2] * bu[2] + r[3] * bu[3];
             let cu = r[0] * du[0] + r[1] * du[1] + r[2] * du[2] + r[3] * du[3];
-            p += c * bv[j];
-            pv += c * dv[j];
-            pu += cu * bv[j];
+            p += c * b;
+            pv += c * d;
+            pu += cu * b;
         }
         SurfacePoint { p, du: pu, dv: pv }
     }
@@ -128,9 +126,9 @@ impl BezierPatch {
         let (_, du) = bernstein3(u);
         let (_, dv) = bernstein3(v);
         let mut s = DVec3::ZERO;
-        for j in 0..4 {
-            for i in 0..4 {
-                s += self.cp[4 * j + i] * (du[i] * dv[j]);
+        for (r, &d) in self.cp.chunks_exact(4).zip(&dv) {
+            for (c, &e) in r.iter().zip(&du) {
+                s += *c * (e * d);
             }
         }
         s
