@@ -28,6 +28,7 @@ use inspectors::light_samples::LightSampleView;
 use inspectors::patch::{PatchInspector, Pick};
 use inspectors::trim_view::TrimView;
 use renderer::camera::Camera;
+use renderer::material::shaders::Shader;
 use renderer::render::scene_camera;
 use renderer::scene::{Scene, clip_ray};
 use renderer::session::{RenderSession, SessionConfig, SessionSettings};
@@ -777,13 +778,22 @@ impl Workbench {
                     ui.label("The scene has no BTF material.");
                     return;
                 }
-                egui::ComboBox::from_label("BTF")
-                    .selected_text(format!("{}", self.btf_index.min(btfs.len() - 1)))
-                    .show_ui(ui, |ui| {
+                // Each BTF by the materials that use it.
+                let name = |i: usize| {
+                    let users: Vec<&str> = (self.doc.materials.iter())
+                        .filter(|m| matches!(m.shader, Some(Shader::Btf { btf, .. }) if btf as usize == i))
+                        .map(|m| m.name.as_str())
+                        .collect();
+                    if users.is_empty() { format!("BTF {i}") } else { format!("BTF {i}: {}", users.join(", ")) }
+                };
+                egui::ComboBox::from_label("BTF").selected_text(name(self.btf_index.min(btfs.len() - 1))).show_ui(
+                    ui,
+                    |ui| {
                         for i in 0..btfs.len() {
-                            ui.selectable_value(&mut self.btf_index, i, format!("{i}"));
+                            ui.selectable_value(&mut self.btf_index, i, name(i));
                         }
-                    });
+                    },
+                );
                 let btf = &btfs[self.btf_index.min(btfs.len() - 1)];
                 for c in self.btf_view.ui(ui, btf) {
                     self.apply_inspector(c);
