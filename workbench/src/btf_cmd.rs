@@ -6,6 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::{Args, Subcommand};
+use renderer::material::btf::compressed::MAX_COMPONENTS;
 use renderer::material::btf::measure::RawBtf;
 use renderer::material::btf::microgeometry::MicroGeometry;
 use renderer::material::btf::{Btf, CompressSettings, MaterialKind, compress, file};
@@ -72,8 +73,8 @@ pub fn run(a: &BtfArgs) -> anyhow::Result<()> {
             if !(1..=64).contains(size) {
                 bail!("--size must be 1 to 64 texels (the raw BTF of 64 x 64 texels is 322 MB)");
             }
-            if *clusters == 0 || *components > 64 {
-                bail!("--clusters must be at least 1 and --components at most 64");
+            if *clusters == 0 || *components > MAX_COMPONENTS {
+                bail!("--clusters must be at least 1 and --components at most {MAX_COMPONENTS}");
             }
             let t0 = Instant::now();
             let raw = RawBtf::measure(&MicroGeometry::new(kind, *size, *size));
