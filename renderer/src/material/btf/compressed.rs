@@ -1,7 +1,7 @@
 //! The compressed BTF the renderer shades with: per texel a cluster and PCA weights, per
 //! cluster a mean and components for every direction pair. Look-ups combine the taps'
-//! weights over the direction pairs and, by the linearity of PCA, blend the weights of
-//! texels that share a cluster before decompressing once.
+//! weights over the direction pairs in the compressed domain and, by the linearity of PCA,
+//! decompress once.
 
 use glam::DVec3;
 
@@ -247,35 +247,20 @@ impl Btf {
         self.texels() * TEXEL_LEN * 4
     }
 
-    /// The texel at texture coordinates `(s, t)` (wrapping; one tile per unit).
-    #[inline]
-    pub fn texel_at(&self, s: f64, t: f64) -> usize {
-        let x = ((s - s.floor()) * self.width as f64) as usize;
-        let y = ((t - t.floor()) * self.height as f64) as usize;
-        y.min(self.height - 1) * self.width + x.min(self.width - 1)
-    }
-
     /// The value at one stored pair: `sum_k w'_k q_k`.
     pub fn stored(&self, texel: usize, i: usize, o: usize) -> DVec3 {
         self.lookup(texel, &Taps::single(i), &Taps::single(o))
     }
 
     /// The interpolated value of texel `texel` for incident taps `ti` and outgoing taps `to`.
+    /// The tap pairs' weights are combined in the compressed domain first, `a = sum_j g_j
+    /// q(pair_j)` over the `stride x 3` rows of the texel's cluster, and `a` is decompressed
+    /// once, `sum_k w'_k a_k`.
     #[inline]
     pub fn lookup(&self, texel: usize, ti: &Taps, to: &Taps) -> DVec3 {
         let s = self.stride();
         let w = &self.texel_weights[texel * s..(texel + 1) * s];
-        self.lookup_weights(self.texel_cluster[texel] as usize, w, ti, to)
-    }
-
-    /// As [`Btf::lookup`] with explicit cluster and weights (as [`Btf::texel_weights`]
-    /// holds them; a blend of texels' weights within one cluster is exact, PCA being
-    /// linear). The tap pairs' weights are combined in the compressed domain first,
-    /// `a = sum_j g_j q(pair_j)` over the `stride x 3` rows, and `a` is decompressed once,
-    /// `sum_k w'_k a_k`.
-    #[inline]
-    pub fn lookup_weights(&self, cluster: usize, w: &[f32], ti: &Taps, to: &Taps) -> DVec3 {
-        let b = &self.basis;
+        let (b, cluster) = (&self.basis, self.texel_cluster[texel] as usize);
         let rows = b.rows.get(b.at(cluster, 0, 0)..b.at(cluster + 1, 0, 0)).unwrap_or(&[]);
         match b.lines {
             1 => combine::<1>(rows, w, ti, to),
