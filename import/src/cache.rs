@@ -3,7 +3,7 @@
 //! hash and the tolerance, so a large model opens without converting it again.
 //!
 //! Layout (little endian, the worker protocol's [`WireWriter`] encoding): magic `FFMODEL\0`,
-//! format version, key (source hash, source length, tolerance bits), payload length, payload,
+//! format version, key (source hash, source length, tolerance bits, conversion), payload length, payload,
 //! then a hash of the payload. A file with another magic, version or key is stale and rebuilt;
 //! one whose payload hash or decoding fails is corrupt and rebuilt, with a warning: a cache is
 //! never trusted blindly.
@@ -15,11 +15,11 @@ use renderer::scene::{Part, PatchOrigin, Scene};
 use renderer::session::scene_wire::{decode_scene, encode_scene};
 use renderer::session::wire::{WireError, WireReader, WireWriter, content_hash};
 
-use crate::iges::Report;
+use crate::iges::{Conversion, Report};
 
 const MAGIC: &[u8; 8] = b"FFMODEL\0";
 /// Bump on any change to the payload or to the conversion itself.
-pub const CACHE_VERSION: u32 = 2;
+pub const CACHE_VERSION: u32 = 3;
 
 /// What identifies one conversion of one source file.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -27,17 +27,19 @@ pub struct CacheKey {
     pub source_hash: u64,
     pub source_len: u64,
     pub tolerance: f64,
+    pub conversion: Conversion,
 }
 
 impl CacheKey {
-    pub fn new(source: &[u8], tolerance: f64) -> Self {
-        Self { source_hash: content_hash(source), source_len: source.len() as u64, tolerance }
+    pub fn new(source: &[u8], tolerance: f64, conversion: Conversion) -> Self {
+        Self { source_hash: content_hash(source), source_len: source.len() as u64, tolerance, conversion }
     }
 
     fn put(&self, w: &mut WireWriter) {
         w.u64(self.source_hash);
         w.u64(self.source_len);
         w.f64(self.tolerance);
+        w.u8(self.conversion as u8);
     }
 }
 
@@ -65,7 +67,11 @@ pub enum CacheMiss {
 /// Where the cache for `source` converted at `tolerance` lives in `dir`.
 pub fn cache_path(dir: &Path, source: &Path, key: &CacheKey) -> PathBuf {
     let stem = source.file_stem().map_or_else(|| "model".into(), |s| s.to_string_lossy().into_owned());
-    dir.join(format!("{stem}-{:016x}-{:016x}.ffmodel", key.source_hash, key.tolerance.to_bits()))
+    let kind = match key.conversion {
+        Conversion::Exact => "exact",
+        Conversion::Bicubic => "bicubic",
+    };
+    dir.join(format!("{stem}-{:016x}-{:016x}-{kind}.ffmodel", key.source_hash, key.tolerance.to_bits()))
 }
 
 /// The default cache folder: `$FREEFORM_CACHE_DIR`, else `$XDG_CACHE_HOME/freeform`, else
@@ -105,6 +111,13 @@ fn put_report(w: &mut WireWriter, r: &Report) {
         w.f64(v);
     }
     w.str(&r.units);
+    w.u64(r.patch_kinds.len() as u64);
+    for (&(m, n, rational), &k) in &r.patch_kinds {
+        w.u8(m as u8);
+        w.u8(n as u8);
+        w.u8(rational as u8);
+        w.u64(k as u64);
+    }
 }
 
 fn get_report(rd: &mut WireReader) -> Result<Report, WireError> {
@@ -139,6 +152,10 @@ fn get_report(rd: &mut WireReader) -> Result<Report, WireError> {
     }
     [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.max_reduction_bound, r.seconds] = f;
     r.units = rd.str("units")?;
+    for _ in 0..rd.count(11, "patch kinds")? {
+        let (m, n, rational) = (rd.u8("patch kind")?, rd.u8("patch kind")?, rd.u8("patch kind")? != 0);
+        r.patch_kinds.insert((m as usize, n as usize, rational), rd.u64("patch kind count")? as usize);
+    }
     Ok(r)
 }
 
@@ -257,6 +274,7 @@ pub fn decode(bytes: &[u8], key: Option<&CacheKey>) -> Result<Cached, CacheMiss>
         stored.u64(rd.u64("key").map_err(corrupt)?);
     }
     stored.f64(rd.f64("key").map_err(corrupt)?);
+    stored.u8(rd.u8("key").map_err(corrupt)?);
     if let Some(key) = key {
         let mut k = WireWriter::default();
         key.put(&mut k);

@@ -39,7 +39,7 @@ pub fn default_scene() -> Scene {
         texture: None,
     };
     Scene {
-        patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(p), material: 0 }).collect(),
+        patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(&(*p).into()), material: 0 }).collect(),
         triangles: square(DVec3::ZERO, DVec3::Y, 100.0, 1).to_vec(),
         materials: vec![ceramic, ground],
         lights: vec![

@@ -93,13 +93,16 @@ pub struct Loaded {
 pub struct LoadOptions {
     /// IGES conversion tolerance relative to the model's bounding-box diagonal.
     pub tolerance: f64,
+    /// Exact patches (the default) or the paper's bicubics.
+    pub conversion: iges::Conversion,
     /// Folder of the converted-model cache ([`cache`]); `None`: always convert.
     pub cache_dir: Option<std::path::PathBuf>,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
-        Self { tolerance: iges::Options::default().tolerance, cache_dir: None }
+        let o = iges::Options::default();
+        Self { tolerance: o.tolerance, conversion: o.conversion, cache_dir: None }
     }
 }
 
@@ -107,7 +110,7 @@ impl Default for LoadOptions {
 /// is rebuilt (corrupt ones with a warning).
 fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
     let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
-    let key = cache::CacheKey::new(&bytes, opts.tolerance);
+    let key = cache::CacheKey::new(&bytes, opts.tolerance, opts.conversion);
     let cache_file = opts.cache_dir.as_ref().map(|dir| cache::cache_path(dir, path, &key));
     let mut notes = Vec::new();
     if let Some(cp) = &cache_file {
@@ -123,7 +126,7 @@ fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportErr
             }
         }
     }
-    let r = iges::parse_iges(&bytes, path, &iges::Options { tolerance: opts.tolerance })?;
+    let r = iges::parse_iges(&bytes, path, &iges::Options { tolerance: opts.tolerance, conversion: opts.conversion })?;
     if r.scene.patches.is_empty() {
         let msg = format!(
             "no surface this importer supports ({} failed; skipped entity types: {})",
@@ -171,7 +174,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError>
         }
         _ => {
             let patches = bezier_text::parse_bezier_text(&text, path)?;
-            let patches = patches.into_iter().map(|patch| ScenePatch { patch, material: 0 }).collect();
+            let patches = patches.into_iter().map(|patch| ScenePatch { patch: patch.into(), material: 0 }).collect();
             (Scene { patches, ..Scene::default() }, Vec::new())
         }
     };

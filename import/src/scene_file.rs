@@ -610,7 +610,7 @@ impl Builder<'_> {
                             },
                         )?;
                     let patch = BezierPatch::new(cp);
-                    scene.patches.push(ScenePatch { patch: xf.patch(&patch), material: material.unwrap_or(0) });
+                    scene.patches.push(ScenePatch { patch: xf.patch(&patch.into()), material: material.unwrap_or(0) });
                 }
                 Ok(())
             }
@@ -781,7 +781,7 @@ impl Builder<'_> {
         } else {
             let patches = parse_bezier_text(&text, &path)?;
             let material = material.unwrap_or(0);
-            scene.patches.extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(p), material }));
+            scene.patches.extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(&(*p).into()), material }));
         }
         Ok(())
     }

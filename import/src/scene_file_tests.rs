@@ -99,8 +99,8 @@ fn every_feature_round_trips() {
     // Control point (1, 1, 1): scaled by 2, z-up to y-up (x, z, -y), moved up by 1.
     assert_eq!(s.patches.len(), 1);
     assert_eq!(s.patches[0].material, 1);
-    assert!((s.patches[0].patch.cp[5] - DVec3::new(2.0, 3.0, -2.0)).length() < 1e-12);
-    assert!((s.patches[0].patch.cp[15] - DVec3::new(6.0, 1.0, -6.0)).length() < 1e-12);
+    assert!((s.patches[0].patch.control_net()[5].truncate() - DVec3::new(2.0, 3.0, -2.0)).length() < 1e-12);
+    assert!((s.patches[0].patch.control_net()[15].truncate() - DVec3::new(6.0, 1.0, -6.0)).length() < 1e-12);
     // The mirrored OBJ keeps its own material, its winding and its normals facing -z now.
     assert_eq!(s.triangles.len(), 4);
     let t = &s.triangles[0];

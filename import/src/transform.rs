@@ -4,7 +4,7 @@
 //! reversing triangle winding and the `u` direction of patches.
 
 use glam::{DAffine3, DMat3, DQuat, DVec3, EulerRot};
-use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::geometry::patch::Patch;
 use renderer::geometry::triangle::Triangle;
 use renderer::scene::SceneTriangle;
 
@@ -50,14 +50,10 @@ impl Transform {
         (self.normal_matrix * n).normalize_or_zero()
     }
 
-    pub fn patch(&self, p: &BezierPatch) -> BezierPatch {
-        let mut cp = p.cp.map(|c| self.point(c));
-        if self.mirrors {
-            for j in 0..4 {
-                cp[4 * j..4 * j + 4].reverse();
-            }
-        }
-        BezierPatch::new(cp)
+    /// The patch moved; `u` reversed under a mirror, so that `Su x Sv` still points out.
+    pub fn patch(&self, p: &Patch) -> Patch {
+        let q = p.map_points(|c| self.point(c));
+        if self.mirrors { q.reversed_u() } else { q }
     }
 
     pub fn triangle(&self, t: &SceneTriangle) -> SceneTriangle {

@@ -5,7 +5,7 @@
 use egui::{Color32, Painter, Pos2, Rect, Stroke};
 use glam::{DVec2, DVec3};
 use renderer::camera::Camera;
-use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::geometry::patch::Patch;
 use renderer::scene::{PatchOrigin, Scene};
 use renderer::trace_scene::{Hit, HitKind, TraceScene};
 use renderer::trim::TrimState;
@@ -38,7 +38,8 @@ pub struct PatchPick {
     /// repaired loops, as the trimming-loop view numbers them), and each loop's nesting depth.
     pub loop_hit: Option<LoopHit>,
     pub loop_depths: Vec<usize>,
-    pub bezier: BezierPatch,
+    /// The patch as the renderer traces it (its control net is drawn over the view).
+    pub bezier: Patch,
     /// The `(u0, u1, v0, v1)` of the patch's sub-patches that survived trim culling.
     pub subpatches: Vec<[f64; 4]>,
     /// The sub-patch outlines as polylines on the surface (model space), four per sub-patch.
@@ -66,7 +67,7 @@ pub struct Pick {
 }
 
 /// A sub-patch rectangle's boundary, sampled on the surface.
-fn outline(p: &BezierPatch, r: [f64; 4]) -> [Vec<DVec3>; 4] {
+fn outline(p: &Patch, r: [f64; 4]) -> [Vec<DVec3>; 4] {
     let [u0, u1, v0, v1] = r;
     let lerp = |a: f64, b: f64, k: usize| a + (b - a) * k as f64 / EDGE_SAMPLES as f64;
     let edge = |f: &dyn Fn(usize) -> (f64, f64)| {
@@ -140,7 +141,7 @@ impl Pick {
         let s = trace.surface(hit);
         let target = match hit.kind {
             HitKind::Patch { patch, u, v, steps, fallback } => {
-                let bezier = trace.patches[patch as usize];
+                let bezier = trace.patches[patch as usize].clone();
                 let subpatches: Vec<[f64; 4]> = trace
                     .subpatches
                     .iter()
@@ -223,6 +224,16 @@ impl Pick {
                     }
                     None => r.push(("Source", "not recorded".into())),
                 }
+                let [m, n] = p.bezier.degree();
+                let weights = p.bezier.control_net().iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), c| (lo.min(c.w), hi.max(c.w)));
+                r.push((
+                    "Traced as",
+                    if p.bezier.is_rational() {
+                        format!("rational {m} x {n} (weights {:.6} to {:.6})", weights.0, weights.1)
+                    } else {
+                        format!("{} {m} x {n}", if matches!(p.bezier, Patch::Bicubic(_)) { "bicubic" } else { "polynomial" })
+                    },
+                ));
                 r.push(("Hit (u, v)", format!("({:.6}, {:.6})", p.u, p.v)));
                 r.push(("Newton steps", p.steps.to_string()));
                 r.push(("Fallback", if p.fallback { "ran (subdivision)".into() } else { "no".into() }));
@@ -272,11 +283,16 @@ impl Pick {
             }
             if style.control_net {
                 let stroke = Stroke::new(1.0, style.net_color);
-                for k in 0..4 {
-                    proj.polyline(painter, &p.bezier.row(k), stroke);
-                    proj.polyline(painter, &p.bezier.column(k), stroke);
+                let [m, n] = p.bezier.degree();
+                let net: Vec<DVec3> = p.bezier.control_net().iter().map(|c| c.truncate()).collect();
+                for j in 0..=n {
+                    proj.polyline(painter, &net[(m + 1) * j..(m + 1) * (j + 1)], stroke);
                 }
-                for c in &p.bezier.cp {
+                for i in 0..=m {
+                    let column: Vec<DVec3> = (0..=n).map(|j| net[i + (m + 1) * j]).collect();
+                    proj.polyline(painter, &column, stroke);
+                }
+                for c in &net {
                     if let Some(q) = proj.project(*c) {
                         painter.circle_filled(q, 2.5, style.net_color);
                     }

@@ -28,7 +28,7 @@ fn plate_scene() -> Scene {
                 cp[4 * j + i] = DVec3::new(x0 + i as f64 / 3.0, j as f64 / 3.0, z);
             }
         }
-        ScenePatch { patch: BezierPatch::new(cp), material: 0 }
+        ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 }
     };
     let v = DVec2::new;
     Scene {

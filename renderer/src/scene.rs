@@ -9,7 +9,7 @@ use glam::{DVec2, DVec3};
 use crate::camera::Camera;
 use crate::environment::EnvMap;
 use crate::environment::samples::LightDistribution;
-use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::Patch;
 use crate::geometry::triangle::Triangle;
 use crate::material::btf::Btf;
 use crate::material::shaders::Shader;
@@ -76,9 +76,9 @@ pub enum Light {
     Point { position: DVec3, intensity: DVec3 },
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq)]
 pub struct ScenePatch {
-    pub patch: BezierPatch,
+    pub patch: Patch,
     pub material: u32,
 }
 

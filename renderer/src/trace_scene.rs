@@ -9,7 +9,7 @@ use rayon::prelude::*;
 
 use crate::accel::bvh::{BuildPrim, Bvh, BvhSettings, RayBox};
 use crate::accel::wide::Bvh4;
-use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::Patch;
 use crate::geometry::subpatch::{SubPatch, SubPatchBuild, Subdivision, split_patch};
 use crate::geometry::triangle::{Triangle, WatertightRay};
 use crate::intersect::{IntersectSettings, PatchHit, Query, RayPlanes, intersect_subpatch};
@@ -68,7 +68,7 @@ pub struct BuildStats {
 }
 
 pub struct TraceScene {
-    pub patches: Vec<BezierPatch>,
+    pub patches: Vec<Patch>,
     patch_diag: Vec<f64>,
     patch_material: Vec<u32>,
     pub subpatches: Vec<SubPatch>,
@@ -92,7 +92,7 @@ impl TraceScene {
     /// As [`TraceScene::build`], with explicit trim preprocessing settings.
     pub fn build_with_trims(scene: &Scene, settings: &GeometrySettings, trim: &TrimBuildSettings) -> TraceScene {
         let t0 = Instant::now();
-        let patches: Vec<BezierPatch> = scene.patches.iter().map(|p| p.patch).collect();
+        let patches: Vec<Patch> = scene.patches.iter().map(|p| p.patch.clone()).collect();
         let mut pieces: Vec<SubPatchBuild> = patches
             .par_iter()
             .enumerate()
@@ -122,7 +122,7 @@ impl TraceScene {
         let bvh_seconds = t1.elapsed().as_secs_f64();
         let subpatches: Vec<SubPatch> = pieces.into_iter().map(|p| p.sub).collect();
         let patch_diag = patches.iter().map(|p| p.bounds().diagonal()).collect();
-        let memory_bytes = patches.len() * (std::mem::size_of::<BezierPatch>() + 12)
+        let memory_bytes = patches.iter().map(|p| p.memory_bytes() + 12).sum::<usize>()
             + subpatches.len() * std::mem::size_of::<SubPatch>()
             + triangles.len() * (std::mem::size_of::<Triangle>() + 4)
             + bvh.memory_bytes();
@@ -204,20 +204,16 @@ impl TraceScene {
             // A trimmed patch wants every root of the piece (a trimmed-away closest root may
             // hide a kept farther one), and the trim decides before a hit is accepted.
             let trim = self.trims.patch(pi);
-            intersect_subpatch(
-                &self.patches[pi],
-                self.patch_diag[pi],
-                sub,
-                rp,
-                ray.t_min,
-                t_max,
-                if trim.is_some() { Query::All } else { query },
-                &self.settings.intersect,
-                &mut |h: PatchHit| match trim {
-                    Some(m) if !self.trims.keeps(m, h.u, h.v) => trimmed(hit(h)),
-                    _ => out(hit(h)),
-                },
-            );
+            let query = if trim.is_some() { Query::All } else { query };
+            let found = &mut |h: PatchHit| match trim {
+                Some(m) if !self.trims.keeps(m, h.u, h.v) => trimmed(hit(h)),
+                _ => out(hit(h)),
+            };
+            let (diag, s) = (self.patch_diag[pi], &self.settings.intersect);
+            match &self.patches[pi] {
+                Patch::Bicubic(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, s, found),
+                Patch::Rational(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, s, found),
+            }
         }
     }
 

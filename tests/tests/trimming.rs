@@ -187,9 +187,7 @@ fn two_plates(gap: f64) -> Scene {
     let mut s = hole_plate_scene(20, true);
     let mut below = plate_scene(2, 2, None);
     for p in below.patches.iter_mut() {
-        for c in p.patch.cp.iter_mut() {
-            c.y -= gap;
-        }
+        p.patch = p.patch.map_points(|c| c - glam::DVec3::Y * gap);
     }
     s.append(below);
     s

@@ -42,7 +42,8 @@ pub fn report_table(r: &import::iges::Report, ts: &TraceScene, load_seconds: f64
         "degree-reduced pieces (guaranteed bound)",
         format!("{} ({:.3e} {})", r.reduced_pieces, r.max_reduction_bound, r.units),
     );
-    row(&mut s, "output bicubic patches", r.patches.to_string());
+    row(&mut s, "output patches", r.patches.to_string());
+    row(&mut s, "patches by degree (u x v)", r.kinds_summary());
     row(&mut s, "output trim segments", r.trim_segments.to_string());
     row(&mut s, "patches culled by their trims", trims.culled_patches.to_string());
     row(&mut s, "sub-patches (culled)", format!("{} ({})", ts.stats.subpatches, trims.culled_subpatches));
@@ -99,7 +100,7 @@ pub fn run(a: &ImportArgs) -> anyhow::Result<()> {
     println!("{}\n\n{}", a.file.display(), report_table(report, &ts, load_seconds, cached));
     if let Some(out) = &a.out {
         let bytes = std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
-        let key = import::cache::CacheKey::new(&bytes, a.model.tolerance);
+        let key = import::cache::CacheKey::new(&bytes, opts.tolerance, opts.conversion);
         let kept: Vec<String> = loaded.warnings.iter().filter(|w| !w.contains("model cache")).cloned().collect();
         import::cache::write(out, &key, &loaded.scene, report, &kept)
             .with_context(|| format!("cannot write {}", out.display()))?;

@@ -26,9 +26,14 @@ use renderer::scene::Scene;
 /// How the command line loads models: the IGES tolerance and the model cache.
 #[derive(clap::Args, Debug, Clone)]
 pub struct ModelArgs {
-    /// IGES conversion tolerance, relative to the model's bounding-box diagonal.
+    /// Tolerance of what IGES import fits (ruled surfaces, surfaces of revolution, trim
+    /// curves), relative to the model's bounding-box diagonal. Surfaces are exact.
     #[arg(long, default_value_t = 1e-4, value_parser = positive)]
     pub tolerance: f64,
+    /// The paper's conversion, for comparison: every IGES surface fitted by bicubic Bézier
+    /// patches within TOL (relative to the diagonal) instead of traced exactly.
+    #[arg(long, value_name = "TOL", value_parser = positive)]
+    pub bicubic: Option<f64>,
     /// Convert IGES files again instead of reading (and writing) the model cache in
     /// $FREEFORM_CACHE_DIR, $XDG_CACHE_HOME/freeform or ~/.cache/freeform.
     #[arg(long)]
@@ -37,14 +42,17 @@ pub struct ModelArgs {
 
 impl Default for ModelArgs {
     fn default() -> Self {
-        Self { tolerance: 1e-4, no_cache: false }
+        Self { tolerance: 1e-4, bicubic: None, no_cache: false }
     }
 }
 
 impl ModelArgs {
     pub fn options(&self) -> import::LoadOptions {
         let cache_dir = if self.no_cache { None } else { import::cache::default_dir() };
-        import::LoadOptions { tolerance: self.tolerance, cache_dir }
+        match self.bicubic {
+            Some(tolerance) => import::LoadOptions { tolerance, conversion: import::iges::Conversion::Bicubic, cache_dir },
+            None => import::LoadOptions { tolerance: self.tolerance, conversion: import::iges::Conversion::Exact, cache_dir },
+        }
     }
 }
 

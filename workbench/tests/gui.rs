@@ -75,12 +75,12 @@ fn gui_scene_panel_hides_and_moves_parts_and_cuts() {
     // Select the teapot and move it 1.5 along x.
     click(&mut h, "32 patches, 0 triangles");
     assert_eq!(h.state().selected_part, Some(0));
-    let before = h.state().scene.patches[0].patch.cp[0];
+    let before = h.state().scene.patches[0].patch.control_net()[0];
     h.get_all_by_role(Role::SpinButton).next().expect("the translate x field").set_value_accesskit(1.5);
     h.step();
     assert_eq!(h.state().doc.parts[0].translate, DVec3::new(1.5, 0.0, 0.0));
-    settle(&mut h, "the teapot to move", |w| w.scene.patches[0].patch.cp[0] != before);
-    let moved = h.state().scene.patches[0].patch.cp[0] - before;
+    settle(&mut h, "the teapot to move", |w| w.scene.patches[0].patch.control_net()[0] != before);
+    let moved = (h.state().scene.patches[0].patch.control_net()[0] - before).truncate();
     assert!((moved - DVec3::new(1.5, 0.0, 0.0)).length() < 1e-12, "{moved}");
     // Assign the ground's material to the whole teapot: built again, the patches name it.
     h.get_by_role_and_label(Role::ComboBox, "material").click();

@@ -1,8 +1,10 @@
-//! Rational Bézier pieces of any degree to bicubic Bézier patches, and curve pieces to trim
+//! Rational Bézier pieces of any degree to the renderer's patches, and curve pieces to trim
 //! segments of degree 1 to 3.
 //!
-//! - Polynomial pieces of degree <= 3: exact degree elevation.
-//! - Rational pieces, or degree > 3: the bicubic interpolating the piece at the 4 x 4 grid
+//! - Polynomial pieces of degree <= 3: exact degree elevation to bicubics (the fast path).
+//! - [`Conversion::Exact`] (the default): every other piece as the rational Bézier patch it is.
+//! - [`Conversion::Bicubic`] (the paper's pipeline, for comparison): rational pieces, or degree
+//!   > 3, become the bicubic interpolating the piece at the 4 x 4 grid
 //!   `{0, 1/3, 2/3, 1}^2` (corners and edge curves shared with neighbours that are split the
 //!   same way), checked against the piece on a 6 x 6 grid of points between the nodes and split
 //!   in four until that error is under half the tolerance (at most depth 6). Curves likewise.
@@ -11,16 +13,28 @@
 
 use glam::{DVec2, DVec3};
 use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::geometry::patch::Patch;
+use renderer::geometry::rational_patch::RationalPatch;
 use renderer::trim::TrimSegment;
 
 use super::nurbs::{CurvePiece, H, SurfacePiece, project};
 
 const MAX_DEPTH: usize = 6;
 
-/// A converted patch: the bicubic and its `(s, t)` rectangle in the surface's domain.
-#[derive(Clone, Copy, Debug)]
+/// How surfaces become patches.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Conversion {
+    /// The surface in the file: exact rational Bézier pieces of its own degree.
+    #[default]
+    Exact,
+    /// The paper's bicubic patches, fitted within the import tolerance.
+    Bicubic,
+}
+
+/// A converted patch and its `(s, t)` rectangle in the surface's domain.
+#[derive(Clone, Debug)]
 pub struct Converted {
-    pub patch: BezierPatch,
+    pub patch: Patch,
     pub s: [f64; 2],
     pub t: [f64; 2],
 }
@@ -161,7 +175,28 @@ fn interpolate(f: &dyn Fn(f64, f64) -> DVec3, mi: &[[f64; 4]; 4]) -> BezierPatch
     BezierPatch::new(cp)
 }
 
-/// Converts one piece, appending its patches (local sub-rectangles mapped to `(s, t)`).
+/// Converts one piece, appending its patches (local sub-rectangles mapped to `(s, t)`); fails
+/// only on a control net the renderer cannot trace (a non-finite point).
+pub fn piece_to_patches(
+    piece: &SurfacePiece,
+    conversion: Conversion,
+    tol: f64,
+    out: &mut Vec<Converted>,
+    stats: &mut ConvertStats,
+) -> Result<(), String> {
+    let [p, q] = piece.deg;
+    if conversion == Conversion::Exact && !(p <= 3 && q <= 3 && polynomial(&piece.pts)) {
+        let cp = piece.pts.iter().map(|h| glam::DVec4::from_array(*h)).collect();
+        let patch = RationalPatch::new(piece.deg, cp).map_err(|e| e.to_string())?;
+        out.push(Converted { patch: patch.into(), s: piece.s, t: piece.t });
+        stats.exact_pieces += 1;
+        return Ok(());
+    }
+    piece_to_bicubic(piece, tol, out, stats);
+    Ok(())
+}
+
+/// Converts one piece to bicubics (exact for polynomials of degree <= 3, else fitted).
 pub fn piece_to_bicubic(piece: &SurfacePiece, tol: f64, out: &mut Vec<Converted>, stats: &mut ConvertStats) {
     let [p, q] = piece.deg;
     if p <= 3 && q <= 3 && polynomial(&piece.pts) {
@@ -175,7 +210,7 @@ pub fn piece_to_bicubic(piece: &SurfacePiece, tol: f64, out: &mut Vec<Converted>
                 cp[4 * j + i] = x;
             }
         }
-        out.push(Converted { patch: BezierPatch::new(cp), s: piece.s, t: piece.t });
+        out.push(Converted { patch: BezierPatch::new(cp).into(), s: piece.s, t: piece.t });
         stats.exact_pieces += 1;
         return;
     }
@@ -295,7 +330,7 @@ fn reduce(
     }
     stats.max_bound = stats.max_bound.max(bound);
     let map = |r: [f64; 2], d: [f64; 2]| [d[0] + (d[1] - d[0]) * r[0], d[0] + (d[1] - d[0]) * r[1]];
-    out.push(Converted { patch, s: map(u, piece.s), t: map(v, piece.t) });
+    out.push(Converted { patch: patch.into(), s: map(u, piece.s), t: map(v, piece.t) });
 }
 
 /// Fits bicubics to `f` over `[s0, s1] x [t0, t1]` (surface parameters), splitting in four
@@ -332,7 +367,7 @@ pub fn fit(
     if err > tol {
         stats.unmet += 1;
     }
-    out.push(Converted { patch, s, t });
+    out.push(Converted { patch: patch.into(), s, t });
 }
 
 /// Converts one curve piece to trim segments (exact for polynomial degree <= 3), each with

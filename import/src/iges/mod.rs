@@ -1,11 +1,12 @@
-//! IGES 5.3 import: trimmed NURBS surfaces to bicubic Bézier patches with exact trim loops.
+//! IGES 5.3 import: trimmed NURBS surfaces to exact rational Bézier patches of their own
+//! degree (or, for comparison, the paper's bicubic patches) with trim loops.
 //!
 //! - [`sections`]: the 80-column S/G/D/P/T records (LF, CRLF or bare records).
 //! - [`params`]: free-format parameters, delimiters from the global section, Hollerith strings.
 //! - [`model`]: directory entries (status, colour, 124 transform chains) and units.
 //! - [`nurbs`]: entities 128 and 126, evaluation, Bézier extraction by knot insertion.
-//! - [`convert`]: pieces to bicubic patches (exact elevation, or interpolation subdivided to the
-//!   tolerance) and trim curves to segments.
+//! - [`convert`]: pieces to patches (exact rational pieces; bicubics by exact elevation, or by
+//!   interpolation subdivided to the tolerance) and trim curves to segments.
 //! - [`spline`]: entities 114 and 112, power-basis cubics converted to Bézier exactly.
 //! - [`surface`]: the surfaces drawn: 128, 114, 122 (exact NURBS of its directrix), 120
 //!   surfaces of revolution and 118 ruled surfaces (fitted to the tolerance).
@@ -45,6 +46,7 @@ use renderer::trim::{PatchTrim, TrimSurface};
 
 use crate::ImportError;
 use crate::error::warning;
+pub use convert::Conversion;
 use convert::{ConvertStats, Converted};
 use model::{Entry, Model};
 use params::EntityError;
@@ -52,13 +54,15 @@ use surface::Surface;
 
 #[derive(Clone, Copy, Debug)]
 pub struct Options {
-    /// Conversion tolerance relative to the model's bounding-box diagonal.
+    /// Tolerance of what is fitted (bicubic conversion, ruled surfaces and surfaces of
+    /// revolution, trim curves), relative to the model's bounding-box diagonal.
     pub tolerance: f64,
+    pub conversion: Conversion,
 }
 
 impl Default for Options {
     fn default() -> Self {
-        Self { tolerance: 1e-4 }
+        Self { tolerance: 1e-4, conversion: Conversion::Exact }
     }
 }
 
@@ -79,6 +83,8 @@ pub struct Report {
     pub reduced_pieces: usize,
     pub max_reduction_bound: f64,
     pub patches: usize,
+    /// Output patches by degree in u and v and whether rational.
+    pub patch_kinds: BTreeMap<(usize, usize, bool), usize>,
     pub trim_segments: usize,
     /// Entities not drawn because they are blanked.
     pub blanked: usize,
@@ -96,6 +102,16 @@ pub struct Report {
 }
 
 impl Report {
+    /// `3x3: 120, 2x14 rational: 6` for the output patches.
+    pub fn kinds_summary(&self) -> String {
+        let v: Vec<String> = self
+            .patch_kinds
+            .iter()
+            .map(|((m, n, r), k)| format!("{m}x{n}{}: {k}", if *r { " rational" } else { "" }))
+            .collect();
+        v.join(", ")
+    }
+
     /// `type 114: 4, type 186: 2` for the skipped entity types.
     pub fn skipped_summary(&self) -> String {
         let v: Vec<String> = self.skipped.iter().map(|(t, (n, _))| format!("type {t}: {n}")).collect();
@@ -108,7 +124,7 @@ impl fmt::Display for Report {
         write!(
             f,
             "IGES: {} surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated, {} of them degree-reduced with bound {:.2e}) \
-             -> {} bicubic patches, {} trim segments; max error {:.3e} (RMS {:.3e}) at tolerance {:.3e} {} \
+             -> {} patches ({}), {} trim segments; max error {:.3e} (RMS {:.3e}) at tolerance {:.3e} {} \
              (1e{:.1} of the diagonal {:.4}); trim curves max error {:.1e} of their domain; {} failed, {} blanked; {:.2} s",
             self.nurbs_surfaces,
             self.trimmed_surfaces,
@@ -120,6 +136,7 @@ impl fmt::Display for Report {
             self.reduced_pieces,
             self.max_reduction_bound,
             self.patches,
+            self.kinds_summary(),
             self.trim_segments,
             self.max_error,
             self.rms_error,
@@ -418,7 +435,27 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
         let scale = stretch(j.xf.matrix3).max(1e-300);
         let mut out: Vec<Converted> = Vec::new();
         let mut stats = ConvertStats::default();
-        let pieces = j.surface.to_patches(report.tolerance / scale, &mut out, &mut stats);
+        // A surface that cannot be traced keeps its (empty) place: origins follow the jobs.
+        let pieces = j.surface.to_patches(opts.conversion, report.tolerance / scale, &mut out, &mut stats);
+        let pieces = pieces.unwrap_or_else(|msg| {
+            report.failed += 1;
+            warn(j.top.line, &format!("{} at D {} skipped: {msg}", j.top.etype, j.top.de));
+            out.clear();
+            0
+        });
+        if stats.unmet > 0 {
+            let msg = format!(
+                "{} at D {}: {} bicubic patches miss the tolerance {:.3e} {} (largest degree-reduction bound {:.3e}): \
+                 the request cannot be met at the depth limit; the exact conversion has no such error",
+                j.top.etype,
+                j.top.de,
+                stats.unmet,
+                report.tolerance,
+                report.units,
+                stats.max_bound * scale
+            );
+            warn(j.top.line, &msg);
+        }
         report.bezier_pieces += pieces;
         report.exact_pieces += stats.exact_pieces;
         report.approximated_pieces += stats.approximated_pieces;
@@ -471,10 +508,9 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     samples += 1;
                 }
             }
-            let mut patch = c.patch;
-            for p in patch.cp.iter_mut() {
-                *p = j.xf.transform_point3(*p);
-            }
+            let patch = c.patch.map_points(|p| j.xf.transform_point3(p));
+            let [m, n] = patch.degree();
+            *report.patch_kinds.entry((m, n, patch.is_rational())).or_insert(0) += 1;
             if trimmed {
                 let index = scene.patches.len() as u32;
                 scene.patch_trims.push(PatchTrim { patch: index, surface: surface_index, s: c.s, t: c.t });

@@ -4,6 +4,8 @@
 
 use glam::{DVec2, DVec3};
 
+use renderer::geometry::rational_patch::MAX_DEGREE;
+
 use super::params::{EntityError, Params, R};
 
 /// Homogeneous point `(x w, y w, z w, w)`.
@@ -59,6 +61,10 @@ fn read_knots(p: &Params, at: usize, count: usize) -> R<Vec<f64>> {
     let mut k = Vec::with_capacity(count);
     for i in 0..count {
         let v = p.real(at + i)?;
+        if !v.is_finite() {
+            let msg = format!("entity {} (D {}): knot {i} is {v}", p.etype, p.de);
+            return Err(EntityError::new(p.line(at + i), msg));
+        }
         if let Some(&last) = k.last()
             && v < last
         {
@@ -82,7 +88,7 @@ fn read_points(p: &Params, wat: usize, pat: usize, count: usize, polynomial: boo
     let mut w = Vec::with_capacity(count);
     for i in 0..count {
         let v = if polynomial { 1.0 } else { p.real(wat + i)? };
-        if v <= 0.0 {
+        if !(v > 0.0 && v.is_finite()) {
             let msg = format!("entity {} (D {}): weight {i} is {v}, weights must be positive", p.etype, p.de);
             return Err(EntityError::new(p.line(wat + i), msg));
         }
@@ -114,8 +120,11 @@ pub fn need(p: &Params, count: usize) -> R<()> {
 }
 
 fn check_degree(p: &Params, at: usize, deg: usize, n: usize) -> R<()> {
-    if deg == 0 || deg > 30 || n < deg + 1 {
-        let msg = format!("entity {} (D {}): degree {deg} with {n} control points is not supported", p.etype, p.de);
+    if deg == 0 || deg > MAX_DEGREE || n < deg + 1 {
+        let msg = format!(
+            "entity {} (D {}): degree {deg} with {n} control points is not supported (degrees 1 to {MAX_DEGREE}, at least degree + 1 points)",
+            p.etype, p.de
+        );
         return Err(EntityError::new(p.line(at), msg));
     }
     Ok(())
@@ -133,7 +142,7 @@ impl NurbsSurface {
     /// Entity 128: K1, K2, M1, M2, PROP1-5, knots S, knots T, weights, points, U0 U1 V0 V1.
     pub fn from_params(p: &Params) -> R<Self> {
         let (k1, k2) = (p.count(1, 1 << 20)?, p.count(2, 1 << 20)?);
-        let (m1, m2) = (p.count(3, 30)?, p.count(4, 30)?);
+        let (m1, m2) = (p.count(3, 1 << 10)?, p.count(4, 1 << 10)?);
         let polynomial = p.int(7)? == 1;
         let (n1, n2) = (k1 + 1, k2 + 1);
         check_degree(p, 3, m1, n1)?;
@@ -213,7 +222,7 @@ impl NurbsCurve {
     /// Entity 126: K, M, PROP1-4, knots, weights, points, V0, V1, normal.
     pub fn from_params(p: &Params) -> R<Self> {
         let k = p.count(1, 1 << 22)?;
-        let m = p.count(2, 30)?;
+        let m = p.count(2, 1 << 10)?;
         let polynomial = p.int(5)? == 1;
         let n = k + 1;
         check_degree(p, 2, m, n)?;

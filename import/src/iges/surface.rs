@@ -5,7 +5,7 @@
 
 use glam::{DAffine3, DVec2, DVec3};
 
-use super::convert::{ConvertStats, Converted, fit, piece_to_bicubic};
+use super::convert::{Conversion, ConvertStats, Converted, fit, piece_to_patches};
 use super::model::{Entry, Model};
 use super::nurbs::{NurbsCurve, NurbsSurface, SurfacePiece, project};
 use super::params::{EntityError, R};
@@ -347,11 +347,18 @@ impl Surface {
         }
     }
 
-    /// Converts to bicubic patches; returns the number of Bézier pieces before subdivision.
-    pub fn to_patches(&self, tol: f64, out: &mut Vec<Converted>, stats: &mut ConvertStats) -> usize {
-        match self {
-            Self::Nurbs(n) => pieces_to_bicubic(&n.bezier_pieces(), tol, out, stats),
-            Self::Spline(s) => pieces_to_bicubic(&s.pieces(), tol, out, stats),
+    /// Converts to patches; returns the number of Bézier pieces before any subdivision, or
+    /// why a piece cannot be traced.
+    pub fn to_patches(
+        &self,
+        conversion: Conversion,
+        tol: f64,
+        out: &mut Vec<Converted>,
+        stats: &mut ConvertStats,
+    ) -> Result<usize, String> {
+        Ok(match self {
+            Self::Nurbs(n) => pieces_to_patches(&n.bezier_pieces(), conversion, tol, out, stats)?,
+            Self::Spline(s) => pieces_to_patches(&s.pieces(), conversion, tol, out, stats)?,
             Self::Ruled(r) => {
                 let breaks = r.breaks();
                 for u in breaks.windows(2) {
@@ -373,15 +380,21 @@ impl Surface {
                 }
                 n * (breaks.len() - 1)
             }
-        }
+        })
     }
 }
 
-fn pieces_to_bicubic(pieces: &[SurfacePiece], tol: f64, out: &mut Vec<Converted>, stats: &mut ConvertStats) -> usize {
+fn pieces_to_patches(
+    pieces: &[SurfacePiece],
+    conversion: Conversion,
+    tol: f64,
+    out: &mut Vec<Converted>,
+    stats: &mut ConvertStats,
+) -> Result<usize, String> {
     for piece in pieces {
-        piece_to_bicubic(piece, tol, out, stats);
+        piece_to_patches(piece, conversion, tol, out, stats)?;
     }
-    pieces.len()
+    Ok(pieces.len())
 }
 
 #[cfg(test)]
@@ -400,7 +413,7 @@ mod tests {
         assert!((q - DVec3::new(0.0, 2.0, 1.5)).length() < 1e-12, "{q}");
         let s = Surface::Revolution(r);
         let (mut out, mut st) = (Vec::new(), ConvertStats::default());
-        assert_eq!(s.to_patches(1e-5, &mut out, &mut st), 4);
+        assert_eq!(s.to_patches(Conversion::Exact, 1e-5, &mut out, &mut st), Ok(4));
         let mut max: f64 = 0.0;
         for c in &out {
             for (u, v) in [(0.3, 0.2), (0.9, 0.5), (0.5, 0.77)] {

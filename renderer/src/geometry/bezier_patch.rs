@@ -71,6 +71,30 @@ pub struct SurfacePoint {
     pub dv: DVec3,
 }
 
+/// `Su x Sv` normalized, where the surface is regular at the point.
+#[inline]
+pub fn unit_normal(sp: &SurfacePoint) -> Option<DVec3> {
+    let n = sp.du.cross(sp.dv);
+    let scale = sp.du.length_squared().max(sp.dv.length_squared());
+    (n.length_squared() > 1e-18 * scale * scale && n.is_finite() && scale > 0.0).then(|| n.normalize())
+}
+
+/// The unit normal at `(u, v)`, or where the surface is degenerate there (coincident control
+/// points, a pole), at the first point stepping towards the patch centre where it is regular.
+pub fn regular_normal(eval: impl Fn(f64, f64) -> SurfacePoint, u: f64, v: f64) -> Option<DVec3> {
+    if let Some(n) = unit_normal(&eval(u, v)) {
+        return Some(n);
+    }
+    let mut step = 1e-6;
+    while step < 0.5 {
+        if let Some(n) = unit_normal(&eval(u + (0.5 - u) * step, v + (0.5 - v) * step)) {
+            return Some(n);
+        }
+        step *= 8.0;
+    }
+    None
+}
+
 impl BezierPatch {
     pub fn new(cp: [DVec3; 16]) -> Self {
         Self { cp }
@@ -140,10 +164,8 @@ impl BezierPatch {
     /// nudged towards the patch centre. Returns `None` only for a patch of zero area.
     pub fn normal(&self, u: f64, v: f64) -> Option<DVec3> {
         let sp = self.eval_derivs(u, v);
-        let n = sp.du.cross(sp.dv);
-        let scale = sp.du.length_squared().max(sp.dv.length_squared());
-        if n.length_squared() > 1e-18 * scale * scale && n.is_finite() {
-            return Some(n.normalize());
+        if let Some(n) = unit_normal(&sp) {
+            return Some(n);
         }
         let duv = self.eval_duv(u, v);
         let limit = if sp.du.length_squared() < sp.dv.length_squared() {
@@ -151,24 +173,12 @@ impl BezierPatch {
         } else {
             sp.du.cross(duv) * if u < 0.5 { 1.0 } else { -1.0 }
         };
+        let scale = sp.du.length_squared().max(sp.dv.length_squared());
         let lscale = duv.length_squared().max(scale);
         if limit.length_squared() > 1e-18 * lscale * lscale && limit.is_finite() {
             return Some(limit.normalize());
         }
-        // Coincident control points or a pole: step towards the centre until the
-        // surface is regular.
-        let mut step = 1e-6;
-        while step < 0.5 {
-            let (nu, nv) = (u + (0.5 - u) * step, v + (0.5 - v) * step);
-            let q = self.eval_derivs(nu, nv);
-            let n = q.du.cross(q.dv);
-            let s = q.du.length_squared().max(q.dv.length_squared());
-            if n.length_squared() > 1e-18 * s * s && n.is_finite() && s > 0.0 {
-                return Some(n.normalize());
-            }
-            step *= 8.0;
-        }
-        None
+        regular_normal(|u, v| self.eval_derivs(u, v), u, v)
     }
 
     /// Splits at `u = t` into the patches over `[0, t]` and `[t, 1]` in `u`.

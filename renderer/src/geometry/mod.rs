@@ -1,4 +1,6 @@
 pub mod bezier_patch;
+pub mod patch;
+pub mod rational_patch;
 pub mod subpatch;
 pub mod tessellate;
 pub mod triangle;

@@ -4,6 +4,7 @@
 use glam::{DVec3, Vec3};
 
 use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::{BezierSurface, Patch};
 use crate::math::Aabb;
 
 /// How patches are split into sub-patches.
@@ -119,7 +120,14 @@ pub fn single_valued_in_ray_space(q: &BezierPatch) -> bool {
             }
         }
     }
-    let (lo, hi) = n.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &c| (lo.min(c), hi.max(c)));
+    one_sign(n)
+}
+
+/// Whether the coefficients of a Bézier polynomial have one sign, not all zero: then the
+/// polynomial has that sign wherever it is nonzero.
+pub fn one_sign(coefficients: impl IntoIterator<Item = f64>) -> bool {
+    let (lo, hi) =
+        coefficients.into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c), hi.max(c)));
     (lo >= 0.0 && hi > 0.0) || (hi <= 0.0 && lo < 0.0)
 }
 
@@ -131,7 +139,7 @@ pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
 
 /// The cone around the mean direction of `n` containing all of them (zero vectors, from
 /// collapsed edges, excepted); half-angle sine 1 when they span more than a half-space.
-fn cone_of(n: &[DVec3]) -> (DVec3, f64) {
+pub fn cone_of(n: &[DVec3]) -> (DVec3, f64) {
     let scale = n.iter().map(|v| v.length()).fold(0.0, f64::max);
     if scale == 0.0 || !scale.is_finite() {
         return (DVec3::Z, 1.0);
@@ -161,12 +169,12 @@ pub struct SubPatchBuild {
     pub bounds: Aabb,
 }
 
-fn make(patch_id: u32, p: &BezierPatch, u: (f64, f64), v: (f64, f64)) -> SubPatchBuild {
+fn make<S: BezierSurface>(patch_id: u32, p: &S, u: (f64, f64), v: (f64, f64)) -> SubPatchBuild {
     let piece = p.restrict(u.0, u.1, v.0, v.1);
-    let (axis, sin) = normal_cone(&piece);
+    let (axis, sin) = piece.normal_cone();
     // Grow the cone slightly so rounding to f32 never makes it too narrow.
     let sin = if sin >= 1.0 { 2.0 } else { (sin + 1e-4).min(1.0) };
-    let corners = [piece.cp[0], piece.cp[3], piece.cp[15], piece.cp[12]];
+    let corners = piece.corners();
     let magnitude = corners.iter().map(|c| c.abs().max_element()).fold(0.0, f64::max);
     let slack = piece.flatness() * (1.0 + 1e-6) + magnitude * 4.0 * f32::EPSILON as f64;
     SubPatchBuild {
@@ -186,7 +194,14 @@ fn make(patch_id: u32, p: &BezierPatch, u: (f64, f64), v: (f64, f64)) -> SubPatc
 }
 
 /// Splits one patch into sub-patches.
-pub fn split_patch(patch_id: u32, p: &BezierPatch, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
+pub fn split_patch(patch_id: u32, p: &Patch, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
+    match p {
+        Patch::Bicubic(b) => split(patch_id, b, mode, out),
+        Patch::Rational(r) => split(patch_id, r, mode, out),
+    }
+}
+
+fn split<S: BezierSurface>(patch_id: u32, p: &S, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
     match mode {
         Subdivision::Fixed { level } => {
             let n = 1u32 << level.min(10);
@@ -207,9 +222,9 @@ pub fn split_patch(patch_id: u32, p: &BezierPatch, mode: Subdivision, out: &mut 
 }
 
 #[allow(clippy::too_many_arguments)]
-fn split_flat(
+fn split_flat<S: BezierSurface>(
     id: u32,
-    p: &BezierPatch,
+    p: &S,
     u: (f64, f64),
     v: (f64, f64),
     tol: f64,
@@ -219,14 +234,12 @@ fn split_flat(
 ) {
     let piece = p.restrict(u.0, u.1, v.0, v.1);
     let flat = piece.flatness() <= tol;
-    let (_, sin) = normal_cone(&piece);
-    if depth == 0 || (flat && sin <= max_sin) {
+    if depth == 0 || (flat && piece.normal_cone().1 <= max_sin) {
         out.push(make(id, p, u, v));
         return;
     }
     // Split across the direction in which the piece is longer.
-    let len_u = (piece.cp[3] - piece.cp[0]).length() + (piece.cp[15] - piece.cp[12]).length();
-    let len_v = (piece.cp[12] - piece.cp[0]).length() + (piece.cp[15] - piece.cp[3]).length();
+    let (len_u, len_v) = edge_lengths(&piece.corners());
     if len_u >= len_v {
         let m = 0.5 * (u.0 + u.1);
         split_flat(id, p, (u.0, m), v, tol, max_sin, depth - 1, out);
@@ -236,6 +249,12 @@ fn split_flat(
         split_flat(id, p, u, (v.0, m), tol, max_sin, depth - 1, out);
         split_flat(id, p, u, (m, v.1), tol, max_sin, depth - 1, out);
     }
+}
+
+/// The summed lengths of the two `u` edges and of the two `v` edges between `corners` (in
+/// order around the piece).
+pub fn edge_lengths(c: &[DVec3; 4]) -> (f64, f64) {
+    ((c[1] - c[0]).length() + (c[2] - c[3]).length(), (c[3] - c[0]).length() + (c[2] - c[1]).length())
 }
 
 #[cfg(test)]

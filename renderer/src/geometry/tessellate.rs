@@ -1,11 +1,11 @@
 //! Uniform tessellation of patches into triangles: the baseline that direct ray tracing is
 //! measured against, not a step of the renderer.
 
-use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::Patch;
 use crate::geometry::triangle::Triangle;
 
 /// `2 n^2` triangles on an `(n + 1) x (n + 1)` grid of surface points.
-pub fn tessellate(p: &BezierPatch, n: u32, out: &mut Vec<Triangle>) {
+pub fn tessellate(p: &Patch, n: u32, out: &mut Vec<Triangle>) {
     let n = n.max(1) as usize;
     let mut grid = Vec::with_capacity((n + 1) * (n + 1));
     for j in 0..=n {

@@ -6,7 +6,7 @@ pub mod subdivision;
 
 use glam::DVec3;
 
-use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::BezierSurface;
 use crate::geometry::subpatch::SubPatch;
 use crate::math::{Ray, orthonormal_basis};
 
@@ -88,8 +88,8 @@ impl Default for IntersectSettings {
 /// Intersects `ray` with the sub-patch `sub` of `patch`; `diag` is the patch's bounding
 /// diagonal. Calls `found` for the hits in `(t_min, t_max)` that `query` asks for.
 #[allow(clippy::too_many_arguments)]
-pub fn intersect_subpatch(
-    patch: &BezierPatch,
+pub fn intersect_subpatch<S: BezierSurface>(
+    patch: &S,
     diag: f64,
     sub: &SubPatch,
     rp: &RayPlanes,

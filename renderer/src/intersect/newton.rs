@@ -1,7 +1,7 @@
 //! Newton iteration for `F(u, v) = (n1 . (S - o), n2 . (S - o)) = 0` (Kajiya 1982; Martin et
 //! al. 2000, "Practical ray tracing of trimmed NURBS surfaces").
 
-use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::BezierSurface;
 use crate::intersect::RayPlanes;
 use glam::DVec3;
 
@@ -16,7 +16,7 @@ pub enum Outcome {
 
 /// Runs Newton from `(u, v)` until the residual is below `tol` (world units).
 #[inline]
-pub fn solve(patch: &BezierPatch, rp: &RayPlanes, mut u: f64, mut v: f64, tol: f64, max_steps: u32) -> Outcome {
+pub fn solve<S: BezierSurface>(patch: &S, rp: &RayPlanes, mut u: f64, mut v: f64, tol: f64, max_steps: u32) -> Outcome {
     let mut prev = f64::INFINITY;
     for step in 0..=max_steps {
         let sp = patch.eval_derivs(u, v);
@@ -48,7 +48,7 @@ pub fn solve(patch: &BezierPatch, rp: &RayPlanes, mut u: f64, mut v: f64, tol: f
 /// Takes the pending step `next` from a converged root: squares its residual, so that t is
 /// exact to rounding where it decides (a ray leaving its own surface at a grazing angle).
 #[inline]
-pub fn polish(patch: &BezierPatch, u: f64, v: f64, next: (f64, f64)) -> (f64, f64, DVec3) {
+pub fn polish<S: BezierSurface>(patch: &S, u: f64, v: f64, next: (f64, f64)) -> (f64, f64, DVec3) {
     if next.0.abs() > 1e-4 || next.1.abs() > 1e-4 || !(next.0.is_finite() && next.1.is_finite()) {
         return (u, v, patch.eval(u, v)); // not a converged root after all: keep it as it was
     }

@@ -4,16 +4,17 @@
 //! clipping, with halving instead of clipping. Finds every root, so silhouettes, grazing
 //! rays, folds and collapsed edges get neither holes nor false hits.
 
-use glam::DVec3;
+use glam::{DVec2, DVec4};
 
 use crate::geometry::bezier_patch::BezierPatch;
-use crate::geometry::subpatch::single_valued_in_ray_space;
+use crate::geometry::patch::BezierSurface;
+use crate::geometry::subpatch::edge_lengths;
 use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, admissible, newton};
 
 const MAX_DEPTH: u32 = 64;
 
-struct Search<'a, F: FnMut(PatchHit)> {
-    patch: &'a BezierPatch,
+struct Search<'a, S: BezierSurface, F: FnMut(PatchHit)> {
+    patch: &'a S,
     rp: &'a RayPlanes,
     tol: f64,
     /// See [`crate::intersect::admissible`].
@@ -29,8 +30,8 @@ struct Search<'a, F: FnMut(PatchHit)> {
 
 /// Finds the hits of the ray on `patch` over `u x v`, closest first when `all == false`.
 #[allow(clippy::too_many_arguments)]
-pub fn solve(
-    patch: &BezierPatch,
+pub fn solve<S: BezierSurface>(
+    patch: &S,
     rp: &RayPlanes,
     u: (f64, f64),
     v: (f64, f64),
@@ -43,10 +44,7 @@ pub fn solve(
     s: &IntersectSettings,
     found: &mut impl FnMut(PatchHit),
 ) {
-    let mut q = patch.restrict(u.0, u.1, v.0, v.1);
-    for p in q.cp.iter_mut() {
-        *p = rp.to_ray_space(*p);
-    }
+    let q = patch.restrict(u.0, u.1, v.0, v.1).map_points(|p| rp.to_ray_space(p));
     let b = q.bounds();
     let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
     let mut search =
@@ -62,7 +60,7 @@ pub fn solve(
     }
 }
 
-impl<F: FnMut(PatchHit)> Search<'_, F> {
+impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
     /// Accepts a converged root after one more Newton step, so that a ray leaving its own
     /// surface at a grazing angle sees that root at `t ~ 0`, not at `tolerance / cos`.
     fn accept_polished(&mut self, u: f64, v: f64, steps: u32, next: (f64, f64)) {
@@ -83,7 +81,7 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
 
     /// `graph`: the piece is known to be crossed at most once (inherited by sub-pieces);
     /// `newton_failed`: Newton from its centre is known to fail.
-    fn rec(&mut self, q: &BezierPatch, u: (f64, f64), v: (f64, f64), depth: u32, graph: bool, newton_failed: bool) {
+    fn rec(&mut self, q: &S, u: (f64, f64), v: (f64, f64), depth: u32, graph: bool, newton_failed: bool) {
         let b = q.bounds();
         let tol = self.tol;
         if b.min.x > tol || b.max.x < -tol || b.min.y > tol || b.max.y < -tol {
@@ -93,7 +91,7 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
             return;
         }
         let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
-        let graph = graph || single_valued_in_ray_space(q);
+        let graph = graph || q.single_valued_in_ray_space();
         if !newton_failed && (graph || ext <= self.newton_below || depth >= MAX_DEPTH) {
             let (uc, vc) = (0.5 * (u.0 + u.1), 0.5 * (v.0 + v.1));
             let m = self.s.edge_margin;
@@ -136,12 +134,11 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
         }
         // A graph's image is bounded by the image of its boundary: where the boundary does
         // not wind around the ray, the ray misses the piece.
-        if graph && winding_number(q, tol) == Some(0) {
+        if graph && q.winding_number(tol) == Some(0) {
             return;
         }
         // Halve across the longer direction in ray space.
-        let len_u = (q.cp[3] - q.cp[0]).truncate().length() + (q.cp[15] - q.cp[12]).truncate().length();
-        let len_v = (q.cp[12] - q.cp[0]).truncate().length() + (q.cp[15] - q.cp[3]).truncate().length();
+        let (len_u, len_v) = edge_lengths(&q.corners().map(|c| c.with_z(0.0)));
         let (a, b, ra, rb) = if len_u >= len_v {
             let m = 0.5 * (u.0 + u.1);
             let (a, b) = q.split_u(0.5);
@@ -151,8 +148,8 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
             let (a, b) = q.split_v(0.5);
             (a, b, (u, (v.0, m)), (u, (m, v.1)))
         };
-        let za = min_z(&a);
-        let zb = min_z(&b);
+        let za = a.min_z();
+        let zb = b.min_z();
         if za <= zb {
             self.rec(&a, ra.0, ra.1, depth + 1, graph, false);
             self.rec(&b, rb.0, rb.1, depth + 1, graph, false);
@@ -164,20 +161,12 @@ impl<F: FnMut(PatchHit)> Search<'_, F> {
 
     /// Whether the patch over `u x v` is a graph in ray space.
     fn graph_over(&self, u: (f64, f64), v: (f64, f64)) -> bool {
-        let mut q = self.patch.restrict(u.0, u.1, v.0, v.1);
-        for p in q.cp.iter_mut() {
-            *p = self.rp.to_ray_space(*p);
-        }
-        single_valued_in_ray_space(&q)
+        self.patch.restrict(u.0, u.1, v.0, v.1).map_points(|p| self.rp.to_ray_space(p)).single_valued_in_ray_space()
     }
 
     fn near_known(&self, u: f64, v: f64) -> bool {
         self.hits.iter().any(|h| (h.u - u).abs() < 1e-6 && (h.v - v).abs() < 1e-6)
     }
-}
-
-fn min_z(q: &BezierPatch) -> f64 {
-    q.cp.iter().map(|p: &DVec3| p.z).fold(f64::INFINITY, f64::min)
 }
 
 /// The winding number around the origin of the piece's boundary projected onto the ray
@@ -226,4 +215,47 @@ fn crossings(p: [(f64, f64); 4], tol: f64, depth: u32) -> Option<i32> {
     let (abc, bcd) = (lerp(ab, bc), lerp(bc, cd));
     let m = lerp(abc, bcd);
     Some(crossings([p[0], ab, abc, m], tol, depth + 1)? + crossings([m, bcd, cd, p[3]], tol, depth + 1)?)
+}
+
+/// [`crossings`] for a rational Bézier curve of any degree (homogeneous 2D points in `x, y`,
+/// weight in `w`). With positive weights the curve lies in its control points' hull and
+/// crosses a line no more often than their polygon does (variation diminishing), so the
+/// same two tests decide on the projected control points.
+pub fn rational_crossings(p: &[DVec4], tol: f64, depth: u32) -> Option<i32> {
+    let q: Vec<DVec2> = p.iter().map(|h| DVec2::new(h.x, h.y) / h.w).collect();
+    let (ylo, yhi) = q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.y), a.1.max(q.y)));
+    let (xlo, xhi) = q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.x), a.1.max(q.x)));
+    if ylo > 0.0 || yhi < 0.0 || xhi < 0.0 {
+        return Some(0);
+    }
+    if xlo <= tol && ylo >= -tol && yhi <= tol && xhi >= -tol {
+        return None;
+    }
+    let inc = q.windows(2).all(|w| w[1].y >= w[0].y);
+    let dec = q.windows(2).all(|w| w[1].y <= w[0].y);
+    if xlo > 0.0 && (inc || dec) {
+        let (a, b) = (q[0].y, q[q.len() - 1].y);
+        return Some(if a < 0.0 && b >= 0.0 {
+            1
+        } else if a >= 0.0 && b < 0.0 {
+            -1
+        } else {
+            0
+        });
+    }
+    if depth >= 40 {
+        return None;
+    }
+    // De Casteljau at 1/2 on the homogeneous points.
+    let n = p.len();
+    let (mut left, mut right) = (Vec::with_capacity(n), vec![DVec4::ZERO; n]);
+    let mut work = p.to_vec();
+    for k in 0..n {
+        left.push(work[0]);
+        right[n - 1 - k] = work[n - 1 - k];
+        for i in 0..n - 1 - k {
+            work[i] = (work[i] + work[i + 1]) * 0.5;
+        }
+    }
+    Some(rational_crossings(&left, tol, depth + 1)? + rational_crossings(&right, tol, depth + 1)?)
 }

@@ -6,12 +6,14 @@
 //! a compile error here, so it cannot be silently dropped on the way to a worker (which would
 //! make the worker's image differ).
 
-use glam::DVec3;
+use glam::{DVec3, DVec4};
 
 use crate::accel::bvh::BvhSettings;
 use crate::camera::Camera;
 use crate::environment::EnvMap;
 use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::Patch;
+use crate::geometry::rational_patch::RationalPatch;
 use crate::geometry::subpatch::Subdivision;
 use crate::geometry::triangle::Triangle;
 use crate::intersect::IntersectSettings;
@@ -242,6 +244,47 @@ fn put_light(w: &mut WireWriter, l: &Light) {
     }
 }
 
+/// A patch: tag 0 and 16 points (bicubic), or tag 1, the degrees and the homogeneous net.
+fn put_patch(w: &mut WireWriter, p: &Patch) {
+    match p {
+        Patch::Bicubic(b) => {
+            w.u8(0);
+            b.cp.iter().for_each(|c| w.dvec3(*c));
+        }
+        Patch::Rational(r) => {
+            w.u8(1);
+            w.u8(r.deg[0] as u8);
+            w.u8(r.deg[1] as u8);
+            r.cp.iter().for_each(|h| h.to_array().into_iter().for_each(|c| w.f64(c)));
+        }
+    }
+}
+
+fn get_patch(r: &mut WireReader) -> Result<Patch, WireError> {
+    match r.u8("patch kind")? {
+        0 => {
+            let mut cp = [DVec3::ZERO; 16];
+            for c in cp.iter_mut() {
+                *c = r.dvec3("patch")?;
+            }
+            Ok(BezierPatch::new(cp).into())
+        }
+        1 => {
+            let deg = [r.u8("patch degree")? as usize, r.u8("patch degree")? as usize];
+            let n = (deg[0] + 1) * (deg[1] + 1);
+            let mut cp = Vec::with_capacity(n);
+            for _ in 0..n {
+                cp.push(DVec4::new(r.f64("patch")?, r.f64("patch")?, r.f64("patch")?, r.f64("patch")?));
+            }
+            // Degrees and weights checked here: a bad net is no patch.
+            RationalPatch::new(deg, cp)
+                .map(Patch::from)
+                .map_err(|e| WireError::Rejected { what: "rational patch", reason: e.to_string() })
+        }
+        k => Err(WireError::Invalid { what: "patch kind", value: k as u64 }),
+    }
+}
+
 /// The whole scene as bytes.
 pub fn encode_scene(s: &Scene) -> Vec<u8> {
     let Scene {
@@ -267,7 +310,7 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
     w.u64(patches.len() as u64);
     for p in patches {
         let ScenePatch { patch, material } = p;
-        patch.cp.iter().for_each(|c| w.dvec3(*c));
+        put_patch(&mut w, patch);
         w.u32(*material);
     }
     w.u64(triangles.len() as u64);
@@ -370,14 +413,11 @@ fn get_trims(r: &mut WireReader) -> Result<(Vec<TrimSurface>, Vec<PatchTrim>), W
 /// The scene back from [`encode_scene`]'s bytes (not validated: call [`Scene::validate`]).
 pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
     let mut r = WireReader::new(bytes);
-    let n = r.count(16 * 24 + 4, "patches")?;
+    // The smallest patch: a rational bilinear (tag, degrees, 4 points, material).
+    let n = r.count(3 + 4 * 32 + 4, "patches")?;
     let mut patches = Vec::with_capacity(n);
     for _ in 0..n {
-        let mut cp = [DVec3::ZERO; 16];
-        for c in cp.iter_mut() {
-            *c = r.dvec3("patch")?;
-        }
-        patches.push(ScenePatch { patch: BezierPatch::new(cp), material: r.u32("patch material")? });
+        patches.push(ScenePatch { patch: get_patch(&mut r)?, material: r.u32("patch material")? });
     }
     let n = r.count(3 * 24 + 5, "triangles")?;
     let mut triangles = Vec::with_capacity(n);
@@ -464,7 +504,7 @@ mod tests {
     fn sample_scene() -> Scene {
         let cp = std::array::from_fn(|k| DVec3::new((k % 4) as f64, (k / 4) as f64, 0.1 * k as f64));
         Scene {
-            patches: vec![ScenePatch { patch: BezierPatch::new(cp), material: 1 }],
+            patches: vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 1 }],
             triangles: vec![SceneTriangle {
                 tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] },
                 normals: Some([DVec3::Z; 3]),

@@ -17,6 +17,8 @@ pub enum WireError {
     Invalid { what: &'static str, value: u64 },
     #[error("{0} trailing bytes after the message")]
     Trailing(usize),
+    #[error("{what}: {reason}")]
+    Rejected { what: &'static str, reason: String },
 }
 
 /// Appends little-endian values to a buffer.

@@ -9,7 +9,7 @@ use std::time::Instant;
 use glam::DVec2;
 use rayon::prelude::*;
 
-use crate::geometry::bezier_patch::BezierPatch;
+use crate::geometry::patch::Patch;
 use crate::geometry::subpatch::SubPatchBuild;
 use crate::math::Aabb;
 use crate::trim::grid::{RectState, TrimGrid, TrimGridSettings};
@@ -164,7 +164,7 @@ impl PreparedTrims {
     }
 
     /// Drops the sub-patches wholly outside their trims and shrinks the others' bounds.
-    pub fn prepare_subpatches(&mut self, patches: &[BezierPatch], pieces: &mut Vec<SubPatchBuild>) {
+    pub fn prepare_subpatches(&mut self, patches: &[Patch], pieces: &mut Vec<SubPatchBuild>) {
         let Some(s) = self.settings else { return };
         let t0 = Instant::now();
         let results: Vec<Option<(Aabb, Aabb)>> = pieces
@@ -220,7 +220,7 @@ impl PreparedTrims {
 /// The bounds of the part of `p` over `u x v` that the trim keeps (empty if none): a quadtree
 /// over the piece, `depth` levels deep, dropping quadrants wholly outside the trim.
 fn kept_bounds(
-    p: &BezierPatch,
+    p: &Patch,
     g: &TrimGrid,
     m: &PatchMap,
     u: (f64, f64),

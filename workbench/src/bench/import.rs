@@ -58,7 +58,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let mut points = Vec::new();
         for tol in TOLERANCES {
             let start = Instant::now();
-            let l = import::load_with(file, &LoadOptions { tolerance: tol, cache_dir: None })
+            let l = import::load_with(file, &LoadOptions { tolerance: tol, conversion: import::iges::Conversion::Bicubic, cache_dir: None })
                 .with_context(|| format!("bench model {}", file.display()))?;
             let seconds = start.elapsed().as_secs_f64();
             let r = l.report.context("an IGES report")?;

@@ -42,11 +42,7 @@ pub fn large(min_patches: usize) -> anyhow::Result<Scene> {
                 * DMat4::from_rotation_y(angle)
                 * DMat4::from_scale(DVec3::splat(scale));
             for p in &set.patches {
-                let mut q = p.patch;
-                for v in q.cp.iter_mut() {
-                    *v = m.transform_point3(*v);
-                }
-                scene.patches.push(ScenePatch { patch: q, material: 0 });
+                scene.patches.push(ScenePatch { patch: p.patch.map_points(|v| m.transform_point3(v)), material: 0 });
             }
         }
     }

@@ -72,7 +72,7 @@ pub fn hole_plate_scene(k: usize, trimmed: bool) -> Scene {
 pub fn plate_scene(nu: usize, nv: usize, trim: Option<TrimSurface>) -> Scene {
     let patches = plate_patches(nu, nv);
     let mut scene =
-        Scene { patches: patches.iter().map(|&patch| ScenePatch { patch, material: 0 }).collect(), ..Scene::default() };
+        Scene { patches: patches.iter().map(|&patch| ScenePatch { patch: patch.into(), material: 0 }).collect(), ..Scene::default() };
     if let Some(trim) = trim {
         scene.trim_surfaces.push(trim);
         scene.patch_trims = (0..nu * nv)

@@ -7,7 +7,6 @@ use std::ops::Range;
 use std::path::PathBuf;
 
 use glam::{DMat3, DVec3};
-use renderer::geometry::bezier_patch::BezierPatch;
 use renderer::material::btf::Scheme;
 use renderer::material::shaders::Shader;
 use renderer::math::Aabb;
@@ -141,10 +140,10 @@ impl Document {
         for (i, p) in b.patches.iter().enumerate() {
             if patch_map[i] != u32::MAX {
                 let k = patch_part[i];
-                let mut q = *p;
+                let mut q = p.clone();
                 q.material = assigned(k, p.material);
                 if matches!(placements.get(k as usize), Some(Some(_))) {
-                    q.patch = BezierPatch::new(p.patch.cp.map(|c| place(k, c)));
+                    q.patch = p.patch.map_points(|c| place(k, c));
                 }
                 s.patches.push(q);
             }
@@ -304,7 +303,7 @@ mod tests {
 
     fn patch_at(x: f64) -> ScenePatch {
         let cp = std::array::from_fn(|k| DVec3::new(x + (k % 4) as f64 / 3.0, (k / 4) as f64 / 3.0, 0.0));
-        ScenePatch { patch: BezierPatch::new(cp), material: 0 }
+        ScenePatch { patch: renderer::geometry::bezier_patch::BezierPatch::new(cp).into(), material: 0 }
     }
 
     fn doc() -> Document {
@@ -356,7 +355,7 @@ mod tests {
         d.parts[0].visible = false;
         let s = d.compose();
         assert_eq!(s.patches.len(), 3);
-        assert_eq!(s.patches[1].patch.cp[0].x, 6.0, "patch 3 becomes patch 1");
+        assert_eq!(s.patches[1].patch.control_net()[0].x, 6.0, "patch 3 becomes patch 1");
         assert_eq!(s.origins[0].patches, 1..3);
         assert_eq!(s.parts.len(), 1);
         assert_eq!(s.parts[0].patches, vec![0..1, 1..3]);
@@ -385,7 +384,7 @@ mod tests {
         let c = d.parts[0].centre;
         // Patch 1 (x from 2 to 3) turns about the part's centre (x = 3.5 for patches 1, 2).
         assert!((c.x - 3.5).abs() < 1e-12);
-        let p = s.patches[1].patch.cp[0];
+        let p = s.patches[1].patch.control_net()[0].truncate();
         assert!((p - DVec3::new(5.0, 2.0 * c.y, 1.0)).length() < 1e-9, "{p}");
         assert_eq!(s.patches[0], d.base.patches[0]);
     }

@@ -1,0 +1,438 @@
+//! Rational Bézier patches of any degree up to [`MAX_DEGREE`]: the exact Bézier pieces of a
+//! NURBS surface (Piegl & Tiller, "The NURBS Book", 5.3: knot insertion to full multiplicity),
+//! evaluated with exact derivatives, subdivided by de Casteljau's algorithm on the homogeneous
+//! control net, bounded by the projected control points (weights > 0: every point is a convex
+//! combination of them).
+
+use glam::{DVec3, DVec4};
+
+use crate::geometry::bezier_patch::SurfacePoint;
+use crate::math::Aabb;
+
+/// The highest degree in either direction (OpenCASCADE's `Geom_BSplineSurface::MaxDegree`).
+pub const MAX_DEGREE: usize = 25;
+const N: usize = MAX_DEGREE + 1;
+
+/// `S(u, v) = sum B_i(u) B_j(v) H_ij` projected, `H_ij = (w x, w y, w z, w)`, over `[0, 1]^2`;
+/// `cp[i + (deg[0] + 1) j]`, a row running along `u`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RationalPatch {
+    pub deg: [usize; 2],
+    pub cp: Vec<DVec4>,
+}
+
+/// Why control points do not make a [`RationalPatch`].
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum RationalPatchError {
+    #[error("degree {0} x {1}: each must be 1 to {MAX_DEGREE}")]
+    Degree(usize, usize),
+    #[error("{got} control points for degree {0} x {1}: need {need}", .deg[0], .deg[1])]
+    Count { deg: [usize; 2], got: usize, need: usize },
+    #[error("control point {index} has weight {weight}: weights must be positive and finite")]
+    Weight { index: usize, weight: f64 },
+    #[error("control point {index} is not finite")]
+    NonFinite { index: usize },
+}
+
+/// The Bernstein basis of degree `n` at `t` (de Casteljau's triangle: stable for any degree).
+#[inline]
+pub fn bernstein(n: usize, t: f64, b: &mut [f64; N]) {
+    let s = 1.0 - t;
+    b[0] = 1.0;
+    for j in 1..=n {
+        let mut saved = 0.0;
+        for x in b.iter_mut().take(j) {
+            let tmp = *x;
+            *x = saved + s * tmp;
+            saved = t * tmp;
+        }
+        b[j] = saved;
+    }
+}
+
+/// The Bernstein basis of degree `n` at `t` and its derivative,
+/// `B'_i = n (B^{n-1}_{i-1} - B^{n-1}_i)`.
+#[inline]
+pub fn bernstein_derivs(n: usize, t: f64, b: &mut [f64; N], d: &mut [f64; N]) {
+    bernstein(n - 1, t, b);
+    let nf = n as f64;
+    d[0] = -nf * b[0];
+    for i in 1..n {
+        d[i] = nf * (b[i - 1] - b[i]);
+    }
+    d[n] = nf * b[n - 1];
+    // Raise b to degree n.
+    let s = 1.0 - t;
+    let mut saved = 0.0;
+    for x in b.iter_mut().take(n) {
+        let tmp = *x;
+        *x = saved + s * tmp;
+        saved = t * tmp;
+    }
+    b[n] = saved;
+}
+
+/// De Casteljau on a strided row of homogeneous points: the row restricted to `[0, t]`
+/// (`left`) or `[t, 1]`, in place.
+fn split_row(p: &mut [DVec4], stride: usize, n: usize, t: f64, left: bool) {
+    let at = |i: usize| i * stride;
+    if left {
+        // q_k = first point of level k.
+        for k in 1..=n {
+            for i in (k..=n).rev() {
+                p[at(i)] = p[at(i - 1)].lerp(p[at(i)], t);
+            }
+        }
+    } else {
+        for k in 1..=n {
+            for i in 0..=n - k {
+                p[at(i)] = p[at(i)].lerp(p[at(i + 1)], t);
+            }
+        }
+    }
+}
+
+fn restrict_row(p: &mut [DVec4], stride: usize, n: usize, t0: f64, t1: f64) {
+    if t0 > 0.0 {
+        split_row(p, stride, n, t0, false);
+    }
+    if t1 < 1.0 {
+        let s = (t1 - t0) / (1.0 - t0);
+        split_row(p, stride, n, s, true);
+    }
+}
+
+#[inline]
+fn project(h: DVec4) -> DVec3 {
+    h.truncate() / h.w
+}
+
+impl RationalPatch {
+    /// Checks degree, count, weights and finiteness.
+    pub fn new(deg: [usize; 2], cp: Vec<DVec4>) -> Result<Self, RationalPatchError> {
+        if !(1..=MAX_DEGREE).contains(&deg[0]) || !(1..=MAX_DEGREE).contains(&deg[1]) {
+            return Err(RationalPatchError::Degree(deg[0], deg[1]));
+        }
+        let need = (deg[0] + 1) * (deg[1] + 1);
+        if cp.len() != need {
+            return Err(RationalPatchError::Count { deg, got: cp.len(), need });
+        }
+        for (index, h) in cp.iter().enumerate() {
+            if !(h.w > 0.0 && h.w.is_finite()) {
+                return Err(RationalPatchError::Weight { index, weight: h.w });
+            }
+            if !h.is_finite() || !project(*h).is_finite() {
+                return Err(RationalPatchError::NonFinite { index });
+            }
+        }
+        Ok(Self { deg, cp })
+    }
+
+    /// A polynomial patch (all weights 1) from its control points.
+    pub fn polynomial(deg: [usize; 2], points: &[DVec3]) -> Result<Self, RationalPatchError> {
+        Self::new(deg, points.iter().map(|p| p.extend(1.0)).collect())
+    }
+
+    #[inline]
+    fn stride(&self) -> usize {
+        self.deg[0] + 1
+    }
+
+    /// Whether any weight differs from the first.
+    pub fn is_rational(&self) -> bool {
+        let w = self.cp[0].w;
+        self.cp.iter().any(|h| h.w != w)
+    }
+
+    pub fn is_finite(&self) -> bool {
+        self.cp.iter().all(|h| h.is_finite() && h.w > 0.0 && project(*h).is_finite())
+    }
+
+    /// The control points `H_ij / w_ij`.
+    pub fn points(&self) -> impl Iterator<Item = DVec3> + '_ {
+        self.cp.iter().map(|h| project(*h))
+    }
+
+    #[inline]
+    pub fn point(&self, i: usize, j: usize) -> DVec3 {
+        project(self.cp[i + self.stride() * j])
+    }
+
+    /// Bounds of the control points, which contain the patch.
+    pub fn bounds(&self) -> Aabb {
+        Aabb::from_points(self.points())
+    }
+
+    /// `S(u, v)`, `S_u`, `S_v` from the homogeneous `H`, `H_u`, `H_v` (quotient rule).
+    #[inline]
+    pub fn eval_derivs(&self, u: f64, v: f64) -> SurfacePoint {
+        let [m, n] = self.deg;
+        let (mut bu, mut du, mut bv, mut dv) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+        bernstein_derivs(m, u, &mut bu, &mut du);
+        bernstein_derivs(n, v, &mut bv, &mut dv);
+        let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
+        for (j, row) in self.cp.chunks_exact(m + 1).enumerate() {
+            let (mut c, mut cu) = (DVec4::ZERO, DVec4::ZERO);
+            for ((p, &b), &d) in row.iter().zip(&bu).zip(&du) {
+                c += *p * b;
+                cu += *p * d;
+            }
+            h += c * bv[j];
+            hv += c * dv[j];
+            hu += cu * bv[j];
+        }
+        let p = project(h);
+        let iw = 1.0 / h.w;
+        SurfacePoint { p, du: (hu.truncate() - p * hu.w) * iw, dv: (hv.truncate() - p * hv.w) * iw }
+    }
+
+    #[inline]
+    pub fn eval(&self, u: f64, v: f64) -> DVec3 {
+        let [m, n] = self.deg;
+        let (mut bu, mut bv) = ([0.0; N], [0.0; N]);
+        bernstein(m, u, &mut bu);
+        bernstein(n, v, &mut bv);
+        let mut h = DVec4::ZERO;
+        for (row, &b) in self.cp.chunks_exact(m + 1).zip(&bv) {
+            let mut c = DVec4::ZERO;
+            for (p, &a) in row.iter().zip(&bu) {
+                c += *p * a;
+            }
+            h += c * b;
+        }
+        project(h)
+    }
+
+    /// The unit normal `Su x Sv`; where the surface is degenerate (a pole, a collapsed edge),
+    /// the normal at a point nudged towards the patch centre.
+    pub fn normal(&self, u: f64, v: f64) -> Option<DVec3> {
+        crate::geometry::bezier_patch::regular_normal(|u, v| self.eval_derivs(u, v), u, v)
+    }
+
+    /// The patch restricted to `[u0, u1] x [v0, v1]`, reparametrised over `[0, 1]^2`.
+    pub fn restrict(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> RationalPatch {
+        let [m, n] = self.deg;
+        let mut cp = self.cp.clone();
+        if u0 > 0.0 || u1 < 1.0 {
+            for j in 0..=n {
+                restrict_row(&mut cp[(m + 1) * j..], 1, m, u0, u1);
+            }
+        }
+        if v0 > 0.0 || v1 < 1.0 {
+            for i in 0..=m {
+                restrict_row(&mut cp[i..], m + 1, n, v0, v1);
+            }
+        }
+        RationalPatch { deg: self.deg, cp }
+    }
+
+    pub fn split_u(&self, t: f64) -> (RationalPatch, RationalPatch) {
+        (self.restrict(0.0, t, 0.0, 1.0), self.restrict(t, 1.0, 0.0, 1.0))
+    }
+
+    pub fn split_v(&self, t: f64) -> (RationalPatch, RationalPatch) {
+        (self.restrict(0.0, 1.0, 0.0, t), self.restrict(0.0, 1.0, t, 1.0))
+    }
+
+    /// The corners `S(0, 0), S(1, 0), S(1, 1), S(0, 1)` (interpolated by the net).
+    pub fn corners(&self) -> [DVec3; 4] {
+        let [m, n] = self.deg;
+        [self.point(0, 0), self.point(m, 0), self.point(m, n), self.point(0, n)]
+    }
+
+    /// The largest distance of a control point from the bilinear interpolation of the
+    /// corners at its Greville parameters `(i / m, j / n)`: a bound on the distance of the
+    /// patch from the corners' convex hull (every point is a convex combination of control
+    /// points, and each is within this of a point of the hull).
+    pub fn flatness(&self) -> f64 {
+        let [m, n] = self.deg;
+        let [c00, c10, c11, c01] = self.corners();
+        let mut d: f64 = 0.0;
+        for j in 0..=n {
+            for i in 0..=m {
+                let (s, t) = (i as f64 / m as f64, j as f64 / n as f64);
+                let q = c00.lerp(c10, s).lerp(c01.lerp(c11, s), t);
+                d = d.max((self.point(i, j) - q).length());
+            }
+        }
+        d
+    }
+
+    /// The patch with every control point mapped by the affine `f` (weights kept).
+    pub fn map_points(&self, f: impl Fn(DVec3) -> DVec3) -> RationalPatch {
+        let cp = self.cp.iter().map(|h| (f(project(*h)) * h.w).extend(h.w)).collect();
+        RationalPatch { deg: self.deg, cp }
+    }
+
+    /// The boundary curves in order around the patch (`v = 0` along `u`, `u = 1`, `v = 1`
+    /// backwards, `u = 0` backwards), homogeneous.
+    pub fn boundary(&self) -> [Vec<DVec4>; 4] {
+        let [m, n] = self.deg;
+        let s = m + 1;
+        [
+            (0..=m).map(|i| self.cp[i]).collect(),
+            (0..=n).map(|j| self.cp[m + s * j]).collect(),
+            (0..=m).rev().map(|i| self.cp[i + s * n]).collect(),
+            (0..=n).rev().map(|j| self.cp[s * j]).collect(),
+        ]
+    }
+
+    /// The Bézier coefficients, of degree `(3m - 1, 3n - 1)`, of `W^3 (Su x Sv) / (m n)`:
+    /// with `H = (X, W)`, `W^3 Su x Sv = W (Xu x Xv) + Wu (Xv x X) + Wv (X x Xu)`, trilinear
+    /// in `(H, Hu, Hv)`, computed as products of Bernstein polynomials (in the scaled basis
+    /// `C(n, i) t^i (1 - t)^(n - i)`, where a product is a convolution). `W > 0`, so these
+    /// span a cone containing every normal direction.
+    pub fn normal_coefficients(&self) -> (Vec<DVec3>, [usize; 2]) {
+        let [m, n] = self.deg;
+        let s = m + 1;
+        let b = binomials();
+        // Hu / m: degree (m - 1, n); Hv / n: degree (m, n - 1); both scaled.
+        let hu = |i: usize, j: usize| (self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j]);
+        let hv = |i: usize, j: usize| (self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j]);
+        // Step 1, the pair (Hu, Hv) as M = Bu x Bv and K = gamma Bu - beta Bv (with Hu =
+        // (Bu, beta), Hv = (Bv, gamma)): degree (2m - 1, 2n - 1).
+        let (pm, pn) = (2 * m - 1, 2 * n - 1);
+        let hvs: Vec<DVec4> = (0..n).flat_map(|j| (0..=m).map(move |i| (i, j))).map(|(i, j)| hv(i, j)).collect();
+        let mut mk = vec![(DVec3::ZERO, DVec3::ZERO); (pm + 1) * (pn + 1)];
+        for j1 in 0..=n {
+            for i1 in 0..m {
+                let a = hu(i1, j1);
+                let ba = a.truncate();
+                for j2 in 0..n {
+                    let row = &mut mk[(pm + 1) * (j1 + j2) + i1..];
+                    for (e, bh) in row.iter_mut().zip(&hvs[(m + 1) * j2..(m + 1) * (j2 + 1)]) {
+                        let bb = bh.truncate();
+                        e.0 += ba.cross(bb);
+                        e.1 += ba * bh.w - bb * a.w;
+                    }
+                }
+            }
+        }
+        // Step 2: with H = (A, alpha), T = alpha M + A x K; degree (3m - 1, 3n - 1).
+        let (qm, qn) = (3 * m - 1, 3 * n - 1);
+        let mut out = vec![DVec3::ZERO; (qm + 1) * (qn + 1)];
+        for j1 in 0..=n {
+            for i1 in 0..=m {
+                let h = self.cp[i1 + s * j1] * (b[m][i1] * b[n][j1]);
+                let a = h.truncate();
+                for j2 in 0..=pn {
+                    let row = &mut out[(qm + 1) * (j1 + j2) + i1..];
+                    for (o, &(mm, kk)) in row.iter_mut().zip(&mk[(pm + 1) * j2..(pm + 1) * (j2 + 1)]) {
+                        *o += mm * h.w + a.cross(kk);
+                    }
+                }
+            }
+        }
+        // Back from the scaled basis.
+        for (k, o) in out.iter_mut().enumerate() {
+            *o /= b[qm][k % (qm + 1)] * b[qn][k / (qm + 1)];
+        }
+        (out, [qm, qn])
+    }
+}
+
+/// Binomial coefficients `C(n, k)` for `n` up to `3 * MAX_DEGREE`.
+fn binomials() -> &'static [[f64; 3 * N]; 3 * N] {
+    static TABLE: std::sync::OnceLock<Box<[[f64; 3 * N]; 3 * N]>> = std::sync::OnceLock::new();
+    TABLE.get_or_init(|| {
+        let mut t = Box::new([[0.0; 3 * N]; 3 * N]);
+        for n in 0..3 * N {
+            t[n][0] = 1.0;
+            for k in 1..=n {
+                t[n][k] = t[n - 1][k - 1] + if k < n { t[n - 1][k] } else { 0.0 };
+            }
+        }
+        t
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A quarter of a cylinder of radius 1 and height 2 (exact rational quadratic arcs in u).
+    fn quarter_cylinder() -> RationalPatch {
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        let arc = [DVec4::new(1.0, 0.0, 0.0, 1.0), DVec4::new(h, h, 0.0, h), DVec4::new(0.0, 1.0, 0.0, 1.0)];
+        let cp = (0..2).flat_map(|j| arc.map(|a| DVec4::new(a.x, a.y, 2.0 * j as f64 * a.w, a.w))).collect();
+        RationalPatch::new([2, 1], cp).expect("valid")
+    }
+
+    #[test]
+    fn a_rational_quadratic_is_an_exact_circle_with_exact_derivatives() {
+        let p = quarter_cylinder();
+        let h = 1e-6;
+        for &(u, v) in &[(0.0, 0.0), (0.3, 0.2), (0.5, 0.5), (0.9, 1.0)] {
+            let q = p.eval(u, v);
+            assert!((q.truncate().length() - 1.0).abs() < 1e-15, "radius at {u},{v}");
+            let sp = p.eval_derivs(u, v);
+            assert!((sp.p - q).length() < 1e-15);
+            let fu = (p.eval((u + h).min(1.0), v) - p.eval((u - h).max(0.0), v)) / ((u + h).min(1.0) - (u - h).max(0.0));
+            let fv = (p.eval(u, (v + h).min(1.0)) - p.eval(u, (v - h).max(0.0))) / ((v + h).min(1.0) - (v - h).max(0.0));
+            assert!((sp.du - fu).length() < 1e-6 * sp.du.length(), "du at {u},{v}: {} vs {fu}", sp.du);
+            assert!((sp.dv - fv).length() < 1e-6, "dv at {u},{v}");
+            let n = p.normal(u, v).expect("regular");
+            assert!((n - q.truncate().extend(0.0).normalize()).length() < 1e-12, "outward normal {n}");
+        }
+    }
+
+    #[test]
+    fn restriction_and_split_reproduce_the_surface() {
+        let p = quarter_cylinder();
+        let r = p.restrict(0.2, 0.7, 0.1, 0.4);
+        let (l, rr) = p.split_u(0.6);
+        for &(s, t) in &[(0.0, 0.0), (0.3, 0.8), (1.0, 1.0), (0.5, 0.25)] {
+            assert!((r.eval(s, t) - p.eval(0.2 + 0.5 * s, 0.1 + 0.3 * t)).length() < 1e-14);
+            assert!((l.eval(s, t) - p.eval(0.6 * s, t)).length() < 1e-14);
+            assert!((rr.eval(s, t) - p.eval(0.6 + 0.4 * s, t)).length() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn normal_coefficients_bound_the_normals() {
+        // A wavy rational bicubic.
+        let cp = (0..16)
+            .map(|k| {
+                let (i, j) = ((k % 4) as f64, (k / 4) as f64);
+                let w = 1.0 + 0.4 * ((i * 1.3 + j * 0.7).sin());
+                (DVec3::new(i, j, 0.3 * (i * 2.0).sin() * j) * w).extend(w)
+            })
+            .collect();
+        let p = RationalPatch::new([3, 3], cp).expect("valid");
+        let (c, [qm, qn]) = p.normal_coefficients();
+        assert_eq!((qm, qn), (8, 8));
+        // The coefficients evaluate to W^3 Su x Sv exactly.
+        for &(u, v) in &[(0.1, 0.2), (0.5, 0.5), (0.9, 0.7)] {
+            let (mut bu, mut bv) = ([0.0; N], [0.0; N]);
+            bernstein(qm, u, &mut bu);
+            bernstein(qn, v, &mut bv);
+            let mut s = DVec3::ZERO;
+            for j in 0..=qn {
+                for i in 0..=qm {
+                    s += c[i + (qm + 1) * j] * bu[i] * bv[j];
+                }
+            }
+            let sp = p.eval_derivs(u, v);
+            let w = {
+                let (mut au, mut av) = ([0.0; N], [0.0; N]);
+                bernstein(3, u, &mut au);
+                bernstein(3, v, &mut av);
+                (0..16).map(|k| p.cp[k].w * au[k % 4] * av[k / 4]).sum::<f64>()
+            };
+            // Hu and Hv were taken without their factors m and n.
+            let want = sp.du.cross(sp.dv) * w.powi(3) / 9.0; // m n = 9
+            assert!((s - want).length() < 1e-12 * want.length(), "{s} vs {want}");
+        }
+    }
+
+    #[test]
+    fn bad_nets_are_refused() {
+        let ok = |w: f64| RationalPatch::new([1, 1], vec![DVec4::new(0.0, 0.0, 0.0, w); 4]);
+        assert!(matches!(ok(0.0), Err(RationalPatchError::Weight { index: 0, .. })));
+        assert!(matches!(ok(f64::NAN), Err(RationalPatchError::Weight { .. })));
+        assert!(matches!(ok(-1.0), Err(RationalPatchError::Weight { .. })));
+        assert!(ok(2.0).is_ok());
+        assert!(matches!(RationalPatch::new([26, 1], vec![]), Err(RationalPatchError::Degree(26, 1))));
+        assert!(matches!(RationalPatch::new([1, 1], vec![DVec4::ONE; 3]), Err(RationalPatchError::Count { .. })));
+    }
+}
