@@ -13,13 +13,13 @@
 //! what the renderer keeps.
 
 use egui::{Color32, Pos2, Rect, Sense, Stroke, Vec2};
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 use renderer::scene::Scene;
 use renderer::trace_scene::TraceScene;
 use renderer::trim::grid::TrimGrid;
 use renderer::trim::reference::winding;
 use renderer::trim::repair::repair;
-use renderer::trim::{TrimSurface, eval_cubic};
+use renderer::trim::{TrimSegment, TrimSurface, de_casteljau, eval_cubic, split_homogeneous};
 use spade::{ConstrainedDelaunayTriangulation, Point2, Triangulation};
 
 use crate::Command;
@@ -90,6 +90,45 @@ fn flatten(c: &[DVec2; 4], tol: f64, depth: u32, out: &mut Vec<DVec2>) {
     let mid = m(p012, p123);
     flatten(&[c[0], p01, p012, mid], tol, depth - 1, out);
     flatten(&[mid, p123, p23, c[3]], tol, depth - 1, out);
+}
+
+/// [`flatten`] for a rational (or higher-degree) segment's homogeneous control points.
+fn flatten_rational(h: &[DVec3], tol: f64, depth: u32, out: &mut Vec<DVec2>) {
+    let q: Vec<DVec2> = h.iter().map(|h| h.truncate() / h.z).collect();
+    let (a, b) = (q[0], q[q.len() - 1]);
+    let (chord, len) = (b - a, (b - a).length());
+    let dist = |p: DVec2| if len > 0.0 { (chord.perp_dot(p - a) / len).abs() } else { (p - a).length() };
+    if depth == 0 || q.iter().all(|p| dist(*p) <= tol) {
+        out.push(b);
+        return;
+    }
+    let (l, r) = split_homogeneous(h, 0.5);
+    flatten_rational(&l, tol, depth - 1, out);
+    flatten_rational(&r, tol, depth - 1, out);
+}
+
+/// A segment's enclosed-area contribution `1/2 integral (x dy - y dx)`: exact for cubics
+/// ([`green_area`]); for rational segments 5-point Gauss-Legendre on 16 intervals (the
+/// integrand is smooth: error far below the flattening's).
+pub fn segment_area(s: &TrimSegment) -> f64 {
+    if let Some(c) = s.to_cubic() {
+        return green_area(&c);
+    }
+    let h = s.homogeneous();
+    let x = [-0.906_179_845_938_664, -0.538_469_310_105_683, 0.0, 0.538_469_310_105_683, 0.906_179_845_938_664];
+    let w = [0.236_926_885_056_189, 0.478_628_670_499_366, 0.568_888_888_888_889, 0.478_628_670_499_366, 0.236_926_885_056_189];
+    let n = 16;
+    let mut sum = 0.0;
+    for k in 0..n {
+        for (xi, wi) in x.iter().zip(w) {
+            let t = (k as f64 + 0.5 + 0.5 * xi) / n as f64;
+            let (q, d) = de_casteljau(&h, t);
+            let p = q.truncate() / q.z;
+            let dp = (d.truncate() - p * d.z) / q.z;
+            sum += 0.5 * wi / n as f64 * 0.5 * p.perp_dot(dp);
+        }
+    }
+    sum
 }
 
 fn signed_area(p: &[DVec2]) -> f64 {
@@ -221,14 +260,17 @@ impl TrimMesh {
                     pts.push(first.start());
                 }
                 for s in &l.segments {
-                    flatten(&s.to_cubic(), tol, 16, &mut pts);
+                    match s.to_cubic() {
+                        Some(c) => flatten(&c, tol, 16, &mut pts),
+                        None => flatten_rational(&s.homogeneous(), tol, 16, &mut pts),
+                    }
                 }
                 // Closed: drop the repeated start and any repeated points.
                 pts.dedup();
                 while pts.len() > 1 && pts.last() == pts.first() {
                     pts.pop();
                 }
-                let exact_area = l.segments.iter().map(|s| green_area(&s.to_cubic())).sum();
+                let exact_area = l.segments.iter().map(segment_area).sum();
                 LoopView {
                     signed_area: signed_area(&pts),
                     exact_area,

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use glam::DVec2;
-use inspectors::trim_view::{DEFAULT_TOLERANCE, TrimMesh, green_area};
+use inspectors::trim_view::{DEFAULT_TOLERANCE, TrimMesh, segment_area};
 use renderer::trim::grid::{TrimGrid, TrimGridSettings};
 use renderer::trim::{TrimLoop, TrimSegment, TrimSurface};
 
@@ -22,7 +22,7 @@ fn lcg(seed: &mut u64) -> f64 {
 
 /// The exact area enclosed by a loop of cubic segments (absolute).
 fn loop_area(l: &TrimLoop) -> f64 {
-    l.segments.iter().map(|s| green_area(&s.to_cubic())).sum::<f64>().abs()
+    l.segments.iter().map(segment_area).sum::<f64>().abs()
 }
 
 fn build(surface: &TrimSurface) -> (TrimGrid, TrimMesh) {

@@ -102,6 +102,13 @@ impl TraceScene {
             })
             .flatten()
             .collect();
+        // Each patch's size from its pieces' boxes (its Newton tolerance is relative to it).
+        let mut patch_box = vec![Aabb::EMPTY; patches.len()];
+        for b in &pieces {
+            let k = b.sub.patch as usize;
+            patch_box[k] = patch_box[k].union(b.bounds);
+        }
+        let patch_diag: Vec<f64> = patch_box.iter().map(|b| b.diagonal()).collect();
         // Trim preprocess: drop sub-patches wholly outside their trims, shrink the rest.
         let mut trims = PreparedTrims::build(&scene.trim_surfaces, &scene.patch_trims, patches.len(), trim);
         trims.prepare_subpatches(&patches, &mut pieces);
@@ -117,11 +124,14 @@ impl TraceScene {
             let b = t.bounds();
             BuildPrim { bounds: b, centroid: b.center(), id: i as u32 | TRIANGLE_BIT }
         }));
+        // The surviving pieces' boxes: tighter than the patches' control nets (a rational
+        // net's points can lie far from its surface, and trims cut pieces away).
+        let bounds = prims.iter().fold(Aabb::EMPTY, |b, p| b.union(p.bounds));
+        let bounds = if bounds.is_empty() { scene.bounds() } else { bounds };
         let binary = Bvh::build(prims, &settings.bvh);
         let bvh = Bvh4::from_binary(&binary);
         let bvh_seconds = t1.elapsed().as_secs_f64();
         let subpatches: Vec<SubPatch> = pieces.into_iter().map(|p| p.sub).collect();
-        let patch_diag = patches.iter().map(|p| p.bounds().diagonal()).collect();
         let memory_bytes = patches.iter().map(|p| p.memory_bytes() + 12).sum::<usize>()
             + subpatches.len() * std::mem::size_of::<SubPatch>()
             + triangles.len() * (std::mem::size_of::<Triangle>() + 4)
@@ -145,7 +155,7 @@ impl TraceScene {
             triangle_uvs: scene.triangles.iter().map(|t| t.uv).collect(),
             triangle_material: scene.triangles.iter().map(|t| t.material).collect(),
             triangles,
-            bounds: scene.bounds(),
+            bounds,
             bvh,
             settings: *settings,
             stats,

@@ -13,13 +13,13 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 /// file, input surfaces, trimmed surfaces, loops, 2D curves, output patches.
 const MODELS: [(&str, usize, usize, usize, usize, usize); 19] = [
-    ("iges/bearing.iges", 213, 213, 213, 941, 285),
-    ("iges/beetle_front_hood.igs", 134, 134, 134, 600, 410),
+    ("iges/bearing.iges", 213, 213, 213, 941, 213),
+    ("iges/beetle_front_hood.igs", 134, 134, 134, 600, 134),
     ("iges/bladex_root.iges", 1, 1, 1, 4, 79),
     ("iges/bladex_shaft.iges", 7, 7, 7, 30, 137),
     ("iges/bladex_tip.iges", 1, 1, 1, 4, 83),
     ("iges/bladex_upper.iges", 1, 1, 1, 4, 5753),
-    ("iges/bracket.iges", 73, 73, 88, 370, 568),
+    ("iges/bracket.iges", 73, 73, 88, 370, 73),
     ("iges/example_45_faces.iges", 45, 45, 45, 188, 67),
     ("iges/hammer.iges", 45, 45, 48, 208, 162),
     ("iges/impeller.igs", 277, 277, 279, 1424, 6202),

@@ -31,13 +31,12 @@ fn check_against_reference(surf: &TrimSurface, lo: DVec2, hi: DVec2, n: usize, s
     let r = Reference::new(surf, samples);
     let mut seed = 0x5eed ^ surf.segment_count() as u64;
     let mut pts: Vec<DVec2> = (0..n).map(|_| lo + (hi - lo) * v(rng(&mut seed), rng(&mut seed))).collect();
-    let segs: Vec<TrimSegment> = surf.loops.iter().flat_map(|l| l.segments.iter().copied()).collect();
+    let segs: Vec<TrimSegment> = surf.loops.iter().flat_map(|l| l.segments.iter().cloned()).collect();
     for k in 0..n / 4 {
         let s = &segs[k % segs.len()];
         let t = rng(&mut seed);
-        let c = s.to_cubic();
         let h = 1e-6;
-        let d = renderer::trim::eval_cubic(&c, (t + h).min(1.0)) - renderer::trim::eval_cubic(&c, (t - h).max(0.0));
+        let d = s.eval((t + h).min(1.0)) - s.eval((t - h).max(0.0));
         let nrm = d.perp().normalize_or_zero();
         let dist = 10f64.powi(-3 - (k % 10) as i32);
         let sign = if k % 20 < 10 { 1.0 } else { -1.0 };
@@ -111,9 +110,7 @@ fn points_near_and_on_curves() {
             assert!(g.contains(s.start()) && g.contains(s.end()) && g.contains(s.eval(0.37)));
             // 1e-9 either side along the normal at a few points, endpoints included.
             for t in [0.0, 0.25, 0.5, 1.0] {
-                let c = s.to_cubic();
-                let d = renderer::trim::eval_cubic(&c, (t + 1e-6f64).min(1.0))
-                    - renderer::trim::eval_cubic(&c, (t - 1e-6f64).max(0.0));
+                let d = s.eval((t + 1e-6f64).min(1.0)) - s.eval((t - 1e-6f64).max(0.0));
                 let n = d.perp().normalize();
                 let p = s.eval(t);
                 let (a, b) = (p + n * 1e-9, p - n * 1e-9);
@@ -310,7 +307,7 @@ fn surfaces_sharing_a_trim_edge_leave_no_crack() {
     let left = TrimLoop {
         segments: vec![
             TrimSegment::line(v(0.0, 0.0), v(0.5, 0.0)),
-            edge,
+            edge.clone(),
             TrimSegment::line(v(0.5, 1.0), v(0.0, 1.0)),
             TrimSegment::line(v(0.0, 1.0), v(0.0, 0.0)),
         ],

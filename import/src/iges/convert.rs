@@ -370,18 +370,16 @@ pub fn fit(
     out.push(Converted { patch: patch.into(), s, t });
 }
 
-/// Converts one curve piece to trim segments (exact for polynomial degree <= 3), each with
-/// the curve parameter range it covers.
+/// Converts one curve piece to its exact trim segment (a rational Bézier curve of the piece's
+/// own degree), with the curve parameter range it covers.
 pub fn curve_to_segments(piece: &CurvePiece, tol: f64, out: &mut Vec<(TrimSegment, [f64; 2])>) {
-    let n = piece.pts.len() - 1;
-    if n <= 3 && polynomial(&piece.pts) {
-        let pts: Vec<DVec2> = piece.pts.iter().map(|h| DVec2::new(h[0], h[1]) / h[3]).collect();
-        if let Some(s) = TrimSegment::from_points(&pts) {
-            out.push((s, piece.span));
-            return;
-        }
+    let pts: Vec<DVec2> = piece.pts.iter().map(|h| DVec2::new(h[0], h[1]) / h[3]).collect();
+    let weights: Vec<f64> = piece.pts.iter().map(|h| h[3]).collect();
+    match TrimSegment::rational(&pts, &weights) {
+        Some(s) if s.is_finite() => out.push((s, piece.span)),
+        // Weights are checked on reading: only a degree beyond the renderer's is fitted.
+        _ => curve_approx(piece, [0.0, 1.0], tol, 0, out),
     }
-    curve_approx(piece, [0.0, 1.0], tol, 0, out);
 }
 
 fn curve_approx(piece: &CurvePiece, r: [f64; 2], tol: f64, depth: usize, out: &mut Vec<(TrimSegment, [f64; 2])>) {
@@ -477,19 +475,31 @@ mod tests {
     }
 
     #[test]
-    fn rational_trim_curve_is_fitted_to_the_tolerance() {
+    fn rational_trim_curve_is_exact() {
         // A rational quadratic quarter circle of radius 2 over the knot span [1, 3].
         let h = std::f64::consts::FRAC_1_SQRT_2;
         let pts = vec![[2.0, 0.0, 0.0, 1.0], [2.0 * h, 2.0 * h, 0.0, h], [0.0, 2.0, 0.0, 1.0]];
         let piece = CurvePiece { pts, span: [1.0, 3.0] };
         let mut out = Vec::new();
         curve_to_segments(&piece, 1e-7, &mut out);
+        assert_eq!(out.len(), 1);
+        assert_eq!(out[0].1, [1.0, 3.0]);
+        for k in 0..=100 {
+            let r = out[0].0.eval(k as f64 / 100.0).length();
+            assert!((r - 2.0).abs() < 1e-15, "radius {r}");
+        }
+    }
+
+    #[test]
+    fn fitted_curves_meet_the_tolerance() {
+        let f = |x: f64| DVec2::new(x.cos(), x.sin()) * 2.0;
+        let mut out = Vec::new();
+        fit_curve(&f, [0.0, 1.5], 1e-7, 0, &mut out);
         assert!(out.len() > 1 && out.len() < 64, "{} segments", out.len());
-        assert_eq!((out[0].1[0], out[out.len() - 1].1[1]), (1.0, 3.0));
-        for (seg, _) in &out {
+        for (seg, [a, b]) in &out {
             for k in 0..=10 {
-                let r = seg.eval(k as f64 / 10.0).length();
-                assert!((r - 2.0).abs() < 1e-7, "radius {r}");
+                let x = k as f64 / 10.0;
+                assert!((seg.eval(x) - f(a + (b - a) * x)).length() < 1e-7);
             }
         }
         for w in out.windows(2) {

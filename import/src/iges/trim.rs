@@ -344,7 +344,7 @@ fn pieces_to_segments(
 }
 
 /// A counter-clockwise circular arc from `a` to `b` about `c` (a full circle when they meet),
-/// as cubic pieces of at most 90 degrees.
+/// as exact rational quadratic pieces of at most 90 degrees.
 fn arc(c: DVec2, a: DVec2, b: DVec2, out: &mut Vec<TrimSegment>) {
     let r = (a - c).length();
     let a0 = (a - c).to_angle();
@@ -354,11 +354,16 @@ fn arc(c: DVec2, a: DVec2, b: DVec2, out: &mut Vec<TrimSegment>) {
     }
     let n = ((a1 - a0) / std::f64::consts::FRAC_PI_2).ceil().max(1.0) as usize;
     let da = (a1 - a0) / n as f64;
-    let k = 4.0 / 3.0 * (da / 4.0).tan();
     for i in 0..n {
-        let (t0, t1) = (a0 + da * i as f64, a0 + da * (i + 1) as f64);
-        let (d0, d1) = (DVec2::from_angle(t0), DVec2::from_angle(t1));
-        let (p0, p3) = (c + d0 * r, c + d1 * r);
-        out.push(TrimSegment::cubic(p0, p0 + d0.perp() * (k * r), p3 - d1.perp() * (k * r), p3));
+        let mut s = TrimSegment::arc(c, r, a0 + da * i as f64, a0 + da * (i + 1) as f64);
+        // The file's end points, exactly.
+        if i == 0 {
+            s.p[0] = a;
+        }
+        if i == n - 1 && (b - c).length() == r {
+            let k = s.p.len() - 1;
+            s.p[k] = b;
+        }
+        out.push(s);
     }
 }

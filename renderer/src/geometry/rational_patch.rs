@@ -332,7 +332,7 @@ impl RationalPatch {
 }
 
 /// Binomial coefficients `C(n, k)` for `n` up to `3 * MAX_DEGREE`.
-fn binomials() -> &'static [[f64; 3 * N]; 3 * N] {
+pub fn binomials() -> &'static [[f64; 3 * N]; 3 * N] {
     static TABLE: std::sync::OnceLock<Box<[[f64; 3 * N]; 3 * N]>> = std::sync::OnceLock::new();
     TABLE.get_or_init(|| {
         let mut t = Box::new([[0.0; 3 * N]; 3 * N]);

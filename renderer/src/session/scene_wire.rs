@@ -365,9 +365,12 @@ fn put_trims(w: &mut WireWriter, surfaces: &[TrimSurface], trims: &[PatchTrim]) 
         w.u64(loops.len() as u64);
         for TrimLoop { segments } in loops {
             w.u64(segments.len() as u64);
-            for TrimSegment { degree, p } in segments {
-                w.u8(*degree);
-                p.iter().for_each(|q| q.to_array().into_iter().for_each(|c| w.f64(c)));
+            for s in segments {
+                // Degree, then 1 and the weights for a rational segment, then the points.
+                w.u8(s.degree() as u8);
+                w.u8(s.is_rational() as u8);
+                s.w.iter().for_each(|x| w.f64(*x));
+                s.p.iter().for_each(|q| q.to_array().into_iter().for_each(|c| w.f64(c)));
             }
         }
     }
@@ -386,15 +389,22 @@ fn get_trims(r: &mut WireReader) -> Result<(Vec<TrimSurface>, Vec<PatchTrim>), W
         let nl = r.count(8, "trim loops")?;
         let mut loops = Vec::with_capacity(nl);
         for _ in 0..nl {
-            let ns = r.count(65, "trim segments")?;
+            // The smallest segment: a line (degree, flag, two points).
+            let ns = r.count(34, "trim segments")?;
             let mut segments = Vec::with_capacity(ns);
             for _ in 0..ns {
-                let degree = r.u8("trim degree")?;
-                let mut p = [glam::DVec2::ZERO; 4];
-                for q in p.iter_mut() {
-                    *q = glam::DVec2::new(r.f64("trim point")?, r.f64("trim point")?);
+                let degree = r.u8("trim degree")? as usize;
+                if !(1..=crate::trim::MAX_DEGREE).contains(&degree) {
+                    return Err(WireError::Invalid { what: "trim degree", value: degree as u64 });
                 }
-                segments.push(TrimSegment { degree, p });
+                let rational = r.u8("trim kind")? != 0;
+                let w = if rational { (0..=degree).map(|_| r.f64("trim weight")).collect::<Result<Vec<_>, _>>()? } else { Vec::new() };
+                let mut p = Vec::with_capacity(degree + 1);
+                for _ in 0..=degree {
+                    p.push(glam::DVec2::new(r.f64("trim point")?, r.f64("trim point")?));
+                }
+                let s = if rational { TrimSegment::rational(&p, &w) } else { TrimSegment::from_points(&p) };
+                segments.push(s.ok_or(WireError::Rejected { what: "trim segment", reason: "a weight is not positive".into() })?);
             }
             loops.push(TrimLoop { segments });
         }

@@ -274,7 +274,7 @@ impl TrimGrid {
                         && p.hi.x >= lo.x - t
                         && p.lo.y <= hi.y + t
                         && p.hi.y >= lo.y - t
-                        && curve_meets_rect(&p.p, lo - t, hi + t, 12)
+                        && p.meets_rect(lo - t, hi + t, 12)
                     {
                         return RectState::Mixed;
                     }
@@ -362,22 +362,6 @@ fn v_cross(p: &Piece, x: f64, y0: f64, y1: f64, known: Option<f64>) -> bool {
     } else {
         p.crossing_in(0, x, y0, y1)
     }
-}
-
-/// Whether the cubic `p` may meet the box `[lo, hi]`: its control points' box (which holds
-/// the curve) is tested, halving the curve `depth` times where it overlaps.
-fn curve_meets_rect(p: &[DVec2; 4], lo: DVec2, hi: DVec2, depth: u32) -> bool {
-    let (a, b) = p.iter().fold((p[0], p[0]), |(a, b), q| (a.min(*q), b.max(*q)));
-    if a.x > hi.x || a.y > hi.y || b.x < lo.x || b.y < lo.y {
-        return false;
-    }
-    let inside = |q: DVec2| q.x >= lo.x && q.y >= lo.y && q.x <= hi.x && q.y <= hi.y;
-    if depth == 0 || inside(p[0]) || inside(p[3]) {
-        return true;
-    }
-    let l = crate::trim::piece::restrict(p, 0.0, 0.5);
-    let r = crate::trim::piece::restrict(p, 0.5, 1.0);
-    curve_meets_rect(&l, lo, hi, depth - 1) || curve_meets_rect(&r, lo, hi, depth - 1)
 }
 
 #[cfg(test)]

@@ -19,40 +19,68 @@ pub mod prepared;
 pub mod reference;
 pub mod repair;
 
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
-/// A Bézier curve segment of degree 1 to 3: control points `p[0..=degree]` (the rest unused).
-#[derive(Clone, Copy, Debug, PartialEq)]
+pub use crate::geometry::rational_patch::MAX_DEGREE;
+
+/// A rational Bézier curve segment of degree 1 to [`MAX_DEGREE`] in the `(s, t)` domain: the
+/// file's own curve (an IGES 126 piece, a circle as the rational quadratic it is).
+#[derive(Clone, Debug, PartialEq)]
 pub struct TrimSegment {
-    pub degree: u8,
-    pub p: [DVec2; 4],
+    /// Control points, `degree + 1` of them.
+    pub p: Vec<DVec2>,
+    /// A positive weight per control point; empty for a polynomial segment.
+    pub w: Vec<f64>,
 }
 
 impl TrimSegment {
     pub fn line(a: DVec2, b: DVec2) -> Self {
-        Self { degree: 1, p: [a, b, b, b] }
+        Self { p: vec![a, b], w: Vec::new() }
     }
 
     pub fn quadratic(a: DVec2, b: DVec2, c: DVec2) -> Self {
-        Self { degree: 2, p: [a, b, c, c] }
+        Self { p: vec![a, b, c], w: Vec::new() }
     }
 
     pub fn cubic(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> Self {
-        Self { degree: 3, p: [a, b, c, d] }
+        Self { p: vec![a, b, c, d], w: Vec::new() }
     }
 
-    /// A segment through 2 to 4 control points; `None` for any other count.
+    /// A polynomial segment through 2 to `MAX_DEGREE + 1` control points; `None` otherwise.
     pub fn from_points(pts: &[DVec2]) -> Option<Self> {
-        match *pts {
-            [a, b] => Some(Self::line(a, b)),
-            [a, b, c] => Some(Self::quadratic(a, b, c)),
-            [a, b, c, d] => Some(Self::cubic(a, b, c, d)),
-            _ => None,
+        (2..=MAX_DEGREE + 1).contains(&pts.len()).then(|| Self { p: pts.to_vec(), w: Vec::new() })
+    }
+
+    /// A rational segment; `None` for a bad count or a weight that is not positive and finite.
+    /// Equal weights make it polynomial.
+    pub fn rational(pts: &[DVec2], weights: &[f64]) -> Option<Self> {
+        let ok = weights.len() == pts.len() && weights.iter().all(|w| *w > 0.0 && w.is_finite());
+        let mut s = Self::from_points(pts).filter(|_| ok)?;
+        if weights.iter().any(|w| *w != weights[0]) {
+            s.w = weights.to_vec();
         }
+        Some(s)
+    }
+
+    /// A circular arc of at most 180 degrees from angle `a0` to `a1` about `c`: the exact
+    /// rational quadratic (middle weight `cos(half angle)`).
+    pub fn arc(c: DVec2, r: f64, a0: f64, a1: f64) -> Self {
+        let h = 0.5 * (a1 - a0);
+        let (d0, d1, dm) = (DVec2::from_angle(a0), DVec2::from_angle(a1), DVec2::from_angle(a0 + h));
+        let pts = [c + d0 * r, c + dm * (r / h.cos()), c + d1 * r];
+        Self::rational(&pts, &[1.0, h.cos(), 1.0]).unwrap_or_else(|| Self::line(pts[0], pts[2]))
+    }
+
+    pub fn degree(&self) -> usize {
+        self.p.len().saturating_sub(1)
+    }
+
+    pub fn is_rational(&self) -> bool {
+        !self.w.is_empty()
     }
 
     pub fn points(&self) -> &[DVec2] {
-        &self.p[..=self.degree.clamp(1, 3) as usize]
+        &self.p
     }
 
     pub fn start(&self) -> DVec2 {
@@ -60,26 +88,88 @@ impl TrimSegment {
     }
 
     pub fn end(&self) -> DVec2 {
-        self.p[self.degree.clamp(1, 3) as usize]
+        self.p[self.p.len() - 1]
     }
 
-    /// The same curve as a cubic (degree elevation is exact).
-    pub fn to_cubic(&self) -> [DVec2; 4] {
+    /// Homogeneous control points `(w x, w y, w)`.
+    pub fn homogeneous(&self) -> Vec<DVec3> {
+        let w = |i: usize| self.w.get(i).copied().unwrap_or(1.0);
+        self.p.iter().enumerate().map(|(i, q)| (*q * w(i)).extend(w(i))).collect()
+    }
+
+    /// The same curve as a cubic, for polynomial segments of degree 1 to 3 (degree elevation
+    /// is exact).
+    pub fn to_cubic(&self) -> Option<[DVec2; 4]> {
         let p = &self.p;
-        match self.degree {
-            1 => [p[0], p[0].lerp(p[1], 1.0 / 3.0), p[0].lerp(p[1], 2.0 / 3.0), p[1]],
-            2 => [p[0], p[0] + (p[1] - p[0]) * (2.0 / 3.0), p[2] + (p[1] - p[2]) * (2.0 / 3.0), p[2]],
-            _ => *p,
+        if self.is_rational() {
+            return None;
+        }
+        match p.len() {
+            2 => Some([p[0], p[0].lerp(p[1], 1.0 / 3.0), p[0].lerp(p[1], 2.0 / 3.0), p[1]]),
+            3 => Some([p[0], p[0] + (p[1] - p[0]) * (2.0 / 3.0), p[2] + (p[1] - p[2]) * (2.0 / 3.0), p[2]]),
+            4 => Some([p[0], p[1], p[2], p[3]]),
+            _ => None,
         }
     }
 
     pub fn eval(&self, t: f64) -> DVec2 {
-        eval_cubic(&self.to_cubic(), t)
+        match self.to_cubic() {
+            Some(c) => eval_cubic(&c, t),
+            None => {
+                let h = de_casteljau(&self.homogeneous(), t).0;
+                h.truncate() / h.z
+            }
+        }
+    }
+
+    /// The segment run backwards.
+    pub fn reversed(&self) -> Self {
+        let (mut p, mut w) = (self.p.clone(), self.w.clone());
+        p.reverse();
+        w.reverse();
+        Self { p, w }
     }
 
     pub fn is_finite(&self) -> bool {
-        self.points().iter().all(|p| p.is_finite())
+        self.p.iter().all(|p| p.is_finite()) && self.w.iter().all(|w| *w > 0.0 && w.is_finite())
     }
+}
+
+/// The homogeneous Bézier curve `h` at `t` and its derivative (de Casteljau).
+pub fn de_casteljau(h: &[DVec3], t: f64) -> (DVec3, DVec3) {
+    let n = h.len() - 1;
+    if n == 0 {
+        return (h[0], DVec3::ZERO);
+    }
+    let (mut buf, mut heap) = ([DVec3::ZERO; MAX_DEGREE + 1], Vec::new());
+    let b: &mut [DVec3] = if n <= MAX_DEGREE {
+        buf[..=n].copy_from_slice(h);
+        &mut buf[..=n]
+    } else {
+        heap.extend_from_slice(h);
+        &mut heap
+    };
+    for k in 1..n {
+        for i in 0..=n - k {
+            b[i] = b[i].lerp(b[i + 1], t);
+        }
+    }
+    (b[0].lerp(b[1], t), (b[1] - b[0]) * n as f64)
+}
+
+/// The homogeneous curve `h` split at `t` into its parts over `[0, t]` and `[t, 1]`.
+pub fn split_homogeneous(h: &[DVec3], t: f64) -> (Vec<DVec3>, Vec<DVec3>) {
+    let n = h.len();
+    let (mut left, mut right) = (Vec::with_capacity(n), vec![DVec3::ZERO; n]);
+    let mut work = h.to_vec();
+    for k in 0..n {
+        left.push(work[0]);
+        right[n - 1 - k] = work[n - 1 - k];
+        for i in 0..n - 1 - k {
+            work[i] = work[i].lerp(work[i + 1], t);
+        }
+    }
+    (left, right)
 }
 
 /// A cubic Bézier curve at `t`.
@@ -138,11 +228,7 @@ impl TrimLoop {
             .segments
             .iter()
             .rev()
-            .map(|s| {
-                let mut pts: Vec<DVec2> = s.points().to_vec();
-                pts.reverse();
-                TrimSegment::from_points(&pts).unwrap_or(*s)
-            })
+            .map(TrimSegment::reversed)
             .collect();
         Self { segments }
     }

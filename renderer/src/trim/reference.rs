@@ -73,10 +73,8 @@ impl Reference {
                 let mut chunks = Vec::with_capacity(l.segments.len() + 1);
                 let m = l.segments.len();
                 for (k, s) in l.segments.iter().enumerate() {
-                    let steps = if s.degree == 1 { 1 } else { n };
-                    let c = s.to_cubic();
-                    let pts: Vec<DVec2> =
-                        (0..=steps).map(|i| crate::trim::eval_cubic(&c, i as f64 / steps as f64)).collect();
+                    let steps = if s.degree() == 1 { 1 } else { n };
+                    let pts: Vec<DVec2> = (0..=steps).map(|i| s.eval(i as f64 / steps as f64)).collect();
                     chunks.push(chunk(pts));
                     // A gap to the next segment is bridged by a straight edge.
                     let next = l.segments[(k + 1) % m].start();

@@ -30,7 +30,7 @@ pub fn repair(surface: &TrimSurface) -> (TrimSurface, Vec<String>) {
         let mut zero = 0;
         let mut segs: Vec<TrimSegment> = Vec::with_capacity(l.segments.len() + 1);
         for s in &l.segments {
-            if !s.is_finite() || !(1..=3).contains(&s.degree) {
+            if !s.is_finite() || !(1..=crate::trim::MAX_DEGREE).contains(&s.degree()) {
                 non_finite += 1;
                 continue;
             }
@@ -39,12 +39,12 @@ pub fn repair(surface: &TrimSurface) -> (TrimSurface, Vec<String>) {
                 zero += 1;
                 continue;
             }
-            segs.push(*s);
+            segs.push(s.clone());
         }
         let (mut gaps, mut largest) = (0usize, 0.0f64);
         let mut closed: Vec<TrimSegment> = Vec::with_capacity(segs.len() + 2);
-        for &seg in &segs {
-            let mut s = seg;
+        for seg in &segs {
+            let mut s = seg.clone();
             if let Some(prev) = closed.last() {
                 let e = prev.end();
                 let g = (s.start() - e).length();
@@ -61,19 +61,15 @@ pub fn repair(surface: &TrimSurface) -> (TrimSurface, Vec<String>) {
             closed.push(s);
         }
         // Close the loop back to its first segment.
-        if let (Some(first), Some(last)) = (closed.first().copied(), closed.last().copied()) {
-            let g = (first.start() - last.end()).length();
+        if let (Some(first), Some(last)) = (closed.first().map(|s| s.start()), closed.last().map(|s| s.end())) {
+            let g = (first - last).length();
             if g > 0.0 && g <= snap {
                 let k = closed.len() - 1;
-                let d = closed[k].degree as usize;
-                closed[k].p[d] = first.start();
-                if d < 3 {
-                    for j in d + 1..4 {
-                        closed[k].p[j] = first.start();
-                    }
+                if let Some(e) = closed[k].p.last_mut() {
+                    *e = first;
                 }
             } else if g > snap {
-                closed.push(TrimSegment::line(last.end(), first.start()));
+                closed.push(TrimSegment::line(last, first));
                 if g > silent {
                     gaps += 1;
                     largest = largest.max(g);
