@@ -718,7 +718,7 @@ impl Builder<'_> {
             let (i, j) = grid.map_or((0.0, 0.0), |nu| ((k % nu) as f64, (k / nu) as f64));
             // A mirroring transform reverses each patch's rows, so `u` runs backwards.
             let s = if mirrored { [i + 1.0, i] } else { [i, i + 1.0] };
-            scene.patch_trims.push(PatchTrim { patch: patch as u32, surface, s, t: [j, j + 1.0] });
+            scene.patch_trims.push(PatchTrim { patch: patch as u32, surface, s, t: [j, j + 1.0], angular: false });
         }
         Ok(())
     }

@@ -100,8 +100,7 @@ fn loops_on_surface(
     let eps = 1e-9 * (loops.hi - loops.lo).length();
     let on = |q: DVec2| {
         rects.iter().find_map(|r| {
-            let u = (q.x - r.s[0]) / (r.s[1] - r.s[0]);
-            let v = (q.y - r.t[0]) / (r.t[1] - r.t[0]);
+            let DVec2 { x: u, y: v } = r.unmap(q);
             let inside = |x: f64, d: f64| x >= -eps / d.abs() && x <= 1.0 + eps / d.abs();
             (inside(u, r.s[1] - r.s[0]) && inside(v, r.t[1] - r.t[0]))
                 .then(|| trace.patches.get(r.patch as usize).map(|p| p.eval(u.clamp(0.0, 1.0), v.clamp(0.0, 1.0))))
@@ -225,13 +224,20 @@ impl Pick {
                     None => r.push(("Source", "not recorded".into())),
                 }
                 let [m, n] = p.bezier.degree();
-                let weights = p.bezier.control_net().iter().fold((f64::INFINITY, 0.0f64), |(lo, hi), c| (lo.min(c.w), hi.max(c.w)));
+                let weights = p
+                    .bezier
+                    .control_net()
+                    .iter()
+                    .fold((f64::INFINITY, 0.0f64), |(lo, hi), c| (lo.min(c.w), hi.max(c.w)));
                 r.push((
                     "Traced as",
                     if p.bezier.is_rational() {
                         format!("rational {m} x {n} (weights {:.6} to {:.6})", weights.0, weights.1)
                     } else {
-                        format!("{} {m} x {n}", if matches!(p.bezier, Patch::Bicubic(_)) { "bicubic" } else { "polynomial" })
+                        format!(
+                            "{} {m} x {n}",
+                            if matches!(p.bezier, Patch::Bicubic(_)) { "bicubic" } else { "polynomial" }
+                        )
                     },
                 ));
                 r.push(("Hit (u, v)", format!("({:.6}, {:.6})", p.u, p.v)));

@@ -290,7 +290,12 @@ impl Scene {
 
     fn validate_trims(&self) -> Result<(), SceneError> {
         for (k, t) in self.trim_surfaces.iter().enumerate() {
-            if !t.loops.iter().flat_map(|l| &l.segments).all(|s| (1..=crate::trim::MAX_DEGREE).contains(&s.degree()) && s.is_finite()) {
+            if !t
+                .loops
+                .iter()
+                .flat_map(|l| &l.segments)
+                .all(|s| (1..=crate::trim::MAX_DEGREE).contains(&s.degree()) && s.is_finite())
+            {
                 let reason = format!("trim surface {k} has a NaN or infinite point or a segment of bad degree");
                 return Err(SceneError::BadTrim { index: usize::MAX, reason });
             }

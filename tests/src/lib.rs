@@ -8,7 +8,10 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 /// A scene of bare patches with the default material.
 pub fn scene_of(patches: &[BezierPatch]) -> Scene {
-    Scene { patches: patches.iter().map(|&patch| ScenePatch { patch: patch.into(), material: 0 }).collect(), ..Scene::default() }
+    Scene {
+        patches: patches.iter().map(|&patch| ScenePatch { patch: patch.into(), material: 0 }).collect(),
+        ..Scene::default()
+    }
 }
 
 pub fn trace_scene(patches: &[BezierPatch]) -> TraceScene {

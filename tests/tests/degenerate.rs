@@ -9,7 +9,13 @@ use renderer::math::Ray;
 fn teapot() -> Vec<BezierPatch> {
     let path =
         std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/teapot_newell_32patches_306verts.txt");
-    import::load(&path).expect("the teapot loads").scene.patches.iter().filter_map(|p| p.patch.as_bicubic().copied()).collect()
+    import::load(&path)
+        .expect("the teapot loads")
+        .scene
+        .patches
+        .iter()
+        .filter_map(|p| p.patch.as_bicubic().copied())
+        .collect()
 }
 
 #[test]

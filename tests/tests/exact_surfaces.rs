@@ -102,7 +102,10 @@ fn rays_at_the_rational_sphere_match_the_closed_form() {
         inside += from_inside as usize;
         let got: Vec<Hit> = ts.intersect_all(&Ray::new(o, d));
         let ok = got.len() == expect.len()
-            && got.iter().zip(&expect).all(|(g, e)| (g.t - e).abs() < 1e-9 * r && (g.point.length() - r).abs() < 1e-12 * r);
+            && got
+                .iter()
+                .zip(&expect)
+                .all(|(g, e)| (g.t - e).abs() < 1e-9 * r && (g.point.length() - r).abs() < 1e-12 * r);
         assert!(ok, "ray {k} from {o} along {d}: got {got:?}, expected t = {expect:?}");
         let closest = ts.intersect(&Ray::new(o, d)).map(|h| h.t);
         assert_eq!(closest.is_some(), !expect.is_empty(), "ray {k}: closest hit");
@@ -213,7 +216,10 @@ fn occ_models_traced_exact_agree_with_the_subdivision_reference() {
                 }
             }
         }
-        report.push(format!("{name}: {} rays, {hits} hits, worst {worst:.1e} of the diagonal, {disagree} disagree", rays.len()));
+        report.push(format!(
+            "{name}: {} rays, {hits} hits, worst {worst:.1e} of the diagonal, {disagree} disagree",
+            rays.len()
+        ));
         assert!(hits > rays.len() / 4, "{}", report.join("\n"));
         assert!(worst <= 1e-9 && disagree == 0, "{}", report.join("\n"));
     }
@@ -255,7 +261,9 @@ fn bad_nurbs_are_named_with_their_entity_and_d_line() {
 
 #[test]
 fn bad_rational_nets_are_refused_by_the_renderer() {
-    let net = |w: f64| vec![DVec4::new(0.0, 0.0, 0.0, 1.0), DVec4::new(1.0, 0.0, 0.0, w), DVec4::new(0.0, 1.0, 0.0, 1.0), DVec4::ONE];
+    let net = |w: f64| {
+        vec![DVec4::new(0.0, 0.0, 0.0, 1.0), DVec4::new(1.0, 0.0, 0.0, w), DVec4::new(0.0, 1.0, 0.0, 1.0), DVec4::ONE]
+    };
     assert!(RationalPatch::new([1, 1], net(1.0)).is_ok());
     for w in [0.0, -1.0, f64::NAN, f64::INFINITY] {
         let e = RationalPatch::new([1, 1], net(w)).expect_err("refused");

@@ -398,7 +398,8 @@ fn model_cache_round_trips_and_is_never_trusted_blindly() {
     assert!(from_cache(&load_with(&path, &opts).expect("cached again")));
     // A truncated cache and one of another format version are rebuilt too.
     let source = std::fs::read(&path).expect("read source");
-    let f = import::cache::cache_path(&dir, &path, &import::cache::CacheKey::new(&source, opts.tolerance, opts.conversion));
+    let f =
+        import::cache::cache_path(&dir, &path, &import::cache::CacheKey::new(&source, opts.tolerance, opts.conversion));
     let bytes = std::fs::read(&f).expect("read cache");
     std::fs::write(&f, &bytes[..bytes.len() / 3]).expect("truncate");
     assert!(!from_cache(&load_with(&path, &opts).expect("rebuilds after truncation")));

@@ -1,7 +1,8 @@
 //! Every IGES model in `data/models/` (real files from SolidWorks, Euclid-Quantum, Autodesk
 //! Studio, Rapidform, Open CASCADE, Geomagic, Rhino and a 1995 test suite): the input counts
-//! the files hold, the patches the conversion makes, the measured error within the
-//! tolerance, every patch with its source surface, and a framed view in which the model
+//! the files hold, the patches the exact conversion makes (nothing approximated), the
+//! measured error at the floating-point level (1e-12 of the diagonal, trim curves 1e-12 of
+//! their domain), every patch with its source surface, and a framed view in which the model
 //! covers a fair share of the pixels (no surface lost, no trim cutting everything away).
 
 use std::path::Path;
@@ -16,14 +17,14 @@ const MODELS: [(&str, usize, usize, usize, usize, usize); 19] = [
     ("iges/bearing.iges", 213, 213, 213, 941, 213),
     ("iges/beetle_front_hood.igs", 134, 134, 134, 600, 134),
     ("iges/bladex_root.iges", 1, 1, 1, 4, 79),
-    ("iges/bladex_shaft.iges", 7, 7, 7, 30, 137),
+    ("iges/bladex_shaft.iges", 7, 7, 7, 30, 41),
     ("iges/bladex_tip.iges", 1, 1, 1, 4, 83),
     ("iges/bladex_upper.iges", 1, 1, 1, 4, 5753),
     ("iges/bracket.iges", 73, 73, 88, 370, 73),
     ("iges/example_45_faces.iges", 45, 45, 45, 188, 67),
     ("iges/hammer.iges", 45, 45, 48, 208, 162),
-    ("iges/impeller.igs", 277, 277, 279, 1424, 6202),
-    ("iges/single_rounded_cube.iges", 7, 7, 7, 30, 22),
+    ("iges/impeller.igs", 277, 277, 279, 1424, 4690),
+    ("iges/single_rounded_cube.iges", 7, 7, 7, 30, 10),
     ("iges/sunglasses_lens.igs", 9, 0, 0, 0, 1521),
     ("iges/surf114.igs", 4, 0, 0, 0, 114),
     ("iges/testfile.igs", 1, 0, 0, 0, 1),
@@ -45,12 +46,18 @@ fn every_model_imports_within_tolerance_and_is_seen() {
         if got != (surfaces, trimmed, loops, curves, patches) {
             failures.push(format!("{file}: counts {got:?}"));
         }
-        let bound_ok = rep.max_reduction_bound <= rep.tolerance * (1.0 + 1e-9);
+        // Exact: every surface as its own rational pieces, checked against de Boor evaluation
+        // of the file's NURBS at the floating-point level; trim curves likewise.
+        // (surf114's power-basis patches meet only to 4e-6 inch at their seams, where the
+        // measurement's grid evaluates the neighbour; inside they agree to rounding: iges.rs.)
+        let kinds: usize = rep.patch_kinds.values().sum();
+        let exact_to = if file == "iges/surf114.igs" { rep.tolerance } else { 1e-12 * rep.diagonal };
         if rep.failed != 0
             || !rep.skipped.is_empty()
-            || rep.max_error > rep.tolerance
-            || rep.max_trim_error > 1e-4
-            || !bound_ok
+            || rep.approximated_pieces != 0
+            || rep.max_error > exact_to
+            || rep.max_trim_error > 1e-12
+            || kinds != rep.patches
         {
             failures.push(format!("{file}: {rep}"));
         }

@@ -50,8 +50,14 @@ impl ModelArgs {
     pub fn options(&self) -> import::LoadOptions {
         let cache_dir = if self.no_cache { None } else { import::cache::default_dir() };
         match self.bicubic {
-            Some(tolerance) => import::LoadOptions { tolerance, conversion: import::iges::Conversion::Bicubic, cache_dir },
-            None => import::LoadOptions { tolerance: self.tolerance, conversion: import::iges::Conversion::Exact, cache_dir },
+            Some(tolerance) => {
+                import::LoadOptions { tolerance, conversion: import::iges::Conversion::Bicubic, cache_dir }
+            }
+            None => import::LoadOptions {
+                tolerance: self.tolerance,
+                conversion: import::iges::Conversion::Exact,
+                cache_dir,
+            },
         }
     }
 }

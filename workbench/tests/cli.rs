@@ -172,7 +172,12 @@ fn import_reports_and_writes_a_model_that_traces_like_the_iges_file() {
     let o = freeform(&["import", iges_s, "--no-cache", "--tolerance", "1e-5", "--out", model.to_str().expect("path")]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    for want in ["| output patches | 79 |", "| patches by degree (u x v) | 3x3: 79 |", "| trimmed surfaces | 1 |", "(1e-5 of the diagonal"] {
+    for want in [
+        "| output patches | 79 |",
+        "| patches by degree (u x v) | 3x3: 79 |",
+        "| trimmed surfaces | 1 |",
+        "(1e-5 of the diagonal",
+    ] {
         assert!(out.contains(want), "{want} not in\n{out}");
     }
     // The same rays give the same answers from the IGES file and from the converted model.

@@ -499,10 +499,10 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             for b in 0..9 {
                 for a in 0..9 {
                     let (u, v) = (a as f64 / 8.0, b as f64 / 8.0);
-                    let s = c.s[0] + (c.s[1] - c.s[0]) * u;
-                    let t = c.t[0] + (c.t[1] - c.t[0]) * v;
-                    let e = (j.xf.transform_point3(c.patch.eval(u, v)) - j.xf.transform_point3(j.surface.eval(s, t)))
-                        .length();
+                    let st = c.st(u, v);
+                    let e = (j.xf.transform_point3(c.patch.eval(u, v))
+                        - j.xf.transform_point3(j.surface.eval(st.x, st.y)))
+                    .length();
                     surface_error = surface_error.max(e);
                     sum_sq += e * e;
                     samples += 1;
@@ -513,7 +513,13 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             *report.patch_kinds.entry((m, n, patch.is_rational())).or_insert(0) += 1;
             if trimmed {
                 let index = scene.patches.len() as u32;
-                scene.patch_trims.push(PatchTrim { patch: index, surface: surface_index, s: c.s, t: c.t });
+                scene.patch_trims.push(PatchTrim {
+                    patch: index,
+                    surface: surface_index,
+                    s: c.s,
+                    t: c.t,
+                    angular: c.angular,
+                });
             }
             scene.patches.push(ScenePatch { patch, material });
         }

@@ -10,6 +10,7 @@ use super::model::{Entry, Model};
 use super::nurbs::{NurbsCurve, NurbsSurface, SurfacePiece, project};
 use super::params::{EntityError, R};
 use super::spline::SplineSurface;
+use renderer::geometry::rational_patch::RationalPatch;
 
 /// The curve a 120 rotates: a 110 line `a + u (b - a)`, `u` in `[0, 1]`, or a 126 B-spline
 /// over its knot domain (transformed by its own 124).
@@ -31,6 +32,22 @@ impl Generatrix {
         match self {
             Self::Line(..) => [0.0, 1.0],
             Self::Curve(c, _) => c.domain(),
+        }
+    }
+
+    /// The generatrix's exact rational Bézier pieces in model space: homogeneous control
+    /// points (`w x, w y, w z, w`) and the parameter range each covers.
+    fn pieces(&self) -> Vec<(Vec<glam::DVec4>, [f64; 2])> {
+        match self {
+            Self::Line(a, b) => vec![(vec![a.extend(1.0), b.extend(1.0)], [0.0, 1.0])],
+            Self::Curve(c, xf) => c
+                .bezier_pieces()
+                .into_iter()
+                .map(|piece| {
+                    let h = piece.pts.iter().map(|h| (xf.transform_point3(project(*h)) * h[3]).extend(h[3])).collect();
+                    (h, piece.span)
+                })
+                .collect(),
         }
     }
 
@@ -58,6 +75,39 @@ pub struct Revolution {
 }
 
 impl Revolution {
+    /// The surface as exact rational patches: each generatrix piece (degree `p`) swept along
+    /// arcs of at most 90 degrees, rational quadratics with middle weight `cos(half angle)`
+    /// whose middle control points lie at `1 / cos(half angle)` of the radius (Piegl & Tiller
+    /// 8.5). `v` runs along the arc, not in proportion to the angle: the patches' trims map
+    /// it by [`renderer::trim::arc_angle`].
+    fn exact_patches(&self, out: &mut Vec<Converted>, stats: &mut ConvertStats) -> Result<usize, String> {
+        let [t0, t1] = self.angles;
+        let n = ((t1 - t0) / std::f64::consts::FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
+        let pieces = self.generatrix.pieces();
+        for k in 0..n {
+            let (a0, a1) = (t0 + (t1 - t0) * k as f64 / n as f64, t0 + (t1 - t0) * (k + 1) as f64 / n as f64);
+            let h = 0.5 * (a1 - a0);
+            for (g, span) in &pieces {
+                let mut cp = Vec::with_capacity(3 * g.len());
+                for (angle, scale, weight) in [(a0, 1.0, 1.0), (a0 + h, 1.0 / h.cos(), h.cos()), (a1, 1.0, 1.0)] {
+                    for q in g {
+                        let p = q.truncate() / q.w;
+                        let axis = self.p + self.d * self.d.dot(p - self.p);
+                        let r = (p - axis) * scale;
+                        let (sin, cos) = angle.sin_cos();
+                        let x = axis + r * cos + self.d.cross(r) * sin;
+                        let w = q.w * weight;
+                        cp.push((x * w).extend(w));
+                    }
+                }
+                let patch = RationalPatch::new([g.len() - 1, 2], cp).map_err(|e| e.to_string())?;
+                out.push(Converted { patch: patch.into(), s: *span, t: [a0, a1], angular: true });
+                stats.exact_pieces += 1;
+            }
+        }
+        Ok(n * pieces.len())
+    }
+
     pub fn eval(&self, u: f64, theta: f64) -> DVec3 {
         let v = self.generatrix.eval(u) - self.p;
         let (s, c) = theta.sin_cos();
@@ -367,6 +417,7 @@ impl Surface {
                 }
                 breaks.len() - 1
             }
+            Self::Revolution(r) if conversion == Conversion::Exact => r.exact_patches(out, stats)?,
             Self::Revolution(r) => {
                 let [t0, t1] = r.angles;
                 let n = ((t1 - t0) / std::f64::consts::FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
@@ -417,10 +468,11 @@ mod tests {
         let mut max: f64 = 0.0;
         for c in &out {
             for (u, v) in [(0.3, 0.2), (0.9, 0.5), (0.5, 0.77)] {
-                let want = s.eval(c.s[0] + (c.s[1] - c.s[0]) * u, c.t[0] + (c.t[1] - c.t[0]) * v);
+                let st = c.st(u, v);
+                let want = s.eval(st.x, st.y);
                 max = max.max((c.patch.eval(u, v) - want).length());
             }
         }
-        assert!(max < 1e-5 && st.unmet == 0, "{max}");
+        assert!(max < 1e-14 && st.unmet == 0, "{max}");
     }
 }

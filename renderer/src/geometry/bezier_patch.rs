@@ -20,12 +20,19 @@ pub fn bernstein3(t: f64) -> ([f64; 4], [f64; 4]) {
     (b, d)
 }
 
-/// Points that cubic curves can be built from: anything with linear interpolation.
+/// Points that Bézier curves can be built from: anything with linear interpolation.
 pub trait Lerp: Copy {
     fn lerp_to(self, other: Self, t: f64) -> Self;
 }
 
 impl Lerp for DVec3 {
+    #[inline(always)]
+    fn lerp_to(self, other: Self, t: f64) -> Self {
+        self.lerp(other, t)
+    }
+}
+
+impl Lerp for glam::DVec4 {
     #[inline(always)]
     fn lerp_to(self, other: Self, t: f64) -> Self {
         self.lerp(other, t)

@@ -144,8 +144,9 @@ pub trait BezierSurface: Sized {
     fn corners(&self) -> [DVec3; 4];
     /// A bound on the patch's distance from the convex hull of its corners.
     fn flatness(&self) -> f64;
-    /// A cone `(axis, sine of the half-angle)` containing every normal; sine 1 when unbounded.
-    fn normal_cone(&self) -> (DVec3, f64);
+    /// The Bézier coefficients of a positive multiple of `Su x Sv`, and their degree: every
+    /// normal lies in the cone they span ([`subpatch::NormalGrid`]).
+    fn normal_grid(&self) -> subpatch::NormalGrid;
     /// Given in ray space: whether the ray crosses it at most once (the Jacobian of its
     /// projection onto the ray planes has one sign).
     fn single_valued_in_ray_space(&self) -> bool;
@@ -186,8 +187,8 @@ impl BezierSurface for BezierPatch {
     fn flatness(&self) -> f64 {
         BezierPatch::flatness(self)
     }
-    fn normal_cone(&self) -> (DVec3, f64) {
-        subpatch::normal_cone(self)
+    fn normal_grid(&self) -> subpatch::NormalGrid {
+        subpatch::NormalGrid { c: subpatch::normal_coefficients(self).to_vec(), deg: [5, 5] }
     }
     fn single_valued_in_ray_space(&self) -> bool {
         subpatch::single_valued_in_ray_space(self)
@@ -230,11 +231,12 @@ impl BezierSurface for RationalPatch {
     fn flatness(&self) -> f64 {
         RationalPatch::flatness(self)
     }
-    fn normal_cone(&self) -> (DVec3, f64) {
-        subpatch::cone_of(&self.normal_coefficients().0)
+    fn normal_grid(&self) -> subpatch::NormalGrid {
+        let (c, deg) = self.normal_coefficients();
+        subpatch::NormalGrid { c, deg }
     }
     fn single_valued_in_ray_space(&self) -> bool {
-        subpatch::one_sign(self.normal_coefficients().0.iter().map(|n| n.z))
+        self.jacobian_has_one_sign()
     }
     fn winding_number(&self, tol: f64) -> Option<i32> {
         let mut w = 0;

@@ -6,7 +6,7 @@
 
 use glam::{DVec3, DVec4};
 
-use crate::geometry::bezier_patch::SurfacePoint;
+use crate::geometry::bezier_patch::{Lerp, SurfacePoint};
 use crate::math::Aabb;
 
 /// The highest degree in either direction (OpenCASCADE's `Geom_BSplineSurface::MaxDegree`).
@@ -36,7 +36,7 @@ pub enum RationalPatchError {
 
 /// The Bernstein basis of degree `n` at `t` (de Casteljau's triangle: stable for any degree).
 #[inline]
-pub fn bernstein(n: usize, t: f64, b: &mut [f64; N]) {
+pub fn bernstein<const K: usize>(n: usize, t: f64, b: &mut [f64; K]) {
     let s = 1.0 - t;
     b[0] = 1.0;
     for j in 1..=n {
@@ -53,7 +53,7 @@ pub fn bernstein(n: usize, t: f64, b: &mut [f64; N]) {
 /// The Bernstein basis of degree `n` at `t` and its derivative,
 /// `B'_i = n (B^{n-1}_{i-1} - B^{n-1}_i)`.
 #[inline]
-pub fn bernstein_derivs(n: usize, t: f64, b: &mut [f64; N], d: &mut [f64; N]) {
+pub fn bernstein_derivs<const K: usize>(n: usize, t: f64, b: &mut [f64; K], d: &mut [f64; K]) {
     bernstein(n - 1, t, b);
     let nf = n as f64;
     d[0] = -nf * b[0];
@@ -72,33 +72,49 @@ pub fn bernstein_derivs(n: usize, t: f64, b: &mut [f64; N], d: &mut [f64; N]) {
     b[n] = saved;
 }
 
-/// De Casteljau on a strided row of homogeneous points: the row restricted to `[0, t]`
-/// (`left`) or `[t, 1]`, in place.
-fn split_row(p: &mut [DVec4], stride: usize, n: usize, t: f64, left: bool) {
+/// De Casteljau on a strided row of `n + 1` points: the row restricted to `[0, t]` (`left`)
+/// or `[t, 1]`, in place.
+fn split_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t: f64, left: bool) {
     let at = |i: usize| i * stride;
     if left {
         // q_k = first point of level k.
         for k in 1..=n {
             for i in (k..=n).rev() {
-                p[at(i)] = p[at(i - 1)].lerp(p[at(i)], t);
+                p[at(i)] = p[at(i - 1)].lerp_to(p[at(i)], t);
             }
         }
     } else {
         for k in 1..=n {
             for i in 0..=n - k {
-                p[at(i)] = p[at(i)].lerp(p[at(i + 1)], t);
+                p[at(i)] = p[at(i)].lerp_to(p[at(i + 1)], t);
             }
         }
     }
 }
 
-fn restrict_row(p: &mut [DVec4], stride: usize, n: usize, t0: f64, t1: f64) {
+fn restrict_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t0: f64, t1: f64) {
     if t0 > 0.0 {
         split_row(p, stride, n, t0, false);
     }
     if t1 < 1.0 {
         let s = (t1 - t0) / (1.0 - t0);
         split_row(p, stride, n, s, true);
+    }
+}
+
+/// The tensor-product Bézier grid of degree `deg` (`grid[i + (deg[0] + 1) j]`) restricted to
+/// `[u0, u1] x [v0, v1]`, in place.
+pub fn restrict_grid<P: Lerp>(grid: &mut [P], deg: [usize; 2], u0: f64, u1: f64, v0: f64, v1: f64) {
+    let [m, n] = deg;
+    if u0 > 0.0 || u1 < 1.0 {
+        for j in 0..=n {
+            restrict_row(&mut grid[(m + 1) * j..], 1, m, u0, u1);
+        }
+    }
+    if v0 > 0.0 || v1 < 1.0 {
+        for i in 0..=m {
+            restrict_row(&mut grid[i..], m + 1, n, v0, v1);
+        }
     }
 }
 
@@ -166,8 +182,18 @@ impl RationalPatch {
     /// `S(u, v)`, `S_u`, `S_v` from the homogeneous `H`, `H_u`, `H_v` (quotient rule).
     #[inline]
     pub fn eval_derivs(&self, u: f64, v: f64) -> SurfacePoint {
+        // Basis arrays just long enough for the degree (no work on unused entries).
+        match self.deg[0].max(self.deg[1]) {
+            0..=3 => self.eval_derivs_with::<4>(u, v),
+            4..=7 => self.eval_derivs_with::<8>(u, v),
+            _ => self.eval_derivs_with::<N>(u, v),
+        }
+    }
+
+    #[inline]
+    fn eval_derivs_with<const K: usize>(&self, u: f64, v: f64) -> SurfacePoint {
         let [m, n] = self.deg;
-        let (mut bu, mut du, mut bv, mut dv) = ([0.0; N], [0.0; N], [0.0; N], [0.0; N]);
+        let (mut bu, mut du, mut bv, mut dv) = ([0.0; K], [0.0; K], [0.0; K], [0.0; K]);
         bernstein_derivs(m, u, &mut bu, &mut du);
         bernstein_derivs(n, v, &mut bv, &mut dv);
         let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
@@ -188,8 +214,17 @@ impl RationalPatch {
 
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> DVec3 {
+        match self.deg[0].max(self.deg[1]) {
+            0..=3 => self.eval_with::<4>(u, v),
+            4..=7 => self.eval_with::<8>(u, v),
+            _ => self.eval_with::<N>(u, v),
+        }
+    }
+
+    #[inline]
+    fn eval_with<const K: usize>(&self, u: f64, v: f64) -> DVec3 {
         let [m, n] = self.deg;
-        let (mut bu, mut bv) = ([0.0; N], [0.0; N]);
+        let (mut bu, mut bv) = ([0.0; K], [0.0; K]);
         bernstein(m, u, &mut bu);
         bernstein(n, v, &mut bv);
         let mut h = DVec4::ZERO;
@@ -211,18 +246,8 @@ impl RationalPatch {
 
     /// The patch restricted to `[u0, u1] x [v0, v1]`, reparametrised over `[0, 1]^2`.
     pub fn restrict(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> RationalPatch {
-        let [m, n] = self.deg;
         let mut cp = self.cp.clone();
-        if u0 > 0.0 || u1 < 1.0 {
-            for j in 0..=n {
-                restrict_row(&mut cp[(m + 1) * j..], 1, m, u0, u1);
-            }
-        }
-        if v0 > 0.0 || v1 < 1.0 {
-            for i in 0..=m {
-                restrict_row(&mut cp[i..], m + 1, n, v0, v1);
-            }
-        }
+        restrict_grid(&mut cp, self.deg, u0, u1, v0, v1);
         RationalPatch { deg: self.deg, cp }
     }
 
@@ -279,55 +304,99 @@ impl RationalPatch {
 
     /// The Bézier coefficients, of degree `(3m - 1, 3n - 1)`, of `W^3 (Su x Sv) / (m n)`:
     /// with `H = (X, W)`, `W^3 Su x Sv = W (Xu x Xv) + Wu (Xv x X) + Wv (X x Xu)`, trilinear
-    /// in `(H, Hu, Hv)`, computed as products of Bernstein polynomials (in the scaled basis
-    /// `C(n, i) t^i (1 - t)^(n - i)`, where a product is a convolution). `W > 0`, so these
-    /// span a cone containing every normal direction.
+    /// in `(H, Hu, Hv)`. `W > 0`, so these span a cone containing every normal direction.
     pub fn normal_coefficients(&self) -> (Vec<DVec3>, [usize; 2]) {
+        // The pair (Hu, Hv) = ((Bu, beta), (Bv, gamma)) as M = Bu x Bv and K = gamma Bu - beta
+        // Bv; then with H = (A, alpha), T = alpha M + A x K.
+        let (mut mk, mut c) = (Vec::new(), Vec::new());
+        let deg = self.trilinear_products(
+            |a, b| {
+                let (ba, bb) = (a.truncate(), b.truncate());
+                let (m, k) = (ba.cross(bb), ba * b.w - bb * a.w);
+                [m.x, m.y, m.z, k.x, k.y, k.z]
+            },
+            |h, mk| (DVec3::from_slice(&mk[..3]) * h.w + h.truncate().cross(DVec3::from_slice(&mk[3..]))).to_array(),
+            &mut mk,
+            &mut c,
+        );
+        (c.into_iter().map(DVec3::from_array).collect(), deg)
+    }
+
+    /// Whether the `z` component alone of [`Self::normal_coefficients`] has one sign (for a
+    /// patch in ray space: the Jacobian of its projection onto the ray planes, up to a
+    /// positive factor). Scratch space per thread: the subdivision fallback asks this of
+    /// every piece it visits.
+    pub fn jacobian_has_one_sign(&self) -> bool {
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<(Vec<[f64; 3]>, Vec<[f64; 1]>)> = const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+        }
+        SCRATCH.with_borrow_mut(|(mk, c)| {
+            self.trilinear_products(
+                |a, b| [a.x * b.y - a.y * b.x, a.x * b.w - b.x * a.w, a.y * b.w - b.y * a.w],
+                |h, mk| [mk[0] * h.w + h.x * mk[2] - h.y * mk[1]],
+                mk,
+                c,
+            );
+            crate::geometry::subpatch::one_sign(c.iter().map(|[z]| *z))
+        })
+    }
+
+    /// Bézier coefficients of `combine(H, pair(Hu / m, Hv / n))` for `pair` bilinear and
+    /// `combine` bilinear in `(H, pair)`: products of Bernstein polynomials, computed in the
+    /// scaled basis `C(n, i) t^i (1 - t)^(n - i)`, where a product is a convolution.
+    /// `mk` is scratch space; the coefficients go to `out`.
+    fn trilinear_products<const A: usize, const B: usize>(
+        &self,
+        pair: impl Fn(DVec4, DVec4) -> [f64; A],
+        combine: impl Fn(DVec4, &[f64; A]) -> [f64; B],
+        mk: &mut Vec<[f64; A]>,
+        out: &mut Vec<[f64; B]>,
+    ) -> [usize; 2] {
         let [m, n] = self.deg;
         let s = m + 1;
         let b = binomials();
-        // Hu / m: degree (m - 1, n); Hv / n: degree (m, n - 1); both scaled.
         let hu = |i: usize, j: usize| (self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j]);
         let hv = |i: usize, j: usize| (self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j]);
-        // Step 1, the pair (Hu, Hv) as M = Bu x Bv and K = gamma Bu - beta Bv (with Hu =
-        // (Bu, beta), Hv = (Bv, gamma)): degree (2m - 1, 2n - 1).
+        // The pair: degree (2m - 1, 2n - 1).
         let (pm, pn) = (2 * m - 1, 2 * n - 1);
-        let hvs: Vec<DVec4> = (0..n).flat_map(|j| (0..=m).map(move |i| (i, j))).map(|(i, j)| hv(i, j)).collect();
-        let mut mk = vec![(DVec3::ZERO, DVec3::ZERO); (pm + 1) * (pn + 1)];
+        mk.clear();
+        mk.resize((pm + 1) * (pn + 1), [0.0; A]);
         for j1 in 0..=n {
             for i1 in 0..m {
                 let a = hu(i1, j1);
-                let ba = a.truncate();
                 for j2 in 0..n {
                     let row = &mut mk[(pm + 1) * (j1 + j2) + i1..];
-                    for (e, bh) in row.iter_mut().zip(&hvs[(m + 1) * j2..(m + 1) * (j2 + 1)]) {
-                        let bb = bh.truncate();
-                        e.0 += ba.cross(bb);
-                        e.1 += ba * bh.w - bb * a.w;
+                    for (i2, e) in row.iter_mut().take(m + 1).enumerate() {
+                        for (x, y) in e.iter_mut().zip(pair(a, hv(i2, j2))) {
+                            *x += y;
+                        }
                     }
                 }
             }
         }
-        // Step 2: with H = (A, alpha), T = alpha M + A x K; degree (3m - 1, 3n - 1).
+        // With H: degree (3m - 1, 3n - 1).
         let (qm, qn) = (3 * m - 1, 3 * n - 1);
-        let mut out = vec![DVec3::ZERO; (qm + 1) * (qn + 1)];
+        out.clear();
+        out.resize((qm + 1) * (qn + 1), [0.0; B]);
         for j1 in 0..=n {
             for i1 in 0..=m {
                 let h = self.cp[i1 + s * j1] * (b[m][i1] * b[n][j1]);
-                let a = h.truncate();
                 for j2 in 0..=pn {
                     let row = &mut out[(qm + 1) * (j1 + j2) + i1..];
-                    for (o, &(mm, kk)) in row.iter_mut().zip(&mk[(pm + 1) * j2..(pm + 1) * (j2 + 1)]) {
-                        *o += mm * h.w + a.cross(kk);
+                    for (o, e) in row.iter_mut().zip(&mk[(pm + 1) * j2..(pm + 1) * (j2 + 1)]) {
+                        for (x, y) in o.iter_mut().zip(combine(h, e)) {
+                            *x += y;
+                        }
                     }
                 }
             }
         }
         // Back from the scaled basis.
         for (k, o) in out.iter_mut().enumerate() {
-            *o /= b[qm][k % (qm + 1)] * b[qn][k / (qm + 1)];
+            let f = 1.0 / (b[qm][k % (qm + 1)] * b[qn][k / (qm + 1)]);
+            o.iter_mut().for_each(|x| *x *= f);
         }
-        (out, [qm, qn])
+        [qm, qn]
     }
 }
 
@@ -367,8 +436,10 @@ mod tests {
             assert!((q.truncate().length() - 1.0).abs() < 1e-15, "radius at {u},{v}");
             let sp = p.eval_derivs(u, v);
             assert!((sp.p - q).length() < 1e-15);
-            let fu = (p.eval((u + h).min(1.0), v) - p.eval((u - h).max(0.0), v)) / ((u + h).min(1.0) - (u - h).max(0.0));
-            let fv = (p.eval(u, (v + h).min(1.0)) - p.eval(u, (v - h).max(0.0))) / ((v + h).min(1.0) - (v - h).max(0.0));
+            let fu =
+                (p.eval((u + h).min(1.0), v) - p.eval((u - h).max(0.0), v)) / ((u + h).min(1.0) - (u - h).max(0.0));
+            let fv =
+                (p.eval(u, (v + h).min(1.0)) - p.eval(u, (v - h).max(0.0))) / ((v + h).min(1.0) - (v - h).max(0.0));
             assert!((sp.du - fu).length() < 1e-6 * sp.du.length(), "du at {u},{v}: {} vs {fu}", sp.du);
             assert!((sp.dv - fv).length() < 1e-6, "dv at {u},{v}");
             let n = p.normal(u, v).expect("regular");

@@ -5,6 +5,7 @@ use glam::{DVec3, Vec3};
 
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::patch::{BezierSurface, Patch};
+use crate::geometry::rational_patch::restrict_grid;
 use crate::math::Aabb;
 
 /// How patches are split into sub-patches.
@@ -137,6 +138,28 @@ pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
     cone_of(&normal_coefficients(p))
 }
 
+/// The Bézier coefficients `c` (of degree `deg`) of a positive multiple of a patch's `Su x Sv`:
+/// restricted to a sub-rectangle they bound that piece's normals, so a patch's are computed
+/// once for all its sub-patches.
+#[derive(Clone, Debug)]
+pub struct NormalGrid {
+    pub c: Vec<DVec3>,
+    pub deg: [usize; 2],
+}
+
+impl NormalGrid {
+    /// The coefficients of the piece over `u x v`.
+    pub fn restrict(&self, u: (f64, f64), v: (f64, f64)) -> NormalGrid {
+        let mut c = self.c.clone();
+        restrict_grid(&mut c, self.deg, u.0, u.1, v.0, v.1);
+        NormalGrid { c, deg: self.deg }
+    }
+
+    pub fn cone(&self) -> (DVec3, f64) {
+        cone_of(&self.c)
+    }
+}
+
 /// The cone around the mean direction of `n` containing all of them (zero vectors, from
 /// collapsed edges, excepted); half-angle sine 1 when they span more than a half-space.
 pub fn cone_of(n: &[DVec3]) -> (DVec3, f64) {
@@ -169,9 +192,9 @@ pub struct SubPatchBuild {
     pub bounds: Aabb,
 }
 
-fn make<S: BezierSurface>(patch_id: u32, p: &S, u: (f64, f64), v: (f64, f64)) -> SubPatchBuild {
-    let piece = p.restrict(u.0, u.1, v.0, v.1);
-    let (axis, sin) = piece.normal_cone();
+/// The sub-patch `piece`, the part over `u x v` of patch `patch_id`, with its normal cone.
+fn make<S: BezierSurface>(patch_id: u32, piece: &S, cone: (DVec3, f64), u: (f64, f64), v: (f64, f64)) -> SubPatchBuild {
+    let (axis, sin) = cone;
     // Grow the cone slightly so rounding to f32 never makes it too narrow.
     let sin = if sin >= 1.0 { 2.0 } else { (sin + 1e-4).min(1.0) };
     let corners = piece.corners();
@@ -197,11 +220,26 @@ fn make<S: BezierSurface>(patch_id: u32, p: &S, u: (f64, f64), v: (f64, f64)) ->
 pub fn split_patch(patch_id: u32, p: &Patch, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
     match p {
         Patch::Bicubic(b) => split(patch_id, b, mode, out),
-        Patch::Rational(r) => split(patch_id, r, mode, out),
+        Patch::Rational(r) => {
+            // A piece that may fold sends rays to the subdivision fallback, far dearer on a
+            // rational net: rational pieces get cones a quarter as wide (and two more levels
+            // to reach them). OCC car body, camera rays on one thread: 0.23 -> 1.19 Mrays/s,
+            // renderer memory 1.96 -> 3.90 MB.
+            let mode = match mode {
+                Subdivision::Flatness { tolerance, max_cone_degrees, max_depth } => Subdivision::Flatness {
+                    tolerance,
+                    max_cone_degrees: max_cone_degrees * 0.25,
+                    max_depth: max_depth + 2,
+                },
+                fixed => fixed,
+            };
+            split(patch_id, r, mode, out)
+        }
     }
 }
 
 fn split<S: BezierSurface>(patch_id: u32, p: &S, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
+    let normals = p.normal_grid();
     match mode {
         Subdivision::Fixed { level } => {
             let n = 1u32 << level.min(10);
@@ -209,22 +247,27 @@ fn split<S: BezierSurface>(patch_id: u32, p: &S, mode: Subdivision, out: &mut Ve
                 for i in 0..n {
                     let u = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
                     let v = (j as f64 / n as f64, (j + 1) as f64 / n as f64);
-                    out.push(make(patch_id, p, u, v));
+                    let cone = normals.restrict(u, v).cone();
+                    out.push(make(patch_id, &p.restrict(u.0, u.1, v.0, v.1), cone, u, v));
                 }
             }
         }
         Subdivision::Flatness { tolerance, max_cone_degrees, max_depth } => {
             let diag = p.bounds().diagonal().max(f64::MIN_POSITIVE);
             let max_sin = max_cone_degrees.to_radians().sin();
-            split_flat(patch_id, p, (0.0, 1.0), (0.0, 1.0), tolerance * diag, max_sin, max_depth, out);
+            let whole = p.restrict(0.0, 1.0, 0.0, 1.0);
+            split_flat(patch_id, whole, normals, (0.0, 1.0), (0.0, 1.0), tolerance * diag, max_sin, max_depth, out);
         }
     }
 }
 
+/// Halves `piece` (the part over `u x v`, with its normal coefficients) across its longer
+/// direction until it is flat and its normal cone narrow, or `depth` runs out.
 #[allow(clippy::too_many_arguments)]
 fn split_flat<S: BezierSurface>(
     id: u32,
-    p: &S,
+    piece: S,
+    normals: NormalGrid,
     u: (f64, f64),
     v: (f64, f64),
     tol: f64,
@@ -232,23 +275,28 @@ fn split_flat<S: BezierSurface>(
     depth: u32,
     out: &mut Vec<SubPatchBuild>,
 ) {
-    let piece = p.restrict(u.0, u.1, v.0, v.1);
-    let flat = piece.flatness() <= tol;
-    if depth == 0 || (flat && piece.normal_cone().1 <= max_sin) {
-        out.push(make(id, p, u, v));
-        return;
+    if depth == 0 || piece.flatness() <= tol {
+        let cone = normals.cone();
+        if depth == 0 || cone.1 <= max_sin {
+            out.push(make(id, &piece, cone, u, v));
+            return;
+        }
     }
-    // Split across the direction in which the piece is longer.
     let (len_u, len_v) = edge_lengths(&piece.corners());
-    if len_u >= len_v {
+    let ((a, b), (na, nb)) = if len_u >= len_v {
+        (piece.split_u(0.5), (normals.restrict((0.0, 0.5), (0.0, 1.0)), normals.restrict((0.5, 1.0), (0.0, 1.0))))
+    } else {
+        (piece.split_v(0.5), (normals.restrict((0.0, 1.0), (0.0, 0.5)), normals.restrict((0.0, 1.0), (0.5, 1.0))))
+    };
+    let (ra, rb) = if len_u >= len_v {
         let m = 0.5 * (u.0 + u.1);
-        split_flat(id, p, (u.0, m), v, tol, max_sin, depth - 1, out);
-        split_flat(id, p, (m, u.1), v, tol, max_sin, depth - 1, out);
+        (((u.0, m), v), ((m, u.1), v))
     } else {
         let m = 0.5 * (v.0 + v.1);
-        split_flat(id, p, u, (v.0, m), tol, max_sin, depth - 1, out);
-        split_flat(id, p, u, (m, v.1), tol, max_sin, depth - 1, out);
-    }
+        ((u, (v.0, m)), (u, (m, v.1)))
+    };
+    split_flat(id, a, na, ra.0, ra.1, tol, max_sin, depth - 1, out);
+    split_flat(id, b, nb, rb.0, rb.1, tol, max_sin, depth - 1, out);
 }
 
 /// The summed lengths of the two `u` edges and of the two `v` edges between `corners` (in

@@ -308,7 +308,8 @@ mod tests {
             let (i, j) = ((k % 4) as f64, (k / 4) as f64);
             DVec3::new(i / 1.5 - 1.0, j / 1.5 - 1.0, if (k * 7) % 3 == 0 { 0.6 } else { 0.0 })
         });
-        let s = Scene { patches: vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 }], ..Scene::default() };
+        let s =
+            Scene { patches: vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 }], ..Scene::default() };
         let ts = TraceScene::build(&s, &GeometrySettings::default());
         let cam = Camera::look_at(DVec3::new(0.5, -2.0, 2.5), DVec3::ZERO, DVec3::Z, 50.0);
         (Arc::new(s), Arc::new(ts), cam)

@@ -375,10 +375,11 @@ fn put_trims(w: &mut WireWriter, surfaces: &[TrimSurface], trims: &[PatchTrim]) 
         }
     }
     w.u64(trims.len() as u64);
-    for PatchTrim { patch, surface, s, t } in trims {
+    for PatchTrim { patch, surface, s, t, angular } in trims {
         w.u32(*patch);
         w.u32(*surface);
         [s[0], s[1], t[0], t[1]].into_iter().for_each(|c| w.f64(c));
+        w.u8(*angular as u8);
     }
 }
 
@@ -398,13 +399,19 @@ fn get_trims(r: &mut WireReader) -> Result<(Vec<TrimSurface>, Vec<PatchTrim>), W
                     return Err(WireError::Invalid { what: "trim degree", value: degree as u64 });
                 }
                 let rational = r.u8("trim kind")? != 0;
-                let w = if rational { (0..=degree).map(|_| r.f64("trim weight")).collect::<Result<Vec<_>, _>>()? } else { Vec::new() };
+                let w = if rational {
+                    (0..=degree).map(|_| r.f64("trim weight")).collect::<Result<Vec<_>, _>>()?
+                } else {
+                    Vec::new()
+                };
                 let mut p = Vec::with_capacity(degree + 1);
                 for _ in 0..=degree {
                     p.push(glam::DVec2::new(r.f64("trim point")?, r.f64("trim point")?));
                 }
                 let s = if rational { TrimSegment::rational(&p, &w) } else { TrimSegment::from_points(&p) };
-                segments.push(s.ok_or(WireError::Rejected { what: "trim segment", reason: "a weight is not positive".into() })?);
+                segments.push(
+                    s.ok_or(WireError::Rejected { what: "trim segment", reason: "a weight is not positive".into() })?,
+                );
             }
             loops.push(TrimLoop { segments });
         }
@@ -415,7 +422,8 @@ fn get_trims(r: &mut WireReader) -> Result<(Vec<TrimSurface>, Vec<PatchTrim>), W
     for _ in 0..n {
         let (patch, surface) = (r.u32("patch trim")?, r.u32("patch trim")?);
         let (s0, s1, t0, t1) = (r.f64("patch trim")?, r.f64("patch trim")?, r.f64("patch trim")?, r.f64("patch trim")?);
-        trims.push(PatchTrim { patch, surface, s: [s0, s1], t: [t0, t1] });
+        let angular = r.u8("patch trim")? != 0;
+        trims.push(PatchTrim { patch, surface, s: [s0, s1], t: [t0, t1], angular });
     }
     Ok((surfaces, trims))
 }
@@ -540,7 +548,7 @@ mod tests {
             trim_surfaces: vec![TrimSurface {
                 loops: vec![TrimLoop { segments: vec![TrimSegment::line(glam::DVec2::ZERO, glam::DVec2::X)] }],
             }],
-            patch_trims: vec![PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 2.0] }],
+            patch_trims: vec![PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 2.0], angular: true }],
             clip_planes: vec![ClipPlane { point: DVec3::new(0.5, 0.0, 0.0), normal: -DVec3::X }],
             ..Scene::default()
         }

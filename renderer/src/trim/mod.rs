@@ -224,12 +224,7 @@ impl TrimLoop {
 
     /// The same loop run backwards.
     pub fn reversed(&self) -> Self {
-        let segments = self
-            .segments
-            .iter()
-            .rev()
-            .map(TrimSegment::reversed)
-            .collect();
+        let segments = self.segments.iter().rev().map(TrimSegment::reversed).collect();
         Self { segments }
     }
 }
@@ -247,20 +242,45 @@ impl TrimSurface {
 }
 
 /// Patch `patch` belongs to trimmed surface `surface`; its `(u, v)` in `[0, 1]^2` maps to
-/// `(s, t) = (s[0] + u (s[1] - s[0]), t[0] + v (t[1] - t[0]))`.
+/// `(s, t) = (s[0] + u (s[1] - s[0]), t[0] + v (t[1] - t[0]))`, or with `angular`, `t` is the
+/// angle that an exact rational quadratic arc from `t[0]` to `t[1]` reaches at `v`
+/// ([`arc_angle`]: a surface of revolution traced exactly, trimmed in its file's angles).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PatchTrim {
     pub patch: u32,
     pub surface: u32,
     pub s: [f64; 2],
     pub t: [f64; 2],
+    pub angular: bool,
 }
 
 impl PatchTrim {
     #[inline(always)]
     pub fn map(&self, u: f64, v: f64) -> DVec2 {
-        DVec2::new(self.s[0] + u * (self.s[1] - self.s[0]), self.t[0] + v * (self.t[1] - self.t[0]))
+        let dt = self.t[1] - self.t[0];
+        let t = if self.angular { arc_angle(self.t[0], dt, v) } else { self.t[0] + v * dt };
+        DVec2::new(self.s[0] + u * (self.s[1] - self.s[0]), t)
     }
+
+    /// The `(u, v)` of a point of the surface's domain (the inverse of [`PatchTrim::map`]).
+    pub fn unmap(&self, st: DVec2) -> DVec2 {
+        let dt = self.t[1] - self.t[0];
+        let v = if self.angular { arc_param(self.t[0], dt, st.y) } else { (st.y - self.t[0]) / dt };
+        DVec2::new((st.x - self.s[0]) / (self.s[1] - self.s[0]), v)
+    }
+}
+
+/// The angle at parameter `v` of the rational quadratic arc (middle weight `cos(dt / 2)`) from
+/// angle `t0` to `t0 + dt`: `tan((angle - middle) / 2) = (2 v - 1) tan(dt / 4)`.
+#[inline]
+pub fn arc_angle(t0: f64, dt: f64, v: f64) -> f64 {
+    t0 + 0.5 * dt + 2.0 * ((2.0 * v - 1.0) * (0.25 * dt).tan()).atan()
+}
+
+/// The inverse of [`arc_angle`].
+#[inline]
+pub fn arc_param(t0: f64, dt: f64, angle: f64) -> f64 {
+    0.5 * ((0.5 * (angle - t0 - 0.5 * dt)).tan() / (0.25 * dt).tan() + 1.0)
 }
 
 /// What trimming made of a hit.

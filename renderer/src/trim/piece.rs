@@ -321,7 +321,8 @@ fn cubic_meets_rect(p: &[DVec2; 4], lo: DVec2, hi: DVec2, depth: u32) -> bool {
     if depth == 0 || inside(p[0]) || inside(p[3]) {
         return true;
     }
-    cubic_meets_rect(&restrict(p, 0.0, 0.5), lo, hi, depth - 1) || cubic_meets_rect(&restrict(p, 0.5, 1.0), lo, hi, depth - 1)
+    cubic_meets_rect(&restrict(p, 0.0, 0.5), lo, hi, depth - 1)
+        || cubic_meets_rect(&restrict(p, 0.5, 1.0), lo, hi, depth - 1)
 }
 
 fn rational_meets_rect(h: &[DVec3], lo: DVec2, hi: DVec2, depth: u32) -> bool {
@@ -470,7 +471,8 @@ fn split_rational(seg: &TrimSegment, out: &mut Vec<Piece>) {
     let (first, last) = (seg.start(), seg.end());
     let mut start = first;
     for &t in ts.iter().chain(std::iter::once(&1.0)) {
-        let (mut q, r) = if t < 1.0 { split_homogeneous(&rest, (t - prev) / (1.0 - prev)) } else { (rest.clone(), Vec::new()) };
+        let (mut q, r) =
+            if t < 1.0 { split_homogeneous(&rest, (t - prev) / (1.0 - prev)) } else { (rest.clone(), Vec::new()) };
         // Pieces chain exactly: the split points are shared.
         let k = q.len() - 1;
         q[0] = (start * q[0].z).extend(q[0].z);

@@ -39,14 +39,17 @@ pub struct PatchMap {
     pub ds: f64,
     pub t0: f64,
     pub dt: f64,
+    /// `t` is an arc's angle ([`crate::trim::PatchTrim::angular`]).
+    pub angular: bool,
 }
 
-const UNTRIMMED: PatchMap = PatchMap { grid: u32::MAX, s0: 0.0, ds: 1.0, t0: 0.0, dt: 1.0 };
+const UNTRIMMED: PatchMap = PatchMap { grid: u32::MAX, s0: 0.0, ds: 1.0, t0: 0.0, dt: 1.0, angular: false };
 
 impl PatchMap {
     #[inline(always)]
     pub fn st(&self, u: f64, v: f64) -> DVec2 {
-        DVec2::new(self.s0 + u * self.ds, self.t0 + v * self.dt)
+        let t = if self.angular { crate::trim::arc_angle(self.t0, self.dt, v) } else { self.t0 + v * self.dt };
+        DVec2::new(self.s0 + u * self.ds, t)
     }
 
     /// The `(s, t)` box of the `(u, v)` box.
@@ -117,8 +120,8 @@ impl PreparedTrims {
             let (p, g) = (pt.patch as usize, pt.surface as usize);
             if p < patch_count && g < grids.len() {
                 trimmed += (maps[p].grid == u32::MAX) as usize;
-                maps[p] =
-                    PatchMap { grid: g as u32, s0: pt.s[0], ds: pt.s[1] - pt.s[0], t0: pt.t[0], dt: pt.t[1] - pt.t[0] };
+                let (ds, dt) = (pt.s[1] - pt.s[0], pt.t[1] - pt.t[0]);
+                maps[p] = PatchMap { grid: g as u32, s0: pt.s[0], ds, t0: pt.t[0], dt, angular: pt.angular };
             }
         }
         let mut warnings = Vec::new();
@@ -219,15 +222,7 @@ impl PreparedTrims {
 
 /// The bounds of the part of `p` over `u x v` that the trim keeps (empty if none): a quadtree
 /// over the piece, `depth` levels deep, dropping quadrants wholly outside the trim.
-fn kept_bounds(
-    p: &Patch,
-    g: &TrimGrid,
-    m: &PatchMap,
-    u: (f64, f64),
-    v: (f64, f64),
-    depth: u32,
-    whole: &Aabb,
-) -> Aabb {
+fn kept_bounds(p: &Patch, g: &TrimGrid, m: &PatchMap, u: (f64, f64), v: (f64, f64), depth: u32, whole: &Aabb) -> Aabb {
     let (lo, hi) = m.st_rect(u, v);
     match g.rect_state(lo, hi) {
         RectState::Outside => Aabb::EMPTY,

@@ -58,8 +58,11 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let mut points = Vec::new();
         for tol in TOLERANCES {
             let start = Instant::now();
-            let l = import::load_with(file, &LoadOptions { tolerance: tol, conversion: import::iges::Conversion::Bicubic, cache_dir: None })
-                .with_context(|| format!("bench model {}", file.display()))?;
+            let l = import::load_with(
+                file,
+                &LoadOptions { tolerance: tol, conversion: import::iges::Conversion::Bicubic, cache_dir: None },
+            )
+            .with_context(|| format!("bench model {}", file.display()))?;
             let seconds = start.elapsed().as_secs_f64();
             let r = l.report.context("an IGES report")?;
             let peak = if k == 0 && !quick { peak_memory(file, tol) } else { None };

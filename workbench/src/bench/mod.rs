@@ -2,6 +2,7 @@
 //! PNG plots. Each group runs alone with `--only GROUP` in a few minutes at most.
 
 pub mod btf;
+pub mod cad;
 pub mod geometry;
 pub mod import;
 pub mod lighting;
@@ -21,7 +22,7 @@ pub struct BenchArgs {
     /// Output folder.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
-    /// Run one group only: geometry, session, trimming, import, btf or lighting.
+    /// Run one group only: geometry, cad, session, trimming, import, btf or lighting.
     #[arg(long)]
     pub only: Option<String>,
     /// Fewer settings and rays: a smoke run in seconds (numbers are noisier).
@@ -29,7 +30,7 @@ pub struct BenchArgs {
     pub quick: bool,
 }
 
-pub const GROUPS: &[&str] = &["geometry", "session", "trimming", "import", "btf", "lighting"];
+pub const GROUPS: &[&str] = &["geometry", "cad", "session", "trimming", "import", "btf", "lighting"];
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(g) = &a.only
@@ -50,6 +51,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     let wants = |g: &str| a.only.as_deref().is_none_or(|o| o == g);
     if wants("geometry") {
         geometry::run(&mut rep, &a.out, a.quick)?;
+    }
+    if wants("cad") {
+        cad::run(&mut rep, a.quick)?;
     }
     if wants("session") {
         session::run(&mut rep, &a.out, a.quick)?;

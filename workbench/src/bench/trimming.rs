@@ -71,14 +71,16 @@ pub fn hole_plate_scene(k: usize, trimmed: bool) -> Scene {
 /// `nu x nv` plate patches, all sharing `trim` (if any) over `[0, nu] x [0, nv]`.
 pub fn plate_scene(nu: usize, nv: usize, trim: Option<TrimSurface>) -> Scene {
     let patches = plate_patches(nu, nv);
-    let mut scene =
-        Scene { patches: patches.iter().map(|&patch| ScenePatch { patch: patch.into(), material: 0 }).collect(), ..Scene::default() };
+    let mut scene = Scene {
+        patches: patches.iter().map(|&patch| ScenePatch { patch: patch.into(), material: 0 }).collect(),
+        ..Scene::default()
+    };
     if let Some(trim) = trim {
         scene.trim_surfaces.push(trim);
         scene.patch_trims = (0..nu * nv)
             .map(|p| {
                 let (i, j) = ((p % nu) as f64, (p / nu) as f64);
-                PatchTrim { patch: p as u32, surface: 0, s: [i, i + 1.0], t: [j, j + 1.0] }
+                PatchTrim { patch: p as u32, surface: 0, s: [i, i + 1.0], t: [j, j + 1.0], angular: false }
             })
             .collect();
     }
