@@ -147,6 +147,9 @@ struct ObjectDef {
     translate: Option<[f64; 3]>,
     rotate: Option<[f64; 3]>,
     scale: Option<Spanned<Triple>>,
+    /// An IGES object as the paper's bicubic patches within this tolerance (relative to its
+    /// diagonal), for comparison; absent: exact.
+    bicubic: Option<Spanned<f64>>,
 }
 
 /// The object's patches as one trimmed surface.
@@ -599,8 +602,24 @@ impl Builder<'_> {
             None => None,
         };
         let (first_patch, first_triangle, parts) = (scene.patches.len(), scene.triangles.len(), scene.parts.len());
+        let conversion = match &d.bicubic {
+            Some(t) if !(t.get_ref().is_finite() && *t.get_ref() > 0.0) => {
+                return Err(
+                    self.err(t.span(), format!("`bicubic` must be a positive tolerance, found {}", t.get_ref()))
+                );
+            }
+            Some(t) => crate::iges::Options { tolerance: *t.get_ref(), conversion: crate::iges::Conversion::Bicubic },
+            None => crate::iges::Options::default(),
+        };
+        let iges_file = d.file.as_ref().is_some_and(|f| {
+            let f = f.get_ref().to_ascii_lowercase();
+            f.ends_with(".igs") || f.ends_with(".iges")
+        });
+        if let (Some(t), false) = (&d.bicubic, iges_file) {
+            return Err(self.err(t.span(), "`bicubic` applies to IGES objects only"));
+        }
         let placed = match (&d.file, &d.plane, &d.patches) {
-            (Some(f), None, None) => self.model(f, material, &xf, scene, warnings),
+            (Some(f), None, None) => self.model(f, material, &xf, &conversion, scene, warnings),
             (None, None, Some(ps)) => {
                 for (k, cps) in ps.get_ref().iter().enumerate() {
                     let cp: [DVec3; 16] =
@@ -729,6 +748,7 @@ impl Builder<'_> {
         f: &Spanned<String>,
         material: Option<u32>,
         xf: &Transform,
+        iges: &crate::iges::Options,
         scene: &mut Scene,
         warnings: &mut Vec<String>,
     ) -> Result<(), ImportError> {
@@ -751,7 +771,7 @@ impl Builder<'_> {
             if !path.exists() {
                 return Err(self.err(f.span(), format!("cannot read object file `{name}` ({})", path.display())));
             }
-            let imported = crate::iges::load_iges(&path, &crate::iges::Options::default())?;
+            let imported = crate::iges::load_iges(&path, iges)?;
             warnings.extend(imported.warnings);
             let mut model = imported.scene;
             for p in model.patches.iter_mut() {

@@ -286,3 +286,21 @@ fn variants_replace_materials_by_name_and_objects_are_parts() {
     let e = crate::load(&dir.join("scene.toml")).err().map(|e| e.to_string()).unwrap_or_default();
     assert!(e.contains("scene.toml:4") && e.contains("`chrome`, which the scene does not define"), "{e}");
 }
+
+#[test]
+fn iges_objects_are_exact_unless_the_scene_asks_for_bicubics() {
+    let knob = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/occ/knob.igs"))
+        .expect("the knob model");
+    let exact = fixture("iges-exact", &[("knob.igs", &knob), ("scene.toml", "[[object]]\nfile = \"knob.igs\"\n")]);
+    let s = load_scene(&exact).expect("loads").scene;
+    assert_eq!(s.patches.len(), 32);
+    assert!(s.patches.iter().all(|p| p.patch.is_rational()), "the knob's surfaces are rational");
+    let scene = "[[object]]\nfile = \"knob.igs\"\nbicubic = 1e-4\n";
+    let fitted = fixture("iges-bicubic", &[("knob.igs", &knob), ("scene.toml", scene)]);
+    let s = load_scene(&fitted).expect("loads").scene;
+    assert!(s.patches.len() > 32 && s.patches.iter().all(|p| p.patch.as_bicubic().is_some()), "{}", s.patches.len());
+    let e = error("bicubic-obj", "[[object]]\nfile = \"patch.txt\"\nbicubic = 1e-4\n");
+    assert!(e.contains("scene.toml:3: `bicubic` applies to IGES objects only"), "{e}");
+    let e = error("bicubic-neg", "[[object]]\nfile = \"knob.igs\"\nbicubic = -1\n");
+    assert!(e.contains("`bicubic` must be a positive tolerance"), "{e}");
+}
