@@ -3,6 +3,7 @@
 # model, wait for frames, screenshot the screen and assert that the viewport shows more than
 # one colour (neither blank nor the background alone).
 # Needs: xvfb-run, xauth, ImageMagick (import, /usr/bin/convert, identify); .ci/run installs them.
+# The test suite runs it (workbench/tests/window.rs) where they are installed.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -13,7 +14,7 @@ if [ -z "${GUI_SMOKE_INNER:-}" ]; then
 fi
 
 model="${1:-data/models/iges/bladex_root.iges}"
-bin=target/release/freeform
+bin="${FREEFORM_BIN:-target/release/freeform}"
 out="${GUI_SMOKE_OUT:-$(mktemp -d /tmp/freeform-gui-smoke.XXXXXX)}"
 mkdir -p "$out"
 # A fresh home: no settings from earlier runs.
