@@ -1,10 +1,10 @@
 //! Rational Bézier pieces of any degree to the renderer's patches, and curve pieces to trim
-//! segments of degree 1 to 3.
+//! segments (exact; fitted cubics only where the renderer cannot take the degree).
 //!
 //! - Polynomial pieces of degree <= 3: exact degree elevation to bicubics (the fast path).
 //! - [`Conversion::Exact`] (the default): every other piece as the rational Bézier patch it is.
-//! - [`Conversion::Bicubic`] (the paper's pipeline, for comparison): rational pieces, or degree
-//!   > 3, become the bicubic interpolating the piece at the 4 x 4 grid
+//! - [`Conversion::Bicubic`] (the paper's pipeline, for comparison): rational pieces, or
+//!   degree above 3, become the bicubic interpolating the piece at the 4 x 4 grid
 //!   `{0, 1/3, 2/3, 1}^2` (corners and edge curves shared with neighbours that are split the
 //!   same way), checked against the piece on a 6 x 6 grid of points between the nodes and split
 //!   in four until that error is under half the tolerance (at most depth 6). Curves likewise.
@@ -14,7 +14,7 @@
 use glam::{DVec2, DVec3};
 use renderer::geometry::bezier_patch::BezierPatch;
 use renderer::geometry::patch::Patch;
-use renderer::geometry::rational_patch::RationalPatch;
+use renderer::geometry::rational_patch::{MAX_DEGREE, RationalPatch};
 use renderer::trim::TrimSegment;
 
 use super::nurbs::{CurvePiece, H, SurfacePiece, project};
@@ -62,21 +62,11 @@ pub struct ConvertStats {
     pub unmet: usize,
 }
 
+/// The Bernstein basis of degree `n` (at most the renderer's, as the reader checks) at `t`.
 fn bernstein(n: usize, t: f64) -> Vec<f64> {
-    // de Casteljau-style triangle: stable for any degree.
-    let mut b = vec![0.0; n + 1];
-    b[0] = 1.0;
-    let s = 1.0 - t;
-    for j in 1..=n {
-        let mut saved = 0.0;
-        for x in b.iter_mut().take(j) {
-            let tmp = *x;
-            *x = saved + s * tmp;
-            saved = t * tmp;
-        }
-        b[j] = saved;
-    }
-    b
+    let mut b = [0.0; MAX_DEGREE + 1];
+    renderer::geometry::rational_patch::bernstein(n, t, &mut b);
+    b[..=n].to_vec()
 }
 
 /// The rational piece at local `(u, v)` in `[0, 1]^2`.

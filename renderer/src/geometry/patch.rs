@@ -10,6 +10,8 @@ use crate::geometry::subpatch;
 use crate::intersect::subdivision;
 use crate::math::Aabb;
 
+// The bicubic inline: the hot path reads its control points without an indirection.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Patch {
     Bicubic(BezierPatch),

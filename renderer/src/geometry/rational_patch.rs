@@ -327,8 +327,9 @@ impl RationalPatch {
     /// positive factor). Scratch space per thread: the subdivision fallback asks this of
     /// every piece it visits.
     pub fn jacobian_has_one_sign(&self) -> bool {
+        type Scratch = std::cell::RefCell<(Vec<[f64; 3]>, Vec<[f64; 1]>)>;
         thread_local! {
-            static SCRATCH: std::cell::RefCell<(Vec<[f64; 3]>, Vec<[f64; 1]>)> = const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+            static SCRATCH: Scratch = const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
         }
         SCRATCH.with_borrow_mut(|(mk, c)| {
             self.trilinear_products(

@@ -246,16 +246,6 @@ pub fn rational_crossings(p: &[DVec4], tol: f64, depth: u32) -> Option<i32> {
     if depth >= 40 {
         return None;
     }
-    // De Casteljau at 1/2 on the homogeneous points.
-    let n = p.len();
-    let (mut left, mut right) = (Vec::with_capacity(n), vec![DVec4::ZERO; n]);
-    let mut work = p.to_vec();
-    for k in 0..n {
-        left.push(work[0]);
-        right[n - 1 - k] = work[n - 1 - k];
-        for i in 0..n - 1 - k {
-            work[i] = (work[i] + work[i + 1]) * 0.5;
-        }
-    }
+    let (left, right) = crate::trim::split_homogeneous(p, 0.5);
     Some(rational_crossings(&left, tol, depth + 1)? + rational_crossings(&right, tol, depth + 1)?)
 }

@@ -21,6 +21,7 @@ pub mod repair;
 
 use glam::{DVec2, DVec3};
 
+use crate::geometry::bezier_patch::Lerp;
 pub use crate::geometry::rational_patch::MAX_DEGREE;
 
 /// A rational Bézier curve segment of degree 1 to [`MAX_DEGREE`] in the `(s, t)` domain: the
@@ -157,16 +158,17 @@ pub fn de_casteljau(h: &[DVec3], t: f64) -> (DVec3, DVec3) {
     (b[0].lerp(b[1], t), (b[1] - b[0]) * n as f64)
 }
 
-/// The homogeneous curve `h` split at `t` into its parts over `[0, t]` and `[t, 1]`.
-pub fn split_homogeneous(h: &[DVec3], t: f64) -> (Vec<DVec3>, Vec<DVec3>) {
+/// The Bézier curve `h` (of any point type; homogeneous for a rational curve) split at `t`
+/// into its parts over `[0, t]` and `[t, 1]` (de Casteljau).
+pub fn split_homogeneous<P: Lerp>(h: &[P], t: f64) -> (Vec<P>, Vec<P>) {
     let n = h.len();
-    let (mut left, mut right) = (Vec::with_capacity(n), vec![DVec3::ZERO; n]);
+    let (mut left, mut right) = (Vec::with_capacity(n), h.to_vec());
     let mut work = h.to_vec();
     for k in 0..n {
         left.push(work[0]);
         right[n - 1 - k] = work[n - 1 - k];
         for i in 0..n - 1 - k {
-            work[i] = work[i].lerp(work[i + 1], t);
+            work[i] = work[i].lerp_to(work[i + 1], t);
         }
     }
     (left, right)
