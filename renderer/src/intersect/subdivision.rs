@@ -13,6 +13,12 @@ use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, admissible, newto
 
 const MAX_DEPTH: u32 = 64;
 
+/// A ray lying in a surface (a line on a ruled face, seen along it) meets it everywhere along
+/// that line: past this many roots of one piece the search stops, so such a ray costs a bounded
+/// time instead of one root per tolerance of its length (the car body's symmetry-plane rays
+/// took minutes). Pieces are searched nearest first, so the closest roots are kept.
+const MAX_HITS: usize = 64;
+
 struct Search<'a, S: BezierSurface, F: FnMut(PatchHit)> {
     patch: &'a S,
     rp: &'a RayPlanes,
@@ -82,6 +88,9 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
     /// `graph`: the piece is known to be crossed at most once (inherited by sub-pieces);
     /// `newton_failed`: Newton from its centre is known to fail.
     fn rec(&mut self, q: &S, u: (f64, f64), v: (f64, f64), depth: u32, graph: bool, newton_failed: bool) {
+        if self.hits.len() >= MAX_HITS {
+            return;
+        }
         let b = q.bounds();
         let tol = self.tol;
         if b.min.x > tol || b.max.x < -tol || b.min.y > tol || b.max.y < -tol {
