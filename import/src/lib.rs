@@ -154,10 +154,16 @@ pub fn load(path: &Path) -> Result<Loaded, ImportError> {
     load_with(path, &LoadOptions::default())
 }
 
+/// Whether `path` names an IGES file (`.igs`, `.iges`, any case).
+pub fn is_iges(path: &Path) -> bool {
+    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+    matches!(ext.as_deref(), Some("igs" | "iges"))
+}
+
 /// [`load`] with a tolerance and a model cache for IGES files.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
     let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    if matches!(ext.as_deref(), Some("igs" | "iges")) {
+    if is_iges(path) {
         return load_iges_cached(path, opts);
     }
     if ext.as_deref() == Some("ffmodel") {

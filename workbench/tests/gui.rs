@@ -301,3 +301,26 @@ fn gui_interleaved_sampling_and_edge_rays_reach_the_session() {
     let s = Workbench::new(bad, None).session_settings();
     assert_eq!((s.interleave, s.edge_rays), (0, renderer::interleave::MAX_EDGE_RAYS));
 }
+
+#[test]
+fn gui_iges_models_open_exact_and_switch_to_the_papers_bicubics() {
+    let knob = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/occ/knob.igs");
+    let mut h = harness(Workbench::new(small(), Some(knob)));
+    settle(&mut h, "the knob, exact", |w| w.job.is_none() && w.scene.patches.len() == 32);
+    assert!(h.state().scene.patches.iter().all(|p| p.patch.is_rational()));
+    click(&mut h, "View");
+    click(&mut h, "bicubic (the paper's)");
+    assert_eq!(h.state().settings.bicubic, Some(1e-6));
+    settle(&mut h, "the knob as bicubics", |w| {
+        w.job.is_none() && w.scene.patches.len() > 32 && w.scene.patches.iter().all(|p| p.patch.as_bicubic().is_some())
+    });
+    if h.query_by_label("exact").is_none() {
+        click(&mut h, "View"); // the menu closed with the model's reopening
+    }
+    click(&mut h, "exact");
+    assert_eq!(h.state().settings.bicubic, None);
+    settle(&mut h, "the knob, exact again", |w| w.job.is_none() && w.scene.patches.len() == 32);
+    // A settings file's unusable tolerance falls back to exact.
+    let bad = Settings { bicubic: Some(f64::NAN), ..small() };
+    assert_eq!(bad.load_options().conversion, import::iges::Conversion::Exact);
+}

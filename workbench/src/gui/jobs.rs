@@ -51,11 +51,9 @@ impl Job {
 
     /// Imports `path` (by its extension, as `import::load` does; IGES through the converted-model
     /// cache) and builds it.
-    pub fn open(path: PathBuf) -> Job {
+    pub fn open(path: PathBuf, opts: import::LoadOptions) -> Job {
         let label = format!("opening {}", path.display());
         Job::spawn(label, move |cancel| {
-            let opts =
-                import::LoadOptions { cache_dir: import::cache::default_dir(), ..import::LoadOptions::default() };
             let loaded = import::load_with(&path, &opts).map_err(|e| e.to_string())?;
             if cancel.load(Ordering::Acquire) {
                 return Err("cancelled".into());

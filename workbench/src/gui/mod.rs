@@ -74,6 +74,9 @@ pub struct Settings {
     pub interleave: u32,
     /// With interleaving: camera rays per sample on pixels at a discontinuity.
     pub edge_rays: u32,
+    /// IGES models as the paper's bicubic patches within this tolerance (relative to the
+    /// diagonal), for comparison; `None`: exact, the file's own surfaces.
+    pub bicubic: Option<f64>,
 }
 
 impl Default for Settings {
@@ -90,6 +93,7 @@ impl Default for Settings {
             render_threads: 0,
             interleave: 0,
             edge_rays: 2,
+            bicubic: None,
         }
     }
 }
@@ -102,6 +106,17 @@ impl Settings {
         self.recent.retain(|q| *q != p);
         self.recent.insert(0, p);
         self.recent.truncate(MAX_RECENT);
+    }
+
+    /// How IGES models are imported (an unusable tolerance from a settings file: exact).
+    pub fn load_options(&self) -> import::LoadOptions {
+        let cache_dir = import::cache::default_dir();
+        match self.bicubic.filter(|t| *t > 0.0 && t.is_finite()) {
+            Some(tolerance) => {
+                import::LoadOptions { tolerance, conversion: import::iges::Conversion::Bicubic, cache_dir }
+            }
+            None => import::LoadOptions { cache_dir, ..import::LoadOptions::default() },
+        }
     }
 
     pub fn tone_map(&self, hdr_scene: bool) -> ToneMap {
@@ -258,7 +273,7 @@ impl Workbench {
         self.job = Some(if jobs::is_environment(&path) {
             Job::environment(path, self.settings.environment_samples)
         } else {
-            Job::open(path)
+            Job::open(path, self.settings.load_options())
         });
     }
 
@@ -692,6 +707,27 @@ impl Workbench {
                     if before != (self.settings.tone, self.settings.exposure_ev) {
                         // Re-map the film on show.
                         self.film.invalidate();
+                    }
+                    ui.separator();
+                    let before = self.settings.bicubic;
+                    ui.label("IGES surfaces");
+                    ui.horizontal(|ui| {
+                        ui.radio_value(&mut self.settings.bicubic, None, "exact")
+                            .on_hover_text("the file's own NURBS, as rational Bézier patches of their degree");
+                        let fitted = self.settings.bicubic.unwrap_or(1e-6);
+                        ui.radio_value(&mut self.settings.bicubic, Some(fitted), "bicubic (the paper's)")
+                            .on_hover_text("fitted by bicubic patches within a tolerance, for comparison");
+                    });
+                    let mut reopen = before != self.settings.bicubic;
+                    if let Some(mut t) = self.settings.bicubic {
+                        let slider = egui::Slider::new(&mut t, 1e-8..=1e-2).logarithmic(true);
+                        let r = ui.add(slider.text("bicubic tolerance (of the diagonal)"));
+                        self.settings.bicubic = Some(t);
+                        reopen |= r.drag_stopped() || (r.changed() && !r.dragged());
+                    }
+                    // The open model again, with the new conversion.
+                    if reopen && let Some(p) = self.doc.path.clone().filter(|p| import::is_iges(p)) {
+                        self.open(p);
                     }
                 });
                 ui.separator();
