@@ -308,7 +308,7 @@ impl RationalPatch {
     pub fn normal_coefficients(&self) -> (Vec<DVec3>, [usize; 2]) {
         // The pair (Hu, Hv) = ((Bu, beta), (Bv, gamma)) as M = Bu x Bv and K = gamma Bu - beta
         // Bv; then with H = (A, alpha), T = alpha M + A x K.
-        let (mut mk, mut c) = (Vec::new(), Vec::new());
+        let mut scratch = Scratch::default();
         let deg = self.trilinear_products(
             |a, b| {
                 let (ba, bb) = (a.truncate(), b.truncate());
@@ -316,10 +316,10 @@ impl RationalPatch {
                 [m.x, m.y, m.z, k.x, k.y, k.z]
             },
             |h, mk| (DVec3::from_slice(&mk[..3]) * h.w + h.truncate().cross(DVec3::from_slice(&mk[3..]))).to_array(),
-            &mut mk,
-            &mut c,
+            &mut scratch,
+            true,
         );
-        (c.into_iter().map(DVec3::from_array).collect(), deg)
+        (scratch.out.into_iter().map(DVec3::from_array).collect(), deg)
     }
 
     /// Whether the `z` component alone of [`Self::normal_coefficients`] has one sign (for a
@@ -327,18 +327,17 @@ impl RationalPatch {
     /// positive factor). Scratch space per thread: the subdivision fallback asks this of
     /// every piece it visits.
     pub fn jacobian_has_one_sign(&self) -> bool {
-        type Scratch = std::cell::RefCell<(Vec<[f64; 3]>, Vec<[f64; 1]>)>;
         thread_local! {
-            static SCRATCH: Scratch = const { std::cell::RefCell::new((Vec::new(), Vec::new())) };
+            static SCRATCH: std::cell::RefCell<Scratch<3, 1>> = std::cell::RefCell::new(Scratch::default());
         }
-        SCRATCH.with_borrow_mut(|(mk, c)| {
+        SCRATCH.with_borrow_mut(|scratch| {
             self.trilinear_products(
                 |a, b| [a.x * b.y - a.y * b.x, a.x * b.w - b.x * a.w, a.y * b.w - b.y * a.w],
                 |h, mk| [mk[0] * h.w + h.x * mk[2] - h.y * mk[1]],
-                mk,
-                c,
+                scratch,
+                false,
             );
-            crate::geometry::subpatch::one_sign(c.iter().map(|[z]| *z))
+            crate::geometry::subpatch::one_sign(scratch.out.iter().map(|[z]| *z))
         })
     }
 
@@ -350,25 +349,35 @@ impl RationalPatch {
         &self,
         pair: impl Fn(DVec4, DVec4) -> [f64; A],
         combine: impl Fn(DVec4, &[f64; A]) -> [f64; B],
-        mk: &mut Vec<[f64; A]>,
-        out: &mut Vec<[f64; B]>,
+        scratch: &mut Scratch<A, B>,
+        rescale: bool,
     ) -> [usize; 2] {
         let [m, n] = self.deg;
         let s = m + 1;
         let b = binomials();
-        let hu = |i: usize, j: usize| (self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j]);
-        let hv = |i: usize, j: usize| (self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j]);
+        // The scaled nets of Hu / m (degree (m - 1, n)), Hv / n (degree (m, n - 1)) and H.
+        let Scratch { nets, mk, out } = scratch;
+        nets.clear();
+        nets.extend((0..=n).flat_map(|j| (0..m).map(move |i| (i, j))).map(|(i, j)| {
+            (self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j])
+        }));
+        nets.extend((0..n).flat_map(|j| (0..=m).map(move |i| (i, j))).map(|(i, j)| {
+            (self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j])
+        }));
+        nets.extend((0..=n).flat_map(|j| (0..=m).map(move |i| (i, j))).map(|(i, j)| self.cp[i + s * j] * (b[m][i] * b[n][j])));
+        let (hu, rest) = nets.split_at(m * (n + 1));
+        let (hv, h) = rest.split_at((m + 1) * n);
         // The pair: degree (2m - 1, 2n - 1).
         let (pm, pn) = (2 * m - 1, 2 * n - 1);
         mk.clear();
         mk.resize((pm + 1) * (pn + 1), [0.0; A]);
         for j1 in 0..=n {
             for i1 in 0..m {
-                let a = hu(i1, j1);
+                let a = hu[i1 + m * j1];
                 for j2 in 0..n {
                     let row = &mut mk[(pm + 1) * (j1 + j2) + i1..];
-                    for (i2, e) in row.iter_mut().take(m + 1).enumerate() {
-                        for (x, y) in e.iter_mut().zip(pair(a, hv(i2, j2))) {
+                    for (e, bh) in row.iter_mut().zip(&hv[(m + 1) * j2..(m + 1) * (j2 + 1)]) {
+                        for (x, y) in e.iter_mut().zip(pair(a, *bh)) {
                             *x += y;
                         }
                     }
@@ -381,24 +390,34 @@ impl RationalPatch {
         out.resize((qm + 1) * (qn + 1), [0.0; B]);
         for j1 in 0..=n {
             for i1 in 0..=m {
-                let h = self.cp[i1 + s * j1] * (b[m][i1] * b[n][j1]);
+                let hh = h[i1 + s * j1];
                 for j2 in 0..=pn {
                     let row = &mut out[(qm + 1) * (j1 + j2) + i1..];
                     for (o, e) in row.iter_mut().zip(&mk[(pm + 1) * j2..(pm + 1) * (j2 + 1)]) {
-                        for (x, y) in o.iter_mut().zip(combine(h, e)) {
+                        for (x, y) in o.iter_mut().zip(combine(hh, e)) {
                             *x += y;
                         }
                     }
                 }
             }
         }
-        // Back from the scaled basis.
-        for (k, o) in out.iter_mut().enumerate() {
-            let f = 1.0 / (b[qm][k % (qm + 1)] * b[qn][k / (qm + 1)]);
-            o.iter_mut().for_each(|x| *x *= f);
+        // Back from the scaled basis (positive factors: signs and cones need not).
+        if rescale {
+            for (k, o) in out.iter_mut().enumerate() {
+                let f = 1.0 / (b[qm][k % (qm + 1)] * b[qn][k / (qm + 1)]);
+                o.iter_mut().for_each(|x| *x *= f);
+            }
         }
         [qm, qn]
     }
+}
+
+/// Working space of [`RationalPatch::trilinear_products`].
+#[derive(Default)]
+struct Scratch<const A: usize, const B: usize> {
+    nets: Vec<DVec4>,
+    mk: Vec<[f64; A]>,
+    out: Vec<[f64; B]>,
 }
 
 /// Binomial coefficients `C(n, k)` for `n` up to `3 * MAX_DEGREE`.
