@@ -3,8 +3,9 @@
 //! - A sphere of eight rational biquadratic octants (poles are collapsed edges) against the
 //!   closed-form ray/sphere answer: random, grazing and inside-out rays.
 //! - The OCC models imported exact (the default) against the subdivision-only reference at
-//!   tolerance 1e-13: camera rays, random rays at surface points, and rays aimed 1e-7 to 1e-4
-//!   of the trim domain inside and outside trim edges.
+//!   tolerance 1e-13: camera rays, random rays at surface points, grazing rays 1e-7 to 1e-3 of
+//!   the diagonal off the surface, and rays aimed 1e-7 to 1e-4 of the trim domain inside and
+//!   outside trim edges.
 //! - Bad NURBS input (weights <= 0 or NaN, degree above 25, decreasing or NaN knots) named
 //!   with its entity and D line, never a panic.
 
@@ -187,6 +188,16 @@ fn occ_models_traced_exact_agree_with_the_subdivision_reference() {
                 let target = p.eval(uv.x, uv.y);
                 rays.push(Ray::new(target + n * (0.3 * diag), -n));
             }
+        }
+        // Grazing rays: along a tangent, 1e-7 to 1e-3 of the diagonal off the surface (either side).
+        for k in 0..300 {
+            let p = &scene.patches[(rng.next_f64() * scene.patches.len() as f64) as usize].patch;
+            let (u, v) = (rng.range(0.05, 0.95), rng.range(0.05, 0.95));
+            let Some(n) = p.normal(u, v) else { continue };
+            let tangent = n.cross(rng.direction()).normalize_or_zero();
+            let delta = [1e-7, 1e-5, 1e-3][k % 3] * if k % 6 < 3 { 1.0 } else { -1.0 } * diag;
+            let o = p.eval(u, v) + n * delta - tangent * (0.5 * diag);
+            rays.push(Ray::new(o, tangent));
         }
         let (mut hits, mut disagree, mut worst) = (0usize, 0usize, 0.0f64);
         for ray in &rays {
