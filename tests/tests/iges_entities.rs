@@ -69,6 +69,30 @@ fn ruled_surfaces_join_their_curves_by_parameter_or_arc_length() {
     }
 }
 
+#[test]
+fn ruled_surfaces_by_parameter_are_exact_between_rational_curves() {
+    // Two rational quarter circles of radius 1 at z = 0 and z = 1 (126, weights 1, 1/sqrt 2,
+    // 1): form 1 joins them into an exact quarter cylinder; a circle and a line into a cone-like
+    // rational surface that must equal (1 - v) C1 + v C2 exactly.
+    let arc = |z: &str| format!("2,2,0,0,0,0,0,0,0,1,1,1,1,0.7071067811865476,1,1,0,{z},1,1,{z},0,1,{z},0,1,0,0,1");
+    let (arc0, arc1) = (arc("0"), arc("1"));
+    let (s, r, w) = load(&[E::sub(126, 0, &arc0), E::sub(126, 0, &arc1), E::new(118, 1, "1,3,0,0")]);
+    assert_eq!((r.nurbs_surfaces, r.failed, r.approximated_pieces), (1, 0, 0), "{w:?} {r}");
+    assert!(s.patches.iter().all(|p| p.patch.is_rational() && p.patch.degree() == [4, 1]));
+    for p in &s.patches {
+        for k in 0..=10 {
+            for j in 0..=4 {
+                let x = p.patch.eval(k as f64 / 10.0, j as f64 / 4.0);
+                assert!((x.truncate().length() - 1.0).abs() < 1e-14, "radius {} at {x}", x.truncate().length());
+            }
+        }
+    }
+    let (s, r, w) = load(&[E::sub(126, 0, &arc0), E::sub(110, 0, "0,0,1,1,1,1"), E::new(118, 1, "1,3,0,0")]);
+    assert_eq!((r.failed, r.approximated_pieces), (0, 0), "{w:?}");
+    assert!(r.max_error < 1e-14, "{r}");
+    assert_eq!(s.origins[0].approximated, false);
+}
+
 /// The unit square z = 0 as a bilinear 128.
 const SQUARE: &str = "1,1,1,1,0,0,1,0,0,0,0,1,1,0,0,1,1,1,1,1,1,0,0,0,1,0,0,0,1,0,1,1,0,0,1,0,1";
 

@@ -96,7 +96,7 @@ fn eval_curve(p: &CurvePiece, t: f64) -> DVec2 {
 }
 
 /// Raises a Bézier control polygon by one degree (exact).
-fn elevate<T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>>(p: &[T]) -> Vec<T> {
+pub fn elevate<T: Copy + std::ops::Mul<f64, Output = T> + std::ops::Add<Output = T>>(p: &[T]) -> Vec<T> {
     let n = p.len() - 1;
     let mut q = Vec::with_capacity(n + 2);
     q.push(p[0]);

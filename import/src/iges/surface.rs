@@ -5,7 +5,7 @@
 
 use glam::{DAffine3, DVec2, DVec3};
 
-use super::convert::{Conversion, ConvertStats, Converted, fit, piece_to_patches};
+use super::convert::{Conversion, ConvertStats, Converted, elevate, fit, piece_to_patches};
 use super::model::{Entry, Model};
 use super::nurbs::{NurbsCurve, NurbsSurface, SurfacePiece, project};
 use super::params::{EntityError, R};
@@ -164,6 +164,90 @@ impl Ruled {
             xf.transform_point3(c.eval3(self.param(k, u)))
         };
         at(0) * (1.0 - v) + at(1) * v
+    }
+
+    /// Curve `k` as homogeneous Bézier pieces (model space) over the relative positions
+    /// `[u0, u1]` they cover, in increasing `u` (the second curve reversed under DIRFLG).
+    fn relative_pieces(&self, k: usize) -> Vec<(Vec<glam::DVec4>, [f64; 2])> {
+        let (c, xf) = &self.curves[k];
+        let [lo, hi] = c.domain();
+        let rel = |x: f64| (x - lo) / (hi - lo);
+        let mut out: Vec<(Vec<glam::DVec4>, [f64; 2])> = c
+            .bezier_pieces()
+            .into_iter()
+            .map(|p| {
+                let h = p.pts.iter().map(|h| (xf.transform_point3(project(*h)) * h[3]).extend(h[3])).collect();
+                (h, [rel(p.span[0]), rel(p.span[1])])
+            })
+            .collect();
+        if k == 1 && self.reversed {
+            out.reverse();
+            for (h, r) in out.iter_mut() {
+                h.reverse();
+                *r = [1.0 - r[1], 1.0 - r[0]];
+            }
+        }
+        out
+    }
+
+    /// Form 1 as exact patches: both curves split at the union of their span breaks and
+    /// raised to one degree `p`; with `A = (X_a, w_a)` and `B = (X_b, w_b)` over a span,
+    /// `S = ((1 - v) X_a w_b + v X_b w_a) / (w_a w_b)`, rational of degree `(2p, 1)` (degree
+    /// `(p, 1)` where both are polynomial).
+    fn exact_patches(&self, out: &mut Vec<Converted>, stats: &mut ConvertStats) -> Result<usize, String> {
+        let pieces = [self.relative_pieces(0), self.relative_pieces(1)];
+        if pieces.iter().any(|p| p.is_empty()) {
+            return Err("a curve of the ruled surface has no span".into());
+        }
+        let breaks = self.breaks();
+        let (p, rational) = self.exact_degree();
+        // Curve k over the relative range [a, b] (inside one of its pieces) at degree p.
+        let part = |k: usize, a: f64, b: f64| -> Vec<glam::DVec4> {
+            let (h, r) = pieces[k]
+                .iter()
+                .find(|(_, r)| a >= r[0] - 1e-12 && b <= r[1] + 1e-12)
+                .or_else(|| pieces[k].last())
+                .expect("a curve has pieces");
+            let w = (r[1] - r[0]).max(f64::MIN_POSITIVE);
+            let (a, b) = (((a - r[0]) / w).clamp(0.0, 1.0), ((b - r[0]) / w).clamp(0.0, 1.0));
+            let right = if a > 0.0 { renderer::trim::split_homogeneous(h, a).1 } else { h.clone() };
+            let mut q = if b < 1.0 { renderer::trim::split_homogeneous(&right, (b - a) / (1.0 - a)).0 } else { right };
+            while q.len() < p + 1 {
+                q = elevate(&q);
+            }
+            q
+        };
+        for span in breaks.windows(2) {
+            let (a, b) = (part(0, span[0], span[1]), part(1, span[0], span[1]));
+            let (deg, cp) = if rational {
+                // Bernstein products of degree p x p: X_a w_b and X_b w_a over w_a w_b.
+                let bin = renderer::geometry::rational_patch::binomials();
+                let mut rows = vec![glam::DVec4::ZERO; 2 * (2 * p + 1)];
+                for i in 0..=p {
+                    for j in 0..=p {
+                        let f = bin[p][i] * bin[p][j] / bin[2 * p][i + j];
+                        let w = a[i].w * b[j].w;
+                        rows[i + j] += (a[i].truncate() * b[j].w).extend(w) * f;
+                        rows[2 * p + 1 + i + j] += (b[i].truncate() * a[j].w).extend(a[j].w * b[i].w) * f;
+                    }
+                }
+                ([2 * p, 1], rows)
+            } else {
+                let unit = |q: &glam::DVec4| (q.truncate() / q.w).extend(1.0);
+                ([p, 1], a.iter().chain(&b).map(unit).collect())
+            };
+            let patch = RationalPatch::new(deg, cp).map_err(|e| e.to_string())?;
+            out.push(Converted { patch: patch.into(), s: [span[0], span[1]], t: [0.0, 1.0], angular: false });
+            stats.exact_pieces += 1;
+        }
+        Ok(breaks.len() - 1)
+    }
+
+    /// The curves' common degree `p` and whether either is rational: the exact patches are of
+    /// degree `(p, 1)`, or `(2 p, 1)` when rational.
+    fn exact_degree(&self) -> (usize, bool) {
+        let p = self.curves.iter().map(|(c, _)| c.deg).max().unwrap_or(1);
+        (p, self.curves.iter().any(|(c, _)| c.rational))
     }
 
     /// Both curves' Bézier span breaks as relative positions (form 1), or 8 equal spans.
@@ -409,6 +493,18 @@ impl Surface {
         Ok(match self {
             Self::Nurbs(n) => pieces_to_patches(&n.bezier_pieces(), conversion, tol, out, stats)?,
             Self::Spline(s) => pieces_to_patches(&s.pieces(), conversion, tol, out, stats)?,
+            // Form 1 exact (form 0 joins by arc length, which no rational patch does), within the
+            // renderer's degree.
+            Self::Ruled(r)
+                if conversion == Conversion::Exact
+                    && r.arc_tables.is_none()
+                    && match r.exact_degree() {
+                        (p, true) => 2 * p <= renderer::geometry::rational_patch::MAX_DEGREE,
+                        _ => true,
+                    } =>
+            {
+                r.exact_patches(out, stats)?
+            }
             Self::Ruled(r) => {
                 let breaks = r.breaks();
                 for u in breaks.windows(2) {

@@ -358,13 +358,19 @@ impl RationalPatch {
         // The scaled nets of Hu / m (degree (m - 1, n)), Hv / n (degree (m, n - 1)) and H.
         let Scratch { nets, mk, out } = scratch;
         nets.clear();
-        nets.extend((0..=n).flat_map(|j| (0..m).map(move |i| (i, j))).map(|(i, j)| {
-            (self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j])
-        }));
-        nets.extend((0..n).flat_map(|j| (0..=m).map(move |i| (i, j))).map(|(i, j)| {
-            (self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j])
-        }));
-        nets.extend((0..=n).flat_map(|j| (0..=m).map(move |i| (i, j))).map(|(i, j)| self.cp[i + s * j] * (b[m][i] * b[n][j])));
+        nets.extend(
+            (0..=n)
+                .flat_map(|j| (0..m).map(move |i| (i, j)))
+                .map(|(i, j)| (self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j])),
+        );
+        nets.extend(
+            (0..n)
+                .flat_map(|j| (0..=m).map(move |i| (i, j)))
+                .map(|(i, j)| (self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j])),
+        );
+        nets.extend(
+            (0..=n).flat_map(|j| (0..=m).map(move |i| (i, j))).map(|(i, j)| self.cp[i + s * j] * (b[m][i] * b[n][j])),
+        );
         let (hu, rest) = nets.split_at(m * (n + 1));
         let (hv, h) = rest.split_at((m + 1) * n);
         // The pair: degree (2m - 1, 2n - 1).
