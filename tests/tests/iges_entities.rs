@@ -90,7 +90,7 @@ fn ruled_surfaces_by_parameter_are_exact_between_rational_curves() {
     let (s, r, w) = load(&[E::sub(126, 0, &arc0), E::sub(110, 0, "0,0,1,1,1,1"), E::new(118, 1, "1,3,0,0")]);
     assert_eq!((r.failed, r.approximated_pieces), (0, 0), "{w:?}");
     assert!(r.max_error < 1e-14, "{r}");
-    assert_eq!(s.origins[0].approximated, false);
+    assert!(!s.origins[0].approximated);
 }
 
 /// The unit square z = 0 as a bilinear 128.
