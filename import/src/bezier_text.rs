@@ -51,7 +51,9 @@ pub fn parse_bezier_text(text: &str, file: &Path) -> Result<Vec<BezierPatch>, Im
     }
 }
 
-/// The Utah/Newell format.
+/// The Utah/Newell format. Counts come from the file: what is allocated for them is bounded
+/// by the bytes the file has (a line per item), so a huge count ends at the end of the file
+/// with an error naming the line that gave it, not in an allocation.
 pub fn parse_newell(text: &str, file: &Path) -> Result<Vec<BezierPatch>, ImportError> {
     let end = last_line(text);
     let eof = |what: String| ImportError::at(file, end, format!("unexpected end of file: {what}"));
@@ -61,7 +63,7 @@ pub fn parse_newell(text: &str, file: &Path) -> Result<Vec<BezierPatch>, ImportE
     if n == 0 {
         return Err(ImportError::at(file, count_line, "the patch count is 0"));
     }
-    let mut nets = Vec::with_capacity(n);
+    let mut nets = Vec::with_capacity(n.min(text.len() / 32));
     for k in 0..n {
         let (l, s) =
             lines.next().ok_or_else(|| eof(format!("line {count_line} gives {n} patches, the file has {k}")))?;
@@ -81,7 +83,7 @@ pub fn parse_newell(text: &str, file: &Path) -> Result<Vec<BezierPatch>, ImportE
     }
     let (vcount_line, s) = lines.next().ok_or_else(|| eof(format!("the vertex count after the {n} patches")))?;
     let m = single_count(s, file, vcount_line, "vertex count")?;
-    let mut verts = Vec::with_capacity(m);
+    let mut verts = Vec::with_capacity(m.min(text.len() / 6));
     for k in 0..m {
         let (l, s) =
             lines.next().ok_or_else(|| eof(format!("line {vcount_line} gives {m} vertices, the file has {k}")))?;
@@ -113,7 +115,7 @@ pub fn parse_dec1990(text: &str, file: &Path) -> Result<Vec<BezierPatch>, Import
     if let Some(&c) = counts[3..].iter().find(|&&c| c > np) {
         return Err(ImportError::at(file, hl, format!("an object's patch count {c} exceeds the total {np}")));
     }
-    let mut verts = Vec::with_capacity(nv);
+    let mut verts = Vec::with_capacity(nv.min(text.len() / 8));
     for k in 1..=nv {
         let (l, s) =
             lines.next().ok_or_else(|| eof(format!("line {hl} gives {nv} vertices, the file has {}", k - 1)))?;
@@ -131,7 +133,7 @@ pub fn parse_dec1990(text: &str, file: &Path) -> Result<Vec<BezierPatch>, Import
         }
         verts.push(parse_vec3(&toks[1..], file, l, "vertex")?);
     }
-    let mut patches = Vec::with_capacity(np);
+    let mut patches = Vec::with_capacity(np.min(text.len() / 32));
     for (l, s) in lines {
         if patches.len() == np {
             return Err(ImportError::at(file, l, format!("more patch lines than the {np} that line {hl} gives")));

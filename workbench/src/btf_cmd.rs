@@ -84,13 +84,21 @@ pub fn run(a: &BtfArgs) -> anyhow::Result<()> {
             let btf = compress(&raw, &settings, Some(kind));
             let compressed = t1.elapsed().as_secs_f64();
             file::write(out, &btf)?;
-            println!("{}: {}", out.display(), describe(&btf));
-            println!("measured in {measured:.2} s, compressed in {compressed:.2} s");
+            crate::print_out(&format!(
+                "{}: {}\nmeasured in {measured:.2} s, compressed in {compressed:.2} s\n",
+                out.display(),
+                describe(&btf)
+            ))?;
         }
         BtfCommand::Info { file: path } => {
             let btf = file::read(path).with_context(|| "cannot read the BTF".to_string())?;
             let bytes = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
-            println!("{}: BTF file version {}, {bytes} bytes\n{}", path.display(), file::VERSION, describe(&btf));
+            crate::print_out(&format!(
+                "{}: BTF file version {}, {bytes} bytes\n{}\n",
+                path.display(),
+                file::VERSION,
+                describe(&btf)
+            ))?;
         }
     }
     Ok(())

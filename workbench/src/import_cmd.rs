@@ -97,14 +97,14 @@ pub fn run(a: &ImportArgs) -> anyhow::Result<()> {
     let Some(report) = &loaded.report else { bail!("{}: no conversion report", a.file.display()) };
     let cached = loaded.warnings.iter().any(|w| w.contains("read from the model cache"));
     let ts = TraceScene::build(&loaded.scene, &GeometrySettings::default());
-    println!("{}\n\n{}", a.file.display(), report_table(report, &ts, load_seconds, cached));
+    crate::print_out(&format!("{}\n\n{}\n", a.file.display(), report_table(report, &ts, load_seconds, cached)))?;
     if let Some(out) = &a.out {
         let bytes = std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;
         let key = import::cache::CacheKey::new(&bytes, opts.tolerance, opts.conversion);
         let kept: Vec<String> = loaded.warnings.iter().filter(|w| !w.contains("model cache")).cloned().collect();
         import::cache::write(out, &key, &loaded.scene, report, &kept)
             .with_context(|| format!("cannot write {}", out.display()))?;
-        println!("wrote {}", out.display());
+        crate::print_out(&format!("wrote {}\n", out.display()))?;
     }
     Ok(())
 }

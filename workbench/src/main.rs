@@ -69,6 +69,7 @@ fn main() -> ExitCode {
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
+        Err(e) if e.is::<workbench::BrokenPipe>() => ExitCode::from(141),
         Err(e) => {
             eprintln!("freeform: {e:#}");
             ExitCode::FAILURE

@@ -138,7 +138,7 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
     let out = answer(&ts, &rays, a.all, a.details);
     match &a.out {
         Some(p) => std::fs::write(p, out).with_context(|| format!("cannot write {}", p.display()))?,
-        None => print!("{out}"),
+        None => crate::print_out(&out)?,
     }
     Ok(())
 }

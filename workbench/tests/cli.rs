@@ -197,3 +197,60 @@ fn import_reports_and_writes_a_model_that_traces_like_the_iges_file() {
     assert!(!bad.status.success() && stderr(&bad).contains("not a positive number"), "{}", stderr(&bad));
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn closed_or_full_standard_output_ends_cleanly() {
+    let d = scratch("pipes");
+    let model = write_paraboloid(&d);
+    let rays = d.join("rays.txt");
+    let lines: String = (0..20_000).map(|k| format!("{} 0.1 3 0 0 -1\n", (k % 200) as f64 / 100.0 - 1.0)).collect();
+    std::fs::write(&rays, lines).expect("write rays");
+    let args = ["trace", model.to_str().expect("path"), "--rays", rays.to_str().expect("path")];
+    // `freeform trace ... | head -n1`: the reader goes away after one line.
+    let mut child = Command::new(env!("CARGO_BIN_EXE_freeform"))
+        .args(args)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("run freeform");
+    let mut out = child.stdout.take().expect("piped");
+    let mut first = [0u8; 16];
+    std::io::Read::read_exact(&mut out, &mut first).expect("the first bytes");
+    drop(out);
+    let o = child.wait_with_output().expect("freeform ends");
+    assert!(!stderr(&o).contains("panicked"), "{}", stderr(&o));
+    assert!(matches!(o.status.code(), Some(0 | 141)), "{:?}: {}", o.status, stderr(&o));
+    // `> /dev/full`: the write error is named, the status says it failed.
+    if let Ok(full) = std::fs::File::create("/dev/full") {
+        let o = Command::new(env!("CARGO_BIN_EXE_freeform")).args(args).stdout(full).output().expect("run freeform");
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(stderr(&o).contains("cannot write to standard output"), "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn absurd_counts_in_bezier_files_are_errors_not_allocations() {
+    let d = scratch("counts");
+    for (name, text) in [
+        ("newell.txt", "18446744073709551615\n1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n"),
+        ("newell_verts.txt", "1\n1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16\n18446744073709551615\n0,0,0\n"),
+        ("dec.txt", "18446744073709551615 1 18446744073709551615\n"),
+        ("huge.txt", "1000000000\n"),
+    ] {
+        let f = d.join(name);
+        std::fs::write(&f, text).expect("write model");
+        let o = freeform(&[
+            "render",
+            f.to_str().expect("path"),
+            "--width",
+            "8",
+            "--height",
+            "8",
+            "--out",
+            d.join("x.png").to_str().expect("path"),
+        ]);
+        assert!(!o.status.success(), "{name}: accepted");
+        let e = stderr(&o);
+        assert!(!e.contains("panicked") && e.contains(name), "{name}: {e}");
+    }
+}
