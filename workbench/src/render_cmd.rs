@@ -108,6 +108,14 @@ pub fn worker_commands(a: &RenderArgs) -> anyhow::Result<Vec<WorkerCommand>> {
     Ok(out)
 }
 
+/// The memory the kernel says is available (Linux `/proc/meminfo`), if it says.
+fn available_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
+    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
+    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kb * 1024)
+}
+
 pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     if a.width == 0 || a.height == 0 || a.width > 1 << 15 || a.height > 1 << 15 {
         bail!("the image size {}x{} is out of range (1 to 32768)", a.width, a.height);
@@ -115,13 +123,29 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     if !(a.worker_timeout > 0.0 && a.worker_timeout.is_finite()) {
         bail!("--worker-timeout must be a positive number of seconds");
     }
+    if a.spp == 0 {
+        bail!("--spp must be at least 1");
+    }
+    // About 100 bytes a pixel (film, accumulation, tiles in flight, the image written).
+    let need = a.width as u64 * a.height as u64 * 100;
+    if let Some(free) = available_memory()
+        && need > free
+    {
+        bail!(
+            "a {}x{} image needs about {:.1} GB, this machine has {:.1} GB available",
+            a.width,
+            a.height,
+            need as f64 / 1e9,
+            free as f64 / 1e9
+        );
+    }
     let scene = load_scene_with(a.scene.as_deref(), &a.model)?;
     let tone = tone_map(a, scene.environment.is_some())?;
     scene.validate()?;
     let t0 = Instant::now();
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
     let build = t0.elapsed().as_secs_f64();
-    let spp = a.spp.max(1);
+    let spp = a.spp;
     let settings = SessionSettings {
         samples_per_pass: a.spp_per_pass.unwrap_or(spp).clamp(1, spp),
         preview: false,

@@ -254,3 +254,29 @@ fn absurd_counts_in_bezier_files_are_errors_not_allocations() {
         assert!(!e.contains("panicked") && e.contains(name), "{name}: {e}");
     }
 }
+
+#[test]
+fn render_refuses_what_it_cannot_do_before_starting() {
+    let d = scratch("refuse");
+    let out = d.join("x.png");
+    let out = out.to_str().expect("path");
+    let o = freeform(&["render", "--spp", "0", "--out", out]);
+    assert!(!o.status.success() && stderr(&o).contains("--spp must be at least 1"), "{}", stderr(&o));
+    // 107 GB, said before allocating (where the machine has less available: this one has 24).
+    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
+        let l = t.lines().find(|l| l.starts_with("MemAvailable:"))?.to_owned();
+        l.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kb| kb * 1024)
+    });
+    if available.is_some_and(|a| a < 100_000_000_000) {
+        let o = freeform(&["render", "--width", "32768", "--height", "32768", "--out", out]);
+        let e = stderr(&o);
+        assert!(!o.status.success() && e.contains("needs about 107.4 GB"), "{e}");
+    }
+    // An unwritable output is an error, and nothing is left behind.
+    let o = freeform(&["render", "--width", "16", "--height", "12", "--out", "/nonexistent-dir/x.png"]);
+    assert!(!o.status.success() && stderr(&o).contains("cannot write /nonexistent-dir/x.png"), "{}", stderr(&o));
+    let o = freeform(&["render", "--width", "16", "--height", "12", "--out", out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let left: Vec<_> = std::fs::read_dir(&d).expect("dir").filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
+    assert_eq!(left, vec![std::ffi::OsString::from("x.png")], "only the image, no temporary file");
+}
