@@ -322,14 +322,22 @@ impl Builder<'_> {
         let (mut map, w) = load_envmap(&path)?;
         warnings.extend(w);
         if let Some(i) = &e.intensity {
-            if !(i.get_ref().is_finite() && *i.get_ref() >= 0.0) {
-                return Err(
-                    self.err(i.span(), format!("`intensity` must be finite and not negative, found {}", i.get_ref()))
-                );
+            // Finite in the precision the map is scaled in (f32).
+            if !((*i.get_ref() as f32).is_finite() && *i.get_ref() >= 0.0) {
+                return Err(self.err(
+                    i.span(),
+                    format!("`intensity` must be finite (below 3.4e38) and not negative, found {}", i.get_ref()),
+                ));
             }
             map.intensity = *i.get_ref() as f32;
         }
-        map.rotation = e.rotation.unwrap_or(0.0).to_radians();
+        let rotation = e.rotation.unwrap_or(0.0);
+        if !rotation.is_finite() {
+            return Err(
+                self.err(e.file.span(), format!("the environment's `rotation` must be finite, found {rotation}"))
+            );
+        }
+        map.rotation = rotation.to_radians();
         let samples = match &e.samples {
             Some(s) if *s.get_ref() == 0 || *s.get_ref() > 4096 => {
                 return Err(self.err(s.span(), format!("`samples` must be 1 to 4096, found {}", s.get_ref())));

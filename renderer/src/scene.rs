@@ -242,6 +242,8 @@ pub enum SceneError {
     BadTrim { index: usize, reason: String },
     #[error("material {material} names BTF {btf}, but there are {count} BTFs")]
     BadBtf { material: usize, btf: u32, count: usize },
+    #[error("{what} is {value}: it must be finite (below 3.4e38, where the renderer keeps it in f32) and not negative")]
+    BadValue { what: String, value: String },
 }
 
 impl Scene {
@@ -278,7 +280,39 @@ impl Scene {
                 return Err(SceneError::BadLight { index });
             }
         }
+        // Radiometric values: finite in the f32 the film accumulates in, and not negative.
+        let radiometric = |what: String, v: DVec3| {
+            let ok = v.as_vec3().is_finite() && v.min_element() >= 0.0;
+            if ok {
+                Ok(())
+            } else {
+                Err(SceneError::BadValue { what, value: format!("[{:e}, {:e}, {:e}]", v.x, v.y, v.z) })
+            }
+        };
+        radiometric("the background".into(), self.background)?;
+        radiometric("the ambient light".into(), self.ambient)?;
+        for (index, l) in self.lights.iter().enumerate() {
+            let (Light::Directional { intensity, .. } | Light::Point { intensity, .. }) = l;
+            radiometric(format!("light {index}'s intensity"), *intensity)?;
+        }
         for (material, m) in self.materials.iter().enumerate() {
+            radiometric(format!("material {material} ({})'s diffuse", m.name), m.diffuse)?;
+            radiometric(format!("material {material} ({})'s specular", m.name), m.specular)?;
+            radiometric(format!("material {material} ({})'s shininess", m.name), DVec3::splat(m.shininess))?;
+            let shader_values = match m.shader {
+                Some(Shader::Phong { diffuse, specular, shininess }) => {
+                    vec![diffuse, specular, DVec3::splat(shininess)]
+                }
+                Some(Shader::CarPaint { base, flake, flake_shininess, coat_ior }) => {
+                    vec![base, flake, DVec3::splat(flake_shininess), DVec3::splat(coat_ior)]
+                }
+                Some(Shader::Glass { ior, tint, .. }) => vec![tint, DVec3::splat(ior)],
+                Some(Shader::Mirror { tint }) => vec![tint],
+                Some(Shader::Btf { .. }) | None => Vec::new(),
+            };
+            for v in shader_values {
+                radiometric(format!("material {material} ({})'s shader parameter", m.name), v)?;
+            }
             if let Some(Shader::Btf { btf, .. }) = m.shader
                 && btf as usize >= self.btfs.len()
             {

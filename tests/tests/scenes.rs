@@ -58,3 +58,37 @@ fn point_lights_fall_off_with_the_square_of_the_distance_and_cast_shadows() {
     assert_eq!(seen(8.0), 0.0, "the square's shadow");
     assert!(seen(9.0) > 0.0, "lit past the shadow");
 }
+
+/// Values finite in f64 but not in the f32 the renderer keeps them in (1e300), negative
+/// radiometric values and non-finite angles: each a clear error naming what, never an image
+/// of inf or NaN pixels.
+#[test]
+fn scene_values_beyond_f32_or_physics_are_errors() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let teapot = root.join("data/models/teapot_newell_32patches_306verts.txt").display().to_string();
+    let map = root.join("data/envmaps/studio_small_03_1k.hdr").display().to_string();
+    let object = format!("[[object]]\nfile = \"{teapot}\"\n");
+    let cases = [
+        (format!("background = [1e300, 0, 0]\n{object}"), "the background"),
+        (format!("ambient = -0.5\n{object}"), "`ambient` must be finite and not negative"),
+        (format!("[[light]]\ndirection = [0, 1, 0]\nintensity = 1e300\n{object}"), "light 0's intensity"),
+        (format!("[[material]]\nname = \"m\"\ndiffuse = [1e300, 0, 0]\n{object}material = \"m\"\n"), "diffuse"),
+        (
+            format!("[[material]]\nname = \"g\"\nkind = \"glass\"\ntint = [1e300, 1, 1]\n{object}material = \"g\"\n"),
+            "shader parameter",
+        ),
+        (format!("[environment]\nfile = \"{map}\"\nintensity = 1e39\n{object}"), "`intensity` must be finite"),
+        (format!("[environment]\nfile = \"{map}\"\nrotation = nan\n{object}"), "`rotation` must be finite"),
+        (format!("[environment]\nfile = \"{map}\"\nrotation = inf\n{object}"), "`rotation` must be finite"),
+    ];
+    let dir = std::env::temp_dir().join(format!("freeform-scene-values-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for (k, (text, want)) in cases.iter().enumerate() {
+        let f = dir.join(format!("case{k}.toml"));
+        std::fs::write(&f, text).expect("write scene");
+        match import::load(&f) {
+            Ok(_) => panic!("case {k} ({want}) loaded"),
+            Err(e) => assert!(e.to_string().contains(want), "case {k}: {e}"),
+        }
+    }
+}
