@@ -280,3 +280,29 @@ fn render_refuses_what_it_cannot_do_before_starting() {
     let left: Vec<_> = std::fs::read_dir(&d).expect("dir").filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
     assert_eq!(left, vec![std::ffi::OsString::from("x.png")], "only the image, no temporary file");
 }
+
+#[test]
+fn a_worker_that_never_says_hello_is_dropped_and_named() {
+    let d = scratch("hello");
+    let out = d.join("x.png");
+    let t0 = std::time::Instant::now();
+    let o = freeform(&[
+        "render",
+        "--threads",
+        "0",
+        "--worker-cmd",
+        "sleep 100000",
+        "--worker-timeout",
+        "1",
+        "--width",
+        "16",
+        "--height",
+        "12",
+        "--out",
+        out.to_str().expect("path"),
+    ]);
+    let e = stderr(&o);
+    assert!(!o.status.success(), "{e}");
+    assert!(e.contains("`sleep 100000` dropped: did not answer the hello within 1.0 s"), "{e}");
+    assert!(e.contains("every worker was dropped"), "{e}");
+}

@@ -45,7 +45,15 @@ impl Coordinator {
             if !matches!(s.kind, Kind::Remote(_)) || s.state == State::Dead {
                 continue;
             }
-            if s.state == State::Starting && now - s.waiting_since > self.config.upload_timeout {
+            // The hello is a few bytes: a worker silent that long from its start never ran
+            // (a wrong command, no `freeform` on the remote PATH, a login prompt).
+            if !s.hello_done && now - s.waiting_since > self.config.stall_timeout {
+                let t = self.config.stall_timeout.as_secs_f64();
+                late.push((
+                    id,
+                    format!("did not answer the hello within {t:.1} s (does the command run `freeform worker`?)"),
+                ));
+            } else if s.state == State::Starting && now - s.waiting_since > self.config.upload_timeout {
                 late.push((id, format!("stalled: not ready after {:.1} s", self.config.upload_timeout.as_secs_f64())));
             } else if let Some(oldest) = s.in_flight.values().min() {
                 let since = (*oldest).max(s.last_heard);
