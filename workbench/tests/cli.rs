@@ -285,7 +285,6 @@ fn render_refuses_what_it_cannot_do_before_starting() {
 fn a_worker_that_never_says_hello_is_dropped_and_named() {
     let d = scratch("hello");
     let out = d.join("x.png");
-    let t0 = std::time::Instant::now();
     let o = freeform(&[
         "render",
         "--threads",
