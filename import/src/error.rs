@@ -67,9 +67,34 @@ pub(crate) fn warning(file: &Path, line: Option<usize>, message: &str) -> String
     Located { file, line, message }.to_string()
 }
 
-/// Reads a whole text file, naming it on failure.
+/// The largest input file read whole (the 350k-patch models of issue 14 are far below it).
+pub const MAX_FILE_BYTES: u64 = 4 << 30;
+
+/// Whether `file` is a regular file of at most [`MAX_FILE_BYTES`]: devices (`/dev/urandom`
+/// never ends, `/dev/zero` fills memory), pipes and folders are refused by name.
+pub fn check_regular(file: &Path) -> Result<(), ImportError> {
+    let meta = std::fs::metadata(file).map_err(|e| ImportError::io(file, e))?;
+    if !meta.is_file() {
+        return Err(ImportError::in_file(file, "not a regular file (a device, pipe or folder): only files are read"));
+    }
+    if meta.len() > MAX_FILE_BYTES {
+        let msg = format!("{} bytes, more than the {MAX_FILE_BYTES} a model or scene may have", meta.len());
+        return Err(ImportError::in_file(file, msg));
+    }
+    Ok(())
+}
+
+/// Reads a whole regular file, naming it on failure.
+pub fn read_file(file: &Path) -> Result<Vec<u8>, ImportError> {
+    check_regular(file)?;
+    std::fs::read(file).map_err(|e| ImportError::io(file, e))
+}
+
+/// Reads a whole text file, naming it on failure (and saying so when it is not UTF-8 text).
 pub(crate) fn read_text(file: &Path) -> Result<String, ImportError> {
-    std::fs::read_to_string(file).map_err(|e| ImportError::io(file, e))
+    String::from_utf8(read_file(file)?).map_err(|e| {
+        ImportError::in_file(file, format!("not UTF-8 text (invalid byte at offset {})", e.utf8_error().valid_up_to()))
+    })
 }
 
 #[cfg(test)]

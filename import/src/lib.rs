@@ -109,7 +109,7 @@ impl Default for LoadOptions {
 /// An IGES file, converted or read from the cache; a cache that is absent, stale or corrupt
 /// is rebuilt (corrupt ones with a warning).
 fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
-    let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
+    let bytes = error::read_file(path)?;
     let key = cache::CacheKey::new(&bytes, opts.tolerance, opts.conversion);
     let cache_file = opts.cache_dir.as_ref().map(|dir| cache::cache_path(dir, path, &key));
     let mut notes = Vec::new();

@@ -768,9 +768,10 @@ impl Builder<'_> {
                 self.err(f.span(), format!("object file `{name}` is a scene file; scenes cannot include scenes"))
             );
         }
-        if matches!(ext.as_deref(), Some("igs" | "iges")) {
-            // Trimmed CAD surfaces: their trims map each patch's (u, v) onto the surface's
-            // (s, t), which a mirroring transform (reversing u) would break.
+        if matches!(ext.as_deref(), Some("igs" | "iges" | "ffmodel")) {
+            // Trimmed CAD surfaces (IGES, or converted to .ffmodel): their trims map each
+            // patch's (u, v) onto the surface's (s, t), which a mirroring transform (reversing u)
+            // would break.
             if xf.mirrors() {
                 return Err(
                     self.err(f.span(), format!("object file `{name}`: IGES models cannot take a mirroring scale"))
@@ -779,9 +780,15 @@ impl Builder<'_> {
             if !path.exists() {
                 return Err(self.err(f.span(), format!("cannot read object file `{name}` ({})", path.display())));
             }
-            let imported = crate::iges::load_iges(&path, iges)?;
-            warnings.extend(imported.warnings);
-            let mut model = imported.scene;
+            // A converted model (`freeform import --out`) is the IGES file's scene as it was.
+            let (mut model, w) = if ext.as_deref() == Some("ffmodel") {
+                let l = crate::load(&path)?;
+                (l.scene, l.warnings)
+            } else {
+                let imported = crate::iges::load_iges(&path, iges)?;
+                (imported.scene, imported.warnings)
+            };
+            warnings.extend(w);
             for p in model.patches.iter_mut() {
                 p.patch = xf.patch(&p.patch);
             }
@@ -792,8 +799,10 @@ impl Builder<'_> {
             }
             return Ok(());
         }
-        let text = std::fs::read_to_string(&path)
-            .map_err(|e| self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())))?;
+        if let Err(e) = std::fs::metadata(&path) {
+            return Err(self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())));
+        }
+        let text = crate::error::read_text(&path)?;
         if ext.as_deref() == Some("obj") {
             let mesh = parse_obj(&text, &path)?;
             warnings.extend(mesh.warnings);

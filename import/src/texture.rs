@@ -10,6 +10,7 @@ use renderer::material::texture::{Texture, srgb_to_linear};
 /// The texture in `path`, repeated `scale` times over `(u, v)` in `[0, 1]`; the error says
 /// which file and why.
 pub fn load_texture(path: &Path, scale: DVec2) -> Result<Texture, String> {
+    crate::error::check_regular(path).map_err(|e| format!("cannot read texture `{}`: {e}", path.display()))?;
     let img = image::open(path).map_err(|e| format!("cannot read texture `{}`: {e}", path.display()))?;
     let linear = matches!(img, DynamicImage::ImageRgb32F(_) | DynamicImage::ImageRgba32F(_));
     let rgb = img.to_rgb32f();

@@ -92,3 +92,41 @@ fn scene_values_beyond_f32_or_physics_are_errors() {
         }
     }
 }
+
+/// Devices and special files are refused by name (`/dev/urandom` never ends, `/dev/zero`
+/// fills memory); a converted model (`.ffmodel`) is an object like its IGES file.
+#[test]
+fn objects_are_regular_files_and_converted_models_are_objects() {
+    let dir = std::env::temp_dir().join(format!("freeform-scene-files-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    for device in ["/dev/urandom", "/dev/zero", "/tmp"] {
+        let f = dir.join("device.toml");
+        std::fs::write(&f, format!("[[object]]\nfile = \"{device}.txt\"\n[[object]]\nfile = \"{device}\"\n"))
+            .expect("write scene");
+        let e = import::load(&f).map(|_| ()).expect_err("refused");
+        let e = e.to_string();
+        assert!(e.contains("cannot read object file") || e.contains("not a regular file"), "{device}: {e}");
+    }
+    for device in ["/dev/urandom", "/dev/zero"] {
+        let f = dir.join("device.toml");
+        std::fs::write(&f, format!("[[object]]\nfile = \"{device}\"\n")).expect("write scene");
+        let e = import::load(&f).map(|_| ()).expect_err("refused").to_string();
+        assert!(e.contains(&format!("{device}: not a regular file")), "{device}: {e}");
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let iges = import::load(&root.join("data/models/occ/knob.igs")).expect("the knob");
+    let report = iges.report.clone().expect("a report");
+    let key = import::cache::CacheKey::new(
+        &std::fs::read(root.join("data/models/occ/knob.igs")).expect("read"),
+        1e-4,
+        import::iges::Conversion::Exact,
+    );
+    import::cache::write(&dir.join("knob.ffmodel"), &key, &iges.scene, &report, &[]).expect("write the model");
+    let f = dir.join("model.toml");
+    std::fs::write(&f, "[[object]]\nfile = \"knob.ffmodel\"\ntranslate = [1, 0, 0]\n").expect("write scene");
+    let s = import::load(&f).expect("the converted model as an object").scene;
+    assert_eq!(s.patches.len(), iges.scene.patches.len());
+    assert_eq!(s.patch_trims.len(), iges.scene.patch_trims.len());
+    let (a, b) = (s.patches[0].patch.eval(0.5, 0.5), iges.scene.patches[0].patch.eval(0.5, 0.5));
+    assert!((a - b - glam::DVec3::X).length() < 1e-12, "moved by translate: {a} vs {b}");
+}

@@ -160,7 +160,7 @@ pub struct IgesImport {
 }
 
 pub fn load_iges(path: &Path, opts: &Options) -> Result<IgesImport, ImportError> {
-    let bytes = std::fs::read(path).map_err(|e| ImportError::io(path, e))?;
+    let bytes = crate::error::read_file(path)?;
     parse_iges(&bytes, path, opts)
 }
 
