@@ -24,11 +24,30 @@ pub fn load_envmap(path: &Path) -> Result<(EnvMap, Vec<String>), ImportError> {
             ));
         }
     };
+    let mut texels = texels;
     if let Some(i) = texels.iter().position(|t| !t.is_finite()) {
         let (x, y) = (i % w as usize, i / w as usize);
         return Err(ImportError::in_file(path, format!("texel ({x}, {y}) is NaN or infinite")));
     }
     let mut warnings = Vec::new();
+    // Radiance is not negative, and sums of texels must stay finite in f32.
+    let (mut negative, mut huge) = (0usize, 0usize);
+    for t in texels.iter_mut() {
+        if t.min_element() < 0.0 {
+            negative += 1;
+            *t = t.max(Vec3::ZERO);
+        }
+        if t.max_element() > MAX_TEXEL {
+            huge += 1;
+            *t = t.min(Vec3::splat(MAX_TEXEL));
+        }
+    }
+    if negative > 0 {
+        warnings.push(format!("{}: {negative} texels with negative values set to 0", path.display()));
+    }
+    if huge > 0 {
+        warnings.push(format!("{}: {huge} texels above {MAX_TEXEL:e} clamped to it", path.display()));
+    }
     if w != 2 * h {
         warnings
             .push(format!("{}: {w}x{h} is not a 2:1 lat-long map; it is stretched over the sphere", path.display()));
@@ -39,6 +58,11 @@ pub fn load_envmap(path: &Path) -> Result<(EnvMap, Vec<String>), ImportError> {
 
 fn read_hdr(path: &Path) -> Result<(u32, u32, Vec<Vec3>), ImportError> {
     let reader = image::ImageReader::open(path).map_err(|e| ImportError::io(path, e))?;
+    let reader = reader.with_guessed_format().map_err(|e| ImportError::io(path, e))?;
+    if let Ok((w, h)) = reader.into_dimensions() {
+        check_size(path, w as u64, h as u64)?;
+    }
+    let reader = image::ImageReader::open(path).map_err(|e| ImportError::io(path, e))?;
     let img = reader
         .decode()
         .map_err(|e| ImportError::in_file(path, format!("cannot decode the Radiance HDR image: {e}")))?;
@@ -47,8 +71,30 @@ fn read_hdr(path: &Path) -> Result<(u32, u32, Vec<Vec3>), ImportError> {
     Ok((w, h, rgb.pixels().map(|p| Vec3::new(p[0], p[1], p[2])).collect()))
 }
 
+/// The largest map read (a 16k x 8k lat-long map has 2^27 texels, 1.6 GB as f32 RGB).
+pub const MAX_TEXELS: u64 = 1 << 27;
+
+/// Texel values are clamped to this: brighter than the sun seen from Mercury, and sums of
+/// millions of them stay finite in f32.
+const MAX_TEXEL: f32 = 1e18;
+
+fn check_size(path: &Path, w: u64, h: u64) -> Result<(), ImportError> {
+    if w * h > MAX_TEXELS {
+        let msg = format!("declares {w}x{h} texels, more than the {MAX_TEXELS} a map may have");
+        return Err(ImportError::in_file(path, msg));
+    }
+    Ok(())
+}
+
 fn read_exr(path: &Path) -> Result<(u32, u32, Vec<Vec3>), ImportError> {
     use exr::prelude::*;
+    // The declared size before anything is allocated for it.
+    let meta = exr::meta::MetaData::read_from_file(path, false)
+        .map_err(|e| ImportError::in_file(path, format!("cannot decode the OpenEXR header: {e}")))?;
+    for header in &meta.headers {
+        let size = header.layer_size;
+        check_size(path, size.width() as u64, size.height() as u64)?;
+    }
     let image = read_first_rgba_layer_from_file(
         path,
         |size: Vec2<usize>, _: &RgbaChannels| (size.width(), vec![Vec3::ZERO; size.width() * size.height()]),
@@ -125,5 +171,32 @@ mod tests {
         assert!(e.contains("missing.hdr"), "{e}");
         let e = load_envmap(&dir.join("map.png")).expect_err("png").to_string();
         assert!(e.contains(".hdr or an OpenEXR"), "{e}");
+    }
+}
+
+#[cfg(test)]
+mod texel_tests {
+    use super::*;
+
+    #[test]
+    fn negative_and_huge_texels_are_clamped_with_a_warning() {
+        let dir = std::env::temp_dir().join(format!("freeform-envmap-texels-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let f = dir.join("odd.exr");
+        exr::prelude::write_rgb_file(&f, 8, 4, |x, y| match (x, y) {
+            (0, 0) => (-1.0f32, 0.5, 0.5),
+            (1, 0) => (3e38, 1.0, 1.0),
+            _ => (1.0, 1.0, 1.0),
+        })
+        .expect("write the map");
+        let (m, warnings) = load_envmap(&f).expect("loads");
+        assert!(m.texels.iter().all(|t| t.min_element() >= 0.0 && t.max_element() <= MAX_TEXEL), "clamped");
+        assert_eq!(m.texels[0], Vec3::new(0.0, 0.5, 0.5));
+        let text = warnings.join("\n");
+        assert!(
+            text.contains("1 texels with negative values set to 0") && text.contains("1 texels above 1e18"),
+            "{text}"
+        );
+        assert!(check_size(&f, 2_000_000, 1_000_000).is_err_and(|e| e.to_string().contains("2000000x1000000")));
     }
 }
