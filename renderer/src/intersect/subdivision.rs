@@ -207,14 +207,7 @@ fn crossings(p: [(f64, f64); 4], tol: f64, depth: u32) -> Option<i32> {
     let dec = p[1].1 <= p[0].1 && p[2].1 <= p[1].1 && p[3].1 <= p[2].1;
     if xlo > 0.0 && (inc || dec) {
         // One crossing at most, counted at the half-open y = 0 (Hormann & Agathos 2001).
-        let (a, b) = (p[0].1, p[3].1);
-        return Some(if a < 0.0 && b >= 0.0 {
-            1
-        } else if a >= 0.0 && b < 0.0 {
-            -1
-        } else {
-            0
-        });
+        return Some(signed_crossing(p[0].1, p[3].1));
     }
     if depth >= 40 {
         return None;
@@ -224,6 +217,17 @@ fn crossings(p: [(f64, f64); 4], tol: f64, depth: u32) -> Option<i32> {
     let (abc, bcd) = (lerp(ab, bc), lerp(bc, cd));
     let m = lerp(abc, bcd);
     Some(crossings([p[0], ab, abc, m], tol, depth + 1)? + crossings([m, bcd, cd, p[3]], tol, depth + 1)?)
+}
+
+/// The crossing of y = 0, half-open, by a curve monotone in y from height `a` to `b`.
+fn signed_crossing(a: f64, b: f64) -> i32 {
+    if a < 0.0 && b >= 0.0 {
+        1
+    } else if a >= 0.0 && b < 0.0 {
+        -1
+    } else {
+        0
+    }
 }
 
 /// [`crossings`] for a rational Bézier curve of any degree (homogeneous 2D points in `x, y`,
@@ -243,14 +247,7 @@ pub fn rational_crossings(p: &[DVec4], tol: f64, depth: u32) -> Option<i32> {
     let inc = q.windows(2).all(|w| w[1].y >= w[0].y);
     let dec = q.windows(2).all(|w| w[1].y <= w[0].y);
     if xlo > 0.0 && (inc || dec) {
-        let (a, b) = (q[0].y, q[q.len() - 1].y);
-        return Some(if a < 0.0 && b >= 0.0 {
-            1
-        } else if a >= 0.0 && b < 0.0 {
-            -1
-        } else {
-            0
-        });
+        return Some(signed_crossing(q[0].y, q[q.len() - 1].y));
     }
     if depth >= 40 {
         return None;
