@@ -2,7 +2,7 @@
 //! or a rational Bézier patch of any degree (the exact pieces of CAD NURBS surfaces); and
 //! [`BezierSurface`], what sub-patch splitting and intersection need of either.
 
-use glam::{DVec3, DVec4};
+use glam::{DVec2, DVec3, DVec4};
 
 use crate::geometry::bezier_patch::{BezierPatch, SurfacePoint};
 use crate::geometry::rational_patch::RationalPatch;
@@ -157,6 +157,15 @@ pub trait BezierSurface: Sized {
     fn winding_number(&self, tol: f64) -> Option<i32>;
     /// The lowest ray parameter of a control point (given in ray space).
     fn min_z(&self) -> f64;
+    /// The least and greatest `n . (x, y)` over the control points (given in ray space).
+    fn extent_along(&self, n: DVec2) -> (f64, f64);
+}
+
+fn extent_of(points: impl Iterator<Item = DVec3>, n: DVec2) -> (f64, f64) {
+    points.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+        let d = n.x * p.x + n.y * p.y;
+        (lo.min(d), hi.max(d))
+    })
 }
 
 impl BezierSurface for BezierPatch {
@@ -200,6 +209,9 @@ impl BezierSurface for BezierPatch {
     }
     fn min_z(&self) -> f64 {
         self.cp.iter().map(|p| p.z).fold(f64::INFINITY, f64::min)
+    }
+    fn extent_along(&self, n: DVec2) -> (f64, f64) {
+        extent_of(self.cp.iter().copied(), n)
     }
 }
 
@@ -249,5 +261,8 @@ impl BezierSurface for RationalPatch {
     }
     fn min_z(&self) -> f64 {
         self.points().map(|p| p.z).fold(f64::INFINITY, f64::min)
+    }
+    fn extent_along(&self, n: DVec2) -> (f64, f64) {
+        extent_of(self.points(), n)
     }
 }

@@ -5,6 +5,7 @@
 //! combination of them).
 
 use glam::{DVec3, DVec4};
+use wide::f64x4;
 
 use crate::geometry::bezier_patch::{Lerp, SurfacePoint};
 use crate::math::Aabb;
@@ -118,6 +119,25 @@ pub fn restrict_grid<P: Lerp>(grid: &mut [P], deg: [usize; 2], u0: f64, u1: f64,
     }
 }
 
+/// Dispatches on a degree: `$fixed::<M, N>` unrolled for each degree up to 3 x 3 (the conics
+/// and cubics of CAD data), `$any` above.
+macro_rules! by_degree {
+    ($deg:expr, $($fixed:ident)::+, $any:expr, $($arg:expr),*) => {
+        match $deg {
+            [1, 1] => $($fixed)::+::<1, 1>($($arg),*),
+            [2, 1] => $($fixed)::+::<2, 1>($($arg),*),
+            [1, 2] => $($fixed)::+::<1, 2>($($arg),*),
+            [2, 2] => $($fixed)::+::<2, 2>($($arg),*),
+            [3, 1] => $($fixed)::+::<3, 1>($($arg),*),
+            [1, 3] => $($fixed)::+::<1, 3>($($arg),*),
+            [3, 2] => $($fixed)::+::<3, 2>($($arg),*),
+            [2, 3] => $($fixed)::+::<2, 3>($($arg),*),
+            [3, 3] => $($fixed)::+::<3, 3>($($arg),*),
+            _ => $any,
+        }
+    };
+}
+
 #[inline]
 fn project(h: DVec4) -> DVec3 {
     h.truncate() / h.w
@@ -182,12 +202,44 @@ impl RationalPatch {
     /// `S(u, v)`, `S_u`, `S_v` from the homogeneous `H`, `H_u`, `H_v` (quotient rule).
     #[inline]
     pub fn eval_derivs(&self, u: f64, v: f64) -> SurfacePoint {
+        by_degree!(self.deg, Self::eval_derivs_fixed, self.eval_derivs_any(u, v), &self.cp, u, v)
+    }
+
+    #[inline]
+    fn eval_derivs_any(&self, u: f64, v: f64) -> SurfacePoint {
         // Basis arrays just long enough for the degree (no work on unused entries).
         match self.deg[0].max(self.deg[1]) {
-            0..=3 => self.eval_derivs_with::<4>(u, v),
-            4..=7 => self.eval_derivs_with::<8>(u, v),
+            0..=7 => self.eval_derivs_with::<8>(u, v),
+            8..=15 => self.eval_derivs_with::<16>(u, v),
             _ => self.eval_derivs_with::<N>(u, v),
         }
+    }
+
+    /// Unrolled for a fixed degree, each homogeneous point one 4-lane fused multiply-add.
+    #[inline(always)]
+    fn eval_derivs_fixed<const M: usize, const NV: usize>(cp: &[DVec4], u: f64, v: f64) -> SurfacePoint {
+        let (mut bu, mut du, mut bv, mut dv) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
+        bernstein_derivs(M, u, &mut bu, &mut du);
+        bernstein_derivs(NV, v, &mut bv, &mut dv);
+        let cp = &cp[..(M + 1) * (NV + 1)];
+        let zero = f64x4::ZERO;
+        let (mut h, mut hu, mut hv) = (zero, zero, zero);
+        for j in 0..=NV {
+            let (mut c, mut cu) = (zero, zero);
+            for i in 0..=M {
+                let p = f64x4::from_array(cp[i + (M + 1) * j].to_array());
+                c = p.mul_add(f64x4::splat(bu[i]), c);
+                cu = p.mul_add(f64x4::splat(du[i]), cu);
+            }
+            h = c.mul_add(f64x4::splat(bv[j]), h);
+            hv = c.mul_add(f64x4::splat(dv[j]), hv);
+            hu = cu.mul_add(f64x4::splat(bv[j]), hu);
+        }
+        let (h, hu, hv) =
+            (DVec4::from_array(h.to_array()), DVec4::from_array(hu.to_array()), DVec4::from_array(hv.to_array()));
+        let p = project(h);
+        let iw = 1.0 / h.w;
+        SurfacePoint { p, du: (hu.truncate() - p * hu.w) * iw, dv: (hv.truncate() - p * hv.w) * iw }
     }
 
     #[inline]
@@ -214,9 +266,31 @@ impl RationalPatch {
 
     #[inline]
     pub fn eval(&self, u: f64, v: f64) -> DVec3 {
+        by_degree!(self.deg, Self::eval_fixed, self.eval_any(u, v), &self.cp, u, v)
+    }
+
+    #[inline(always)]
+    fn eval_fixed<const M: usize, const NV: usize>(cp: &[DVec4], u: f64, v: f64) -> DVec3 {
+        let (mut bu, mut bv) = ([0.0; 4], [0.0; 4]);
+        bernstein(M, u, &mut bu);
+        bernstein(NV, v, &mut bv);
+        let cp = &cp[..(M + 1) * (NV + 1)];
+        let mut h = f64x4::ZERO;
+        for j in 0..=NV {
+            let mut c = f64x4::ZERO;
+            for i in 0..=M {
+                c = f64x4::from_array(cp[i + (M + 1) * j].to_array()).mul_add(f64x4::splat(bu[i]), c);
+            }
+            h = c.mul_add(f64x4::splat(bv[j]), h);
+        }
+        project(DVec4::from_array(h.to_array()))
+    }
+
+    #[inline]
+    fn eval_any(&self, u: f64, v: f64) -> DVec3 {
         match self.deg[0].max(self.deg[1]) {
-            0..=3 => self.eval_with::<4>(u, v),
-            4..=7 => self.eval_with::<8>(u, v),
+            0..=7 => self.eval_with::<8>(u, v),
+            8..=15 => self.eval_with::<16>(u, v),
             _ => self.eval_with::<N>(u, v),
         }
     }
@@ -324,20 +398,90 @@ impl RationalPatch {
 
     /// Whether the `z` component alone of [`Self::normal_coefficients`] has one sign (for a
     /// patch in ray space: the Jacobian of its projection onto the ray planes, up to a
-    /// positive factor). Scratch space per thread: the subdivision fallback asks this of
-    /// every piece it visits.
+    /// positive factor). The subdivision fallback asks this of every piece it visits, so it
+    /// is [`Self::trilinear_products`] written out for one component, in the scaled basis,
+    /// over per-thread arrays laid out for vector loops.
     pub fn jacobian_has_one_sign(&self) -> bool {
-        thread_local! {
-            static SCRATCH: std::cell::RefCell<Scratch<3, 1>> = std::cell::RefCell::new(Scratch::default());
+        by_degree!(self.deg, jacobian_one_sign_fixed, self.jacobian_one_sign_any(), &self.cp)
+    }
+
+    fn jacobian_one_sign_any(&self) -> bool {
+        #[derive(Default)]
+        struct Scratch {
+            hu: Vec<DVec4>,
+            hv: Vec<DVec4>,
+            h: Vec<DVec4>,
+            pair: [Vec<f64>; 3],
+            out: Vec<f64>,
         }
-        SCRATCH.with_borrow_mut(|scratch| {
-            self.trilinear_products(
-                |a, b| [a.x * b.y - a.y * b.x, a.x * b.w - b.x * a.w, a.y * b.w - b.y * a.w],
-                |h, mk| [mk[0] * h.w + h.x * mk[2] - h.y * mk[1]],
-                scratch,
-                false,
-            );
-            crate::geometry::subpatch::one_sign(scratch.out.iter().map(|[z]| *z))
+        thread_local! {
+            static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+        }
+        let [m, n] = self.deg;
+        let s = m + 1;
+        let b = binomials();
+        SCRATCH.with_borrow_mut(|Scratch { hu, hv, h, pair, out }| {
+            // The scaled nets of Hu / m (degree (m - 1, n)), Hv / n (degree (m, n - 1)) and H.
+            hu.clear();
+            hv.clear();
+            h.clear();
+            for j in 0..=n {
+                for i in 0..m {
+                    hu.push((self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j]));
+                }
+            }
+            for j in 0..n {
+                for i in 0..=m {
+                    hv.push((self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j]));
+                }
+            }
+            for j in 0..=n {
+                for i in 0..=m {
+                    h.push(self.cp[i + s * j] * (b[m][i] * b[n][j]));
+                }
+            }
+            // (Hu x Hv) in (x, y, w), degree (2m - 1, 2n - 1), its three components apart.
+            let (pw, ph) = (2 * m, 2 * n);
+            for c in pair.iter_mut() {
+                c.clear();
+                c.resize(pw * ph, 0.0);
+            }
+            let [p0, p1, p2] = pair;
+            for j1 in 0..=n {
+                for i1 in 0..m {
+                    let a = hu[i1 + m * j1];
+                    for j2 in 0..n {
+                        let k = i1 + pw * (j1 + j2);
+                        let row = &hv[(m + 1) * j2..(m + 1) * (j2 + 1)];
+                        let (r0, r1, r2) = (&mut p0[k..k + s], &mut p1[k..k + s], &mut p2[k..k + s]);
+                        for i2 in 0..s {
+                            let bb = row[i2];
+                            r0[i2] += a.x * bb.y - a.y * bb.x;
+                            r1[i2] += a.x * bb.w - bb.x * a.w;
+                            r2[i2] += a.y * bb.w - bb.y * a.w;
+                        }
+                    }
+                }
+            }
+            // With H: degree (3m - 1, 3n - 1).
+            let ow = 3 * m;
+            out.clear();
+            out.resize(ow * 3 * n, 0.0);
+            for j1 in 0..=n {
+                for i1 in 0..=m {
+                    let hh = h[i1 + s * j1];
+                    for j2 in 0..ph {
+                        let k = i1 + ow * (j1 + j2);
+                        let (q0, q1, q2) =
+                            (&p0[pw * j2..pw * (j2 + 1)], &p1[pw * j2..pw * (j2 + 1)], &p2[pw * j2..pw * (j2 + 1)]);
+                        let o = &mut out[k..k + pw];
+                        for i2 in 0..pw {
+                            o[i2] += q0[i2] * hh.w + hh.x * q2[i2] - hh.y * q1[i2];
+                        }
+                    }
+                }
+            }
+            crate::geometry::subpatch::one_sign(out.iter().copied())
         })
     }
 
@@ -416,6 +560,61 @@ impl RationalPatch {
         }
         [qm, qn]
     }
+}
+
+/// [`RationalPatch::jacobian_has_one_sign`] for a degree of at most 3 each way, on stack
+/// arrays with every loop bound known (unrolled).
+#[inline(always)]
+fn jacobian_one_sign_fixed<const M: usize, const NV: usize>(cp: &[DVec4]) -> bool {
+    let s = M + 1;
+    let cp = &cp[..s * (NV + 1)];
+    let b = binomials();
+    let at = |i: usize, j: usize| cp[i + s * j];
+    let (mut hu, mut hv, mut h) = ([DVec4::ZERO; 12], [DVec4::ZERO; 12], [DVec4::ZERO; 16]);
+    for j in 0..=NV {
+        for i in 0..M {
+            hu[i + M * j] = (at(i + 1, j) - at(i, j)) * (b[M - 1][i] * b[NV][j]);
+        }
+    }
+    for j in 0..NV {
+        for i in 0..=M {
+            hv[i + s * j] = (at(i, j + 1) - at(i, j)) * (b[M][i] * b[NV - 1][j]);
+        }
+    }
+    for j in 0..=NV {
+        for i in 0..=M {
+            h[i + s * j] = at(i, j) * (b[M][i] * b[NV][j]);
+        }
+    }
+    let pw = 2 * M;
+    let (mut p0, mut p1, mut p2) = ([0.0; 36], [0.0; 36], [0.0; 36]);
+    for j1 in 0..=NV {
+        for i1 in 0..M {
+            let a = hu[i1 + M * j1];
+            for j2 in 0..NV {
+                for i2 in 0..s {
+                    let (bb, k) = (hv[i2 + s * j2], i1 + i2 + pw * (j1 + j2));
+                    p0[k] += a.x * bb.y - a.y * bb.x;
+                    p1[k] += a.x * bb.w - bb.x * a.w;
+                    p2[k] += a.y * bb.w - bb.y * a.w;
+                }
+            }
+        }
+    }
+    let ow = 3 * M;
+    let mut out = [0.0; 81];
+    for j1 in 0..=NV {
+        for i1 in 0..=M {
+            let hh = h[i1 + s * j1];
+            for j2 in 0..2 * NV {
+                for i2 in 0..pw {
+                    let (q, k) = (i2 + pw * j2, i1 + i2 + ow * (j1 + j2));
+                    out[k] += p0[q] * hh.w + hh.x * p2[q] - hh.y * p1[q];
+                }
+            }
+        }
+    }
+    crate::geometry::subpatch::one_sign(out[..ow * 3 * NV].iter().copied())
 }
 
 /// Working space of [`RationalPatch::trilinear_products`].
@@ -520,6 +719,37 @@ mod tests {
             let want = sp.du.cross(sp.dv) * w.powi(3) / 9.0; // m n = 9
             assert!((s - want).length() < 1e-12 * want.length(), "{s} vs {want}");
         }
+    }
+
+    #[test]
+    fn the_unrolled_jacobian_test_agrees_with_the_general_one() {
+        // Random nets of every degree up to 3 x 3 in ray space, many near the fold (signs mixed).
+        let mut seed = 7u64;
+        let mut rnd = || {
+            seed = seed.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (seed >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut agree = [0usize; 2];
+        for m in 1..=3 {
+            for n in 1..=3 {
+                for trial in 0..200 {
+                    let bend = trial as f64 / 100.0;
+                    let cp = (0..(m + 1) * (n + 1))
+                        .map(|k| {
+                            let (i, j) = ((k % (m + 1)) as f64, (k / (m + 1)) as f64);
+                            let w = 0.5 + rnd();
+                            let p = DVec3::new(i + bend * (rnd() - 0.5) * 3.0, j + bend * (rnd() - 0.5) * 3.0, rnd());
+                            (p * w).extend(w)
+                        })
+                        .collect();
+                    let p = RationalPatch::new([m, n], cp).expect("valid");
+                    let fixed = p.jacobian_has_one_sign();
+                    assert_eq!(fixed, p.jacobian_one_sign_any(), "degree {m} x {n}, trial {trial}");
+                    agree[fixed as usize] += 1;
+                }
+            }
+        }
+        assert!(agree[0] > 100 && agree[1] > 100, "both answers exercised: {agree:?}");
     }
 
     #[test]

@@ -129,6 +129,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
             } else {
                 None
             };
+
             if graph {
                 // A unique root: inside the piece and the ray's range it is the hit, else
                 // there is none.
@@ -142,7 +143,6 @@ pub fn intersect_subpatch<S: BezierSurface>(
                 return;
             }
             if let (Some(h), Query::Closest) = (hit, query) {
-                // The piece may fold: only a root before this one can be closer.
                 let mut closer = None;
                 subdivision::solve(patch, rp, (u0, u1), (v0, v1), false, tol, guard, t_min, h.t, false, s, &mut |c| {
                     closer = Some(c)
@@ -190,16 +190,16 @@ pub fn corner_test(sub: &SubPatch, rp: &RayPlanes, t_min: f64, t_max: f64) -> Op
         return None;
     }
     // A line through two corners with the other two on one side, and the ray beyond it.
+    // (Sides scaled by the line's length: the ray is beyond it where `so^2 > slack^2 len^2`.)
+    let slack2 = slack * slack;
     for (i, j, k, l) in [(0, 1, 2, 3), (1, 2, 3, 0), (2, 3, 0, 1), (3, 0, 1, 2), (0, 2, 1, 3), (1, 3, 0, 2)] {
         let (a, b) = (p[i], p[j]);
         let (ex, ey) = (b.0 - a.0, b.1 - a.1);
-        let len = (ex * ex + ey * ey).sqrt();
-        if !(len > 0.0) {
-            continue;
-        }
-        let side = |q: (f64, f64)| (ex * (q.1 - a.1) - ey * (q.0 - a.0)) / len;
+        let len2 = ex * ex + ey * ey;
+        let side = |q: (f64, f64)| ex * (q.1 - a.1) - ey * (q.0 - a.0);
         let (sk, sl, so) = (side(p[k]), side(p[l]), side((0.0, 0.0)));
-        if (sk >= 0.0 && sl >= 0.0 && so < -slack) || (sk <= 0.0 && sl <= 0.0 && so > slack) {
+        let beyond = so * so > slack2 * len2 && len2 > 0.0;
+        if beyond && ((sk >= 0.0 && sl >= 0.0 && so < 0.0) || (sk <= 0.0 && sl <= 0.0 && so > 0.0)) {
             return None;
         }
     }

@@ -91,6 +91,7 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
         if self.hits.len() >= MAX_HITS {
             return;
         }
+
         let b = q.bounds();
         let tol = self.tol;
         if b.min.x > tol || b.max.x < -tol || b.min.y > tol || b.max.y < -tol {
@@ -98,6 +99,20 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
         }
         if b.max.z <= self.t_min || b.min.z >= self.best {
             return;
+        }
+        // Fat lines (Sederberg & Nishita 1990): the net's extent across its own u and v
+        // directions; a thin piece at a slant to the ray planes (a silhouette band) is
+        // excluded here long before its box would be.
+        let c = q.corners();
+        for d in [(c[1] - c[0]) + (c[2] - c[3]), (c[3] - c[0]) + (c[2] - c[1])] {
+            let n = DVec2::new(-d.y, d.x);
+            let len = n.length();
+            if len > 0.0 {
+                let (lo, hi) = q.extent_along(n / len);
+                if lo > tol || hi < -tol {
+                    return;
+                }
+            }
         }
         let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
         let graph = graph || q.single_valued_in_ray_space();

@@ -18,6 +18,9 @@ use super::report::{Report, Row};
 use import::LoadOptions;
 use import::iges::Conversion;
 
+/// Timing rounds per form and thread count (see `run`).
+const ROUNDS: usize = 5;
+
 fn models() -> Vec<PathBuf> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/occ");
     ["bottle.igs", "bracket.igs", "carbody.igs", "holeplate.igs", "knob.igs"].iter().map(|f| root.join(f)).collect()
@@ -25,7 +28,7 @@ fn models() -> Vec<PathBuf> {
 
 pub fn run(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
     let (w, h) = if quick { (80, 60) } else { (160, 120) };
-    let min_s = if quick { 0.1 } else { 0.5 };
+    let min_s = if quick { 0.1 } else { 1.0 };
     let models = models();
     let models = if quick { &models[..2] } else { &models[..] };
     for file in models {
@@ -51,23 +54,35 @@ pub fn run(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
         };
         eprintln!("cad/{name}: {} exact patches, {} rays", exact.scene.patches.len(), rays.len());
         let bicubic = load(Conversion::Bicubic, 1e-6)?;
-        for ((loaded, load_s), method, setting) in
+        let setups: Vec<_> =
             [((exact, exact_load), "exact", "rational pieces"), (bicubic, "bicubic", "1e-6 of the diagonal")]
-        {
-            let t0 = Instant::now();
-            let ts = TraceScene::build(&loaded.scene, &GeometrySettings::default());
-            let build = t0.elapsed().as_secs_f64();
-            let acc = accuracy(&ts, &rays, &reference);
-            for threads in [1, 2] {
-                let (mr, _) = throughput(threads, &rays, min_s, |r| ts.intersect(r).is_some())?;
+                .into_iter()
+                .map(|((loaded, load_s), method, setting)| {
+                    let t0 = Instant::now();
+                    let ts = TraceScene::build(&loaded.scene, &GeometrySettings::default());
+                    (loaded, load_s, method, setting, ts, t0.elapsed().as_secs_f64())
+                })
+                .collect();
+        for threads in [1, 2] {
+            // The two forms timed in turns, the best of ROUNDS each: a slow spell of the
+            // machine then cannot fall on one form only.
+            let mut best = vec![0.0f64; setups.len()];
+            for _ in 0..ROUNDS {
+                for (b, (.., ts, _)) in best.iter_mut().zip(&setups) {
+                    let (mr, _) = throughput(threads, &rays, min_s / ROUNDS as f64, |r| ts.intersect(r).is_some())?;
+                    *b = b.max(mr);
+                }
+            }
+            for ((loaded, load_s, method, setting, ts, build), mr) in setups.iter().zip(best) {
+                let acc = accuracy(ts, &rays, &reference);
                 rep.rows.push(Row {
                     group: "cad".into(),
                     scene: name.clone(),
-                    method: method.into(),
+                    method: (*method).into(),
                     setting: format!("{setting}; load {load_s:.3} s"),
                     threads: Some(threads),
                     mrays_per_s: Some(mr),
-                    build_s: Some(build),
+                    build_s: Some(*build),
                     memory_bytes: Some(ts.stats.memory_bytes),
                     primitives: Some(loaded.scene.patches.len()),
                     max_error: Some(acc.max_error),
