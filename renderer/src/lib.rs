@@ -9,6 +9,7 @@
 //!   fallback for silhouettes, grazing rays and degenerate patches.
 //! - [`trim`]: trimmed surfaces (loops of 2D Bézier segments) and their exact, grid-accelerated
 //!   classification.
+//! - [`stats`]: per-stage counts of the ray queries (`freeform trace --stats`).
 //! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
 //! - [`session::RenderSession`] renders progressively on a thread pool and on worker
 //!   processes speaking [`session::protocol`], with the same bits as in-process.
@@ -27,6 +28,7 @@ pub mod sampling;
 pub mod scene;
 pub mod session;
 pub mod shade;
+pub mod stats;
 pub mod tonemap;
 pub mod trace_scene;
 pub mod trim;

@@ -15,6 +15,7 @@ use crate::geometry::triangle::{Triangle, WatertightRay};
 use crate::intersect::{IntersectSettings, PatchHit, Query, RayPlanes, intersect_subpatch};
 use crate::math::{Aabb, Ray};
 use crate::scene::Scene;
+use crate::stats::{self, Event};
 use crate::trim::TrimState;
 use crate::trim::prepared::{PreparedTrims, TrimBuildSettings};
 
@@ -198,6 +199,7 @@ impl TraceScene {
     ) {
         if r & TRIANGLE_BIT != 0 {
             let index = r & !TRIANGLE_BIT;
+            stats::count(Event::Triangle);
             let ray = Ray { t_max, ..*ray };
             if let Some(h) = self.triangles[index as usize].intersect(&ray, wr) {
                 let point = ray.at(h.t);
@@ -206,6 +208,7 @@ impl TraceScene {
         } else {
             let sub = &self.subpatches[r as usize];
             let pi = sub.patch as usize;
+            stats::count(Event::SubPatch);
             let hit = |h: PatchHit| Hit {
                 t: h.t,
                 point: h.point,

@@ -2,12 +2,14 @@
 
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
+use std::time::Instant;
 
 use anyhow::{Context, bail};
 use clap::Args;
 use rayon::prelude::*;
 use renderer::glam::DVec3;
 use renderer::math::Ray;
+use renderer::stats::Event;
 use renderer::trace_scene::{GeometrySettings, Hit, HitKind, TraceScene};
 use renderer::trim::TrimState;
 
@@ -32,6 +34,13 @@ pub struct TraceArgs {
     /// `kept`; with `--all` also the `trimmed` hits the trims cut away) to each hit.
     #[arg(long)]
     pub details: bool,
+    /// Print to standard error the rays, hits, the seconds spent tracing alone (no reading or
+    /// formatting of text), Mrays/s, and per-stage counts per ray from a second, counted run.
+    #[arg(long)]
+    pub stats: bool,
+    /// Threads to trace on (default: all).
+    #[arg(long)]
+    pub threads: Option<usize>,
 }
 
 /// Parses ray lines; errors name the file and line.
@@ -78,20 +87,33 @@ fn write_hit(out: &mut String, h: &Hit, details: Option<TrimState>) {
     }
 }
 
-/// Answers every ray: one line each.
-pub fn answer(ts: &TraceScene, rays: &[Ray], all: bool, details: bool) -> String {
+/// The hits of every ray (the query alone: no text).
+pub fn query(ts: &TraceScene, rays: &[Ray], all: bool, details: bool) -> Vec<Vec<(Hit, TrimState)>> {
     let eps = ts.self_epsilon();
-    let lines: Vec<String> = rays
-        .par_iter()
+    rays.par_iter()
         .map(|r| {
             // Hits closer than the scene's self-intersection distance are the origin's own surface.
             let ray = r.with_range(eps / r.dir.length(), f64::INFINITY);
-            let mut s = String::new();
-            let hits: Vec<(Hit, TrimState)> = match (all, details) {
+            match (all, details) {
                 (true, true) => ts.intersect_all_classified(&ray),
                 (true, false) => ts.intersect_all(&ray).into_iter().map(|h| (h, TrimState::Kept)).collect(),
-                (false, _) => ts.intersect(&ray).into_iter().map(|h| (h, ts.trim_state(&h))).collect(),
-            };
+                (false, false) => ts.intersect(&ray).into_iter().map(|h| (h, TrimState::Kept)).collect(),
+                (false, true) => ts.intersect(&ray).into_iter().map(|h| (h, ts.trim_state(&h))).collect(),
+            }
+        })
+        .collect()
+}
+
+/// Answers every ray: one line each.
+pub fn answer(ts: &TraceScene, rays: &[Ray], all: bool, details: bool) -> String {
+    format_answers(&query(ts, rays, all, details), details)
+}
+
+fn format_answers(answers: &[Vec<(Hit, TrimState)>], details: bool) -> String {
+    let lines: Vec<String> = answers
+        .par_iter()
+        .map(|hits| {
+            let mut s = String::new();
             if hits.is_empty() {
                 s.push_str("miss");
             }
@@ -106,6 +128,36 @@ pub fn answer(ts: &TraceScene, rays: &[Ray], all: bool, details: bool) -> String
         })
         .collect();
     lines.concat()
+}
+
+/// `--stats`: the timed run's figures, then the counts of a second run of the same queries.
+fn print_stats(
+    ts: &TraceScene,
+    rays: &[Ray],
+    answers: &[Vec<(Hit, TrimState)>],
+    seconds: f64,
+    a: &TraceArgs,
+    threads: usize,
+) {
+    let n = rays.len().max(1) as f64;
+    let hits = answers.iter().filter(|h| !h.is_empty()).count();
+    eprintln!(
+        "stats: {} rays, {hits} hit, {} query on {threads} thread{}: {seconds:.6} s tracing alone, {:.3} Mrays/s",
+        rays.len(),
+        if a.all { "all-hits" } else { "closest-hit" },
+        if threads == 1 { "" } else { "s" },
+        rays.len() as f64 / seconds.max(f64::MIN_POSITIVE) / 1e6
+    );
+    let fallback_hits =
+        answers.iter().flatten().filter(|(h, _)| matches!(h.kind, HitKind::Patch { fallback: true, .. })).count();
+    renderer::stats::start();
+    let _ = query(ts, rays, a.all, a.details);
+    let counts = renderer::stats::finish();
+    eprintln!("stats: per ray (a second, counted run):");
+    for (e, c) in Event::ALL.iter().zip(counts) {
+        eprintln!("stats:   {:<22} {:>10.4}", e.label(), c as f64 / n);
+    }
+    eprintln!("stats:   {:<22} {:>10.4}", "hits by the fallback", fallback_hits as f64 / n);
 }
 
 pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
@@ -135,7 +187,17 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
             st.shrunk_subpatches
         );
     }
-    let out = answer(&ts, &rays, a.all, a.details);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0)).build()?;
+    let answers = pool.install(|| {
+        let t0 = Instant::now();
+        let answers = query(&ts, &rays, a.all, a.details);
+        let seconds = t0.elapsed().as_secs_f64();
+        if a.stats {
+            print_stats(&ts, &rays, &answers, seconds, a, pool.current_num_threads());
+        }
+        answers
+    });
+    let out = format_answers(&answers, a.details);
     match &a.out {
         Some(p) => std::fs::write(p, out).with_context(|| format!("cannot write {}", p.display()))?,
         None => crate::print_out(&out)?,

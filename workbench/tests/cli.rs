@@ -91,6 +91,33 @@ fn trace_answers_match_the_closed_form() {
 }
 
 #[test]
+fn trace_stats_count_the_stages_of_the_same_queries() {
+    let d = scratch("trace-stats");
+    let model = write_paraboloid(&d);
+    let rays = d.join("rays.txt");
+    // Two hits straight down, one miss beside the patch.
+    std::fs::write(&rays, "0.5 0.25 5 0 0 -1\n-0.3 0.7 5 0 0 -2\n3 3 5 0 0 -1\n").expect("write rays");
+    let (m, r) = (model.to_str().unwrap_or_default(), rays.to_str().unwrap_or_default());
+    let o = freeform(&["trace", m, "--rays", r, "--stats", "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("stats: 3 rays, 2 hit, closest-hit query on 1 thread:"), "{err}");
+    assert!(err.contains("Mrays/s"), "{err}");
+    let per_ray = |label: &str| -> f64 {
+        let line = err.lines().find(|l| l.contains(label)).unwrap_or_else(|| panic!("no `{label}` in {err}"));
+        line.split_whitespace().last().and_then(|x| x.parse().ok()).unwrap_or(f64::NAN)
+    };
+    // Each hit ray reaches at least one sub-patch and converges there; the miss may stop at the BVH.
+    assert!(per_ray("sub-patch boxes hit") >= 2.0 / 3.0, "{err}");
+    assert_eq!(per_ray("Newton starts"), per_ray("corner tests passed"), "{err}");
+    assert!(per_ray("Newton failures") <= per_ray("Newton starts"), "{err}");
+    assert!(per_ray("BVH nodes visited") >= 0.0 && per_ray("triangles tested") == 0.0, "{err}");
+    // The answers are those of a plain trace.
+    let plain = freeform(&["trace", m, "--rays", r]);
+    assert_eq!(o.stdout, plain.stdout);
+}
+
+#[test]
 fn trace_rejects_bad_rays_naming_file_and_line() {
     let d = scratch("badrays");
     let model = write_paraboloid(&d);

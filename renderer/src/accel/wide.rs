@@ -130,6 +130,7 @@ impl Bvh4 {
                 continue;
             }
             let n = &self.nodes[index as usize];
+            crate::stats::count(crate::stats::Event::BvhNode);
             let (ax, bx) = ((n.min_x - ox) * ix, (n.max_x - hx) * ix);
             let (ay, by) = ((n.min_y - oy) * iy, (n.max_y - hy) * iy);
             let (az, bz) = ((n.min_z - oz) * iz, (n.max_z - hz) * iz);

@@ -9,6 +9,7 @@ use glam::DVec3;
 use crate::geometry::patch::BezierSurface;
 use crate::geometry::subpatch::SubPatch;
 use crate::math::{Ray, orthonormal_basis};
+use crate::stats::{self, Event};
 
 /// The ray as the intersection of two planes through it, with unit normals `n1` and `n2`:
 /// a point `p` is on the ray where `n1 . (p - o) = n2 . (p - o) = 0`.
@@ -109,8 +110,13 @@ pub fn intersect_subpatch<S: BezierSurface>(
         let Some((su, sv)) = corner_test(sub, rp, t_min, t_max) else {
             return;
         };
+        stats::count(Event::CornerPass);
         let (gu, gv) = (u0 + su * (u1 - u0), v0 + sv * (v1 - v0));
+        stats::count(Event::NewtonStart);
         let r = newton::solve(patch, rp, gu, gv, tol, s.newton_max_steps);
+        if r == newton::Outcome::Failed {
+            stats::count(Event::NewtonFail);
+        }
         if let newton::Outcome::Converged { u, v, point, steps, next } = r {
             let m = s.edge_margin;
             let inside = u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m;

@@ -50,6 +50,7 @@ pub fn solve<S: BezierSurface>(
     s: &IntersectSettings,
     found: &mut impl FnMut(PatchHit),
 ) {
+    crate::stats::count(crate::stats::Event::Fallback);
     let q = patch.restrict(u.0, u.1, v.0, v.1).map_points(|p| rp.to_ray_space(p));
     let b = q.bounds();
     let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
@@ -91,6 +92,7 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
         if self.hits.len() >= MAX_HITS {
             return;
         }
+        crate::stats::count(crate::stats::Event::FallbackNode);
 
         let b = q.bounds();
         let tol = self.tol;

@@ -155,6 +155,7 @@ impl PreparedTrims {
     /// Whether the hit at `(u, v)` of a patch with map `m` is kept.
     #[inline(always)]
     pub fn keeps(&self, m: &PatchMap, u: f64, v: f64) -> bool {
+        crate::stats::count(crate::stats::Event::TrimLookup);
         self.grids[m.grid as usize].contains(m.st(u, v))
     }
 

@@ -7,6 +7,7 @@ pub mod geometry;
 pub mod import;
 pub mod lighting;
 pub mod measure;
+pub mod rays;
 pub mod report;
 pub mod scenes;
 pub mod session;
@@ -22,7 +23,7 @@ pub struct BenchArgs {
     /// Output folder.
     #[arg(long, default_value = "bench-out")]
     pub out: PathBuf,
-    /// Run one group only: geometry, cad, session, trimming, import, btf or lighting.
+    /// Run one group only: geometry, cad, rays, session, trimming, import, btf or lighting.
     #[arg(long)]
     pub only: Option<String>,
     /// Fewer settings and rays: a smoke run in seconds (numbers are noisier).
@@ -30,7 +31,7 @@ pub struct BenchArgs {
     pub quick: bool,
 }
 
-pub const GROUPS: &[&str] = &["geometry", "cad", "session", "trimming", "import", "btf", "lighting"];
+pub const GROUPS: &[&str] = &["geometry", "cad", "rays", "session", "trimming", "import", "btf", "lighting"];
 
 pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     if let Some(g) = &a.only
@@ -54,6 +55,9 @@ pub fn run(a: &BenchArgs) -> anyhow::Result<()> {
     }
     if wants("cad") {
         cad::run(&mut rep, a.quick)?;
+    }
+    if wants("rays") {
+        rays::run(&mut rep, &a.out, a.quick)?;
     }
     if wants("session") {
         session::run(&mut rep, &a.out, a.quick)?;
