@@ -199,4 +199,20 @@ mod texel_tests {
         );
         assert!(check_size(&f, 2_000_000, 1_000_000).is_err_and(|e| e.to_string().contains("2000000x1000000")));
     }
+
+    #[test]
+    fn an_rgbe_exponent_of_255_is_clamped_like_any_huge_texel() {
+        // Radiance RGBE, flat (uncompressed) scanlines: one texel with exponent 255 (~1.7e38).
+        let dir = std::env::temp_dir().join(format!("freeform-envmap-rgbe-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        let f = dir.join("hot.hdr");
+        let mut bytes = b"#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 2 +X 4\n".to_vec();
+        for k in 0..8 {
+            bytes.extend_from_slice(if k == 5 { &[255, 255, 255, 255] } else { &[128, 128, 128, 129] });
+        }
+        std::fs::write(&f, bytes).expect("write the map");
+        let (m, warnings) = load_envmap(&f).expect("loads");
+        assert!(m.texels.iter().all(|t| t.is_finite() && t.max_element() <= MAX_TEXEL), "clamped");
+        assert!(warnings.join("\n").contains("1 texels above 1e18"), "{warnings:?}");
+    }
 }

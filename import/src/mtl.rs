@@ -59,8 +59,8 @@ pub fn parse_mtl(text: &str, file: &Path, warnings: &mut Vec<String>) -> Result<
                     return Err(ImportError::at(file, line, format!("`Ns` takes 1 number, found {}", args.len())));
                 }
                 let ns = parse_f64(args[0], file, line, "Ns")?;
-                if ns < 0.0 {
-                    return Err(ImportError::at(file, line, format!("`Ns` must not be negative, found {ns}")));
+                if !(0.0..=f32::MAX as f64).contains(&ns) {
+                    return Err(ImportError::at(file, line, format!("`Ns` must be 0 to {:e}, found {ns}", f32::MAX)));
                 }
                 m.shininess = ns;
             }
@@ -139,6 +139,17 @@ fn color(args: &[&str], file: &Path, line: usize, key: &str) -> Result<DVec3, Im
     if c.min_element() < 0.0 {
         return Err(ImportError::at(file, line, format!("`{key}` must not be negative")));
     }
+    if !(c.max_element() <= f32::MAX as f64) {
+        return Err(ImportError::at(
+            file,
+            line,
+            format!(
+                "`{key}` {:e} is out of range: colours are kept in single precision (at most {:e})",
+                c.max_element(),
+                f32::MAX
+            ),
+        ));
+    }
     Ok(c)
 }
 
@@ -163,7 +174,8 @@ mod tests {
         assert!(e("newmtl a\n\nKd 1 x 1\n").starts_with("bad.mtl:3: Kd `x` is not a number"));
         assert!(e("newmtl a\nKs 1 1\n").starts_with("bad.mtl:2: `Ks` takes 1 or 3 numbers, found 2"));
         assert!(e("newmtl a\nNs nan\n").starts_with("bad.mtl:2: Ns `nan` is not a finite number"));
-        assert!(e("newmtl a\nNs -1\n").starts_with("bad.mtl:2: `Ns` must not be negative"));
+        assert!(e("newmtl a\nNs -1\n").starts_with("bad.mtl:2: `Ns` must be 0 to"));
+        assert!(e("newmtl a\nKd 1e300 0 0\n").starts_with("bad.mtl:2: `Kd` 1e300 is out of range"));
         assert!(e("newmtl\n").starts_with("bad.mtl:1: `newmtl` without a name"));
     }
 

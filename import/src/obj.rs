@@ -34,6 +34,7 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
     let mut mesh = ObjMesh::default();
     let mut current: Option<u32> = None;
     let mut skipped: HashMap<String, usize> = HashMap::new();
+    let (mut foreign_lines, mut first_foreign) = (0usize, 0usize);
     let dir = file.parent().unwrap_or(Path::new(""));
 
     for (i, raw) in text.lines().enumerate() {
@@ -76,6 +77,14 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
                     .map(|a| parse_f64(a, file, line, "texture coordinate"))
                     .collect::<Result<Vec<_>, _>>()?;
                 texcoords.push(DVec2::new(c[0], c.get(1).copied().unwrap_or(0.0)));
+            }
+            "f" if args.len() > MAX_FACE_CORNERS => {
+                // A fan of a huge polygon is a pathological BVH (every triangle shares a corner).
+                mesh.warnings.push(warning(
+                    file,
+                    Some(line),
+                    &format!("a face with {} corners (at most {MAX_FACE_CORNERS}) was skipped", args.len()),
+                ));
             }
             "f" => {
                 if args.len() < 3 {
@@ -132,6 +141,14 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
                 }
             }
             "g" | "o" | "s" => {}
+            // Not an OBJ keyword: never echoed (a file named as OBJ may be anything, say a
+            // link to /etc/passwd), only counted.
+            _ if !looks_like_keyword(key) => {
+                if foreign_lines == 0 {
+                    first_foreign = line;
+                }
+                foreign_lines += 1;
+            }
             _ => {
                 let n = skipped.entry(key.to_owned()).or_insert(0);
                 if *n == 0 {
@@ -145,7 +162,31 @@ pub fn parse_obj(text: &str, file: &Path) -> Result<ObjMesh, ImportError> {
             }
         }
     }
+    if foreign_lines > 0 {
+        if mesh.triangles.is_empty() {
+            return Err(ImportError::at(
+                file,
+                first_foreign,
+                format!(
+                    "not an OBJ file: {foreign_lines} lines do not start with an OBJ statement and no face was read"
+                ),
+            ));
+        }
+        mesh.warnings.push(warning(
+            file,
+            Some(first_foreign),
+            &format!("{foreign_lines} lines that do not start with an OBJ statement were skipped"),
+        ));
+    }
     Ok(mesh)
+}
+
+/// Polygons with more corners are skipped with a warning.
+pub const MAX_FACE_CORNERS: usize = 4096;
+
+/// Whether `key` could be an OBJ statement keyword (`v`, `usemtl`, `curv2`, ...).
+fn looks_like_keyword(key: &str) -> bool {
+    key.len() <= 16 && key.bytes().all(|b| b.is_ascii_alphanumeric() || b == b'_')
 }
 
 /// The index of material `name` in `materials`, adding it (from the library, or default
@@ -217,6 +258,34 @@ mod tests {
 
     fn parse(text: &str) -> Result<ObjMesh, String> {
         parse_obj(text, Path::new("mesh.obj")).map_err(|e| e.to_string())
+    }
+
+    #[test]
+    fn foreign_text_is_never_echoed_and_huge_faces_are_skipped() {
+        // /etc/passwd named as an OBJ: refused without quoting a word of it.
+        let passwd = "root:x:0:0:root:/root:/bin/bash\ndaemon:x:1:1:daemon:/usr/sbin:/usr/sbin/nologin\n";
+        let e = parse(passwd).expect_err("not an OBJ");
+        assert!(e.starts_with("mesh.obj:1: not an OBJ file: 2 lines"), "{e}");
+        assert!(!e.contains("root") && !e.contains("daemon"), "{e}");
+        // Among real statements such lines are counted, not quoted.
+        let m = parse("v 0 0 0\nv 1 0 0\nv 0 1 0\nsecret:password\nf 1 2 3\n").expect("mesh");
+        assert_eq!(m.triangles.len(), 1);
+        assert_eq!(m.warnings.len(), 1, "{:?}", m.warnings);
+        assert!(m.warnings[0].contains("mesh.obj:4: 1 lines that do not start") && !m.warnings[0].contains("secret"));
+        // A million-corner face is skipped with a warning, not fanned into a million triangles.
+        let mut t = String::from("v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+        t.push('f');
+        for k in 0..1_000_000 {
+            t.push_str([" 1", " 2", " 3"][k % 3]);
+        }
+        t.push_str("\nf 1 2 3\n");
+        let m = parse(&t).expect("mesh");
+        assert_eq!(m.triangles.len(), 1);
+        assert!(
+            m.warnings.iter().any(|w| w.contains("mesh.obj:4: a face with 1000000 corners (at most 4096) was skipped")),
+            "{:?}",
+            m.warnings
+        );
     }
 
     #[test]

@@ -26,6 +26,22 @@ impl Ray {
     pub fn at(&self, t: f64) -> DVec3 {
         self.origin + self.dir * t
     }
+
+    /// The same line with its origin moved to `o + s d` and its range by `-s`. The new origin
+    /// is computed with error-free transformations (the product's error by a fused
+    /// multiply-add, Knuth's two-sum), so it lies on the line to the rounding of its own
+    /// coordinates however far `o` was: a ray from 1e16 keeps its hits to 1e-16 of the scene.
+    pub fn advanced(&self, s: f64) -> Ray {
+        let o = DVec3::from_array(std::array::from_fn(|i| {
+            let (a, d) = (self.origin[i], self.dir[i]);
+            let p = s * d;
+            let e = s.mul_add(d, -p);
+            let sum = a + p;
+            let b = sum - a;
+            sum + (e + ((a - (sum - b)) + (p - b)))
+        }));
+        Ray { origin: o, dir: self.dir, t_min: self.t_min - s, t_max: self.t_max - s }
+    }
 }
 
 /// An axis-aligned box in double precision (used while building).

@@ -29,6 +29,10 @@ pub struct GeometrySettings {
 
 const TRIANGLE_BIT: u32 = 1 << 31;
 
+/// Rays starting farther than this many diagonals from the scene's centre are restarted near
+/// it (see [`TraceScene::intersect`]).
+pub const FAR: f64 = 1e3;
+
 /// What a hit landed on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum HitKind {
@@ -230,6 +234,43 @@ impl TraceScene {
         }
     }
 
+    /// A ray from farther than [`FAR`] diagonals restarts a diagonal before the scene
+    /// ([`Ray::advanced`]); returns the ray to trace and the shift to add to its hits' `t`.
+    fn near(&self, ray: &Ray) -> (Ray, f64) {
+        let (c, diag) = (self.bounds.center(), self.bounds.diagonal());
+        let dd = ray.dir.length_squared();
+        if !((ray.origin - c).length() > FAR * diag) || !(dd > 0.0) {
+            return (*ray, 0.0);
+        }
+        let s = (c - ray.origin).dot(ray.dir) / dd - diag / dd.sqrt();
+        if s > ray.t_min { (ray.advanced(s), s) } else { (*ray, 0.0) }
+    }
+
+    /// The closest hit in `(t_min, t_max)`.
+    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+        let (r, s) = self.near(ray);
+        self.intersect_near(&r).map(|h| Hit { t: h.t + s, ..h })
+    }
+
+    /// Whether anything is hit in `(t_min, t_max)`: stops at the first hit.
+    pub fn occluded(&self, ray: &Ray) -> bool {
+        self.occluded_near(&self.near(ray).0)
+    }
+
+    /// Every hit along the ray in order of `t`; a point found on two sub-patches or patches
+    /// (a shared edge or corner) is reported once.
+    pub fn intersect_all(&self, ray: &Ray) -> Vec<Hit> {
+        let (r, s) = self.near(ray);
+        self.intersect_all_near(&r).into_iter().map(|h| Hit { t: h.t + s, ..h }).collect()
+    }
+
+    /// Every patch or triangle hit along the ray in order of `t`, including those the trims cut
+    /// away, each with its trim state (for `freeform trace` and the trim statistics).
+    pub fn intersect_all_classified(&self, ray: &Ray) -> Vec<(Hit, TrimState)> {
+        let (r, s) = self.near(ray);
+        self.intersect_all_classified_near(&r).into_iter().map(|(h, st)| (Hit { t: h.t + s, ..h }, st)).collect()
+    }
+
     /// What the trim makes of a hit.
     pub fn trim_state(&self, hit: &Hit) -> TrimState {
         match hit.kind {
@@ -238,9 +279,7 @@ impl TraceScene {
         }
     }
 
-    /// Every patch or triangle hit along the ray in order of `t`, including those the trims cut
-    /// away, each with its trim state (for `freeform trace` and the trim statistics).
-    pub fn intersect_all_classified(&self, ray: &Ray) -> Vec<(Hit, TrimState)> {
+    fn intersect_all_classified_near(&self, ray: &Ray) -> Vec<(Hit, TrimState)> {
         let rp = RayPlanes::new(ray);
         let wr = WatertightRay::new(ray.dir);
         let mut hits: Vec<(Hit, TrimState)> = Vec::new();
@@ -267,8 +306,7 @@ impl TraceScene {
         hits
     }
 
-    /// The closest hit in `(t_min, t_max)`.
-    pub fn intersect(&self, ray: &Ray) -> Option<Hit> {
+    fn intersect_near(&self, ray: &Ray) -> Option<Hit> {
         let rp = RayPlanes::new(ray);
         let wr = WatertightRay::new(ray.dir);
         let mut best: Option<Hit> = None;
@@ -294,8 +332,7 @@ impl TraceScene {
         best
     }
 
-    /// Whether anything is hit in `(t_min, t_max)`: stops at the first hit.
-    pub fn occluded(&self, ray: &Ray) -> bool {
+    fn occluded_near(&self, ray: &Ray) -> bool {
         let rp = RayPlanes::new(ray);
         let wr = WatertightRay::new(ray.dir);
         let mut hit = false;
@@ -306,9 +343,7 @@ impl TraceScene {
         hit
     }
 
-    /// Every hit along the ray in order of `t`; a point found on two sub-patches or patches
-    /// (a shared edge or corner) is reported once.
-    pub fn intersect_all(&self, ray: &Ray) -> Vec<Hit> {
+    fn intersect_all_near(&self, ray: &Ray) -> Vec<Hit> {
         let rp = RayPlanes::new(ray);
         let wr = WatertightRay::new(ray.dir);
         let mut hits = Vec::new();

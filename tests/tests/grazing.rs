@@ -59,3 +59,25 @@ fn rays_through_the_interior_match_the_closed_form() {
         assert!(ok, "ray {k}: got {got:?}, expected t = {expect:?}");
     }
 }
+
+#[test]
+fn rays_from_very_far_keep_their_hits() {
+    // The lines x = 0.3, y = 0.4 (down the z axis) and y = z = 0.5 (along x), exact in binary,
+    // started 1e16 away: the ray planes through such an origin lost every digit of the scene
+    // (hits off by units). Restarted near the scene on the same line, they agree with the
+    // closed form to rounding.
+    let ts = trace_scene(&[paraboloid()]);
+    for far in [1e6, 1e12, 1e16, 1e300] {
+        let down = Ray::new(DVec3::new(0.3, 0.4, far), DVec3::NEG_Z);
+        let h = ts.intersect(&down).expect("hit from above");
+        assert!((h.point - DVec3::new(0.3, 0.4, 0.25)).length() < 1e-14, "from {far}: {:?}", h.point);
+        assert!(((far - h.t) - 0.25).abs() <= 0.25 + far * 1e-15, "t {} from {far}", h.t);
+        let across = Ray::new(DVec3::new(far, 0.5, 0.5), DVec3::NEG_X);
+        let all = ts.intersect_all(&across);
+        assert_eq!(all.len(), 2, "from {far}: {all:?}");
+        assert!((all[0].point - DVec3::new(0.5, 0.5, 0.5)).length() < 1e-14, "{:?}", all[0].point);
+        assert!((all[1].point - DVec3::new(-0.5, 0.5, 0.5)).length() < 1e-14, "{:?}", all[1].point);
+        assert!(ts.occluded(&across));
+        assert!(!ts.occluded(&Ray::new(DVec3::new(far, 0.5, 3.0), DVec3::NEG_X)));
+    }
+}

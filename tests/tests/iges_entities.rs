@@ -283,3 +283,42 @@ fn planes_span_their_bounding_or_trim_curves() {
     assert_eq!(r.failed, 1);
     assert!(w.iter().any(|m| m.contains("108 at D 1") && m.contains("extent")), "{w:?}");
 }
+
+#[test]
+fn singular_huge_or_non_finite_placements_are_named_and_skipped() {
+    // The square placed by a zero 124 (it drove the tolerance to 0: 229,393 patches, 75 s), by a
+    // 124 with a 1e308 entry (max error inf), and by a 408 scaling by 1e200; a good square kept.
+    let with = |xf: i64| {
+        let mut e = E::new(128, 0, SQUARE);
+        e.transform = xf;
+        e
+    };
+    let (s, r, w) = load(&[
+        with(3),
+        E::sub(124, 0, "0,0,0,0,0,0,0,0,0,0,0,0"),
+        with(7),
+        E::sub(124, 0, "1e308,0,0,0,0,1,0,0,0,0,1,0"),
+        E::new(128, 0, SQUARE),
+        E::sub(128, 0, SQUARE),
+        E::sub(308, 0, "0,3Hsq,1,11"),
+        E::new(408, 0, "13,0,0,0,1e200"),
+    ]);
+    assert_eq!(r.nurbs_surfaces, 1, "{w:?} {r}");
+    assert!(w.iter().any(|m| m.contains("124 at D 3") && m.contains("singular")), "{w:?}");
+    assert!(w.iter().any(|m| m.contains("124 at D 7") && m.contains("scales by 1e308")), "{w:?}");
+    assert!(w.iter().any(|m| m.contains("408 at D 15") && m.contains("scales by 1e200")), "{w:?}");
+    assert!(r.tolerance > 0.0 && r.tolerance.is_finite(), "{r}");
+    let b = s.bounds();
+    assert!((b.max - DVec3::new(1.0, 1.0, 0.0)).length() < 1e-12, "{b:?}");
+}
+
+#[test]
+fn a_surface_far_away_is_refused_instead_of_coarsening_the_model() {
+    // One surface at 1e300 made the diagonal, and the tolerance that follows it, absurd.
+    let far = SQUARE.replacen("0,0,0,1,0,0", "1e300,0,0,1,0,0", 1);
+    let (s, r, w) = load(&[E::new(128, 0, SQUARE), E::new(128, 0, &far)]);
+    assert_eq!(r.nurbs_surfaces, 1, "{w:?} {r}");
+    assert!(w.iter().any(|m| m.contains("D 3") && m.contains("coordinates beyond 1e15")), "{w:?}");
+    assert!((s.bounds().max - DVec3::new(1.0, 1.0, 0.0)).length() < 1e-12);
+    assert!(r.tolerance < 1e-3, "{r}");
+}

@@ -128,14 +128,14 @@ fn a_worker_of_another_protocol_version_is_refused() {
         .args(["render", "--width", "32", "--height", "24", "--spp", "1", "--threads", "0", "--out"])
         .arg(&out)
         .arg("--worker-cmd")
-        .arg(format!("{EXE} worker --protocol-version 7"))
+        .arg(format!("{EXE} worker --protocol-version 98"))
         .output()
         .expect("run freeform");
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(!o.status.success() && !out.exists(), "{err}");
     assert!(err.contains("every worker was dropped"), "{err}");
-    assert!(err.contains("refused") && err.contains("protocol version 7"), "{err}");
-    let said = format!("the session speaks worker protocol {ours}, this worker speaks version 7");
+    assert!(err.contains("refused") && err.contains("protocol version 98"), "{err}");
+    let said = format!("the session speaks worker protocol {ours}, this worker speaks version 98");
     assert!(err.contains(&said), "{err}");
 }
 

@@ -287,6 +287,7 @@ fn instance_members<'a>(
     let scale = if scale == 0.0 { 1.0 } else { scale };
     let xf =
         outer * model.transform(e)? * DAffine3::from_translation(place) * DAffine3::from_scale(DVec3::splat(scale));
+    model::check_placement(&xf, e.line)?;
     let q = model.params(def)?;
     for k in 0..q.count(3, 1 << 20)? {
         let m = model.entry(q.int(4 + k)?, q.line(4 + k))?;

@@ -233,7 +233,12 @@ impl Model {
             let r = |i: usize| p.real(i);
             let mat = DMat3::from_cols_array(&[r(1)?, r(5)?, r(9)?, r(2)?, r(6)?, r(10)?, r(3)?, r(7)?, r(11)?]);
             let tr = DVec3::new(r(4)?, r(8)?, r(12)?);
-            m = DAffine3::from_mat3_translation(mat, tr) * m;
+            let t124 = DAffine3::from_mat3_translation(mat, tr);
+            check_placement(&t124, t.line)
+                .map_err(|e| EntityError::new(e.line, format!("124 at D {ptr}: {}", e.message)))?;
+            m = t124 * m;
+            check_placement(&m, t.line)
+                .map_err(|e| EntityError::new(e.line, format!("the 124 chain up to D {ptr}: {}", e.message)))?;
             line = t.line;
             ptr = t.transform;
         }
@@ -267,4 +272,41 @@ impl Model {
             _ => Ok(None),
         }
     }
+}
+
+/// Placements (124 transforms, 408 instances) beyond these scale factors or translations, and
+/// control points beyond this coordinate, are refused: they are not a CAD model's, and they
+/// would make the model's size, and the tolerance that follows it, meaningless.
+pub const MAX_SCALE: f64 = 1e12;
+pub const MAX_COORDINATE: f64 = 1e15;
+
+/// Whether `m` is a usable placement: finite, not singular, its scale within
+/// `1 / MAX_SCALE ..= MAX_SCALE` and its translation at most `MAX_COORDINATE`.
+pub fn check_placement(m: &DAffine3, line: usize) -> R<()> {
+    let a = m.matrix3;
+    let norm = a.to_cols_array().iter().fold(0.0f64, |s, x| s.max(x.abs()));
+    let t = m.translation;
+    if !(norm.is_finite() && t.is_finite()) {
+        return Err(EntityError::new(line, "the transform is not finite"));
+    }
+    if norm == 0.0 {
+        return Err(EntityError::new(line, "the transform is singular (all zero)"));
+    }
+    if !(1.0 / MAX_SCALE..=MAX_SCALE).contains(&norm) {
+        return Err(EntityError::new(
+            line,
+            format!("the transform scales by {norm:e}: at most {MAX_SCALE:e} either way"),
+        ));
+    }
+    let det = a.determinant();
+    if !(det.abs() > 1e-9 * norm.powi(3)) {
+        return Err(EntityError::new(line, format!("the transform is singular (determinant {det:e})")));
+    }
+    if !(t.abs().max_element() <= MAX_COORDINATE) {
+        return Err(EntityError::new(
+            line,
+            format!("the transform moves by {:e}: at most {MAX_COORDINATE:e}", t.abs().max_element()),
+        ));
+    }
+    Ok(())
 }

@@ -99,7 +99,20 @@ fn read_points(p: &Params, wat: usize, pat: usize, count: usize, polynomial: boo
     for (i, &wi) in w.iter().enumerate() {
         let wi = if rational { wi } else { 1.0 };
         let q = pat + 3 * i;
-        pts.push([p.real(q)? * wi, p.real(q + 1)? * wi, p.real(q + 2)? * wi, wi]);
+        let c = [p.real(q)?, p.real(q + 1)?, p.real(q + 2)?];
+        if !c.iter().all(|x| x.abs() <= super::model::MAX_COORDINATE) {
+            let msg = format!(
+                "entity {} (D {}): control point {i} at ({}, {}, {}): coordinates beyond {:e} are refused",
+                p.etype,
+                p.de,
+                c[0],
+                c[1],
+                c[2],
+                super::model::MAX_COORDINATE
+            );
+            return Err(EntityError::new(p.line(q), msg));
+        }
+        pts.push([c[0] * wi, c[1] * wi, c[2] * wi, wi]);
     }
     Ok((pts, rational))
 }

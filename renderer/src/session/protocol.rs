@@ -18,13 +18,17 @@ use crate::trace_scene::GeometrySettings;
 
 use super::job::{FrameSpec, Job, JobKind, SessionSettings, TileResult};
 use super::scene_wire::{get_camera, get_geometry_settings, put_camera, put_geometry_settings};
-use super::wire::{WireError, WireReader, WireWriter, f32_at, u32_at};
+use super::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_at};
 
 /// Bumped on every change to the messages.
-pub const PROTOCOL_VERSION: u32 = 6;
+pub const PROTOCOL_VERSION: u32 = 7;
 pub const MAGIC: [u8; 4] = *b"FFWK";
 /// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
 pub const MAX_FRAME: u64 = 1 << 31;
+/// A worker's messages are tile results at most (a 1024 x 1024 tile is 52 MB): a larger
+/// length is not a worker speaking the protocol (text on its output, say) and is refused
+/// before anything is allocated.
+pub const MAX_FROM_WORKER: u64 = 1 << 26;
 
 #[derive(Debug, thiserror::Error)]
 pub enum ProtocolError {
@@ -40,6 +44,10 @@ pub enum ProtocolError {
     BadMagic,
     #[error("an empty frame")]
     Empty,
+    #[error("a tile result whose checksum does not match its bytes (corrupted on the way)")]
+    Checksum,
+    #[error("a tile result with a non-finite {0}")]
+    NonFinite(&'static str),
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -73,8 +81,9 @@ pub fn write_frame(w: &mut impl Write, payload: &[u8]) -> io::Result<()> {
     w.write_all(payload)
 }
 
-/// Reads one frame; `None` at a clean end of the stream (before a length).
-pub fn read_frame(r: &mut impl Read) -> Result<Option<Vec<u8>>, ProtocolError> {
+/// Reads one frame of at most `max` bytes; `None` at a clean end of the stream (before a
+/// length). Memory grows with the bytes that arrive, not with the length a frame claims.
+pub fn read_frame(r: &mut impl Read, max: u64) -> Result<Option<Vec<u8>>, ProtocolError> {
     let mut len = [0u8; 4];
     let mut got = 0;
     while got < 4 {
@@ -87,14 +96,17 @@ pub fn read_frame(r: &mut impl Read) -> Result<Option<Vec<u8>>, ProtocolError> {
         }
     }
     let n = u32::from_le_bytes(len) as u64;
-    if n > MAX_FRAME {
+    if n > max {
         return Err(ProtocolError::TooLarge(n));
     }
     if n == 0 {
         return Err(ProtocolError::Empty);
     }
-    let mut buf = vec![0u8; n as usize];
-    r.read_exact(&mut buf)?;
+    let mut buf = Vec::with_capacity((n as usize).min(1 << 20));
+    r.take(n).read_to_end(&mut buf)?;
+    if buf.len() as u64 != n {
+        return Err(io::Error::from(io::ErrorKind::UnexpectedEof).into());
+    }
     Ok(Some(buf))
 }
 
@@ -252,6 +264,9 @@ impl FromWorker {
                     w.u32(material);
                     w.u32(patch);
                 }
+                // The pixels' checksum: a flipped bit on the way is a fault, not an image.
+                let h = content_hash(&w.buf);
+                w.u64(h);
             }
             FromWorker::Skipped(j) => {
                 w.u8(3);
@@ -266,6 +281,17 @@ impl FromWorker {
     }
 
     pub fn decode(frame: &[u8]) -> Result<Self, ProtocolError> {
+        let frame = match frame {
+            [2, ..] if frame.len() >= 9 => {
+                let (body, sum) = frame.split_at(frame.len() - 8);
+                if content_hash(body).to_le_bytes() != sum {
+                    return Err(ProtocolError::Checksum);
+                }
+                body
+            }
+            [2, ..] => return Err(ProtocolError::Checksum),
+            _ => frame,
+        };
         let mut r = WireReader::new(frame);
         let m = match r.u8("tag")? {
             0 => {
@@ -300,7 +326,9 @@ impl FromWorker {
                         patch: u32_at(c, 20),
                     })
                     .collect();
-                FromWorker::Tile(TileResult { job, values, aux, light, albedo, cover, samples })
+                let t = TileResult { job, values, aux, light, albedo, cover, samples };
+                check_finite(&t)?;
+                FromWorker::Tile(t)
             }
             3 => FromWorker::Skipped(get_job(&mut r)?),
             4 => FromWorker::Error(r.str("error")?),
@@ -309,6 +337,23 @@ impl FromWorker {
         r.finish()?;
         Ok(m)
     }
+}
+
+/// A worker's pixels must be finite (a background pixel's depth is infinite, never NaN).
+fn check_finite(t: &TileResult) -> Result<(), ProtocolError> {
+    let finite = |v: &[Vec3]| v.iter().all(|x| x.is_finite());
+    for (v, what) in [(&t.values, "value"), (&t.light, "light"), (&t.albedo, "albedo")] {
+        if !finite(v) {
+            return Err(ProtocolError::NonFinite(what));
+        }
+    }
+    if !t.cover.iter().all(|c| c.is_finite()) {
+        return Err(ProtocolError::NonFinite("coverage"));
+    }
+    if !t.aux.iter().all(|a| a.normal.is_finite() && !a.depth.is_nan()) {
+        return Err(ProtocolError::NonFinite("depth or normal"));
+    }
+    Ok(())
 }
 
 #[cfg(test)]
@@ -354,10 +399,10 @@ mod tests {
         }
         let mut r = &stream[..];
         for m in &to {
-            let f = read_frame(&mut r).expect("read").expect("frame");
+            let f = read_frame(&mut r, MAX_FRAME).expect("read").expect("frame");
             assert_eq!(&ToWorker::decode(&f).expect("decode"), m);
         }
-        assert!(read_frame(&mut r).expect("eof").is_none());
+        assert!(read_frame(&mut r, MAX_FRAME).expect("eof").is_none());
         for m in &from {
             assert_eq!(&FromWorker::decode(&m.encode()).expect("decode"), m);
         }
@@ -368,9 +413,39 @@ mod tests {
         assert!(matches!(FromWorker::decode(&[0, b'X', b'Y', b'Z', b'W', 1, 0, 0, 0]), Err(ProtocolError::BadMagic)));
         assert!(matches!(FromWorker::decode(&[99]), Err(ProtocolError::UnknownTag(99))));
         let mut r: &[u8] = &[0xff, 0xff, 0xff, 0xff, 1];
-        assert!(matches!(read_frame(&mut r), Err(ProtocolError::TooLarge(_))));
+        assert!(matches!(read_frame(&mut r, MAX_FRAME), Err(ProtocolError::TooLarge(_))));
         let mut r: &[u8] = &[8, 0, 0, 0, 1, 2];
-        assert!(matches!(read_frame(&mut r), Err(ProtocolError::Io(_))));
+        assert!(matches!(read_frame(&mut r, MAX_FRAME), Err(ProtocolError::Io(_))));
+        // A worker printing text: "hell" claims 1.8 GB; refused before any allocation.
+        let mut r: &[u8] = b"hello, world\n";
+        assert!(matches!(read_frame(&mut r, MAX_FROM_WORKER), Err(ProtocolError::TooLarge(0x6c6c_6568))));
+    }
+
+    #[test]
+    fn corrupted_or_non_finite_tiles_are_refused() {
+        let tile = |v: f32| {
+            FromWorker::Tile(TileResult {
+                job: Job { generation: 1, tile: 0, kind: JobKind::Pass { pass: 0 } },
+                values: vec![Vec3::splat(v), Vec3::ONE],
+                aux: vec![PixelAux::BACKGROUND, PixelAux::BACKGROUND],
+                light: vec![Vec3::ONE; 2],
+                albedo: vec![Vec3::ONE; 2],
+                cover: vec![1.0; 2],
+                samples: 1,
+            })
+        };
+        let good = tile(0.5).encode();
+        assert_eq!(FromWorker::decode(&good).expect("decode"), tile(0.5));
+        // Every single flipped bit of the payload is caught.
+        for byte in 0..good.len() {
+            for bit in 0..8 {
+                let mut bad = good.clone();
+                bad[byte] ^= 1 << bit;
+                assert!(FromWorker::decode(&bad).is_err(), "flip {byte}.{bit} passed");
+            }
+        }
+        assert!(matches!(FromWorker::decode(&tile(f32::NAN).encode()), Err(ProtocolError::NonFinite("value"))));
+        assert!(matches!(FromWorker::decode(&tile(f32::INFINITY).encode()), Err(ProtocolError::NonFinite("value"))));
     }
 
     #[test]

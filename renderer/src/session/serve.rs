@@ -16,7 +16,7 @@ use crate::scene::Scene;
 use crate::trace_scene::TraceScene;
 
 use super::job::GenContext;
-use super::protocol::{FromWorker, PROTOCOL_VERSION, ProtocolError, ToWorker, read_frame, write_frame};
+use super::protocol::{FromWorker, MAX_FRAME, PROTOCOL_VERSION, ProtocolError, ToWorker, read_frame, write_frame};
 use super::scene_wire::decode_scene;
 use super::wire::content_hash;
 
@@ -98,7 +98,7 @@ fn writer(out: impl Write, frames: Receiver<Vec<u8>>, faults: Faults) {
 
 /// Serves one session until its `Bye` or the end of the input.
 pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &ServeOptions) -> Result<(), ServeError> {
-    let first = read_frame(&mut input)?.ok_or(ServeError::NoHello)?;
+    let first = read_frame(&mut input, MAX_FRAME)?.ok_or(ServeError::NoHello)?;
     let ToWorker::Hello { version } = ToWorker::decode(&first)? else {
         return Err(ServeError::NotHello);
     };
@@ -118,7 +118,7 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
     let mut scene: Option<(u64, Arc<Scene>, Arc<TraceScene>)> = None;
     let mut ctx: Option<Arc<GenContext>> = None;
     let error = |e: String| FromWorker::Error(e).encode();
-    while let Some(frame) = read_frame(&mut input)? {
+    while let Some(frame) = read_frame(&mut input, MAX_FRAME)? {
         match ToWorker::decode(&frame)? {
             ToWorker::Hello { .. } => return Err(ServeError::NotHello),
             ToWorker::Bye => break,

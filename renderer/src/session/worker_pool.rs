@@ -13,7 +13,7 @@ use crossbeam::channel::{Sender, unbounded};
 
 use super::SessionError;
 use super::job::{GenContext, Job};
-use super::protocol::{FromWorker, read_frame, write_frame};
+use super::protocol::{FromWorker, MAX_FROM_WORKER, read_frame, write_frame};
 
 /// What a worker tells the session thread.
 pub(crate) enum Event {
@@ -146,7 +146,7 @@ impl RemoteLink {
             .spawn(move || {
                 let mut r = BufReader::with_capacity(1 << 16, stdout);
                 loop {
-                    let ev = match read_frame(&mut r) {
+                    let ev = match read_frame(&mut r, MAX_FROM_WORKER) {
                         Ok(None) => Event::Gone { id, reason: "it closed its output (exited)".into() },
                         Ok(Some(f)) => match FromWorker::decode(&f) {
                             Ok(msg) => Event::Message { id, msg, bytes: f.len() as u64 + 4 },

@@ -216,11 +216,16 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                 (accuracy(&ts, rays, &want), setting)
             };
             for threads in [1, all_threads] {
-                let (mr, _) = if kind == "shadow" {
-                    throughput(threads, rays, min_s, |r| ts.occluded(r))?
-                } else {
-                    throughput(threads, rays, min_s, |r| ts.intersect(r).is_some())?
-                };
+                // The best of three rounds: this machine's speed drifts over seconds.
+                let mut mr = 0.0f64;
+                for _ in 0..3 {
+                    let (m, _) = if kind == "shadow" {
+                        throughput(threads, rays, min_s / 3.0, |r| ts.occluded(r))?
+                    } else {
+                        throughput(threads, rays, min_s / 3.0, |r| ts.intersect(r).is_some())?
+                    };
+                    mr = mr.max(m);
+                }
                 if threads == 1 && k < 2 {
                     ours[k] = mr;
                 }

@@ -214,7 +214,7 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
 fn codec_seconds(w: u32, h: u32) -> (f64, usize) {
     use renderer::render::{PixelAux, tile_count, tile_rect};
     use renderer::session::job::{Job, JobKind, TileResult};
-    use renderer::session::protocol::{FromWorker, read_frame, write_frame};
+    use renderer::session::protocol::{FromWorker, MAX_FROM_WORKER, read_frame, write_frame};
     let msgs: Vec<FromWorker> = (0..tile_count(w, h))
         .map(|t| {
             let n = tile_rect(t, w, h).pixels();
@@ -238,7 +238,7 @@ fn codec_seconds(w: u32, h: u32) -> (f64, usize) {
     }
     let mut r = &pipe[..];
     let mut n = 0;
-    while let Ok(Some(f)) = read_frame(&mut r) {
+    while let Ok(Some(f)) = read_frame(&mut r, MAX_FROM_WORKER) {
         n += FromWorker::decode(&f).is_ok() as usize;
     }
     std::hint::black_box(n);
