@@ -117,7 +117,11 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
             }
         }
         let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
-        let graph = graph || q.single_valued_in_ray_space();
+        // Not asked of the whole piece: the caller's cone test just said it may fold, and the
+        // Jacobian of a high-degree net is dear (3 x 8: ~30,000 instructions) while its halves
+        // are mostly culled by the tests above (car body shadow rays: 132 -> 109 thousand
+        // instructions per ray).
+        let graph = graph || (depth > 0 && q.single_valued_in_ray_space());
         if !newton_failed && (graph || ext <= self.newton_below || depth >= MAX_DEPTH) {
             let (uc, vc) = (0.5 * (u.0 + u.1), 0.5 * (v.0 + v.1));
             let m = self.s.edge_margin;
