@@ -207,6 +207,8 @@ impl Bvh {
         }
         // Far children with their entry distances, so a pop needs no second box test.
         let mut stack = [(0u32, 0f32); 64];
+        // Entries beyond the array (a tree deeper than 64), on top of it.
+        let mut spill: Vec<(u32, f32)> = Vec::new();
         let mut sp = 0usize;
         let mut i = 0usize;
         loop {
@@ -222,9 +224,11 @@ impl Bvh {
                 match (ray.slab(&self.nodes[l], t_max), ray.slab(&self.nodes[r], t_max)) {
                     (Some(a), Some(b)) => {
                         let (near, far, tf) = if a <= b { (l, r, b) } else { (r, l, a) };
-                        if sp < stack.len() {
+                        if sp < stack.len() && spill.is_empty() {
                             stack[sp] = (far as u32, tf);
                             sp += 1;
+                        } else {
+                            spill.push((far as u32, tf));
                         }
                         i = near;
                         continue;
@@ -242,11 +246,14 @@ impl Bvh {
             }
             // Pop, skipping boxes that a hit since pushing has put out of reach.
             loop {
-                if sp == 0 {
-                    return;
-                }
-                sp -= 1;
-                let (c, tn) = stack[sp];
+                let (c, tn) = match spill.pop() {
+                    Some(e) => e,
+                    None if sp == 0 => return,
+                    None => {
+                        sp -= 1;
+                        stack[sp]
+                    }
+                };
                 if tn <= t_max {
                     i = c as usize;
                     break;

@@ -114,10 +114,18 @@ impl Bvh4 {
         let t_min = Vec4::splat(ray.t_min);
         // (node or leaf, count, entry distance)
         let mut stack = [(0u32, INNER, 0f32); 96];
+        // Entries beyond the array (a tree deeper than 64 binary levels: SAH peeling one
+        // primitive at a time off exponentially spaced ones), on top of it.
+        let mut spill: Vec<(u32, u32, f32)> = Vec::new();
         let mut sp = 1usize;
-        while sp > 0 {
-            sp -= 1;
-            let (index, count, t_enter) = stack[sp];
+        while sp > 0 || !spill.is_empty() {
+            let (index, count, t_enter) = match spill.pop() {
+                Some(e) => e,
+                None => {
+                    sp -= 1;
+                    stack[sp]
+                }
+            };
             if t_enter > t_max {
                 continue;
             }
@@ -152,11 +160,64 @@ impl Bvh4 {
             }
             order[..k].sort_unstable_by(|a, b| b.1.total_cmp(&a.1));
             for &(slot, tn) in &order[..k] {
-                if sp < stack.len() {
-                    stack[sp] = (n.index[slot], n.count[slot], tn);
+                let e = (n.index[slot], n.count[slot], tn);
+                if sp < stack.len() && spill.is_empty() {
+                    stack[sp] = e;
                     sp += 1;
+                } else {
+                    spill.push(e);
                 }
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use glam::DVec3;
+
+    use super::*;
+    use crate::accel::bvh::{BuildPrim, Bvh, BvhSettings, RayBox};
+    use crate::math::{Aabb, Ray};
+
+    #[test]
+    fn a_tree_deeper_than_the_stack_loses_no_node() {
+        // Boxes growing geometrically along x: the SAH peels one off at a time, a tree far
+        // deeper than the traversal stacks' arrays; a ray along x crosses them all.
+        const N: i32 = 120;
+        let prims: Vec<BuildPrim> = (0..N)
+            .map(|k| {
+                let x = 20f64.powi(k);
+                let bounds = Aabb::from_points([DVec3::new(x, 0.0, 0.0), DVec3::new(x * 1.1, 1.0, 1.0)]);
+                BuildPrim { bounds, centroid: bounds.center(), id: k as u32 }
+            })
+            .collect();
+        let binary = Bvh::build(prims, &BvhSettings { max_leaf: 1, ..Default::default() });
+        assert!(binary.depth() > 100, "depth {}", binary.depth());
+        let wide = Bvh4::from_binary(&binary);
+        let ray = RayBox::new(&Ray::new(DVec3::new(0.0, 0.5, 0.5), DVec3::X));
+        for seen in [
+            {
+                let mut v = Vec::new();
+                binary.traverse(&ray, f32::INFINITY, |refs, t| {
+                    v.extend_from_slice(refs);
+                    Some(t)
+                });
+                v
+            },
+            {
+                let mut v = Vec::new();
+                wide.traverse(&ray, f32::INFINITY, |refs, t| {
+                    v.extend_from_slice(refs);
+                    Some(t)
+                });
+                v
+            },
+        ] {
+            let mut seen = seen;
+            seen.sort_unstable();
+            seen.dedup();
+            assert_eq!(seen.len(), N as usize, "visited {} of {N} boxes", seen.len());
         }
     }
 }
