@@ -398,90 +398,25 @@ impl RationalPatch {
 
     /// Whether the `z` component alone of [`Self::normal_coefficients`] has one sign (for a
     /// patch in ray space: the Jacobian of its projection onto the ray planes, up to a
-    /// positive factor). The subdivision fallback asks this of every piece it visits, so it
-    /// is [`Self::trilinear_products`] written out for one component, in the scaled basis,
-    /// over per-thread arrays laid out for vector loops.
+    /// positive factor). The subdivision fallback asks this of every piece it visits: unrolled
+    /// on stack arrays up to degree 3, above that [`Self::trilinear_products`] for the one
+    /// component on per-thread scratch space.
     pub fn jacobian_has_one_sign(&self) -> bool {
         by_degree!(self.deg, jacobian_one_sign_fixed, self.jacobian_one_sign_any(), &self.cp)
     }
 
     fn jacobian_one_sign_any(&self) -> bool {
-        #[derive(Default)]
-        struct Scratch {
-            hu: Vec<DVec4>,
-            hv: Vec<DVec4>,
-            h: Vec<DVec4>,
-            pair: [Vec<f64>; 3],
-            out: Vec<f64>,
-        }
         thread_local! {
-            static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+            static SCRATCH: std::cell::RefCell<Scratch<3, 1>> = std::cell::RefCell::new(Scratch::default());
         }
-        let [m, n] = self.deg;
-        let s = m + 1;
-        let b = binomials();
-        SCRATCH.with_borrow_mut(|Scratch { hu, hv, h, pair, out }| {
-            // The scaled nets of Hu / m (degree (m - 1, n)), Hv / n (degree (m, n - 1)) and H.
-            hu.clear();
-            hv.clear();
-            h.clear();
-            for j in 0..=n {
-                for i in 0..m {
-                    hu.push((self.cp[i + 1 + s * j] - self.cp[i + s * j]) * (b[m - 1][i] * b[n][j]));
-                }
-            }
-            for j in 0..n {
-                for i in 0..=m {
-                    hv.push((self.cp[i + s * (j + 1)] - self.cp[i + s * j]) * (b[m][i] * b[n - 1][j]));
-                }
-            }
-            for j in 0..=n {
-                for i in 0..=m {
-                    h.push(self.cp[i + s * j] * (b[m][i] * b[n][j]));
-                }
-            }
-            // (Hu x Hv) in (x, y, w), degree (2m - 1, 2n - 1), its three components apart.
-            let (pw, ph) = (2 * m, 2 * n);
-            for c in pair.iter_mut() {
-                c.clear();
-                c.resize(pw * ph, 0.0);
-            }
-            let [p0, p1, p2] = pair;
-            for j1 in 0..=n {
-                for i1 in 0..m {
-                    let a = hu[i1 + m * j1];
-                    for j2 in 0..n {
-                        let k = i1 + pw * (j1 + j2);
-                        let row = &hv[(m + 1) * j2..(m + 1) * (j2 + 1)];
-                        let (r0, r1, r2) = (&mut p0[k..k + s], &mut p1[k..k + s], &mut p2[k..k + s]);
-                        for i2 in 0..s {
-                            let bb = row[i2];
-                            r0[i2] += a.x * bb.y - a.y * bb.x;
-                            r1[i2] += a.x * bb.w - bb.x * a.w;
-                            r2[i2] += a.y * bb.w - bb.y * a.w;
-                        }
-                    }
-                }
-            }
-            // With H: degree (3m - 1, 3n - 1).
-            let ow = 3 * m;
-            out.clear();
-            out.resize(ow * 3 * n, 0.0);
-            for j1 in 0..=n {
-                for i1 in 0..=m {
-                    let hh = h[i1 + s * j1];
-                    for j2 in 0..ph {
-                        let k = i1 + ow * (j1 + j2);
-                        let (q0, q1, q2) =
-                            (&p0[pw * j2..pw * (j2 + 1)], &p1[pw * j2..pw * (j2 + 1)], &p2[pw * j2..pw * (j2 + 1)]);
-                        let o = &mut out[k..k + pw];
-                        for i2 in 0..pw {
-                            o[i2] += q0[i2] * hh.w + hh.x * q2[i2] - hh.y * q1[i2];
-                        }
-                    }
-                }
-            }
-            crate::geometry::subpatch::one_sign(out.iter().copied())
+        SCRATCH.with_borrow_mut(|scratch| {
+            self.trilinear_products(
+                |a, b| [a.x * b.y - a.y * b.x, a.x * b.w - b.x * a.w, a.y * b.w - b.y * a.w],
+                |h, mk| [mk[0] * h.w + h.x * mk[2] - h.y * mk[1]],
+                scratch,
+                false,
+            );
+            crate::geometry::subpatch::one_sign(scratch.out.iter().map(|[z]| *z))
         })
     }
 

@@ -60,7 +60,9 @@ pub fn run(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
                 .map(|((loaded, load_s), method, setting)| {
                     let t0 = Instant::now();
                     let ts = TraceScene::build(&loaded.scene, &GeometrySettings::default());
-                    (loaded, load_s, method, setting, ts, t0.elapsed().as_secs_f64())
+                    let build = t0.elapsed().as_secs_f64();
+                    let acc = accuracy(&ts, &rays, &reference);
+                    (loaded, load_s, method, setting, ts, build, acc)
                 })
                 .collect();
         for threads in [1, 2] {
@@ -68,13 +70,12 @@ pub fn run(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
             // machine then cannot fall on one form only.
             let mut best = vec![0.0f64; setups.len()];
             for _ in 0..ROUNDS {
-                for (b, (.., ts, _)) in best.iter_mut().zip(&setups) {
+                for (b, (.., ts, _, _)) in best.iter_mut().zip(&setups) {
                     let (mr, _) = throughput(threads, &rays, min_s / ROUNDS as f64, |r| ts.intersect(r).is_some())?;
                     *b = b.max(mr);
                 }
             }
-            for ((loaded, load_s, method, setting, ts, build), mr) in setups.iter().zip(best) {
-                let acc = accuracy(ts, &rays, &reference);
+            for ((loaded, load_s, method, setting, ts, build, acc), mr) in setups.iter().zip(best) {
                 rep.rows.push(Row {
                     group: "cad".into(),
                     scene: name.clone(),
