@@ -98,11 +98,12 @@ impl TraceScene {
     pub fn build_with_trims(scene: &Scene, settings: &GeometrySettings, trim: &TrimBuildSettings) -> TraceScene {
         let t0 = Instant::now();
         let patches: Vec<Patch> = scene.patches.iter().map(|p| p.patch.clone()).collect();
+        let scene_size = scene.bounds().diagonal();
         let mut pieces: Vec<SubPatchBuild> = patches
             .par_iter()
             .enumerate()
             .fold(Vec::new, |mut out, (i, p)| {
-                split_patch(i as u32, p, settings.subdivision, &mut out);
+                split_patch(i as u32, p, settings.subdivision, scene_size, &mut out);
                 out
             })
             .flatten()

@@ -229,22 +229,6 @@ impl BezierPatch {
         }
         BezierPatch { cp: out }
     }
-
-    /// The largest distance of a control point from the bilinear interpolation of the
-    /// four corners: zero for a bilinear patch, and a bound on the patch's deviation from
-    /// that quad (convex hull property).
-    pub fn flatness(&self) -> f64 {
-        let (c00, c10, c01, c11) = (self.cp[0], self.cp[3], self.cp[12], self.cp[15]);
-        let mut d: f64 = 0.0;
-        for j in 0..4 {
-            for i in 0..4 {
-                let (s, t) = (i as f64 / 3.0, j as f64 / 3.0);
-                let q = c00.lerp(c10, s).lerp(c01.lerp(c11, s), t);
-                d = d.max((self.cp[4 * j + i] - q).length());
-            }
-        }
-        d
-    }
 }
 
 #[cfg(test)]

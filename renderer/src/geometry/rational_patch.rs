@@ -8,6 +8,8 @@ use glam::{DVec3, DVec4};
 use wide::f64x4;
 
 use crate::geometry::bezier_patch::{Lerp, SurfacePoint};
+use crate::geometry::patch::{BezierSurface, PieceVisitor};
+use crate::geometry::small_net::SmallNet;
 use crate::math::Aabb;
 
 /// The highest degree in either direction (OpenCASCADE's `Geom_BSplineSurface::MaxDegree`).
@@ -75,6 +77,7 @@ pub fn bernstein_derivs<const K: usize>(n: usize, t: f64, b: &mut [f64; K], d: &
 
 /// De Casteljau on a strided row of `n + 1` points: the row restricted to `[0, t]` (`left`)
 /// or `[t, 1]`, in place.
+#[inline]
 fn split_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t: f64, left: bool) {
     let at = |i: usize| i * stride;
     if left {
@@ -93,6 +96,7 @@ fn split_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t: f64, left: bool) 
     }
 }
 
+#[inline]
 fn restrict_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t0: f64, t1: f64) {
     if t0 > 0.0 {
         split_row(p, stride, n, t0, false);
@@ -105,6 +109,7 @@ fn restrict_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t0: f64, t1: f64)
 
 /// The tensor-product Bézier grid of degree `deg` (`grid[i + (deg[0] + 1) j]`) restricted to
 /// `[u0, u1] x [v0, v1]`, in place.
+#[inline]
 pub fn restrict_grid<P: Lerp>(grid: &mut [P], deg: [usize; 2], u0: f64, u1: f64, v0: f64, v1: f64) {
     let [m, n] = deg;
     if u0 > 0.0 || u1 < 1.0 {
@@ -136,6 +141,16 @@ macro_rules! by_degree {
             _ => $any,
         }
     };
+}
+
+fn visit_small<const M: usize, const NV: usize>(
+    p: &RationalPatch,
+    u: (f64, f64),
+    v: (f64, f64),
+    f: impl Fn(DVec3) -> DVec3,
+    visitor: &mut impl PieceVisitor,
+) {
+    visitor.visit(SmallNet::<M, NV>::of(p).restrict(u.0, u.1, v.0, v.1).map_points(f));
 }
 
 #[inline]
@@ -217,7 +232,7 @@ impl RationalPatch {
 
     /// Unrolled for a fixed degree, each homogeneous point one 4-lane fused multiply-add.
     #[inline(always)]
-    fn eval_derivs_fixed<const M: usize, const NV: usize>(cp: &[DVec4], u: f64, v: f64) -> SurfacePoint {
+    pub(crate) fn eval_derivs_fixed<const M: usize, const NV: usize>(cp: &[DVec4], u: f64, v: f64) -> SurfacePoint {
         let (mut bu, mut du, mut bv, mut dv) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         bernstein_derivs(M, u, &mut bu, &mut du);
         bernstein_derivs(NV, v, &mut bv, &mut dv);
@@ -270,7 +285,7 @@ impl RationalPatch {
     }
 
     #[inline(always)]
-    fn eval_fixed<const M: usize, const NV: usize>(cp: &[DVec4], u: f64, v: f64) -> DVec3 {
+    pub(crate) fn eval_fixed<const M: usize, const NV: usize>(cp: &[DVec4], u: f64, v: f64) -> DVec3 {
         let (mut bu, mut bv) = ([0.0; 4], [0.0; 4]);
         bernstein(M, u, &mut bu);
         bernstein(NV, v, &mut bv);
@@ -318,6 +333,26 @@ impl RationalPatch {
         crate::geometry::bezier_patch::regular_normal(|u, v| self.eval_derivs(u, v), u, v)
     }
 
+    /// See [`BezierSurface::visit_piece`]: a [`SmallNet`] up to degree 3 x 3.
+    pub fn visit_piece(
+        &self,
+        u: (f64, f64),
+        v: (f64, f64),
+        f: impl Fn(DVec3) -> DVec3,
+        visitor: &mut impl PieceVisitor,
+    ) {
+        by_degree!(
+            self.deg,
+            visit_small,
+            visitor.visit(self.restrict(u.0, u.1, v.0, v.1).map_points(f)),
+            self,
+            u,
+            v,
+            f,
+            visitor
+        )
+    }
+
     /// The patch restricted to `[u0, u1] x [v0, v1]`, reparametrised over `[0, 1]^2`.
     pub fn restrict(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> RationalPatch {
         let mut cp = self.cp.clone();
@@ -337,24 +372,6 @@ impl RationalPatch {
     pub fn corners(&self) -> [DVec3; 4] {
         let [m, n] = self.deg;
         [self.point(0, 0), self.point(m, 0), self.point(m, n), self.point(0, n)]
-    }
-
-    /// The largest distance of a control point from the bilinear interpolation of the
-    /// corners at its Greville parameters `(i / m, j / n)`: a bound on the distance of the
-    /// patch from the corners' convex hull (every point is a convex combination of control
-    /// points, and each is within this of a point of the hull).
-    pub fn flatness(&self) -> f64 {
-        let [m, n] = self.deg;
-        let [c00, c10, c11, c01] = self.corners();
-        let mut d: f64 = 0.0;
-        for j in 0..=n {
-            for i in 0..=m {
-                let (s, t) = (i as f64 / m as f64, j as f64 / n as f64);
-                let q = c00.lerp(c10, s).lerp(c01.lerp(c11, s), t);
-                d = d.max((self.point(i, j) - q).length());
-            }
-        }
-        d
     }
 
     /// The patch with every control point mapped by the affine `f` (weights kept).
@@ -500,7 +517,7 @@ impl RationalPatch {
 /// [`RationalPatch::jacobian_has_one_sign`] for a degree of at most 3 each way, on stack
 /// arrays with every loop bound known (unrolled).
 #[inline(always)]
-fn jacobian_one_sign_fixed<const M: usize, const NV: usize>(cp: &[DVec4]) -> bool {
+pub(crate) fn jacobian_one_sign_fixed<const M: usize, const NV: usize>(cp: &[DVec4]) -> bool {
     let s = M + 1;
     let cp = &cp[..s * (NV + 1)];
     let b = binomials();

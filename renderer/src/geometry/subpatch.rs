@@ -40,8 +40,9 @@ pub struct SubPatch {
     pub cone_sin: f32,
     /// The piece's corners `S(u0, v0), S(u1, v0), S(u1, v1), S(u0, v1)`, in order around it.
     pub corners: [Vec3; 4],
-    /// The piece lies within this distance of its corners' bilinear patch (its control
-    /// points' deviation from it, convex hull property), rounding of the corners included.
+    /// The piece lies within this distance of its corners' convex hull (its control points'
+    /// deviation from their bilinear patch, [`crate::geometry::patch::net_flatness`]),
+    /// rounding of the corners included.
     pub slack: f32,
 }
 
@@ -216,29 +217,46 @@ fn make<S: BezierSurface>(patch_id: u32, piece: &S, cone: (DVec3, f64), u: (f64,
     }
 }
 
-/// Splits one patch into sub-patches.
-pub fn split_patch(patch_id: u32, p: &Patch, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
+/// Rational pieces' normal cones are this fraction of a bicubic's (see [`split_patch`]).
+const RATIONAL_CONE: f64 = 0.5;
+/// Rational pieces of degree 3 or more lie within this fraction of the scene's size of their
+/// corners' hull (see [`split_patch`]).
+const HIGH_DEGREE_FLATNESS: f64 = 2e-3;
+
+/// Splits one patch into sub-patches; `scene_size` is the scene's bounding diagonal.
+///
+/// A rational piece that may fold, or that a ray passes near but misses (its slack is large),
+/// sends rays to the subdivision fallback, far dearer on a rational net than Newton. So
+/// rational pieces get normal cones half as wide as a bicubic's (two more levels to reach
+/// them), and those of degree 3 or more (whose control nets bound them loosely) also a
+/// flatness of at most [`HIGH_DEGREE_FLATNESS`] of the scene. OCC models, camera rays on one
+/// thread, instructions per ray against the paper's bicubics at 1e-6 and renderer memory:
+/// knob 0.98x (was 1.06x with quarter cones and no cap) in 0.33 MB (0.41), bottle 0.90x in
+/// 0.41 MB (1.16), bracket 0.98x in 0.67 MB (1.74), car body 0.18 -> 0.14 Gi instructions
+/// for 19,200 rays in 2.2 MB (3.9).
+pub fn split_patch(patch_id: u32, p: &Patch, mode: Subdivision, scene_size: f64, out: &mut Vec<SubPatchBuild>) {
     match p {
-        Patch::Bicubic(b) => split(patch_id, b, mode, out),
+        Patch::Bicubic(b) => split(patch_id, b, mode, f64::INFINITY, out),
         Patch::Rational(r) => {
-            // A piece that may fold sends rays to the subdivision fallback, far dearer on a
-            // rational net: rational pieces get cones a quarter as wide (and two more levels
-            // to reach them). OCC car body, camera rays on one thread: 0.23 -> 1.19 Mrays/s,
-            // renderer memory 1.96 -> 3.90 MB.
-            let mode = match mode {
-                Subdivision::Flatness { tolerance, max_cone_degrees, max_depth } => Subdivision::Flatness {
-                    tolerance,
-                    max_cone_degrees: max_cone_degrees * 0.25,
-                    max_depth: max_depth + 2,
-                },
-                fixed => fixed,
+            let (mode, cap) = match mode {
+                Subdivision::Flatness { tolerance, max_cone_degrees, max_depth } => {
+                    let high = r.deg[0].max(r.deg[1]) >= 3;
+                    let mode = Subdivision::Flatness {
+                        tolerance,
+                        max_cone_degrees: max_cone_degrees * RATIONAL_CONE,
+                        max_depth: max_depth + 2,
+                    };
+                    (mode, if high { HIGH_DEGREE_FLATNESS * scene_size } else { f64::INFINITY })
+                }
+                fixed => (fixed, f64::INFINITY),
             };
-            split(patch_id, r, mode, out)
+            split(patch_id, r, mode, cap, out)
         }
     }
 }
 
-fn split<S: BezierSurface>(patch_id: u32, p: &S, mode: Subdivision, out: &mut Vec<SubPatchBuild>) {
+/// Splits `p` as `mode` says, its pieces within `cap` of their corners' hull too.
+fn split<S: BezierSurface>(patch_id: u32, p: &S, mode: Subdivision, cap: f64, out: &mut Vec<SubPatchBuild>) {
     let normals = p.normal_grid();
     match mode {
         Subdivision::Fixed { level } => {
@@ -256,7 +274,8 @@ fn split<S: BezierSurface>(patch_id: u32, p: &S, mode: Subdivision, out: &mut Ve
             let diag = p.bounds().diagonal().max(f64::MIN_POSITIVE);
             let max_sin = max_cone_degrees.to_radians().sin();
             let whole = p.restrict(0.0, 1.0, 0.0, 1.0);
-            split_flat(patch_id, whole, normals, (0.0, 1.0), (0.0, 1.0), tolerance * diag, max_sin, max_depth, out);
+            let tol = (tolerance * diag).min(cap);
+            split_flat(patch_id, whole, normals, (0.0, 1.0), (0.0, 1.0), tol, max_sin, max_depth, out);
         }
     }
 }
@@ -275,20 +294,32 @@ fn split_flat<S: BezierSurface>(
     depth: u32,
     out: &mut Vec<SubPatchBuild>,
 ) {
-    if depth == 0 || piece.flatness() <= tol {
+    let flat = piece.flatness() <= tol;
+    if depth == 0 || flat {
         let cone = normals.cone();
         if depth == 0 || cone.1 <= max_sin {
             out.push(make(id, &piece, cone, u, v));
             return;
         }
     }
+    let halves_u = || (normals.restrict((0.0, 0.5), (0.0, 1.0)), normals.restrict((0.5, 1.0), (0.0, 1.0)));
+    let halves_v = || (normals.restrict((0.0, 1.0), (0.0, 0.5)), normals.restrict((0.0, 1.0), (0.5, 1.0)));
+    // Too curved: across the longer direction. Flat but with too wide a normal cone: across
+    // the direction the normals turn along (a cylinder's pieces are cut around it, never
+    // along its axis, where cuts would narrow no cone).
     let (len_u, len_v) = edge_lengths(&piece.corners());
-    let ((a, b), (na, nb)) = if len_u >= len_v {
-        (piece.split_u(0.5), (normals.restrict((0.0, 0.5), (0.0, 1.0)), normals.restrict((0.5, 1.0), (0.0, 1.0))))
+    let (along_u, (na, nb)) = if flat {
+        let (hu, hv) = (halves_u(), halves_v());
+        let wider = |h: &(NormalGrid, NormalGrid)| h.0.cone().1.max(h.1.cone().1);
+        let (wu, wv) = (wider(&hu), wider(&hv));
+        if wu < wv || (wu == wv && len_u >= len_v) { (true, hu) } else { (false, hv) }
+    } else if len_u >= len_v {
+        (true, halves_u())
     } else {
-        (piece.split_v(0.5), (normals.restrict((0.0, 1.0), (0.0, 0.5)), normals.restrict((0.0, 1.0), (0.5, 1.0))))
+        (false, halves_v())
     };
-    let (ra, rb) = if len_u >= len_v {
+    let (a, b) = if along_u { piece.split_u(0.5) } else { piece.split_v(0.5) };
+    let (ra, rb) = if along_u {
         let m = 0.5 * (u.0 + u.1);
         (((u.0, m), v), ((m, u.1), v))
     } else {

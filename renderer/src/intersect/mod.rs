@@ -218,7 +218,7 @@ pub fn corner_test(sub: &SubPatch, rp: &RayPlanes, t_min: f64, t_max: f64) -> Op
 }
 
 /// `(s, t)` in `[0, 1]^2` with `(1-s)(1-t) p0 + s(1-t) p1 + s t p2 + (1-s) t p3 = 0`.
-fn inverse_bilinear(p: [(f64, f64); 4]) -> Option<(f64, f64)> {
+pub(crate) fn inverse_bilinear(p: [(f64, f64); 4]) -> Option<(f64, f64)> {
     let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
     let a = p[0];
     let e = (p[1].0 - a.0, p[1].1 - a.1);

@@ -7,7 +7,8 @@
 use glam::{DVec2, DVec4};
 
 use crate::geometry::bezier_patch::BezierPatch;
-use crate::geometry::patch::BezierSurface;
+use crate::geometry::patch::{BezierSurface, PieceVisitor};
+use crate::geometry::rational_patch::MAX_DEGREE;
 use crate::geometry::subpatch::edge_lengths;
 use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, admissible, newton};
 
@@ -32,6 +33,18 @@ struct Search<'a, S: BezierSurface, F: FnMut(PatchHit)> {
     s: &'a IntersectSettings,
     hits: Vec<PatchHit>,
     found: &'a mut F,
+    /// The range searched and whether it is known to be a graph.
+    start: ((f64, f64), (f64, f64), bool),
+}
+
+impl<S: BezierSurface, F: FnMut(PatchHit)> PieceVisitor for Search<'_, S, F> {
+    /// Searches the whole range, given in ray space as `q`.
+    fn visit<Q: BezierSurface>(&mut self, q: Q) {
+        let b = q.bounds();
+        self.newton_below = (b.max.x - b.min.x).max(b.max.y - b.min.y) / 16.0;
+        let (u, v, graph) = self.start;
+        self.rec(&q, u, v, 0, graph, graph);
+    }
 }
 
 /// Finds the hits of the ray on `patch` over `u x v`, closest first when `all == false`.
@@ -51,12 +64,21 @@ pub fn solve<S: BezierSurface>(
     found: &mut impl FnMut(PatchHit),
 ) {
     crate::stats::count(crate::stats::Event::Fallback);
-    let q = patch.restrict(u.0, u.1, v.0, v.1).map_points(|p| rp.to_ray_space(p));
-    let b = q.bounds();
-    let ext = (b.max.x - b.min.x).max(b.max.y - b.min.y);
-    let mut search =
-        Search { patch, rp, tol, guard, newton_below: ext / 16.0, t_min, best: t_max, all, s, hits: Vec::new(), found };
-    search.rec(&q, u, v, 0, graph, graph);
+    let mut search = Search {
+        patch,
+        rp,
+        tol,
+        guard,
+        newton_below: 0.0,
+        t_min,
+        best: t_max,
+        all,
+        s,
+        hits: Vec::new(),
+        found,
+        start: (u, v, graph),
+    };
+    patch.visit_piece(u, v, |p| rp.to_ray_space(p), &mut search);
     let Search { mut hits, found, all, .. } = search;
     if all {
         hits.sort_by(|a, b| a.t.total_cmp(&b.t));
@@ -88,7 +110,15 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
 
     /// `graph`: the piece is known to be crossed at most once (inherited by sub-pieces);
     /// `newton_failed`: Newton from its centre is known to fail.
-    fn rec(&mut self, q: &S, u: (f64, f64), v: (f64, f64), depth: u32, graph: bool, newton_failed: bool) {
+    fn rec<Q: BezierSurface>(
+        &mut self,
+        q: &Q,
+        u: (f64, f64),
+        v: (f64, f64),
+        depth: u32,
+        graph: bool,
+        newton_failed: bool,
+    ) {
         if self.hits.len() >= MAX_HITS {
             return;
         }
@@ -256,7 +286,12 @@ fn signed_crossing(a: f64, b: f64) -> i32 {
 /// crosses a line no more often than their polygon does (variation diminishing), so the
 /// same two tests decide on the projected control points.
 pub fn rational_crossings(p: &[DVec4], tol: f64, depth: u32) -> Option<i32> {
-    let q: Vec<DVec2> = p.iter().map(|h| DVec2::new(h.x, h.y) / h.w).collect();
+    let n = p.len();
+    let mut q = [DVec2::ZERO; MAX_DEGREE + 1];
+    for (q, h) in q.iter_mut().zip(p) {
+        *q = DVec2::new(h.x, h.y) / h.w;
+    }
+    let q = &q[..n];
     let (ylo, yhi) = q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.y), a.1.max(q.y)));
     let (xlo, xhi) = q.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.x), a.1.max(q.x)));
     if ylo > 0.0 || yhi < 0.0 || xhi < 0.0 {
@@ -268,11 +303,12 @@ pub fn rational_crossings(p: &[DVec4], tol: f64, depth: u32) -> Option<i32> {
     let inc = q.windows(2).all(|w| w[1].y >= w[0].y);
     let dec = q.windows(2).all(|w| w[1].y <= w[0].y);
     if xlo > 0.0 && (inc || dec) {
-        return Some(signed_crossing(q[0].y, q[q.len() - 1].y));
+        return Some(signed_crossing(q[0].y, q[n - 1].y));
     }
     if depth >= 40 {
         return None;
     }
-    let (left, right) = crate::trim::split_homogeneous(p, 0.5);
-    Some(rational_crossings(&left, tol, depth + 1)? + rational_crossings(&right, tol, depth + 1)?)
+    let (mut left, mut right) = ([DVec4::ZERO; MAX_DEGREE + 1], [DVec4::ZERO; MAX_DEGREE + 1]);
+    crate::trim::split_into(p, 0.5, &mut left[..n], &mut right[..n]);
+    Some(rational_crossings(&left[..n], tol, depth + 1)? + rational_crossings(&right[..n], tol, depth + 1)?)
 }

@@ -161,17 +161,23 @@ pub fn de_casteljau(h: &[DVec3], t: f64) -> (DVec3, DVec3) {
 /// The Bézier curve `h` (of any point type; homogeneous for a rational curve) split at `t`
 /// into its parts over `[0, t]` and `[t, 1]` (de Casteljau).
 pub fn split_homogeneous<P: Lerp>(h: &[P], t: f64) -> (Vec<P>, Vec<P>) {
+    let (mut left, mut right) = (h.to_vec(), h.to_vec());
+    split_into(h, t, &mut left, &mut right);
+    (left, right)
+}
+
+/// [`split_homogeneous`] into `left` and `right` (each as long as `h`), without allocating.
+#[inline]
+pub fn split_into<P: Lerp>(h: &[P], t: f64, left: &mut [P], right: &mut [P]) {
     let n = h.len();
-    let (mut left, mut right) = (Vec::with_capacity(n), h.to_vec());
-    let mut work = h.to_vec();
-    for k in 0..n {
-        left.push(work[0]);
-        right[n - 1 - k] = work[n - 1 - k];
+    right.copy_from_slice(h);
+    for (k, l) in left.iter_mut().enumerate() {
+        *l = right[0];
         for i in 0..n - 1 - k {
-            work[i] = work[i].lerp_to(work[i + 1], t);
+            right[i] = right[i].lerp_to(right[i + 1], t);
         }
     }
-    (left, right)
+    // Each `right[i]` was last written at level `n - 1 - i`, as its last point: the right half.
 }
 
 /// A cubic Bézier curve at `t`.
