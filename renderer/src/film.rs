@@ -1,6 +1,6 @@
 //! The film: linear RGB accumulated per pixel, and its display transform.
 
-use glam::Vec3;
+use glam::{DVec3, Vec3};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Film {
@@ -8,6 +8,15 @@ pub struct Film {
     pub height: u32,
     /// Linear RGB per pixel, row by row from the top.
     pub pixels: Vec<Vec3>,
+}
+
+/// Radiance (computed in f64) as the film keeps it, in f32: what overflows f32 (a scene at the
+/// top of its allowed ranges) is the largest f32, NaN and negative values are 0, so no pixel
+/// is ever non-finite.
+#[inline]
+pub fn to_film(c: DVec3) -> Vec3 {
+    let f = |x: f64| if x > 0.0 { x.min(f32::MAX as f64) as f32 } else { 0.0 };
+    Vec3::new(f(c.x), f(c.y), f(c.z))
 }
 
 /// The sRGB transfer function (IEC 61966-2-1).

@@ -40,6 +40,7 @@
 
 use glam::{DVec3, Vec3};
 
+use crate::film::to_film;
 use crate::render::{FrameSetup, PixelAux, TileRect, light_key, pixel_ray, sample_ray, trace_aux};
 use crate::scene::Scene;
 use crate::shade::{LightPick, Split, radiance_split};
@@ -156,9 +157,9 @@ pub fn trace_tile_interleaved(
                 }
             }
             let inv = 1.0 / rays as f64;
-            out.color.push((c * inv).as_vec3());
-            out.light.push((l * inv).as_vec3());
-            out.albedo.push((a * inv).as_vec3());
+            out.color.push(to_film(c * inv));
+            out.light.push(to_film(l * inv));
+            out.albedo.push(to_film(a * inv));
             out.cover.push((m as f64 * inv) as f32);
             out.aux.push(centre);
             out.rays += (count * rays) as u64;
@@ -185,9 +186,9 @@ impl FilterPixel {
     pub fn from_sums(color: DVec3, light: DVec3, albedo: DVec3, cover: f64, samples: u32) -> Self {
         let inv = 1.0 / samples.max(1) as f64;
         Self {
-            color: (color * inv).as_vec3(),
-            light: (light * inv).as_vec3(),
-            albedo: (albedo * inv).as_vec3(),
+            color: to_film(color * inv),
+            light: to_film(light * inv),
+            albedo: to_film(albedo * inv),
             cover: (cover * inv) as f32,
             samples,
         }

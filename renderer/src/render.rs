@@ -10,7 +10,7 @@ use glam::{DVec3, Vec3};
 use rayon::prelude::*;
 
 use crate::camera::{Camera, CameraFrame};
-use crate::film::Film;
+use crate::film::{Film, to_film};
 use crate::math::Ray;
 use crate::sampling::owen_sobol_2d;
 use crate::scene::{ClipPlane, Light, Scene, clip_ray};
@@ -138,7 +138,7 @@ pub fn trace_tile(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, s
     let mut out = Vec::with_capacity(r.pixels());
     for y in r.y0..r.y0 + r.h {
         for x in r.x0..r.x0 + r.w {
-            out.push(pixel_sum(ts, scene, f, x, y, start, count).as_vec3());
+            out.push(to_film(pixel_sum(ts, scene, f, x, y, start, count)));
         }
     }
     out
@@ -152,7 +152,7 @@ pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect
     for y in (r.y0..r.y0 + r.h).step_by(s as usize) {
         for x in (r.x0..r.x0 + r.w).step_by(s as usize) {
             let ray = f.primary(x as f64 + 0.5, y as f64 + 0.5);
-            out.push(radiance(ts, scene, &f.lights, &ray, light_key(x, y, 0)).as_vec3());
+            out.push(to_film(radiance(ts, scene, &f.lights, &ray, light_key(x, y, 0))));
         }
     }
     out
@@ -221,7 +221,7 @@ pub fn render(
             let mut out = Vec::with_capacity(r.pixels());
             for y in r.y0..r.y0 + r.h {
                 for x in r.x0..r.x0 + r.w {
-                    out.push((pixel_sum(ts, scene, &setup, x, y, 0, spp) / spp as f64).as_vec3());
+                    out.push(to_film(pixel_sum(ts, scene, &setup, x, y, 0, spp) / spp as f64));
                 }
             }
             let n = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;

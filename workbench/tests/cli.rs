@@ -332,3 +332,62 @@ fn a_worker_that_never_says_hello_is_dropped_and_named() {
     assert!(e.contains("`sleep 100000` dropped: did not answer the hello within 1.0 s"), "{e}");
     assert!(e.contains("every worker was dropped"), "{e}");
 }
+
+/// Every number a scene may hold at the top of its allowed range (3e38, just below where the
+/// renderer's f32 overflows) at once: lights, environment, ambient, background, Phong, glass
+/// and car paint; rendered to EXR with extreme exposures, interleaved or not, every pixel is
+/// finite.
+#[test]
+fn scenes_at_the_edges_of_every_allowed_range_render_finite_pixels() {
+    let d = scratch("edges");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let teapot = root.join("data/models/teapot_newell_32patches_306verts.txt").display().to_string();
+    let map = root.join("data/envmaps/studio_small_03_1k.hdr").display().to_string();
+    let big = "3e38";
+    let c = format!("[{big}, {big}, {big}]");
+    let scene = format!(
+        "background = {c}\nambient = {big}\n\
+         [environment]\nfile = \"{map}\"\nintensity = {big}\nrotation = 1e300\n\
+         [[light]]\ndirection = [0, 1, 0]\nintensity = {c}\n\
+         [[light]]\nposition = [0, 5, 5]\nintensity = {c}\n\
+         [[material]]\nname = \"phong\"\ndiffuse = {c}\nspecular = {c}\nshininess = {big}\n\
+         [[material]]\nname = \"glass\"\nkind = \"glass\"\ntint = {c}\nior = {big}\n\
+         [[material]]\nname = \"paint\"\nkind = \"car_paint\"\ndiffuse = {c}\nflake = {c}\nflake_shininess = {big}\n\
+         [[object]]\nfile = \"{teapot}\"\nmaterial = \"phong\"\n\
+         [[object]]\nfile = \"{teapot}\"\nmaterial = \"glass\"\ntranslate = [4, 0, 0]\n\
+         [[object]]\nfile = \"{teapot}\"\nmaterial = \"paint\"\ntranslate = [-4, 0, 0]\n"
+    );
+    let file = d.join("edges.toml");
+    std::fs::write(&file, scene).expect("write scene");
+    // Interleaved sampling (the discontinuity buffer's sums and ratios) in one run.
+    for (exposure, interleave) in [("-100", "0"), ("0", "3"), ("100", "5")] {
+        let out = d.join(format!("edges{exposure}.exr"));
+        let o = freeform(&[
+            "render",
+            file.to_str().unwrap_or_default(),
+            "--width",
+            "40",
+            "--height",
+            "30",
+            "--spp",
+            "2",
+            &format!("--exposure={exposure}"),
+            "--interleave",
+            interleave,
+            "--out",
+            out.to_str().unwrap_or_default(),
+        ]);
+        assert!(o.status.success(), "exposure {exposure}: {}", stderr(&o));
+        let image = exr::prelude::read_first_rgba_layer_from_file(
+            &out,
+            |size, _| vec![[0f32; 3]; size.width() * size.height()],
+            |px: &mut Vec<[f32; 3]>, pos, (r, g, b, _a): (f32, f32, f32, f32)| px[pos.y() * 40 + pos.x()] = [r, g, b],
+        )
+        .expect("decode the EXR");
+        let pixels = &image.layer_data.channel_data.pixels;
+        assert_eq!(pixels.len(), 40 * 30);
+        let bad = pixels.iter().filter(|p| !p.iter().all(|c| c.is_finite() && *c >= 0.0)).count();
+        assert_eq!(bad, 0, "exposure {exposure}: {bad} pixels not finite and non-negative");
+        assert!(pixels.iter().any(|p| p[0] > 0.0), "exposure {exposure}: the image is black");
+    }
+}

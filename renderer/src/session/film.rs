@@ -11,7 +11,7 @@ use std::sync::{Condvar, Mutex};
 
 use glam::{DVec3, Vec3};
 
-use crate::film::Film;
+use crate::film::{Film, to_film};
 use crate::interleave::{FilterPixel, affected, filter_pixel};
 use crate::render::{PixelAux, TileRect, tile_rect};
 
@@ -228,7 +228,7 @@ impl Accumulator {
                 if self.filter.is_empty() {
                     for (k, acc) in t.sum.iter().enumerate() {
                         let (x, y) = (rect.x0 + k as u32 % rect.w, rect.y0 + k as u32 / rect.w);
-                        v.pixels[(y * s.width + x) as usize] = (*acc * inv).as_vec3();
+                        v.pixels[(y * s.width + x) as usize] = to_film(*acc * inv);
                     }
                 } else {
                     for (k, acc) in t.sum.iter().enumerate() {
