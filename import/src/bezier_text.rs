@@ -13,6 +13,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use renderer::geometry::bezier_patch::BezierPatch;
+use renderer::geometry::patch::BezierSurface;
 
 use crate::error::ImportError;
 use crate::text::{check_index, content_lines, fields, last_line, parse_count, parse_vec3};
@@ -37,9 +38,10 @@ pub fn detect_format(text: &str) -> Option<BezierTextFormat> {
     (toks.len() >= 3 && toks.iter().all(|t| t.parse::<usize>().is_ok())).then_some(BezierTextFormat::Dec1990)
 }
 
-/// Parses either format, detected from the content.
-pub fn parse_bezier_text(text: &str, file: &Path) -> Result<Vec<BezierPatch>, ImportError> {
-    match detect_format(text) {
+/// Parses either format, detected from the content; patches without area (control points
+/// on one point or one line: no ray meets them) are left out with a warning.
+pub fn parse_bezier_text(text: &str, file: &Path) -> Result<(Vec<BezierPatch>, Vec<String>), ImportError> {
+    let patches = match detect_format(text) {
         Some(BezierTextFormat::Newell) => parse_newell(text, file),
         Some(BezierTextFormat::Dec1990) => parse_dec1990(text, file),
         None => Err(ImportError::at(
@@ -48,7 +50,43 @@ pub fn parse_bezier_text(text: &str, file: &Path) -> Result<Vec<BezierPatch>, Im
             "not a Bézier patch text file: expected a patch count on the first line (Utah format) \
              or a title line followed by `#vertices #objects #patches` (DEC 1990 format)",
         )),
+    }?;
+    let total = patches.len();
+    let mut flat = Vec::new();
+    let kept: Vec<BezierPatch> = patches
+        .into_iter()
+        .enumerate()
+        .filter_map(|(k, p)| {
+            let none = p.normal_grid().has_no_area();
+            if none {
+                flat.push(k + 1);
+            }
+            (!none).then_some(p)
+        })
+        .collect();
+    if kept.is_empty() && total > 0 {
+        return Err(ImportError::in_file(
+            file,
+            format!(
+                "all {total} patches have no area (their control points lie on one point or line): nothing to trace"
+            ),
+        ));
     }
+    let mut warnings = Vec::new();
+    if !flat.is_empty() {
+        let list: Vec<String> = flat.iter().take(10).map(|k| k.to_string()).collect();
+        let more = if flat.len() > 10 { format!(" and {} more", flat.len() - 10) } else { String::new() };
+        warnings.push(crate::error::warning(
+            file,
+            None,
+            &format!(
+                "{} of {total} patches have no area (their control points lie on one point or line) and are left out: patch {}{more}",
+                flat.len(),
+                list.join(", ")
+            ),
+        ));
+    }
+    Ok((kept, warnings))
 }
 
 /// The Utah/Newell format. Counts come from the file: what is allocated for them is bounded
@@ -187,16 +225,39 @@ mod tests {
 
     fn err(text: &str, name: &str) -> String {
         match parse_bezier_text(text, Path::new(name)) {
-            Ok(p) => format!("parsed {} patches", p.len()),
+            Ok((p, _)) => format!("parsed {} patches", p.len()),
             Err(e) => e.to_string(),
         }
+    }
+
+    /// Patches whose control points all coincide (a file collapsed onto one point took 39 s
+    /// to render at 64 x 48: every ray met every piece of every patch) are left out with a
+    /// warning, or refused when nothing is left.
+    #[test]
+    fn patches_without_area_are_left_out_with_a_warning() {
+        let net = (1..=16).map(|i| i.to_string()).collect::<Vec<_>>().join(",");
+        let point = ["17"; 16].join(",");
+        let mut grid = String::new();
+        for j in 0..4 {
+            for i in 0..4 {
+                grid.push_str(&format!("{i},{j},{}\n", (i * j) as f64 * 0.1));
+            }
+        }
+        let text = format!("3\n{net}\n{point}\n{point}\n17\n{grid}2,2,2\n");
+        let (patches, warnings) = parse_bezier_text(&text, Path::new("p.txt")).expect("parses");
+        assert_eq!(patches.len(), 1);
+        assert_eq!(warnings.len(), 1);
+        assert!(warnings[0].contains("p.txt") && warnings[0].contains("2 of 3 patches have no area"), "{warnings:?}");
+        let collapsed = format!("2\n{point}\n{point}\n17\n{grid}2,2,2\n");
+        let e = parse_bezier_text(&collapsed, Path::new("c.txt")).expect_err("nothing left").to_string();
+        assert!(e.contains("c.txt") && e.contains("all 2 patches have no area"), "{e}");
     }
 
     #[test]
     fn newell_teapot_has_32_patches_and_its_bounds() {
         let (text, path) = model("teapot_newell_32patches_306verts.txt");
         assert_eq!(detect_format(&text), Some(BezierTextFormat::Newell));
-        let patches = parse_bezier_text(&text, &path).map_err(|e| e.to_string());
+        let patches = parse_bezier_text(&text, &path).map(|(p, _)| p).map_err(|e| e.to_string());
         let patches = patches.as_deref().unwrap_or(&[]);
         assert_eq!(patches.len(), 32);
         assert!(patches.iter().all(BezierPatch::is_finite));
@@ -217,7 +278,7 @@ mod tests {
         for (name, n) in [("teapot_dec1990.txt", 28), ("teacup_dec1990.txt", 26), ("teaspoon_dec1990.txt", 16)] {
             let (text, path) = model(name);
             assert_eq!(detect_format(&text), Some(BezierTextFormat::Dec1990), "{name}");
-            let patches = parse_bezier_text(&text, &path).map_err(|e| e.to_string());
+            let patches = parse_bezier_text(&text, &path).map(|(p, _)| p).map_err(|e| e.to_string());
             assert_eq!(patches.as_ref().map(Vec::len), Ok(n), "{name}");
             assert!(patches.iter().flatten().all(BezierPatch::is_finite));
         }
@@ -233,7 +294,7 @@ mod tests {
 
     #[test]
     fn small_newell_file_parses() {
-        let p = parse_bezier_text(NEWELL, Path::new("n.txt")).unwrap_or_default();
+        let (p, _) = parse_bezier_text(NEWELL, Path::new("n.txt")).unwrap_or_default();
         assert_eq!(p.len(), 1);
         assert_eq!(p[0].cp[5], DVec3::new(1.0, 1.0, 1.0));
         assert_eq!(p[0].cp[15], DVec3::new(3.0, 3.0, 0.0));
@@ -275,7 +336,7 @@ mod tests {
 
     #[test]
     fn dec_small_file_and_errors() {
-        let p = parse_bezier_text(DEC, Path::new("d.txt")).unwrap_or_default();
+        let (p, _) = parse_bezier_text(DEC, Path::new("d.txt")).unwrap_or_default();
         assert_eq!(p.len(), 1);
         assert_eq!(p[0].cp[6], DVec3::new(2.0, 1.0, 1.0));
         // Fewer patch lines than the header says.

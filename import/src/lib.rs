@@ -179,9 +179,9 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError>
             (Scene { triangles: mesh.triangles, materials, ..Scene::default() }, mesh.warnings)
         }
         _ => {
-            let patches = bezier_text::parse_bezier_text(&text, path)?;
+            let (patches, warnings) = bezier_text::parse_bezier_text(&text, path)?;
             let patches = patches.into_iter().map(|patch| ScenePatch { patch: patch.into(), material: 0 }).collect();
-            (Scene { patches, ..Scene::default() }, Vec::new())
+            (Scene { patches, ..Scene::default() }, warnings)
         }
     };
     scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;

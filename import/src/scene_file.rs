@@ -816,7 +816,8 @@ impl Builder<'_> {
                 t
             }));
         } else {
-            let patches = parse_bezier_text(&text, &path)?;
+            let (patches, w) = parse_bezier_text(&text, &path)?;
+            warnings.extend(w);
             let material = material.unwrap_or(0);
             scene.patches.extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(&(*p).into()), material }));
         }

@@ -159,6 +159,12 @@ impl NormalGrid {
     pub fn cone(&self) -> (DVec3, f64) {
         cone_of(&self.c)
     }
+
+    /// Whether `Su x Sv` vanishes everywhere: the patch has no area (its control points
+    /// coincide, or lie on one line).
+    pub fn has_no_area(&self) -> bool {
+        self.c.iter().all(|n| *n == DVec3::ZERO)
+    }
 }
 
 /// The cone around the mean direction of `n` containing all of them (zero vectors, from
@@ -258,6 +264,9 @@ pub fn split_patch(patch_id: u32, p: &Patch, mode: Subdivision, scene_size: f64,
 /// Splits `p` as `mode` says, its pieces within `cap` of their corners' hull too.
 fn split<S: BezierSurface>(patch_id: u32, p: &S, mode: Subdivision, cap: f64, out: &mut Vec<SubPatchBuild>) {
     let normals = p.normal_grid();
+    if normals.has_no_area() {
+        return; // no ray meets it (a patch collapsed onto a point or a line)
+    }
     match mode {
         Subdivision::Fixed { level } => {
             let n = 1u32 << level.min(10);
@@ -339,6 +348,18 @@ pub fn edge_lengths(c: &[DVec3; 4]) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_patch_without_area_has_no_sub_patches() {
+        let mut out = Vec::new();
+        let point = Patch::Bicubic(BezierPatch::new([DVec3::new(1.0, 2.0, 3.0); 16]));
+        let line = Patch::Bicubic(BezierPatch::new(std::array::from_fn(|k| DVec3::X * (k % 4) as f64)));
+        for p in [&point, &line] {
+            split_patch(0, p, Subdivision::default(), 1.0, &mut out);
+            split_patch(0, p, Subdivision::Fixed { level: 2 }, 1.0, &mut out);
+        }
+        assert!(out.is_empty());
+    }
 
     #[test]
     fn cone_contains_sampled_normals() {
