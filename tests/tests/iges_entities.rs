@@ -322,3 +322,20 @@ fn a_surface_far_away_is_refused_instead_of_coarsening_the_model() {
     assert!((s.bounds().max - DVec3::new(1.0, 1.0, 0.0)).length() < 1e-12);
     assert!(r.tolerance < 1e-3, "{r}");
 }
+
+#[test]
+fn a_surface_far_but_within_range_leaves_the_tolerance_to_the_rest() {
+    // Three unit squares and one moved to 1e14 (a coordinate still allowed): the diagonal,
+    // and every tolerance that follows it, come from the three, with a warning naming it.
+    let at = |x: &str| SQUARE.replacen("0,0,0,1,0,0", &format!("{x},0,0,1,0,0"), 1);
+    let (s, r, w) = load(&[
+        E::new(128, 0, SQUARE),
+        E::new(128, 0, &at("0.5")),
+        E::new(128, 0, &at("0.25")),
+        E::new(128, 0, &at("1e14")),
+    ]);
+    assert_eq!(r.nurbs_surfaces, 4, "{w:?} {r}");
+    assert!(w.iter().any(|m| m.contains("128 at D 7") && m.contains("from the rest of the model")), "{w:?}");
+    assert!(r.diagonal < 3.0, "{r}");
+    assert!(s.bounds().max.x > 1e13, "the far surface is still traced");
+}

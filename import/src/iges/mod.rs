@@ -300,6 +300,34 @@ fn instance_members<'a>(
     Ok(())
 }
 
+/// The boxes (of surfaces) lying farther than [`FAR`] times the model's usual extent from its
+/// median, which would otherwise set its diagonal and with it every tolerance (one surface
+/// moved to 1e14 coarsened the whole model): the usual extent is the 80th percentile of the
+/// boxes' reach (the distance of a box's centre from the median centre plus its half
+/// diagonal). Needs three boxes at least: with fewer there is no "rest".
+fn far_from_the_rest(boxes: &[(DVec3, DVec3)]) -> Vec<usize> {
+    const FAR: f64 = 1000.0;
+    if boxes.len() < 3 {
+        return Vec::new();
+    }
+    let centres: Vec<DVec3> = boxes.iter().map(|(l, h)| 0.5 * (*l + *h)).collect();
+    let median = |axis: usize| {
+        let mut v: Vec<f64> = centres.iter().map(|c| c[axis]).collect();
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let m = DVec3::new(median(0), median(1), median(2));
+    let reach: Vec<f64> =
+        boxes.iter().zip(&centres).map(|((l, h), c)| (*c - m).length() + 0.5 * (*h - *l).length()).collect();
+    let mut sorted = reach.clone();
+    sorted.sort_by(f64::total_cmp);
+    let usual = sorted[(sorted.len() - 1) * 4 / 5];
+    if !(usual > 0.0 && usual.is_finite()) {
+        return Vec::new();
+    }
+    (0..boxes.len()).filter(|&k| reach[k].is_finite() && reach[k] > FAR * usual).collect()
+}
+
 /// Entity types read as part of others or carrying no geometry: no warning.
 const QUIET: [i32; 20] =
     [0, 100, 102, 104, 106, 110, 112, 116, 124, 126, 141, 142, 308, 314, 402, 406, 502, 504, 508, 510];
@@ -396,23 +424,49 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             })
         })
         .collect();
-    let mut lo = DVec3::splat(f64::INFINITY);
-    let mut hi = -lo;
-    for (j, t) in jobs.iter().zip(&trims) {
-        let mut add = |p: DVec3| (lo, hi) = (lo.min(p), hi.max(p));
-        match t {
-            Some(Ok(t)) if n1_explicit(t) => {
-                for seg in t.loops.iter().flat_map(|l| &l.segments) {
-                    for x in [0.0, 0.5] {
-                        let q = seg.eval(x);
-                        add(j.xf.transform_point3(j.surface.eval(q.x, q.y)));
+    let boxes: Vec<(DVec3, DVec3)> = jobs
+        .iter()
+        .zip(&trims)
+        .map(|(j, t)| {
+            let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+            let mut add = |p: DVec3| (lo, hi) = (lo.min(p), hi.max(p));
+            match t {
+                Some(Ok(t)) if n1_explicit(t) => {
+                    for seg in t.loops.iter().flat_map(|l| &l.segments) {
+                        for x in [0.0, 0.5] {
+                            let q = seg.eval(x);
+                            add(j.xf.transform_point3(j.surface.eval(q.x, q.y)));
+                        }
                     }
                 }
+                _ => j.surface.hull_points().into_iter().for_each(|p| add(j.xf.transform_point3(p))),
             }
-            _ => j.surface.hull_points().into_iter().for_each(|p| add(j.xf.transform_point3(p))),
+            (lo, hi)
+        })
+        .collect();
+    let far = far_from_the_rest(&boxes);
+    let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+    for (k, (l, h)) in boxes.iter().enumerate() {
+        if !far.contains(&k) {
+            (lo, hi) = (lo.min(*l), hi.max(*h));
         }
     }
-    report.diagonal = if jobs.is_empty() { 0.0 } else { (hi - lo).length() };
+    let rest = (hi - lo).length();
+    for &k in far.iter().take(5) {
+        let (j, (l, h)) = (&jobs[k], boxes[k]);
+        let distance = (0.5 * (l + h) - 0.5 * (lo + hi)).length();
+        warn(
+            j.top.line,
+            &format!(
+                "{} at D {} lies {distance:.3e} from the rest of the model (diagonal {rest:.4}): the tolerance follows the rest",
+                j.top.etype, j.top.de
+            ),
+        );
+    }
+    if far.len() > 5 {
+        warn(jobs[far[5]].top.line, &format!("{} more surfaces lie far from the rest of the model", far.len() - 5));
+    }
+    report.diagonal = if jobs.is_empty() { 0.0 } else { rest };
     report.tolerance = opts.tolerance * report.diagonal;
     let mut scene = Scene::default();
     let mut colours: Vec<(DVec3, u32)> = Vec::new();
