@@ -112,10 +112,11 @@ impl Bvh4 {
         let (hx, hy, hz) = (Vec4::splat(ray.origin_hi.x), Vec4::splat(ray.origin_hi.y), Vec4::splat(ray.origin_hi.z));
         let (ix, iy, iz) = (Vec4::splat(ray.inv_dir.x), Vec4::splat(ray.inv_dir.y), Vec4::splat(ray.inv_dir.z));
         let t_min = Vec4::splat(ray.t_min);
-        // (node or leaf, count, entry distance)
-        let mut stack = [(0u32, INNER, 0f32); 96];
-        // Entries beyond the array (a tree deeper than 64 binary levels: SAH peeling one
-        // primitive at a time off exponentially spaced ones), on top of it.
+        // (node or leaf, count, entry distance). Short, because it is cleared for every ray
+        // (96 entries cost 84 instructions a ray, 5 % of a camera ray on the OCC knob);
+        // entries beyond it (deep trees: SAH peeling one primitive at a time off exponentially
+        // spaced ones) go on top of it, to the heap.
+        let mut stack = [(0u32, INNER, 0f32); 32];
         let mut spill: Vec<(u32, u32, f32)> = Vec::new();
         let mut sp = 1usize;
         while sp > 0 || !spill.is_empty() {
