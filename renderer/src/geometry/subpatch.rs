@@ -236,10 +236,10 @@ const HIGH_DEGREE_FLATNESS: f64 = 2e-3;
 /// rational pieces get normal cones half as wide as a bicubic's (two more levels to reach
 /// them), and those of degree 3 or more (whose control nets bound them loosely) also a
 /// flatness of at most [`HIGH_DEGREE_FLATNESS`] of the scene. OCC models, camera rays on one
-/// thread, instructions per ray against the paper's bicubics at 1e-6 and renderer memory:
-/// knob 0.98x (was 1.06x with quarter cones and no cap) in 0.33 MB (0.41), bottle 0.90x in
-/// 0.41 MB (1.16), bracket 0.98x in 0.67 MB (1.74), car body 0.18 -> 0.14 Gi instructions
-/// for 19,200 rays in 2.2 MB (3.9).
+/// thread, instructions against the paper's bicubics at 1e-6 (was, with quarter cones and no
+/// cap) and renderer memory: knob 1.01x (1.06x) in 0.31 MB (0.41), bottle 0.96x (0.97x) in
+/// 0.40 MB (1.16), bracket 0.97x (0.99x) in 0.65 MB (1.74); car body 238 -> 181 M
+/// instructions for 2 x 19,200 rays, in 2.12 MB (3.90).
 pub fn split_patch(patch_id: u32, p: &Patch, mode: Subdivision, scene_size: f64, out: &mut Vec<SubPatchBuild>) {
     match p {
         Patch::Bicubic(b) => split(patch_id, b, mode, f64::INFINITY, out),
