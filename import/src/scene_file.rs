@@ -14,7 +14,8 @@ use renderer::glam::DVec2;
 use renderer::material::btf;
 use renderer::material::shaders::Shader;
 use renderer::material::texture::Texture;
-use renderer::scene::{Environment, Light, Material, Part, Scene, ScenePatch, Variant};
+use renderer::memory::Limit;
+use renderer::scene::{Environment, Light, Material, Part, Scene, ScenePatch, SceneTriangle, Variant};
 use renderer::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
@@ -220,7 +221,13 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
         Some(s) => ImportError::at(file, line_at(text, s.start), e.message().trim()),
         None => ImportError::in_file(file, e.message().trim()),
     })?;
-    let b = Builder { text, file, dir: file.parent().unwrap_or(Path::new("")), notes: Default::default() };
+    let b = Builder {
+        text,
+        file,
+        dir: file.parent().unwrap_or(Path::new("")),
+        notes: Default::default(),
+        models: Default::default(),
+    };
     let mut scene = Scene::default();
     let mut warnings = Vec::new();
     if let Some(c) = &def.background {
@@ -234,8 +241,24 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
     for l in &def.light {
         scene.lights.push(b.light(l)?);
     }
+    // The scene grows object by object: stop at the first that takes it over the memory limit.
+    let limit = Limit::current().map_err(|e| ImportError::in_file(file, e.to_string()))?;
+    let mut bytes = 0;
     for o in &def.object {
+        let (patches, triangles) = (scene.patches.len(), scene.triangles.len());
         b.object(o, &names, &mut scene, &mut warnings)?;
+        bytes += scene.patches[patches..].iter().map(|p| p.patch.memory_bytes() as u64 + 4).sum::<u64>()
+            + (scene.triangles.len() - triangles) as u64 * std::mem::size_of::<SceneTriangle>() as u64;
+        if let Some(l) = &limit {
+            l.check(bytes, || {
+                format!(
+                    "the scene up to this object ({} patches, {} triangles)",
+                    scene.patches.len(),
+                    scene.triangles.len()
+                )
+            })
+            .map_err(|e| b.err(o.span(), e.0))?;
+        }
     }
     for v in &def.variant {
         scene.variants.push(b.variant(v, &names)?);
@@ -263,6 +286,16 @@ struct Builder<'a> {
     dir: &'a Path,
     /// Warnings from where no list is at hand (unreadable textures).
     notes: std::cell::RefCell<Vec<String>>,
+    /// Object files read so far, by path and import options.
+    models: std::cell::RefCell<HashMap<String, std::rc::Rc<ObjectModel>>>,
+}
+
+/// An object file as read, before its placement.
+enum ObjectModel {
+    /// IGES or a converted model: trimmed surfaces, parts and origins.
+    Cad(Box<Scene>),
+    Mesh(crate::obj::ObjMesh),
+    Patches(Vec<BezierPatch>),
 }
 
 impl Builder<'_> {
@@ -763,65 +796,94 @@ impl Builder<'_> {
         let name = f.get_ref();
         let path = self.dir.join(name);
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        if ext.as_deref() == Some("toml") {
+        if matches!(ext.as_deref(), Some("igs" | "iges" | "ffmodel")) && xf.mirrors() {
+            // Trimmed CAD surfaces (IGES, or converted to .ffmodel): their trims map each
+            // patch's (u, v) onto the surface's (s, t), which a mirroring transform (reversing u)
+            // would break.
+            return Err(self.err(f.span(), format!("object file `{name}`: IGES models cannot take a mirroring scale")));
+        }
+        // A file placed many times is read once (and warns once).
+        let key = format!("{}\0{iges:?}", path.display());
+        let cached = self.models.borrow().get(&key).cloned();
+        let model = match cached {
+            Some(m) => m,
+            None => {
+                let m = std::rc::Rc::new(self.read_model(f, &path, ext.as_deref(), iges, warnings)?);
+                self.models.borrow_mut().insert(key, m.clone());
+                m
+            }
+        };
+        match &*model {
+            ObjectModel::Cad(model) => {
+                let mut model = (**model).clone();
+                for p in model.patches.iter_mut() {
+                    p.patch = xf.patch(&p.patch);
+                }
+                let first = scene.patches.len();
+                scene.append(model);
+                if let Some(m) = material {
+                    scene.patches[first..].iter_mut().for_each(|p| p.material = m);
+                }
+            }
+            ObjectModel::Mesh(mesh) => {
+                let base = scene.materials.len() as u32;
+                if material.is_none() {
+                    scene.materials.extend(mesh.materials.iter().cloned());
+                }
+                scene.triangles.extend(mesh.triangles.iter().map(|t| {
+                    let mut t = xf.triangle(t);
+                    t.material = material.unwrap_or(base + t.material);
+                    t
+                }));
+            }
+            ObjectModel::Patches(patches) => {
+                let material = material.unwrap_or(0);
+                scene.patches.extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(&(*p).into()), material }));
+            }
+        }
+        Ok(())
+    }
+
+    /// The object file at `path`, as read (untransformed); its warnings go to `warnings`.
+    fn read_model(
+        &self,
+        f: &Spanned<String>,
+        path: &Path,
+        ext: Option<&str>,
+        iges: &crate::iges::Options,
+        warnings: &mut Vec<String>,
+    ) -> Result<ObjectModel, ImportError> {
+        let name = f.get_ref();
+        if ext == Some("toml") {
             return Err(
                 self.err(f.span(), format!("object file `{name}` is a scene file; scenes cannot include scenes"))
             );
         }
-        if matches!(ext.as_deref(), Some("igs" | "iges" | "ffmodel")) {
-            // Trimmed CAD surfaces (IGES, or converted to .ffmodel): their trims map each
-            // patch's (u, v) onto the surface's (s, t), which a mirroring transform (reversing u)
-            // would break.
-            if xf.mirrors() {
-                return Err(
-                    self.err(f.span(), format!("object file `{name}`: IGES models cannot take a mirroring scale"))
-                );
-            }
-            if !path.exists() {
-                return Err(self.err(f.span(), format!("cannot read object file `{name}` ({})", path.display())));
-            }
+        if let Err(e) = std::fs::metadata(path) {
+            return Err(self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())));
+        }
+        if matches!(ext, Some("igs" | "iges" | "ffmodel")) {
             // A converted model (`freeform import --out`) is the IGES file's scene as it was.
-            let (mut model, w) = if ext.as_deref() == Some("ffmodel") {
-                let l = crate::load(&path)?;
+            let (model, w) = if ext == Some("ffmodel") {
+                let l = crate::load(path)?;
                 (l.scene, l.warnings)
             } else {
-                let imported = crate::iges::load_iges(&path, iges)?;
+                let imported = crate::iges::load_iges(path, iges)?;
                 (imported.scene, imported.warnings)
             };
             warnings.extend(w);
-            for p in model.patches.iter_mut() {
-                p.patch = xf.patch(&p.patch);
-            }
-            let first = scene.patches.len();
-            scene.append(model);
-            if let Some(m) = material {
-                scene.patches[first..].iter_mut().for_each(|p| p.material = m);
-            }
-            return Ok(());
+            return Ok(ObjectModel::Cad(Box::new(model)));
         }
-        if let Err(e) = std::fs::metadata(&path) {
-            return Err(self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())));
-        }
-        let text = crate::error::read_text(&path)?;
-        if ext.as_deref() == Some("obj") {
-            let mesh = parse_obj(&text, &path)?;
-            warnings.extend(mesh.warnings);
-            let base = scene.materials.len() as u32;
-            if material.is_none() {
-                scene.materials.extend(mesh.materials);
-            }
-            scene.triangles.extend(mesh.triangles.iter().map(|t| {
-                let mut t = xf.triangle(t);
-                t.material = material.unwrap_or(base + t.material);
-                t
-            }));
+        let text = crate::error::read_text(path)?;
+        if ext == Some("obj") {
+            let mut mesh = parse_obj(&text, path)?;
+            warnings.append(&mut mesh.warnings);
+            Ok(ObjectModel::Mesh(mesh))
         } else {
-            let (patches, w) = parse_bezier_text(&text, &path)?;
+            let (patches, w) = parse_bezier_text(&text, path)?;
             warnings.extend(w);
-            let material = material.unwrap_or(0);
-            scene.patches.extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(&(*p).into()), material }));
+            Ok(ObjectModel::Patches(patches))
         }
-        Ok(())
     }
 
     /// The camera; a missing `target` or `eye` comes from framing the geometry as the

@@ -9,6 +9,8 @@
 //!   fallback for silhouettes, grazing rays and degenerate patches.
 //! - [`trim`]: trimmed surfaces (loops of 2D Bézier segments) and their exact, grid-accelerated
 //!   classification.
+//! - [`memory`]: the memory limit that loads and builds are checked against before they
+//!   allocate.
 //! - [`stats`]: per-stage counts of the ray queries (`freeform trace --stats`).
 //! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
 //! - [`session::RenderSession`] renders progressively on a thread pool and on worker
@@ -23,6 +25,7 @@ pub mod interleave;
 pub mod intersect;
 pub mod material;
 pub mod math;
+pub mod memory;
 pub mod render;
 pub mod sampling;
 pub mod scene;

@@ -14,6 +14,7 @@ use crate::geometry::subpatch::{SubPatch, SubPatchBuild, Subdivision, split_patc
 use crate::geometry::triangle::{Triangle, WatertightRay};
 use crate::intersect::{IntersectSettings, PatchHit, Query, RayPlanes, intersect_subpatch};
 use crate::math::{Aabb, Ray};
+use crate::memory::{Limit, MemoryError};
 use crate::scene::Scene;
 use crate::stats::{self, Event};
 use crate::trim::TrimState;
@@ -72,6 +73,22 @@ pub struct BuildStats {
     pub memory_bytes: usize,
 }
 
+/// Peak bytes of the build per sub-patch (the pieces, the build primitives, the binary and
+/// the 4-wide BVH), measured: 10,000 teapots, 11.84 M pieces, 6.64 GB peak resident.
+const BUILD_BYTES_PER_PIECE: f64 = 560.0;
+
+/// Patches split to estimate a scene's pieces: all of them up to this many, else an even
+/// sample of this many.
+const ESTIMATE_SAMPLE: usize = 1024;
+
+/// What building a scene would take, before it is built ([`TraceScene::estimate`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct BuildEstimate {
+    pub pieces: f64,
+    /// Peak bytes beyond the scene itself.
+    pub peak_bytes: u64,
+}
+
 pub struct TraceScene {
     pub patches: Vec<Patch>,
     patch_diag: Vec<f64>,
@@ -92,6 +109,50 @@ pub struct TraceScene {
 impl TraceScene {
     pub fn build(scene: &Scene, settings: &GeometrySettings) -> TraceScene {
         Self::build_with_trims(scene, settings, &TrimBuildSettings::default())
+    }
+
+    /// The pieces and peak memory of building `scene`, from splitting an even sample of its
+    /// patches (all of them up to [`ESTIMATE_SAMPLE`]); trims only remove pieces, so this is
+    /// an upper bound for trimmed models.
+    pub fn estimate(scene: &Scene, settings: &GeometrySettings) -> BuildEstimate {
+        let n = scene.patches.len();
+        let stride = n.div_ceil(ESTIMATE_SAMPLE).max(1);
+        let scene_size = scene.bounds().diagonal();
+        // One patch from each run of `stride`, at a hashed place in the run: a regular stride
+        // would see only one patch of a model placed many times.
+        let (sampled, pieces) = (0..n.div_ceil(stride))
+            .into_par_iter()
+            .map(|k| {
+                let i = (k * stride + crate::sampling::mix64(k as u64) as usize % stride).min(n - 1);
+                let mut out = Vec::new();
+                split_patch(0, &scene.patches[i].patch, settings.subdivision, scene_size, &mut out);
+                (1usize, out.len())
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let pieces = if sampled == 0 { 0.0 } else { pieces as f64 * n as f64 / sampled as f64 };
+        let patch_bytes: usize = scene.patches.iter().map(|p| p.patch.memory_bytes()).sum();
+        let triangle_bytes =
+            scene.triangles.len() * (std::mem::size_of::<Triangle>() + 2 * std::mem::size_of::<BuildPrim>());
+        let peak = patch_bytes as f64 + triangle_bytes as f64 + pieces * BUILD_BYTES_PER_PIECE;
+        BuildEstimate { pieces, peak_bytes: peak as u64 }
+    }
+
+    /// [`TraceScene::build`], after checking its [`estimate`](TraceScene::estimate) against the
+    /// memory limit ([`crate::memory`]): a scene too big for the machine is an error before
+    /// anything large is allocated.
+    pub fn try_build(scene: &Scene, settings: &GeometrySettings) -> Result<TraceScene, MemoryError> {
+        if let Some(limit) = Limit::current()? {
+            let e = Self::estimate(scene, settings);
+            limit.check(e.peak_bytes, || {
+                format!(
+                    "building {} patches and {} triangles for tracing (about {:.0} sub-patches)",
+                    scene.patches.len(),
+                    scene.triangles.len(),
+                    e.pieces
+                )
+            })?;
+        }
+        Ok(Self::build(scene, settings))
     }
 
     /// As [`TraceScene::build`], with explicit trim preprocessing settings.
@@ -173,6 +234,16 @@ impl TraceScene {
     /// start at `t_min = self_epsilon() / |d|`.
     pub fn self_epsilon(&self) -> f64 {
         1e-9 * self.bounds.diagonal().max(f64::MIN_POSITIVE)
+    }
+
+    /// The ray leaving a hit at `point` along `dir` on the side of the unit normal `side`,
+    /// up to `t_max`: its origin is moved `4 self_epsilon` off the surface to that side (as
+    /// pbrt's `OffsetRayOrigin`, with a scene-relative bound), since a ray starting on the
+    /// surface itself stays within rounding of it for a while when `dir` is (nearly) tangent
+    /// (about `sqrt(2 r eps) ~ 1e-8 r` on a sphere of radius `r`), and finds it again there.
+    pub fn leave(&self, point: DVec3, side: DVec3, dir: DVec3, t_max: f64) -> Ray {
+        let eps = self.self_epsilon();
+        Ray::new(point + side * eps * 4.0, dir).with_range(eps, t_max)
     }
 
     /// Calls `f(prim_ref, t_max) -> new t_max or None (stop)` over the BVH's candidates.

@@ -281,3 +281,55 @@ fn bad_rational_nets_are_refused_by_the_renderer() {
         assert!(e.to_string().contains("control point 1"), "{e}");
     }
 }
+
+/// Rays leaving a surface along its tangent plane (the issue: a ray started on the surface
+/// itself finds it again at t ~ 1e-8, where a tangent ray is still within rounding of it).
+/// Rays made by `TraceScene::leave`, as the shading makes them, to either side: the sphere's
+/// tangent lines touch it only at the hit, so from outside there is nothing to hit and from
+/// inside the exit lies at sqrt(2 r 4 eps) ~ 1e-4 r; on the teapot (bicubic) and the knob
+/// (rational, trimmed) no re-hit comes within 1e-6 of the diagonal.
+#[test]
+fn tangent_rays_leaving_a_surface_do_not_hit_it_again() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models");
+    let knob = import::load(&root.join("occ/knob.igs")).expect("knob").scene;
+    let teapot = import::load(&root.join("teapot_newell_32patches_306verts.txt")).expect("teapot").scene;
+    let sphere_scene = Scene {
+        patches: sphere(1.0).into_iter().map(|patch| ScenePatch { patch, material: 0 }).collect(),
+        ..Scene::default()
+    };
+    for (name, scene) in [("sphere", sphere_scene), ("teapot", teapot), ("knob", knob)] {
+        let ts = TraceScene::build(&scene, &GeometrySettings::default());
+        let (c, diag) = (ts.bounds.center(), ts.bounds.diagonal());
+        let (mut left, mut raw_rehits, mut nearest) = (0, 0, f64::INFINITY);
+        for k in 0..3_000u64 {
+            let mut rng = Rng(k * 13 + 5);
+            let o = c - rng.direction() * diag;
+            let Some(h) = ts.intersect(&Ray::new(o, (c + rng.direction() * 0.3 * diag - o).normalize())) else {
+                continue;
+            };
+            let n = ts.surface(&h).geometric_normal;
+            let tangent = n.cross(rng.direction()).normalize_or_zero();
+            if tangent == DVec3::ZERO {
+                continue;
+            }
+            let raw = Ray::new(h.point, tangent).with_range(ts.self_epsilon(), f64::INFINITY);
+            raw_rehits += ts.intersect(&raw).is_some_and(|a| a.t < 1e-6 * diag) as usize;
+            for side in [n, -n] {
+                left += 1;
+                let outward = name == "sphere" && side.dot(h.point) > 0.0;
+                match ts.intersect(&ts.leave(h.point, side, tangent, f64::INFINITY)) {
+                    Some(again) if outward => panic!("sphere: a tangent ray from outside hit at t = {:e}", again.t),
+                    Some(again) => nearest = nearest.min(again.t),
+                    None => {}
+                }
+            }
+        }
+        eprintln!(
+            "{name}: {left} tangent rays, nearest re-hit {:.2e} x diagonal; from the hit point itself \
+             {raw_rehits} re-hits within 1e-6",
+            nearest / diag
+        );
+        assert!(left > 2_000, "{name}: {left}");
+        assert!(nearest > 1e-6 * diag, "{name}: a tangent ray hit again at {:.3e} x diagonal", nearest / diag);
+    }
+}

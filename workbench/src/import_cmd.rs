@@ -96,7 +96,7 @@ pub fn run(a: &ImportArgs) -> anyhow::Result<()> {
     }
     let Some(report) = &loaded.report else { bail!("{}: no conversion report", a.file.display()) };
     let cached = loaded.warnings.iter().any(|w| w.contains("read from the model cache"));
-    let ts = TraceScene::build(&loaded.scene, &GeometrySettings::default());
+    let ts = TraceScene::try_build(&loaded.scene, &GeometrySettings::default())?;
     crate::print_out(&format!("{}\n\n{}\n", a.file.display(), report_table(report, &ts, load_seconds, cached)))?;
     if let Some(out) = &a.out {
         let bytes = std::fs::read(&a.file).with_context(|| format!("cannot read {}", a.file.display()))?;

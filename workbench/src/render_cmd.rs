@@ -108,14 +108,6 @@ pub fn worker_commands(a: &RenderArgs) -> anyhow::Result<Vec<WorkerCommand>> {
     Ok(out)
 }
 
-/// The memory the kernel says is available (Linux `/proc/meminfo`), if it says.
-fn available_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/meminfo").ok()?;
-    let line = text.lines().find(|l| l.starts_with("MemAvailable:"))?;
-    let kb: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb * 1024)
-}
-
 pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     if a.width == 0 || a.height == 0 || a.width > 1 << 15 || a.height > 1 << 15 {
         bail!("the image size {}x{} is out of range (1 to 32768)", a.width, a.height);
@@ -128,22 +120,12 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     }
     // About 100 bytes a pixel (film, accumulation, tiles in flight, the image written).
     let need = a.width as u64 * a.height as u64 * 100;
-    if let Some(free) = available_memory()
-        && need > free
-    {
-        bail!(
-            "a {}x{} image needs about {:.1} GB, this machine has {:.1} GB available",
-            a.width,
-            a.height,
-            need as f64 / 1e9,
-            free as f64 / 1e9
-        );
-    }
+    renderer::memory::check(need, || format!("a {}x{} image", a.width, a.height))?;
     let scene = load_scene_with(a.scene.as_deref(), &a.model)?;
     let tone = tone_map(a, scene.environment.is_some())?;
     scene.validate()?;
     let t0 = Instant::now();
-    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let ts = TraceScene::try_build(&scene, &GeometrySettings::default())?;
     let build = t0.elapsed().as_secs_f64();
     let spp = a.spp;
     let settings = SessionSettings {

@@ -169,7 +169,7 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
         std::fs::read_to_string(&a.rays).with_context(|| format!("cannot read {}", a.rays.display()))?
     };
     let rays = parse_rays(&text, &a.rays)?;
-    let ts = TraceScene::build(&scene, &GeometrySettings::default());
+    let ts = TraceScene::try_build(&scene, &GeometrySettings::default())?;
     for w in &ts.trims.warnings {
         eprintln!("warning: {w}");
     }

@@ -8,6 +8,15 @@ fn freeform(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_freeform")).args(args).output().expect("run freeform")
 }
 
+/// `freeform` with its memory limit set (`FREEFORM_MEMORY_LIMIT`), whatever this machine has.
+fn freeform_within(limit: &str, args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_freeform"))
+        .env("FREEFORM_MEMORY_LIMIT", limit)
+        .args(args)
+        .output()
+        .expect("run freeform")
+}
+
 fn scratch(name: &str) -> PathBuf {
     let d = std::env::temp_dir().join(format!("freeform-cli-{}-{name}", std::process::id()));
     std::fs::create_dir_all(&d).expect("scratch dir");
@@ -289,16 +298,10 @@ fn render_refuses_what_it_cannot_do_before_starting() {
     let out = out.to_str().expect("path");
     let o = freeform(&["render", "--spp", "0", "--out", out]);
     assert!(!o.status.success() && stderr(&o).contains("--spp must be at least 1"), "{}", stderr(&o));
-    // 107 GB, said before allocating (where the machine has less available: this one has 24).
-    let available = std::fs::read_to_string("/proc/meminfo").ok().and_then(|t| {
-        let l = t.lines().find(|l| l.starts_with("MemAvailable:"))?.to_owned();
-        l.split_whitespace().nth(1)?.parse::<u64>().ok().map(|kb| kb * 1024)
-    });
-    if available.is_some_and(|a| a < 100_000_000_000) {
-        let o = freeform(&["render", "--width", "32768", "--height", "32768", "--out", out]);
-        let e = stderr(&o);
-        assert!(!o.status.success() && e.contains("needs about 107.4 GB"), "{e}");
-    }
+    // 107 GB, said before allocating.
+    let o = freeform_within("64G", &["render", "--width", "32768", "--height", "32768", "--out", out]);
+    let e = stderr(&o);
+    assert!(!o.status.success() && e.contains("needs about 107.37 GB; FREEFORM_MEMORY_LIMIT allows 68.72 GB"), "{e}");
     // An unwritable output is an error, and nothing is left behind.
     let o = freeform(&["render", "--width", "16", "--height", "12", "--out", "/nonexistent-dir/x.png"]);
     assert!(!o.status.success() && stderr(&o).contains("cannot write /nonexistent-dir/x.png"), "{}", stderr(&o));
@@ -306,6 +309,37 @@ fn render_refuses_what_it_cannot_do_before_starting() {
     assert!(o.status.success(), "{}", stderr(&o));
     let left: Vec<_> = std::fs::read_dir(&d).expect("dir").filter_map(|e| e.ok()).map(|e| e.file_name()).collect();
     assert_eq!(left, vec![std::ffi::OsString::from("x.png")], "only the image, no temporary file");
+}
+
+/// 100,000 teapots (3.2 million patches, about 118 million sub-patches, 68 GB to build) are
+/// refused before the build allocates, from the estimate; under a smaller limit the scene file
+/// itself stops at the object that takes it over, naming its line. The file is read once.
+#[test]
+fn scenes_too_big_for_memory_are_refused_before_they_are_built() {
+    let d = scratch("big");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let teapot = root.join("data/models/teapot_newell_32patches_306verts.txt").display().to_string();
+    let mut text = String::new();
+    for i in 0..100_000 {
+        let (x, y, z) = (i % 100 * 4, i / 100 % 100 * 4, i / 10_000 * 4);
+        text += &format!("[[object]]\nfile = \"{teapot}\"\ntranslate = [{x}, {y}, {z}]\n");
+    }
+    let scene = d.join("teapots.toml");
+    std::fs::write(&scene, text).expect("write scene");
+    let scene = scene.to_str().expect("path");
+    let out = d.join("x.png");
+    let args = ["render", scene, "--width", "16", "--height", "12", "--out", out.to_str().expect("path")];
+    let o = freeform_within("8G", &args);
+    let e = stderr(&o);
+    assert!(!o.status.success() && !e.contains("panicked"), "{e}");
+    assert!(e.contains("building 3200000 patches and 0 triangles for tracing"), "{e}");
+    assert!(e.contains("GB; FREEFORM_MEMORY_LIMIT allows 8.59 GB"), "{e}");
+    let o = freeform_within("100M", &args);
+    let e = stderr(&o);
+    assert!(!o.status.success() && !e.contains("panicked"), "{e}");
+    // Each teapot is 32 patches of 396 bytes: the 8,275th object crosses 100 MiB.
+    assert!(e.contains("teapots.toml:24823: the scene up to this object (264800 patches, 0 triangles)"), "{e}");
+    assert!(!out.exists());
 }
 
 #[test]

@@ -139,7 +139,13 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
                     continue;
                 }
                 let t0 = Instant::now();
-                let ts = pool.install(|| TraceScene::build(&s, &geometry));
+                let ts = match pool.install(|| TraceScene::try_build(&s, &geometry)) {
+                    Ok(ts) => ts,
+                    Err(e) => {
+                        let _ = tx.send(error(format!("the scene does not fit: {e}")));
+                        continue;
+                    }
+                };
                 let build_seconds = t0.elapsed().as_secs_f64();
                 scene = Some((hash, Arc::new(s), Arc::new(ts)));
                 ctx = None;

@@ -116,13 +116,12 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let light = (DVec3::new(0.4, 1.0, 0.3)).normalize();
         let shadow_rays: Vec<Ray> = {
             let ts = TraceScene::build(scene, &GeometrySettings::default());
-            let eps = ts.self_epsilon();
             rays.par_iter()
                 .filter_map(|r| ts.intersect(r))
                 .map(|hit| {
                     let n = ts.surface(&hit).geometric_normal;
                     let n = if n.dot(light) < 0.0 { -n } else { n };
-                    Ray::new(hit.point + n * 4.0 * eps, light).with_range(eps, f64::INFINITY)
+                    ts.leave(hit.point, n, light, f64::INFINITY)
                 })
                 .collect()
         };

@@ -58,7 +58,8 @@ impl Job {
             if cancel.load(Ordering::Acquire) {
                 return Err("cancelled".into());
             }
-            let trace = TraceScene::build(&loaded.scene, &GeometrySettings::default());
+            let trace =
+                TraceScene::try_build(&loaded.scene, &GeometrySettings::default()).map_err(|e| e.to_string())?;
             let report = loaded.report.map(|r| r.to_string());
             Ok(Output::Opened { path, scene: loaded.scene, warnings: loaded.warnings, report, trace })
         })
@@ -77,7 +78,7 @@ impl Job {
     pub fn rebuild(scene: Scene) -> Job {
         Job::spawn("building the scene".into(), move |_| {
             scene.validate().map_err(|e| e.to_string())?;
-            let trace = TraceScene::build(&scene, &GeometrySettings::default());
+            let trace = TraceScene::try_build(&scene, &GeometrySettings::default()).map_err(|e| e.to_string())?;
             Ok(Output::Rebuilt { scene, trace })
         })
     }
