@@ -7,13 +7,20 @@
 //! then a hash of the payload. A file with another magic, version or key is stale and rebuilt;
 //! one whose payload hash or decoding fails is corrupt and rebuilt, with a warning: a cache is
 //! never trusted blindly.
+//!
+//! Beside the models, the builds of big scenes ([`trace_scene`]): their split and BVH, keyed
+//! by a hash of the scene's geometry, so a scene opened again traces at once.
 
 use std::path::{Path, PathBuf};
 
 use renderer::material::btf;
+use renderer::memory::MemoryError;
 use renderer::scene::{Part, PatchOrigin, Scene};
 use renderer::session::scene_wire::{decode_scene, encode_scene};
 use renderer::session::wire::{WireError, WireReader, WireWriter, content_hash};
+use renderer::trace_scene::cache as build_cache;
+use renderer::trace_scene::{GeometrySettings, TraceScene};
+use renderer::trim::prepared::TrimBuildSettings;
 
 use crate::iges::{Conversion, Report};
 
@@ -342,4 +349,78 @@ pub fn generated_btf(
         notes.push(format!("the generated BTF is not cached: {e}"));
     }
     b
+}
+
+/// Builds that take less than this are not worth a cache file.
+const BUILD_WORTH_CACHING_SECONDS: f64 = 1.0;
+/// Build files a cache folder keeps; the least recently used beyond these are removed.
+const BUILD_FILES_KEPT: usize = 8;
+
+/// `scene`'s traceable form with the default settings: read back from `dir` when this scene
+/// was built before (`renderer::trace_scene::cache`), else built (checked against the memory
+/// limit first) and, when that took a second or more, saved there. `notes` say where it came
+/// from, and why a file was not used or not written; neither stops the build.
+pub fn trace_scene(scene: &Scene, dir: Option<&Path>, notes: &mut Vec<String>) -> Result<TraceScene, MemoryError> {
+    trace_scene_kept_after(scene, dir, BUILD_WORTH_CACHING_SECONDS, notes)
+}
+
+/// [`trace_scene`], saving builds that take `min_seconds` or more.
+pub fn trace_scene_kept_after(
+    scene: &Scene,
+    dir: Option<&Path>,
+    min_seconds: f64,
+    notes: &mut Vec<String>,
+) -> Result<TraceScene, MemoryError> {
+    let (g, t) = (GeometrySettings::default(), TrimBuildSettings::default());
+    let Some(dir) = dir else { return TraceScene::try_build(scene, &g) };
+    let key = build_cache::key(scene, &g, &t);
+    let path = dir.join(format!("build-{key:016x}.ffbuild"));
+    if let Ok(meta) = std::fs::metadata(&path) {
+        // The file and the tree read from it.
+        renderer::memory::check(2 * meta.len(), || format!("reading the build {}", path.display()))?;
+        let read = std::fs::read(&path)
+            .map_err(|e| e.to_string())
+            .and_then(|b| build_cache::decode(&b, key, scene, &g, &t).map_err(|e| e.to_string()));
+        match read {
+            Ok(ts) => {
+                // Recently used: the last to be removed.
+                let _ = std::fs::File::options()
+                    .write(true)
+                    .open(&path)
+                    .and_then(|f| f.set_modified(std::time::SystemTime::now()));
+                notes.push(format!("the scene's split and BVH read from the cache {}", path.display()));
+                return Ok(ts);
+            }
+            Err(e) => notes.push(format!("{}: {e}; built again", path.display())),
+        }
+    }
+    let ts = TraceScene::try_build(scene, &g)?;
+    if ts.stats.split_seconds + ts.stats.bvh_seconds >= min_seconds {
+        let written = std::fs::create_dir_all(dir).and_then(|_| {
+            let tmp = path.with_extension(format!("tmp{}", std::process::id()));
+            std::fs::write(&tmp, build_cache::encode(&ts, key))?;
+            std::fs::rename(&tmp, &path).inspect_err(|_| {
+                let _ = std::fs::remove_file(&tmp);
+            })
+        });
+        match written {
+            Ok(()) => prune_builds(dir),
+            Err(e) => notes.push(format!("the scene's build is not cached in {}: {e}", dir.display())),
+        }
+    }
+    Ok(ts)
+}
+
+/// Removes the least recently used build files of `dir` beyond [`BUILD_FILES_KEPT`].
+fn prune_builds(dir: &Path) {
+    let Ok(entries) = std::fs::read_dir(dir) else { return };
+    let mut builds: Vec<(std::time::SystemTime, PathBuf)> = entries
+        .filter_map(|e| e.ok())
+        .filter(|e| e.file_name().to_string_lossy().ends_with(".ffbuild"))
+        .filter_map(|e| Some((e.metadata().ok()?.modified().ok()?, e.path())))
+        .collect();
+    builds.sort_by_key(|b| std::cmp::Reverse(b.0));
+    for (_, p) in builds.iter().skip(BUILD_FILES_KEPT) {
+        let _ = std::fs::remove_file(p);
+    }
 }

@@ -20,6 +20,8 @@ use crate::stats::{self, Event};
 use crate::trim::TrimState;
 use crate::trim::prepared::{PreparedTrims, TrimBuildSettings};
 
+pub mod cache;
+
 /// Everything that decides how geometry is prepared and intersected.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct GeometrySettings {
@@ -87,6 +89,15 @@ pub struct BuildEstimate {
     pub pieces: f64,
     /// Peak bytes beyond the scene itself.
     pub peak_bytes: u64,
+}
+
+/// What the build derives from a scene, beside the trims: what the build cache keeps.
+struct Derived {
+    patch_diag: Vec<f64>,
+    subpatches: Vec<SubPatch>,
+    bvh: Bvh4,
+    bounds: Aabb,
+    stats: BuildStats,
 }
 
 pub struct TraceScene {
@@ -213,6 +224,21 @@ impl TraceScene {
             bvh_seconds,
             memory_bytes,
         };
+        let derived = Derived { patch_diag, subpatches, bvh, bounds, stats };
+        Self::assemble(scene, settings, patches, triangles, derived, trims)
+    }
+
+    /// The traceable scene from `scene`'s own data (its `patches` and `triangles` as taken
+    /// from it) and what the build derived from them.
+    fn assemble(
+        scene: &Scene,
+        settings: &GeometrySettings,
+        patches: Vec<Patch>,
+        triangles: Vec<Triangle>,
+        derived: Derived,
+        trims: PreparedTrims,
+    ) -> TraceScene {
+        let Derived { patch_diag, subpatches, bvh, bounds, stats } = derived;
         TraceScene {
             patch_material: scene.patches.iter().map(|p| p.material).collect(),
             patches,

@@ -1,6 +1,8 @@
 //! Shapes and references shared by the integration tests in `tests/tests/`: closed and
 //! analytic bicubic surfaces whose intersections are known exactly.
 
+pub mod fuzz_cases;
+
 use glam::DVec3;
 use renderer::geometry::bezier_patch::BezierPatch;
 use renderer::scene::{Scene, ScenePatch};

@@ -101,6 +101,17 @@ pub fn load_scene(path: Option<&Path>) -> anyhow::Result<Scene> {
 }
 
 /// [`load_scene`] with the command line's model options.
+/// `scene`'s traceable form through the build cache (none with `--no-cache`); what the cache
+/// did is printed to standard error.
+pub fn trace_scene(scene: &Scene, model: &ModelArgs) -> anyhow::Result<renderer::trace_scene::TraceScene> {
+    let mut notes = Vec::new();
+    let ts = import::cache::trace_scene(scene, model.options().cache_dir.as_deref(), &mut notes);
+    for n in &notes {
+        eprintln!("note: {n}");
+    }
+    Ok(ts?)
+}
+
 pub fn load_scene_with(path: Option<&Path>, model: &ModelArgs) -> anyhow::Result<Scene> {
     let Some(path) = path else {
         return Ok(import::default_scene());

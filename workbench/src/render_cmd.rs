@@ -10,7 +10,6 @@ use clap::Args;
 use renderer::render::scene_camera;
 use renderer::session::{RenderSession, SessionConfig, SessionSettings, WorkerCommand};
 use renderer::tonemap::{Operator, ToneMap};
-use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 use crate::{load_scene_with, output::write_image, progress};
 
@@ -121,11 +120,13 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     // About 100 bytes a pixel (film, accumulation, tiles in flight, the image written).
     let need = a.width as u64 * a.height as u64 * 100;
     renderer::memory::check(need, || format!("a {}x{} image", a.width, a.height))?;
+    let t_load = Instant::now();
     let scene = load_scene_with(a.scene.as_deref(), &a.model)?;
+    let load = t_load.elapsed().as_secs_f64();
     let tone = tone_map(a, scene.environment.is_some())?;
     scene.validate()?;
     let t0 = Instant::now();
-    let ts = TraceScene::try_build(&scene, &GeometrySettings::default())?;
+    let ts = crate::trace_scene(&scene, &a.model)?;
     let build = t0.elapsed().as_secs_f64();
     let spp = a.spp;
     let settings = SessionSettings {
@@ -163,7 +164,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     let st = session.stop();
     write_image(&view.to_film(), &a.out, &tone)?;
     eprintln!(
-        "{}: {}x{} at {} spp; {} patches -> {} sub-patches, {} triangles; build {:.3} s, render {:.3} s ({:.2} Mrays/s primary)",
+        "{}: {}x{} at {} spp; {} patches -> {} sub-patches, {} triangles; load {load:.3} s, build {:.3} s, render {:.3} s ({:.2} Mrays/s primary); peak memory {}",
         a.out.display(),
         a.width,
         a.height,
@@ -174,6 +175,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
         build,
         secs,
         st.rays_per_second / 1e6,
+        crate::import_cmd::peak_memory_mb().map_or_else(|| "n/a".into(), |m| format!("{m:.0} MB")),
     );
     for w in st.workers.iter().filter(|w| w.tiles > 0 || w.dropped.is_some()) {
         eprintln!(

@@ -10,7 +10,7 @@ use rayon::prelude::*;
 use renderer::glam::DVec3;
 use renderer::math::Ray;
 use renderer::stats::Event;
-use renderer::trace_scene::{GeometrySettings, Hit, HitKind, TraceScene};
+use renderer::trace_scene::{Hit, HitKind, TraceScene};
 use renderer::trim::TrimState;
 
 use crate::load_scene_with;
@@ -169,7 +169,7 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
         std::fs::read_to_string(&a.rays).with_context(|| format!("cannot read {}", a.rays.display()))?
     };
     let rays = parse_rays(&text, &a.rays)?;
-    let ts = TraceScene::try_build(&scene, &GeometrySettings::default())?;
+    let ts = crate::trace_scene(&scene, &a.model)?;
     for w in &ts.trims.warnings {
         eprintln!("warning: {w}");
     }

@@ -98,6 +98,34 @@ impl Bvh4 {
         self.nodes.len() * std::mem::size_of::<Node4>() + self.refs.len() * 4
     }
 
+    /// How many of `refs` the root leaf holds when the tree is that one leaf (no nodes).
+    pub fn root_leaf(&self) -> u32 {
+        self.root_leaf
+    }
+
+    /// The tree from its parts (as read back from a file), checked so that no traversal can
+    /// index out of range or loop: every inner child comes after its parent, every leaf lies
+    /// within `refs`. The references themselves are the caller's to check.
+    pub fn from_parts(nodes: Vec<Node4>, refs: Vec<u32>, root_leaf: u32) -> Result<Bvh4, String> {
+        if (nodes.is_empty() && root_leaf as usize > refs.len()) || (!nodes.is_empty() && root_leaf != 0) {
+            return Err(format!("a root leaf of {root_leaf} references with {} nodes", nodes.len()));
+        }
+        for (i, n) in nodes.iter().enumerate() {
+            for slot in 0..4 {
+                let (index, count) = (n.index[slot] as usize, n.count[slot]);
+                let ok = match count {
+                    EMPTY => true,
+                    INNER => index > i && index < nodes.len(),
+                    c => index.checked_add(c as usize).is_some_and(|end| end <= refs.len()),
+                };
+                if !ok {
+                    return Err(format!("node {i} child {slot} (index {index}, count {count}) is out of range"));
+                }
+            }
+        }
+        Ok(Bvh4 { nodes, refs, root_leaf })
+    }
+
     /// Visits the leaves a ray may reach, nearest box first; `visit` as in
     /// [`Bvh::traverse`].
     #[inline]

@@ -245,7 +245,7 @@ fn put_light(w: &mut WireWriter, l: &Light) {
 }
 
 /// A patch: tag 0 and 16 points (bicubic), or tag 1, the degrees and the homogeneous net.
-fn put_patch(w: &mut WireWriter, p: &Patch) {
+pub(crate) fn put_patch(w: &mut WireWriter, p: &Patch) {
     match p {
         Patch::Bicubic(b) => {
             w.u8(0);
@@ -359,7 +359,7 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
     w.buf
 }
 
-fn put_trims(w: &mut WireWriter, surfaces: &[TrimSurface], trims: &[PatchTrim]) {
+pub(crate) fn put_trims(w: &mut WireWriter, surfaces: &[TrimSurface], trims: &[PatchTrim]) {
     w.u64(surfaces.len() as u64);
     for TrimSurface { loops } in surfaces {
         w.u64(loops.len() as u64);

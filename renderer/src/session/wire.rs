@@ -153,6 +153,10 @@ impl<'a> WireReader<'a> {
     pub fn str(&mut self, what: &'static str) -> Result<String, WireError> {
         Ok(String::from_utf8_lossy(self.bytes(what)?).into_owned())
     }
+    /// Everything not read yet.
+    pub fn rest(&mut self) -> &'a [u8] {
+        std::mem::take(&mut self.buf)
+    }
     /// Checks that everything was read.
     pub fn finish(&self) -> Result<(), WireError> {
         if self.buf.is_empty() { Ok(()) } else { Err(WireError::Trailing(self.buf.len())) }

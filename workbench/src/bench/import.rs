@@ -118,6 +118,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         });
     }
     let _ = std::fs::remove_dir_all(&dir);
+    let big_md = if quick { String::new() } else { big_scene(rep, out)? };
     plot(
         &out.join("import_error_vs_patches.png"),
         "IGES conversion: max error against patches (tolerance 1e-2 .. 1e-5)",
@@ -131,8 +132,75 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             "Each model converted at each tolerance (relative to its bounding-box diagonal); the error is measured \
              (every output patch sampled on a 9 x 9 grid against its source surface), never estimated. Peak memory \
              is that of a whole `freeform import --no-cache` process. Plot: `import_error_vs_patches.png`.\n\n{md}\n\
-             Opening a converted model from the cache (default tolerance 1e-4):\n\n{cache_md}"
+             Opening a converted model from the cache (default tolerance 1e-4):\n\n{cache_md}\n{big_md}"
         ),
     );
     Ok(())
+}
+
+/// Impellers placed by the scene file [`big_scene`] writes (75 x 4,690 = 351,750 patches).
+const IMPELLERS: usize = 75;
+
+/// A scene of 75 impellers (over 350k patches, the paper's car had 320k) opened twice by
+/// `freeform render` in its own process with a fresh cache folder: the first run converts,
+/// splits, builds the BVH and writes the build; the second reads it. Each run's load and build
+/// seconds and peak memory, as the process reports them, and its wall time.
+fn big_scene(rep: &mut Report, out: &Path) -> anyhow::Result<String> {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let impeller = root.join("data/models/iges/impeller.igs");
+    let scene = out.join("impellers.toml");
+    let mut text = String::new();
+    for i in 0..IMPELLERS {
+        let (x, y) = ((i % 9) as f64 * 150.0, (i / 9) as f64 * 150.0);
+        text += &format!("[[object]]\nfile = \"{}\"\ntranslate = [{x}, {y}, 0]\n", impeller.display());
+    }
+    std::fs::write(&scene, text).with_context(|| format!("cannot write {}", scene.display()))?;
+    let cache = std::env::temp_dir().join(format!("freeform-bench-build-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&cache);
+    let exe = std::env::current_exe()?;
+    let image = out.join("impellers.png");
+    let mut md = format!(
+        "A scene of {IMPELLERS} impellers opened by `freeform render` (64 x 48, 1 spp) in its own process, twice \
+         with one fresh cache folder: the first run builds and writes the split and BVH, the second reads them.\n\n\
+         | run | patches | sub-patches | load s | build s | wall s (whole process) | peak MB |\n\
+         |---|---:|---:|---:|---:|---:|---:|\n"
+    );
+    for run in ["first (build, write)", "again (from the cache)"] {
+        let t0 = Instant::now();
+        let o = Command::new(&exe)
+            .env("FREEFORM_CACHE_DIR", &cache)
+            .args(["render", &scene.to_string_lossy(), "--width", "64", "--height", "48", "--spp", "1"])
+            .arg("--out")
+            .arg(&image)
+            .output()?;
+        let wall = t0.elapsed().as_secs_f64();
+        let err = String::from_utf8_lossy(&o.stderr);
+        anyhow::ensure!(o.status.success(), "render of {}: {err}", scene.display());
+        let field = |name: &str, unit: &str| -> Option<f64> {
+            let at = err.find(&format!("{name} "))? + name.len() + 1;
+            err[at..].split(unit).next()?.trim().parse().ok()
+        };
+        let (load, build, peak) = (field("load", " s"), field("build", " s"), field("peak memory", " MB"));
+        let before = |tag: &str| err.split(tag).next().and_then(|s| s.rsplit(' ').next()).unwrap_or("?").to_owned();
+        let (patches, subs) = (before(" patches ->"), before(" sub-patches"));
+        let show = |x: Option<f64>, d: usize| x.map_or_else(|| "?".into(), |v| format!("{v:.d$}"));
+        md += &format!(
+            "| {run} | {patches} | {subs} | {} | {} | {wall:.2} | {} |\n",
+            show(load, 3),
+            show(build, 3),
+            show(peak, 0)
+        );
+        rep.rows.push(Row {
+            group: "import".into(),
+            scene: format!("{IMPELLERS} impellers"),
+            method: "open scene".into(),
+            setting: run.into(),
+            build_s: Some(wall),
+            memory_bytes: peak.map(|m| (m * 1024.0 * 1024.0) as usize),
+            primitives: patches.parse().ok(),
+            ..Row::default()
+        });
+    }
+    let _ = std::fs::remove_dir_all(&cache);
+    Ok(md)
 }

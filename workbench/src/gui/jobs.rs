@@ -58,10 +58,11 @@ impl Job {
             if cancel.load(Ordering::Acquire) {
                 return Err("cancelled".into());
             }
-            let trace =
-                TraceScene::try_build(&loaded.scene, &GeometrySettings::default()).map_err(|e| e.to_string())?;
+            let mut warnings = loaded.warnings;
+            let trace = import::cache::trace_scene(&loaded.scene, opts.cache_dir.as_deref(), &mut warnings)
+                .map_err(|e| e.to_string())?;
             let report = loaded.report.map(|r| r.to_string());
-            Ok(Output::Opened { path, scene: loaded.scene, warnings: loaded.warnings, report, trace })
+            Ok(Output::Opened { path, scene: loaded.scene, warnings, report, trace })
         })
     }
 
