@@ -137,7 +137,7 @@ fn trace(
     // Two-sided: shade the side the ray sees.
     let n = if s.normal.dot(view) < 0.0 { -s.normal } else { s.normal };
     let ng = if s.geometric_normal.dot(view) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
-    let visible = |wi: DVec3, dist: f64| !ts.occluded(&ts.leave(hit.point, ng, wi, dist * (1.0 - 1e-9)));
+    let visible = |wi: DVec3, dist: f64| !ts.occluded_departing(&ts.leave(&hit, ng, wi, dist * (1.0 - 1e-9)));
     let Some(shader) = m.shader else {
         // Plain Phong, in the intensity convention of the lights (no 1/pi); a texture scales
         // the diffuse colour.
@@ -194,7 +194,7 @@ fn trace(
             }
             // Leave from the side the continuation goes to.
             let side = if k.dir.dot(ng) >= 0.0 { ng } else { -ng };
-            let next = ts.leave(hit.point, side, k.dir, f64::INFINITY);
+            let next = ts.leave(&hit, side, k.dir, f64::INFINITY).ray;
             let mut l = trace(ts, scene, lights, &next, key, depth + 1, w, None);
             if let (true, Shader::Glass { tint, thin: false, .. }) = (k.transmits, shader) {
                 // Inside solid glass: Beer-Lambert over the distance to the next surface.

@@ -36,6 +36,21 @@ const TRIANGLE_BIT: u32 = 1 << 31;
 /// it (see [`TraceScene::intersect`]).
 pub const FAR: f64 = 1e3;
 
+/// A ray leaving a surface ([`TraceScene::leave`]) and the patch point it leaves from.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Departure {
+    pub ray: Ray,
+    from: Option<Leaving>,
+}
+
+/// The patch point a ray leaves from, towards the side its origin was moved to.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Leaving {
+    patch: u32,
+    u: f64,
+    v: f64,
+}
+
 /// What a hit landed on.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum HitKind {
@@ -262,14 +277,31 @@ impl TraceScene {
         1e-9 * self.bounds.diagonal().max(f64::MIN_POSITIVE)
     }
 
-    /// The ray leaving a hit at `point` along `dir` on the side of the unit normal `side`,
-    /// up to `t_max`: its origin is moved `4 self_epsilon` off the surface to that side (as
-    /// pbrt's `OffsetRayOrigin`, with a scene-relative bound), since a ray starting on the
-    /// surface itself stays within rounding of it for a while when `dir` is (nearly) tangent
-    /// (about `sqrt(2 r eps) ~ 1e-8 r` on a sphere of radius `r`), and finds it again there.
-    pub fn leave(&self, point: DVec3, side: DVec3, dir: DVec3, t_max: f64) -> Ray {
+    /// The ray leaving `hit` along `dir` on the side of the unit normal `side`, up to
+    /// `t_max`: its origin is moved `4 self_epsilon` off the surface to that side (as pbrt's
+    /// `OffsetRayOrigin`, with a scene-relative bound), since a ray starting on the surface
+    /// itself stays within rounding of it for a while when `dir` is (nearly) tangent (about
+    /// `sqrt(2 r eps) ~ 1e-8 r` on a sphere of radius `r`), and finds it again there.
+    pub fn leave(&self, hit: &Hit, side: DVec3, dir: DVec3, t_max: f64) -> Departure {
         let eps = self.self_epsilon();
-        Ray::new(point + side * eps * 4.0, dir).with_range(eps, t_max)
+        let ray = Ray::new(hit.point + side * eps * 4.0, dir).with_range(eps, t_max);
+        let from = match hit.kind {
+            HitKind::Patch { patch, u, v, .. } if dir.dot(side) > 0.0 => Some(Leaving { patch, u, v }),
+            _ => None,
+        };
+        Departure { ray, from }
+    }
+
+    /// Where a departing ray leaves sub-patch `sub` from, if it leaves from this piece: the
+    /// intersector then skips what can only be that origin ([`intersect_subpatch`]).
+    #[inline]
+    fn leaving(sub: &SubPatch, from: Option<&Leaving>) -> Option<(f64, f64)> {
+        from.filter(|l| {
+            l.patch == sub.patch
+                && (sub.u0 as f64..=sub.u1 as f64).contains(&l.u)
+                && (sub.v0 as f64..=sub.v1 as f64).contains(&l.v)
+        })
+        .map(|l| (l.u, l.v))
     }
 
     /// Calls `f(prim_ref, t_max) -> new t_max or None (stop)` over the BVH's candidates.
@@ -296,6 +328,7 @@ impl TraceScene {
         wr: &WatertightRay,
         t_max: f64,
         query: Query,
+        from: Option<&Leaving>,
         out: &mut impl FnMut(Hit),
         trimmed: &mut impl FnMut(Hit),
     ) {
@@ -311,6 +344,7 @@ impl TraceScene {
             let sub = &self.subpatches[r as usize];
             let pi = sub.patch as usize;
             stats::count(Event::SubPatch);
+            let leaving = Self::leaving(sub, from);
             let hit = |h: PatchHit| Hit {
                 t: h.t,
                 point: h.point,
@@ -326,8 +360,8 @@ impl TraceScene {
             };
             let (diag, s) = (self.patch_diag[pi], &self.settings.intersect);
             match &self.patches[pi] {
-                Patch::Bicubic(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, s, found),
-                Patch::Rational(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, s, found),
+                Patch::Bicubic(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, found),
+                Patch::Rational(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, found),
             }
         }
     }
@@ -352,7 +386,13 @@ impl TraceScene {
 
     /// Whether anything is hit in `(t_min, t_max)`: stops at the first hit.
     pub fn occluded(&self, ray: &Ray) -> bool {
-        self.occluded_near(&self.near(ray).0)
+        self.occluded_near(&self.near(ray).0, None)
+    }
+
+    /// [`TraceScene::occluded`] for a ray leaving a surface: the same answer, without
+    /// searching the piece it leaves where that piece cannot be crossed again.
+    pub fn occluded_departing(&self, d: &Departure) -> bool {
+        self.occluded_near(&self.near(&d.ray).0, d.from.as_ref())
     }
 
     /// Every hit along the ray in order of `t`; a point found on two sub-patches or patches
@@ -390,6 +430,7 @@ impl TraceScene {
                 &wr,
                 t_max,
                 Query::All,
+                None,
                 &mut |h| {
                     let s = self.trim_state(&h);
                     hits_cell.borrow_mut().push((h, s))
@@ -417,6 +458,7 @@ impl TraceScene {
                 &wr,
                 t_max,
                 Query::Closest,
+                None,
                 &mut |h| {
                     if h.t < tm {
                         tm = h.t;
@@ -430,12 +472,12 @@ impl TraceScene {
         best
     }
 
-    fn occluded_near(&self, ray: &Ray) -> bool {
+    fn occluded_near(&self, ray: &Ray, from: Option<&Leaving>) -> bool {
         let rp = RayPlanes::new(ray);
         let wr = WatertightRay::new(ray.dir);
         let mut hit = false;
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, Query::Any, &mut |_| hit = true, &mut |_| {});
+            self.test_prim(r, ray, &rp, &wr, t_max, Query::Any, from, &mut |_| hit = true, &mut |_| {});
             if hit { None } else { Some(t_max) }
         });
         hit
@@ -446,7 +488,7 @@ impl TraceScene {
         let wr = WatertightRay::new(ray.dir);
         let mut hits = Vec::new();
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, Query::All, &mut |h| hits.push(h), &mut |_| {});
+            self.test_prim(r, ray, &rp, &wr, t_max, Query::All, None, &mut |h| hits.push(h), &mut |_| {});
             Some(t_max)
         });
         hits.sort_by(|a, b| a.t.total_cmp(&b.t));

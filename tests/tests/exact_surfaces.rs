@@ -317,7 +317,7 @@ fn tangent_rays_leaving_a_surface_do_not_hit_it_again() {
             for side in [n, -n] {
                 left += 1;
                 let outward = name == "sphere" && side.dot(h.point) > 0.0;
-                match ts.intersect(&ts.leave(h.point, side, tangent, f64::INFINITY)) {
+                match ts.intersect(&ts.leave(&h, side, tangent, f64::INFINITY).ray) {
                     Some(again) if outward => panic!("sphere: a tangent ray from outside hit at t = {:e}", again.t),
                     Some(again) => nearest = nearest.min(again.t),
                     None => {}
@@ -331,5 +331,40 @@ fn tangent_rays_leaving_a_surface_do_not_hit_it_again() {
         );
         assert!(left > 2_000, "{name}: {left}");
         assert!(nearest > 1e-6 * diag, "{name}: a tangent ray hit again at {:.3e} x diagonal", nearest / diag);
+    }
+}
+
+/// Shadow rays leaving camera hits (`TraceScene::leave`) towards lights all around: the
+/// departing query, which skips the piece a ray leaves where it cannot cross it again, gives
+/// the same answer as the plain any-hit query on every ray, on the teapot and the OCC models.
+#[test]
+fn departing_rays_skip_only_what_they_cannot_hit() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models");
+    let mut files = vec![root.join("teapot_newell_32patches_306verts.txt")];
+    files.extend(["bottle.igs", "bracket.igs", "carbody.igs", "knob.igs"].map(|f| root.join("occ").join(f)));
+    for file in files {
+        let scene = import::load(&file).expect("model").scene;
+        let ts = TraceScene::build(&scene, &GeometrySettings::default());
+        let (c, diag) = (ts.bounds.center(), ts.bounds.diagonal());
+        let cam = Camera::framing(&ts.bounds, DVec3::new(1.0, 0.7, 1.3), DVec3::Y, 40.0).frame(40, 40);
+        let (mut rays, mut blocked) = (0, 0);
+        for j in 0..40 {
+            for i in 0..40 {
+                let ray = cam.ray(i as f64 + 0.5, j as f64 + 0.5);
+                let Some(h) = ts.intersect(&ray) else { continue };
+                let n = ts.surface(&h).geometric_normal;
+                let side = if n.dot(ray.dir) > 0.0 { -n } else { n };
+                for k in 0..6u64 {
+                    let light = c + Rng(k * 977 + (i * 40 + j) as u64).direction() * diag;
+                    let d = ts.leave(&h, side, light - h.point, 1.0 - 1e-9);
+                    let plain = ts.occluded(&d.ray);
+                    assert_eq!(ts.occluded_departing(&d), plain, "{}: ray {i},{j} light {k}", file.display());
+                    rays += 1;
+                    blocked += plain as usize;
+                }
+            }
+        }
+        eprintln!("{}: {rays} shadow rays, {blocked} blocked", file.display());
+        assert!(rays > 1_000 && blocked > 100 && blocked < rays, "{rays} rays, {blocked} blocked");
     }
 }

@@ -97,6 +97,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
     t_min: f64,
     t_max: f64,
     query: Query,
+    leaving: Option<(f64, f64)>,
     s: &IntersectSettings,
     found: &mut impl FnMut(PatchHit),
 ) {
@@ -106,6 +107,10 @@ pub fn intersect_subpatch<S: BezierSurface>(
     let (u0, u1, v0, v1) = (sub.u0 as f64, sub.u1 as f64, sub.v0 as f64, sub.v1 as f64);
     let dir = rp.dir.normalize().as_vec3();
     let graph = !s.robust_only && !sub.may_fold_for(dir);
+    if graph && leaving.is_some() {
+        // Crossed at most once, and the ray leaves it at `leaving`: nothing else to find.
+        return;
+    }
     if !s.robust_only {
         let Some((su, sv)) = corner_test(sub, rp, t_min, t_max) else {
             return;
@@ -150,15 +155,27 @@ pub fn intersect_subpatch<S: BezierSurface>(
             }
             if let (Some(h), Query::Closest) = (hit, query) {
                 let mut closer = None;
-                subdivision::solve(patch, rp, (u0, u1), (v0, v1), false, tol, guard, t_min, h.t, false, s, &mut |c| {
-                    closer = Some(c)
-                });
+                let range = (t_min, h.t);
+                subdivision::solve(
+                    patch,
+                    rp,
+                    (u0, u1),
+                    (v0, v1),
+                    false,
+                    tol,
+                    guard,
+                    range,
+                    false,
+                    leaving,
+                    s,
+                    &mut |c| closer = Some(c),
+                );
                 found(closer.unwrap_or(h));
                 return;
             }
         }
     }
-    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, guard, t_min, t_max, all, s, found);
+    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, guard, (t_min, t_max), all, leaving, s, found);
 }
 
 /// Hits in a patch's outer edge margin closer to the ray's origin than this many margins

@@ -35,6 +35,9 @@ struct Search<'a, S: BezierSurface, F: FnMut(PatchHit)> {
     found: &'a mut F,
     /// The range searched and whether it is known to be a graph.
     start: ((f64, f64), (f64, f64), bool),
+    /// Where the ray leaves this patch from, towards the side its origin was moved to
+    /// ([`crate::trace_scene::TraceScene::leave`]).
+    leaving: Option<(f64, f64)>,
 }
 
 impl<S: BezierSurface, F: FnMut(PatchHit)> PieceVisitor for Search<'_, S, F> {
@@ -57,9 +60,9 @@ pub fn solve<S: BezierSurface>(
     graph: bool,
     tol: f64,
     guard: f64,
-    t_min: f64,
-    t_max: f64,
+    (t_min, t_max): (f64, f64),
     all: bool,
+    leaving: Option<(f64, f64)>,
     s: &IntersectSettings,
     found: &mut impl FnMut(PatchHit),
 ) {
@@ -77,6 +80,7 @@ pub fn solve<S: BezierSurface>(
         hits: Vec::new(),
         found,
         start: (u, v, graph),
+        leaving,
     };
     patch.visit_piece(u, v, |p| rp.to_ray_space(p), &mut search);
     let Search { mut hits, found, all, .. } = search;
@@ -152,6 +156,11 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
         // are mostly culled by the tests above (car body shadow rays: 132 -> 109 thousand
         // instructions per ray).
         let graph = graph || (depth > 0 && q.single_valued_in_ray_space());
+        // A graph piece holding the point the ray leaves from is crossed only there, behind
+        // the ray: the chain of ever smaller pieces around the origin ends here.
+        if graph && self.leaving.is_some_and(|(lu, lv)| (u.0..=u.1).contains(&lu) && (v.0..=v.1).contains(&lv)) {
+            return;
+        }
         if !newton_failed && (graph || ext <= self.newton_below || depth >= MAX_DEPTH) {
             let (uc, vc) = (0.5 * (u.0 + u.1), 0.5 * (v.0 + v.1));
             let m = self.s.edge_margin;

@@ -11,9 +11,8 @@ use renderer::geometry::subpatch::Subdivision;
 use renderer::geometry::tessellate::tessellate;
 use renderer::glam::DVec3;
 use renderer::intersect::IntersectSettings;
-use renderer::math::Ray;
 use renderer::scene::{Scene, SceneTriangle};
-use renderer::trace_scene::{GeometrySettings, Hit, TraceScene};
+use renderer::trace_scene::{Departure, GeometrySettings, Hit, TraceScene};
 
 use super::measure::{Accuracy, accuracy, primary_rays, throughput};
 use super::report::{Report, Row, Series, plot};
@@ -114,14 +113,14 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         };
         // Shadow rays: from the primary hits of the default settings towards a key light.
         let light = (DVec3::new(0.4, 1.0, 0.3)).normalize();
-        let shadow_rays: Vec<Ray> = {
+        let shadow_rays: Vec<Departure> = {
             let ts = TraceScene::build(scene, &GeometrySettings::default());
             rays.par_iter()
                 .filter_map(|r| ts.intersect(r))
                 .map(|hit| {
                     let n = ts.surface(&hit).geometric_normal;
                     let n = if n.dot(light) < 0.0 { -n } else { n };
-                    ts.leave(hit.point, n, light, f64::INFINITY)
+                    ts.leave(&hit, n, light, f64::INFINITY)
                 })
                 .collect()
         };
@@ -178,7 +177,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                     direct.points.push((acc.rms_error.max(1e-16 * diag), mr));
                 }
                 if *s == GeometrySettings::default() {
-                    let (sr, _) = throughput(th, &shadow_rays, min_s, |r| ts.occluded(r))?;
+                    let (sr, _) = throughput(th, &shadow_rays, min_s, |r| ts.occluded_departing(r))?;
                     rep.rows.push(Row {
                         group: "geometry".into(),
                         scene: case.name.into(),

@@ -20,11 +20,11 @@ pub fn pool(threads: usize) -> anyhow::Result<rayon::ThreadPool> {
 
 /// Millions of rays per second for `query` over `rays` on `threads` threads, repeated until
 /// at least `min_seconds` have passed. Returns the rate and how many rays hit.
-pub fn throughput(
+pub fn throughput<R: Sync>(
     threads: usize,
-    rays: &[Ray],
+    rays: &[R],
     min_seconds: f64,
-    query: impl Fn(&Ray) -> bool + Sync,
+    query: impl Fn(&R) -> bool + Sync,
 ) -> anyhow::Result<(f64, usize)> {
     let pool = pool(threads)?;
     let run = || pool.install(|| rays.par_chunks(256).map(|c| c.iter().filter(|r| query(r)).count()).sum::<usize>());

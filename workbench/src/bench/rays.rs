@@ -16,7 +16,7 @@ use renderer::glam::DVec3;
 use renderer::intersect::IntersectSettings;
 use renderer::math::Ray;
 use renderer::sampling::mix64;
-use renderer::trace_scene::{GeometrySettings, Hit, TraceScene};
+use renderer::trace_scene::{Departure, GeometrySettings, Hit, TraceScene};
 use renderer::trim::TrimState;
 
 use super::measure::{accuracy, primary_rays, throughput};
@@ -75,17 +75,20 @@ pub fn random_rays(ts: &TraceScene, n: usize) -> Vec<Ray> {
     rays
 }
 
-/// Shadow rays from the camera rays' hits towards a point light above and beside the model.
-pub fn shadow_rays(ts: &TraceScene, camera_hits: &[Option<Hit>]) -> Vec<Ray> {
+/// Shadow rays from the camera rays' hits towards a point light above and beside the model,
+/// leaving each surface as the renderer's do ([`TraceScene::leave`], from the camera's side).
+pub fn shadow_rays(ts: &TraceScene, camera: &[Ray], camera_hits: &[Option<Hit>]) -> Vec<Departure> {
     let (c, r) = (ts.bounds.center(), ts.bounds.diagonal());
     let light = c + DVec3::new(0.6, 1.0, 0.4) * r;
-    let eps = ts.self_epsilon();
-    camera_hits
+    camera
         .iter()
-        .flatten()
-        .map(|h| {
+        .zip(camera_hits)
+        .filter_map(|(ray, h)| {
+            let h = h.as_ref()?;
+            let n = ts.surface(h).geometric_normal;
+            let side = if n.dot(ray.dir) > 0.0 { -n } else { n };
             let d = light - h.point;
-            Ray::new(h.point, d).with_range(eps / d.length(), 1.0 - eps / d.length())
+            Some(ts.leave(h, side, d, 1.0 - 1e-9))
         })
         .collect()
 }
@@ -188,7 +191,8 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let camera = primary_rays(&cam, W, H);
         let random = random_rays(&ts, (W * H) as usize);
         let camera_hits: Vec<Option<Hit>> = camera.par_iter().map(|r| ts.intersect(r)).collect();
-        let shadow = shadow_rays(&ts, &camera_hits);
+        let departures = shadow_rays(&ts, &camera, &camera_hits);
+        let shadow: Vec<Ray> = departures.iter().map(|d| d.ray).collect();
         eprintln!(
             "rays/{name}: {} patches, {} camera, {} random, {} shadow rays",
             ts.patches.len(),
@@ -201,7 +205,8 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         for (k, (kind, rays)) in [("camera", &camera), ("random", &random), ("shadow", &shadow)].into_iter().enumerate()
         {
             let (acc, setting) = if kind == "shadow" {
-                let mismatches = rays.par_iter().filter(|r| ts.occluded(r) != reference.occluded(r)).count();
+                let mismatches =
+                    departures.par_iter().filter(|d| ts.occluded_departing(d) != reference.occluded(&d.ray)).count();
                 (
                     super::measure::Accuracy { mismatches, rays: rays.len(), ..Default::default() },
                     "any hit, towards a point light",
@@ -220,7 +225,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                 let mut mr = 0.0f64;
                 for _ in 0..3 {
                     let (m, _) = if kind == "shadow" {
-                        throughput(threads, rays, min_s / 3.0, |r| ts.occluded(r))?
+                        throughput(threads, &departures, min_s / 3.0, |d| ts.occluded_departing(d))?
                     } else {
                         throughput(threads, rays, min_s / 3.0, |r| ts.intersect(r).is_some())?
                     };
