@@ -350,19 +350,29 @@ impl TraceScene {
                 point: h.point,
                 kind: HitKind::Patch { patch: sub.patch, u: h.u, v: h.v, steps: h.steps, fallback: h.fallback },
             };
-            // A trimmed patch wants every root of the piece (a trimmed-away closest root may
-            // hide a kept farther one), and the trim decides before a hit is accepted.
-            let trim = self.trims.patch(pi);
-            let query = if trim.is_some() { Query::All } else { query };
-            let found = &mut |h: PatchHit| match trim {
-                Some(m) if !self.trims.keeps(m, h.u, h.v) => trimmed(hit(h)),
-                _ => out(hit(h)),
-            };
             let (diag, s) = (self.patch_diag[pi], &self.settings.intersect);
-            match &self.patches[pi] {
-                Patch::Bicubic(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, found),
-                Patch::Rational(p) => intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, found),
+            let run = |query: Query, found: &mut dyn FnMut(PatchHit)| match &self.patches[pi] {
+                Patch::Bicubic(p) => {
+                    intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, &mut { found })
+                }
+                Patch::Rational(p) => {
+                    intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, &mut { found })
+                }
+            };
+            // A trimmed patch wants every root of the piece (a trimmed-away closest root may
+            // hide a kept farther one), and the trim decides before a hit is accepted. For any
+            // hit, the first root found comes first: kept, it is the answer (most are).
+            let Some(m) = self.trims.patch(pi) else { return run(query, &mut |h| out(hit(h))) };
+            if query == Query::Any {
+                let mut first = None;
+                run(Query::Any, &mut |h| first = Some(h));
+                match first {
+                    None => return,
+                    Some(h) if self.trims.keeps(m, h.u, h.v) => return out(hit(h)),
+                    Some(_) => {}
+                }
             }
+            run(Query::All, &mut |h| if self.trims.keeps(m, h.u, h.v) { out(hit(h)) } else { trimmed(hit(h)) });
         }
     }
 

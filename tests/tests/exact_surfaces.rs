@@ -202,6 +202,12 @@ fn occ_models_traced_exact_agree_with_the_subdivision_reference() {
         let (mut hits, mut disagree, mut worst) = (0usize, 0usize, 0.0f64);
         for ray in &rays {
             let (f, r) = (fast.intersect(ray), reference.intersect(ray));
+            // Any hit as closest hit: they may differ only where the reference's first hit is
+            // seen edge-on.
+            if fast.occluded(ray) != r.is_some() {
+                let edge_on = r.is_some_and(|h| reference.surface(&h).normal.dot(ray.dir.normalize()).abs() <= 1e-3);
+                disagree += !edge_on as usize;
+            }
             match (f, r) {
                 (Some(f), Some(r)) => {
                     hits += 1;
@@ -336,7 +342,8 @@ fn tangent_rays_leaving_a_surface_do_not_hit_it_again() {
 
 /// Shadow rays leaving camera hits (`TraceScene::leave`) towards lights all around: the
 /// departing query, which skips the piece a ray leaves where it cannot cross it again, gives
-/// the same answer as the plain any-hit query on every ray, on the teapot and the OCC models.
+/// the same answer as the plain any-hit query on every ray, on the teapot and the OCC models,
+/// and both agree with the subdivision-only reference's closest hit.
 #[test]
 fn departing_rays_skip_only_what_they_cannot_hit() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models");
@@ -345,6 +352,13 @@ fn departing_rays_skip_only_what_they_cannot_hit() {
     for file in files {
         let scene = import::load(&file).expect("model").scene;
         let ts = TraceScene::build(&scene, &GeometrySettings::default());
+        let reference = TraceScene::build(
+            &scene,
+            &GeometrySettings {
+                intersect: IntersectSettings { newton_tolerance: 1e-13, robust_only: true, ..Default::default() },
+                ..Default::default()
+            },
+        );
         let (c, diag) = (ts.bounds.center(), ts.bounds.diagonal());
         let cam = Camera::framing(&ts.bounds, DVec3::new(1.0, 0.7, 1.3), DVec3::Y, 40.0).frame(40, 40);
         let (mut rays, mut blocked) = (0, 0);
@@ -359,6 +373,11 @@ fn departing_rays_skip_only_what_they_cannot_hit() {
                     let d = ts.leave(&h, side, light - h.point, 1.0 - 1e-9);
                     let plain = ts.occluded(&d.ray);
                     assert_eq!(ts.occluded_departing(&d), plain, "{}: ray {i},{j} light {k}", file.display());
+                    // And the reference's closest hit agrees, but where it is seen edge-on.
+                    let r = reference.intersect(&d.ray);
+                    let edge_on =
+                        r.is_some_and(|h| reference.surface(&h).normal.dot(d.ray.dir.normalize()).abs() <= 1e-3);
+                    assert!(plain == r.is_some() || edge_on, "{}: ray {i},{j} light {k}: {r:?}", file.display());
                     rays += 1;
                     blocked += plain as usize;
                 }
