@@ -240,6 +240,8 @@ pub enum SceneError {
     BadLight { index: usize },
     #[error("patch trim {index}: {reason}")]
     BadTrim { index: usize, reason: String },
+    #[error("trim surface {index} has a NaN or infinite point or a segment of bad degree")]
+    BadTrimSurface { index: usize },
     #[error("material {material} names BTF {btf}, but there are {count} BTFs")]
     BadBtf { material: usize, btf: u32, count: usize },
     #[error("{what} is {value}: it must be finite (below 3.4e38, where the renderer keeps it in f32) and not negative")]
@@ -323,15 +325,14 @@ impl Scene {
     }
 
     fn validate_trims(&self) -> Result<(), SceneError> {
-        for (k, t) in self.trim_surfaces.iter().enumerate() {
+        for (index, t) in self.trim_surfaces.iter().enumerate() {
             if !t
                 .loops
                 .iter()
                 .flat_map(|l| &l.segments)
                 .all(|s| (1..=crate::trim::MAX_DEGREE).contains(&s.degree()) && s.is_finite())
             {
-                let reason = format!("trim surface {k} has a NaN or infinite point or a segment of bad degree");
-                return Err(SceneError::BadTrim { index: usize::MAX, reason });
+                return Err(SceneError::BadTrimSurface { index });
             }
         }
         let mut seen = vec![false; self.patches.len()];

@@ -339,3 +339,13 @@ fn surfaces_sharing_a_trim_edge_leave_no_crack() {
         assert_eq!(hits.len(), 1, "double hit at {p}: {hits:?}");
     }
 }
+
+#[test]
+fn a_trim_surface_with_a_nan_point_is_named_by_its_index() {
+    let mut scene = plate_scene(1, 1, Some(TrimSurface { loops: vec![TrimLoop::circle(DVec2::splat(0.5), 0.3)] }));
+    scene.validate().expect("valid");
+    scene.trim_surfaces.push(TrimSurface { loops: vec![TrimLoop::circle(DVec2::new(f64::NAN, 0.5), 0.3)] });
+    let e = scene.validate().expect_err("a NaN point");
+    assert_eq!(e, renderer::scene::SceneError::BadTrimSurface { index: 1 });
+    assert_eq!(e.to_string(), "trim surface 1 has a NaN or infinite point or a segment of bad degree");
+}
