@@ -300,7 +300,11 @@ impl Workbench {
                     scene.patches.len(),
                     scene.triangles.len(),
                     scene.parts.len().max(1),
-                    if n > 0 { format!("; {n} warnings (see the scene panel)") } else { String::new() }
+                    match n {
+                        0 => String::new(),
+                        1 => "; 1 warning (see the scene panel)".into(),
+                        n => format!("; {n} warnings (see the scene panel)"),
+                    }
                 );
                 if let Some(w) = warnings.first() {
                     self.status.push_str(&format!("; {w}"));
