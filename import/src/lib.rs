@@ -172,7 +172,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError>
     }
     let text = error::read_text(path)?;
     let (scene, warnings) = match ext.as_deref() {
-        Some("toml") => return scene_file::parse_scene(&text, path),
+        Some("toml") => return scene_file::parse_scene_with(&text, path, opts),
         Some("obj") => {
             let mesh = obj::parse_obj(&text, path)?;
             let materials = if mesh.materials.is_empty() { vec![Material::default()] } else { mesh.materials };

@@ -217,6 +217,12 @@ impl<'de> Deserialize<'de> for Triple {
 
 /// Reads a scene file's `text`; `file` names it and is where object files are looked up from.
 pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
+    parse_scene_with(text, file, &crate::LoadOptions::default())
+}
+
+/// [`parse_scene`], its IGES objects loaded with `opts` (tolerance, conversion, model cache)
+/// unless an object asks for `bicubic = TOL`.
+pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> Result<Loaded, ImportError> {
     let def: SceneDef = toml::from_str(text).map_err(|e| match e.span() {
         Some(s) => ImportError::at(file, line_at(text, s.start), e.message().trim()),
         None => ImportError::in_file(file, e.message().trim()),
@@ -227,6 +233,7 @@ pub fn parse_scene(text: &str, file: &Path) -> Result<Loaded, ImportError> {
         dir: file.parent().unwrap_or(Path::new("")),
         notes: Default::default(),
         models: Default::default(),
+        opts,
     };
     let mut scene = Scene::default();
     let mut warnings = Vec::new();
@@ -288,6 +295,8 @@ struct Builder<'a> {
     notes: std::cell::RefCell<Vec<String>>,
     /// Object files read so far, by path and import options.
     models: std::cell::RefCell<HashMap<String, std::rc::Rc<ObjectModel>>>,
+    /// How IGES objects are loaded.
+    opts: &'a crate::LoadOptions,
 }
 
 /// An object file as read, before its placement.
@@ -649,8 +658,12 @@ impl Builder<'_> {
                     self.err(t.span(), format!("`bicubic` must be a positive tolerance, found {}", t.get_ref()))
                 );
             }
-            Some(t) => crate::iges::Options { tolerance: *t.get_ref(), conversion: crate::iges::Conversion::Bicubic },
-            None => crate::iges::Options::default(),
+            Some(t) => crate::LoadOptions {
+                tolerance: *t.get_ref(),
+                conversion: crate::iges::Conversion::Bicubic,
+                ..self.opts.clone()
+            },
+            None => self.opts.clone(),
         };
         let iges_file = d.file.as_ref().is_some_and(|f| {
             let f = f.get_ref().to_ascii_lowercase();
@@ -789,7 +802,7 @@ impl Builder<'_> {
         f: &Spanned<String>,
         material: Option<u32>,
         xf: &Transform,
-        iges: &crate::iges::Options,
+        iges: &crate::LoadOptions,
         scene: &mut Scene,
         warnings: &mut Vec<String>,
     ) -> Result<(), ImportError> {
@@ -850,7 +863,7 @@ impl Builder<'_> {
         f: &Spanned<String>,
         path: &Path,
         ext: Option<&str>,
-        iges: &crate::iges::Options,
+        iges: &crate::LoadOptions,
         warnings: &mut Vec<String>,
     ) -> Result<ObjectModel, ImportError> {
         let name = f.get_ref();
@@ -863,16 +876,11 @@ impl Builder<'_> {
             return Err(self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())));
         }
         if matches!(ext, Some("igs" | "iges" | "ffmodel")) {
-            // A converted model (`freeform import --out`) is the IGES file's scene as it was.
-            let (model, w) = if ext == Some("ffmodel") {
-                let l = crate::load(path)?;
-                (l.scene, l.warnings)
-            } else {
-                let imported = crate::iges::load_iges(path, iges)?;
-                (imported.scene, imported.warnings)
-            };
-            warnings.extend(w);
-            return Ok(ObjectModel::Cad(Box::new(model)));
+            // Through the caller's options and model cache; a converted model
+            // (`freeform import --out`) is the IGES file's scene as it was.
+            let l = crate::load_with(path, iges)?;
+            warnings.extend(l.warnings);
+            return Ok(ObjectModel::Cad(Box::new(l.scene)));
         }
         let text = crate::error::read_text(path)?;
         if ext == Some("obj") {

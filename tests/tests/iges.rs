@@ -429,3 +429,27 @@ fn fuzzer_findings_stay_fixed() {
     }
     assert!(n >= 1);
 }
+
+#[test]
+fn scene_file_iges_objects_take_the_callers_options_and_cache() {
+    let knob = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/occ/knob.igs");
+    let dir = std::env::temp_dir().join(format!("freeform-scene-iges-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("dir");
+    let scene = dir.join("two.toml");
+    let object = |x: i32| format!("[[object]]\nfile = \"{}\"\ntranslate = [{x}, 0, 0]\n", knob.display());
+    std::fs::write(&scene, object(0) + &object(200)).expect("write");
+    let opts = import::LoadOptions { cache_dir: Some(dir.join("cache")), ..Default::default() };
+    let cached = |l: &import::Loaded| l.warnings.iter().filter(|w| w.contains("read from the model cache")).count();
+    let first = import::load_with(&scene, &opts).expect("loads");
+    assert_eq!(cached(&first), 0, "{:?}", first.warnings);
+    let again = import::load_with(&scene, &opts).expect("loads");
+    assert_eq!(cached(&again), 1, "read from the cache, once for both objects: {:?}", again.warnings);
+    assert_eq!(again.scene.patches.len(), first.scene.patches.len());
+    // The caller's conversion reaches the objects.
+    let bicubic = import::LoadOptions { conversion: import::iges::Conversion::Bicubic, ..Default::default() };
+    let b = import::load_with(&scene, &bicubic).expect("loads");
+    assert!(b.scene.patches.iter().all(|p| matches!(p.patch, renderer::geometry::patch::Patch::Bicubic(_))));
+    assert!(first.scene.patches.iter().any(|p| matches!(p.patch, renderer::geometry::patch::Patch::Rational(_))));
+    let _ = std::fs::remove_dir_all(&dir);
+}
