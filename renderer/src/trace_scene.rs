@@ -19,6 +19,7 @@ use crate::scene::Scene;
 use crate::stats::{self, Event};
 use crate::trim::TrimState;
 use crate::trim::prepared::{PreparedTrims, TrimBuildSettings};
+use std::cell::OnceCell;
 
 pub mod cache;
 
@@ -130,6 +131,31 @@ pub struct TraceScene {
     pub stats: BuildStats,
     /// The scene's trims: grids, per-patch maps, culling statistics and repair warnings.
     pub trims: PreparedTrims,
+}
+
+/// What the primitive tests need of a ray, made when the first primitive is tested: most
+/// camera rays reach none, and the set-up (a square root and four divisions) cost such a ray
+/// a third of its time.
+struct RaySetup<'a> {
+    ray: &'a Ray,
+    planes: OnceCell<RayPlanes>,
+    watertight: OnceCell<WatertightRay>,
+}
+
+impl<'a> RaySetup<'a> {
+    fn new(ray: &'a Ray) -> Self {
+        Self { ray, planes: OnceCell::new(), watertight: OnceCell::new() }
+    }
+
+    #[inline]
+    fn planes(&self) -> &RayPlanes {
+        self.planes.get_or_init(|| RayPlanes::new(self.ray))
+    }
+
+    #[inline]
+    fn watertight(&self) -> &WatertightRay {
+        self.watertight.get_or_init(|| WatertightRay::new(self.ray.dir))
+    }
 }
 
 impl TraceScene {
@@ -323,9 +349,7 @@ impl TraceScene {
     fn test_prim(
         &self,
         r: u32,
-        ray: &Ray,
-        rp: &RayPlanes,
-        wr: &WatertightRay,
+        setup: &RaySetup,
         t_max: f64,
         query: Query,
         from: Option<&Leaving>,
@@ -335,8 +359,8 @@ impl TraceScene {
         if r & TRIANGLE_BIT != 0 {
             let index = r & !TRIANGLE_BIT;
             stats::count(Event::Triangle);
-            let ray = Ray { t_max, ..*ray };
-            if let Some(h) = self.triangles[index as usize].intersect(&ray, wr) {
+            let ray = Ray { t_max, ..*setup.ray };
+            if let Some(h) = self.triangles[index as usize].intersect(&ray, setup.watertight()) {
                 let point = ray.at(h.t);
                 out(Hit { t: h.t, point, kind: HitKind::Triangle { index, b1: h.b1, b2: h.b2 } });
             }
@@ -351,6 +375,7 @@ impl TraceScene {
                 kind: HitKind::Patch { patch: sub.patch, u: h.u, v: h.v, steps: h.steps, fallback: h.fallback },
             };
             let (diag, s) = (self.patch_diag[pi], &self.settings.intersect);
+            let (ray, rp) = (setup.ray, setup.planes());
             let run = |query: Query, found: &mut dyn FnMut(PatchHit)| match &self.patches[pi] {
                 Patch::Bicubic(p) => {
                     intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, &mut { found })
@@ -381,7 +406,7 @@ impl TraceScene {
     fn near(&self, ray: &Ray) -> (Ray, f64) {
         let (c, diag) = (self.bounds.center(), self.bounds.diagonal());
         let dd = ray.dir.length_squared();
-        if !((ray.origin - c).length() > FAR * diag) || !(dd > 0.0) {
+        if !((ray.origin - c).length_squared() > (FAR * diag).powi(2)) || !(dd > 0.0) {
             return (*ray, 0.0);
         }
         let s = (c - ray.origin).dot(ray.dir) / dd - diag / dd.sqrt();
@@ -428,16 +453,13 @@ impl TraceScene {
     }
 
     fn intersect_all_classified_near(&self, ray: &Ray) -> Vec<(Hit, TrimState)> {
-        let rp = RayPlanes::new(ray);
-        let wr = WatertightRay::new(ray.dir);
+        let setup = RaySetup::new(ray);
         let mut hits: Vec<(Hit, TrimState)> = Vec::new();
         let hits_cell = std::cell::RefCell::new(&mut hits);
         self.candidates(ray, |r, t_max| {
             self.test_prim(
                 r,
-                ray,
-                &rp,
-                &wr,
+                &setup,
                 t_max,
                 Query::All,
                 None,
@@ -456,16 +478,13 @@ impl TraceScene {
     }
 
     fn intersect_near(&self, ray: &Ray) -> Option<Hit> {
-        let rp = RayPlanes::new(ray);
-        let wr = WatertightRay::new(ray.dir);
+        let setup = RaySetup::new(ray);
         let mut best: Option<Hit> = None;
         self.candidates(ray, |r, t_max| {
             let mut tm = t_max;
             self.test_prim(
                 r,
-                ray,
-                &rp,
-                &wr,
+                &setup,
                 t_max,
                 Query::Closest,
                 None,
@@ -483,22 +502,20 @@ impl TraceScene {
     }
 
     fn occluded_near(&self, ray: &Ray, from: Option<&Leaving>) -> bool {
-        let rp = RayPlanes::new(ray);
-        let wr = WatertightRay::new(ray.dir);
+        let setup = RaySetup::new(ray);
         let mut hit = false;
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, Query::Any, from, &mut |_| hit = true, &mut |_| {});
+            self.test_prim(r, &setup, t_max, Query::Any, from, &mut |_| hit = true, &mut |_| {});
             if hit { None } else { Some(t_max) }
         });
         hit
     }
 
     fn intersect_all_near(&self, ray: &Ray) -> Vec<Hit> {
-        let rp = RayPlanes::new(ray);
-        let wr = WatertightRay::new(ray.dir);
+        let setup = RaySetup::new(ray);
         let mut hits = Vec::new();
         self.candidates(ray, |r, t_max| {
-            self.test_prim(r, ray, &rp, &wr, t_max, Query::All, None, &mut |h| hits.push(h), &mut |_| {});
+            self.test_prim(r, &setup, t_max, Query::All, None, &mut |h| hits.push(h), &mut |_| {});
             Some(t_max)
         });
         hits.sort_by(|a, b| a.t.total_cmp(&b.t));

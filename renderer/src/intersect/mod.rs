@@ -20,12 +20,25 @@ pub struct RayPlanes {
     pub origin: DVec3,
     pub dir: DVec3,
     pub(crate) inv_dd: f64,
+    /// `1 / |dir|`, and the unit direction in single precision (for normal cones).
+    pub(crate) inv_len: f64,
+    pub(crate) unit: glam::Vec3,
 }
 
 impl RayPlanes {
     pub fn new(ray: &Ray) -> Self {
-        let (n1, n2) = orthonormal_basis(ray.dir.normalize());
-        Self { n1, n2, origin: ray.origin, dir: ray.dir, inv_dd: 1.0 / ray.dir.length_squared() }
+        let inv_len = ray.dir.length_recip();
+        let unit = ray.dir * inv_len;
+        let (n1, n2) = orthonormal_basis(unit);
+        Self {
+            n1,
+            n2,
+            origin: ray.origin,
+            dir: ray.dir,
+            inv_dd: 1.0 / ray.dir.length_squared(),
+            inv_len,
+            unit: unit.as_vec3(),
+        }
     }
 
     /// The ray-space coordinates of `p`: signed distances from the two planes, and the
@@ -105,8 +118,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
     let tol = s.newton_tolerance * diag;
     let guard = EDGE_GUARD * s.edge_margin * diag;
     let (u0, u1, v0, v1) = (sub.u0 as f64, sub.u1 as f64, sub.v0 as f64, sub.v1 as f64);
-    let dir = rp.dir.normalize().as_vec3();
-    let graph = !s.robust_only && !sub.may_fold_for(dir);
+    let graph = !s.robust_only && !sub.may_fold_for(rp.unit);
     if graph && leaving.is_some() {
         // Crossed at most once, and the ray leaves it at `leaving`: nothing else to find.
         return;
@@ -208,11 +220,25 @@ pub fn corner_test(sub: &SubPatch, rp: &RayPlanes, t_min: f64, t_max: f64) -> Op
         tlo = tlo.min(q.z);
         thi = thi.max(q.z);
     }
-    let dt = slack * rp.inv_dd.sqrt();
+    let dt = slack * rp.inv_len;
     if thi + dt <= t_min || tlo - dt >= t_max {
         return None;
     }
-    // A line through two corners with the other two on one side, and the ray beyond it.
+    // The corners' box in ray space, then a line through two corners with the other two on
+    // one side and the ray beyond it.
+    let (xlo, xhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.0), a.1.max(q.0)));
+    let (ylo, yhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.1), a.1.max(q.1)));
+    if xlo > slack || xhi < -slack || ylo > slack || yhi < -slack {
+        return None;
+    }
+    // A ray through the corners' bilinear patch passes every line test: its inverse first.
+    let start = inverse_bilinear_in(p, -0.25..=1.25);
+    if let Some((s, t)) = start
+        && (0.0..=1.0).contains(&s)
+        && (0.0..=1.0).contains(&t)
+    {
+        return Some((s, t));
+    }
     // (Sides scaled by the line's length: the ray is beyond it where `so^2 > slack^2 len^2`.)
     let slack2 = slack * slack;
     for (i, j, k, l) in [(0, 1, 2, 3), (1, 2, 3, 0), (2, 3, 0, 1), (3, 0, 1, 2), (0, 2, 1, 3), (1, 3, 0, 2)] {
@@ -226,16 +252,17 @@ pub fn corner_test(sub: &SubPatch, rp: &RayPlanes, t_min: f64, t_max: f64) -> Op
             return None;
         }
     }
-    let (xlo, xhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.0), a.1.max(q.0)));
-    let (ylo, yhi) = p.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |a, q| (a.0.min(q.1), a.1.max(q.1)));
-    if xlo > slack || xhi < -slack || ylo > slack || yhi < -slack {
-        return None;
-    }
-    Some(inverse_bilinear(p).unwrap_or((0.5, 0.5)))
+    Some(start.map_or((0.5, 0.5), |(s, t)| (s.clamp(0.0, 1.0), t.clamp(0.0, 1.0))))
 }
 
-/// `(s, t)` in `[0, 1]^2` with `(1-s)(1-t) p0 + s(1-t) p1 + s t p2 + (1-s) t p3 = 0`.
+/// `(s, t)` with `(1-s)(1-t) p0 + s(1-t) p1 + s t p2 + (1-s) t p3 = 0`, from within
+/// `[-0.25, 1.25]^2`, clamped to `[0, 1]^2`.
 pub(crate) fn inverse_bilinear(p: [(f64, f64); 4]) -> Option<(f64, f64)> {
+    inverse_bilinear_in(p, -0.25..=1.25).map(|(s, t)| (s.clamp(0.0, 1.0), t.clamp(0.0, 1.0)))
+}
+
+/// [`inverse_bilinear`] unclamped: a root with both `s` and `t` in `range`.
+fn inverse_bilinear_in(p: [(f64, f64); 4], range: std::ops::RangeInclusive<f64>) -> Option<(f64, f64)> {
     let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
     let a = p[0];
     let e = (p[1].0 - a.0, p[1].1 - a.1);
@@ -251,10 +278,10 @@ pub(crate) fn inverse_bilinear(p: [(f64, f64); 4]) -> Option<(f64, f64)> {
         let (dx, dy) = (e.0 + g.0 * t, e.1 + g.1 * t);
         if dx.abs() > dy.abs() { (h.0 - f.0 * t) / dx } else { (h.1 - f.1 * t) / dy }
     };
-    let ok = |x: f64| (-0.25..=1.25).contains(&x);
+    let ok = |x: f64| range.contains(&x);
     let pick = |t: f64| {
         let s = solve_s(t);
-        (ok(s) && ok(t) && s.is_finite()).then_some((s.clamp(0.0, 1.0), t.clamp(0.0, 1.0)))
+        (ok(s) && ok(t) && s.is_finite()).then_some((s, t))
     };
     if k2.abs() < 1e-9 * scale {
         return pick(-k0 / k1);
