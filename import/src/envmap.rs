@@ -12,11 +12,10 @@ use crate::ImportError;
 /// Loads a lat-long map, by extension; a map that is not 2:1 is accepted with a warning
 /// string in the result, since some maps are cropped.
 pub fn load_envmap(path: &Path) -> Result<(EnvMap, Vec<String>), ImportError> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
     let regular = || crate::error::check_regular(path);
-    let (w, h, texels) = match ext.as_deref() {
-        Some("hdr") => regular().and_then(|()| read_hdr(path))?,
-        Some("exr") => regular().and_then(|()| read_exr(path))?,
+    let (w, h, texels) = match crate::FileKind::of(path) {
+        crate::FileKind::Radiance => regular().and_then(|()| read_hdr(path))?,
+        crate::FileKind::OpenExr => regular().and_then(|()| read_exr(path))?,
         _ => {
             return Err(ImportError::in_file(
                 path,

@@ -154,26 +154,70 @@ pub fn load(path: &Path) -> Result<Loaded, ImportError> {
     load_with(path, &LoadOptions::default())
 }
 
-/// Whether `path` names an IGES file (`.igs`, `.iges`, any case).
-pub fn is_iges(path: &Path) -> bool {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    matches!(ext.as_deref(), Some("igs" | "iges"))
+/// What a file holds, by its extension (any case): the one place that decides it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FileKind {
+    /// `.toml`: a scene file.
+    Scene,
+    /// `.igs`, `.iges`: IGES.
+    Iges,
+    /// `.ffmodel`: a converted model (`freeform import --out`, the model cache).
+    Converted,
+    /// `.obj`: a triangle mesh.
+    Mesh,
+    /// `.hdr`: a Radiance environment map.
+    Radiance,
+    /// `.exr`: an OpenEXR environment map.
+    OpenExr,
+    /// Anything else: Bézier patch text.
+    PatchText,
+}
+
+impl FileKind {
+    pub fn of(path: &Path) -> FileKind {
+        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
+        match ext.as_deref() {
+            Some("toml") => FileKind::Scene,
+            Some("igs" | "iges") => FileKind::Iges,
+            Some("ffmodel") => FileKind::Converted,
+            Some("obj") => FileKind::Mesh,
+            Some("hdr") => FileKind::Radiance,
+            Some("exr") => FileKind::OpenExr,
+            _ => FileKind::PatchText,
+        }
+    }
+
+    /// Trimmed CAD surfaces: IGES, or a model converted from it.
+    pub fn is_cad(self) -> bool {
+        matches!(self, FileKind::Iges | FileKind::Converted)
+    }
+
+    pub fn is_environment(self) -> bool {
+        matches!(self, FileKind::Radiance | FileKind::OpenExr)
+    }
 }
 
 /// [`load`] with a tolerance and a model cache for IGES files.
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    if is_iges(path) {
-        return load_iges_cached(path, opts);
-    }
-    if ext.as_deref() == Some("ffmodel") {
-        let c = cache::read(path, None).map_err(|e| ImportError::in_file(path, format!("converted model: {e}")))?;
-        return Ok(Loaded { scene: c.scene, warnings: c.warnings, report: Some(c.report) });
+    let kind = FileKind::of(path);
+    match kind {
+        FileKind::Iges => return load_iges_cached(path, opts),
+        FileKind::Converted => {
+            let c = cache::read(path, None).map_err(|e| ImportError::in_file(path, format!("converted model: {e}")))?;
+            return Ok(Loaded { scene: c.scene, warnings: c.warnings, report: Some(c.report) });
+        }
+        FileKind::Radiance | FileKind::OpenExr => {
+            return Err(ImportError::in_file(
+                path,
+                "an environment map, not a model: give it as a scene's `environment`",
+            ));
+        }
+        _ => {}
     }
     let text = error::read_text(path)?;
-    let (scene, warnings) = match ext.as_deref() {
-        Some("toml") => return scene_file::parse_scene_with(&text, path, opts),
-        Some("obj") => {
+    let (scene, warnings) = match kind {
+        FileKind::Scene => return scene_file::parse_scene_with(&text, path, opts),
+        FileKind::Mesh => {
             let mesh = obj::parse_obj(&text, path)?;
             let materials = if mesh.materials.is_empty() { vec![Material::default()] } else { mesh.materials };
             (Scene { triangles: mesh.triangles, materials, ..Scene::default() }, mesh.warnings)

@@ -1,6 +1,10 @@
 //! The TOML scene file: background, ambient, camera, materials, lights and objects (model
 //! files or inline planes) placed by translate/rotate/scale. Every key is optional; unknown
 //! keys are errors. See the crate documentation for the format.
+//!
+//! One file of over 600 lines because the format's definitions (the serde structs) and the
+//! builder that checks them and reports each error at its line read as one; the tests are
+//! in `scene_file_tests.rs`.
 
 use std::collections::HashMap;
 use std::fmt;
@@ -808,8 +812,8 @@ impl Builder<'_> {
     ) -> Result<(), ImportError> {
         let name = f.get_ref();
         let path = self.dir.join(name);
-        let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-        if matches!(ext.as_deref(), Some("igs" | "iges" | "ffmodel")) && xf.mirrors() {
+        let kind = crate::FileKind::of(&path);
+        if kind.is_cad() && xf.mirrors() {
             // Trimmed CAD surfaces (IGES, or converted to .ffmodel): their trims map each
             // patch's (u, v) onto the surface's (s, t), which a mirroring transform (reversing u)
             // would break.
@@ -821,7 +825,7 @@ impl Builder<'_> {
         let model = match cached {
             Some(m) => m,
             None => {
-                let m = std::rc::Rc::new(self.read_model(f, &path, ext.as_deref(), iges, warnings)?);
+                let m = std::rc::Rc::new(self.read_model(f, &path, kind, iges, warnings)?);
                 self.models.borrow_mut().insert(key, m.clone());
                 m
             }
@@ -862,20 +866,29 @@ impl Builder<'_> {
         &self,
         f: &Spanned<String>,
         path: &Path,
-        ext: Option<&str>,
+        kind: crate::FileKind,
         iges: &crate::LoadOptions,
         warnings: &mut Vec<String>,
     ) -> Result<ObjectModel, ImportError> {
         let name = f.get_ref();
-        if ext == Some("toml") {
-            return Err(
-                self.err(f.span(), format!("object file `{name}` is a scene file; scenes cannot include scenes"))
-            );
+        match kind {
+            crate::FileKind::Scene => {
+                return Err(
+                    self.err(f.span(), format!("object file `{name}` is a scene file; scenes cannot include scenes"))
+                );
+            }
+            k if k.is_environment() => {
+                return Err(self.err(
+                    f.span(),
+                    format!("object file `{name}` is an environment map; give it as `environment` instead"),
+                ));
+            }
+            _ => {}
         }
         if let Err(e) = std::fs::metadata(path) {
             return Err(self.err(f.span(), format!("cannot read object file `{name}` ({}): {e}", path.display())));
         }
-        if matches!(ext, Some("igs" | "iges" | "ffmodel")) {
+        if kind.is_cad() {
             // Through the caller's options and model cache; a converted model
             // (`freeform import --out`) is the IGES file's scene as it was.
             let l = crate::load_with(path, iges)?;
@@ -883,7 +896,7 @@ impl Builder<'_> {
             return Ok(ObjectModel::Cad(Box::new(l.scene)));
         }
         let text = crate::error::read_text(path)?;
-        if ext == Some("obj") {
+        if kind == crate::FileKind::Mesh {
             let mut mesh = parse_obj(&text, path)?;
             warnings.append(&mut mesh.warnings);
             Ok(ObjectModel::Mesh(mesh))

@@ -40,7 +40,7 @@
 //!   constrained Delaunay triangulation, the grid cells, the patches' rectangles, the hit and
 //!   live classification under the cursor in [`trim_view::TrimView::hover`]; the wheel zooms,
 //!   dragging pans, a click selects the patch there; `surface` is the surface shown and
-//!   follows each new pick) and [`trim_view::TrimMesh`] (the loops and the triangulation).
+//!   follows each new pick) and [`trim_mesh::TrimMesh`] (the loops and the triangulation).
 //! - [`light_samples`]: [`light_samples::LightSampleView`] (the environment map with its `N`
 //!   light samples, the first `k` highlighted, marker size by power; `N`, `k` and rotation
 //!   edited through commands; it adopts the environment's `samples` as `k` and its rotation
@@ -50,6 +50,7 @@
 pub mod btf_sphere;
 pub mod light_samples;
 pub mod patch;
+pub mod trim_mesh;
 pub mod trim_view;
 
 /// What a panel asks the app to do. The app applies these; panels never change the scene.

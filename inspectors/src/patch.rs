@@ -11,7 +11,7 @@ use renderer::trace_scene::{Hit, HitKind, TraceScene};
 use renderer::trim::TrimState;
 
 use crate::Command;
-use crate::trim_view::{LoopHit, TrimMesh};
+use crate::trim_mesh::{LoopHit, TrimMesh};
 
 /// Flattening tolerance (relative to the trim's size) for locating a pick among its loops.
 const PICK_TOLERANCE: f64 = 1e-6;

@@ -7,7 +7,7 @@ use std::f64::consts::PI;
 use std::path::Path;
 
 use glam::DVec2;
-use inspectors::trim_view::{DEFAULT_TOLERANCE, TrimMesh, segment_area};
+use inspectors::trim_mesh::{DEFAULT_TOLERANCE, TrimMesh, segment_area};
 use renderer::trim::grid::{TrimGrid, TrimGridSettings};
 use renderer::trim::{TrimLoop, TrimSegment, TrimSurface};
 

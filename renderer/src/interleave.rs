@@ -41,7 +41,8 @@
 use glam::{DVec3, Vec3};
 
 use crate::film::to_film;
-use crate::render::{FrameSetup, PixelAux, TileRect, light_key, pixel_ray, sample_ray, trace_aux};
+use crate::pixel_aux::PixelAux;
+use crate::render::{FrameSetup, TileRect, light_key, pixel_ray, sample_ray, trace_aux};
 use crate::scene::Scene;
 use crate::shade::{LightPick, Split, radiance_split};
 use crate::trace_scene::TraceScene;

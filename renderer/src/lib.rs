@@ -26,6 +26,7 @@ pub mod intersect;
 pub mod material;
 pub mod math;
 pub mod memory;
+pub mod pixel_aux;
 pub mod render;
 pub mod sampling;
 pub mod scene;

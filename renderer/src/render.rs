@@ -12,10 +12,11 @@ use rayon::prelude::*;
 use crate::camera::{Camera, CameraFrame};
 use crate::film::{Film, to_film};
 use crate::math::Ray;
+use crate::pixel_aux::PixelAux;
 use crate::sampling::owen_sobol_2d;
 use crate::scene::{ClipPlane, Light, Scene, clip_ray};
 use crate::shade::{default_lights, radiance};
-use crate::trace_scene::{Hit, HitKind, Surface, TraceScene};
+use crate::trace_scene::TraceScene;
 
 pub const TILE: u32 = 16;
 
@@ -156,35 +157,6 @@ pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect
         }
     }
     out
-}
-
-/// What a filter that smooths across pixels (a discontinuity buffer) needs to know about the
-/// surface seen through a pixel's centre.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct PixelAux {
-    /// Distance along the primary ray; infinite for the background.
-    pub depth: f32,
-    /// Unit shading normal facing the camera; zero for the background.
-    pub normal: Vec3,
-    /// Material index; `u32::MAX` for the background.
-    pub material: u32,
-    /// Patch index, or `u32::MAX` for a triangle or the background.
-    pub patch: u32,
-}
-
-impl PixelAux {
-    pub const BACKGROUND: PixelAux =
-        PixelAux { depth: f32::INFINITY, normal: Vec3::ZERO, material: u32::MAX, patch: u32::MAX };
-
-    /// The data of hit `hit` on surface `s` of a ray along `dir`.
-    pub fn at(hit: &Hit, s: &Surface, dir: DVec3) -> Self {
-        let n = if s.normal.dot(dir) > 0.0 { -s.normal } else { s.normal };
-        let patch = match hit.kind {
-            HitKind::Patch { patch, .. } => patch,
-            HitKind::Triangle { .. } => u32::MAX,
-        };
-        PixelAux { depth: hit.t as f32, normal: n.as_vec3(), material: s.material, patch }
-    }
 }
 
 /// The auxiliary data of a tile's pixels, row by row.

@@ -8,12 +8,13 @@ use glam::DVec3;
 
 use crate::environment::samples::LightSample;
 use crate::material::Reflect;
-use crate::material::btf::surface::Reflector;
+use crate::material::btf::surface::{BtfPoint, patch_mapping, planar_mapping, triangle_mapping};
 use crate::material::shaders::{Shader, absorption};
 use crate::math::Ray;
-use crate::render::PixelAux;
+use crate::pixel_aux::PixelAux;
+use crate::sampling::mix64;
 use crate::scene::{Light, Scene};
-use crate::trace_scene::TraceScene;
+use crate::trace_scene::{Hit, HitKind, TraceScene};
 
 /// Recursion ends at this depth or when a path carries less than `MIN_WEIGHT`.
 pub const MAX_DEPTH: u32 = 6;
@@ -242,4 +243,52 @@ fn environment_light<const K: usize>(
         }
     }
     c.map(|c| c * sets as f64)
+}
+
+/// What a hit reflects light with: its shader, or its BTF at the hit point.
+pub enum Reflector<'a> {
+    Shader(&'a Shader),
+    Btf(BtfPoint<'a>),
+}
+
+impl<'a> Reflector<'a> {
+    /// The reflector at `hit`, with `n` the shading normal on the viewer's side and `wo`
+    /// the unit direction to the viewer.
+    /// `seed` (the camera sample's) picks a BTF's texel, mixed with the hit point so that
+    /// neighbouring pixels choose independently.
+    pub fn at(
+        scene: &'a Scene,
+        ts: &TraceScene,
+        hit: &Hit,
+        shader: &'a Shader,
+        (n, wo): (DVec3, DVec3),
+        seed: u64,
+    ) -> Self {
+        let Shader::Btf { btf, mapping } = shader else { return Reflector::Shader(shader) };
+        let Some(btf) = scene.btfs.get(*btf as usize) else { return Reflector::Shader(shader) };
+        let frame = match hit.kind {
+            HitKind::Patch { patch, u, v, .. } => {
+                let dpdu = ts.patches[patch as usize].eval_derivs(u, v).du;
+                patch_mapping(mapping, u, v, dpdu, n)
+            }
+            HitKind::Triangle { index, b1, b2 } => ts
+                .triangle_uv(index as usize)
+                .and_then(|uv| triangle_mapping(mapping, &ts.triangles[index as usize].v, &uv, (b1, b2), n))
+                .unwrap_or_else(|| planar_mapping(mapping, hit.point, n)),
+        };
+        let p = hit.point;
+        let h = mix64(seed ^ mix64(p.x.to_bits() ^ p.y.to_bits().rotate_left(21) ^ p.z.to_bits().rotate_left(42)));
+        let u = (h >> 11) as f64 / (1u64 << 53) as f64;
+        Reflector::Btf(BtfPoint::new(btf, mapping.scheme, frame, n, wo, u))
+    }
+}
+
+impl Reflect for Reflector<'_> {
+    #[inline]
+    fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
+        match self {
+            Reflector::Shader(s) => s.direct(n, wo, wi),
+            Reflector::Btf(b) => b.direct(n, wo, wi),
+        }
+    }
 }

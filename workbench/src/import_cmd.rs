@@ -83,8 +83,7 @@ pub fn peak_memory_mb() -> Option<f64> {
 }
 
 pub fn run(a: &ImportArgs) -> anyhow::Result<()> {
-    let ext = a.file.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    if !matches!(ext.as_deref(), Some("igs" | "iges")) {
+    if import::FileKind::of(&a.file) != import::FileKind::Iges {
         bail!("{}: `freeform import` reads IGES files (.igs, .iges)", a.file.display());
     }
     let start = Instant::now();

@@ -10,7 +10,7 @@ use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::DVec3;
 use renderer::material::shaders::Shader;
-use workbench::gui::{Settings, Workbench};
+use workbench::gui::{AppCommand, Settings, Workbench};
 
 fn small() -> Settings {
     Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() }
@@ -143,6 +143,32 @@ fn gui_material_panel_edits_re_render_at_once() {
 }
 
 #[test]
+fn gui_a_material_edited_while_the_geometry_rebuilds_is_rendered() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    // Hiding the ground starts a rebuild; the edit comes before its result is taken (which
+    // only happens in a frame), so the rebuilt scene must take the shading as it is then.
+    h.state_mut().apply([AppCommand::SetPartVisible(1, false)]);
+    assert!(h.state().job.is_some(), "the rebuild runs");
+    let mut red = h.state().doc.materials[0].clone();
+    (red.diffuse, red.shader) = (DVec3::new(0.9, 0.05, 0.05), None);
+    h.state_mut().apply([AppCommand::SetMaterial(0, red.clone())]);
+    idle(&mut h);
+    assert!(h.state().scene.triangles.is_empty(), "the rebuilt scene is on show");
+    assert_eq!(h.state().scene.materials[0], red);
+    // And the session renders it: the teapot's pixels are red.
+    let session = h.state().session.as_ref().expect("a session");
+    let generation = session.generation();
+    let film = session
+        .wait_for(Duration::from_secs(60), |f| f.generation == generation && f.converged)
+        .expect("the image converges");
+    let pot: Vec<_> = film.pixels.iter().zip(&film.aux).filter(|(_, a)| a.material == 0).map(|(p, _)| *p).collect();
+    assert!(!pot.is_empty(), "the teapot is in view");
+    let mean = pot.iter().sum::<glam::Vec3>() / pot.len() as f32;
+    assert!(mean.x > 4.0 * mean.z && mean.x > 4.0 * mean.y, "the teapot renders red: {mean}");
+}
+
+#[test]
 fn gui_viewport_keys_drag_and_pick() {
     let mut h = harness(Workbench::new(small(), None));
     h.step();
@@ -272,7 +298,7 @@ fn gui_dropped_models_and_maps_open_and_a_long_import_can_be_cancelled() {
     // The light-sample inspector shows the map's samples; its commands reach the scene.
     click(&mut h, "Light samples");
     assert!(h.state().light_view.canvas.is_some(), "the map is drawn");
-    h.state_mut().apply_inspector(inspectors::Command::SetLightSamples { n: 256, k: 4 });
+    h.state_mut().apply([AppCommand::Inspect(inspectors::Command::SetLightSamples { n: 256, k: 4 })]);
     assert_eq!(h.state().scene.environment.as_ref().map(|e| e.samples), Some(4));
     // Cancel while the impeller converts: the UI carries on with the scene it had.
     h.state_mut().open(data("models/iges/impeller.igs"));

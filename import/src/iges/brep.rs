@@ -7,9 +7,10 @@
 use glam::{DAffine3, DVec2};
 use renderer::trim::TrimLoop;
 
+use super::curve::model_curve_pieces;
 use super::model::{Entry, Model};
 use super::params::{EntityError, R};
-use super::project::{model_curve_pieces, project_pieces};
+use super::project::project_pieces;
 use super::surface::Surface;
 use super::trim::{Trims, param_curve};
 
@@ -54,7 +55,7 @@ pub fn face_loops(model: &Model, face: &Entry, surface: &Surface, to_surface: DA
         let ptr = p.int(4 + k)?;
         match face_loop(model, ptr, p.line(4 + k), surface, to_surface, tol, &mut t) {
             Ok(l) => t.loops.push(l),
-            Err(err) => t.warnings.push((err.line, format!("{}; loop {k} left out", err.message))),
+            Err(err) => t.warnings.push((err.line, format!("{}; loop {k} left out", err.text()))),
         }
     }
     if t.loops.is_empty() {
@@ -102,7 +103,7 @@ fn face_loop(
             let q = model.params(el)?;
             let ne = q.count(1, 1 << 24)?;
             if index == 0 || index > ne {
-                return Err(EntityError::new(p.line(at + 2), format!("508 at D {}: edge {index} of {ne}", e.de)));
+                return Err(EntityError::about(508, e.de, p.line(at + 2), format!("edge {index} of {ne}")));
             }
             let cptr = q.int(2 + 5 * (index - 1))?;
             let mut pieces = Vec::new();
@@ -117,7 +118,7 @@ fn face_loop(
         at += 5 + 2 * k;
     }
     if segments.is_empty() {
-        return Err(EntityError::new(e.line, format!("508 at D {}: no edge curves", e.de)));
+        return Err(EntityError::about(508, e.de, e.line, "no edge curves"));
     }
     Ok(TrimLoop { segments })
 }

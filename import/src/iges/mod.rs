@@ -13,6 +13,7 @@
 //! - [`trim`]: entities 144/142 and 143/141 with 126, 112, 110, 100, 104, 106 and 102
 //!   parameter-space curves.
 //! - [`names`]: 406 names and 402 groups (the scene's parts).
+//! - [`curve`]: model-space curves (126, 110 exactly; 100 and 102 too where trims project).
 //!
 //! Drawn: every 128, 114, 118, 120, 122, 143 and 144 that is neither blanked nor physically
 //! dependent (subordinate switch 1 or 3), and the surfaces of 308 subfigures placed by 408
@@ -22,9 +23,13 @@
 //! drawn surfaces' control points (default 1e-4); trim curves use the same relative value of
 //! their surface's `(s, t)` domain diagonal. The conversion error is then measured against the
 //! original NURBS on a 9 x 9 grid per output patch and reported as maximum and RMS.
+//!
+//! Over 600 lines because [`parse_iges`] is the pipeline in the order it runs (entities to
+//! jobs, trims, conversion, the report), which reads best unbroken.
 
 pub mod brep;
 pub mod convert;
+pub mod curve;
 pub mod model;
 pub mod names;
 pub mod nurbs;
@@ -192,7 +197,7 @@ fn job<'a>(model: &'a Model, e: &'a Entry) -> Result<Job<'a>, EntityError> {
         for at in curves {
             let c = model.entry(p.int(at)?, p.line(at))?;
             let q = model.params(c)?;
-            extent.extend(project::model_curve_points(model, q.int(4)?, q.line(4))?);
+            extent.extend(curve::model_curve_points(model, q.int(4)?, q.line(4))?);
         }
     }
     let surface = Surface::read(model, surf_entry, &extent)?;
@@ -364,7 +369,10 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                 }
                 Err(err) => {
                     report.failed += 1;
-                    warn(err.line, &format!("{} at D {} skipped: {}", e.etype, e.de, err.message));
+                    warn(
+                        err.line,
+                        &format!("{} at D {} skipped: {}", e.etype, e.de, err.text_within(Some((e.etype, e.de)))),
+                    );
                 }
             }
             continue;
@@ -375,7 +383,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
         }
         if let Err(err) = instance_members(&model, e, DAffine3::IDENTITY, 0, &mut candidates) {
             report.failed += 1;
-            warn(err.line, &format!("408 at D {} skipped: {}", e.de, err.message));
+            warn(err.line, &format!("408 at D {} skipped: {}", e.de, err.text_within(Some((408, e.de)))));
         }
     }
     let mut jobs = Vec::new();
@@ -389,12 +397,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                 report.failed += 1;
                 warn(
                     err.line,
-                    &format!(
-                        "{} at D {} skipped: {}",
-                        e.etype,
-                        e.de,
-                        err.message.trim_start_matches(&format!("{} at D {}: ", e.etype, e.de))
-                    ),
+                    &format!("{} at D {} skipped: {}", e.etype, e.de, err.text_within(Some((e.etype, e.de)))),
                 );
             }
         }
@@ -545,9 +548,15 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     scene.trim_surfaces.push(ts);
                     trimmed = true;
                 }
-                Err(err) => {
-                    warn(err.line, &format!("{} at D {}: trims left out: {}", j.top.etype, j.top.de, err.message))
-                }
+                Err(err) => warn(
+                    err.line,
+                    &format!(
+                        "{} at D {}: trims left out: {}",
+                        j.top.etype,
+                        j.top.de,
+                        err.text_within(Some((j.top.etype, j.top.de)))
+                    ),
+                ),
             }
         }
         for c in out {

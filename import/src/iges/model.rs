@@ -119,7 +119,7 @@ fn parse_global(records: &[Record], file: &Path) -> Result<Global, ImportError> 
         Some(&c) if c == rd => Vec::new(),
         Some(&c) if c == pd => {
             let rest = &data[i + 1..];
-            tokenize(rest, pd, rd, &|o| line_of(o + i + 1)).map_err(|e| ImportError::at(file, e.line, e.message))?
+            tokenize(rest, pd, rd, &|o| line_of(o + i + 1)).map_err(|e| ImportError::at(file, e.line, e.text()))?
         }
         _ => return Err(err(i, "expected a delimiter after the record delimiter field")),
     };
@@ -235,10 +235,10 @@ impl Model {
             let tr = DVec3::new(r(4)?, r(8)?, r(12)?);
             let t124 = DAffine3::from_mat3_translation(mat, tr);
             check_placement(&t124, t.line)
-                .map_err(|e| EntityError::new(e.line, format!("124 at D {ptr}: {}", e.message)))?;
+                .map_err(|e| EntityError::new(e.line, format!("124 at D {ptr}: {}", e.text())))?;
             m = t124 * m;
             check_placement(&m, t.line)
-                .map_err(|e| EntityError::new(e.line, format!("the 124 chain up to D {ptr}: {}", e.message)))?;
+                .map_err(|e| EntityError::new(e.line, format!("the 124 chain up to D {ptr}: {}", e.text())))?;
             line = t.line;
             ptr = t.transform;
         }

@@ -9,17 +9,39 @@ use std::fmt;
 pub struct EntityError {
     pub line: usize,
     pub message: String,
+    /// The entity (type, directory line) the message is about, where it is not the one being
+    /// read when the error surfaces: [`EntityError::text`] names it.
+    pub entity: Option<(i32, usize)>,
 }
 
 impl EntityError {
     pub fn new(line: usize, message: impl Into<String>) -> Self {
-        Self { line, message: message.into() }
+        Self { line, message: message.into(), entity: None }
+    }
+
+    /// An error about entity `etype` at directory line `de`.
+    pub fn about(etype: i32, de: usize, line: usize, message: impl Into<String>) -> Self {
+        Self { line, message: message.into(), entity: Some((etype, de)) }
+    }
+
+    /// The message, naming its entity unless that is `reading` (the entity whose report
+    /// shows it, and names it already).
+    pub fn text_within(&self, reading: Option<(i32, usize)>) -> String {
+        match self.entity {
+            Some((t, de)) if self.entity != reading => format!("{t} at D {de}: {}", self.message),
+            _ => self.message.clone(),
+        }
+    }
+
+    /// The message, naming its entity.
+    pub fn text(&self) -> String {
+        self.text_within(None)
     }
 }
 
 impl fmt::Display for EntityError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "line {}: {}", self.line, self.message)
+        write!(f, "line {}: {}", self.line, self.text())
     }
 }
 

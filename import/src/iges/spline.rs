@@ -55,7 +55,7 @@ impl SplineSurface {
     pub fn from_params(p: &Params) -> R<Self> {
         let (m, n) = (p.count(3, 1 << 16)?, p.count(4, 1 << 16)?);
         if m == 0 || n == 0 || m * n > 1 << 22 {
-            return Err(EntityError::new(p.line(3), format!("114 at D {}: {m} x {n} patches", p.de)));
+            return Err(EntityError::about(114, p.de, p.line(3), format!("{m} x {n} patches")));
         }
         let at = 5 + m + 1 + n + 1;
         // Patch (i, j) starts after i full columns of N + 1 (the extra one arbitrary).
@@ -140,7 +140,7 @@ impl SplineCurve {
         let n = p.count(4, 1 << 20)?;
         let ndim = p.int(3)?;
         if n == 0 || !(2..=3).contains(&ndim) {
-            return Err(EntityError::new(p.line(3), format!("112 at D {}: {n} segments of dimension {ndim}", p.de)));
+            return Err(EntityError::about(112, p.de, p.line(3), format!("{n} segments of dimension {ndim}")));
         }
         let at = 5 + n + 1;
         need(p, at + 12 * n)?;

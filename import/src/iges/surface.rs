@@ -6,6 +6,7 @@
 use glam::{DAffine3, DVec2, DVec3};
 
 use super::convert::{Conversion, ConvertStats, Converted, elevate, fit, piece_to_patches};
+use super::curve::{model_curve, model_curve_points};
 use super::model::{Entry, Model};
 use super::nurbs::{NurbsCurve, NurbsSurface, SurfacePiece, project};
 use super::params::{EntityError, R};
@@ -277,25 +278,6 @@ pub enum Surface {
     Ruled(Ruled),
 }
 
-/// A model-space curve that a 118 or 122 is built from: a 126, or a 110 as a degree-1
-/// B-spline over `[0, 1]`, with its own 124 transform.
-fn model_curve(model: &Model, ptr: i64, from: usize) -> R<(NurbsCurve, DAffine3)> {
-    let e = model.entry(ptr, from)?;
-    let p = model.params(e)?;
-    let c = match e.etype {
-        126 => NurbsCurve::from_params(&p)?,
-        110 => {
-            let h = |i: usize| -> R<[f64; 4]> { Ok([p.real(i)?, p.real(i + 1)?, p.real(i + 2)?, 1.0]) };
-            NurbsCurve { deg: 1, knots: vec![0.0, 0.0, 1.0, 1.0], pts: vec![h(1)?, h(4)?], rational: false }
-        }
-        t => {
-            let msg = format!("curve D {} is entity type {t}; only 126 and 110 are supported here", e.de);
-            return Err(EntityError::new(e.line, msg));
-        }
-    };
-    Ok((c, model.transform(e)?))
-}
-
 /// A 108 plane `A x + B y + C z = D` as the exact bilinear NURBS `o + s e1 + t e2` (`o` the
 /// plane's point nearest the origin, `e1`, `e2` orthonormal in it) over the rectangle that
 /// holds `extent` (the bounding curve's points, or a 144's trim curves), padded by 1%.
@@ -369,11 +351,8 @@ fn line(model: &Model, ptr: i64, from: usize) -> R<(DVec3, DVec3, &Entry)> {
         let msg = format!("120 curve D {} is entity type {}; only 110 lines are supported yet", e.de, e.etype);
         return Err(EntityError::new(e.line, msg));
     }
-    let p = model.params(e)?;
-    let xf = model.transform(e)?;
-    let a = xf.transform_point3(DVec3::new(p.real(1)?, p.real(2)?, p.real(3)?));
-    let b = xf.transform_point3(DVec3::new(p.real(4)?, p.real(5)?, p.real(6)?));
-    Ok((a, b, e))
+    let (c, xf) = model_curve(model, ptr, from)?;
+    Ok((xf.transform_point3(project(c.pts[0])), xf.transform_point3(project(c.pts[1])), e))
 }
 
 impl Surface {
@@ -386,7 +365,7 @@ impl Surface {
             108 => {
                 let mut pts = extent.to_vec();
                 if p.int(5)? != 0 {
-                    pts.extend(super::project::model_curve_points(model, p.int(5)?, p.line(5))?);
+                    pts.extend(model_curve_points(model, p.int(5)?, p.line(5))?);
                 }
                 Ok(Self::Nurbs(plane(&p, &pts)?))
             }
@@ -403,7 +382,10 @@ impl Surface {
                 let (p0, p1, axis) = line(model, p.int(1)?, p.line(1))?;
                 let g = model.entry(p.int(2)?, p.line(2))?;
                 let generatrix = match g.etype {
-                    126 => Generatrix::Curve(NurbsCurve::from_params(&model.params(g)?)?, model.transform(g)?),
+                    126 => {
+                        let (c, xf) = model_curve(model, p.int(2)?, p.line(2))?;
+                        Generatrix::Curve(c, xf)
+                    }
                     _ => {
                         let (a, b, _) = line(model, p.int(2)?, p.line(2))?;
                         Generatrix::Line(a, b)

@@ -6,10 +6,11 @@ use glam::DVec2;
 use renderer::trim::{TrimLoop, TrimSegment};
 
 use super::convert::{curve_to_segments, fit_curve};
+use super::curve::model_curve_pieces;
 use super::model::{Entry, Model};
 use super::nurbs::{CurvePiece, NurbsCurve};
 use super::params::{EntityError, R};
-use super::project::{model_curve_pieces, project_pieces};
+use super::project::project_pieces;
 use super::spline::SplineCurve;
 use super::surface::Surface;
 use glam::DAffine3;
@@ -55,7 +56,7 @@ pub fn trim_loops(
         Some(ptr) => match curve_on_surface(model, ptr, p.line(4), tol, surface, &mut t) {
             Ok(l) => t.loops.push(l),
             Err(err) => {
-                t.warnings.push((err.line, format!("{}; the outer loop is the surface's domain", err.message)));
+                t.warnings.push((err.line, format!("{}; the outer loop is the surface's domain", err.text())));
                 t.loops.push(rect.clone());
                 t.domain_outer = true;
             }
@@ -65,7 +66,7 @@ pub fn trim_loops(
         let ptr = p.int(5 + k)?;
         match curve_on_surface(model, ptr, p.line(5 + k), tol, surface, &mut t) {
             Ok(l) => t.loops.push(l),
-            Err(err) => t.warnings.push((err.line, format!("{}; hole {k} left out", err.message))),
+            Err(err) => t.warnings.push((err.line, format!("{}; hole {k} left out", err.text()))),
         }
     }
     Ok(t)
@@ -91,7 +92,7 @@ pub fn bounded_loops(model: &Model, e: &Entry, domain: [[f64; 2]; 2], tol: f64) 
     for k in 0..n {
         match boundary(model, p.int(4 + k)?, p.line(4 + k), tol, &mut t) {
             Ok(l) => t.loops.push(l),
-            Err(err) => t.warnings.push((err.line, format!("{}; boundary {k} left out", err.message))),
+            Err(err) => t.warnings.push((err.line, format!("{}; boundary {k} left out", err.text()))),
         }
     }
     if t.loops.is_empty() {
@@ -130,7 +131,7 @@ fn boundary(model: &Model, ptr: i64, line: usize, tol: f64, curves: &mut Trims) 
         at += 3 + k;
     }
     if segments.is_empty() {
-        return Err(EntityError::new(e.line, format!("141 at D {}: no parameter-space curve", e.de)));
+        return Err(EntityError::about(141, e.de, e.line, "no parameter-space curve"));
     }
     Ok(TrimLoop { segments })
 }
@@ -163,14 +164,14 @@ fn curve_on_surface(
         curves.projected += 1;
         curves.max_projection_distance = curves.max_projection_distance.max(dist);
         if segments.is_empty() {
-            return Err(EntityError::new(e.line, format!("142 at D {}: its model-space curve is empty", e.de)));
+            return Err(EntityError::about(142, e.de, e.line, "its model-space curve is empty"));
         }
         return Ok(TrimLoop { segments });
     }
     let mut segments = Vec::new();
     param_curve(model, bptr, p.line(3), tol, 0, &mut segments, curves)?;
     if segments.is_empty() {
-        return Err(EntityError::new(e.line, format!("142 at D {}: its parameter-space curve is empty", e.de)));
+        return Err(EntityError::about(142, e.de, e.line, "its parameter-space curve is empty"));
     }
     Ok(TrimLoop { segments })
 }
@@ -269,7 +270,7 @@ fn conic(p: &super::params::Params) -> R<(PlaneCurve, [f64; 2])> {
     let c: Vec<f64> = (1..=6).map(|i| p.real(i)).collect::<R<_>>()?;
     let (a, b, cc, d, ee, f) = (c[0], c[1], c[2], c[3], c[4], c[5]);
     let (p0, p1) = (DVec2::new(p.real(8)?, p.real(9)?), DVec2::new(p.real(10)?, p.real(11)?));
-    let bad = |why: &str| Err(EntityError::new(p.line(1), format!("104 at D {}: {why}", p.de)));
+    let bad = |why: &str| Err(EntityError::about(104, p.de, p.line(1), why));
     let tiny = 1e-12 * c.iter().fold(0.0f64, |m, x| m.max(x.abs()));
     let centred = b.abs() <= tiny && d.abs() <= tiny && ee.abs() <= tiny;
     if centred && a * cc > 0.0 && f * a < 0.0 {
@@ -311,7 +312,7 @@ fn copious_points(p: &super::params::Params) -> R<Vec<DVec2>> {
         1 => (4, 2),
         2 => (3, 3),
         3 => (3, 6),
-        _ => return Err(EntityError::new(p.line(1), format!("106 at D {}: interpretation flag {ip}", p.de))),
+        _ => return Err(EntityError::about(106, p.de, p.line(1), format!("interpretation flag {ip}"))),
     };
     if p.len() < first + stride * n {
         let msg = format!("106 at D {}: {n} points need {} parameters", p.de, first - 1 + stride * n);

@@ -3,6 +3,10 @@
 //! evaluated with exact derivatives, subdivided by de Casteljau's algorithm on the homogeneous
 //! control net, bounded by the projected control points (weights > 0: every point is a convex
 //! combination of them).
+//!
+//! Over 600 lines because every operation on the net (evaluation, derivatives, subdivision,
+//! bounds) has a general path and an unrolled one for each degree up to 3, kept side by side
+//! so that they stay the same algorithm.
 
 use glam::{DVec3, DVec4};
 use wide::f64x4;

@@ -13,7 +13,8 @@ use glam::{DVec3, Vec3};
 
 use crate::film::{Film, to_film};
 use crate::interleave::{FilterPixel, affected, filter_pixel};
-use crate::render::{PixelAux, TileRect, tile_rect};
+use crate::pixel_aux::PixelAux;
+use crate::render::{TileRect, tile_rect};
 
 use super::job::{JobKind, SessionSettings, TileResult};
 

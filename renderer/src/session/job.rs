@@ -8,7 +8,8 @@ use glam::Vec3;
 
 use crate::camera::Camera;
 use crate::interleave::trace_tile_interleaved;
-use crate::render::{FrameSetup, PixelAux, tile_count, tile_rect, trace_aux, trace_preview, trace_tile};
+use crate::pixel_aux::PixelAux;
+use crate::render::{FrameSetup, tile_count, tile_rect, trace_aux, trace_preview, trace_tile};
 use crate::scene::Scene;
 use crate::trace_scene::TraceScene;
 

@@ -13,7 +13,7 @@ use std::io::{self, Read, Write};
 
 use glam::Vec3;
 
-use crate::render::PixelAux;
+use crate::pixel_aux::PixelAux;
 use crate::trace_scene::GeometrySettings;
 
 use super::job::{FrameSpec, Job, JobKind, SessionSettings, TileResult};

@@ -5,6 +5,8 @@
 //! The encodings destructure each type exhaustively: a new field in `Scene` or the settings is
 //! a compile error here, so it cannot be silently dropped on the way to a worker (which would
 //! make the worker's image differ).
+//!
+//! Over 600 lines because it is one field list per type, written out twice (encode and decode).
 
 use glam::{DVec3, DVec4};
 

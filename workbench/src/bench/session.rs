@@ -212,7 +212,8 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
 /// Seconds to encode, frame, read and decode one pass of tile results for a `w x h` image
 /// (with the pass-0 auxiliary data), and the bytes.
 fn codec_seconds(w: u32, h: u32) -> (f64, usize) {
-    use renderer::render::{PixelAux, tile_count, tile_rect};
+    use renderer::pixel_aux::PixelAux;
+    use renderer::render::{tile_count, tile_rect};
     use renderer::session::job::{Job, JobKind, TileResult};
     use renderer::session::protocol::{FromWorker, MAX_FROM_WORKER, read_frame, write_frame};
     let msgs: Vec<FromWorker> = (0..tile_count(w, h))

@@ -1,7 +1,8 @@
 //! The document the workbench edits: the scene as loaded, and what the user changed on top of
-//! it (part visibility and placement, the variant, material edits, cutting planes). The
-//! renderer's scene is composed from both ([`Document::compose`]), so every change can be
-//! undone by changing it back and the loaded scene is never modified.
+//! it (part visibility and placement, the variant, material edits, lights, the environment,
+//! cutting planes). The renderer's scene is composed from both ([`Document::compose`], its
+//! shading by [`Document::shade`]), so every change can be undone by changing it back and the
+//! loaded scene is never modified.
 
 use std::ops::Range;
 use std::path::PathBuf;
@@ -10,7 +11,7 @@ use glam::{DMat3, DVec3};
 use renderer::material::btf::Scheme;
 use renderer::material::shaders::Shader;
 use renderer::math::Aabb;
-use renderer::scene::{ClipPlane, Material, Part, PatchOrigin, Scene};
+use renderer::scene::{ClipPlane, Environment, Light, Material, Part, PatchOrigin, Scene};
 
 /// A part as the scene panel shows it, with the user's changes.
 #[derive(Clone, Debug, PartialEq)]
@@ -52,6 +53,8 @@ pub struct Document {
     pub variant: Option<usize>,
     /// The materials in use: the base ones with the variant applied, then the user's edits.
     pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub environment: Option<Environment>,
     pub clip_planes: Vec<ClipPlane>,
     /// Warnings met while loading.
     pub warnings: Vec<String>,
@@ -62,8 +65,19 @@ pub struct Document {
 impl Document {
     pub fn new(base: Scene, path: Option<PathBuf>, warnings: Vec<String>) -> Self {
         let parts = part_states(&base);
-        let materials = base.materials.clone();
-        Self { path, base, parts, variant: None, materials, clip_planes: Vec::new(), warnings, report: None }
+        let (materials, lights, environment) = (base.materials.clone(), base.lights.clone(), base.environment.clone());
+        Self {
+            path,
+            base,
+            parts,
+            variant: None,
+            materials,
+            lights,
+            environment,
+            clip_planes: Vec::new(),
+            warnings,
+            report: None,
+        }
     }
 
     pub fn title(&self) -> String {
@@ -97,8 +111,17 @@ impl Document {
         changed
     }
 
-    /// The scene to render: visible parts only, each placed, with the current materials and
-    /// cutting planes. Trims, origins and parts are renumbered to the kept patches.
+    /// Gives `scene` (composed from this document, now or earlier) the shading as it is now:
+    /// materials, lights, environment, cutting planes.
+    pub fn shade(&self, scene: &mut Scene) {
+        scene.materials = self.materials.clone();
+        scene.lights = self.lights.clone();
+        scene.environment = self.environment.clone();
+        scene.clip_planes = self.clip_planes.clone();
+    }
+
+    /// The scene to render: visible parts only, each placed, with the current shading.
+    /// Trims, origins and parts are renumbered to the kept patches.
     pub fn compose(&self) -> Scene {
         let b = &self.base;
         let mut patch_part = vec![u32::MAX; b.patches.len()];
@@ -131,10 +154,9 @@ impl Document {
             Some(Some((m, _, _))) => *m * n,
             _ => n,
         };
-        // Everything else (environment, BTFs, lights, ...) as loaded.
+        // Everything else (BTFs, textures, variants, ...) as loaded.
         let mut s = b.clone();
-        s.materials = self.materials.clone();
-        s.clip_planes = self.clip_planes.clone();
+        self.shade(&mut s);
         s.patches.clear();
         s.triangles.clear();
         for (i, p) in b.patches.iter().enumerate() {

@@ -97,9 +97,3 @@ impl Job {
         self.cancel.store(true, Ordering::Release);
     }
 }
-
-/// Whether a path names an environment map rather than a model or scene.
-pub fn is_environment(path: &std::path::Path) -> bool {
-    let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase);
-    matches!(ext.as_deref(), Some("hdr" | "exr"))
-}

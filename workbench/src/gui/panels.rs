@@ -1,5 +1,5 @@
 //! The scene panel (parts, placement, variants, cutting planes, lights) and the material panel.
-//! Each returns what it changed, and the workbench re-renders accordingly.
+//! They read the document and return the edits made as commands.
 
 use egui::{DragValue, Slider, Ui};
 use glam::DVec3;
@@ -7,66 +7,51 @@ use renderer::material::shaders::Shader;
 use renderer::math::Aabb;
 use renderer::scene::{ClipPlane, Light, Material};
 
+use super::command::AppCommand;
 use super::doc::Document;
 
-/// What a panel changed this frame.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub struct Changed {
-    /// Geometry: the `TraceScene` must be built again (visibility, placement).
-    pub geometry: bool,
-    /// Shading only (materials, variant, cutting planes, lights): the same `TraceScene` with
-    /// a new scene.
-    pub shading: bool,
-}
-
-impl Changed {
-    pub fn any(&self) -> bool {
-        self.geometry || self.shading
-    }
-
-    pub fn merge(&mut self, o: Changed) {
-        self.geometry |= o.geometry;
-        self.shading |= o.shading;
-    }
-}
-
 /// The scene panel. `selected` is the selected part; `bounds` those of the scene on show.
-pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>, bounds: &Aabb) -> Changed {
+pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds: &Aabb) -> Vec<AppCommand> {
     let size = if bounds.is_empty() { 1.0 } else { bounds.diagonal().max(1e-9) };
-    let mut ch = Changed::default();
+    let mut out = Vec::new();
     ui.heading("Parts");
     let n = doc.parts.len();
-    for k in 0..n {
-        let p = &mut doc.parts[k];
+    for (k, p) in doc.parts.iter().enumerate() {
         ui.horizontal(|ui| {
             // The checkbox shows and hides, the label beside it selects.
-            if ui.checkbox(&mut p.visible, &p.part.name).on_hover_text("visible").changed() {
-                ch.geometry = true;
+            let mut visible = p.visible;
+            if ui.checkbox(&mut visible, &p.part.name).on_hover_text("visible").changed() {
+                out.push(AppCommand::SetPartVisible(k, visible));
             }
             let label = format!("{} patches, {} triangles", count(&p.part.patches), count(&p.part.triangles));
-            if ui.selectable_label(*selected == Some(k), label).on_hover_text("select to move").clicked() {
-                *selected = if *selected == Some(k) { None } else { Some(k) };
+            if ui.selectable_label(selected == Some(k), label).on_hover_text("select to move").clicked() {
+                out.push(AppCommand::SelectPart(if selected == Some(k) { None } else { Some(k) }));
             }
         });
     }
     if let Some(k) = selected.filter(|&k| k < n) {
-        let p = &mut doc.parts[k];
+        let p = &doc.parts[k];
         ui.separator();
         ui.label(format!("Move {}", p.part.name));
         let step = (size * 0.002).max(1e-6);
+        let (mut translate, mut rotate) = (p.translate, p.rotate);
+        let mut moved = false;
         ui.horizontal(|ui| {
             ui.label("translate");
-            for (axis, v) in ["x", "y", "z"].iter().zip([&mut p.translate.x, &mut p.translate.y, &mut p.translate.z]) {
-                ch.geometry |= ui.add(DragValue::new(v).speed(step).prefix(format!("{axis} "))).changed();
+            for (axis, v) in ["x", "y", "z"].iter().zip([&mut translate.x, &mut translate.y, &mut translate.z]) {
+                moved |= ui.add(DragValue::new(v).speed(step).prefix(format!("{axis} "))).changed();
             }
         });
         ui.horizontal(|ui| {
             ui.label("rotate °");
-            for (axis, v) in ["x", "y", "z"].iter().zip([&mut p.rotate.x, &mut p.rotate.y, &mut p.rotate.z]) {
-                ch.geometry |=
+            for (axis, v) in ["x", "y", "z"].iter().zip([&mut rotate.x, &mut rotate.y, &mut rotate.z]) {
+                moved |=
                     ui.add(DragValue::new(v).speed(0.5).range(-360.0..=360.0).prefix(format!("{axis} "))).changed();
             }
         });
+        if moved {
+            out.push(AppCommand::PlacePart { part: k, rotate, translate });
+        }
         let name = |m: Option<u32>| match m {
             None => "(as loaded)".to_owned(),
             Some(i) => doc.materials.get(i as usize).map_or_else(|| format!("{i}"), |m| m.name.clone()),
@@ -79,16 +64,11 @@ pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>
             }
         });
         if m != p.material {
-            p.material = m;
-            ch.geometry = true;
+            out.push(AppCommand::SetPartMaterial(k, m));
         }
         if ui.add_enabled(p.is_moved(), egui::Button::new("Reset placement")).clicked() {
-            p.translate = DVec3::ZERO;
-            p.rotate = DVec3::ZERO;
-            ch.geometry = true;
+            out.push(AppCommand::PlacePart { part: k, rotate: DVec3::ZERO, translate: DVec3::ZERO });
         }
-    } else {
-        *selected = None;
     }
     ui.separator();
     ui.heading("Variants");
@@ -105,38 +85,38 @@ pub fn scene_panel(ui: &mut Ui, doc: &mut Document, selected: &mut Option<usize>
         ui.weak("the scene defines no [[variant]]");
     }
     if pick != doc.variant {
-        doc.set_variant(pick);
-        ch.shading = true;
+        out.push(AppCommand::SetVariant(pick));
     }
     ui.separator();
-    ch.merge(cutting_planes(ui, doc, bounds, size));
+    out.extend(cutting_planes(ui, &doc.clip_planes, bounds, size));
     ui.separator();
-    ch.merge(lights(ui, &mut doc.base.lights));
-    ch
+    out.extend(lights(ui, &doc.lights));
+    out
 }
 
 fn count(rs: &[std::ops::Range<u32>]) -> u32 {
     rs.iter().map(|r| r.end.saturating_sub(r.start)).sum()
 }
 
-fn cutting_planes(ui: &mut Ui, doc: &mut Document, b: &Aabb, size: f64) -> Changed {
-    let mut ch = Changed::default();
+fn cutting_planes(ui: &mut Ui, planes: &[ClipPlane], b: &Aabb, size: f64) -> Option<AppCommand> {
+    let mut ch = false;
+    let mut planes = planes.to_vec();
     ui.heading("Cutting planes");
     let centre = if b.is_empty() { DVec3::ZERO } else { b.center() };
     let mut remove = None;
-    for (i, c) in doc.clip_planes.iter_mut().enumerate() {
+    for (i, c) in planes.iter_mut().enumerate() {
         ui.push_id(("clip", i), |ui| {
             let axis = dominant_axis(c.normal);
             ui.label(format!("plane {}: cuts away {axis}", i + 1));
             let mut offset = (c.point - centre).dot(c.normal.normalize_or(DVec3::X));
             if ui.add(Slider::new(&mut offset, -size * 0.5..=size * 0.5).text("offset")).changed() {
                 c.point = centre + c.normal.normalize_or(DVec3::X) * offset;
-                ch.shading = true;
+                ch = true;
             }
             ui.horizontal(|ui| {
                 if ui.button("Flip").clicked() {
                     c.normal = -c.normal;
-                    ch.shading = true;
+                    ch = true;
                 }
                 if ui.button("Remove").clicked() {
                     remove = Some(i);
@@ -145,18 +125,18 @@ fn cutting_planes(ui: &mut Ui, doc: &mut Document, b: &Aabb, size: f64) -> Chang
         });
     }
     if let Some(i) = remove {
-        doc.clip_planes.remove(i);
-        ch.shading = true;
+        planes.remove(i);
+        ch = true;
     }
     ui.horizontal(|ui| {
         for (label, n) in [("Add X plane", DVec3::X), ("Add Y plane", DVec3::Y), ("Add Z plane", DVec3::Z)] {
             if ui.button(label).clicked() {
-                doc.clip_planes.push(ClipPlane { point: centre, normal: n });
-                ch.shading = true;
+                planes.push(ClipPlane { point: centre, normal: n });
+                ch = true;
             }
         }
     });
-    ch
+    ch.then_some(AppCommand::SetClipPlanes(planes))
 }
 
 fn dominant_axis(n: DVec3) -> &'static str {
@@ -173,16 +153,17 @@ fn dominant_axis(n: DVec3) -> &'static str {
     }
 }
 
-fn lights(ui: &mut Ui, lights: &mut [Light]) -> Changed {
-    let mut ch = Changed::default();
+fn lights(ui: &mut Ui, lights: &[Light]) -> Vec<AppCommand> {
+    let mut out = Vec::new();
     ui.heading("Lights");
     if lights.is_empty() {
         ui.weak("default key and fill lights (the scene names none)");
     }
-    for (i, l) in lights.iter_mut().enumerate() {
+    for (i, l) in lights.iter().enumerate() {
+        let mut l = l.clone();
         ui.push_id(("light", i), |ui| {
             ui.horizontal(|ui| {
-                let (kind, v, e) = match l {
+                let (kind, v, e) = match &mut l {
                     Light::Directional { towards, intensity } => ("directional, towards", towards, intensity),
                     Light::Point { position, intensity } => ("point at", position, intensity),
                 };
@@ -191,12 +172,12 @@ fn lights(ui: &mut Ui, lights: &mut [Light]) -> Changed {
                 let base = if k > 0.0 { *e / k } else { DVec3::ONE };
                 if ui.add(DragValue::new(&mut k).speed(0.01).range(0.0..=1e6).prefix("intensity ")).changed() {
                     *e = base * k;
-                    ch.shading = true;
+                    out.push(AppCommand::SetLight(i, l));
                 }
             });
         });
     }
-    ch
+    out
 }
 
 fn color(ui: &mut Ui, label: &str, c: &mut DVec3) -> bool {
@@ -240,11 +221,14 @@ pub fn kind_name(m: &Material) -> &'static str {
 }
 
 /// The material panel: every material with its kind and parameters.
-pub fn material_panel(ui: &mut Ui, materials: &mut [Material]) -> Changed {
-    let mut ch = Changed::default();
+pub fn material_panel(ui: &mut Ui, materials: &[Material]) -> Vec<AppCommand> {
+    let mut out = Vec::new();
     ui.heading("Materials");
-    for (i, m) in materials.iter_mut().enumerate() {
+    for (i, m) in materials.iter().enumerate() {
+        let mut m = m.clone();
+        let m = &mut m;
         ui.push_id(("material", i), |ui| {
+            let mut changed = false;
             egui::CollapsingHeader::new(format!("{} ({})", m.name, kind_name(m))).id_salt(("mat", i)).show(ui, |ui| {
                 let mut kind = kind_name(m);
                 egui::ComboBox::from_label("kind").selected_text(kind).show_ui(ui, |ui| {
@@ -256,13 +240,16 @@ pub fn material_panel(ui: &mut Ui, materials: &mut [Material]) -> Changed {
                     && let Some((_, s)) = kinds(m).into_iter().find(|(n, _)| *n == kind)
                 {
                     m.shader = s;
-                    ch.shading = true;
+                    changed = true;
                 }
-                ch.shading |= shader_params(ui, m);
+                changed |= shader_params(ui, m);
             });
+            if changed {
+                out.push(AppCommand::SetMaterial(i, m.clone()));
+            }
         });
     }
-    ch
+    out
 }
 
 fn shader_params(ui: &mut Ui, m: &mut Material) -> bool {

@@ -4,12 +4,15 @@
 //! (dollies towards the target); keys: W/S fly forward and back, A/D sideways, Q/E down and up
 //! (0.4 of the distance to the target per second), F frames all. A click without a drag picks.
 
-use egui::{ColorImage, Key, TextureHandle, TextureOptions};
+use egui::{ColorImage, Key, PointerButton, Sense, TextureHandle, TextureOptions, Ui};
 use glam::DVec3;
 use renderer::camera::Camera;
 use renderer::math::Aabb;
 use renderer::session::FilmView;
 use renderer::tonemap::ToneMap;
+
+use super::Workbench;
+use super::command::AppCommand;
 
 /// The input of one frame that moves the camera.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -159,5 +162,75 @@ mod tests {
         let c = apply(&cam(), &m, 10.0, 600.0);
         assert!((c.eye - DVec3::new(0.0, 0.0, 8.0)).length() < 1e-9, "{}", c.eye);
         assert!((c.target - DVec3::new(0.0, 0.0, -2.0)).length() < 1e-9);
+    }
+}
+
+impl Workbench {
+    /// The film, the pick overlay, camera controls and picking.
+    pub(super) fn viewport(&mut self, ui: &mut Ui, dt: f32) -> Vec<AppCommand> {
+        let mut out = Vec::new();
+        let rect = ui.available_rect_before_wrap();
+        let response = ui.allocate_rect(rect, Sense::click_and_drag());
+        self.viewport_rect = rect;
+        // The film follows the viewport's size in pixels, times the render scale.
+        let ppp = ui.ctx().pixels_per_point();
+        let scale = self.settings.render_scale.clamp(0.05, 1.0);
+        let size = [
+            ((rect.width() * ppp * scale).round() as u32).clamp(16, 8192),
+            ((rect.height() * ppp * scale).round() as u32).clamp(16, 8192),
+        ];
+        if size != self.film_size {
+            self.film_size = size;
+            out.push(AppCommand::SessionSettings);
+        }
+        let painter = ui.painter_at(rect);
+        painter.rect_filled(rect, 0.0, egui::Color32::from_gray(20));
+        if let Some(t) = &self.film.texture {
+            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
+            painter.image(t.id(), rect, uv, egui::Color32::WHITE);
+        }
+        if let Some(p) = &self.pick {
+            p.draw_overlay(&painter, rect, &self.camera, &self.patch_inspector.overlay());
+        }
+        if ui.ctx().input(|i| !i.raw.hovered_files.is_empty()) {
+            painter.text(
+                rect.center(),
+                egui::Align2::CENTER_CENTER,
+                "drop to open",
+                egui::FontId::proportional(28.0),
+                egui::Color32::WHITE,
+            );
+        }
+        let mut m = Motion { dt, ..Motion::default() };
+        if response.dragged_by(PointerButton::Primary) {
+            m.orbit = response.drag_delta();
+        }
+        if response.dragged_by(PointerButton::Secondary) || response.dragged_by(PointerButton::Middle) {
+            m.pan = response.drag_delta();
+        }
+        if response.hovered() {
+            m.zoom = ui.ctx().input(|i| i.smooth_scroll_delta.y);
+        }
+        let keys = !ui.ctx().egui_wants_keyboard_input();
+        if keys {
+            m.fly = ui.ctx().input(Motion::fly_keys);
+            if ui.ctx().input(|i| i.key_pressed(Key::F)) {
+                out.push(AppCommand::FrameAll);
+            }
+        }
+        if !m.is_still() {
+            let size = self.trace.bounds.diagonal().max(1e-9);
+            out.push(AppCommand::SetCamera(apply(&self.camera, &m, size, rect.height())));
+            ui.ctx().request_repaint();
+        }
+        if response.clicked()
+            && let Some(pos) = response.interact_pointer_pos()
+        {
+            let [w, h] = self.film_size;
+            let x = (pos.x - rect.left()) / rect.width().max(1.0) * w as f32;
+            let y = (pos.y - rect.top()) / rect.height().max(1.0) * h as f32;
+            out.push(AppCommand::Pick { x: x as f64, y: y as f64 });
+        }
+        out
     }
 }

@@ -1,0 +1,125 @@
+//! The menu bar: files, the view and render settings, the IGES conversion.
+
+use egui::Ui;
+
+use super::command::AppCommand;
+use super::dialogs::DialogKind;
+use super::{Tone, Workbench};
+
+impl Workbench {
+    /// The menu bar; the settings it shows are edited in place, the rest is asked for.
+    pub(super) fn menu_bar(&mut self, ui: &mut Ui) -> Vec<AppCommand> {
+        let mut out = Vec::new();
+        egui::Panel::top("menu").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                ui.menu_button("File", |ui| {
+                    if ui.button("Open…").clicked() {
+                        out.push(AppCommand::Dialog(DialogKind::Open));
+                    }
+                    if ui.button("Open environment map…").clicked() {
+                        out.push(AppCommand::Dialog(DialogKind::Environment));
+                    }
+                    ui.menu_button("Recent", |ui| {
+                        if self.settings.recent.is_empty() {
+                            ui.weak("none yet");
+                        }
+                        for p in &self.settings.recent {
+                            if ui.button(p.display().to_string()).clicked() {
+                                out.push(AppCommand::Open(p.clone()));
+                            }
+                        }
+                    });
+                    if ui.button("Screenshot…").clicked() {
+                        out.push(AppCommand::Dialog(DialogKind::Screenshot));
+                    }
+                    if ui.button("Quit (Ctrl+Q)").clicked() {
+                        ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+                    }
+                    if ui.button("Default scene").clicked() {
+                        out.push(AppCommand::DefaultScene);
+                    }
+                });
+                ui.menu_button("View", |ui| {
+                    ui.checkbox(&mut self.settings.show_scene_panel, "Scene panel");
+                    ui.checkbox(&mut self.settings.show_side_panel, "Side panel");
+                    let mut scale = self.settings.render_scale;
+                    ui.add(egui::Slider::new(&mut scale, 0.125..=1.0).text("render scale"));
+                    let mut threads = self.settings.render_threads;
+                    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+                    let r = ui.add(egui::Slider::new(&mut threads, 0..=cores).text("render threads (0: all cores)"));
+                    self.settings.render_threads = threads;
+                    if r.drag_stopped() || (r.changed() && !r.dragged()) {
+                        out.push(AppCommand::RestartSession);
+                    }
+                    self.settings.render_scale = scale;
+                    let mut spp = self.settings.samples_per_pixel;
+                    if ui
+                        .add(egui::Slider::new(&mut spp, 1..=1024).logarithmic(true).text("samples per pixel"))
+                        .changed()
+                    {
+                        self.settings.samples_per_pixel = spp;
+                        out.push(AppCommand::SessionSettings);
+                    }
+                    let before = (self.settings.interleave, self.settings.edge_rays);
+                    let name = |b: u32| match b {
+                        3 => "3x3 + filter",
+                        5 => "5x5 + filter",
+                        _ => "off",
+                    };
+                    ui.label("interleaved light samples");
+                    ui.horizontal(|ui| {
+                        for b in [0, 3, 5] {
+                            ui.radio_value(&mut self.settings.interleave, b, name(b));
+                        }
+                    });
+                    let max = renderer::interleave::MAX_EDGE_RAYS;
+                    ui.add_enabled(
+                        self.settings.interleave > 1,
+                        egui::Slider::new(&mut self.settings.edge_rays, 1..=max).text("camera rays at edges"),
+                    )
+                    .on_hover_text(
+                        "rays per sample on pixels at a discontinuity, whose sampling noise the filter leaves",
+                    );
+                    if before != (self.settings.interleave, self.settings.edge_rays) {
+                        out.push(AppCommand::SessionSettings);
+                    }
+                    let before = (self.settings.tone, self.settings.exposure_ev);
+                    egui::ComboBox::from_label("tone mapping")
+                        .selected_text(format!("{:?}", self.settings.tone))
+                        .show_ui(ui, |ui| {
+                            for t in [Tone::Auto, Tone::Linear, Tone::Logarithmic, Tone::Reinhard, Tone::Filmic] {
+                                ui.selectable_value(&mut self.settings.tone, t, format!("{t:?}"));
+                            }
+                        });
+                    ui.add(egui::Slider::new(&mut self.settings.exposure_ev, -8.0..=8.0).text("exposure (stops)"));
+                    if before != (self.settings.tone, self.settings.exposure_ev) {
+                        out.push(AppCommand::RemapFilm);
+                    }
+                    ui.separator();
+                    let before = self.settings.bicubic;
+                    ui.label("IGES surfaces");
+                    ui.horizontal(|ui| {
+                        ui.radio_value(&mut self.settings.bicubic, None, "exact")
+                            .on_hover_text("the file's own NURBS, as rational Bézier patches of their degree");
+                        let fitted = self.settings.bicubic.unwrap_or(1e-6);
+                        ui.radio_value(&mut self.settings.bicubic, Some(fitted), "bicubic (the paper's)")
+                            .on_hover_text("fitted by bicubic patches within a tolerance, for comparison");
+                    });
+                    let mut reopen = before != self.settings.bicubic;
+                    if let Some(mut t) = self.settings.bicubic {
+                        let slider = egui::Slider::new(&mut t, 1e-8..=1e-2).logarithmic(true);
+                        let r = ui.add(slider.text("bicubic tolerance (of the diagonal)"));
+                        self.settings.bicubic = Some(t);
+                        reopen |= r.drag_stopped() || (r.changed() && !r.dragged());
+                    }
+                    if reopen {
+                        out.push(AppCommand::Reopen);
+                    }
+                });
+                ui.separator();
+                ui.label(self.doc.title());
+            });
+        });
+        out
+    }
+}

@@ -1,0 +1,50 @@
+//! The status bar.
+
+use egui::Ui;
+
+use super::Workbench;
+use super::command::AppCommand;
+
+impl Workbench {
+    /// The status bar: the job running (with Cancel), the session's progress, the last message.
+    pub(super) fn status_bar(&self, ui: &mut Ui) -> Vec<AppCommand> {
+        let mut out = Vec::new();
+        egui::Panel::bottom("status").show(ui, |ui| {
+            ui.horizontal(|ui| {
+                if let Some(j) = &self.job {
+                    ui.spinner();
+                    ui.label(format!("{} ({:.1} s)", j.label, j.started.elapsed().as_secs_f32()));
+                    if ui.button("Cancel").clicked() {
+                        out.push(AppCommand::CancelJob);
+                    }
+                    ui.separator();
+                }
+                if let Some(s) = &self.session {
+                    let st = s.stats();
+                    ui.label(format!("{:.0} fps ({:.1} ms)", self.ui_fps, self.ui_ms)).on_hover_text(
+                        "frames per second of the window, and the time each spends in the workbench's code",
+                    );
+                    ui.separator();
+                    ui.label(format!("{:.2} Mrays/s", st.rays_per_second / 1e6));
+                    ui.separator();
+                    ui.label(format!("{} / {} spp", st.samples_per_pixel, self.settings.samples_per_pixel));
+                    ui.separator();
+                    ui.label(if st.converged {
+                        format!("converged in {:.2} s", st.converge_seconds.unwrap_or(0.0))
+                    } else {
+                        format!(
+                            "{:.0} % ({:.1} passes/s)",
+                            100.0 * st.samples_per_pixel as f64 / self.settings.samples_per_pixel.max(1) as f64,
+                            st.frames_per_second
+                        )
+                    });
+                    ui.separator();
+                    ui.label(format!("{}x{}", self.film_size[0], self.film_size[1]));
+                    ui.separator();
+                }
+                ui.label(&self.status);
+            });
+        });
+        out
+    }
+}
