@@ -200,3 +200,52 @@ fn a_trimmed_scene_gives_the_same_bits_on_workers() {
     let got = render(0, vec![worker(&[]), worker(&[])]);
     assert!(got.pixels == want.pixels && got.aux == want.aux, "trimmed plate differs on workers");
 }
+
+#[test]
+fn shading_edits_reach_a_worker_without_the_geometry_and_render_the_same_bits() {
+    // The bench's large scene (teapots, cups and spoons), 20,000 patches: its geometry alone
+    // is about 8 MB on the wire.
+    let s = workbench::bench::scenes::large(20_000).expect("the large scene");
+    let ts = Arc::new(TraceScene::build(&s, &GeometrySettings::default()));
+    let cam = workbench::bench::scenes::large_camera(&s);
+    let geometry_bytes = renderer::session::scene_wire::encode_scene(&s).len();
+    let few = SessionSettings { samples_per_pass: 1, preview: false, ..SessionSettings::new(64, 48, 2) };
+    let config = SessionConfig { local_threads: 0, workers: vec![worker(&[])], ..SessionConfig::default() };
+    let session = RenderSession::start(Arc::new(s.clone()), ts.clone(), cam, few, config).expect("start");
+    session.wait_converged(Duration::from_secs(300)).expect("the first frame converges");
+    let before = session.stats().workers[0].bytes_sent;
+    // Ten edits: material colours and shininess, a light, a cutting plane.
+    let mut edited = s;
+    for k in 0..10 {
+        let n = edited.materials.len();
+        let m = &mut edited.materials[k % n];
+        m.diffuse = DVec3::new(0.1 * k as f64, 0.5, 1.0 - 0.1 * k as f64);
+        m.shininess = 10.0 + k as f64;
+        if k == 4 {
+            edited.lights =
+                vec![renderer::scene::Light::Directional { towards: DVec3::new(1.0, 2.0, 0.5), intensity: DVec3::ONE }];
+        }
+        if k == 7 {
+            let c = edited.bounds().center();
+            edited.clip_planes = vec![renderer::scene::ClipPlane { point: c, normal: DVec3::X }];
+        }
+        session.set_scene(Arc::new(edited.clone()), ts.clone()).expect("send");
+    }
+    let got = session.wait_converged(Duration::from_secs(300)).expect("the last edit converges");
+    let log = session.log();
+    let st = session.stop();
+    // Built once; every edit applied to what was built.
+    assert_eq!(log.iter().filter(|l| l.contains("scene built")).count(), 1, "{log:#?}");
+    assert!(log.iter().any(|l| l.contains("new shading applied")), "{log:#?}");
+    let sent = st.workers[0].bytes_sent - before;
+    assert!(
+        sent < 1 << 20 && (sent as usize) < geometry_bytes / 8,
+        "{sent} bytes for 10 shading edits (the geometry is {geometry_bytes} bytes)"
+    );
+    assert!(st.workers[0].tiles > 0, "the worker rendered");
+    // What it rendered is the edited scene: the same bits as in-process.
+    let local = SessionConfig { local_threads: 2, ..SessionConfig::default() };
+    let want = RenderSession::start(Arc::new(edited), ts, cam, few, local).expect("start");
+    let want = want.wait_converged(Duration::from_secs(300)).expect("converges");
+    assert!(got.pixels == want.pixels, "the worker's image of the edited scene differs from the in-process one");
+}

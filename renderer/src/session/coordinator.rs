@@ -15,9 +15,9 @@ use crate::trace_scene::TraceScene;
 
 use super::film::Accumulator;
 use super::job::{FrameSpec, GenContext, Job, JobKind, SessionSettings};
-use super::protocol::{FromWorker, PROTOCOL_VERSION, ToWorker};
+use super::protocol::{FromWorker, PROTOCOL_VERSION, ToWorker, shading_hash};
 use super::queue::Queue;
-use super::scene_wire::encode_scene;
+use super::scene_wire::{encode_scene, encode_shading};
 use super::wire::content_hash;
 use super::worker_pool::{Event, LocalPool, RemoteLink};
 use super::{Command, Msg, SessionConfig, SessionError, Shared, WorkerStats};
@@ -59,7 +59,11 @@ pub(crate) struct Coordinator {
     pub(super) slots: Vec<Slot>,
     pub(super) config: SessionConfig,
     pub(super) scene_hash: u64,
+    /// The last whole scene sent (its hash names its geometry: [`Coordinator::geometry_hash`]).
     pub(super) scene_frame: Option<Arc<Vec<u8>>>,
+    pub(super) geometry_hash: u64,
+    /// Shading sent since, on that geometry: a worker that joins gets both.
+    pub(super) shading_frame: Option<Arc<Vec<u8>>>,
     pub(super) ctx: Arc<GenContext>,
     pub(super) frame_msg: Arc<Vec<u8>>,
     pub(super) acc: Accumulator,
@@ -132,6 +136,8 @@ impl Coordinator {
             config: config.clone(),
             scene_hash: 0,
             scene_frame,
+            geometry_hash: 0,
+            shading_frame: None,
             frame_msg: Arc::new(Vec::new()),
             ctx,
             acc,
@@ -145,20 +151,33 @@ impl Coordinator {
             rate: None,
             last_stats: now,
         };
-        c.encode_scene();
+        c.encode_scene(false);
         c.frame_msg = frame_message(c.scene_hash, spec);
         c.queue.preview = c.preview_stride();
         Ok(c)
     }
 
-    fn encode_scene(&mut self) {
+    /// The scene for remote workers: whole, or with `same_geometry` (the same `TraceScene`, so
+    /// the same geometry) its shading alone, which workers apply to what they have built.
+    /// Returns the message to send.
+    fn encode_scene(&mut self, same_geometry: bool) -> Option<Arc<Vec<u8>>> {
         if !self.slots.iter().any(|s| matches!(s.kind, Kind::Remote(_))) {
-            return;
+            return None;
+        }
+        if same_geometry && self.scene_frame.is_some() {
+            let bytes = encode_shading(&self.ctx.scene);
+            self.scene_hash = shading_hash(self.geometry_hash, &bytes);
+            let f = Arc::new(ToWorker::Shading { hash: self.scene_hash, geometry: self.geometry_hash, bytes }.encode());
+            self.shading_frame = Some(f.clone());
+            return Some(f);
         }
         let bytes = encode_scene(&self.ctx.scene);
         self.scene_hash = content_hash(&bytes);
+        self.geometry_hash = self.scene_hash;
         let geometry = self.ctx.trace.settings;
-        self.scene_frame = Some(Arc::new(ToWorker::Scene { hash: self.scene_hash, geometry, bytes }.encode()));
+        let f = Arc::new(ToWorker::Scene { hash: self.scene_hash, geometry, bytes }.encode());
+        (self.scene_frame, self.shading_frame) = (Some(f.clone()), None);
+        Some(f)
     }
 
     /// The preview's block size: one ray per block, so that it takes about the target frame
@@ -222,10 +241,9 @@ impl Coordinator {
             msg = self.commands.try_recv().ok();
         }
         let old_settings = self.ctx.spec.settings;
+        let same_geometry = Arc::ptr_eq(&trace, &self.ctx.trace);
         self.ctx = Arc::new(GenContext::new(spec, trace, scene));
-        if new_scene {
-            self.encode_scene();
-        }
+        let scene_msg = if new_scene { self.encode_scene(same_geometry) } else { None };
         self.frame_msg = frame_message(self.scene_hash, spec);
         for s in &mut self.slots {
             let Kind::Remote(link) = &s.kind else { continue };
@@ -233,7 +251,7 @@ impl Coordinator {
                 continue; // a worker still starting gets the newest scene and frame after its hello
             }
             if new_scene {
-                if let Some(f) = &self.scene_frame {
+                if let Some(f) = &scene_msg {
                     link.send(f.clone());
                 }
                 s.scene_ready = None;
@@ -327,6 +345,9 @@ impl Coordinator {
                 s.waiting_since = Instant::now();
                 if let (Kind::Remote(link), Some(f)) = (&s.kind, &self.scene_frame) {
                     link.send(f.clone());
+                    if let Some(shading) = &self.shading_frame {
+                        link.send(shading.clone());
+                    }
                     link.send(self.frame_msg.clone());
                 }
             }
@@ -334,8 +355,13 @@ impl Coordinator {
                 if hash == self.scene_hash {
                     s.scene_ready = Some(hash);
                     s.state = State::Ready;
-                    s.stats.scene_build_seconds = Some(build_seconds);
-                    let line = format!("worker {id} `{}` ready: scene built in {build_seconds:.3} s", s.stats.label);
+                    let what = if hash == self.geometry_hash {
+                        s.stats.scene_build_seconds = Some(build_seconds);
+                        format!("scene built in {build_seconds:.3} s")
+                    } else {
+                        "new shading applied to the scene it built".into()
+                    };
+                    let line = format!("worker {id} `{}` ready: {what}", s.stats.label);
                     self.shared.log(line);
                 }
             }

@@ -25,6 +25,8 @@ pub struct FilmView {
     pub width: u32,
     pub height: u32,
     pub generation: u64,
+    /// Whether a tile of this generation is on show yet (a preview or a pass).
+    pub shown: bool,
     pub pixels: Vec<Vec3>,
     pub aux: Vec<PixelAux>,
     /// Samples per pixel that every pixel has.
@@ -39,6 +41,7 @@ impl FilmView {
             width,
             height,
             generation: 0,
+            shown: false,
             pixels: vec![Vec3::ZERO; n],
             aux: vec![PixelAux::BACKGROUND; n],
             samples_per_pixel: 0,
@@ -152,6 +155,7 @@ impl Accumulator {
             *v = FilmView::new(self.settings.width, self.settings.height);
         }
         v.generation = self.generation;
+        v.shown = false;
         v.samples_per_pixel = 0;
         v.converged = false;
         drop(v);
@@ -179,6 +183,7 @@ impl Accumulator {
                         }
                     }
                 }
+                v.shown = true;
             }
             JobKind::Pass { pass } => {
                 let split_len = if s.interleave > 1 { rect.pixels() } else { 0 };
@@ -249,6 +254,7 @@ impl Accumulator {
                     }
                 }
                 v.samples_per_pixel = s.pass_samples(min_passes).0.min(s.samples_per_pixel);
+                v.shown = true;
                 v.converged = self.tiles_converged as usize == self.tiles.len();
             }
         }

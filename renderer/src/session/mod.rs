@@ -236,6 +236,9 @@ impl RenderSession {
         self.send(Command::Settings(settings))
     }
 
+    /// A new scene. `trace` must be built from `scene`'s geometry; passing the `TraceScene`
+    /// already in use says that only the shading changed (materials, lights, environment,
+    /// cutting planes, background), and workers are sent that alone: they keep what they built.
     pub fn set_scene(&self, scene: Arc<Scene>, trace: Arc<TraceScene>) -> Result<u64, SessionError> {
         self.send(Command::Scene(scene, trace))
     }

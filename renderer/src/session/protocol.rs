@@ -5,7 +5,8 @@
 //! the [`super::wire`] encoding. The session opens with [`ToWorker::Hello`], the worker answers
 //! [`FromWorker::Hello`]; both start with the magic `FFWK` and the protocol version, so a
 //! worker of another version is recognised and refused before anything else is read. Then:
-//! the scene once (with its content hash; the worker keeps it), a [`FrameSpec`] per
+//! the scene once (with its content hash; the worker keeps it and what it builds of it), its
+//! shading alone after a shading edit ([`ToWorker::Shading`]), a [`FrameSpec`] per
 //! generation, and tile requests, each answered by a tile result or a "skipped" notice (the
 //! tile's generation was already superseded when the worker came to it).
 
@@ -21,7 +22,7 @@ use super::scene_wire::{get_camera, get_geometry_settings, put_camera, put_geome
 use super::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_at};
 
 /// Bumped on every change to the messages.
-pub const PROTOCOL_VERSION: u32 = 7;
+pub const PROTOCOL_VERSION: u32 = 8;
 pub const MAGIC: [u8; 4] = *b"FFWK";
 /// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
 pub const MAX_FRAME: u64 = 1 << 31;
@@ -52,9 +53,26 @@ pub enum ProtocolError {
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum ToWorker {
-    Hello { version: u32 },
-    Scene { hash: u64, geometry: GeometrySettings, bytes: Vec<u8> },
-    Frame { scene_hash: u64, spec: FrameSpec },
+    Hello {
+        version: u32,
+    },
+    Scene {
+        hash: u64,
+        geometry: GeometrySettings,
+        bytes: Vec<u8>,
+    },
+    /// New shading ([`crate::session::scene_wire::encode_shading`]) on the geometry of the
+    /// scene `geometry` names (the hash of the last `Scene`): the worker keeps what it built.
+    /// `hash` ([`shading_hash`]) names the result.
+    Shading {
+        hash: u64,
+        geometry: u64,
+        bytes: Vec<u8>,
+    },
+    Frame {
+        scene_hash: u64,
+        spec: FrameSpec,
+    },
     Tile(Job),
     Bye,
 }
@@ -73,6 +91,11 @@ pub enum FromWorker {
     Skipped(Job),
     /// The worker could not do what was asked (a scene that does not decode, say).
     Error(String),
+}
+
+/// The name of the scene made of geometry `geometry` (a scene's hash) and shading `bytes`.
+pub fn shading_hash(geometry: u64, bytes: &[u8]) -> u64 {
+    content_hash(bytes) ^ geometry.rotate_left(29).wrapping_mul(0x9e37_79b9_7f4a_7c15)
 }
 
 /// Writes one frame.
@@ -187,6 +210,13 @@ impl ToWorker {
                 put_job(&mut w, j);
             }
             ToWorker::Bye => w.u8(4),
+            ToWorker::Shading { hash, geometry, bytes } => {
+                w.buf.reserve(bytes.len() + 32);
+                w.u8(5);
+                w.u64(*hash);
+                w.u64(*geometry);
+                w.bytes(bytes);
+            }
         }
         w.buf
     }
@@ -223,6 +253,11 @@ impl ToWorker {
             }
             3 => ToWorker::Tile(get_job(&mut r)?),
             4 => ToWorker::Bye,
+            5 => ToWorker::Shading {
+                hash: r.u64("scene hash")?,
+                geometry: r.u64("geometry hash")?,
+                bytes: r.bytes("shading")?.to_vec(),
+            },
             t => return Err(ProtocolError::UnknownTag(t)),
         };
         r.finish()?;
@@ -374,6 +409,7 @@ mod tests {
         let to = [
             ToWorker::Hello { version: PROTOCOL_VERSION },
             ToWorker::Scene { hash: 9, geometry: GeometrySettings::default(), bytes: vec![1, 2, 3] },
+            ToWorker::Shading { hash: 11, geometry: 9, bytes: vec![4, 5] },
             ToWorker::Frame { scene_hash: 9, spec },
             ToWorker::Tile(job),
             ToWorker::Bye,

@@ -335,10 +335,6 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
         }
         w.u32(*material);
     }
-    w.u64(materials.len() as u64);
-    materials.iter().for_each(|m| put_material(&mut w, m));
-    w.u64(lights.len() as u64);
-    lights.iter().for_each(|l| put_light(&mut w, l));
     match camera {
         Some(c) => {
             w.u8(1);
@@ -346,10 +342,36 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
         }
         None => w.u8(0),
     }
+    put_trims(&mut w, trim_surfaces, patch_trims);
+    put_shading(&mut w, materials, lights, (background, ambient), environment, clip_planes, btfs);
+    w.buf
+}
+
+/// A scene's shading alone (materials, lights, background and ambient, environment, cutting
+/// planes, BTFs), the tail of [`encode_scene`]: what a shading edit sends to a worker that has
+/// the geometry built ([`decode_shading_into`]).
+pub fn encode_shading(s: &Scene) -> Vec<u8> {
+    let mut w = WireWriter::default();
+    put_shading(&mut w, &s.materials, &s.lights, (&s.background, &s.ambient), &s.environment, &s.clip_planes, &s.btfs);
+    w.buf
+}
+
+fn put_shading(
+    w: &mut WireWriter,
+    materials: &[Material],
+    lights: &[Light],
+    (background, ambient): (&DVec3, &DVec3),
+    environment: &Option<Environment>,
+    clip_planes: &[ClipPlane],
+    btfs: &[std::sync::Arc<crate::material::btf::compressed::Btf>],
+) {
+    w.u64(materials.len() as u64);
+    materials.iter().for_each(|m| put_material(w, m));
+    w.u64(lights.len() as u64);
+    lights.iter().for_each(|l| put_light(w, l));
     w.dvec3(*background);
     w.dvec3(*ambient);
-    put_trims(&mut w, trim_surfaces, patch_trims);
-    put_environment(&mut w, environment);
+    put_environment(w, environment);
     w.u64(clip_planes.len() as u64);
     for c in clip_planes {
         w.dvec3(c.point);
@@ -358,7 +380,6 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
     // BTFs in their own file format (checked on the way in).
     w.u64(btfs.len() as u64);
     btfs.iter().for_each(|b| w.bytes(&btf_file::encode(b)));
-    w.buf
 }
 
 pub(crate) fn put_trims(w: &mut WireWriter, surfaces: &[TrimSurface], trims: &[PatchTrim]) {
@@ -459,6 +480,23 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
         };
         triangles.push(SceneTriangle { tri, normals, uv, material: r.u32("triangle material")? });
     }
+    let camera = if r.bool("camera flag")? { Some(get_camera(&mut r)?) } else { None };
+    let (trim_surfaces, patch_trims) = get_trims(&mut r)?;
+    // Parts, origins and variants stay empty: they are not sent (see `encode_scene`).
+    let mut scene = Scene { patches, triangles, camera, trim_surfaces, patch_trims, ..Scene::default() };
+    get_shading(&mut r, &mut scene)?;
+    r.finish()?;
+    Ok(scene)
+}
+
+/// Replaces `scene`'s shading with what [`encode_shading`] wrote.
+pub fn decode_shading_into(bytes: &[u8], scene: &mut Scene) -> Result<(), WireError> {
+    let mut r = WireReader::new(bytes);
+    get_shading(&mut r, scene)?;
+    r.finish()
+}
+
+fn get_shading(r: &mut WireReader, scene: &mut Scene) -> Result<(), WireError> {
     let n = r.count(8 + 56, "materials")?;
     let mut materials = Vec::with_capacity(n);
     for _ in 0..n {
@@ -467,8 +505,8 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
             diffuse: r.dvec3("material")?,
             specular: r.dvec3("material")?,
             shininess: r.f64("material")?,
-            shader: get_shader(&mut r)?,
-            texture: get_texture(&mut r)?,
+            shader: get_shader(r)?,
+            texture: get_texture(r)?,
         });
     }
     let n = r.count(49, "lights")?;
@@ -480,11 +518,9 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
             k => return Err(WireError::Invalid { what: "light kind", value: k as u64 }),
         });
     }
-    let camera = if r.bool("camera flag")? { Some(get_camera(&mut r)?) } else { None };
     let background = r.dvec3("background")?;
     let ambient = r.dvec3("ambient")?;
-    let (trim_surfaces, patch_trims) = get_trims(&mut r)?;
-    let environment = get_environment(&mut r)?;
+    let environment = get_environment(r)?;
     let n = r.count(48, "clip planes")?;
     let mut clip_planes = Vec::with_capacity(n);
     for _ in 0..n {
@@ -496,24 +532,9 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
         let b = btf_file::decode(r.bytes("btf")?).map_err(|_| WireError::Invalid { what: "btf", value: k as u64 })?;
         btfs.push(std::sync::Arc::new(b));
     }
-    r.finish()?;
-    Ok(Scene {
-        patches,
-        triangles,
-        materials,
-        lights,
-        camera,
-        background,
-        ambient,
-        trim_surfaces,
-        patch_trims,
-        environment,
-        parts: Vec::new(),
-        origins: Vec::new(),
-        clip_planes,
-        variants: Vec::new(),
-        btfs,
-    })
+    (scene.materials, scene.lights, scene.background, scene.ambient) = (materials, lights, background, ambient);
+    (scene.environment, scene.clip_planes, scene.btfs) = (environment, clip_planes, btfs);
+    Ok(())
 }
 
 #[cfg(test)]

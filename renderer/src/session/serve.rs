@@ -16,8 +16,10 @@ use crate::scene::Scene;
 use crate::trace_scene::TraceScene;
 
 use super::job::GenContext;
-use super::protocol::{FromWorker, MAX_FRAME, PROTOCOL_VERSION, ProtocolError, ToWorker, read_frame, write_frame};
-use super::scene_wire::decode_scene;
+use super::protocol::{
+    FromWorker, MAX_FRAME, PROTOCOL_VERSION, ProtocolError, ToWorker, read_frame, shading_hash, write_frame,
+};
+use super::scene_wire::{decode_scene, decode_shading_into, encode_shading};
 use super::wire::content_hash;
 
 /// Test-only fault injection: what goes wrong after this many tile results.
@@ -115,7 +117,8 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| ServeError::Pool(e.to_string()))?;
     let current = Arc::new(AtomicU64::new(0));
-    let mut scene: Option<(u64, Arc<Scene>, Arc<TraceScene>)> = None;
+    // (the scene's hash, its geometry's hash, the scene, what was built of it)
+    let mut scene: Option<(u64, u64, Arc<Scene>, Arc<TraceScene>)> = None;
     let mut ctx: Option<Arc<GenContext>> = None;
     let error = |e: String| FromWorker::Error(e).encode();
     while let Some(frame) = read_frame(&mut input, MAX_FRAME)? {
@@ -147,12 +150,36 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
                     }
                 };
                 let build_seconds = t0.elapsed().as_secs_f64();
-                scene = Some((hash, Arc::new(s), Arc::new(ts)));
+                scene = Some((hash, hash, Arc::new(s), Arc::new(ts)));
                 ctx = None;
                 let _ = tx.send(FromWorker::SceneReady { hash, build_seconds }.encode());
             }
+            ToWorker::Shading { hash, geometry, bytes } => {
+                let Some((h, _, s, _)) = scene.as_mut().filter(|c| c.1 == geometry) else {
+                    let _ = tx.send(error(format!("shading for geometry {geometry:016x}, which was never sent")));
+                    continue;
+                };
+                if shading_hash(geometry, &bytes) != hash {
+                    let _ = tx.send(error(format!("the shading's bytes do not match its hash {hash:016x}")));
+                    continue;
+                }
+                // In place (the tiles in flight keep the old scene), the built geometry kept.
+                ctx = None;
+                let shaded = Arc::make_mut(s);
+                let before = encode_shading(shaded);
+                let applied = decode_shading_into(&bytes, shaded)
+                    .map_err(|e| e.to_string())
+                    .and_then(|()| shaded.validate().map_err(|e| e.to_string()));
+                if let Err(e) = applied {
+                    let _ = decode_shading_into(&before, shaded);
+                    let _ = tx.send(error(format!("the shading does not apply: {e}")));
+                    continue;
+                }
+                *h = hash;
+                let _ = tx.send(FromWorker::SceneReady { hash, build_seconds: 0.0 }.encode());
+            }
             ToWorker::Frame { scene_hash, spec } => match &scene {
-                Some((h, s, ts)) if *h == scene_hash => {
+                Some((h, _, s, ts)) if *h == scene_hash => {
                     ctx = Some(Arc::new(GenContext::new(spec, ts.clone(), s.clone())));
                     current.store(spec.generation, Ordering::Release);
                 }

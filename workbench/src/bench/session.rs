@@ -199,13 +199,87 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
             ..Default::default()
         });
     }
+    edits(rep, &large, &lts, lcam, cores)?;
     rep.section(
-        "Session: scene upload",
-        &format!("The large scene ({} patches) sent to one worker process; `build_s` is seconds.", large.patches.len()),
+        "Session: scene upload and shading edits",
+        &format!(
+            "The large scene ({} patches) sent to one worker process; `build_s` is seconds. Edits: a material's \
+             colour changed on the same `TraceScene`, timed from `set_scene` to the first tile of the new image \
+             (median of 5; the film 320x240 with the preview); workers receive the shading alone \
+             (`memory_bytes`: bytes sent per edit) and keep what they built. The scene's copy with the edit is made \
+             before the clock starts and shown as its own row.",
+            large.patches.len()
+        ),
     );
     rep.table(|r| r.group == "session" && r.scene == "large");
 
     converge(rep, &scene, &ts, cam, quick)?;
+    Ok(())
+}
+
+/// Edit-to-first-pixel: a material edit on `scene` (same geometry) until the first tile of the
+/// new image, in-process and with two worker processes.
+fn edits(rep: &mut Report, scene: &Arc<Scene>, ts: &Arc<TraceScene>, cam: Camera, cores: usize) -> anyhow::Result<()> {
+    let film = SessionSettings { samples_per_pass: 1, preview: true, ..SessionSettings::new(320, 240, 16) };
+    let per_worker = (cores / 2).max(1);
+    let cases = [
+        ("edit, in-process", SessionConfig { local_threads: cores, ..SessionConfig::default() }),
+        (
+            "edit, 2 worker processes",
+            SessionConfig {
+                local_threads: 0,
+                workers: vec![worker(per_worker)?, worker(per_worker)?],
+                ..SessionConfig::default()
+            },
+        ),
+    ];
+    let mut copies = Vec::new();
+    for (label, config) in cases {
+        let session = start(scene, ts, cam, config)?;
+        session.set_settings(film)?;
+        if session.wait_converged(TIMEOUT).is_none() {
+            bail!("{label}: the first image did not converge");
+        }
+        let sent = |s: &RenderSession| s.stats().workers.iter().map(|w| w.bytes_sent).sum::<u64>();
+        let (mut secs, mut bytes) = (Vec::new(), 0u64);
+        for k in 0..5 {
+            let t0 = Instant::now();
+            let mut edited = (**scene).clone();
+            edited.materials[0].diffuse = DVec3::new(0.2 * k as f64, 0.5, 0.8);
+            copies.push(t0.elapsed().as_secs_f64());
+            let before = sent(&session);
+            let t0 = Instant::now();
+            let g = session.set_scene(Arc::new(edited), ts.clone())?;
+            if session.wait_for(TIMEOUT, |f| f.generation == g && f.shown).is_none() {
+                bail!("{label}: no tile of the edited image");
+            }
+            secs.push(t0.elapsed().as_secs_f64());
+            session.wait_converged(TIMEOUT);
+            bytes = bytes.max(sent(&session) - before);
+        }
+        session.stop();
+        secs.sort_by(f64::total_cmp);
+        rep.rows.push(Row {
+            group: "session".into(),
+            scene: "large".into(),
+            method: label.into(),
+            setting: "material colour changed; seconds to the first tile of the new image".into(),
+            build_s: Some(secs[secs.len() / 2]),
+            memory_bytes: Some(bytes as usize),
+            primitives: Some(scene.patches.len()),
+            ..Default::default()
+        });
+    }
+    copies.sort_by(f64::total_cmp);
+    rep.rows.push(Row {
+        group: "session".into(),
+        scene: "large".into(),
+        method: "edit: the scene's copy".into(),
+        setting: "Scene::clone with the edit, on the caller's thread (the workbench's UI thread)".into(),
+        build_s: Some(copies[copies.len() / 2]),
+        primitives: Some(scene.patches.len()),
+        ..Default::default()
+    });
     Ok(())
 }
 
