@@ -214,7 +214,7 @@ fn decode_payload(bytes: &[u8]) -> Result<Cached, WireError> {
     let mut rd = WireReader::new(bytes);
     let mut scene = decode_scene(rd.bytes("scene")?)?;
     for _ in 0..rd.count(40, "origins")? {
-        scene.origins.push(PatchOrigin {
+        scene.geometry_mut().origins.push(PatchOrigin {
             patches: get_range(&mut rd, "origin patches")?,
             file: rd.str("origin file")?,
             entity: rd.u64("origin entity")? as i64 as i32,
@@ -236,7 +236,7 @@ fn decode_payload(bytes: &[u8]) -> Result<Cached, WireError> {
             }
         }
         let [patches, triangles] = ranges;
-        scene.parts.push(Part { name, patches, triangles });
+        scene.geometry_mut().parts.push(Part { name, patches, triangles });
     }
     let report = get_report(&mut rd)?;
     let mut warnings = Vec::new();

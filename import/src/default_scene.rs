@@ -39,27 +39,30 @@ pub fn default_scene() -> Scene {
         texture: None,
     };
     Scene {
-        patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(&(*p).into()), material: 0 }).collect(),
-        triangles: square(DVec3::ZERO, DVec3::Y, 100.0, 1).to_vec(),
-        materials: vec![ceramic, ground],
-        lights: vec![
-            // Key from the upper left front: its shadow falls to the right, behind the pot.
-            Light::Directional { towards: DVec3::new(-0.5, 1.0, 0.6).normalize(), intensity: DVec3::splat(0.9) },
-            // Fill from the right, lower: a longer, fainter shadow to the left.
-            Light::Directional { towards: DVec3::new(0.8, 0.6, 0.3).normalize(), intensity: DVec3::splat(0.35) },
-        ],
+        geometry: std::sync::Arc::new(renderer::scene::Geometry {
+            patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(&(*p).into()), material: 0 }).collect(),
+            triangles: square(DVec3::ZERO, DVec3::Y, 100.0, 1).to_vec(),
+            parts: vec![
+                Part {
+                    name: "teapot".into(),
+                    patches: std::iter::once(0..patches.len() as u32).collect(),
+                    triangles: Vec::new(),
+                },
+                Part { name: "ground".into(), patches: Vec::new(), triangles: std::iter::once(0..2).collect() },
+            ],
+            ..Default::default()
+        }),
+        shading: renderer::scene::Shading {
+            materials: vec![ceramic, ground],
+            lights: vec![
+                Light::Directional { towards: DVec3::new(-0.5, 1.0, 0.6).normalize(), intensity: DVec3::splat(0.9) },
+                Light::Directional { towards: DVec3::new(0.8, 0.6, 0.3).normalize(), intensity: DVec3::splat(0.35) },
+            ],
+            background: DVec3::new(0.05, 0.06, 0.08),
+            ambient: DVec3::splat(0.06),
+            ..Default::default()
+        },
         camera: Some(Camera::look_at(DVec3::new(3.6, 3.4, 7.6), DVec3::new(0.6, 1.35, 0.0), DVec3::Y, 35.0)),
-        background: DVec3::new(0.05, 0.06, 0.08),
-        ambient: DVec3::splat(0.06),
-        parts: vec![
-            Part {
-                name: "teapot".into(),
-                patches: std::iter::once(0..patches.len() as u32).collect(),
-                triangles: Vec::new(),
-            },
-            Part { name: "ground".into(), patches: Vec::new(), triangles: std::iter::once(0..2).collect() },
-        ],
-        ..Scene::default()
     }
 }
 
@@ -71,7 +74,7 @@ mod tests {
     fn default_scene_validates_and_frames_the_teapot() {
         let s = default_scene();
         assert_eq!(s.validate(), Ok(()));
-        assert_eq!((s.patches.len(), s.triangles.len(), s.lights.len()), (32, 2, 2));
+        assert_eq!((s.patches.len(), s.triangles.len(), s.shading.lights.len()), (32, 2, 2));
         // Stands on the ground: y from 0 to the lid knob at 3.15.
         let b = s.patches.iter().fold(renderer::math::Aabb::EMPTY, |b, p| b.union(p.patch.bounds()));
         assert!(b.min.y.abs() < 1e-12 && (b.max.y - 3.15).abs() < 1e-12, "{b:?}");
@@ -93,7 +96,7 @@ mod tests {
         assert!(lo.x > -0.95 && hi.x < 0.95 && lo.y > -0.95 && hi.y < 0.95, "{lo} {hi}");
         assert!(hi.x - lo.x > 1.4 && hi.y - lo.y > 1.1, "{lo} {hi}");
         // Both lights come from above, so both cast shadows onto the ground.
-        for l in &s.lights {
+        for l in &s.shading.lights {
             assert!(matches!(l, Light::Directional { towards, .. } if towards.y > 0.3));
         }
     }

@@ -220,12 +220,18 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError>
         FileKind::Mesh => {
             let mesh = obj::parse_obj(&text, path)?;
             let materials = if mesh.materials.is_empty() { vec![Material::default()] } else { mesh.materials };
-            (Scene { triangles: mesh.triangles, materials, ..Scene::default() }, mesh.warnings)
+            (
+                Scene::new(
+                    renderer::scene::Geometry { triangles: mesh.triangles, ..Default::default() },
+                    renderer::scene::Shading { materials, ..Default::default() },
+                ),
+                mesh.warnings,
+            )
         }
         _ => {
             let (patches, warnings) = bezier_text::parse_bezier_text(&text, path)?;
             let patches = patches.into_iter().map(|patch| ScenePatch { patch: patch.into(), material: 0 }).collect();
-            (Scene { patches, ..Scene::default() }, warnings)
+            (Scene::from(renderer::scene::Geometry { patches, ..Default::default() }), warnings)
         }
     };
     scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
@@ -244,7 +250,7 @@ mod tests {
     fn load_dispatches_by_extension() {
         let l = load(&data("teapot_newell_32patches_306verts.txt")).expect("teapot loads");
         assert_eq!(l.scene.patches.len(), 32);
-        assert!(l.scene.triangles.is_empty() && l.scene.lights.is_empty() && l.scene.camera.is_none());
+        assert!(l.scene.triangles.is_empty() && l.scene.shading.lights.is_empty() && l.scene.camera.is_none());
         // Bare model: the file's own (z-up) coordinates.
         assert_eq!(l.scene.bounds().max.z, 3.15);
         let l = load(&data("teacup_dec1990.txt")).expect("teacup loads");
@@ -265,6 +271,6 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         assert!(e.contains("empty.obj: the scene has no geometry"), "{e}");
         let l = l.expect("triangle loads");
-        assert_eq!((l.scene.triangles.len(), l.scene.materials.len()), (1, 1));
+        assert_eq!((l.scene.triangles.len(), l.scene.shading.materials.len()), (1, 1));
     }
 }

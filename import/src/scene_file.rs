@@ -242,15 +242,15 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
     let mut scene = Scene::default();
     let mut warnings = Vec::new();
     if let Some(c) = &def.background {
-        scene.background = b.color(c, "background")?;
+        scene.shading.background = b.color(c, "background")?;
     }
     if let Some(c) = &def.ambient {
-        scene.ambient = b.color(c, "ambient")?;
+        scene.shading.ambient = b.color(c, "ambient")?;
     }
-    let names = b.materials(&def.material, &mut scene.materials)?;
+    let names = b.materials(&def.material, &mut scene.shading.materials)?;
     b.btfs(&def.material, &names, &mut scene)?;
     for l in &def.light {
-        scene.lights.push(b.light(l)?);
+        scene.shading.lights.push(b.light(l)?);
     }
     // The scene grows object by object: stop at the first that takes it over the memory limit.
     let limit = Limit::current().map_err(|e| ImportError::in_file(file, e.to_string()))?;
@@ -272,10 +272,10 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
         }
     }
     for v in &def.variant {
-        scene.variants.push(b.variant(v, &names)?);
+        scene.shading.variants.push(b.variant(v, &names)?);
     }
     if let Some(e) = &def.environment {
-        scene.environment = Some(b.environment(e, &mut warnings)?);
+        scene.shading.environment = Some(b.environment(e, &mut warnings)?);
     }
     scene.validate().map_err(|e| ImportError::in_file(file, e.to_string()))?;
     if let Some(c) = &def.camera {
@@ -433,8 +433,8 @@ impl Builder<'_> {
                             btf::file::read(&path).map_err(|e| self.err(source.span(), e.to_string()))?
                         }
                     };
-                    scene.btfs.push(std::sync::Arc::new(btf));
-                    let i = scene.btfs.len() as u32 - 1;
+                    scene.shading.btfs.push(std::sync::Arc::new(btf));
+                    let i = scene.shading.btfs.len() as u32 - 1;
                     loaded.insert(key, i);
                     i
                 }
@@ -463,7 +463,7 @@ impl Builder<'_> {
             }
             let m = names.get(d.name.get_ref()).copied().unwrap_or(0) as usize;
             let mapping = btf::surface::BtfMapping { scale, rotation, scheme };
-            scene.materials[m].shader = Some(Shader::Btf { btf: index, mapping });
+            scene.shading.materials[m].shader = Some(Shader::Btf { btf: index, mapping });
         }
         Ok(())
     }
@@ -687,7 +687,10 @@ impl Builder<'_> {
                             },
                         )?;
                     let patch = BezierPatch::new(cp);
-                    scene.patches.push(ScenePatch { patch: xf.patch(&patch.into()), material: material.unwrap_or(0) });
+                    scene
+                        .geometry_mut()
+                        .patches
+                        .push(ScenePatch { patch: xf.patch(&patch.into()), material: material.unwrap_or(0) });
                 }
                 Ok(())
             }
@@ -702,7 +705,7 @@ impl Builder<'_> {
                 };
                 let center = p.center.map_or(DVec3::ZERO, DVec3::from);
                 let quad = square(center, normal, size, material.unwrap_or(0));
-                scene.triangles.extend(quad.iter().map(|t| xf.triangle(t)));
+                scene.geometry_mut().triangles.extend(quad.iter().map(|t| xf.triangle(t)));
                 Ok(())
             }
             _ => Err(self.err(o.span(), "an object needs exactly one of `file`, `plane` and `patches`")),
@@ -712,10 +715,11 @@ impl Builder<'_> {
         if scene.parts.len() == parts {
             let kind = if d.plane.is_some() { "plane" } else { "patches" };
             let file = d.file.as_ref().map(|f| f.get_ref().rsplit(['/', '\\']).next().unwrap_or(kind).to_owned());
-            scene.parts.push(Part {
+            let (patches, triangles) = (scene.patches.len() as u32, scene.triangles.len() as u32);
+            scene.geometry_mut().parts.push(Part {
                 name: d.name.clone().or(file).unwrap_or_else(|| kind.to_owned()),
-                patches: std::iter::once(first_patch as u32..scene.patches.len() as u32).collect(),
-                triangles: std::iter::once(first_triangle as u32..scene.triangles.len() as u32).collect(),
+                patches: std::iter::once(first_patch as u32..patches).collect(),
+                triangles: std::iter::once(first_triangle as u32..triangles).collect(),
             });
         }
         if let Some(t) = &d.trim {
@@ -790,12 +794,18 @@ impl Builder<'_> {
             None => None,
         };
         let surface = scene.trim_surfaces.len() as u32;
-        scene.trim_surfaces.push(surf);
+        scene.geometry_mut().trim_surfaces.push(surf);
         for (k, patch) in range.enumerate() {
             let (i, j) = grid.map_or((0.0, 0.0), |nu| ((k % nu) as f64, (k / nu) as f64));
             // A mirroring transform reverses each patch's rows, so `u` runs backwards.
             let s = if mirrored { [i + 1.0, i] } else { [i, i + 1.0] };
-            scene.patch_trims.push(PatchTrim { patch: patch as u32, surface, s, t: [j, j + 1.0], angular: false });
+            scene.geometry_mut().patch_trims.push(PatchTrim {
+                patch: patch as u32,
+                surface,
+                s,
+                t: [j, j + 1.0],
+                angular: false,
+            });
         }
         Ok(())
     }
@@ -833,21 +843,21 @@ impl Builder<'_> {
         match &*model {
             ObjectModel::Cad(model) => {
                 let mut model = (**model).clone();
-                for p in model.patches.iter_mut() {
+                for p in model.geometry_mut().patches.iter_mut() {
                     p.patch = xf.patch(&p.patch);
                 }
                 let first = scene.patches.len();
                 scene.append(model);
                 if let Some(m) = material {
-                    scene.patches[first..].iter_mut().for_each(|p| p.material = m);
+                    scene.geometry_mut().patches[first..].iter_mut().for_each(|p| p.material = m);
                 }
             }
             ObjectModel::Mesh(mesh) => {
-                let base = scene.materials.len() as u32;
+                let base = scene.shading.materials.len() as u32;
                 if material.is_none() {
-                    scene.materials.extend(mesh.materials.iter().cloned());
+                    scene.shading.materials.extend(mesh.materials.iter().cloned());
                 }
-                scene.triangles.extend(mesh.triangles.iter().map(|t| {
+                scene.geometry_mut().triangles.extend(mesh.triangles.iter().map(|t| {
                     let mut t = xf.triangle(t);
                     t.material = material.unwrap_or(base + t.material);
                     t
@@ -855,7 +865,10 @@ impl Builder<'_> {
             }
             ObjectModel::Patches(patches) => {
                 let material = material.unwrap_or(0);
-                scene.patches.extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(&(*p).into()), material }));
+                scene
+                    .geometry_mut()
+                    .patches
+                    .extend(patches.iter().map(|p| ScenePatch { patch: xf.patch(&(*p).into()), material }));
             }
         }
         Ok(())

@@ -80,15 +80,15 @@ fn every_feature_round_trips() {
     let _ = std::fs::remove_dir_all(&dir);
     let Loaded { scene: s, warnings, .. } = l.expect("scene loads");
     assert!(warnings.is_empty(), "{warnings:?}");
-    assert_eq!(s.background, DVec3::new(0.1, 0.2, 0.3));
-    assert_eq!(s.ambient, DVec3::splat(0.02));
+    assert_eq!(s.shading.background, DVec3::new(0.1, 0.2, 0.3));
+    assert_eq!(s.shading.ambient, DVec3::splat(0.02));
     assert_eq!(s.camera, Some(Camera::look_at(DVec3::new(0.0, 2.0, 8.0), DVec3::new(0.0, 0.5, 0.0), DVec3::Y, 30.0)));
-    let names: Vec<&str> = s.materials.iter().map(|m| m.name.as_str()).collect();
+    let names: Vec<&str> = s.shading.materials.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, ["default", "red", "blue"]);
-    assert_eq!(s.materials[0].diffuse, DVec3::splat(0.5));
-    assert_eq!((s.materials[1].specular, s.materials[1].shininess), (DVec3::splat(0.3), 60.0));
-    assert_eq!(s.materials[2].diffuse, DVec3::new(0.1, 0.1, 0.9));
-    match s.lights.as_slice() {
+    assert_eq!(s.shading.materials[0].diffuse, DVec3::splat(0.5));
+    assert_eq!((s.shading.materials[1].specular, s.shading.materials[1].shininess), (DVec3::splat(0.3), 60.0));
+    assert_eq!(s.shading.materials[2].diffuse, DVec3::new(0.1, 0.1, 0.9));
+    match s.shading.lights.as_slice() {
         [Light::Directional { towards, intensity }, Light::Point { position, intensity: point }] => {
             assert!((*towards - DVec3::new(0.0, 0.6, 0.8)).length() < 1e-12);
             assert_eq!(*intensity, DVec3::new(1.0, 0.9, 0.8));
@@ -270,14 +270,14 @@ fn variants_replace_materials_by_name_and_objects_are_parts() {
     let dir = fixture("variants", &[("scene.toml", text)]);
     let l = crate::load(&dir.join("scene.toml")).expect("scene with variants loads");
     let s = &l.scene;
-    assert_eq!(s.variants.len(), 2);
-    assert_eq!((s.variants[0].name.as_str(), s.variants[0].materials.len()), ("blue", 1));
-    assert_eq!(s.variants[0].materials[0].0, 1, "replaces `body`, material 1");
-    let mut m = s.materials.clone();
-    s.variants[0].apply(&mut m);
+    assert_eq!(s.shading.variants.len(), 2);
+    assert_eq!((s.shading.variants[0].name.as_str(), s.shading.variants[0].materials.len()), ("blue", 1));
+    assert_eq!(s.shading.variants[0].materials[0].0, 1, "replaces `body`, material 1");
+    let mut m = s.shading.materials.clone();
+    s.shading.variants[0].apply(&mut m);
     assert_eq!(m[1].diffuse, DVec3::new(0.1, 0.2, 0.8));
     assert!(matches!(m[1].shader, Some(Shader::CarPaint { .. })));
-    assert!(s.variants[1].materials.is_empty());
+    assert!(s.shading.variants[1].materials.is_empty());
     let parts: Vec<_> = s.parts.iter().map(|p| (p.name.as_str(), p.triangles.clone())).collect();
     let one = |r: std::ops::Range<u32>| std::iter::once(r).collect::<Vec<_>>();
     assert_eq!(parts, [("floor", one(0..2)), ("plane", one(2..4))]);

@@ -31,7 +31,7 @@ fn plate_scene() -> Scene {
         ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 }
     };
     let v = DVec2::new;
-    Scene {
+    Scene::from(renderer::scene::Geometry {
         patches: vec![plate(0.0), plate(2.0)],
         trim_surfaces: vec![
             TrimSurface { loops: vec![TrimLoop::rect(v(0.0, 0.0), v(1.0, 1.0)), TrimLoop::circle(v(0.5, 0.5), 0.25)] },
@@ -54,7 +54,7 @@ fn plate_scene() -> Scene {
             max_error: 0.0,
         }],
         ..Default::default()
-    }
+    })
 }
 
 fn camera() -> Camera {
@@ -363,9 +363,12 @@ fn light_sample_view_shows_the_set_the_renderer_lights_a_pixel_with() {
     assert!(canonical.iter().zip(view.samples()).all(|(a, b)| a.dir != b.dir));
     // What the renderer computes at the pixel: a white Lambertian floor, nothing above it.
     let white = renderer::scene::Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, ..Default::default() };
-    let mut scene = Scene { materials: vec![white], ..Scene::default() };
-    scene.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 100.0, 0));
-    scene.environment = Some(env.clone());
+    let mut scene = Scene {
+        shading: renderer::scene::Shading { materials: vec![white], ..Default::default() },
+        ..Default::default()
+    };
+    scene.geometry_mut().triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 100.0, 0));
+    scene.shading.environment = Some(env.clone());
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
     let cam = Camera::look_at(DVec3::new(0.0, 2.0, 0.0), DVec3::ZERO, DVec3::Z, 40.0);
     let f = renderer::render::FrameSetup::new(&scene, &cam, 16, 16, 4);

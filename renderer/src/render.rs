@@ -34,10 +34,10 @@ pub fn scene_camera(scene: &Scene) -> Camera {
 
 /// The lights a scene is lit by: its own, or the default pair relative to the camera.
 pub fn scene_lights(scene: &Scene, camera: &Camera) -> Vec<Light> {
-    if scene.lights.is_empty() {
+    if scene.shading.lights.is_empty() {
         default_lights((camera.target - camera.eye).normalize(), camera.up.normalize())
     } else {
-        scene.lights.clone()
+        scene.shading.lights.clone()
     }
 }
 
@@ -62,7 +62,7 @@ impl FrameSetup {
             width,
             height,
             total_spp: total_spp.max(1),
-            clip: scene.clip_planes.clone(),
+            clip: scene.shading.clip_planes.clone(),
         }
     }
 
@@ -230,7 +230,7 @@ mod tests {
         };
         let triangles = [square(0.0), square(1.0)].concat();
         let cam = Camera::look_at(DVec3::new(0.0, 0.0, 5.0), DVec3::ZERO, DVec3::Y, 20.0);
-        (Scene { triangles, ..Scene::default() }, cam)
+        (Scene::from(crate::scene::Geometry { triangles, ..Default::default() }), cam)
     }
 
     fn centre_depth(scene: &Scene, cam: &Camera) -> f32 {
@@ -245,18 +245,18 @@ mod tests {
         let (mut scene, cam) = stacked();
         assert!((centre_depth(&scene, &cam) - 4.0).abs() < 1e-2, "the top square is seen first");
         // Cut away what lies above z = 0.5: the lower square shows through.
-        scene.clip_planes = vec![ClipPlane { point: DVec3::new(0.0, 0.0, 0.5), normal: DVec3::Z }];
+        scene.shading.clip_planes = vec![ClipPlane { point: DVec3::new(0.0, 0.0, 0.5), normal: DVec3::Z }];
         assert!((centre_depth(&scene, &cam) - 5.0).abs() < 1e-2);
         // Flipped, it cuts the lower one away, and the top one is seen again.
-        scene.clip_planes[0].normal = -DVec3::Z;
+        scene.shading.clip_planes[0].normal = -DVec3::Z;
         assert!((centre_depth(&scene, &cam) - 4.0).abs() < 1e-2);
         // A second plane cutting the rest leaves only the background.
-        scene.clip_planes.push(ClipPlane { point: DVec3::new(0.0, 0.0, 1.5), normal: -DVec3::Z });
+        scene.shading.clip_planes.push(ClipPlane { point: DVec3::new(0.0, 0.0, 1.5), normal: -DVec3::Z });
         assert_eq!(centre_depth(&scene, &cam), f32::INFINITY);
         // The radiance sees the background too.
         let ts = TraceScene::build(&scene, &crate::trace_scene::GeometrySettings::default());
         let f = FrameSetup::new(&scene, &cam, 16, 16, 1);
-        assert_eq!(pixel_sum(&ts, &scene, &f, 8, 8, 0, 1), scene.background);
+        assert_eq!(pixel_sum(&ts, &scene, &f, 8, 8, 0, 1), scene.shading.background);
     }
 
     #[test]

@@ -92,34 +92,71 @@ pub struct SceneTriangle {
     pub material: u32,
 }
 
-#[derive(Clone, Debug, PartialEq)]
+/// A scene: what is traced ([`Geometry`], shared: a shading edit copies none of it), how it
+/// looks ([`Shading`]) and where it is seen from. It reads as its geometry (`scene.patches`);
+/// [`Scene::geometry_mut`] copies the geometry first if another scene shares it.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Scene {
-    pub patches: Vec<ScenePatch>,
-    pub triangles: Vec<SceneTriangle>,
-    pub materials: Vec<Material>,
-    pub lights: Vec<Light>,
+    pub geometry: Arc<Geometry>,
+    pub shading: Shading,
     /// `None`: frame the geometry.
     pub camera: Option<Camera>,
-    pub background: DVec3,
-    pub ambient: DVec3,
+}
+
+/// What is traced: the `TraceScene` is built from this alone.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Geometry {
+    pub patches: Vec<ScenePatch>,
+    pub triangles: Vec<SceneTriangle>,
     /// Trimmed surfaces: loops in each surface's `(s, t)` domain ([`crate::trim`]).
     pub trim_surfaces: Vec<TrimSurface>,
     /// Which patches are trimmed, by which surface, over which `(s, t)` rectangle (at most one
     /// entry per patch; patches without one are untrimmed).
     pub patch_trims: Vec<PatchTrim>,
-    /// HDR environment lighting; `None`: the background colour and the lights only.
-    pub environment: Option<Environment>,
     /// The named pieces the workbench lists, hides and moves (scene objects, IGES groups).
     /// Geometry in no part belongs to an implicit unnamed one.
     pub parts: Vec<Part>,
     /// Where runs of patches came from, sorted by `patches.start` ([`Scene::origin_of`]).
     pub origins: Vec<PatchOrigin>,
+}
+
+/// How the geometry looks: what a shading edit changes, and all that a worker that has built
+/// the geometry is sent for it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shading {
+    pub materials: Vec<Material>,
+    pub lights: Vec<Light>,
+    pub background: DVec3,
+    pub ambient: DVec3,
+    /// HDR environment lighting; `None`: the background colour and the lights only.
+    pub environment: Option<Environment>,
     /// Cutting planes: what lies in front of any of them is not seen by primary rays.
     pub clip_planes: Vec<ClipPlane>,
     /// Alternative material sets the workbench switches between ([`Variant::apply`]).
     pub variants: Vec<Variant>,
     /// The compressed BTFs that `Shader::Btf` materials name by index.
     pub btfs: Vec<Arc<Btf>>,
+}
+
+impl Scene {
+    pub fn new(geometry: Geometry, shading: Shading) -> Scene {
+        Scene { geometry: Arc::new(geometry), shading, camera: None }
+    }
+}
+
+impl From<Geometry> for Scene {
+    /// The geometry with the default shading (one default material) and no camera.
+    fn from(geometry: Geometry) -> Scene {
+        Scene::new(geometry, Shading::default())
+    }
+}
+
+impl std::ops::Deref for Scene {
+    type Target = Geometry;
+
+    fn deref(&self) -> &Geometry {
+        &self.geometry
+    }
 }
 
 /// A cutting plane through `point`: the half-space its `normal` points into ("in front") is
@@ -204,21 +241,14 @@ pub struct PatchOrigin {
     pub max_error: f64,
 }
 
-impl Default for Scene {
+impl Default for Shading {
     fn default() -> Self {
         Self {
-            patches: Vec::new(),
-            triangles: Vec::new(),
             materials: vec![Material::default()],
             lights: Vec::new(),
-            camera: None,
             background: DVec3::new(0.05, 0.06, 0.08),
             ambient: DVec3::splat(0.05),
-            trim_surfaces: Vec::new(),
-            patch_trims: Vec::new(),
             environment: None,
-            parts: Vec::new(),
-            origins: Vec::new(),
             clip_planes: Vec::new(),
             variants: Vec::new(),
             btfs: Vec::new(),
@@ -254,7 +284,7 @@ impl Scene {
         if self.patches.is_empty() && self.triangles.is_empty() {
             return Err(SceneError::Empty);
         }
-        let count = self.materials.len();
+        let count = self.shading.materials.len();
         for (index, p) in self.patches.iter().enumerate() {
             if !p.patch.is_finite() {
                 return Err(SceneError::NonFinitePatch { index });
@@ -271,7 +301,7 @@ impl Scene {
                 return Err(SceneError::BadMaterial { what: "triangle", index, material: t.material, count });
             }
         }
-        for (index, l) in self.lights.iter().enumerate() {
+        for (index, l) in self.shading.lights.iter().enumerate() {
             let ok = match l {
                 Light::Directional { towards, intensity } => {
                     towards.is_finite() && towards.length() > 0.0 && intensity.is_finite()
@@ -291,13 +321,13 @@ impl Scene {
                 Err(SceneError::BadValue { what, value: format!("[{:e}, {:e}, {:e}]", v.x, v.y, v.z) })
             }
         };
-        radiometric("the background".into(), self.background)?;
-        radiometric("the ambient light".into(), self.ambient)?;
-        for (index, l) in self.lights.iter().enumerate() {
+        radiometric("the background".into(), self.shading.background)?;
+        radiometric("the ambient light".into(), self.shading.ambient)?;
+        for (index, l) in self.shading.lights.iter().enumerate() {
             let (Light::Directional { intensity, .. } | Light::Point { intensity, .. }) = l;
             radiometric(format!("light {index}'s intensity"), *intensity)?;
         }
-        for (material, m) in self.materials.iter().enumerate() {
+        for (material, m) in self.shading.materials.iter().enumerate() {
             radiometric(format!("material {material} ({})'s diffuse", m.name), m.diffuse)?;
             radiometric(format!("material {material} ({})'s specular", m.name), m.specular)?;
             radiometric(format!("material {material} ({})'s shininess", m.name), DVec3::splat(m.shininess))?;
@@ -316,14 +346,72 @@ impl Scene {
                 radiometric(format!("material {material} ({})'s shader parameter", m.name), v)?;
             }
             if let Some(Shader::Btf { btf, .. }) = m.shader
-                && btf as usize >= self.btfs.len()
+                && btf as usize >= self.shading.btfs.len()
             {
-                return Err(SceneError::BadBtf { material, btf, count: self.btfs.len() });
+                return Err(SceneError::BadBtf { material, btf, count: self.shading.btfs.len() });
             }
         }
         self.validate_trims()
     }
 
+    /// The geometry to change, copied first if another scene shares it.
+    pub fn geometry_mut(&mut self) -> &mut Geometry {
+        Arc::make_mut(&mut self.geometry)
+    }
+
+    /// Appends `other`'s geometry and materials (material indices are shifted).
+    pub fn append(&mut self, other: Scene) {
+        let Scene { geometry, shading: o, camera: _ } = other;
+        let other = Arc::unwrap_or_clone(geometry);
+        let base = self.shading.materials.len() as u32;
+        let sh = &mut self.shading;
+        let btf_base = sh.btfs.len() as u32;
+        sh.btfs.extend(o.btfs);
+        sh.materials.extend(o.materials.into_iter().map(|mut m| {
+            if let Some(Shader::Btf { btf, .. }) = &mut m.shader {
+                *btf += btf_base;
+            }
+            m
+        }));
+        sh.lights.extend(o.lights);
+        sh.clip_planes.extend(o.clip_planes);
+        sh.variants.extend(
+            o.variants
+                .into_iter()
+                .map(|v| Variant { materials: v.materials.into_iter().map(|(i, m)| (i + base, m)).collect(), ..v }),
+        );
+        if sh.environment.is_none() {
+            sh.environment = o.environment;
+        }
+        let g = self.geometry_mut();
+        let (patch_base, surface_base) = (g.patches.len() as u32, g.trim_surfaces.len() as u32);
+        let triangle_base = g.triangles.len() as u32;
+        let shift = |r: &Range<u32>, by: u32| r.start + by..r.end + by;
+        g.parts.extend(other.parts.into_iter().map(|p| Part {
+            name: p.name,
+            patches: p.patches.iter().map(|r| shift(r, patch_base)).collect(),
+            triangles: p.triangles.iter().map(|r| shift(r, triangle_base)).collect(),
+        }));
+        g.origins
+            .extend(other.origins.into_iter().map(|o| PatchOrigin { patches: shift(&o.patches, patch_base), ..o }));
+        g.trim_surfaces.extend(other.trim_surfaces);
+        g.patch_trims.extend(other.patch_trims.into_iter().map(|mut t| {
+            t.patch += patch_base;
+            t.surface += surface_base;
+            t
+        }));
+        g.patches.extend(other.patches.into_iter().map(|mut p| {
+            p.material += base;
+            p
+        }));
+        g.triangles.extend(other.triangles.into_iter().map(|mut t| {
+            t.material += base;
+            t
+        }));
+    }
+}
+
+impl Geometry {
     fn validate_trims(&self) -> Result<(), SceneError> {
         for (index, t) in self.trim_surfaces.iter().enumerate() {
             if !t
@@ -365,53 +453,5 @@ impl Scene {
     pub fn origin_of(&self, patch: u32) -> Option<&PatchOrigin> {
         let i = self.origins.partition_point(|o| o.patches.start <= patch).checked_sub(1)?;
         self.origins[i].patches.contains(&patch).then(|| &self.origins[i])
-    }
-
-    /// Appends `other`'s geometry and materials (material indices are shifted).
-    pub fn append(&mut self, other: Scene) {
-        let base = self.materials.len() as u32;
-        let (patch_base, surface_base) = (self.patches.len() as u32, self.trim_surfaces.len() as u32);
-        let triangle_base = self.triangles.len() as u32;
-        let shift = |r: &Range<u32>, by: u32| r.start + by..r.end + by;
-        self.parts.extend(other.parts.into_iter().map(|p| Part {
-            name: p.name,
-            patches: p.patches.iter().map(|r| shift(r, patch_base)).collect(),
-            triangles: p.triangles.iter().map(|r| shift(r, triangle_base)).collect(),
-        }));
-        self.origins
-            .extend(other.origins.into_iter().map(|o| PatchOrigin { patches: shift(&o.patches, patch_base), ..o }));
-        self.trim_surfaces.extend(other.trim_surfaces);
-        self.patch_trims.extend(other.patch_trims.into_iter().map(|mut t| {
-            t.patch += patch_base;
-            t.surface += surface_base;
-            t
-        }));
-        let btf_base = self.btfs.len() as u32;
-        self.btfs.extend(other.btfs);
-        self.materials.extend(other.materials.into_iter().map(|mut m| {
-            if let Some(Shader::Btf { btf, .. }) = &mut m.shader {
-                *btf += btf_base;
-            }
-            m
-        }));
-        self.patches.extend(other.patches.into_iter().map(|mut p| {
-            p.material += base;
-            p
-        }));
-        self.triangles.extend(other.triangles.into_iter().map(|mut t| {
-            t.material += base;
-            t
-        }));
-        self.lights.extend(other.lights);
-        self.clip_planes.extend(other.clip_planes);
-        self.variants.extend(
-            other
-                .variants
-                .into_iter()
-                .map(|v| Variant { materials: v.materials.into_iter().map(|(i, m)| (i + base, m)).collect(), ..v }),
-        );
-        if self.environment.is_none() {
-            self.environment = other.environment;
-        }
     }
 }

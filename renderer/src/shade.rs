@@ -123,16 +123,16 @@ fn trace(
     mut split: Option<&mut Split>,
 ) -> DVec3 {
     let Some(hit) = ts.intersect(ray) else {
-        return match &scene.environment {
+        return match &scene.shading.environment {
             Some(env) => env.map.radiance_filtered(ray.dir).as_dvec3(),
-            None => scene.background,
+            None => scene.shading.background,
         };
     };
     let s = ts.surface(&hit);
     if let Some(sp) = split.as_deref_mut() {
         sp.hit = PixelAux::at(&hit, &s, ray.dir);
     }
-    let m = &scene.materials[s.material as usize];
+    let m = &scene.shading.materials[s.material as usize];
     let dir = ray.dir.normalize();
     let view = -dir;
     // Two-sided: shade the side the ray sees.
@@ -144,7 +144,7 @@ fn trace(
         // the diffuse colour.
         let texel = m.texture.as_ref().map(|t| t.sample(s.uv));
         let diffuse = texel.map_or(m.diffuse, |t| m.diffuse * t);
-        let mut c = diffuse * scene.ambient;
+        let mut c = diffuse * scene.shading.ambient;
         for (wi, dist, e) in light_rays(lights, hit.point) {
             let cos = n.dot(wi);
             if cos > 0.0 && visible(wi, dist) {
@@ -152,7 +152,7 @@ fn trace(
                 c += e * (diffuse * cos + m.specular * n.dot(h).max(0.0).powf(m.shininess));
             }
         }
-        if let Some(env) = &scene.environment {
+        if let Some(env) = &scene.shading.environment {
             let phong = |diffuse, specular| Shader::Phong { diffuse, specular, shininess: m.shininess };
             let (e, plain) = match texel {
                 None => {
@@ -182,7 +182,7 @@ fn trace(
             c += e * f * std::f64::consts::PI;
         }
     }
-    if let Some(env) = &scene.environment {
+    if let Some(env) = &scene.shading.environment {
         let [e] = environment_light(env, [&surf], n, view, key, &visible);
         keep(split, e, e, DVec3::ONE);
         c += e;
@@ -265,7 +265,7 @@ impl<'a> Reflector<'a> {
         seed: u64,
     ) -> Self {
         let Shader::Btf { btf, mapping } = shader else { return Reflector::Shader(shader) };
-        let Some(btf) = scene.btfs.get(*btf as usize) else { return Reflector::Shader(shader) };
+        let Some(btf) = scene.shading.btfs.get(*btf as usize) else { return Reflector::Shader(shader) };
         let frame = match hit.kind {
             HitKind::Patch { patch, u, v, .. } => {
                 let dpdu = ts.patches[patch as usize].eval_derivs(u, v).du;

@@ -15,7 +15,7 @@ use crate::geometry::triangle::{Triangle, WatertightRay};
 use crate::intersect::{IntersectSettings, PatchHit, Query, RayPlanes, intersect_subpatch};
 use crate::math::{Aabb, Ray};
 use crate::memory::{Limit, MemoryError};
-use crate::scene::Scene;
+use crate::scene::Geometry;
 use crate::stats::{self, Event};
 use crate::trim::TrimState;
 use crate::trim::prepared::{PreparedTrims, TrimBuildSettings};
@@ -159,14 +159,14 @@ impl<'a> RaySetup<'a> {
 }
 
 impl TraceScene {
-    pub fn build(scene: &Scene, settings: &GeometrySettings) -> TraceScene {
+    pub fn build(scene: &Geometry, settings: &GeometrySettings) -> TraceScene {
         Self::build_with_trims(scene, settings, &TrimBuildSettings::default())
     }
 
     /// The pieces and peak memory of building `scene`, from splitting an even sample of its
     /// patches (all of them up to [`ESTIMATE_SAMPLE`]); trims only remove pieces, so this is
     /// an upper bound for trimmed models.
-    pub fn estimate(scene: &Scene, settings: &GeometrySettings) -> BuildEstimate {
+    pub fn estimate(scene: &Geometry, settings: &GeometrySettings) -> BuildEstimate {
         let n = scene.patches.len();
         let stride = n.div_ceil(ESTIMATE_SAMPLE).max(1);
         let scene_size = scene.bounds().diagonal();
@@ -192,7 +192,7 @@ impl TraceScene {
     /// [`TraceScene::build`], after checking its [`estimate`](TraceScene::estimate) against the
     /// memory limit ([`crate::memory`]): a scene too big for the machine is an error before
     /// anything large is allocated.
-    pub fn try_build(scene: &Scene, settings: &GeometrySettings) -> Result<TraceScene, MemoryError> {
+    pub fn try_build(scene: &Geometry, settings: &GeometrySettings) -> Result<TraceScene, MemoryError> {
         if let Some(limit) = Limit::current()? {
             let e = Self::estimate(scene, settings);
             limit.check(e.peak_bytes, || {
@@ -208,7 +208,7 @@ impl TraceScene {
     }
 
     /// As [`TraceScene::build`], with explicit trim preprocessing settings.
-    pub fn build_with_trims(scene: &Scene, settings: &GeometrySettings, trim: &TrimBuildSettings) -> TraceScene {
+    pub fn build_with_trims(scene: &Geometry, settings: &GeometrySettings, trim: &TrimBuildSettings) -> TraceScene {
         let t0 = Instant::now();
         let patches: Vec<Patch> = scene.patches.iter().map(|p| p.patch.clone()).collect();
         let scene_size = scene.bounds().diagonal();
@@ -272,7 +272,7 @@ impl TraceScene {
     /// The traceable scene from `scene`'s own data (its `patches` and `triangles` as taken
     /// from it) and what the build derived from them.
     fn assemble(
-        scene: &Scene,
+        scene: &Geometry,
         settings: &GeometrySettings,
         patches: Vec<Patch>,
         triangles: Vec<Triangle>,

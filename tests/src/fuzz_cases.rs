@@ -35,14 +35,20 @@ fn fixture() -> &'static Fixture {
                 let (x, y) = ((i % 4) as f64 / 3.0, (i / 4) as f64 / 3.0);
                 DVec3::new(x + k as f64, y, (x - 0.5) * (y - 0.5) * (k as f64 + 1.0))
             });
-            scene.patches.push(ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 });
+            scene.geometry_mut().patches.push(ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 });
         }
-        scene.trim_surfaces.push(TrimSurface { loops: vec![TrimLoop::circle(DVec2::splat(0.5), 0.3)] });
-        scene.patch_trims.push(PatchTrim { patch: 2, surface: 0, s: [0.0, 1.0], t: [0.0, 1.0], angular: false });
+        scene.geometry_mut().trim_surfaces.push(TrimSurface { loops: vec![TrimLoop::circle(DVec2::splat(0.5), 0.3)] });
+        scene.geometry_mut().patch_trims.push(PatchTrim {
+            patch: 2,
+            surface: 0,
+            s: [0.0, 1.0],
+            t: [0.0, 1.0],
+            angular: false,
+        });
         for k in 0..2 {
             let z = -1.0 - k as f64;
             let tri = Triangle { v: [DVec3::new(0.0, 0.0, z), DVec3::new(6.0, 0.0, z), DVec3::new(0.0, 1.0, z)] };
-            scene.triangles.push(SceneTriangle { tri, normals: None, uv: None, material: 0 });
+            scene.geometry_mut().triangles.push(SceneTriangle { tri, normals: None, uv: None, material: 0 });
         }
         let (g, t) = (GeometrySettings::default(), TrimBuildSettings::default());
         let key = key(&scene, &g, &t);

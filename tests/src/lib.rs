@@ -10,10 +10,10 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 /// A scene of bare patches with the default material.
 pub fn scene_of(patches: &[BezierPatch]) -> Scene {
-    Scene {
+    Scene::from(renderer::scene::Geometry {
         patches: patches.iter().map(|&patch| ScenePatch { patch: patch.into(), material: 0 }).collect(),
-        ..Scene::default()
-    }
+        ..Default::default()
+    })
 }
 
 pub fn trace_scene(patches: &[BezierPatch]) -> TraceScene {

@@ -18,9 +18,10 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 fn flat_btf_scene(scheme: Scheme) -> Scene {
     let mut scene = scene_of(&flat_grid(2));
     let settings = CompressSettings { clusters: 1, components: 2, iterations: 1, reassign: 1 };
-    scene.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 2, &settings))];
-    scene.materials[0].shader = Some(Shader::Btf { btf: 0, mapping: BtfMapping { scale: 3.0, rotation: 0.4, scheme } });
-    scene.ambient = DVec3::ZERO;
+    scene.shading.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 2, &settings))];
+    scene.shading.materials[0].shader =
+        Some(Shader::Btf { btf: 0, mapping: BtfMapping { scale: 3.0, rotation: 0.4, scheme } });
+    scene.shading.ambient = DVec3::ZERO;
     scene
 }
 
@@ -29,7 +30,7 @@ fn a_flat_lambertian_btf_in_a_white_sky_shows_its_albedo() {
     for scheme in Scheme::ALL {
         let mut scene = flat_btf_scene(scheme);
         let map = EnvMap::new(64, 32, vec![Vec3::ONE; 64 * 32]).expect("map");
-        scene.environment = Some(Environment::new(map, 256));
+        scene.shading.environment = Some(Environment::new(map, 256));
         let ts = TraceScene::build(&scene, &GeometrySettings::default());
         let mut worst: f64 = 0.0;
         for k in 0..60u64 {
@@ -81,13 +82,15 @@ fn scene_files_name_generated_btfs_and_workers_receive_them() {
     "#;
     let mut scene = import::scene_file::parse_scene(text, Path::new("/tmp/x.toml")).expect("parses").scene;
     // One BTF for both materials (same source and size).
-    assert_eq!(scene.btfs.len(), 1);
-    let Some(Shader::Btf { btf: 0, mapping }) = scene.materials[1].shader else { panic!("{:?}", scene.materials[1]) };
+    assert_eq!(scene.shading.btfs.len(), 1);
+    let Some(Shader::Btf { btf: 0, mapping }) = scene.shading.materials[1].shader else {
+        panic!("{:?}", scene.shading.materials[1])
+    };
     assert_eq!(mapping.scheme, Scheme::Barycentric);
     assert!((mapping.scale - 6.0).abs() < 1e-12 && (mapping.rotation - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-    assert!(matches!(scene.materials[2].shader, Some(Shader::Btf { btf: 0, .. })));
+    assert!(matches!(scene.shading.materials[2].shader, Some(Shader::Btf { btf: 0, .. })));
     // Workers get what they render (names of parts stay with the workbench).
-    scene.parts.clear();
+    scene.geometry_mut().parts.clear();
     let back = decode_scene(&encode_scene(&scene)).expect("decodes");
     assert!(back == scene, "the scene changed on the wire");
 }

@@ -69,12 +69,12 @@ fn a_scene_built_once_is_read_back_and_traces_as_built() {
     assert!(notes.len() == 1 && notes[0].contains("read from the cache"), "{notes:?}");
     // A changed scene is another build; slow builds only are kept by default.
     let mut moved = scene.clone();
-    moved.patches.pop();
+    moved.geometry_mut().patches.pop();
     notes.clear();
     trace_scene_kept_after(&moved, Some(&dir), 0.0, &mut notes).expect("fits");
     assert!(notes.is_empty(), "{notes:?}");
     assert_eq!(builds(&dir).len(), 2);
-    moved.patches.pop();
+    moved.geometry_mut().patches.pop();
     import::cache::trace_scene(&moved, Some(&dir), &mut notes).expect("fits");
     assert_eq!(builds(&dir).len(), 2, "a build of well under a second is not worth a file");
     let _ = std::fs::remove_dir_all(&dir);
@@ -89,12 +89,14 @@ fn eight_builds_are_kept_the_least_recently_used_go() {
     let (teapot, _) = import::bezier_text::parse_bezier_text(&text, Path::new("teapot")).expect("teapot");
     let dir = scratch("prune");
     let mut notes = Vec::new();
-    let scene_of = |k: usize| renderer::scene::Scene {
-        patches: teapot[..20 + k]
-            .iter()
-            .map(|p| renderer::scene::ScenePatch { patch: (*p).into(), material: 0 })
-            .collect(),
-        ..Default::default()
+    let scene_of = |k: usize| {
+        renderer::scene::Scene::from(renderer::scene::Geometry {
+            patches: teapot[..20 + k]
+                .iter()
+                .map(|p| renderer::scene::ScenePatch { patch: (*p).into(), material: 0 })
+                .collect(),
+            ..Default::default()
+        })
     };
     for k in 0..10 {
         trace_scene_kept_after(&scene_of(k), Some(&dir), 0.0, &mut notes).expect("fits");

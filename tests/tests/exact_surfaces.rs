@@ -45,10 +45,10 @@ fn sphere(r: f64) -> Vec<Patch> {
 }
 
 fn trace(patches: &[Patch]) -> TraceScene {
-    let scene = Scene {
+    let scene = Scene::from(renderer::scene::Geometry {
         patches: patches.iter().map(|p| ScenePatch { patch: p.clone(), material: 0 }).collect(),
-        ..Scene::default()
-    };
+        ..Default::default()
+    });
     TraceScene::build(&scene, &GeometrySettings::default())
 }
 
@@ -299,10 +299,10 @@ fn tangent_rays_leaving_a_surface_do_not_hit_it_again() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models");
     let knob = import::load(&root.join("occ/knob.igs")).expect("knob").scene;
     let teapot = import::load(&root.join("teapot_newell_32patches_306verts.txt")).expect("teapot").scene;
-    let sphere_scene = Scene {
+    let sphere_scene = Scene::from(renderer::scene::Geometry {
         patches: sphere(1.0).into_iter().map(|patch| ScenePatch { patch, material: 0 }).collect(),
-        ..Scene::default()
-    };
+        ..Default::default()
+    });
     for (name, scene) in [("sphere", sphere_scene), ("teapot", teapot), ("knob", knob)] {
         let ts = TraceScene::build(&scene, &GeometrySettings::default());
         let (c, diag) = (ts.bounds.center(), ts.bounds.diagonal());

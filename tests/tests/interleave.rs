@@ -16,20 +16,33 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 /// the square casts a soft shadow whose penumbra the light samples must resolve.
 fn scene() -> (Arc<Scene>, Arc<TraceScene>, Camera) {
     let mut s = Scene {
-        materials: vec![
-            Material { name: "floor".into(), diffuse: DVec3::splat(0.7), specular: DVec3::ZERO, ..Material::default() },
-            Material {
-                name: "red".into(),
-                diffuse: DVec3::new(0.7, 0.1, 0.1),
-                specular: DVec3::splat(0.1),
-                ..Material::default()
-            },
-        ],
-        ambient: DVec3::ZERO,
-        ..Scene::default()
+        shading: renderer::scene::Shading {
+            materials: vec![
+                Material {
+                    name: "floor".into(),
+                    diffuse: DVec3::splat(0.7),
+                    specular: DVec3::ZERO,
+                    ..Material::default()
+                },
+                Material {
+                    name: "red".into(),
+                    diffuse: DVec3::new(0.7, 0.1, 0.1),
+                    specular: DVec3::splat(0.1),
+                    ..Material::default()
+                },
+            ],
+            ambient: DVec3::ZERO,
+            ..Default::default()
+        },
+        ..Default::default()
     };
-    s.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 8.0, 0));
-    s.triangles.extend(import::shapes::square(DVec3::new(0.0, 1.0, 0.0), DVec3::new(0.2, 1.0, 0.1), 1.6, 1));
+    s.geometry_mut().triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 8.0, 0));
+    s.geometry_mut().triangles.extend(import::shapes::square(
+        DVec3::new(0.0, 1.0, 0.0),
+        DVec3::new(0.2, 1.0, 0.1),
+        1.6,
+        1,
+    ));
     let (w, h) = (64u32, 32u32);
     let texels = (0..w * h)
         .map(|i| {
@@ -44,7 +57,7 @@ fn scene() -> (Arc<Scene>, Arc<TraceScene>, Camera) {
             }
         })
         .collect();
-    s.environment = Some(Environment::new(EnvMap::new(w, h, texels).expect("map"), 4));
+    s.shading.environment = Some(Environment::new(EnvMap::new(w, h, texels).expect("map"), 4));
     let ts = TraceScene::build(&s, &GeometrySettings::default());
     let cam = Camera::look_at(DVec3::new(0.0, 4.0, 5.0), DVec3::new(0.0, 0.3, 0.0), DVec3::Y, 45.0);
     (Arc::new(s), Arc::new(ts), cam)
@@ -112,11 +125,14 @@ fn silhouettes_get_no_halo_from_the_filter() {
     // inside's value on average over the edge here, measured).
     let white =
         Material { name: "white".into(), diffuse: DVec3::splat(0.8), specular: DVec3::ZERO, ..Material::default() };
-    let mut s = Scene { materials: vec![white], ambient: DVec3::ZERO, ..Scene::default() };
-    s.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 2.0, 0));
+    let mut s = Scene {
+        shading: renderer::scene::Shading { materials: vec![white], ambient: DVec3::ZERO, ..Default::default() },
+        ..Default::default()
+    };
+    s.geometry_mut().triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 2.0, 0));
     let (w, h) = (32u32, 16u32);
     let texels = (0..w * h).map(|i| if i / w < h / 2 { Vec3::ONE } else { Vec3::ZERO }).collect();
-    s.environment = Some(Environment::new(EnvMap::new(w, h, texels).expect("map"), 4));
+    s.shading.environment = Some(Environment::new(EnvMap::new(w, h, texels).expect("map"), 4));
     let ts = Arc::new(TraceScene::build(&s, &GeometrySettings::default()));
     // The camera turned about its axis, so that the edges cross the pixels at all covers.
     let cam = Camera::look_at(DVec3::new(0.0, 5.0, 0.0), DVec3::ZERO, DVec3::new(0.45, 0.0, 1.0), 30.0);

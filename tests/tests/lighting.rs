@@ -22,10 +22,10 @@ fn paint_scene() -> renderer::scene::Scene {
 #[test]
 fn the_scene_file_names_shaders_and_an_environment() {
     let s = paint_scene();
-    let env = s.environment.as_ref().expect("an environment");
+    let env = s.shading.environment.as_ref().expect("an environment");
     assert_eq!((env.map.width, env.map.height, env.samples), (1024, 512, 16));
     assert!((env.map.rotation - 30f64.to_radians()).abs() < 1e-12);
-    let kinds: Vec<_> = s.materials.iter().map(|m| m.shader).collect();
+    let kinds: Vec<_> = s.shading.materials.iter().map(|m| m.shader).collect();
     assert!(kinds.iter().any(|k| matches!(k, Some(Shader::CarPaint { coat_ior, .. }) if *coat_ior == 1.5)));
     assert!(kinds.iter().any(|k| matches!(k, Some(Shader::Glass { thin: false, .. }))));
 }
@@ -35,17 +35,18 @@ fn shaders_and_environment_survive_the_wire() {
     let mut s = paint_scene();
     let back = decode_scene(&encode_scene(&s)).expect("decodes");
     // Part names and patch origins are the workbench's; workers only render.
-    (s.parts, s.origins) = (Vec::new(), Vec::new());
+    (s.geometry_mut().parts, s.geometry_mut().origins) = (Vec::new(), Vec::new());
     assert_eq!(back, s);
 }
 
 /// White Lambertian patches under a uniform white sky of 256 light samples, no other light.
 fn furnace(patches: &[renderer::geometry::bezier_patch::BezierPatch]) -> (renderer::scene::Scene, TraceScene) {
     let mut scene = scene_of(patches);
-    scene.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0, ..Material::default() };
-    scene.ambient = DVec3::ZERO;
+    scene.shading.materials[0] =
+        Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0, ..Material::default() };
+    scene.shading.ambient = DVec3::ZERO;
     let map = EnvMap::new(64, 32, vec![Vec3::ONE; 64 * 32]).expect("map");
-    scene.environment = Some(Environment::new(map, 256));
+    scene.shading.environment = Some(Environment::new(map, 256));
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
     (scene, ts)
 }
@@ -99,9 +100,9 @@ fn an_iges_model_in_a_scene_file_takes_its_material_and_the_map() {
     let s = import::load(&p).expect("the sunglasses scene loads").scene;
     assert_eq!(s.patches.len(), 1521);
     let lens = s.patches[0].material as usize;
-    assert!(matches!(s.materials[lens].shader, Some(Shader::Glass { thin: true, .. })));
+    assert!(matches!(s.shading.materials[lens].shader, Some(Shader::Glass { thin: true, .. })));
     assert!(s.patches.iter().all(|q| q.material as usize == lens));
-    let env = s.environment.as_ref().expect("the EXR map");
+    let env = s.shading.environment.as_ref().expect("the EXR map");
     assert_eq!((env.map.width, env.map.height), (1024, 512));
     let ts = TraceScene::build(&s, &GeometrySettings::default());
     let film =

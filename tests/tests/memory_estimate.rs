@@ -16,7 +16,7 @@ fn the_estimate_counts_the_pieces_the_build_makes() {
     let mut scene = renderer::scene::Scene::default();
     for k in 0..64 {
         let shift = glam::DVec3::new(k as f64 * 4.0, 0.0, 0.0);
-        scene.patches.extend(teapot.iter().map(|p| renderer::scene::ScenePatch {
+        scene.geometry_mut().patches.extend(teapot.iter().map(|p| renderer::scene::ScenePatch {
             patch: renderer::geometry::bezier_patch::BezierPatch::new(p.cp.map(|c| c + shift)).into(),
             material: 0,
         }));

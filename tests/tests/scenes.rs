@@ -35,11 +35,14 @@ fn point_lights_fall_off_with_the_square_of_the_distance_and_cast_shadows() {
     use renderer::glam::DVec3;
     use renderer::math::Ray;
     use renderer::scene::{Light, Material, Scene};
-    let mut s = Scene { ambient: DVec3::ZERO, ..Scene::default() };
-    s.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, ..Material::default() };
-    s.triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 20.0, 0));
+    let mut s = Scene {
+        shading: renderer::scene::Shading { ambient: DVec3::ZERO, ..Default::default() },
+        ..Default::default()
+    };
+    s.shading.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, ..Material::default() };
+    s.geometry_mut().triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 20.0, 0));
     // A small square at height 1 over x = 4.
-    s.triangles.extend(import::shapes::square(DVec3::new(4.0, 1.0, 0.0), DVec3::Y, 0.5, 0));
+    s.geometry_mut().triangles.extend(import::shapes::square(DVec3::new(4.0, 1.0, 0.0), DVec3::Y, 0.5, 0));
     let (h, i) = (2.0, 8.0);
     let lights = [Light::Point { position: DVec3::new(0.0, h, 0.0), intensity: DVec3::splat(i) }];
     let ts = TraceScene::build(&s, &GeometrySettings::default());

@@ -171,7 +171,7 @@ fn an_obj_mesh_takes_its_map_kd_texture_from_the_mtl_library() {
     assert!(text.contains("quad.obj"), "{text}");
     std::fs::write(&scene, text).expect("write");
     let loaded = import::load(&scene).expect("loads").scene;
-    let m = loaded.materials.iter().find(|m| m.name == "mtlcheck").expect("the library's material");
+    let m = loaded.shading.materials.iter().find(|m| m.name == "mtlcheck").expect("the library's material");
     assert_eq!(m.texture.as_ref().map(|t| t.scale), Some(renderer::glam::DVec2::splat(2.0)));
     let (px, warnings) = still(&scene);
     assert!(warnings.is_empty(), "{warnings:?}");

@@ -183,7 +183,7 @@ fn broken_real_file_loops_neither_panic_nor_leak() {
 fn two_plates(gap: f64) -> Scene {
     let mut s = hole_plate_scene(20, true);
     let mut below = plate_scene(2, 2, None);
-    for p in below.patches.iter_mut() {
+    for p in below.geometry_mut().patches.iter_mut() {
         p.patch = p.patch.map_points(|c| c - glam::DVec3::Y * gap);
     }
     s.append(below);
@@ -322,7 +322,7 @@ fn surfaces_sharing_a_trim_edge_leave_no_crack() {
     };
     let mut scene = plate_scene(1, 1, Some(TrimSurface { loops: vec![left] }));
     let mut other = plate_scene(1, 1, Some(TrimSurface { loops: vec![right] }));
-    other.patch_trims[0].surface = 0;
+    other.geometry_mut().patch_trims[0].surface = 0;
     scene.append(other);
     scene.validate().expect("valid");
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
@@ -344,7 +344,10 @@ fn surfaces_sharing_a_trim_edge_leave_no_crack() {
 fn a_trim_surface_with_a_nan_point_is_named_by_its_index() {
     let mut scene = plate_scene(1, 1, Some(TrimSurface { loops: vec![TrimLoop::circle(DVec2::splat(0.5), 0.3)] }));
     scene.validate().expect("valid");
-    scene.trim_surfaces.push(TrimSurface { loops: vec![TrimLoop::circle(DVec2::new(f64::NAN, 0.5), 0.3)] });
+    scene
+        .geometry_mut()
+        .trim_surfaces
+        .push(TrimSurface { loops: vec![TrimLoop::circle(DVec2::new(f64::NAN, 0.5), 0.3)] });
     let e = scene.validate().expect_err("a NaN point");
     assert_eq!(e, renderer::scene::SceneError::BadTrimSurface { index: 1 });
     assert_eq!(e.to_string(), "trim surface 1 has a NaN or infinite point or a segment of bad degree");

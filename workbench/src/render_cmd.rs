@@ -123,7 +123,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     let t_load = Instant::now();
     let scene = load_scene_with(a.scene.as_deref(), &a.model)?;
     let load = t_load.elapsed().as_secs_f64();
-    let tone = tone_map(a, scene.environment.is_some())?;
+    let tone = tone_map(a, scene.shading.environment.is_some())?;
     scene.validate()?;
     let t0 = Instant::now();
     let ts = crate::trace_scene(&scene, &a.model)?;

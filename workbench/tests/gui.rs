@@ -92,12 +92,12 @@ fn gui_scene_panel_hides_and_moves_parts_and_cuts() {
     // A cutting plane: added through the centre, flipped, removed; each sent at once.
     let sent = h.state().scenes_sent;
     click(&mut h, "Add Y plane");
-    assert_eq!(h.state().scene.clip_planes.len(), 1);
-    assert_eq!(h.state().scene.clip_planes[0].normal, DVec3::Y);
+    assert_eq!(h.state().scene.shading.clip_planes.len(), 1);
+    assert_eq!(h.state().scene.shading.clip_planes[0].normal, DVec3::Y);
     click(&mut h, "Flip");
-    assert_eq!(h.state().scene.clip_planes[0].normal, -DVec3::Y);
+    assert_eq!(h.state().scene.shading.clip_planes[0].normal, -DVec3::Y);
     click(&mut h, "Remove");
-    assert!(h.state().scene.clip_planes.is_empty());
+    assert!(h.state().scene.shading.clip_planes.is_empty());
     assert_eq!(h.state().scenes_sent, sent + 3);
 }
 
@@ -117,7 +117,7 @@ fn gui_variants_switch_live_from_the_scene_file() {
     h.run_steps(3);
     click(&mut h, "blue");
     assert_eq!(h.state().doc.variant, Some(0));
-    assert_eq!(h.state().scene.materials[1].diffuse, DVec3::new(0.1, 0.2, 0.8));
+    assert_eq!(h.state().scene.shading.materials[1].diffuse, DVec3::new(0.1, 0.2, 0.8));
     assert_eq!(h.state().settings.recent.len(), 1, "the scene is a recent file");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -131,13 +131,13 @@ fn gui_material_panel_edits_re_render_at_once() {
     let (sent, trace) = (h.state().scenes_sent, h.state().trace.clone());
     h.get_by_role_and_label(Role::Slider, "shininess").set_value_accesskit(200.0);
     h.step();
-    assert_eq!(h.state().scene.materials[0].shininess, 200.0);
+    assert_eq!(h.state().scene.shading.materials[0].shininess, 200.0);
     assert_eq!(h.state().scenes_sent, sent + 1);
     // Switch the kind to car paint: the base keeps the diffuse colour.
     h.get_by_role_and_label(Role::ComboBox, "kind").click();
     h.run_steps(3);
     click(&mut h, "car paint");
-    let m = &h.state().scene.materials[0];
+    let m = &h.state().scene.shading.materials[0];
     assert!(matches!(m.shader, Some(Shader::CarPaint { base, .. }) if base == m.diffuse), "{:?}", m.shader);
     assert!(std::sync::Arc::ptr_eq(&h.state().trace, &trace), "material edits keep the built geometry");
 }
@@ -155,7 +155,7 @@ fn gui_a_material_edited_while_the_geometry_rebuilds_is_rendered() {
     h.state_mut().apply([AppCommand::SetMaterial(0, red.clone())]);
     idle(&mut h);
     assert!(h.state().scene.triangles.is_empty(), "the rebuilt scene is on show");
-    assert_eq!(h.state().scene.materials[0], red);
+    assert_eq!(h.state().scene.shading.materials[0], red);
     // And the session renders it: the teapot's pixels are red.
     let session = h.state().session.as_ref().expect("a session");
     let generation = session.generation();
@@ -293,13 +293,13 @@ fn gui_dropped_models_and_maps_open_and_a_long_import_can_be_cancelled() {
     h.input_mut().dropped_files.push(std::sync::Arc::new(Dropped(data("envmaps/studio.exr"))));
     h.step();
     idle(&mut h);
-    assert!(h.state().scene.environment.is_some(), "{}", h.state().status);
+    assert!(h.state().scene.shading.environment.is_some(), "{}", h.state().status);
     assert_eq!(h.state().doc.title(), "teapot_newell_32patches_306verts.txt");
     // The light-sample inspector shows the map's samples; its commands reach the scene.
     click(&mut h, "Light samples");
     assert!(h.state().light_view.canvas.is_some(), "the map is drawn");
     h.state_mut().apply([AppCommand::Inspect(inspectors::Command::SetLightSamples { n: 256, k: 4 })]);
-    assert_eq!(h.state().scene.environment.as_ref().map(|e| e.samples), Some(4));
+    assert_eq!(h.state().scene.shading.environment.as_ref().map(|e| e.samples), Some(4));
     // Cancel while the impeller converts: the UI carries on with the scene it had.
     h.state_mut().open(data("models/iges/impeller.igs"));
     h.step();

@@ -12,7 +12,7 @@ use renderer::trace_scene::{GeometrySettings, TraceScene};
 fn run(local: usize, workers: usize) -> FilmView {
     let p = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/scenes/teapot_car_paint.toml");
     let mut s = import::load(&p).expect("the car paint scene loads").scene;
-    if let Some(e) = s.environment.as_mut() {
+    if let Some(e) = s.shading.environment.as_mut() {
         e.samples = 4;
     }
     let ts = TraceScene::build(&s, &GeometrySettings::default());

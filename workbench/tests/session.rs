@@ -217,17 +217,17 @@ fn shading_edits_reach_a_worker_without_the_geometry_and_render_the_same_bits() 
     // Ten edits: material colours and shininess, a light, a cutting plane.
     let mut edited = s;
     for k in 0..10 {
-        let n = edited.materials.len();
-        let m = &mut edited.materials[k % n];
+        let n = edited.shading.materials.len();
+        let m = &mut edited.shading.materials[k % n];
         m.diffuse = DVec3::new(0.1 * k as f64, 0.5, 1.0 - 0.1 * k as f64);
         m.shininess = 10.0 + k as f64;
         if k == 4 {
-            edited.lights =
+            edited.shading.lights =
                 vec![renderer::scene::Light::Directional { towards: DVec3::new(1.0, 2.0, 0.5), intensity: DVec3::ONE }];
         }
         if k == 7 {
             let c = edited.bounds().center();
-            edited.clip_planes = vec![renderer::scene::ClipPlane { point: c, normal: DVec3::X }];
+            edited.shading.clip_planes = vec![renderer::scene::ClipPlane { point: c, normal: DVec3::X }];
         }
         session.set_scene(Arc::new(edited.clone()), ts.clone()).expect("send");
     }

@@ -480,9 +480,9 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             Some(c) => match colours.iter().find(|(k, _)| *k == c) {
                 Some(&(_, m)) => m,
                 None => {
-                    let m = scene.materials.len() as u32;
+                    let m = scene.shading.materials.len() as u32;
                     let name = format!("iges rgb {:.2} {:.2} {:.2}", c.x, c.y, c.z);
-                    scene.materials.push(Material { name, diffuse: c, ..Material::default() });
+                    scene.shading.materials.push(Material { name, diffuse: c, ..Material::default() });
                     colours.push((c, m));
                     m
                 }
@@ -545,7 +545,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     report.loops += t.loops.len();
                     let ts = TrimSurface { loops: t.loops };
                     report.trim_segments += ts.segment_count();
-                    scene.trim_surfaces.push(ts);
+                    scene.geometry_mut().trim_surfaces.push(ts);
                     trimmed = true;
                 }
                 Err(err) => warn(
@@ -577,7 +577,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             *report.patch_kinds.entry((m, n, patch.is_rational())).or_insert(0) += 1;
             if trimmed {
                 let index = scene.patches.len() as u32;
-                scene.patch_trims.push(PatchTrim {
+                scene.geometry_mut().patch_trims.push(PatchTrim {
                     patch: index,
                     surface: surface_index,
                     s: c.s,
@@ -585,12 +585,13 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                     angular: c.angular,
                 });
             }
-            scene.patches.push(ScenePatch { patch, material });
+            scene.geometry_mut().patches.push(ScenePatch { patch, material });
         }
         report.max_error = report.max_error.max(surface_error);
         let (degree, rational) = j.surface.degree();
-        scene.origins.push(PatchOrigin {
-            patches: first_patch..scene.patches.len() as u32,
+        let end = scene.patches.len() as u32;
+        scene.geometry_mut().origins.push(PatchOrigin {
+            patches: first_patch..end,
             file: path.display().to_string(),
             entity: j.top.etype,
             de_line: j.top.de,
@@ -602,7 +603,7 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
             max_error: surface_error,
         });
     }
-    scene.parts = parts(&model, &jobs, &scene.origins, path);
+    scene.geometry_mut().parts = parts(&model, &jobs, &scene.origins, path);
     report.patches = scene.patches.len();
     report.rms_error = if samples > 0 { (sum_sq / samples as f64).sqrt() } else { 0.0 };
     report.seconds = start.elapsed().as_secs_f64();

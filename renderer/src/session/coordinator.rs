@@ -237,6 +237,14 @@ impl Coordinator {
                     (scene, trace) = (s, t);
                     new_scene = true;
                 }
+                Command::Shading(sh) => {
+                    scene = Arc::new(Scene {
+                        geometry: scene.geometry.clone(),
+                        shading: (*sh).clone(),
+                        camera: scene.camera,
+                    });
+                    new_scene = true;
+                }
             }
             msg = self.commands.try_recv().ok();
         }

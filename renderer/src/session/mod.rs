@@ -35,7 +35,7 @@ use std::time::Duration;
 use crossbeam::channel::{Sender, unbounded};
 
 use crate::camera::Camera;
-use crate::scene::Scene;
+use crate::scene::{Scene, Shading};
 use crate::trace_scene::TraceScene;
 
 pub use film::FilmView;
@@ -98,6 +98,8 @@ pub enum Command {
     Settings(SessionSettings),
     /// A new scene snapshot (the caller builds the `TraceScene`, off the UI thread).
     Scene(Arc<Scene>, Arc<TraceScene>),
+    /// New shading on the geometry in use: nothing is built, and workers get the shading alone.
+    Shading(Arc<Shading>),
     Stop,
 }
 
@@ -243,6 +245,12 @@ impl RenderSession {
         self.send(Command::Scene(scene, trace))
     }
 
+    /// New shading (materials, lights, environment, cutting planes, background) on the
+    /// geometry in use.
+    pub fn set_shading(&self, shading: Arc<Shading>) -> Result<u64, SessionError> {
+        self.send(Command::Shading(shading))
+    }
+
     /// The newest generation asked for.
     pub fn generation(&self) -> u64 {
         self.shared.generation.load(Ordering::Acquire)
@@ -311,8 +319,10 @@ mod tests {
             let (i, j) = ((k % 4) as f64, (k / 4) as f64);
             DVec3::new(i / 1.5 - 1.0, j / 1.5 - 1.0, if (k * 7) % 3 == 0 { 0.6 } else { 0.0 })
         });
-        let s =
-            Scene { patches: vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 }], ..Scene::default() };
+        let s = Scene::from(crate::scene::Geometry {
+            patches: vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 }],
+            ..Default::default()
+        });
         let ts = TraceScene::build(&s, &GeometrySettings::default());
         let cam = Camera::look_at(DVec3::new(0.5, -2.0, 2.5), DVec3::ZERO, DVec3::Z, 50.0);
         (Arc::new(s), Arc::new(ts), cam)

@@ -24,7 +24,7 @@ use crate::material::btf::file as btf_file;
 use crate::material::btf::surface::BtfMapping;
 use crate::material::shaders::Shader;
 use crate::material::texture::Texture;
-use crate::scene::{ClipPlane, Environment, Light, Material, Scene, ScenePatch, SceneTriangle};
+use crate::scene::{ClipPlane, Environment, Geometry, Light, Material, Scene, ScenePatch, SceneTriangle, Shading};
 use crate::trace_scene::GeometrySettings;
 use crate::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
 
@@ -289,25 +289,17 @@ fn get_patch(r: &mut WireReader) -> Result<Patch, WireError> {
 
 /// The whole scene as bytes.
 pub fn encode_scene(s: &Scene) -> Vec<u8> {
-    let Scene {
+    let Scene { geometry, shading, camera } = s;
+    let Geometry {
         patches,
         triangles,
-        materials,
-        lights,
-        camera,
-        background,
-        ambient,
         trim_surfaces,
         patch_trims,
-        environment,
         // Names and provenance are the workbench's: workers only render.
         parts: _,
         origins: _,
-        // Variants are applied to `materials` before a scene is sent.
-        variants: _,
-        clip_planes,
-        btfs,
-    } = s;
+    } = &**geometry;
+
     let mut w = WireWriter { buf: Vec::with_capacity(64 + patches.len() * 388 + triangles.len() * 150) };
     w.u64(patches.len() as u64);
     for p in patches {
@@ -343,7 +335,7 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
         None => w.u8(0),
     }
     put_trims(&mut w, trim_surfaces, patch_trims);
-    put_shading(&mut w, materials, lights, (background, ambient), environment, clip_planes, btfs);
+    put_shading(&mut w, shading);
     w.buf
 }
 
@@ -352,19 +344,22 @@ pub fn encode_scene(s: &Scene) -> Vec<u8> {
 /// the geometry built ([`decode_shading_into`]).
 pub fn encode_shading(s: &Scene) -> Vec<u8> {
     let mut w = WireWriter::default();
-    put_shading(&mut w, &s.materials, &s.lights, (&s.background, &s.ambient), &s.environment, &s.clip_planes, &s.btfs);
+    put_shading(&mut w, &s.shading);
     w.buf
 }
 
-fn put_shading(
-    w: &mut WireWriter,
-    materials: &[Material],
-    lights: &[Light],
-    (background, ambient): (&DVec3, &DVec3),
-    environment: &Option<Environment>,
-    clip_planes: &[ClipPlane],
-    btfs: &[std::sync::Arc<crate::material::btf::compressed::Btf>],
-) {
+fn put_shading(w: &mut WireWriter, shading: &Shading) {
+    let Shading {
+        materials,
+        lights,
+        background,
+        ambient,
+        environment,
+        // Variants are applied to `materials` before a scene is sent.
+        variants: _,
+        clip_planes,
+        btfs,
+    } = shading;
     w.u64(materials.len() as u64);
     materials.iter().for_each(|m| put_material(w, m));
     w.u64(lights.len() as u64);
@@ -483,7 +478,8 @@ pub fn decode_scene(bytes: &[u8]) -> Result<Scene, WireError> {
     let camera = if r.bool("camera flag")? { Some(get_camera(&mut r)?) } else { None };
     let (trim_surfaces, patch_trims) = get_trims(&mut r)?;
     // Parts, origins and variants stay empty: they are not sent (see `encode_scene`).
-    let mut scene = Scene { patches, triangles, camera, trim_surfaces, patch_trims, ..Scene::default() };
+    let geometry = Geometry { patches, triangles, trim_surfaces, patch_trims, ..Geometry::default() };
+    let mut scene = Scene { geometry: std::sync::Arc::new(geometry), camera, ..Scene::default() };
     get_shading(&mut r, &mut scene)?;
     r.finish()?;
     Ok(scene)
@@ -532,8 +528,9 @@ fn get_shading(r: &mut WireReader, scene: &mut Scene) -> Result<(), WireError> {
         let b = btf_file::decode(r.bytes("btf")?).map_err(|_| WireError::Invalid { what: "btf", value: k as u64 })?;
         btfs.push(std::sync::Arc::new(b));
     }
-    (scene.materials, scene.lights, scene.background, scene.ambient) = (materials, lights, background, ambient);
-    (scene.environment, scene.clip_planes, scene.btfs) = (environment, clip_planes, btfs);
+    (scene.shading.materials, scene.shading.lights, scene.shading.background, scene.shading.ambient) =
+        (materials, lights, background, ambient);
+    (scene.shading.environment, scene.shading.clip_planes, scene.shading.btfs) = (environment, clip_planes, btfs);
     Ok(())
 }
 
@@ -545,35 +542,40 @@ mod tests {
     fn sample_scene() -> Scene {
         let cp = std::array::from_fn(|k| DVec3::new((k % 4) as f64, (k / 4) as f64, 0.1 * k as f64));
         Scene {
-            patches: vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 1 }],
-            triangles: vec![SceneTriangle {
-                tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] },
-                normals: Some([DVec3::Z; 3]),
-                uv: Some([glam::DVec2::ZERO, glam::DVec2::X, glam::DVec2::Y]),
-                material: 0,
-            }],
-            materials: vec![
-                Material::default(),
-                Material {
-                    name: "red".into(),
-                    texture: Texture::new(
-                        "wood.png".into(),
-                        2,
-                        1,
-                        vec![glam::Vec3::ONE, glam::Vec3::X],
-                        glam::DVec2::new(2.0, 3.0),
-                    ),
-                    ..Material::default()
-                },
-            ],
-            lights: vec![Light::Point { position: DVec3::ONE, intensity: DVec3::splat(2.0) }],
+            geometry: std::sync::Arc::new(crate::scene::Geometry {
+                patches: vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 1 }],
+                triangles: vec![SceneTriangle {
+                    tri: Triangle { v: [DVec3::ZERO, DVec3::X, DVec3::Y] },
+                    normals: Some([DVec3::Z; 3]),
+                    uv: Some([glam::DVec2::ZERO, glam::DVec2::X, glam::DVec2::Y]),
+                    material: 0,
+                }],
+                trim_surfaces: vec![TrimSurface {
+                    loops: vec![TrimLoop { segments: vec![TrimSegment::line(glam::DVec2::ZERO, glam::DVec2::X)] }],
+                }],
+                patch_trims: vec![PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 2.0], angular: true }],
+                ..Default::default()
+            }),
+            shading: crate::scene::Shading {
+                materials: vec![
+                    Material::default(),
+                    Material {
+                        name: "red".into(),
+                        texture: Texture::new(
+                            "wood.png".into(),
+                            2,
+                            1,
+                            vec![glam::Vec3::ONE, glam::Vec3::X],
+                            glam::DVec2::new(2.0, 3.0),
+                        ),
+                        ..Material::default()
+                    },
+                ],
+                lights: vec![Light::Point { position: DVec3::ONE, intensity: DVec3::splat(2.0) }],
+                clip_planes: vec![ClipPlane { point: DVec3::new(0.5, 0.0, 0.0), normal: -DVec3::X }],
+                ..Default::default()
+            },
             camera: Some(Camera::look_at(DVec3::Z * 5.0, DVec3::ZERO, DVec3::Y, 30.0)),
-            trim_surfaces: vec![TrimSurface {
-                loops: vec![TrimLoop { segments: vec![TrimSegment::line(glam::DVec2::ZERO, glam::DVec2::X)] }],
-            }],
-            patch_trims: vec![PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 2.0], angular: true }],
-            clip_planes: vec![ClipPlane { point: DVec3::new(0.5, 0.0, 0.0), normal: -DVec3::X }],
-            ..Scene::default()
         }
     }
 
@@ -589,9 +591,9 @@ mod tests {
         use crate::material::btf::{CompressSettings, MaterialKind, generate};
         let mut s = sample_scene();
         let settings = CompressSettings { clusters: 1, components: 1, iterations: 1, reassign: 1 };
-        s.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 1, &settings))];
+        s.shading.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 1, &settings))];
         let mapping = BtfMapping { scale: 4.0, rotation: 0.5, scheme: Scheme::Barycentric };
-        s.materials[1].shader = Some(Shader::Btf { btf: 0, mapping });
+        s.shading.materials[1].shader = Some(Shader::Btf { btf: 0, mapping });
         let bytes = encode_scene(&s);
         assert_eq!(decode_scene(&bytes), Ok(s));
         for n in [bytes.len() - 1, bytes.len() - 9, bytes.len() / 2] {

@@ -13,7 +13,7 @@ use crate::geometry::subpatch::SubPatch;
 use crate::geometry::triangle::Triangle;
 use crate::math::Aabb;
 use crate::sampling::mix64;
-use crate::scene::Scene;
+use crate::scene::Geometry;
 use crate::session::scene_wire::{put_geometry_settings, put_patch, put_trims};
 use crate::session::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_at};
 use crate::trace_scene::{BuildStats, GeometrySettings};
@@ -30,7 +30,7 @@ const NODE_BYTES: usize = 128;
 
 /// The key of `scene`'s build under these settings: a hash of its patches, triangles and
 /// trims, the settings and [`VERSION`] (materials, lights and names do not change the build).
-pub fn key(scene: &Scene, settings: &GeometrySettings, trim: &TrimBuildSettings) -> u64 {
+pub fn key(scene: &Geometry, settings: &GeometrySettings, trim: &TrimBuildSettings) -> u64 {
     let mut h = content_hash(&VERSION.to_le_bytes());
     let mut w = WireWriter::default();
     let fold = |w: &mut WireWriter, h: &mut u64| {
@@ -142,7 +142,7 @@ pub enum CacheMiss {
 pub fn decode(
     bytes: &[u8],
     key: u64,
-    scene: &Scene,
+    scene: &Geometry,
     settings: &GeometrySettings,
     trim: &TrimBuildSettings,
 ) -> Result<TraceScene, CacheMiss> {
@@ -274,7 +274,7 @@ mod tests {
     use crate::scene::ScenePatch;
     use glam::DVec3;
 
-    fn scene() -> Scene {
+    fn scene() -> Geometry {
         let mut patches = Vec::new();
         for k in 0..40 {
             let cp: [DVec3; 16] = std::array::from_fn(|i| {
@@ -283,7 +283,7 @@ mod tests {
             });
             patches.push(ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 });
         }
-        Scene { patches, ..Scene::default() }
+        Geometry { patches, ..Default::default() }
     }
 
     #[test]

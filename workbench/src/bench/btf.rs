@@ -312,9 +312,9 @@ fn frame_cost(rep: &mut Report, btf: &Btf, quick: bool) -> anyhow::Result<()> {
     let path = data("envmaps/studio_small_03_1k.hdr");
     let (map, _) = import::envmap::load_envmap(&path).with_context(|| format!("bench data {}", path.display()))?;
     let samples = 16;
-    scene.environment = Some(Environment::new(map, samples));
-    scene.lights = vec![Light::Point { position: DVec3::new(2.0, -4.0, 6.0), intensity: DVec3::splat(20.0) }];
-    scene.btfs = vec![Arc::new(btf.clone())];
+    scene.shading.environment = Some(Environment::new(map, samples));
+    scene.shading.lights = vec![Light::Point { position: DVec3::new(2.0, -4.0, 6.0), intensity: DVec3::splat(20.0) }];
+    scene.shading.btfs = vec![Arc::new(btf.clone())];
     let ts = TraceScene::build(&scene, &GeometrySettings::default());
     let (w, h) = if quick { (160, 120) } else { (480, 360) };
     let settings = RenderSettings { width: w, height: h, samples_per_pixel: 1 };
@@ -330,7 +330,7 @@ fn frame_cost(rep: &mut Report, btf: &Btf, quick: bool) -> anyhow::Result<()> {
         cases.push((format!("btf {}", scheme.name()), Some(Shader::Btf { btf: 0, mapping })));
     }
     for (label, shader) in cases {
-        scene.materials[0] = Material { shader, ..plain.clone() };
+        scene.shading.materials[0] = Material { shader, ..plain.clone() };
         let frame = || render(&ts, &scene, &cam, &settings, &|_, _| {});
         std::hint::black_box(frame());
         let runs = if quick { 1 } else { 3 };

@@ -30,11 +30,11 @@ fn tessellated(scene: &Scene, n: u32) -> Scene {
     for p in &scene.patches {
         tessellate(&p.patch, n, &mut tris);
     }
-    Scene {
+    Scene::from(renderer::scene::Geometry {
         patches: Vec::new(),
         triangles: tris.into_iter().map(|tri| SceneTriangle { tri, normals: None, uv: None, material: 0 }).collect(),
-        ..Scene::default()
-    }
+        ..Default::default()
+    })
 }
 
 /// The row of one configuration measured on `threads` threads.

@@ -29,7 +29,7 @@ const EDGE_RAYS: u32 = 2;
 fn exterior() -> anyhow::Result<Scene> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/exterior.toml");
     let mut s = import::load(&p).with_context(|| format!("bench scene {}", p.display()))?.scene;
-    if let Some(e) = s.environment.as_mut() {
+    if let Some(e) = s.shading.environment.as_mut() {
         e.samples = LIGHT_SAMPLES;
     }
     Ok(s)

@@ -42,7 +42,10 @@ pub fn large(min_patches: usize) -> anyhow::Result<Scene> {
                 * DMat4::from_rotation_y(angle)
                 * DMat4::from_scale(DVec3::splat(scale));
             for p in &set.patches {
-                scene.patches.push(ScenePatch { patch: p.patch.map_points(|v| m.transform_point3(v)), material: 0 });
+                scene
+                    .geometry_mut()
+                    .patches
+                    .push(ScenePatch { patch: p.patch.map_points(|v| m.transform_point3(v)), material: 0 });
             }
         }
     }

@@ -71,13 +71,13 @@ pub fn hole_plate_scene(k: usize, trimmed: bool) -> Scene {
 /// `nu x nv` plate patches, all sharing `trim` (if any) over `[0, nu] x [0, nv]`.
 pub fn plate_scene(nu: usize, nv: usize, trim: Option<TrimSurface>) -> Scene {
     let patches = plate_patches(nu, nv);
-    let mut scene = Scene {
+    let mut scene = Scene::from(renderer::scene::Geometry {
         patches: patches.iter().map(|&patch| ScenePatch { patch: patch.into(), material: 0 }).collect(),
-        ..Scene::default()
-    };
+        ..Default::default()
+    });
     if let Some(trim) = trim {
-        scene.trim_surfaces.push(trim);
-        scene.patch_trims = (0..nu * nv)
+        scene.geometry_mut().trim_surfaces.push(trim);
+        scene.geometry_mut().patch_trims = (0..nu * nv)
             .map(|p| {
                 let (i, j) = ((p % nu) as f64, (p / nu) as f64);
                 PatchTrim { patch: p as u32, surface: 0, s: [i, i + 1.0], t: [j, j + 1.0], angular: false }
@@ -105,7 +105,7 @@ pub fn ground(scene: &mut Scene) {
         (DVec3::new(-2.0, y, -2.0), DVec3::new(4.0, y, -2.0), DVec3::new(4.0, y, 4.0), DVec3::new(-2.0, y, 4.0));
     for tri in [[a, c, b], [a, d, c]] {
         let tri = renderer::geometry::triangle::Triangle { v: tri };
-        scene.triangles.push(SceneTriangle { tri, normals: None, uv: None, material: 0 });
+        scene.geometry_mut().triangles.push(SceneTriangle { tri, normals: None, uv: None, material: 0 });
     }
 }
 

@@ -170,7 +170,7 @@ impl Workbench {
                 }
             }
             Inspect::SetBtfScheme(scheme) => {
-                let btf = self.btf_index.min(self.scene.btfs.len().saturating_sub(1)) as u32;
+                let btf = self.btf_index.min(self.scene.shading.btfs.len().saturating_sub(1)) as u32;
                 let n = self.doc.set_btf_scheme(btf, scheme);
                 self.status = format!("{n} material(s) of BTF {btf} shaded with {}", scheme.name());
                 ch.shading |= n > 0;

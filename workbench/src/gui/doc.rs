@@ -65,7 +65,8 @@ pub struct Document {
 impl Document {
     pub fn new(base: Scene, path: Option<PathBuf>, warnings: Vec<String>) -> Self {
         let parts = part_states(&base);
-        let (materials, lights, environment) = (base.materials.clone(), base.lights.clone(), base.environment.clone());
+        let (materials, lights, environment) =
+            (base.shading.materials.clone(), base.shading.lights.clone(), base.shading.environment.clone());
         Self {
             path,
             base,
@@ -89,10 +90,10 @@ impl Document {
 
     /// Switches to variant `v` (`None`: the scene's own materials); material edits are dropped.
     pub fn set_variant(&mut self, v: Option<usize>) {
-        self.variant = v.filter(|&i| i < self.base.variants.len());
-        self.materials = self.base.materials.clone();
+        self.variant = v.filter(|&i| i < self.base.shading.variants.len());
+        self.materials = self.base.shading.materials.clone();
         if let Some(i) = self.variant {
-            self.base.variants[i].apply(&mut self.materials);
+            self.base.shading.variants[i].apply(&mut self.materials);
         }
     }
 
@@ -114,10 +115,10 @@ impl Document {
     /// Gives `scene` (composed from this document, now or earlier) the shading as it is now:
     /// materials, lights, environment, cutting planes.
     pub fn shade(&self, scene: &mut Scene) {
-        scene.materials = self.materials.clone();
-        scene.lights = self.lights.clone();
-        scene.environment = self.environment.clone();
-        scene.clip_planes = self.clip_planes.clone();
+        scene.shading.materials = self.materials.clone();
+        scene.shading.lights = self.lights.clone();
+        scene.shading.environment = self.environment.clone();
+        scene.shading.clip_planes = self.clip_planes.clone();
     }
 
     /// The scene to render: visible parts only, each placed, with the current shading.
@@ -157,8 +158,8 @@ impl Document {
         // Everything else (BTFs, textures, variants, ...) as loaded.
         let mut s = b.clone();
         self.shade(&mut s);
-        s.patches.clear();
-        s.triangles.clear();
+        s.geometry_mut().patches.clear();
+        s.geometry_mut().triangles.clear();
         for (i, p) in b.patches.iter().enumerate() {
             if patch_map[i] != u32::MAX {
                 let k = patch_part[i];
@@ -167,7 +168,7 @@ impl Document {
                 if matches!(placements.get(k as usize), Some(Some(_))) {
                     q.patch = p.patch.map_points(|c| place(k, c));
                 }
-                s.patches.push(q);
+                s.geometry_mut().patches.push(q);
             }
         }
         for (i, t) in b.triangles.iter().enumerate() {
@@ -177,21 +178,21 @@ impl Document {
                 q.material = assigned(k, t.material);
                 q.tri.v = t.tri.v.map(|v| place(k, v));
                 q.normals = t.normals.map(|ns| ns.map(|n| turn(k, n)));
-                s.triangles.push(q);
+                s.geometry_mut().triangles.push(q);
             }
         }
-        s.patch_trims = b
+        s.geometry_mut().patch_trims = b
             .patch_trims
             .iter()
             .filter(|t| patch_map.get(t.patch as usize).is_some_and(|&m| m != u32::MAX))
             .map(|t| renderer::trim::PatchTrim { patch: patch_map[t.patch as usize], ..*t })
             .collect();
-        s.origins = b
+        s.geometry_mut().origins = b
             .origins
             .iter()
             .filter_map(|o| Some(PatchOrigin { patches: map_range(&patch_map, &o.patches)?, ..o.clone() }))
             .collect();
-        s.parts = self
+        s.geometry_mut().parts = self
             .parts
             .iter()
             .filter(|p| p.visible)
@@ -329,12 +330,12 @@ mod tests {
     }
 
     fn doc() -> Document {
-        let base = Scene {
+        let base = Scene::from(renderer::scene::Geometry {
             patches: (0..5).map(|i| patch_at(2.0 * i as f64)).collect(),
             parts: vec![Part { name: "a".into(), patches: std::iter::once(1..3).collect(), triangles: vec![] }],
             origins: vec![PatchOrigin { patches: 2..5, name: "src".into(), ..PatchOrigin::default() }],
-            ..Scene::default()
-        };
+            ..Default::default()
+        });
         Document::new(base, None, Vec::new())
     }
 
@@ -354,6 +355,7 @@ mod tests {
         assert_eq!(d.set_btf_scheme(0, Scheme::Barycentric), 0, "nothing left to change");
         let schemes: Vec<_> = d
             .compose()
+            .shading
             .materials
             .iter()
             .map(|m| match &m.shader {

@@ -282,10 +282,14 @@ impl Workbench {
 
     /// Materials, variant, lights or cutting planes changed: same geometry, new scene.
     pub fn shading_changed(&mut self) {
+        // The geometry is shared, not copied.
         let mut s = (*self.scene).clone();
         self.doc.shade(&mut s);
-        let trace = self.trace.clone();
-        self.set_scene(Arc::new(s), trace);
+        let shading = Arc::new(s.shading.clone());
+        self.scene = Arc::new(s);
+        self.pick = None;
+        self.scenes_sent += 1;
+        self.send(|x| x.set_shading(shading));
     }
 
     /// Visibility or placement changed: build the `TraceScene` again off the UI thread.
@@ -322,7 +326,7 @@ impl Workbench {
         if let Some(d) = &mut self.light_view.draw {
             (d.x, d.y) = (x.clamp(0.0, (w.max(1) - 1) as f64) as u32, y.clamp(0.0, (h.max(1) - 1) as f64) as u32);
         }
-        let ray = clip_ray(&self.scene.clip_planes, self.camera.frame(w, h).ray(x, y));
+        let ray = clip_ray(&self.scene.shading.clip_planes, self.camera.frame(w, h).ray(x, y));
         match self.trace.intersect(&ray) {
             Some(hit) => {
                 let p = Pick::new(&hit, &self.trace, &self.scene);
@@ -370,7 +374,7 @@ impl Workbench {
         }
         let Some(path) = self.screenshot.take() else { return };
         let film = session.film();
-        let tone = self.settings.tone_map(self.scene.environment.is_some());
+        let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
         self.status = match crate::output::write_image(&film.to_film(), &path, &tone) {
             Ok(()) => {
                 format!("wrote {} ({}x{}, {} spp)", path.display(), film.width, film.height, film.samples_per_pixel)
@@ -388,7 +392,7 @@ impl Workbench {
         let due = self.last_upload.elapsed() >= Duration::from_millis(33) || st.converged;
         if self.film.is_stale(key) && (due || self.film.texture.is_none()) {
             let film = session.film();
-            let tone = self.settings.tone_map(self.scene.environment.is_some());
+            let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
             self.film.upload(ctx, &film, &tone, key);
             self.last_upload = Instant::now();
         }

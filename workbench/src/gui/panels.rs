@@ -72,7 +72,7 @@ pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds:
     }
     ui.separator();
     ui.heading("Variants");
-    let names: Vec<String> = doc.base.variants.iter().map(|v| v.name.clone()).collect();
+    let names: Vec<String> = doc.base.shading.variants.iter().map(|v| v.name.clone()).collect();
     let current = doc.variant.map_or("(scene materials)".to_owned(), |i| names[i].clone());
     let mut pick = doc.variant;
     egui::ComboBox::from_label("variant").selected_text(current).show_ui(ui, |ui| {

@@ -26,7 +26,7 @@ impl Workbench {
                 cmds.extend(self.trim_view.ui(ui, &self.scene, &self.trace, self.pick.as_ref()));
                 out.extend(cmds.into_iter().map(AppCommand::Inspect));
             }
-            SideTab::LightSamples => match &self.scene.environment {
+            SideTab::LightSamples => match &self.scene.shading.environment {
                 Some(env) => {
                     let env = env.clone();
                     self.light_view.block = self.session_settings().interleave;
@@ -37,7 +37,7 @@ impl Workbench {
                 }
             },
             SideTab::Btf => {
-                let btfs = self.scene.btfs.clone();
+                let btfs = self.scene.shading.btfs.clone();
                 if btfs.is_empty() {
                     ui.label("The scene has no BTF material.");
                     return;
