@@ -13,7 +13,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use renderer::geometry::bezier_patch::BezierPatch;
-use renderer::geometry::patch::BezierSurface;
+use renderer::geometry::surface::BezierSurface;
 
 use crate::error::ImportError;
 use crate::text::{check_index, content_lines, fields, last_line, parse_count, parse_vec3};

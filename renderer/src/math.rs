@@ -112,3 +112,73 @@ pub fn orthonormal_basis(n: DVec3) -> (DVec3, DVec3) {
     let b = n.x * n.y * a;
     (DVec3::new(1.0 + sign * n.x * n.x * a, sign * b, -sign * n.x), DVec3::new(b, sign + n.y * n.y * a, -n.y))
 }
+
+/// The cone around the mean direction of `n` containing all of them (zero vectors, from
+/// collapsed edges, excepted); half-angle sine 1 when they span more than a half-space.
+pub fn cone_of(n: &[DVec3]) -> (DVec3, f64) {
+    let scale = n.iter().map(|v| v.length()).fold(0.0, f64::max);
+    if scale == 0.0 || !scale.is_finite() {
+        return (DVec3::Z, 1.0);
+    }
+    let axis = n.iter().filter(|v| v.length() > 1e-12 * scale).map(|v| v.normalize()).sum::<DVec3>();
+    if axis.length() < 1e-9 {
+        return (DVec3::Z, 1.0);
+    }
+    let axis = axis.normalize();
+    let mut min_cos: f64 = 1.0;
+    for v in n {
+        let l = v.length();
+        if l > 1e-12 * scale {
+            min_cos = min_cos.min(axis.dot(*v) / l);
+        }
+    }
+    if min_cos <= 0.0 {
+        return (axis, 1.0);
+    }
+    (axis, (1.0 - min_cos * min_cos).max(0.0).sqrt())
+}
+
+/// `(s, t)` with `(1-s)(1-t) p0 + s(1-t) p1 + s t p2 + (1-s) t p3 = 0`, from within
+/// `[-0.25, 1.25]^2`, clamped to `[0, 1]^2`.
+pub fn inverse_bilinear(p: [(f64, f64); 4]) -> Option<(f64, f64)> {
+    inverse_bilinear_in(p, -0.25..=1.25).map(|(s, t)| (s.clamp(0.0, 1.0), t.clamp(0.0, 1.0)))
+}
+
+/// [`inverse_bilinear`] unclamped: a root with both `s` and `t` in `range`.
+pub fn inverse_bilinear_in(p: [(f64, f64); 4], range: std::ops::RangeInclusive<f64>) -> Option<(f64, f64)> {
+    let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
+    let a = p[0];
+    let e = (p[1].0 - a.0, p[1].1 - a.1);
+    let f = (p[3].0 - a.0, p[3].1 - a.1);
+    let g = (a.0 - p[1].0 + p[2].0 - p[3].0, a.1 - p[1].1 + p[2].1 - p[3].1);
+    let h = (-a.0, -a.1);
+    let (k2, k1, k0) = (cross(g, f), cross(e, f) + cross(h, g), cross(h, e));
+    let scale = k1.abs().max(k2.abs()).max(k0.abs());
+    if !(scale > 0.0) {
+        return None;
+    }
+    let solve_s = |t: f64| {
+        let (dx, dy) = (e.0 + g.0 * t, e.1 + g.1 * t);
+        if dx.abs() > dy.abs() { (h.0 - f.0 * t) / dx } else { (h.1 - f.1 * t) / dy }
+    };
+    let ok = |x: f64| range.contains(&x);
+    let pick = |t: f64| {
+        let s = solve_s(t);
+        (ok(s) && ok(t) && s.is_finite()).then_some((s, t))
+    };
+    if k2.abs() < 1e-9 * scale {
+        return pick(-k0 / k1);
+    }
+    let disc = k1 * k1 - 4.0 * k0 * k2;
+    if disc < 0.0 {
+        return None;
+    }
+    let w = disc.sqrt();
+    pick((-k1 - w) / (2.0 * k2)).or_else(|| pick((-k1 + w) / (2.0 * k2)))
+}
+
+/// The summed lengths of the two `u` edges and of the two `v` edges between `corners` (in
+/// order around the piece).
+pub fn edge_lengths(c: &[DVec3; 4]) -> (f64, f64) {
+    ((c[1] - c[0]).length() + (c[2] - c[3]).length(), (c[3] - c[0]).length() + (c[2] - c[1]).length())
+}

@@ -65,7 +65,7 @@ pub struct ConvertStats {
 /// The Bernstein basis of degree `n` (at most the renderer's, as the reader checks) at `t`.
 fn bernstein(n: usize, t: f64) -> Vec<f64> {
     let mut b = [0.0; MAX_DEGREE + 1];
-    renderer::geometry::rational_patch::bernstein(n, t, &mut b);
+    renderer::geometry::bernstein::bernstein(n, t, &mut b);
     b[..=n].to_vec()
 }
 

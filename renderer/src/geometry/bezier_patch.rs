@@ -231,6 +231,84 @@ impl BezierPatch {
     }
 }
 
+const C2: [f64; 3] = [1.0, 2.0, 1.0];
+
+const C3: [f64; 4] = [1.0, 3.0, 3.0, 1.0];
+
+const C5: [f64; 6] = [1.0, 5.0, 10.0, 10.0, 5.0, 1.0];
+
+/// The Bézier coefficients of `Su x Sv`, a patch of degree (5, 5): each is a positive
+/// combination of products of the hodographs' control vectors (Sederberg & Meyers 1988).
+pub fn normal_coefficients(p: &BezierPatch) -> [DVec3; 36] {
+    let mut du = [DVec3::ZERO; 12]; // 3 x 4: du[4 * i + j], i along u
+    let mut dv = [DVec3::ZERO; 12]; // 4 x 3: dv[3 * i + j], j along v
+    for j in 0..4 {
+        for i in 0..3 {
+            du[4 * i + j] = p.cp[4 * j + i + 1] - p.cp[4 * j + i];
+        }
+    }
+    for j in 0..3 {
+        for i in 0..4 {
+            dv[3 * i + j] = p.cp[4 * (j + 1) + i] - p.cp[4 * j + i];
+        }
+    }
+    let mut n = [DVec3::ZERO; 36];
+    for i in 0..3 {
+        for k in 0..4 {
+            let wu = C2[i] * C3[k] / C5[i + k];
+            for j in 0..4 {
+                for l in 0..3 {
+                    let w = wu * C3[j] * C2[l] / C5[j + l];
+                    n[6 * (j + l) + i + k] += du[4 * i + j].cross(dv[3 * k + l]) * w;
+                }
+            }
+        }
+    }
+    n
+}
+
+/// Whether the piece `q`, given in ray space (the two ray-plane distances and the ray
+/// parameter), is a graph over the ray's plane: the Jacobian `x_u y_v - x_v y_u` of its
+/// projection, a Bézier polynomial of degree (5, 5), has coefficients of one sign, so the
+/// ray crosses it at most once. Zero coefficients come from collapsed edges (identical
+/// control points), where the Jacobian vanishes only on the boundary.
+pub fn single_valued_in_ray_space(q: &BezierPatch) -> bool {
+    let mut du = [(0.0f64, 0.0f64); 12]; // 3 x 4: du[4 * i + j]
+    let mut dv = [(0.0f64, 0.0f64); 12]; // 4 x 3: dv[3 * i + j]
+    for j in 0..4 {
+        for i in 0..3 {
+            let d = q.cp[4 * j + i + 1] - q.cp[4 * j + i];
+            du[4 * i + j] = (d.x, d.y);
+        }
+    }
+    for j in 0..3 {
+        for i in 0..4 {
+            let d = q.cp[4 * (j + 1) + i] - q.cp[4 * j + i];
+            dv[3 * i + j] = (d.x, d.y);
+        }
+    }
+    let mut n = [0.0f64; 36];
+    for i in 0..3 {
+        for k in 0..4 {
+            let wu = C2[i] * C3[k] / C5[i + k];
+            for j in 0..4 {
+                let a = du[4 * i + j];
+                for l in 0..3 {
+                    let b = dv[3 * k + l];
+                    n[6 * (j + l) + i + k] += (a.0 * b.1 - a.1 * b.0) * (wu * C3[j] * C2[l] / C5[j + l]);
+                }
+            }
+        }
+    }
+    crate::geometry::bernstein::one_sign(n)
+}
+
+/// A cone bounding the normals `Su x Sv` of `p`: every normal lies in the cone spanned by
+/// the nonzero [`normal_coefficients`].
+pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
+    crate::math::cone_of(&normal_coefficients(p))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -290,6 +368,26 @@ mod tests {
             let n0 = p.normal(u, 0.0).expect("normal at the apex");
             let n1 = p.normal(u, 1e-4).expect("normal near the apex");
             assert!(n0.dot(n1) > 0.999, "u={u}: {n0} vs {n1}");
+        }
+    }
+
+    #[test]
+    fn cone_contains_sampled_normals() {
+        let mut cp = [DVec3::ZERO; 16];
+        for j in 0..4 {
+            for i in 0..4 {
+                let (x, y) = (i as f64 / 3.0, j as f64 / 3.0);
+                cp[4 * j + i] = DVec3::new(x, y, 0.3 * (x * 2.0).sin() * y);
+            }
+        }
+        let p = BezierPatch::new(cp);
+        let (axis, sin) = normal_cone(&p);
+        let cos_half = (1.0 - sin * sin).sqrt();
+        for a in 0..=10 {
+            for b in 0..=10 {
+                let n = p.normal(a as f64 / 10.0, b as f64 / 10.0).expect("regular");
+                assert!(n.dot(axis) >= cos_half - 1e-9);
+            }
         }
     }
 }

@@ -1,7 +1,9 @@
+pub mod bernstein;
 pub mod bezier_patch;
 pub mod patch;
 pub mod rational_patch;
 pub mod small_net;
 pub mod subpatch;
+pub mod surface;
 pub mod tessellate;
 pub mod triangle;

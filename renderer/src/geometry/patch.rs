@@ -4,11 +4,12 @@
 
 use glam::{DVec2, DVec3, DVec4};
 
+use crate::geometry::bezier_patch;
 use crate::geometry::bezier_patch::{BezierPatch, SurfacePoint};
 use crate::geometry::rational_patch::RationalPatch;
-use crate::geometry::subpatch;
-use crate::intersect::{inverse_bilinear, subdivision};
-use crate::math::{Aabb, orthonormal_basis};
+use crate::geometry::surface::{self, BezierSurface, PieceVisitor, extent_of};
+use crate::intersect::subdivision;
+use crate::math::Aabb;
 
 // The bicubic inline: the hot path reads its control points without an indirection.
 #[allow(clippy::large_enum_variant)]
@@ -130,90 +131,6 @@ impl Patch {
     }
 }
 
-/// What sub-patch splitting and ray intersection need of a Bézier patch, bicubic or rational.
-pub trait BezierSurface: Sized {
-    fn eval(&self, u: f64, v: f64) -> DVec3;
-    fn eval_derivs(&self, u: f64, v: f64) -> SurfacePoint;
-    /// The patch over `[u0, u1] x [v0, v1]`, reparametrised over `[0, 1]^2`.
-    fn restrict(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> Self;
-    fn split_u(&self, t: f64) -> (Self, Self);
-    fn split_v(&self, t: f64) -> (Self, Self);
-    /// Every control point mapped by the affine map `f` (ray space, a transform).
-    fn map_points(&self, f: impl Fn(DVec3) -> DVec3) -> Self;
-    /// Bounds of the control points, which contain the patch.
-    fn bounds(&self) -> Aabb;
-    /// `S(0, 0), S(1, 0), S(1, 1), S(0, 1)`.
-    fn corners(&self) -> [DVec3; 4];
-    /// The degree in `u` and in `v`.
-    fn degree(&self) -> [usize; 2];
-    /// The control point `(i, j)` (projected, for a rational net).
-    fn control_point(&self, i: usize, j: usize) -> DVec3;
-    /// A bound on the patch's distance from the convex hull of its corners: see
-    /// [`net_flatness`].
-    fn flatness(&self) -> f64 {
-        net_flatness(self.degree(), |i, j| self.control_point(i, j))
-    }
-    /// The Bézier coefficients of a positive multiple of `Su x Sv`, and their degree: every
-    /// normal lies in the cone they span ([`subpatch::NormalGrid`]).
-    fn normal_grid(&self) -> subpatch::NormalGrid;
-    /// Given in ray space: whether the ray crosses it at most once (the Jacobian of its
-    /// projection onto the ray planes has one sign).
-    fn single_valued_in_ray_space(&self) -> bool;
-    /// Given in ray space: the winding number of its boundary about the ray, or `None` where
-    /// the boundary passes within `tol` of it.
-    fn winding_number(&self, tol: f64) -> Option<i32>;
-    /// The lowest ray parameter of a control point (given in ray space).
-    fn min_z(&self) -> f64;
-    /// The least and greatest `n . (x, y)` over the control points (given in ray space).
-    fn extent_along(&self, n: DVec2) -> (f64, f64);
-    /// Hands `visitor` the piece over `u x v` with its points mapped by the affine `f`, in
-    /// the cheapest net type its degree allows (a rational net of degree up to 3 x 3 on the
-    /// stack).
-    fn visit_piece(&self, u: (f64, f64), v: (f64, f64), f: impl Fn(DVec3) -> DVec3, visitor: &mut impl PieceVisitor) {
-        visitor.visit(self.restrict(u.0, u.1, v.0, v.1).map_points(f));
-    }
-}
-
-/// What [`BezierSurface::visit_piece`] hands a piece to.
-pub trait PieceVisitor {
-    fn visit<Q: BezierSurface>(&mut self, piece: Q);
-}
-
-/// How far a net's control points `point(i, j)` lie from its corners' bilinear patch, which
-/// lies in the corners' convex hull: every point of the patch is a convex combination of
-/// control points, so it lies in that hull plus the same combination of their deviations.
-/// Each control point is measured from the bilinear point it projects to along the quad's
-/// normal, where that lies in the quad, else from the one at its Greville parameters
-/// `(i / m, j / n)`: the uneven parametrisation of a curved piece then costs nothing.
-pub fn net_flatness(deg: [usize; 2], point: impl Fn(usize, usize) -> DVec3) -> f64 {
-    let [m, n] = deg;
-    let c = [point(0, 0), point(m, 0), point(m, n), point(0, n)];
-    let frame = (c[2] - c[0]).cross(c[3] - c[1]).try_normalize().map(orthonormal_basis);
-    let mut flatness: f64 = 0.0;
-    for j in 0..=n {
-        for i in 0..=m {
-            let p = point(i, j);
-            let (s, t) = frame
-                .and_then(|(e1, e2)| {
-                    inverse_bilinear(c.map(|k| {
-                        let d = k - p;
-                        (d.dot(e1), d.dot(e2))
-                    }))
-                })
-                .unwrap_or((i as f64 / m as f64, j as f64 / n as f64));
-            flatness = flatness.max((p - c[0].lerp(c[1], s).lerp(c[3].lerp(c[2], s), t)).length());
-        }
-    }
-    flatness
-}
-
-pub(crate) fn extent_of(points: impl Iterator<Item = DVec3>, n: DVec2) -> (f64, f64) {
-    points.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
-        let d = n.x * p.x + n.y * p.y;
-        (lo.min(d), hi.max(d))
-    })
-}
-
 impl BezierSurface for BezierPatch {
     #[inline]
     fn eval(&self, u: f64, v: f64) -> DVec3 {
@@ -247,11 +164,11 @@ impl BezierSurface for BezierPatch {
     fn control_point(&self, i: usize, j: usize) -> DVec3 {
         self.cp[4 * j + i]
     }
-    fn normal_grid(&self) -> subpatch::NormalGrid {
-        subpatch::NormalGrid { c: subpatch::normal_coefficients(self).to_vec(), deg: [5, 5] }
+    fn normal_grid(&self) -> surface::NormalGrid {
+        surface::NormalGrid { c: bezier_patch::normal_coefficients(self).to_vec(), deg: [5, 5] }
     }
     fn single_valued_in_ray_space(&self) -> bool {
-        subpatch::single_valued_in_ray_space(self)
+        bezier_patch::single_valued_in_ray_space(self)
     }
     fn winding_number(&self, tol: f64) -> Option<i32> {
         subdivision::winding_number(self, tol)
@@ -297,9 +214,9 @@ impl BezierSurface for RationalPatch {
     fn control_point(&self, i: usize, j: usize) -> DVec3 {
         self.point(i, j)
     }
-    fn normal_grid(&self) -> subpatch::NormalGrid {
+    fn normal_grid(&self) -> surface::NormalGrid {
         let (c, deg) = self.normal_coefficients();
-        subpatch::NormalGrid { c, deg }
+        surface::NormalGrid { c, deg }
     }
     fn single_valued_in_ray_space(&self) -> bool {
         self.jacobian_has_one_sign()

@@ -11,9 +11,8 @@
 use glam::{DVec3, DVec4};
 use wide::f64x4;
 
-use crate::geometry::bezier_patch::{Lerp, SurfacePoint};
-use crate::geometry::patch::{BezierSurface, PieceVisitor};
-use crate::geometry::small_net::SmallNet;
+use crate::geometry::bernstein::{bernstein, bernstein_derivs, one_sign, restrict_grid};
+use crate::geometry::bezier_patch::SurfacePoint;
 use crate::math::Aabb;
 
 /// The highest degree in either direction (OpenCASCADE's `Geom_BSplineSurface::MaxDegree`).
@@ -41,93 +40,6 @@ pub enum RationalPatchError {
     NonFinite { index: usize },
 }
 
-/// The Bernstein basis of degree `n` at `t` (de Casteljau's triangle: stable for any degree).
-#[inline]
-pub fn bernstein<const K: usize>(n: usize, t: f64, b: &mut [f64; K]) {
-    let s = 1.0 - t;
-    b[0] = 1.0;
-    for j in 1..=n {
-        let mut saved = 0.0;
-        for x in b.iter_mut().take(j) {
-            let tmp = *x;
-            *x = saved + s * tmp;
-            saved = t * tmp;
-        }
-        b[j] = saved;
-    }
-}
-
-/// The Bernstein basis of degree `n` at `t` and its derivative,
-/// `B'_i = n (B^{n-1}_{i-1} - B^{n-1}_i)`.
-#[inline]
-pub fn bernstein_derivs<const K: usize>(n: usize, t: f64, b: &mut [f64; K], d: &mut [f64; K]) {
-    bernstein(n - 1, t, b);
-    let nf = n as f64;
-    d[0] = -nf * b[0];
-    for i in 1..n {
-        d[i] = nf * (b[i - 1] - b[i]);
-    }
-    d[n] = nf * b[n - 1];
-    // Raise b to degree n.
-    let s = 1.0 - t;
-    let mut saved = 0.0;
-    for x in b.iter_mut().take(n) {
-        let tmp = *x;
-        *x = saved + s * tmp;
-        saved = t * tmp;
-    }
-    b[n] = saved;
-}
-
-/// De Casteljau on a strided row of `n + 1` points: the row restricted to `[0, t]` (`left`)
-/// or `[t, 1]`, in place.
-#[inline]
-fn split_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t: f64, left: bool) {
-    let at = |i: usize| i * stride;
-    if left {
-        // q_k = first point of level k.
-        for k in 1..=n {
-            for i in (k..=n).rev() {
-                p[at(i)] = p[at(i - 1)].lerp_to(p[at(i)], t);
-            }
-        }
-    } else {
-        for k in 1..=n {
-            for i in 0..=n - k {
-                p[at(i)] = p[at(i)].lerp_to(p[at(i + 1)], t);
-            }
-        }
-    }
-}
-
-#[inline]
-fn restrict_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t0: f64, t1: f64) {
-    if t0 > 0.0 {
-        split_row(p, stride, n, t0, false);
-    }
-    if t1 < 1.0 {
-        let s = (t1 - t0) / (1.0 - t0);
-        split_row(p, stride, n, s, true);
-    }
-}
-
-/// The tensor-product Bézier grid of degree `deg` (`grid[i + (deg[0] + 1) j]`) restricted to
-/// `[u0, u1] x [v0, v1]`, in place.
-#[inline]
-pub fn restrict_grid<P: Lerp>(grid: &mut [P], deg: [usize; 2], u0: f64, u1: f64, v0: f64, v1: f64) {
-    let [m, n] = deg;
-    if u0 > 0.0 || u1 < 1.0 {
-        for j in 0..=n {
-            restrict_row(&mut grid[(m + 1) * j..], 1, m, u0, u1);
-        }
-    }
-    if v0 > 0.0 || v1 < 1.0 {
-        for i in 0..=m {
-            restrict_row(&mut grid[i..], m + 1, n, v0, v1);
-        }
-    }
-}
-
 /// Dispatches on a degree: `$fixed::<M, N>` unrolled for each degree up to 3 x 3 (the conics
 /// and cubics of CAD data), `$any` above.
 macro_rules! by_degree {
@@ -146,16 +58,7 @@ macro_rules! by_degree {
         }
     };
 }
-
-fn visit_small<const M: usize, const NV: usize>(
-    p: &RationalPatch,
-    u: (f64, f64),
-    v: (f64, f64),
-    f: impl Fn(DVec3) -> DVec3,
-    visitor: &mut impl PieceVisitor,
-) {
-    visitor.visit(SmallNet::<M, NV>::of(p).restrict(u.0, u.1, v.0, v.1).map_points(f));
-}
+pub(crate) use by_degree;
 
 #[inline]
 fn project(h: DVec4) -> DVec3 {
@@ -337,26 +240,6 @@ impl RationalPatch {
         crate::geometry::bezier_patch::regular_normal(|u, v| self.eval_derivs(u, v), u, v)
     }
 
-    /// See [`BezierSurface::visit_piece`]: a [`SmallNet`] up to degree 3 x 3.
-    pub fn visit_piece(
-        &self,
-        u: (f64, f64),
-        v: (f64, f64),
-        f: impl Fn(DVec3) -> DVec3,
-        visitor: &mut impl PieceVisitor,
-    ) {
-        by_degree!(
-            self.deg,
-            visit_small,
-            visitor.visit(self.restrict(u.0, u.1, v.0, v.1).map_points(f)),
-            self,
-            u,
-            v,
-            f,
-            visitor
-        )
-    }
-
     /// The patch restricted to `[u0, u1] x [v0, v1]`, reparametrised over `[0, 1]^2`.
     pub fn restrict(&self, u0: f64, u1: f64, v0: f64, v1: f64) -> RationalPatch {
         let mut cp = self.cp.clone();
@@ -437,7 +320,7 @@ impl RationalPatch {
                 scratch,
                 false,
             );
-            crate::geometry::subpatch::one_sign(scratch.out.iter().map(|[z]| *z))
+            one_sign(scratch.out.iter().map(|[z]| *z))
         })
     }
 
@@ -570,7 +453,7 @@ pub(crate) fn jacobian_one_sign_fixed<const M: usize, const NV: usize>(cp: &[DVe
             }
         }
     }
-    crate::geometry::subpatch::one_sign(out[..ow * 3 * NV].iter().copied())
+    one_sign(out[..ow * 3 * NV].iter().copied())
 }
 
 /// Working space of [`RationalPatch::trilinear_products`].

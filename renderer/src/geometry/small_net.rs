@@ -5,9 +5,9 @@
 use glam::{DVec2, DVec3, DVec4};
 
 use crate::geometry::bezier_patch::{Lerp, SurfacePoint};
-use crate::geometry::patch::{BezierSurface, extent_of};
-use crate::geometry::rational_patch::{self, RationalPatch};
-use crate::geometry::subpatch::NormalGrid;
+use crate::geometry::rational_patch::{self, RationalPatch, by_degree};
+use crate::geometry::surface::NormalGrid;
+use crate::geometry::surface::{BezierSurface, PieceVisitor, extent_of};
 use crate::intersect::subdivision;
 use crate::math::Aabb;
 
@@ -184,6 +184,38 @@ impl<const M: usize, const N: usize> BezierSurface for SmallNet<M, N> {
     }
     fn extent_along(&self, n: DVec2) -> (f64, f64) {
         extent_of(self.points().iter().copied(), n)
+    }
+}
+
+fn visit_small<const M: usize, const NV: usize>(
+    p: &RationalPatch,
+    u: (f64, f64),
+    v: (f64, f64),
+    f: impl Fn(DVec3) -> DVec3,
+    visitor: &mut impl PieceVisitor,
+) {
+    visitor.visit(SmallNet::<M, NV>::of(p).restrict(u.0, u.1, v.0, v.1).map_points(f));
+}
+
+impl RationalPatch {
+    /// See [`BezierSurface::visit_piece`]: a [`SmallNet`] up to degree 3 x 3.
+    pub fn visit_piece(
+        &self,
+        u: (f64, f64),
+        v: (f64, f64),
+        f: impl Fn(DVec3) -> DVec3,
+        visitor: &mut impl PieceVisitor,
+    ) {
+        by_degree!(
+            self.deg,
+            visit_small,
+            visitor.visit(self.restrict(u.0, u.1, v.0, v.1).map_points(f)),
+            self,
+            u,
+            v,
+            f,
+            visitor
+        )
     }
 }
 

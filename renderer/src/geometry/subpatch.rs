@@ -3,10 +3,9 @@
 
 use glam::{DVec3, Vec3};
 
-use crate::geometry::bezier_patch::BezierPatch;
-use crate::geometry::patch::{BezierSurface, Patch};
-use crate::geometry::rational_patch::restrict_grid;
-use crate::math::Aabb;
+use crate::geometry::patch::Patch;
+use crate::geometry::surface::{BezierSurface, NormalGrid};
+use crate::math::{Aabb, edge_lengths};
 
 /// How patches are split into sub-patches.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -41,7 +40,7 @@ pub struct SubPatch {
     /// The piece's corners `S(u0, v0), S(u1, v0), S(u1, v1), S(u0, v1)`, in order around it.
     pub corners: [Vec3; 4],
     /// The piece lies within this distance of its corners' convex hull (its control points'
-    /// deviation from their bilinear patch, [`crate::geometry::patch::net_flatness`]),
+    /// deviation from their bilinear patch, [`crate::geometry::surface::net_flatness`]),
     /// rounding of the corners included.
     pub slack: f32,
 }
@@ -53,143 +52,6 @@ impl SubPatch {
     pub fn may_fold_for(&self, dir: Vec3) -> bool {
         self.cone_axis.dot(dir).abs() <= self.cone_sin
     }
-}
-
-const C2: [f64; 3] = [1.0, 2.0, 1.0];
-const C3: [f64; 4] = [1.0, 3.0, 3.0, 1.0];
-const C5: [f64; 6] = [1.0, 5.0, 10.0, 10.0, 5.0, 1.0];
-
-/// The Bézier coefficients of `Su x Sv`, a patch of degree (5, 5): each is a positive
-/// combination of products of the hodographs' control vectors (Sederberg & Meyers 1988).
-pub fn normal_coefficients(p: &BezierPatch) -> [DVec3; 36] {
-    let mut du = [DVec3::ZERO; 12]; // 3 x 4: du[4 * i + j], i along u
-    let mut dv = [DVec3::ZERO; 12]; // 4 x 3: dv[3 * i + j], j along v
-    for j in 0..4 {
-        for i in 0..3 {
-            du[4 * i + j] = p.cp[4 * j + i + 1] - p.cp[4 * j + i];
-        }
-    }
-    for j in 0..3 {
-        for i in 0..4 {
-            dv[3 * i + j] = p.cp[4 * (j + 1) + i] - p.cp[4 * j + i];
-        }
-    }
-    let mut n = [DVec3::ZERO; 36];
-    for i in 0..3 {
-        for k in 0..4 {
-            let wu = C2[i] * C3[k] / C5[i + k];
-            for j in 0..4 {
-                for l in 0..3 {
-                    let w = wu * C3[j] * C2[l] / C5[j + l];
-                    n[6 * (j + l) + i + k] += du[4 * i + j].cross(dv[3 * k + l]) * w;
-                }
-            }
-        }
-    }
-    n
-}
-
-/// Whether the piece `q`, given in ray space (the two ray-plane distances and the ray
-/// parameter), is a graph over the ray's plane: the Jacobian `x_u y_v - x_v y_u` of its
-/// projection, a Bézier polynomial of degree (5, 5), has coefficients of one sign, so the
-/// ray crosses it at most once. Zero coefficients come from collapsed edges (identical
-/// control points), where the Jacobian vanishes only on the boundary.
-pub fn single_valued_in_ray_space(q: &BezierPatch) -> bool {
-    let mut du = [(0.0f64, 0.0f64); 12]; // 3 x 4: du[4 * i + j]
-    let mut dv = [(0.0f64, 0.0f64); 12]; // 4 x 3: dv[3 * i + j]
-    for j in 0..4 {
-        for i in 0..3 {
-            let d = q.cp[4 * j + i + 1] - q.cp[4 * j + i];
-            du[4 * i + j] = (d.x, d.y);
-        }
-    }
-    for j in 0..3 {
-        for i in 0..4 {
-            let d = q.cp[4 * (j + 1) + i] - q.cp[4 * j + i];
-            dv[3 * i + j] = (d.x, d.y);
-        }
-    }
-    let mut n = [0.0f64; 36];
-    for i in 0..3 {
-        for k in 0..4 {
-            let wu = C2[i] * C3[k] / C5[i + k];
-            for j in 0..4 {
-                let a = du[4 * i + j];
-                for l in 0..3 {
-                    let b = dv[3 * k + l];
-                    n[6 * (j + l) + i + k] += (a.0 * b.1 - a.1 * b.0) * (wu * C3[j] * C2[l] / C5[j + l]);
-                }
-            }
-        }
-    }
-    one_sign(n)
-}
-
-/// Whether the coefficients of a Bézier polynomial have one sign, not all zero: then the
-/// polynomial has that sign wherever it is nonzero.
-pub fn one_sign(coefficients: impl IntoIterator<Item = f64>) -> bool {
-    let (lo, hi) =
-        coefficients.into_iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), c| (lo.min(c), hi.max(c)));
-    (lo >= 0.0 && hi > 0.0) || (hi <= 0.0 && lo < 0.0)
-}
-
-/// A cone bounding the normals `Su x Sv` of `p`: every normal lies in the cone spanned by
-/// the nonzero [`normal_coefficients`].
-pub fn normal_cone(p: &BezierPatch) -> (DVec3, f64) {
-    cone_of(&normal_coefficients(p))
-}
-
-/// The Bézier coefficients `c` (of degree `deg`) of a positive multiple of a patch's `Su x Sv`:
-/// restricted to a sub-rectangle they bound that piece's normals, so a patch's are computed
-/// once for all its sub-patches.
-#[derive(Clone, Debug)]
-pub struct NormalGrid {
-    pub c: Vec<DVec3>,
-    pub deg: [usize; 2],
-}
-
-impl NormalGrid {
-    /// The coefficients of the piece over `u x v`.
-    pub fn restrict(&self, u: (f64, f64), v: (f64, f64)) -> NormalGrid {
-        let mut c = self.c.clone();
-        restrict_grid(&mut c, self.deg, u.0, u.1, v.0, v.1);
-        NormalGrid { c, deg: self.deg }
-    }
-
-    pub fn cone(&self) -> (DVec3, f64) {
-        cone_of(&self.c)
-    }
-
-    /// Whether `Su x Sv` vanishes everywhere: the patch has no area (its control points
-    /// coincide, or lie on one line).
-    pub fn has_no_area(&self) -> bool {
-        self.c.iter().all(|n| *n == DVec3::ZERO)
-    }
-}
-
-/// The cone around the mean direction of `n` containing all of them (zero vectors, from
-/// collapsed edges, excepted); half-angle sine 1 when they span more than a half-space.
-pub fn cone_of(n: &[DVec3]) -> (DVec3, f64) {
-    let scale = n.iter().map(|v| v.length()).fold(0.0, f64::max);
-    if scale == 0.0 || !scale.is_finite() {
-        return (DVec3::Z, 1.0);
-    }
-    let axis = n.iter().filter(|v| v.length() > 1e-12 * scale).map(|v| v.normalize()).sum::<DVec3>();
-    if axis.length() < 1e-9 {
-        return (DVec3::Z, 1.0);
-    }
-    let axis = axis.normalize();
-    let mut min_cos: f64 = 1.0;
-    for v in n {
-        let l = v.length();
-        if l > 1e-12 * scale {
-            min_cos = min_cos.min(axis.dot(*v) / l);
-        }
-    }
-    if min_cos <= 0.0 {
-        return (axis, 1.0);
-    }
-    (axis, (1.0 - min_cos * min_cos).max(0.0).sqrt())
 }
 
 /// A sub-patch together with its control points and bounds (build-time only).
@@ -339,15 +201,10 @@ fn split_flat<S: BezierSurface>(
     split_flat(id, b, nb, rb.0, rb.1, tol, max_sin, depth - 1, out);
 }
 
-/// The summed lengths of the two `u` edges and of the two `v` edges between `corners` (in
-/// order around the piece).
-pub fn edge_lengths(c: &[DVec3; 4]) -> (f64, f64) {
-    ((c[1] - c[0]).length() + (c[2] - c[3]).length(), (c[3] - c[0]).length() + (c[2] - c[1]).length())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::bezier_patch::BezierPatch;
 
     #[test]
     fn a_patch_without_area_has_no_sub_patches() {
@@ -359,25 +216,5 @@ mod tests {
             split_patch(0, p, Subdivision::Fixed { level: 2 }, 1.0, &mut out);
         }
         assert!(out.is_empty());
-    }
-
-    #[test]
-    fn cone_contains_sampled_normals() {
-        let mut cp = [DVec3::ZERO; 16];
-        for j in 0..4 {
-            for i in 0..4 {
-                let (x, y) = (i as f64 / 3.0, j as f64 / 3.0);
-                cp[4 * j + i] = DVec3::new(x, y, 0.3 * (x * 2.0).sin() * y);
-            }
-        }
-        let p = BezierPatch::new(cp);
-        let (axis, sin) = normal_cone(&p);
-        let cos_half = (1.0 - sin * sin).sqrt();
-        for a in 0..=10 {
-            for b in 0..=10 {
-                let n = p.normal(a as f64 / 10.0, b as f64 / 10.0).expect("regular");
-                assert!(n.dot(axis) >= cos_half - 1e-9);
-            }
-        }
     }
 }

@@ -6,9 +6,9 @@ pub mod subdivision;
 
 use glam::DVec3;
 
-use crate::geometry::patch::BezierSurface;
 use crate::geometry::subpatch::SubPatch;
-use crate::math::{Ray, orthonormal_basis};
+use crate::geometry::surface::BezierSurface;
+use crate::math::{Ray, inverse_bilinear_in, orthonormal_basis};
 use crate::stats::{self, Event};
 
 /// The ray as the intersection of two planes through it, with unit normals `n1` and `n2`:
@@ -253,43 +253,4 @@ pub fn corner_test(sub: &SubPatch, rp: &RayPlanes, t_min: f64, t_max: f64) -> Op
         }
     }
     Some(start.map_or((0.5, 0.5), |(s, t)| (s.clamp(0.0, 1.0), t.clamp(0.0, 1.0))))
-}
-
-/// `(s, t)` with `(1-s)(1-t) p0 + s(1-t) p1 + s t p2 + (1-s) t p3 = 0`, from within
-/// `[-0.25, 1.25]^2`, clamped to `[0, 1]^2`.
-pub(crate) fn inverse_bilinear(p: [(f64, f64); 4]) -> Option<(f64, f64)> {
-    inverse_bilinear_in(p, -0.25..=1.25).map(|(s, t)| (s.clamp(0.0, 1.0), t.clamp(0.0, 1.0)))
-}
-
-/// [`inverse_bilinear`] unclamped: a root with both `s` and `t` in `range`.
-fn inverse_bilinear_in(p: [(f64, f64); 4], range: std::ops::RangeInclusive<f64>) -> Option<(f64, f64)> {
-    let cross = |a: (f64, f64), b: (f64, f64)| a.0 * b.1 - a.1 * b.0;
-    let a = p[0];
-    let e = (p[1].0 - a.0, p[1].1 - a.1);
-    let f = (p[3].0 - a.0, p[3].1 - a.1);
-    let g = (a.0 - p[1].0 + p[2].0 - p[3].0, a.1 - p[1].1 + p[2].1 - p[3].1);
-    let h = (-a.0, -a.1);
-    let (k2, k1, k0) = (cross(g, f), cross(e, f) + cross(h, g), cross(h, e));
-    let scale = k1.abs().max(k2.abs()).max(k0.abs());
-    if !(scale > 0.0) {
-        return None;
-    }
-    let solve_s = |t: f64| {
-        let (dx, dy) = (e.0 + g.0 * t, e.1 + g.1 * t);
-        if dx.abs() > dy.abs() { (h.0 - f.0 * t) / dx } else { (h.1 - f.1 * t) / dy }
-    };
-    let ok = |x: f64| range.contains(&x);
-    let pick = |t: f64| {
-        let s = solve_s(t);
-        (ok(s) && ok(t) && s.is_finite()).then_some((s, t))
-    };
-    if k2.abs() < 1e-9 * scale {
-        return pick(-k0 / k1);
-    }
-    let disc = k1 * k1 - 4.0 * k0 * k2;
-    if disc < 0.0 {
-        return None;
-    }
-    let w = disc.sqrt();
-    pick((-k1 - w) / (2.0 * k2)).or_else(|| pick((-k1 + w) / (2.0 * k2)))
 }

@@ -1,7 +1,7 @@
 //! Newton iteration for `F(u, v) = (n1 . (S - o), n2 . (S - o)) = 0` (Kajiya 1982; Martin et
 //! al. 2000, "Practical ray tracing of trimmed NURBS surfaces").
 
-use crate::geometry::patch::BezierSurface;
+use crate::geometry::surface::BezierSurface;
 use crate::intersect::RayPlanes;
 use glam::DVec3;
 

@@ -7,10 +7,10 @@
 use glam::{DVec2, DVec4};
 
 use crate::geometry::bezier_patch::BezierPatch;
-use crate::geometry::patch::{BezierSurface, PieceVisitor};
 use crate::geometry::rational_patch::MAX_DEGREE;
-use crate::geometry::subpatch::edge_lengths;
+use crate::geometry::surface::{BezierSurface, PieceVisitor};
 use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, admissible, newton};
+use crate::math::edge_lengths;
 
 const MAX_DEPTH: u32 = 64;
 

@@ -130,41 +130,6 @@ impl FilmTexture {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn cam() -> Camera {
-        Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, 40.0)
-    }
-
-    #[test]
-    fn orbit_keeps_the_distance_and_the_target() {
-        let m = Motion { orbit: egui::vec2(120.0, -40.0), ..Motion::default() };
-        let c = apply(&cam(), &m, 2.0, 600.0);
-        assert_eq!(c.target, DVec3::ZERO);
-        assert!(((c.eye - c.target).length() - 10.0).abs() < 1e-9);
-        assert!(c.eye.x.abs() > 1.0 && c.eye.y.abs() > 0.5, "{}", c.eye);
-    }
-
-    #[test]
-    fn pan_moves_eye_and_target_together_and_zoom_dollies() {
-        let c = apply(&cam(), &Motion { pan: egui::vec2(100.0, 0.0), ..Motion::default() }, 2.0, 600.0);
-        assert!((c.eye - c.target - DVec3::new(0.0, 0.0, 10.0)).length() < 1e-9);
-        assert!(c.target.x < 0.0, "dragging right moves the view left: {}", c.target);
-        let z = apply(&cam(), &Motion { zoom: 100.0, ..Motion::default() }, 2.0, 600.0);
-        assert!(z.eye.z < 10.0 && z.eye.z > 0.0 && z.target == DVec3::ZERO);
-    }
-
-    #[test]
-    fn flying_forward_moves_along_the_view() {
-        let m = Motion { fly: DVec3::Z, dt: 0.5, ..Motion::default() };
-        let c = apply(&cam(), &m, 10.0, 600.0);
-        assert!((c.eye - DVec3::new(0.0, 0.0, 8.0)).length() < 1e-9, "{}", c.eye);
-        assert!((c.target - DVec3::new(0.0, 0.0, -2.0)).length() < 1e-9);
-    }
-}
-
 impl Workbench {
     /// The film, the pick overlay, camera controls and picking.
     pub(super) fn viewport(&mut self, ui: &mut Ui, dt: f32) -> Vec<AppCommand> {
@@ -232,5 +197,40 @@ impl Workbench {
             out.push(AppCommand::Pick { x: x as f64, y: y as f64 });
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cam() -> Camera {
+        Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, 40.0)
+    }
+
+    #[test]
+    fn orbit_keeps_the_distance_and_the_target() {
+        let m = Motion { orbit: egui::vec2(120.0, -40.0), ..Motion::default() };
+        let c = apply(&cam(), &m, 2.0, 600.0);
+        assert_eq!(c.target, DVec3::ZERO);
+        assert!(((c.eye - c.target).length() - 10.0).abs() < 1e-9);
+        assert!(c.eye.x.abs() > 1.0 && c.eye.y.abs() > 0.5, "{}", c.eye);
+    }
+
+    #[test]
+    fn pan_moves_eye_and_target_together_and_zoom_dollies() {
+        let c = apply(&cam(), &Motion { pan: egui::vec2(100.0, 0.0), ..Motion::default() }, 2.0, 600.0);
+        assert!((c.eye - c.target - DVec3::new(0.0, 0.0, 10.0)).length() < 1e-9);
+        assert!(c.target.x < 0.0, "dragging right moves the view left: {}", c.target);
+        let z = apply(&cam(), &Motion { zoom: 100.0, ..Motion::default() }, 2.0, 600.0);
+        assert!(z.eye.z < 10.0 && z.eye.z > 0.0 && z.target == DVec3::ZERO);
+    }
+
+    #[test]
+    fn flying_forward_moves_along_the_view() {
+        let m = Motion { fly: DVec3::Z, dt: 0.5, ..Motion::default() };
+        let c = apply(&cam(), &m, 10.0, 600.0);
+        assert!((c.eye - DVec3::new(0.0, 0.0, 8.0)).length() < 1e-9, "{}", c.eye);
+        assert!((c.target - DVec3::new(0.0, 0.0, -2.0)).length() < 1e-9);
     }
 }
