@@ -6,6 +6,7 @@ use std::path::Path;
 
 use glam::DVec3;
 use renderer::camera::Camera;
+use renderer::material::bsdf::Bsdf;
 use renderer::scene::{Light, Material, Part, Scene, ScenePatch};
 
 use crate::bezier_text::parse_newell;
@@ -22,22 +23,13 @@ pub fn default_scene() -> Scene {
     let patches = parse_newell(TEAPOT_NEWELL_TEXT, Path::new(TEAPOT_NEWELL_PATH)).expect("the embedded teapot parses");
     // z up in the file: -90 degrees about x makes it y up, the bottom on y = 0.
     let z_to_y = Transform::new(DVec3::ZERO, DVec3::new(-90.0, 0.0, 0.0), DVec3::ONE).unwrap_or(Transform::IDENTITY);
-    let ceramic = Material {
-        name: "ceramic".into(),
-        diffuse: DVec3::new(0.80, 0.42, 0.24),
-        specular: DVec3::splat(0.35),
-        shininess: 80.0,
-        shader: None,
+    let phong = |name: &str, diffuse, specular, shininess| Material {
+        name: name.into(),
+        bsdf: Bsdf::Phong { diffuse, specular, shininess },
         texture: None,
     };
-    let ground = Material {
-        name: "ground".into(),
-        diffuse: DVec3::splat(0.5),
-        specular: DVec3::ZERO,
-        shininess: 1.0,
-        shader: None,
-        texture: None,
-    };
+    let ceramic = phong("ceramic", DVec3::new(0.80, 0.42, 0.24), DVec3::splat(0.35), 80.0);
+    let ground = phong("ground", DVec3::splat(0.5), DVec3::ZERO, 1.0);
     Scene {
         geometry: std::sync::Arc::new(renderer::scene::Geometry {
             patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(&(*p).into()), material: 0 }).collect(),

@@ -7,6 +7,7 @@
 use std::path::Path;
 
 use glam::{DVec2, DVec3};
+use renderer::material::bsdf::{Bsdf, DEFAULT_PHONG};
 use renderer::scene::Material;
 
 use crate::error::{ImportError, warning};
@@ -30,7 +31,8 @@ pub fn parse_mtl(text: &str, file: &Path, warnings: &mut Vec<String>) -> Result<
                 return Err(ImportError::at(file, line, "`newmtl` without a name"));
             }
             out.retain(|m| m.name != name);
-            out.push(Material { name: name.to_owned(), specular: DVec3::ZERO, ..Material::default() });
+            let bsdf = Bsdf::Phong { diffuse: DEFAULT_PHONG.0, specular: DVec3::ZERO, shininess: DEFAULT_PHONG.2 };
+            out.push(Material { name: name.to_owned(), bsdf, texture: None });
             continue;
         }
         if !matches!(key, "Kd" | "Ks" | "Ns" | "map_Kd") {
@@ -39,9 +41,11 @@ pub fn parse_mtl(text: &str, file: &Path, warnings: &mut Vec<String>) -> Result<
         let Some(m) = out.last_mut() else {
             return Err(ImportError::at(file, line, format!("`{key}` before any `newmtl`")));
         };
+        // Every MTL material is Phong, Ks its highlight's peak as in `Bsdf::Phong`.
+        let Bsdf::Phong { diffuse, specular, shininess } = &mut m.bsdf else { continue };
         match key {
-            "Kd" => m.diffuse = color(&args, file, line, key)?,
-            "Ks" => m.specular = color(&args, file, line, key)?,
+            "Kd" => *diffuse = color(&args, file, line, key)?,
+            "Ks" => *specular = color(&args, file, line, key)?,
             "map_Kd" => {
                 let (name, scale) = map_statement(&args, file, line, warnings)?;
                 let path = file.parent().unwrap_or(Path::new(".")).join(name.replace('\\', "/"));
@@ -62,7 +66,7 @@ pub fn parse_mtl(text: &str, file: &Path, warnings: &mut Vec<String>) -> Result<
                 if !(0.0..=f32::MAX as f64).contains(&ns) {
                     return Err(ImportError::at(file, line, format!("`Ns` must be 0 to {:e}, found {ns}", f32::MAX)));
                 }
-                m.shininess = ns;
+                *shininess = ns;
             }
         }
     }
@@ -162,11 +166,13 @@ mod tests {
         let text = "# a library\nnewmtl red\nKa 0 0 0\nKd 0.8 0.1 0.1\nKs 0.5\nNs 60\nillum 2\n\nnewmtl plain\nKd 0.5 0.5 0.5\n";
         let m = parse_mtl(text, Path::new("m.mtl"), &mut Vec::new()).expect("parses");
         assert_eq!(m.len(), 2);
+        assert_eq!(m[0].name, "red");
         assert_eq!(
-            (m[0].name.as_str(), m[0].diffuse, m[0].specular, m[0].shininess),
-            ("red", DVec3::new(0.8, 0.1, 0.1), DVec3::splat(0.5), 60.0)
+            m[0].bsdf,
+            Bsdf::Phong { diffuse: DVec3::new(0.8, 0.1, 0.1), specular: DVec3::splat(0.5), shininess: 60.0 }
         );
-        assert_eq!((m[1].name.as_str(), m[1].specular), ("plain", DVec3::ZERO));
+        assert_eq!(m[1].name, "plain");
+        assert!(matches!(m[1].bsdf, Bsdf::Phong { specular: DVec3::ZERO, .. }));
         let e = |t: &str| {
             parse_mtl(t, Path::new("bad.mtl"), &mut Vec::new()).map_or_else(|e| e.to_string(), |_| String::new())
         };
@@ -196,7 +202,7 @@ mod tests {
         assert!(t.file.ends_with("check er.png"), "{}", t.file);
         assert_eq!(t.texels[0], glam::Vec3::new(1.0, 0.0, 0.0));
         // A missing image keeps the material's Kd; the offset is named as not applied.
-        assert!(m[1].texture.is_none() && m[1].diffuse == DVec3::splat(0.5));
+        assert!(m[1].texture.is_none() && m[1].bsdf.diffuse() == DVec3::splat(0.5));
         assert_eq!(warnings.len(), 2, "{warnings:?}");
         assert!(warnings[0].contains("m.mtl:6") && warnings[0].contains("-o"), "{warnings:?}");
         assert!(warnings[1].contains("m.mtl:6") && warnings[1].contains("gone.png"), "{warnings:?}");

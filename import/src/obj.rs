@@ -314,7 +314,7 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         let names: Vec<&str> = m.materials.iter().map(|m| m.name.as_str()).collect();
         assert_eq!(names, ["default", "red", "blue"]);
-        assert_eq!(m.materials[1].diffuse, DVec3::X);
+        assert_eq!(m.materials[1].bsdf.diffuse(), DVec3::X);
         assert_eq!(m.triangles.iter().map(|t| t.material).collect::<Vec<_>>(), [0, 1, 2, 1]);
         assert_eq!(m.warnings.len(), 3, "{:?}", m.warnings);
         assert!(m.warnings[0].contains("x.obj:2: material library not loaded") && m.warnings[0].contains("gone.mtl"));

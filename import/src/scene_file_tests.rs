@@ -85,9 +85,11 @@ fn every_feature_round_trips() {
     assert_eq!(s.camera, Some(Camera::look_at(DVec3::new(0.0, 2.0, 8.0), DVec3::new(0.0, 0.5, 0.0), DVec3::Y, 30.0)));
     let names: Vec<&str> = s.shading.materials.iter().map(|m| m.name.as_str()).collect();
     assert_eq!(names, ["default", "red", "blue"]);
-    assert_eq!(s.shading.materials[0].diffuse, DVec3::splat(0.5));
-    assert_eq!((s.shading.materials[1].specular, s.shading.materials[1].shininess), (DVec3::splat(0.3), 60.0));
-    assert_eq!(s.shading.materials[2].diffuse, DVec3::new(0.1, 0.1, 0.9));
+    assert_eq!(s.shading.materials[0].bsdf.diffuse(), DVec3::splat(0.5));
+    assert!(
+        matches!(s.shading.materials[1].bsdf, Bsdf::Phong { specular, shininess: 60.0, .. } if specular == DVec3::splat(0.3))
+    );
+    assert_eq!(s.shading.materials[2].bsdf.diffuse(), DVec3::new(0.1, 0.1, 0.9));
     match s.shading.lights.as_slice() {
         [Light::Directional { towards, intensity }, Light::Point { position, intensity: point }] => {
             assert!((*towards - DVec3::new(0.0, 0.6, 0.8)).length() < 1e-12);
@@ -275,8 +277,8 @@ fn variants_replace_materials_by_name_and_objects_are_parts() {
     assert_eq!(s.shading.variants[0].materials[0].0, 1, "replaces `body`, material 1");
     let mut m = s.shading.materials.clone();
     s.shading.variants[0].apply(&mut m);
-    assert_eq!(m[1].diffuse, DVec3::new(0.1, 0.2, 0.8));
-    assert!(matches!(m[1].shader, Some(Shader::CarPaint { .. })));
+    assert_eq!(m[1].bsdf.diffuse(), DVec3::new(0.1, 0.2, 0.8));
+    assert!(matches!(m[1].bsdf, Bsdf::CarPaint { .. }));
     assert!(s.shading.variants[1].materials.is_empty());
     let parts: Vec<_> = s.parts.iter().map(|p| (p.name.as_str(), p.triangles.clone())).collect();
     let one = |r: std::ops::Range<u32>| std::iter::once(r).collect::<Vec<_>>();

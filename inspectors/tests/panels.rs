@@ -362,7 +362,8 @@ fn light_sample_view_shows_the_set_the_renderer_lights_a_pixel_with() {
     let canonical = env.distribution.samples(&env.map, 9 * k, 0, 9 * k, 0);
     assert!(canonical.iter().zip(view.samples()).all(|(a, b)| a.dir != b.dir));
     // What the renderer computes at the pixel: a white Lambertian floor, nothing above it.
-    let white = renderer::scene::Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, ..Default::default() };
+    let white =
+        renderer::scene::Material { bsdf: renderer::material::bsdf::Bsdf::lambert(DVec3::ONE), ..Default::default() };
     let mut scene = Scene {
         shading: renderer::scene::Shading { materials: vec![white], ..Default::default() },
         ..Default::default()

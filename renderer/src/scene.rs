@@ -11,36 +11,24 @@ use crate::environment::EnvMap;
 use crate::environment::samples::LightDistribution;
 use crate::geometry::patch::Patch;
 use crate::geometry::triangle::Triangle;
+use crate::material::bsdf::Bsdf;
 use crate::material::btf::Btf;
-use crate::material::shaders::Shader;
 use crate::material::texture::Texture;
 use crate::trim::{PatchTrim, TrimSurface};
 
-/// A material: Phong (Lambert when `specular` is zero) unless `shader` names one of the
-/// paper's shaders (car paint, glass, mirror).
+/// A material: its scattering function and an optional texture.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Material {
     pub name: String,
-    /// Diffuse reflectance, linear RGB.
-    pub diffuse: DVec3,
-    pub specular: DVec3,
-    pub shininess: f64,
-    pub shader: Option<Shader>,
-    /// An image texture scaling `diffuse` (Phong materials only), looked up at the surface's
-    /// `(u, v)`.
+    pub bsdf: Bsdf,
+    /// An image texture scaling the diffuse reflectance ([`Bsdf::diffuse`]: Phong and car
+    /// paint), looked up at the surface's `(u, v)`.
     pub texture: Option<Texture>,
 }
 
 impl Default for Material {
     fn default() -> Self {
-        Self {
-            name: "default".into(),
-            diffuse: DVec3::splat(0.7),
-            specular: DVec3::splat(0.2),
-            shininess: 40.0,
-            shader: None,
-            texture: None,
-        }
+        Self { name: "default".into(), bsdf: Bsdf::default(), texture: None }
     }
 }
 
@@ -134,7 +122,7 @@ pub struct Shading {
     pub clip_planes: Vec<ClipPlane>,
     /// Alternative material sets the workbench switches between ([`Variant::apply`]).
     pub variants: Vec<Variant>,
-    /// The compressed BTFs that `Shader::Btf` materials name by index.
+    /// The compressed BTFs that `Bsdf::Btf` materials name by index.
     pub btfs: Vec<Arc<Btf>>,
 }
 
@@ -328,24 +316,24 @@ impl Scene {
             radiometric(format!("light {index}'s intensity"), *intensity)?;
         }
         for (material, m) in self.shading.materials.iter().enumerate() {
-            radiometric(format!("material {material} ({})'s diffuse", m.name), m.diffuse)?;
-            radiometric(format!("material {material} ({})'s specular", m.name), m.specular)?;
-            radiometric(format!("material {material} ({})'s shininess", m.name), DVec3::splat(m.shininess))?;
-            let shader_values = match m.shader {
-                Some(Shader::Phong { diffuse, specular, shininess }) => {
-                    vec![diffuse, specular, DVec3::splat(shininess)]
+            let values = match m.bsdf {
+                Bsdf::Phong { diffuse, specular, shininess } => {
+                    vec![("diffuse", diffuse), ("specular", specular), ("shininess", DVec3::splat(shininess))]
                 }
-                Some(Shader::CarPaint { base, flake, flake_shininess, coat_ior }) => {
-                    vec![base, flake, DVec3::splat(flake_shininess), DVec3::splat(coat_ior)]
-                }
-                Some(Shader::Glass { ior, tint, .. }) => vec![tint, DVec3::splat(ior)],
-                Some(Shader::Mirror { tint }) => vec![tint],
-                Some(Shader::Btf { .. }) | None => Vec::new(),
+                Bsdf::CarPaint { base, flake, flake_shininess, coat_ior } => vec![
+                    ("base", base),
+                    ("flake", flake),
+                    ("flake_shininess", DVec3::splat(flake_shininess)),
+                    ("ior", DVec3::splat(coat_ior)),
+                ],
+                Bsdf::Glass { ior, tint, .. } => vec![("tint", tint), ("ior", DVec3::splat(ior))],
+                Bsdf::Mirror { tint } => vec![("tint", tint)],
+                Bsdf::Btf { .. } => Vec::new(),
             };
-            for v in shader_values {
-                radiometric(format!("material {material} ({})'s shader parameter", m.name), v)?;
+            for (what, v) in values {
+                radiometric(format!("material {material} ({})'s {what}", m.name), v)?;
             }
-            if let Some(Shader::Btf { btf, .. }) = m.shader
+            if let Bsdf::Btf { btf, .. } = m.bsdf
                 && btf as usize >= self.shading.btfs.len()
             {
                 return Err(SceneError::BadBtf { material, btf, count: self.shading.btfs.len() });
@@ -368,7 +356,7 @@ impl Scene {
         let btf_base = sh.btfs.len() as u32;
         sh.btfs.extend(o.btfs);
         sh.materials.extend(o.materials.into_iter().map(|mut m| {
-            if let Some(Shader::Btf { btf, .. }) = &mut m.shader {
+            if let Bsdf::Btf { btf, .. } = &mut m.bsdf {
                 *btf += btf_base;
             }
             m

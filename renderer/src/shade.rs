@@ -8,8 +8,8 @@ use glam::DVec3;
 
 use crate::environment::samples::LightSample;
 use crate::material::Reflect;
+use crate::material::bsdf::{Bsdf, absorption};
 use crate::material::btf::surface::{BtfPoint, patch_mapping, planar_mapping, triangle_mapping};
-use crate::material::shaders::{Shader, absorption};
 use crate::math::Ray;
 use crate::pixel_aux::PixelAux;
 use crate::sampling::mix64;
@@ -139,42 +139,11 @@ fn trace(
     let n = if s.normal.dot(view) < 0.0 { -s.normal } else { s.normal };
     let ng = if s.geometric_normal.dot(view) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
     let visible = |wi: DVec3, dist: f64| !ts.occluded_departing(&ts.leave(&hit, ng, wi, dist * (1.0 - 1e-9)));
-    let Some(shader) = m.shader else {
-        // Plain Phong, in the intensity convention of the lights (no 1/pi); a texture scales
-        // the diffuse colour.
-        let texel = m.texture.as_ref().map(|t| t.sample(s.uv));
-        let diffuse = texel.map_or(m.diffuse, |t| m.diffuse * t);
-        let mut c = diffuse * scene.shading.ambient;
-        for (wi, dist, e) in light_rays(lights, hit.point) {
-            let cos = n.dot(wi);
-            if cos > 0.0 && visible(wi, dist) {
-                let h = (wi + view).normalize_or_zero();
-                c += e * (diffuse * cos + m.specular * n.dot(h).max(0.0).powf(m.shininess));
-            }
-        }
-        if let Some(env) = &scene.shading.environment {
-            let phong = |diffuse, specular| Shader::Phong { diffuse, specular, shininess: m.shininess };
-            let (e, plain) = match texel {
-                None => {
-                    let [e] = environment_light(env, [&phong(m.diffuse, m.specular)], n, view, key, &visible);
-                    (e, e)
-                }
-                // The diffuse and specular lobes apart, so the filter sees the light without
-                // the texture.
-                Some(t) => {
-                    let (d, sp) = (phong(m.diffuse, DVec3::ZERO), phong(DVec3::ZERO, m.specular));
-                    let lobes: [&dyn Reflect; 2] = [&d, &sp];
-                    let [d, sp] = environment_light(env, lobes, n, view, key, &visible);
-                    (d * t + sp, d + sp)
-                }
-            };
-            keep(split, e, plain, texel.unwrap_or(DVec3::ONE));
-            c += e;
-        }
-        return c;
-    };
-    let surf = Reflector::at(scene, ts, &hit, &shader, (n, view), key.seed);
-    let mut c = DVec3::ZERO;
+    // A texture scales the diffuse reflectance.
+    let texel = m.texture.as_ref().map(|t| t.sample(s.uv));
+    let bsdf = texel.map_or(m.bsdf, |t| m.bsdf.map_diffuse(|d| d * t));
+    let surf = Reflector::at(scene, ts, &hit, &bsdf, (n, view), key.seed);
+    let mut c = bsdf.ambient() * scene.shading.ambient;
     for (wi, dist, e) in light_rays(lights, hit.point) {
         let f = surf.direct(n, view, wi);
         if f != DVec3::ZERO && visible(wi, dist) {
@@ -183,12 +152,23 @@ fn trace(
         }
     }
     if let Some(env) = &scene.shading.environment {
-        let [e] = environment_light(env, [&surf], n, view, key, &visible);
-        keep(split, e, e, DVec3::ONE);
+        let (e, plain) = match texel {
+            None => {
+                let [e] = environment_light(env, [&surf], n, view, key, &visible);
+                (e, e)
+            }
+            // The diffuse lobe apart, so the filter sees the light without the texture.
+            Some(t) => {
+                let (d, rest) = m.bsdf.split_diffuse();
+                let [d, rest] = environment_light(env, [&d, &rest], n, view, key, &visible);
+                (d * t + rest, d + rest)
+            }
+        };
+        keep(split, e, plain, texel.unwrap_or(DVec3::ONE));
         c += e;
     }
     if depth + 1 < MAX_DEPTH {
-        for k in shader.specular(dir, s.normal) {
+        for k in bsdf.specular(dir, s.normal) {
             let w = weight * k.weight;
             if w.max_element() < MIN_WEIGHT {
                 continue;
@@ -197,7 +177,7 @@ fn trace(
             let side = if k.dir.dot(ng) >= 0.0 { ng } else { -ng };
             let next = ts.leave(&hit, side, k.dir, f64::INFINITY).ray;
             let mut l = trace(ts, scene, lights, &next, key, depth + 1, w, None);
-            if let (true, Shader::Glass { tint, thin: false, .. }) = (k.transmits, shader) {
+            if let (true, Bsdf::Glass { tint, thin: false, .. }) = (k.transmits, bsdf) {
                 // Inside solid glass: Beer-Lambert over the distance to the next surface.
                 if let Some(h) = ts.intersect(&next) {
                     l *= absorption(tint, h.t * next.dir.length());
@@ -247,7 +227,7 @@ fn environment_light<const K: usize>(
 
 /// What a hit reflects light with: its shader, or its BTF at the hit point.
 pub enum Reflector<'a> {
-    Shader(&'a Shader),
+    Bsdf(&'a Bsdf),
     Btf(BtfPoint<'a>),
 }
 
@@ -260,12 +240,12 @@ impl<'a> Reflector<'a> {
         scene: &'a Scene,
         ts: &TraceScene,
         hit: &Hit,
-        shader: &'a Shader,
+        shader: &'a Bsdf,
         (n, wo): (DVec3, DVec3),
         seed: u64,
     ) -> Self {
-        let Shader::Btf { btf, mapping } = shader else { return Reflector::Shader(shader) };
-        let Some(btf) = scene.shading.btfs.get(*btf as usize) else { return Reflector::Shader(shader) };
+        let Bsdf::Btf { btf, mapping } = shader else { return Reflector::Bsdf(shader) };
+        let Some(btf) = scene.shading.btfs.get(*btf as usize) else { return Reflector::Bsdf(shader) };
         let frame = match hit.kind {
             HitKind::Patch { patch, u, v, .. } => {
                 let dpdu = ts.patches[patch as usize].eval_derivs(u, v).du;
@@ -287,7 +267,7 @@ impl Reflect for Reflector<'_> {
     #[inline]
     fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
         match self {
-            Reflector::Shader(s) => s.direct(n, wo, wi),
+            Reflector::Bsdf(s) => s.direct(n, wo, wi),
             Reflector::Btf(b) => b.direct(n, wo, wi),
         }
     }

@@ -6,9 +6,9 @@ use std::path::Path;
 use freeform_tests::{flat_grid, scene_of};
 use glam::{DVec3, Vec3};
 use renderer::environment::EnvMap;
+use renderer::material::bsdf::Bsdf;
 use renderer::material::btf::surface::BtfMapping;
 use renderer::material::btf::{CompressSettings, MaterialKind, Scheme, generate};
-use renderer::material::shaders::Shader;
 use renderer::math::Ray;
 use renderer::scene::{Environment, Light, Scene};
 use renderer::session::scene_wire::{decode_scene, encode_scene};
@@ -19,8 +19,7 @@ fn flat_btf_scene(scheme: Scheme) -> Scene {
     let mut scene = scene_of(&flat_grid(2));
     let settings = CompressSettings { clusters: 1, components: 2, iterations: 1, reassign: 1 };
     scene.shading.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 2, &settings))];
-    scene.shading.materials[0].shader =
-        Some(Shader::Btf { btf: 0, mapping: BtfMapping { scale: 3.0, rotation: 0.4, scheme } });
+    scene.shading.materials[0].bsdf = Bsdf::Btf { btf: 0, mapping: BtfMapping { scale: 3.0, rotation: 0.4, scheme } };
     scene.shading.ambient = DVec3::ZERO;
     scene
 }
@@ -83,12 +82,12 @@ fn scene_files_name_generated_btfs_and_workers_receive_them() {
     let mut scene = import::scene_file::parse_scene(text, Path::new("/tmp/x.toml")).expect("parses").scene;
     // One BTF for both materials (same source and size).
     assert_eq!(scene.shading.btfs.len(), 1);
-    let Some(Shader::Btf { btf: 0, mapping }) = scene.shading.materials[1].shader else {
+    let Bsdf::Btf { btf: 0, mapping } = scene.shading.materials[1].bsdf else {
         panic!("{:?}", scene.shading.materials[1])
     };
     assert_eq!(mapping.scheme, Scheme::Barycentric);
     assert!((mapping.scale - 6.0).abs() < 1e-12 && (mapping.rotation - std::f64::consts::FRAC_PI_2).abs() < 1e-12);
-    assert!(matches!(scene.shading.materials[2].shader, Some(Shader::Btf { btf: 0, .. })));
+    assert!(matches!(scene.shading.materials[2].bsdf, Bsdf::Btf { btf: 0, .. }));
     // Workers get what they render (names of parts stay with the workbench).
     scene.geometry_mut().parts.clear();
     let back = decode_scene(&encode_scene(&scene)).expect("decodes");

@@ -84,7 +84,7 @@ fn hand_made_file_in_lf_and_crlf() {
         let p = s.patches[0].patch.eval(1.0, 0.0); // (s, t) = (1, 0): the point (1, 0, 0)
         assert!((p - DVec3::new(0.0, 11.0, 0.0)).length() < 1e-12, "{p}");
         let m = &s.shading.materials[s.patches[0].material as usize];
-        assert_eq!(m.diffuse, DVec3::new(1.0, 0.5, 0.0));
+        assert_eq!(m.bsdf.diffuse(), DVec3::new(1.0, 0.5, 0.0));
         assert!(r.report.max_error < 1e-12);
     }
 }

@@ -8,6 +8,7 @@ use std::time::Duration;
 use glam::{DVec3, Vec3};
 use renderer::camera::Camera;
 use renderer::environment::EnvMap;
+use renderer::material::bsdf::Bsdf;
 use renderer::scene::{Environment, Material, Scene};
 use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
@@ -18,17 +19,17 @@ fn scene() -> (Arc<Scene>, Arc<TraceScene>, Camera) {
     let mut s = Scene {
         shading: renderer::scene::Shading {
             materials: vec![
-                Material {
-                    name: "floor".into(),
-                    diffuse: DVec3::splat(0.7),
-                    specular: DVec3::ZERO,
-                    ..Material::default()
-                },
+                Material { name: "floor".into(), bsdf: Bsdf::lambert(DVec3::splat(0.7)), texture: None },
+                // A highlight peak of 0.6: the image this test was written with (specular 0.1
+                // in the normalised lobe, times (40 + 8) / 8).
                 Material {
                     name: "red".into(),
-                    diffuse: DVec3::new(0.7, 0.1, 0.1),
-                    specular: DVec3::splat(0.1),
-                    ..Material::default()
+                    bsdf: Bsdf::Phong {
+                        diffuse: DVec3::new(0.7, 0.1, 0.1),
+                        specular: DVec3::splat(0.6),
+                        shininess: 40.0,
+                    },
+                    texture: None,
                 },
             ],
             ambient: DVec3::ZERO,
@@ -123,8 +124,7 @@ fn silhouettes_get_no_halo_from_the_filter() {
     // pools light per sample on the square, not per pixel, so the edge pixels keep that
     // expectation (pooling per pixel lends them their neighbours' full cover: +7% of the
     // inside's value on average over the edge here, measured).
-    let white =
-        Material { name: "white".into(), diffuse: DVec3::splat(0.8), specular: DVec3::ZERO, ..Material::default() };
+    let white = Material { name: "white".into(), bsdf: Bsdf::lambert(DVec3::splat(0.8)), texture: None };
     let mut s = Scene {
         shading: renderer::scene::Shading { materials: vec![white], ambient: DVec3::ZERO, ..Default::default() },
         ..Default::default()

@@ -6,7 +6,7 @@ use std::path::Path;
 use freeform_tests::{flat_grid, scene_of};
 use glam::{DVec3, Vec3};
 use renderer::environment::EnvMap;
-use renderer::material::shaders::Shader;
+use renderer::material::bsdf::Bsdf;
 use renderer::math::Ray;
 use renderer::render::{RenderSettings, render, scene_camera};
 use renderer::scene::{Environment, Material};
@@ -25,9 +25,9 @@ fn the_scene_file_names_shaders_and_an_environment() {
     let env = s.shading.environment.as_ref().expect("an environment");
     assert_eq!((env.map.width, env.map.height, env.samples), (1024, 512, 16));
     assert!((env.map.rotation - 30f64.to_radians()).abs() < 1e-12);
-    let kinds: Vec<_> = s.shading.materials.iter().map(|m| m.shader).collect();
-    assert!(kinds.iter().any(|k| matches!(k, Some(Shader::CarPaint { coat_ior, .. }) if *coat_ior == 1.5)));
-    assert!(kinds.iter().any(|k| matches!(k, Some(Shader::Glass { thin: false, .. }))));
+    let kinds: Vec<_> = s.shading.materials.iter().map(|m| m.bsdf).collect();
+    assert!(kinds.iter().any(|k| matches!(k, Bsdf::CarPaint { coat_ior, .. } if *coat_ior == 1.5)));
+    assert!(kinds.iter().any(|k| matches!(k, Bsdf::Glass { thin: false, .. })));
 }
 
 #[test]
@@ -42,8 +42,7 @@ fn shaders_and_environment_survive_the_wire() {
 /// White Lambertian patches under a uniform white sky of 256 light samples, no other light.
 fn furnace(patches: &[renderer::geometry::bezier_patch::BezierPatch]) -> (renderer::scene::Scene, TraceScene) {
     let mut scene = scene_of(patches);
-    scene.shading.materials[0] =
-        Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0, ..Material::default() };
+    scene.shading.materials[0] = Material { bsdf: Bsdf::lambert(DVec3::ONE), ..Material::default() };
     scene.shading.ambient = DVec3::ZERO;
     let map = EnvMap::new(64, 32, vec![Vec3::ONE; 64 * 32]).expect("map");
     scene.shading.environment = Some(Environment::new(map, 256));
@@ -100,7 +99,7 @@ fn an_iges_model_in_a_scene_file_takes_its_material_and_the_map() {
     let s = import::load(&p).expect("the sunglasses scene loads").scene;
     assert_eq!(s.patches.len(), 1521);
     let lens = s.patches[0].material as usize;
-    assert!(matches!(s.shading.materials[lens].shader, Some(Shader::Glass { thin: true, .. })));
+    assert!(matches!(s.shading.materials[lens].bsdf, Bsdf::Glass { thin: true, .. }));
     assert!(s.patches.iter().all(|q| q.material as usize == lens));
     let env = s.shading.environment.as_ref().expect("the EXR map");
     assert_eq!((env.map.width, env.map.height), (1024, 512));

@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use renderer::material::bsdf::Bsdf;
 use renderer::render::{RenderSettings, render, scene_camera};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
@@ -39,7 +40,7 @@ fn point_lights_fall_off_with_the_square_of_the_distance_and_cast_shadows() {
         shading: renderer::scene::Shading { ambient: DVec3::ZERO, ..Default::default() },
         ..Default::default()
     };
-    s.shading.materials[0] = Material { diffuse: DVec3::ONE, specular: DVec3::ZERO, ..Material::default() };
+    s.shading.materials[0] = Material { bsdf: Bsdf::lambert(DVec3::ONE), ..Material::default() };
     s.geometry_mut().triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 20.0, 0));
     // A small square at height 1 over x = 4.
     s.geometry_mut().triangles.extend(import::shapes::square(DVec3::new(4.0, 1.0, 0.0), DVec3::Y, 0.5, 0));
@@ -78,7 +79,7 @@ fn scene_values_beyond_f32_or_physics_are_errors() {
         (format!("[[material]]\nname = \"m\"\ndiffuse = [1e300, 0, 0]\n{object}material = \"m\"\n"), "diffuse"),
         (
             format!("[[material]]\nname = \"g\"\nkind = \"glass\"\ntint = [1e300, 1, 1]\n{object}material = \"g\"\n"),
-            "shader parameter",
+            "material 1 (g)'s tint",
         ),
         (format!("[environment]\nfile = \"{map}\"\nintensity = 1e39\n{object}"), "`intensity` must be finite"),
         (format!("[environment]\nfile = \"{map}\"\nrotation = nan\n{object}"), "`rotation` must be finite"),

@@ -85,7 +85,7 @@ fn a_missing_texture_is_a_warning_naming_the_file_and_the_plain_colour() {
 }
 
 #[test]
-fn obj_texture_coordinates_reach_the_triangles_and_textures_need_phong() {
+fn obj_texture_coordinates_reach_the_triangles_and_textures_need_a_diffuse_colour() {
     let dir = folder("obj");
     let obj = "v 0 0 0\nv 1 0 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 1 1\nf 1/1 2/2 3/3\n";
     std::fs::write(dir.join("tri.obj"), obj).expect("write obj");
@@ -96,7 +96,7 @@ fn obj_texture_coordinates_reach_the_triangles_and_textures_need_phong() {
     let text = std::fs::read_to_string(&bad).expect("read").replace("diffuse = 1\n", "kind = \"mirror\"\n");
     std::fs::write(&bad, text).expect("write");
     let e = import::load(&bad).expect_err("a textured mirror").to_string();
-    assert!(e.contains("scene.toml") && e.contains("Phong"), "{e}");
+    assert!(e.contains("scene.toml:") && e.contains("`phong` and `car_paint`"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

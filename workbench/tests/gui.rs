@@ -9,7 +9,7 @@ use egui::{Key, Role};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::DVec3;
-use renderer::material::shaders::Shader;
+use renderer::material::bsdf::Bsdf;
 use workbench::gui::{AppCommand, Settings, Workbench};
 
 fn small() -> Settings {
@@ -117,7 +117,7 @@ fn gui_variants_switch_live_from_the_scene_file() {
     h.run_steps(3);
     click(&mut h, "blue");
     assert_eq!(h.state().doc.variant, Some(0));
-    assert_eq!(h.state().scene.shading.materials[1].diffuse, DVec3::new(0.1, 0.2, 0.8));
+    assert_eq!(h.state().scene.shading.materials[1].bsdf.diffuse(), DVec3::new(0.1, 0.2, 0.8));
     assert_eq!(h.state().settings.recent.len(), 1, "the scene is a recent file");
     let _ = std::fs::remove_dir_all(&dir);
 }
@@ -131,14 +131,15 @@ fn gui_material_panel_edits_re_render_at_once() {
     let (sent, trace) = (h.state().scenes_sent, h.state().trace.clone());
     h.get_by_role_and_label(Role::Slider, "shininess").set_value_accesskit(200.0);
     h.step();
-    assert_eq!(h.state().scene.shading.materials[0].shininess, 200.0);
+    assert!(matches!(h.state().scene.shading.materials[0].bsdf, Bsdf::Phong { shininess: 200.0, .. }));
     assert_eq!(h.state().scenes_sent, sent + 1);
     // Switch the kind to car paint: the base keeps the diffuse colour.
+    let diffuse = h.state().scene.shading.materials[0].bsdf.diffuse();
     h.get_by_role_and_label(Role::ComboBox, "kind").click();
     h.run_steps(3);
     click(&mut h, "car paint");
     let m = &h.state().scene.shading.materials[0];
-    assert!(matches!(m.shader, Some(Shader::CarPaint { base, .. }) if base == m.diffuse), "{:?}", m.shader);
+    assert!(matches!(m.bsdf, Bsdf::CarPaint { base, .. } if base == diffuse), "{:?}", m.bsdf);
     assert!(std::sync::Arc::ptr_eq(&h.state().trace, &trace), "material edits keep the built geometry");
 }
 
@@ -151,7 +152,7 @@ fn gui_a_material_edited_while_the_geometry_rebuilds_is_rendered() {
     h.state_mut().apply([AppCommand::SetPartVisible(1, false)]);
     assert!(h.state().job.is_some(), "the rebuild runs");
     let mut red = h.state().doc.materials[0].clone();
-    (red.diffuse, red.shader) = (DVec3::new(0.9, 0.05, 0.05), None);
+    red.bsdf = Bsdf::lambert(DVec3::new(0.9, 0.05, 0.05));
     h.state_mut().apply([AppCommand::SetMaterial(0, red.clone())]);
     idle(&mut h);
     assert!(h.state().scene.triangles.is_empty(), "the rebuilt scene is on show");

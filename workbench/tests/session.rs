@@ -9,6 +9,7 @@ use std::time::Duration;
 
 use renderer::camera::Camera;
 use renderer::glam::DVec3;
+use renderer::material::bsdf::Bsdf;
 use renderer::render::scene_camera;
 use renderer::scene::Scene;
 use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings, SessionStats, WorkerCommand};
@@ -219,8 +220,8 @@ fn shading_edits_reach_a_worker_without_the_geometry_and_render_the_same_bits() 
     for k in 0..10 {
         let n = edited.shading.materials.len();
         let m = &mut edited.shading.materials[k % n];
-        m.diffuse = DVec3::new(0.1 * k as f64, 0.5, 1.0 - 0.1 * k as f64);
-        m.shininess = 10.0 + k as f64;
+        let diffuse = DVec3::new(0.1 * k as f64, 0.5, 1.0 - 0.1 * k as f64);
+        m.bsdf = Bsdf::Phong { diffuse, specular: DVec3::splat(0.2), shininess: 10.0 + k as f64 };
         if k == 4 {
             edited.shading.lights =
                 vec![renderer::scene::Light::Directional { towards: DVec3::new(1.0, 2.0, 0.5), intensity: DVec3::ONE }];

@@ -46,6 +46,7 @@ use std::path::Path;
 use std::time::Instant;
 
 use glam::{DAffine3, DVec3};
+use renderer::material::bsdf::Bsdf;
 use renderer::scene::{Material, Part, PatchOrigin, Scene, ScenePatch};
 use renderer::trim::{PatchTrim, TrimSurface};
 
@@ -482,7 +483,11 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
                 None => {
                     let m = scene.shading.materials.len() as u32;
                     let name = format!("iges rgb {:.2} {:.2} {:.2}", c.x, c.y, c.z);
-                    scene.shading.materials.push(Material { name, diffuse: c, ..Material::default() });
+                    scene.shading.materials.push(Material {
+                        name,
+                        bsdf: Bsdf::default().map_diffuse(|_| c),
+                        texture: None,
+                    });
                     colours.push((c, m));
                     m
                 }

@@ -2,9 +2,9 @@
 //! ([`optics`]), car paint, glass, thin panes and mirrors ([`shaders`]). Pure functions of
 //! directions in world space, so the integrator, the tests and the workbench share them.
 
+pub mod bsdf;
 pub mod btf;
 pub mod optics;
-pub mod shaders;
 pub mod texture;
 
 use glam::DVec3;
@@ -14,9 +14,9 @@ pub trait Reflect {
     fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3;
 }
 
-impl Reflect for shaders::Shader {
+impl Reflect for bsdf::Bsdf {
     #[inline]
     fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
-        shaders::Shader::direct(self, n, wo, wi)
+        bsdf::Bsdf::direct(self, n, wo, wi)
     }
 }

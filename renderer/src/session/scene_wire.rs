@@ -19,10 +19,10 @@ use crate::geometry::rational_patch::RationalPatch;
 use crate::geometry::subpatch::Subdivision;
 use crate::geometry::triangle::Triangle;
 use crate::intersect::IntersectSettings;
+use crate::material::bsdf::Bsdf;
 use crate::material::btf::Scheme;
 use crate::material::btf::file as btf_file;
 use crate::material::btf::surface::BtfMapping;
-use crate::material::shaders::Shader;
 use crate::material::texture::Texture;
 use crate::scene::{ClipPlane, Environment, Geometry, Light, Material, Scene, ScenePatch, SceneTriangle, Shading};
 use crate::trace_scene::GeometrySettings;
@@ -92,37 +92,33 @@ pub fn get_geometry_settings(r: &mut WireReader) -> Result<GeometrySettings, Wir
 }
 
 fn put_material(w: &mut WireWriter, m: &Material) {
-    let Material { name, diffuse, specular, shininess, shader, texture } = m;
+    let Material { name, bsdf, texture } = m;
     w.str(name);
-    w.dvec3(*diffuse);
-    w.dvec3(*specular);
-    w.f64(*shininess);
-    match *shader {
-        None => w.u8(0),
-        Some(Shader::Phong { diffuse, specular, shininess }) => {
+    match *bsdf {
+        Bsdf::Phong { diffuse, specular, shininess } => {
             w.u8(1);
             w.dvec3(diffuse);
             w.dvec3(specular);
             w.f64(shininess);
         }
-        Some(Shader::CarPaint { base, flake, flake_shininess, coat_ior }) => {
+        Bsdf::CarPaint { base, flake, flake_shininess, coat_ior } => {
             w.u8(2);
             w.dvec3(base);
             w.dvec3(flake);
             w.f64(flake_shininess);
             w.f64(coat_ior);
         }
-        Some(Shader::Glass { ior, tint, thin }) => {
+        Bsdf::Glass { ior, tint, thin } => {
             w.u8(3);
             w.f64(ior);
             w.dvec3(tint);
             w.u8(thin as u8);
         }
-        Some(Shader::Mirror { tint }) => {
+        Bsdf::Mirror { tint } => {
             w.u8(4);
             w.dvec3(tint);
         }
-        Some(Shader::Btf { btf, mapping: BtfMapping { scale, rotation, scheme } }) => {
+        Bsdf::Btf { btf, mapping: BtfMapping { scale, rotation, scheme } } => {
             w.u8(5);
             w.u32(btf);
             w.f64(scale);
@@ -165,30 +161,25 @@ fn get_texture(r: &mut WireReader) -> Result<Option<Texture>, WireError> {
         .ok_or(WireError::Invalid { what: "texture size", value: n as u64 })
 }
 
-fn get_shader(r: &mut WireReader) -> Result<Option<Shader>, WireError> {
-    Ok(match r.u8("shader kind")? {
-        0 => None,
-        1 => Some(Shader::Phong {
-            diffuse: r.dvec3("shader")?,
-            specular: r.dvec3("shader")?,
-            shininess: r.f64("shader")?,
-        }),
-        2 => Some(Shader::CarPaint {
-            base: r.dvec3("shader")?,
-            flake: r.dvec3("shader")?,
-            flake_shininess: r.f64("shader")?,
-            coat_ior: r.f64("shader")?,
-        }),
-        3 => Some(Shader::Glass { ior: r.f64("shader")?, tint: r.dvec3("shader")?, thin: r.bool("shader")? }),
-        4 => Some(Shader::Mirror { tint: r.dvec3("shader")? }),
+fn get_bsdf(r: &mut WireReader) -> Result<Bsdf, WireError> {
+    Ok(match r.u8("bsdf kind")? {
+        1 => Bsdf::Phong { diffuse: r.dvec3("bsdf")?, specular: r.dvec3("bsdf")?, shininess: r.f64("bsdf")? },
+        2 => Bsdf::CarPaint {
+            base: r.dvec3("bsdf")?,
+            flake: r.dvec3("bsdf")?,
+            flake_shininess: r.f64("bsdf")?,
+            coat_ior: r.f64("bsdf")?,
+        },
+        3 => Bsdf::Glass { ior: r.f64("bsdf")?, tint: r.dvec3("bsdf")?, thin: r.bool("bsdf")? },
+        4 => Bsdf::Mirror { tint: r.dvec3("bsdf")? },
         5 => {
-            let (btf, scale, rotation) = (r.u32("shader")?, r.f64("shader")?, r.f64("shader")?);
+            let (btf, scale, rotation) = (r.u32("bsdf")?, r.f64("bsdf")?, r.f64("bsdf")?);
             let k = r.u8("btf scheme")?;
             let scheme =
                 *Scheme::ALL.get(k as usize).ok_or(WireError::Invalid { what: "btf scheme", value: k as u64 })?;
-            Some(Shader::Btf { btf, mapping: BtfMapping { scale, rotation, scheme } })
+            Bsdf::Btf { btf, mapping: BtfMapping { scale, rotation, scheme } }
         }
-        k => return Err(WireError::Invalid { what: "shader kind", value: k as u64 }),
+        k => return Err(WireError::Invalid { what: "bsdf kind", value: k as u64 }),
     })
 }
 
@@ -493,17 +484,10 @@ pub fn decode_shading_into(bytes: &[u8], scene: &mut Scene) -> Result<(), WireEr
 }
 
 fn get_shading(r: &mut WireReader, scene: &mut Scene) -> Result<(), WireError> {
-    let n = r.count(8 + 56, "materials")?;
+    let n = r.count(8 + 2, "materials")?;
     let mut materials = Vec::with_capacity(n);
     for _ in 0..n {
-        materials.push(Material {
-            name: r.str("material name")?,
-            diffuse: r.dvec3("material")?,
-            specular: r.dvec3("material")?,
-            shininess: r.f64("material")?,
-            shader: get_shader(r)?,
-            texture: get_texture(r)?,
-        });
+        materials.push(Material { name: r.str("material name")?, bsdf: get_bsdf(r)?, texture: get_texture(r)? });
     }
     let n = r.count(49, "lights")?;
     let mut lights = Vec::with_capacity(n);
@@ -593,7 +577,7 @@ mod tests {
         let settings = CompressSettings { clusters: 1, components: 1, iterations: 1, reassign: 1 };
         s.shading.btfs = vec![std::sync::Arc::new(generate(MaterialKind::Flat, 1, &settings))];
         let mapping = BtfMapping { scale: 4.0, rotation: 0.5, scheme: Scheme::Barycentric };
-        s.shading.materials[1].shader = Some(Shader::Btf { btf: 0, mapping });
+        s.shading.materials[1].bsdf = Bsdf::Btf { btf: 0, mapping };
         let bytes = encode_scene(&s);
         assert_eq!(decode_scene(&bytes), Ok(s));
         for n in [bytes.len() - 1, bytes.len() - 9, bytes.len() / 2] {

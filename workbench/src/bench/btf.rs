@@ -11,12 +11,12 @@ use std::time::Instant;
 use anyhow::Context;
 use rayon::prelude::*;
 use renderer::glam::DVec3;
+use renderer::material::bsdf::Bsdf;
 use renderer::material::btf::interpolate::taps_dir;
 use renderer::material::btf::measure::{RawBtf, TEXEL_LEN, ground_truth};
 use renderer::material::btf::microgeometry::MicroGeometry;
 use renderer::material::btf::surface::BtfMapping;
 use renderer::material::btf::{Btf, CompressSettings, MaterialKind, Role, Scheme, compress, random_pairs};
-use renderer::material::shaders::Shader;
 use renderer::render::{RenderSettings, render};
 use renderer::sampling::mix64;
 use renderer::scene::{Environment, Light, Material};
@@ -320,17 +320,14 @@ fn frame_cost(rep: &mut Report, btf: &Btf, quick: bool) -> anyhow::Result<()> {
     let settings = RenderSettings { width: w, height: h, samples_per_pixel: 1 };
     let mut md = String::from("| material | ms / frame | M samples/s | shading share |\n|---|---:|---:|---:|\n");
     let mut base = None;
-    let plain = Material { diffuse: DVec3::new(0.25, 0.13, 0.07), specular: DVec3::ZERO, ..Material::default() };
-    let mut cases = vec![(
-        "phong".to_string(),
-        Some(Shader::Phong { diffuse: plain.diffuse, specular: DVec3::splat(0.05), shininess: 18.0 }),
-    )];
+    let phong = Bsdf::Phong { diffuse: DVec3::new(0.25, 0.13, 0.07), specular: DVec3::splat(0.05), shininess: 18.0 };
+    let mut cases = vec![("phong".to_string(), phong)];
     for scheme in Scheme::ALL {
         let mapping = BtfMapping { scale: 3.0, rotation: 0.0, scheme };
-        cases.push((format!("btf {}", scheme.name()), Some(Shader::Btf { btf: 0, mapping })));
+        cases.push((format!("btf {}", scheme.name()), Bsdf::Btf { btf: 0, mapping }));
     }
-    for (label, shader) in cases {
-        scene.shading.materials[0] = Material { shader, ..plain.clone() };
+    for (label, bsdf) in cases {
+        scene.shading.materials[0] = Material { bsdf, ..Material::default() };
         let frame = || render(&ts, &scene, &cam, &settings, &|_, _| {});
         std::hint::black_box(frame());
         let runs = if quick { 1 } else { 3 };

@@ -245,7 +245,8 @@ fn edits(rep: &mut Report, scene: &Arc<Scene>, ts: &Arc<TraceScene>, cam: Camera
         for k in 0..5 {
             let t0 = Instant::now();
             let mut edited = (**scene).clone();
-            edited.shading.materials[0].diffuse = DVec3::new(0.2 * k as f64, 0.5, 0.8);
+            edited.shading.materials[0].bsdf =
+                edited.shading.materials[0].bsdf.map_diffuse(|_| DVec3::new(0.2 * k as f64, 0.5, 0.8));
             copies.push(t0.elapsed().as_secs_f64());
             let before = sent(&session);
             let t0 = Instant::now();

@@ -8,8 +8,8 @@ use std::ops::Range;
 use std::path::PathBuf;
 
 use glam::{DMat3, DVec3};
+use renderer::material::bsdf::Bsdf;
 use renderer::material::btf::Scheme;
-use renderer::material::shaders::Shader;
 use renderer::math::Aabb;
 use renderer::scene::{ClipPlane, Environment, Light, Material, Part, PatchOrigin, Scene};
 
@@ -101,7 +101,7 @@ impl Document {
     pub fn set_btf_scheme(&mut self, btf: u32, scheme: Scheme) -> usize {
         let mut changed = 0;
         for m in &mut self.materials {
-            if let Some(Shader::Btf { btf: b, mapping }) = &mut m.shader
+            if let Bsdf::Btf { btf: b, mapping } = &mut m.bsdf
                 && *b == btf
                 && mapping.scheme != scheme
             {
@@ -343,10 +343,7 @@ mod tests {
     fn a_btf_scheme_reaches_the_materials_of_that_btf_only() {
         use renderer::material::btf::surface::BtfMapping;
         let btf = |b: u32| Material {
-            shader: Some(Shader::Btf {
-                btf: b,
-                mapping: BtfMapping { scale: 1.0, rotation: 0.0, scheme: Scheme::Quadrilinear },
-            }),
+            bsdf: Bsdf::Btf { btf: b, mapping: BtfMapping { scale: 1.0, rotation: 0.0, scheme: Scheme::Quadrilinear } },
             ..Material::default()
         };
         let mut d = doc();
@@ -358,8 +355,8 @@ mod tests {
             .shading
             .materials
             .iter()
-            .map(|m| match &m.shader {
-                Some(Shader::Btf { mapping, .. }) => Some(mapping.scheme),
+            .map(|m| match &m.bsdf {
+                Bsdf::Btf { mapping, .. } => Some(mapping.scheme),
                 _ => None,
             })
             .collect();

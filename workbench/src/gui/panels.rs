@@ -3,7 +3,7 @@
 
 use egui::{DragValue, Slider, Ui};
 use glam::DVec3;
-use renderer::material::shaders::Shader;
+use renderer::material::bsdf::Bsdf;
 use renderer::math::Aabb;
 use renderer::scene::{ClipPlane, Light, Material};
 
@@ -195,28 +195,28 @@ fn color(ui: &mut Ui, label: &str, c: &mut DVec3) -> bool {
     changed
 }
 
-/// The kinds a material can be switched to, with their default parameters.
-fn kinds(m: &Material) -> [(&'static str, Option<Shader>); 5] {
+/// The kinds a material can be switched to, with their default parameters (a diffuse
+/// colour carried over).
+fn kinds(m: &Material) -> [(&'static str, Bsdf); 5] {
+    let (has_diffuse, diffuse) = (m.bsdf.has_diffuse(), m.bsdf.diffuse());
+    let diffuse = if has_diffuse { diffuse } else { Bsdf::default().diffuse() };
     [
-        ("phong", None),
-        (
-            "car paint",
-            Some(Shader::CarPaint { base: m.diffuse, flake: DVec3::splat(0.2), flake_shininess: 60.0, coat_ior: 1.5 }),
-        ),
-        ("glass", Some(Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: false })),
-        ("thin glass", Some(Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: true })),
-        ("mirror", Some(Shader::Mirror { tint: DVec3::splat(0.9) })),
+        ("phong", Bsdf::default().map_diffuse(|_| diffuse)),
+        ("car paint", Bsdf::CarPaint { base: diffuse, flake: DVec3::splat(0.2), flake_shininess: 60.0, coat_ior: 1.5 }),
+        ("glass", Bsdf::Glass { ior: 1.5, tint: DVec3::ONE, thin: false }),
+        ("thin glass", Bsdf::Glass { ior: 1.5, tint: DVec3::ONE, thin: true }),
+        ("mirror", Bsdf::Mirror { tint: DVec3::splat(0.9) }),
     ]
 }
 
 pub fn kind_name(m: &Material) -> &'static str {
-    match m.shader {
-        None | Some(Shader::Phong { .. }) => "phong",
-        Some(Shader::CarPaint { .. }) => "car paint",
-        Some(Shader::Glass { thin: false, .. }) => "glass",
-        Some(Shader::Glass { thin: true, .. }) => "thin glass",
-        Some(Shader::Mirror { .. }) => "mirror",
-        Some(Shader::Btf { .. }) => "BTF",
+    match m.bsdf {
+        Bsdf::Phong { .. } => "phong",
+        Bsdf::CarPaint { .. } => "car paint",
+        Bsdf::Glass { thin: false, .. } => "glass",
+        Bsdf::Glass { thin: true, .. } => "thin glass",
+        Bsdf::Mirror { .. } => "mirror",
+        Bsdf::Btf { .. } => "BTF",
     }
 }
 
@@ -239,7 +239,7 @@ pub fn material_panel(ui: &mut Ui, materials: &[Material]) -> Vec<AppCommand> {
                 if kind != kind_name(m)
                     && let Some((_, s)) = kinds(m).into_iter().find(|(n, _)| *n == kind)
                 {
-                    m.shader = s;
+                    m.bsdf = s;
                     changed = true;
                 }
                 changed |= shader_params(ui, m);
@@ -254,27 +254,26 @@ pub fn material_panel(ui: &mut Ui, materials: &[Material]) -> Vec<AppCommand> {
 
 fn shader_params(ui: &mut Ui, m: &mut Material) -> bool {
     let mut c = false;
-    match &mut m.shader {
-        None | Some(Shader::Phong { .. }) => {
-            c |= color(ui, "diffuse", &mut m.diffuse);
-            c |= color(ui, "specular", &mut m.specular);
-            c |= ui.add(Slider::new(&mut m.shininess, 0.0..=1000.0).logarithmic(true).text("shininess")).changed();
+    match &mut m.bsdf {
+        Bsdf::Phong { diffuse, specular, shininess } => {
+            c |= color(ui, "diffuse", diffuse);
+            c |= color(ui, "specular (highlight peak)", specular);
+            c |= ui.add(Slider::new(shininess, 0.0..=1000.0).logarithmic(true).text("shininess")).changed();
         }
-        Some(Shader::CarPaint { base, flake, flake_shininess, coat_ior }) => {
+        Bsdf::CarPaint { base, flake, flake_shininess, coat_ior } => {
             c |= color(ui, "base", base);
             c |= color(ui, "flake", flake);
             c |= ui.add(Slider::new(flake_shininess, 0.0..=1000.0).logarithmic(true).text("flake shininess")).changed();
             c |= ui.add(Slider::new(coat_ior, 1.0..=3.0).text("clear coat index")).changed();
-            m.diffuse = *base;
         }
-        Some(Shader::Glass { ior, tint, .. }) => {
+        Bsdf::Glass { ior, tint, .. } => {
             c |= ui.add(Slider::new(ior, 1.0..=3.0).text("index of refraction")).changed();
             c |= color(ui, "tint", tint);
         }
-        Some(Shader::Mirror { tint }) => {
+        Bsdf::Mirror { tint } => {
             c |= color(ui, "reflectance", tint);
         }
-        Some(Shader::Btf { btf, mapping }) => {
+        Bsdf::Btf { btf, mapping } => {
             ui.label(format!("measured material: the scene's BTF {btf} (BTF tab: its sample sphere)"));
             c |= ui.add(DragValue::new(&mut mapping.scale).speed(0.05).range(0.01..=1000.0).prefix("tiles ")).changed();
             let mut deg = mapping.rotation.to_degrees();

@@ -1,7 +1,7 @@
 //! The right-hand panel's tabs.
 
 use egui::Ui;
-use renderer::material::shaders::Shader;
+use renderer::material::bsdf::Bsdf;
 
 use super::command::AppCommand;
 use super::{SideTab, Workbench, panels};
@@ -45,7 +45,7 @@ impl Workbench {
                 // Each BTF by the materials that use it.
                 let name = |i: usize| {
                     let users: Vec<&str> = (self.doc.materials.iter())
-                        .filter(|m| matches!(m.shader, Some(Shader::Btf { btf, .. }) if btf as usize == i))
+                        .filter(|m| matches!(m.bsdf, Bsdf::Btf { btf, .. } if btf as usize == i))
                         .map(|m| m.name.as_str())
                         .collect();
                     if users.is_empty() { format!("BTF {i}") } else { format!("BTF {i}: {}", users.join(", ")) }

@@ -1,7 +1,7 @@
 //! The BTF at a hit point: texture coordinates from the patch `(u, v)` (or, on triangles, a
 //! planar projection of the hit point), scaled and rotated, and the tangent frame the
 //! directions are expressed in. [`BtfPoint::direct`] has the meaning of
-//! [`crate::material::shaders::Shader::direct`]: BRDF times cosine, for light from `wi`.
+//! [`crate::material::bsdf::Bsdf::direct`]: BRDF times cosine, for light from `wi`.
 
 use glam::{DVec2, DVec3};
 

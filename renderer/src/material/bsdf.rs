@@ -1,7 +1,8 @@
-//! The paper's shaders (section 3) as scattering functions: car paint as a Fresnel-weighted
-//! clear coat over a diffuse base with a glossy metallic-flake lobe, solid and thin glass,
-//! mirrors, and Phong. `direct` is the BRDF times the cosine for light samples; `specular`
-//! lists the perfectly specular continuations that recursive ray tracing follows.
+//! Every material's scattering function, in one convention: Phong, and the paper's shaders
+//! (section 3): car paint as a Fresnel-weighted clear coat over a diffuse base with a glossy
+//! metallic-flake lobe, solid and thin glass, mirrors; measured BTFs are named here and
+//! evaluated by the integrator. `direct` is the BRDF times the cosine for light samples;
+//! `specular` lists the perfectly specular continuations that recursive ray tracing follows.
 
 use glam::DVec3;
 
@@ -9,8 +10,10 @@ use crate::material::btf::surface::BtfMapping;
 use crate::material::optics::{fresnel_dielectric, reflect, refract, thin_pane};
 
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub enum Shader {
-    /// Lambert plus a normalised Blinn-Phong lobe.
+pub enum Bsdf {
+    /// Lambert plus the Blinn-Phong lobe `specular (n . h)^shininess / pi`: `specular` is the
+    /// highlight's peak under a light facing the surface, as the MTL format's `Ks`; the lobe's
+    /// albedo is at most `specular`.
     Phong { diffuse: DVec3, specular: DVec3, shininess: f64 },
     /// Clear coat of index `coat_ior` (mirror reflection by Fresnel) over a diffuse `base`
     /// and a glossy `flake` lobe; what the coat reflects the base does not receive.
@@ -37,33 +40,100 @@ pub struct Continuation {
     pub transmits: bool,
 }
 
-/// The Blinn-Phong lobe `(s + 8) / (8 pi) (n . h)^s` times `n . wi`: the normalisation of
-/// the half-vector form (Akenine-Moller et al., "Real-Time Rendering", 7.8), which keeps its
-/// albedo at or below one.
+/// The Blinn-Phong lobe `(n . h)^s / pi` times `n . wi` (Blinn 1977), its peak `1 / pi`
+/// whatever `s`.
 fn blinn(n: DVec3, wo: DVec3, wi: DVec3, s: f64) -> f64 {
     let h = (wo + wi).normalize_or_zero();
-    (s + 8.0) / (8.0 * std::f64::consts::PI) * n.dot(h).max(0.0).powf(s) * n.dot(wi).max(0.0)
+    n.dot(h).max(0.0).powf(s) / std::f64::consts::PI * n.dot(wi).max(0.0)
 }
 
-impl Shader {
+/// The same lobe scaled by `(s + 8) / 8` so that its albedo stays near one as `s` grows
+/// (Akenine-Moller et al., "Real-Time Rendering", 7.8): car paint's metallic flakes.
+fn normalized_blinn(n: DVec3, wo: DVec3, wi: DVec3, s: f64) -> f64 {
+    (s + 8.0) / 8.0 * blinn(n, wo, wi, s)
+}
+
+/// A material that names no kind: grey Phong.
+pub const DEFAULT_PHONG: (DVec3, DVec3, f64) = (DVec3::splat(0.7), DVec3::splat(0.2), 40.0);
+
+impl Default for Bsdf {
+    fn default() -> Self {
+        let (diffuse, specular, shininess) = DEFAULT_PHONG;
+        Bsdf::Phong { diffuse, specular, shininess }
+    }
+}
+
+impl Bsdf {
+    /// Lambert: Phong without a highlight.
+    pub fn lambert(diffuse: DVec3) -> Bsdf {
+        Bsdf::Phong { diffuse, specular: DVec3::ZERO, shininess: DEFAULT_PHONG.2 }
+    }
+
+    /// The diffuse reflectance a texture scales and ambient light lights: Phong's `diffuse`,
+    /// car paint's `base`; zero for the others.
+    pub fn diffuse(&self) -> DVec3 {
+        match *self {
+            Bsdf::Phong { diffuse, .. } => diffuse,
+            Bsdf::CarPaint { base, .. } => base,
+            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } => DVec3::ZERO,
+        }
+    }
+
+    /// The diffuse lobe alone and the rest: `direct` is their sum.
+    pub fn split_diffuse(&self) -> (Bsdf, Bsdf) {
+        let d = match *self {
+            Bsdf::Phong { diffuse, shininess, .. } => Bsdf::Phong { diffuse, specular: DVec3::ZERO, shininess },
+            Bsdf::CarPaint { base, flake_shininess, coat_ior, .. } => {
+                Bsdf::CarPaint { base, flake: DVec3::ZERO, flake_shininess, coat_ior }
+            }
+            other => return (Bsdf::Mirror { tint: DVec3::ZERO }, other),
+        };
+        (d, self.map_diffuse(|_| DVec3::ZERO))
+    }
+
+    /// The reflectance the scene's ambient light lights: Phong's diffuse (the paper's
+    /// shaders and BTFs take their light from the lights and the environment alone).
+    pub fn ambient(&self) -> DVec3 {
+        match *self {
+            Bsdf::Phong { diffuse, .. } => diffuse,
+            _ => DVec3::ZERO,
+        }
+    }
+
+    /// True where [`Bsdf::diffuse`] is a parameter (so a texture can scale it).
+    pub fn has_diffuse(&self) -> bool {
+        matches!(self, Bsdf::Phong { .. } | Bsdf::CarPaint { .. })
+    }
+
+    /// This scattering function with its diffuse reflectance replaced by `f(diffuse)`.
+    pub fn map_diffuse(&self, f: impl FnOnce(DVec3) -> DVec3) -> Bsdf {
+        let mut b = *self;
+        match &mut b {
+            Bsdf::Phong { diffuse, .. } => *diffuse = f(*diffuse),
+            Bsdf::CarPaint { base, .. } => *base = f(*base),
+            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } => {}
+        }
+        b
+    }
+
     /// `f(wo, wi) (n . wi)` for light from `wi`, with `wo` towards the viewer and `n` the
-    /// normal on the viewer's side; specular lobes are excluded (see [`Shader::specular`]).
+    /// normal on the viewer's side; specular lobes are excluded (see [`Bsdf::specular`]).
     pub fn direct(&self, n: DVec3, wo: DVec3, wi: DVec3) -> DVec3 {
         let cos_i = n.dot(wi);
         if cos_i <= 0.0 || n.dot(wo) <= 0.0 {
             return DVec3::ZERO;
         }
         match *self {
-            Shader::Phong { diffuse, specular, shininess } => {
+            Bsdf::Phong { diffuse, specular, shininess } => {
                 diffuse * (cos_i / std::f64::consts::PI) + specular * blinn(n, wo, wi, shininess)
             }
-            Shader::CarPaint { base, flake, flake_shininess, coat_ior } => {
+            Bsdf::CarPaint { base, flake, flake_shininess, coat_ior } => {
                 // Light crosses the coat twice: in along wi, out along wo.
                 let t = (1.0 - fresnel_dielectric(cos_i, 1.0, coat_ior))
                     * (1.0 - fresnel_dielectric(n.dot(wo), 1.0, coat_ior));
-                (base * (cos_i / std::f64::consts::PI) + flake * blinn(n, wo, wi, flake_shininess)) * t
+                (base * (cos_i / std::f64::consts::PI) + flake * normalized_blinn(n, wo, wi, flake_shininess)) * t
             }
-            Shader::Glass { .. } | Shader::Mirror { .. } | Shader::Btf { .. } => DVec3::ZERO,
+            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } => DVec3::ZERO,
         }
     }
 
@@ -74,20 +144,20 @@ impl Shader {
         let cos_i = -d.dot(n);
         let r = reflect(d, n);
         match *self {
-            Shader::Phong { .. } | Shader::Btf { .. } => Vec::new(),
-            Shader::CarPaint { coat_ior, .. } => {
+            Bsdf::Phong { .. } | Bsdf::Btf { .. } => Vec::new(),
+            Bsdf::CarPaint { coat_ior, .. } => {
                 let f = fresnel_dielectric(cos_i, 1.0, coat_ior);
                 vec![Continuation { dir: r, weight: DVec3::splat(f), transmits: false }]
             }
-            Shader::Mirror { tint } => vec![Continuation { dir: r, weight: tint, transmits: false }],
-            Shader::Glass { ior, tint, thin: true } => {
+            Bsdf::Mirror { tint } => vec![Continuation { dir: r, weight: tint, transmits: false }],
+            Bsdf::Glass { ior, tint, thin: true } => {
                 let (refl, trans) = thin_pane(cos_i, ior, tint);
                 vec![
                     Continuation { dir: r, weight: refl, transmits: false },
                     Continuation { dir: d, weight: trans, transmits: false },
                 ]
             }
-            Shader::Glass { ior, thin: false, .. } => {
+            Bsdf::Glass { ior, thin: false, .. } => {
                 let (n_i, n_t) = if entering { (1.0, ior) } else { (ior, 1.0) };
                 let f = fresnel_dielectric(cos_i, n_i, n_t);
                 let mut out = vec![Continuation { dir: r, weight: DVec3::splat(f), transmits: false }];
@@ -112,7 +182,7 @@ mod tests {
 
     /// `integral of direct(wo, wi) over the hemisphere` by a fine midpoint rule in
     /// (cos theta, phi), plus the specular weights: the albedo seen from `wo`.
-    fn albedo(s: &Shader, wo: DVec3) -> DVec3 {
+    fn albedo(s: &Bsdf, wo: DVec3) -> DVec3 {
         let n = DVec3::Z;
         let (nt, np) = (400, 400);
         let mut sum = DVec3::ZERO;
@@ -129,19 +199,19 @@ mod tests {
         direct + s.specular(-wo, n).iter().map(|c| c.weight).sum::<DVec3>()
     }
 
-    fn shaders() -> Vec<Shader> {
+    fn shaders() -> Vec<Bsdf> {
         vec![
-            Shader::Phong { diffuse: DVec3::splat(0.6), specular: DVec3::splat(0.3), shininess: 40.0 },
-            Shader::CarPaint {
+            Bsdf::Phong { diffuse: DVec3::splat(0.6), specular: DVec3::splat(0.3), shininess: 40.0 },
+            Bsdf::CarPaint {
                 base: DVec3::new(0.7, 0.05, 0.05),
                 flake: DVec3::splat(0.25),
                 flake_shininess: 60.0,
                 coat_ior: 1.5,
             },
-            Shader::CarPaint { base: DVec3::ONE, flake: DVec3::ZERO, flake_shininess: 1.0, coat_ior: 1.5 },
-            Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: false },
-            Shader::Glass { ior: 1.5, tint: DVec3::new(0.9, 0.95, 0.9), thin: true },
-            Shader::Mirror { tint: DVec3::splat(0.9) },
+            Bsdf::CarPaint { base: DVec3::ONE, flake: DVec3::ZERO, flake_shininess: 1.0, coat_ior: 1.5 },
+            Bsdf::Glass { ior: 1.5, tint: DVec3::ONE, thin: false },
+            Bsdf::Glass { ior: 1.5, tint: DVec3::new(0.9, 0.95, 0.9), thin: true },
+            Bsdf::Mirror { tint: DVec3::splat(0.9) },
         ]
     }
 
@@ -160,14 +230,28 @@ mod tests {
     #[test]
     fn white_lambert_under_a_white_sky_shows_its_albedo() {
         // The furnace test at the shader level: L = 1 everywhere gives radiance = albedo.
-        let s = Shader::Phong { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0 };
+        let s = Bsdf::Phong { diffuse: DVec3::ONE, specular: DVec3::ZERO, shininess: 1.0 };
         let e = albedo(&s, DVec3::new(0.3, 0.2, 0.9).normalize());
         assert!((e - DVec3::ONE).length() < 1e-4, "{e}");
     }
 
     #[test]
+    fn a_phong_highlight_peaks_at_its_specular_whatever_the_shininess() {
+        // Under a unit light (the lights' convention multiplies by pi) facing the surface and
+        // the viewer: diffuse + specular, as in the MTL format and a light-lit scene file.
+        for shininess in [0.0, 1.0, 40.0, 800.0] {
+            let s = Bsdf::Phong { diffuse: DVec3::splat(0.5), specular: DVec3::splat(0.25), shininess };
+            let peak = s.direct(DVec3::Z, DVec3::Z, DVec3::Z) * std::f64::consts::PI;
+            assert!((peak - DVec3::splat(0.75)).length() < 1e-12, "{shininess}: {peak}");
+        }
+        // With shininess 0 the lobe is Lambert's: albedo `specular` exactly.
+        let flat = Bsdf::Phong { diffuse: DVec3::ZERO, specular: DVec3::ONE, shininess: 0.0 };
+        assert!((albedo(&flat, DVec3::new(0.3, 0.2, 0.9).normalize()) - DVec3::ONE).length() < 1e-4);
+    }
+
+    #[test]
     fn car_paint_reflects_more_at_grazing_angles() {
-        let s = Shader::CarPaint { base: DVec3::splat(0.5), flake: DVec3::ZERO, flake_shininess: 1.0, coat_ior: 1.5 };
+        let s = Bsdf::CarPaint { base: DVec3::splat(0.5), flake: DVec3::ZERO, flake_shininess: 1.0, coat_ior: 1.5 };
         let coat = |deg: f64| {
             s.specular(-DVec3::new(deg.to_radians().sin(), 0.0, deg.to_radians().cos()), DVec3::Z)[0].weight.x
         };
@@ -177,7 +261,7 @@ mod tests {
 
     #[test]
     fn solid_glass_splits_by_fresnel_and_reflects_totally_inside() {
-        let s = Shader::Glass { ior: 1.5, tint: DVec3::ONE, thin: false };
+        let s = Bsdf::Glass { ior: 1.5, tint: DVec3::ONE, thin: false };
         let d = DVec3::new(0.6, 0.0, -0.8);
         let c = s.specular(d, DVec3::Z);
         assert_eq!(c.len(), 2);
