@@ -2,9 +2,9 @@
 //! patch origins, report, warnings) in a versioned binary file, keyed by the source's content
 //! hash and the tolerance, so a large model opens without converting it again.
 //!
-//! Layout (little endian, the worker protocol's [`WireWriter`] encoding): magic `FFMODEL\0`,
-//! format version, key (source hash, source length, tolerance bits, conversion), payload length, payload,
-//! then a hash of the payload. A file with another magic, version or key is stale and rebuilt;
+//! Layout: magic `FFMODEL\0`, format version, key (source hash, source length, tolerance bits,
+//! conversion), payload length, payload ([`codec`]: the scene, report and warnings), then a hash
+//! of the payload. A file with another magic, version or key is stale and rebuilt;
 //! one whose payload hash or decoding fails is corrupt and rebuilt, with a warning: a cache is
 //! never trusted blindly.
 //!
@@ -13,10 +13,10 @@
 
 use std::path::{Path, PathBuf};
 
+use renderer::codec;
 use renderer::material::btf;
 use renderer::memory::MemoryError;
-use renderer::scene::{Part, PatchOrigin, Scene};
-use renderer::session::scene_wire::{decode_scene, encode_scene};
+use renderer::scene::Scene;
 use renderer::session::wire::{WireError, WireReader, WireWriter, content_hash};
 use renderer::trace_scene::cache as build_cache;
 use renderer::trace_scene::{GeometrySettings, TraceScene};
@@ -90,165 +90,20 @@ pub fn default_dir() -> Option<PathBuf> {
         .or_else(|| var("HOME").map(|d| d.join(".cache/freeform")))
 }
 
-fn put_report(w: &mut WireWriter, r: &Report) {
-    for v in [
-        r.entities,
-        r.nurbs_surfaces,
-        r.trimmed_surfaces,
-        r.trim_curves,
-        r.loops,
-        r.bezier_pieces,
-        r.exact_pieces,
-        r.approximated_pieces,
-        r.reduced_pieces,
-        r.patches,
-        r.trim_segments,
-        r.blanked,
-        r.failed,
-    ] {
-        w.u64(v as u64);
-    }
-    w.u64(r.skipped.len() as u64);
-    for (t, (n, line)) in &r.skipped {
-        w.u64(*t as i64 as u64);
-        w.u64(*n as u64);
-        w.u64(*line as u64);
-    }
-    for v in [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.max_reduction_bound, r.seconds] {
-        w.f64(v);
-    }
-    w.str(&r.units);
-    w.u64(r.patch_kinds.len() as u64);
-    for (&(m, n, rational), &k) in &r.patch_kinds {
-        w.u8(m as u8);
-        w.u8(n as u8);
-        w.u8(rational as u8);
-        w.u64(k as u64);
-    }
-}
-
-fn get_report(rd: &mut WireReader) -> Result<Report, WireError> {
-    let mut n = [0usize; 13];
-    for x in &mut n {
-        *x = rd.u64("report count")? as usize;
-    }
-    let mut r = Report {
-        entities: n[0],
-        nurbs_surfaces: n[1],
-        trimmed_surfaces: n[2],
-        trim_curves: n[3],
-        loops: n[4],
-        bezier_pieces: n[5],
-        exact_pieces: n[6],
-        approximated_pieces: n[7],
-        reduced_pieces: n[8],
-        patches: n[9],
-        trim_segments: n[10],
-        blanked: n[11],
-        failed: n[12],
-        ..Report::default()
-    };
-    for _ in 0..rd.count(24, "skipped types")? {
-        let t = rd.u64("skipped type")? as i64 as i32;
-        let count = rd.u64("skipped count")? as usize;
-        r.skipped.insert(t, (count, rd.u64("skipped line")? as usize));
-    }
-    let mut f = [0.0; 7];
-    for x in &mut f {
-        *x = rd.f64("report value")?;
-    }
-    [r.tolerance, r.diagonal, r.max_error, r.rms_error, r.max_trim_error, r.max_reduction_bound, r.seconds] = f;
-    r.units = rd.str("units")?;
-    for _ in 0..rd.count(11, "patch kinds")? {
-        let (m, n, rational) = (rd.u8("patch kind")?, rd.u8("patch kind")?, rd.u8("patch kind")? != 0);
-        r.patch_kinds.insert((m as usize, n as usize, rational), rd.u64("patch kind count")? as usize);
-    }
-    Ok(r)
-}
-
-fn put_range(w: &mut WireWriter, r: &std::ops::Range<u32>) {
-    w.u32(r.start);
-    w.u32(r.end);
-}
-
-fn get_range(rd: &mut WireReader, what: &'static str) -> Result<std::ops::Range<u32>, WireError> {
-    let (a, b) = (rd.u32(what)?, rd.u32(what)?);
-    if a > b {
-        return Err(WireError::Invalid { what, value: a as u64 });
-    }
-    Ok(a..b)
-}
-
 fn encode_payload(scene: &Scene, report: &Report, warnings: &[String]) -> Vec<u8> {
-    let mut w = WireWriter::default();
-    w.bytes(&encode_scene(scene));
-    w.u64(scene.origins.len() as u64);
-    for o in &scene.origins {
-        put_range(&mut w, &o.patches);
-        w.str(&o.file);
-        w.u64(o.entity as i64 as u64);
-        w.u64(o.de_line as u64);
-        w.str(&o.name);
-        w.u32(o.degree.0);
-        w.u32(o.degree.1);
-        w.u8(o.rational as u8);
-        w.u32(o.pieces);
-        w.u8(o.approximated as u8);
-        w.f64(o.max_error);
-    }
-    w.u64(scene.parts.len() as u64);
-    for p in &scene.parts {
-        w.str(&p.name);
-        for ranges in [&p.patches, &p.triangles] {
-            w.u64(ranges.len() as u64);
-            ranges.iter().for_each(|r| put_range(&mut w, r));
-        }
-    }
-    put_report(&mut w, report);
-    w.u64(warnings.len() as u64);
-    warnings.iter().for_each(|s| w.str(s));
-    w.buf
+    codec::encode(&(scene, report, warnings))
 }
 
 fn decode_payload(bytes: &[u8]) -> Result<Cached, WireError> {
-    let mut rd = WireReader::new(bytes);
-    let mut scene = decode_scene(rd.bytes("scene")?)?;
-    for _ in 0..rd.count(40, "origins")? {
-        scene.geometry_mut().origins.push(PatchOrigin {
-            patches: get_range(&mut rd, "origin patches")?,
-            file: rd.str("origin file")?,
-            entity: rd.u64("origin entity")? as i64 as i32,
-            de_line: rd.u64("origin DE")? as usize,
-            name: rd.str("origin name")?,
-            degree: (rd.u32("degree")?, rd.u32("degree")?),
-            rational: rd.bool("rational")?,
-            pieces: rd.u32("pieces")?,
-            approximated: rd.bool("approximated")?,
-            max_error: rd.f64("origin error")?,
-        });
-    }
-    for _ in 0..rd.count(24, "parts")? {
-        let name = rd.str("part name")?;
-        let mut ranges = [Vec::new(), Vec::new()];
-        for r in &mut ranges {
-            for _ in 0..rd.count(8, "part ranges")? {
-                r.push(get_range(&mut rd, "part range")?);
-            }
-        }
-        let [patches, triangles] = ranges;
-        scene.geometry_mut().parts.push(Part { name, patches, triangles });
-    }
-    let report = get_report(&mut rd)?;
-    let mut warnings = Vec::new();
-    for _ in 0..rd.count(8, "warnings")? {
-        warnings.push(rd.str("warning")?);
-    }
-    rd.finish()?;
-    let n = scene.patches.len() as u32;
-    if scene.origins.iter().any(|o| o.patches.end > n) || scene.parts.iter().flat_map(|p| &p.patches).any(|r| r.end > n)
+    let (scene, report, warnings): (Scene, Report, Vec<String>) = codec::decode(bytes, "cached model")?;
+    let (n, nt) = (scene.patches.len() as u32, scene.triangles.len() as u32);
+    let bad = |r: &std::ops::Range<u32>, n: u32| r.start > r.end || r.end > n;
+    if scene.origins.iter().any(|o| bad(&o.patches, n))
+        || scene.parts.iter().any(|p| p.patches.iter().any(|r| bad(r, n)) || p.triangles.iter().any(|r| bad(r, nt)))
     {
         return Err(WireError::Invalid { what: "patch range", value: n as u64 });
     }
+    scene.validate().map_err(|e| WireError::Rejected { what: "cached model", reason: e.to_string() })?;
     Ok(Cached { scene, report, warnings })
 }
 

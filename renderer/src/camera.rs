@@ -4,7 +4,7 @@ use glam::DVec3;
 
 use crate::math::{Aabb, Ray};
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Camera {
     pub eye: DVec3,
     pub target: DVec3,

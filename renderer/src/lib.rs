@@ -18,6 +18,7 @@
 
 pub mod accel;
 pub mod camera;
+pub mod codec;
 pub mod environment;
 pub mod film;
 pub mod geometry;

@@ -17,7 +17,7 @@ use crate::material::texture::Texture;
 use crate::trim::{PatchTrim, TrimSurface};
 
 /// A material: its scattering function and an optional texture.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Material {
     pub name: String,
     pub bsdf: Bsdf,
@@ -35,9 +35,12 @@ impl Default for Material {
 /// HDR environment lighting: the map that rays leaving the scene see, and `samples`
 /// directional light samples of it per camera sample (paper section 4.1), a fresh set for
 /// every sample index so that accumulation converges to the whole map.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, serde::Serialize, serde::Deserialize)]
+#[serde(from = "crate::codec::EnvironmentData")]
 pub struct Environment {
     pub map: Arc<EnvMap>,
+    /// Derived from the map: rebuilt on decoding, not encoded.
+    #[serde(skip_serializing)]
     pub distribution: Arc<LightDistribution>,
     pub samples: u32,
 }
@@ -55,7 +58,7 @@ impl PartialEq for Environment {
     }
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Light {
     /// Light arriving from direction `towards` (unit, pointing to the light), radiance
     /// scaled by `intensity`.
@@ -64,13 +67,13 @@ pub enum Light {
     Point { position: DVec3, intensity: DVec3 },
 }
 
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ScenePatch {
     pub patch: Patch,
     pub material: u32,
 }
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SceneTriangle {
     pub tri: Triangle,
     /// Vertex normals for smooth shading, if the mesh has them.
@@ -83,7 +86,7 @@ pub struct SceneTriangle {
 /// A scene: what is traced ([`Geometry`], shared: a shading edit copies none of it), how it
 /// looks ([`Shading`]) and where it is seen from. It reads as its geometry (`scene.patches`);
 /// [`Scene::geometry_mut`] copies the geometry first if another scene shares it.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Scene {
     pub geometry: Arc<Geometry>,
     pub shading: Shading,
@@ -92,7 +95,7 @@ pub struct Scene {
 }
 
 /// What is traced: the `TraceScene` is built from this alone.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Geometry {
     pub patches: Vec<ScenePatch>,
     pub triangles: Vec<SceneTriangle>,
@@ -110,7 +113,7 @@ pub struct Geometry {
 
 /// How the geometry looks: what a shading edit changes, and all that a worker that has built
 /// the geometry is sent for it.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Shading {
     pub materials: Vec<Material>,
     pub lights: Vec<Light>,
@@ -123,6 +126,7 @@ pub struct Shading {
     /// Alternative material sets the workbench switches between ([`Variant::apply`]).
     pub variants: Vec<Variant>,
     /// The compressed BTFs that `Bsdf::Btf` materials name by index.
+    #[serde(with = "crate::codec::btfs")]
     pub btfs: Vec<Arc<Btf>>,
 }
 
@@ -150,7 +154,7 @@ impl std::ops::Deref for Scene {
 /// A cutting plane through `point`: the half-space its `normal` points into ("in front") is
 /// cut away from primary rays by shortening their `[t_min, t_max]` interval, so the surfaces
 /// behind it show as they are (their shading and shadows are unchanged).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ClipPlane {
     pub point: DVec3,
     pub normal: DVec3,
@@ -181,7 +185,7 @@ pub fn clip_ray(planes: &[ClipPlane], ray: crate::math::Ray) -> crate::math::Ray
 }
 
 /// A named alternative material set: each `(index, material)` replaces material `index`.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Variant {
     pub name: String,
     pub materials: Vec<(u32, Material)>,
@@ -199,7 +203,7 @@ impl Variant {
 }
 
 /// A named piece of the scene: a scene-file object, an IGES group or named entity.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Part {
     pub name: String,
     pub patches: Vec<Range<u32>>,
@@ -208,7 +212,7 @@ pub struct Part {
 
 /// The source of a run of patches, for the patch inspector: one IGES surface (or one
 /// patch file) and what its conversion did.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchOrigin {
     pub patches: Range<u32>,
     pub file: String,

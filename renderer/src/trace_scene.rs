@@ -24,11 +24,24 @@ use std::cell::OnceCell;
 pub mod cache;
 
 /// Everything that decides how geometry is prepared and intersected.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GeometrySettings {
     pub subdivision: Subdivision,
     pub intersect: IntersectSettings,
     pub bvh: BvhSettings,
+}
+
+impl GeometrySettings {
+    /// Within what a build can take from another process: at most 2^12 x 2^12 fixed
+    /// sub-patches per patch, 1 to 64 primitives per leaf, 2 to 256 bins.
+    pub fn clamped(mut self) -> Self {
+        if let Subdivision::Fixed { level } = &mut self.subdivision {
+            *level = (*level).min(12);
+        }
+        self.bvh.max_leaf = self.bvh.max_leaf.clamp(1, 64);
+        self.bvh.bins = self.bvh.bins.clamp(2, 256);
+        self
+    }
 }
 
 const TRIANGLE_BIT: u32 = 1 << 31;

@@ -5,13 +5,13 @@ use std::path::Path;
 
 use freeform_tests::{flat_grid, scene_of};
 use glam::{DVec3, Vec3};
+use renderer::codec::{decode_scene, encode_scene};
 use renderer::environment::EnvMap;
 use renderer::material::bsdf::Bsdf;
 use renderer::material::btf::surface::BtfMapping;
 use renderer::material::btf::{CompressSettings, MaterialKind, Scheme, generate};
 use renderer::math::Ray;
 use renderer::scene::{Environment, Light, Scene};
-use renderer::session::scene_wire::{decode_scene, encode_scene};
 use renderer::shade::radiance;
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 

@@ -5,12 +5,12 @@ use std::path::Path;
 
 use freeform_tests::{flat_grid, scene_of};
 use glam::{DVec3, Vec3};
+use renderer::codec::{decode_scene, encode_scene};
 use renderer::environment::EnvMap;
 use renderer::material::bsdf::Bsdf;
 use renderer::math::Ray;
 use renderer::render::{RenderSettings, render, scene_camera};
 use renderer::scene::{Environment, Material};
-use renderer::session::scene_wire::{decode_scene, encode_scene};
 use renderer::shade::radiance;
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
@@ -32,10 +32,8 @@ fn the_scene_file_names_shaders_and_an_environment() {
 
 #[test]
 fn shaders_and_environment_survive_the_wire() {
-    let mut s = paint_scene();
+    let s = paint_scene();
     let back = decode_scene(&encode_scene(&s)).expect("decodes");
-    // Part names and patch origins are the workbench's; workers only render.
-    (s.geometry_mut().parts, s.geometry_mut().origins) = (Vec::new(), Vec::new());
     assert_eq!(back, s);
 }
 

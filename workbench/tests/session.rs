@@ -209,7 +209,7 @@ fn shading_edits_reach_a_worker_without_the_geometry_and_render_the_same_bits() 
     let s = workbench::bench::scenes::large(20_000).expect("the large scene");
     let ts = Arc::new(TraceScene::build(&s, &GeometrySettings::default()));
     let cam = workbench::bench::scenes::large_camera(&s);
-    let geometry_bytes = renderer::session::scene_wire::encode_scene(&s).len();
+    let geometry_bytes = renderer::codec::encode_scene(&s).len();
     let few = SessionSettings { samples_per_pass: 1, preview: false, ..SessionSettings::new(64, 48, 2) };
     let config = SessionConfig { local_threads: 0, workers: vec![worker(&[])], ..SessionConfig::default() };
     let session = RenderSession::start(Arc::new(s.clone()), ts.clone(), cam, few, config).expect("start");

@@ -10,10 +10,10 @@ fuzz_target!(|data: &[u8]| {
     while let Ok(Some(f)) = read_frame(&mut r, MAX_FROM_WORKER) {
         let _ = FromWorker::decode(&f);
         if let Ok(ToWorker::Scene { bytes, .. }) = ToWorker::decode(&f) {
-            let _ = renderer::session::scene_wire::decode_scene(&bytes);
+            let _ = renderer::codec::decode_scene(&bytes);
         }
     }
     let _ = FromWorker::decode(data);
     let _ = ToWorker::decode(data);
-    let _ = renderer::session::scene_wire::decode_scene(data);
+    let _ = renderer::codec::decode_scene(data);
 });

@@ -73,7 +73,7 @@ impl Default for Options {
 }
 
 /// What the import converted and how accurately.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, serde::Serialize, serde::Deserialize)]
 pub struct Report {
     pub entities: usize,
     /// Surfaces drawn (128 and 120).

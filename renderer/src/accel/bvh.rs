@@ -18,7 +18,7 @@ pub struct Node {
 }
 
 /// Build parameters.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BvhSettings {
     pub max_leaf: usize,
     /// Cost of a primitive test relative to a node visit.

@@ -7,7 +7,8 @@ use glam::{DVec3, Vec3};
 
 /// A lat-long (equirectangular) radiance map, y up: row 0 is the zenith, column 0 looks
 /// along -z, and azimuth grows towards +x. `rotation` turns the map about the up axis.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "crate::codec::EnvMapData")]
 pub struct EnvMap {
     pub width: u32,
     pub height: u32,

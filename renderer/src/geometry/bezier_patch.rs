@@ -6,7 +6,7 @@ use crate::math::Aabb;
 
 /// A bicubic Bézier patch `S(u, v) = sum_j B_j(v) sum_i B_i(u) P[4 j + i]` over `[0, 1]^2`:
 /// the 16 control points are stored row by row, a row running along `u`.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BezierPatch {
     pub cp: [DVec3; 16],
 }

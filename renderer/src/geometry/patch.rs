@@ -13,7 +13,7 @@ use crate::math::Aabb;
 
 // The bicubic inline: the hot path reads its control points without an indirection.
 #[allow(clippy::large_enum_variant)]
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Patch {
     Bicubic(BezierPatch),
     Rational(RationalPatch),

@@ -21,7 +21,8 @@ const N: usize = MAX_DEGREE + 1;
 
 /// `S(u, v) = sum B_i(u) B_j(v) H_ij` projected, `H_ij = (w x, w y, w z, w)`, over `[0, 1]^2`;
 /// `cp[i + (deg[0] + 1) j]`, a row running along `u`.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "crate::codec::RationalNet")]
 pub struct RationalPatch {
     pub deg: [usize; 2],
     pub cp: Vec<DVec4>,

@@ -8,7 +8,7 @@ use crate::geometry::surface::{BezierSurface, NormalGrid};
 use crate::math::{Aabb, edge_lengths};
 
 /// How patches are split into sub-patches.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Subdivision {
     /// Split until the control net deviates from its corner quad by at most
     /// `tolerance` times the patch's bounding diagonal and the normal cone is no wider

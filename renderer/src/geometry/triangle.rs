@@ -5,7 +5,7 @@ use glam::DVec3;
 use crate::math::{Aabb, Ray};
 
 /// One triangle of a mesh, its vertices in world space.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Triangle {
     pub v: [DVec3; 3],
 }

@@ -81,7 +81,7 @@ pub struct PatchHit {
 }
 
 /// Numerical settings of the intersector.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct IntersectSettings {
     /// Newton stops when the ray-plane residual is below this times the patch's diagonal.
     pub newton_tolerance: f64,

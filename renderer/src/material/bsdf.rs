@@ -9,7 +9,7 @@ use glam::DVec3;
 use crate::material::btf::surface::BtfMapping;
 use crate::material::optics::{fresnel_dielectric, reflect, refract, thin_pane};
 
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Bsdf {
     /// Lambert plus the Blinn-Phong lobe `specular (n . h)^shininess / pi`: `specular` is the
     /// highlight's peak under a light facing the surface, as the MTL format's `Ks`; the lobe's

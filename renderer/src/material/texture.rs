@@ -7,7 +7,8 @@ use glam::{DVec2, DVec3, Vec3};
 
 /// An RGB image over `(u, v)` in `[0, 1]^2`, `v` up (row 0 is `v = 1`, as OBJ `vt` expects),
 /// repeated `scale` times in each direction.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "crate::codec::TextureData")]
 pub struct Texture {
     /// The file it was read from, for messages.
     pub file: String,

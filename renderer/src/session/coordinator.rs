@@ -17,10 +17,10 @@ use super::film::Accumulator;
 use super::job::{FrameSpec, GenContext, Job, JobKind, SessionSettings};
 use super::protocol::{FromWorker, PROTOCOL_VERSION, ToWorker, shading_hash};
 use super::queue::Queue;
-use super::scene_wire::{encode_scene, encode_shading};
 use super::wire::content_hash;
 use super::worker_pool::{Event, LocalPool, RemoteLink};
 use super::{Command, Msg, SessionConfig, SessionError, Shared, WorkerStats};
+use crate::codec::{encode_scene, encode_shading};
 
 pub(super) enum Kind {
     Local(LocalPool),
@@ -165,7 +165,7 @@ impl Coordinator {
             return None;
         }
         if same_geometry && self.scene_frame.is_some() {
-            let bytes = encode_shading(&self.ctx.scene);
+            let bytes = encode_shading(&self.ctx.scene.shading);
             self.scene_hash = shading_hash(self.geometry_hash, &bytes);
             let f = Arc::new(ToWorker::Shading { hash: self.scene_hash, geometry: self.geometry_hash, bytes }.encode());
             self.shading_frame = Some(f.clone());

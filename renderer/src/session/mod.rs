@@ -21,7 +21,6 @@ pub mod film;
 pub mod job;
 pub mod protocol;
 mod queue;
-pub mod scene_wire;
 pub mod serve;
 mod stats;
 pub mod wire;

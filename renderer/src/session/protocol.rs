@@ -18,8 +18,8 @@ use crate::pixel_aux::PixelAux;
 use crate::trace_scene::GeometrySettings;
 
 use super::job::{FrameSpec, Job, JobKind, SessionSettings, TileResult};
-use super::scene_wire::{get_camera, get_geometry_settings, put_camera, put_geometry_settings};
 use super::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_at};
+use crate::codec;
 
 /// Bumped on every change to the messages.
 pub const PROTOCOL_VERSION: u32 = 9;
@@ -61,7 +61,7 @@ pub enum ToWorker {
         geometry: GeometrySettings,
         bytes: Vec<u8>,
     },
-    /// New shading ([`crate::session::scene_wire::encode_shading`]) on the geometry of the
+    /// New shading ([`crate::codec::encode_shading`]) on the geometry of the
     /// scene `geometry` names (the hash of the last `Scene`): the worker keeps what it built.
     /// `hash` ([`shading_hash`]) names the result.
     Shading {
@@ -182,14 +182,14 @@ impl ToWorker {
                 w.buf.reserve(bytes.len() + 128);
                 w.u8(1);
                 w.u64(*hash);
-                put_geometry_settings(&mut w, geometry);
+                w.bytes(&codec::encode(geometry));
                 w.bytes(bytes);
             }
             ToWorker::Frame { scene_hash, spec } => {
                 w.u8(2);
                 w.u64(*scene_hash);
                 w.u64(spec.generation);
-                put_camera(&mut w, &spec.camera);
+                w.bytes(&codec::encode(&spec.camera));
                 let SessionSettings {
                     width,
                     height,
@@ -227,13 +227,14 @@ impl ToWorker {
             0 => return Ok(ToWorker::Hello { version: get_hello(&mut r)? }),
             1 => ToWorker::Scene {
                 hash: r.u64("scene hash")?,
-                geometry: get_geometry_settings(&mut r)?,
+                geometry: codec::decode::<GeometrySettings>(r.bytes("geometry settings")?, "geometry settings")?
+                    .clamped(),
                 bytes: r.bytes("scene")?.to_vec(),
             },
             2 => {
                 let scene_hash = r.u64("scene hash")?;
                 let generation = r.u64("generation")?;
-                let camera = get_camera(&mut r)?;
+                let camera = codec::decode(r.bytes("camera")?, "camera")?;
                 let settings = SessionSettings {
                     width: r.u32("width")?.clamp(1, 1 << 15),
                     height: r.u32("height")?.clamp(1, 1 << 15),

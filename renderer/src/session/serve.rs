@@ -19,8 +19,8 @@ use super::job::GenContext;
 use super::protocol::{
     FromWorker, MAX_FRAME, PROTOCOL_VERSION, ProtocolError, ToWorker, read_frame, shading_hash, write_frame,
 };
-use super::scene_wire::{decode_scene, decode_shading_into, encode_shading};
 use super::wire::content_hash;
+use crate::codec::{decode_scene, decode_shading};
 
 /// Test-only fault injection: what goes wrong after this many tile results.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -166,12 +166,14 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
                 // In place (the tiles in flight keep the old scene), the built geometry kept.
                 ctx = None;
                 let shaded = Arc::make_mut(s);
-                let before = encode_shading(shaded);
-                let applied = decode_shading_into(&bytes, shaded)
-                    .map_err(|e| e.to_string())
-                    .and_then(|()| shaded.validate().map_err(|e| e.to_string()));
+                let applied = decode_shading(&bytes).map_err(|e| e.to_string()).and_then(|shading| {
+                    let before = std::mem::replace(&mut shaded.shading, shading);
+                    shaded.validate().map_err(|e| {
+                        shaded.shading = before;
+                        e.to_string()
+                    })
+                });
                 if let Err(e) = applied {
-                    let _ = decode_shading_into(&before, shaded);
                     let _ = tx.send(error(format!("the shading does not apply: {e}")));
                     continue;
                 }

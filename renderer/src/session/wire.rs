@@ -1,6 +1,6 @@
-//! The primitives of the worker protocol's compact little-endian binary encoding:
-//! [`WireWriter`], [`WireReader`] and a content hash. The renderer's own types are encoded
-//! with them in [`super::scene_wire`].
+//! The worker protocol's message framing and the build cache's flat arrays in little-endian
+//! binary: [`WireWriter`], [`WireReader`] and a content hash. Scenes, shading, cameras and
+//! settings inside them are encoded by [`crate::codec`].
 //!
 //! Every read checks its length, so a truncated or malicious buffer gives a [`WireError`],
 //! never a panic.

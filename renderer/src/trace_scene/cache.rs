@@ -8,20 +8,20 @@ use glam::{Vec3, Vec4};
 
 use super::{Derived, TRIANGLE_BIT, TraceScene};
 use crate::accel::wide::{Bvh4, Node4};
+use crate::codec::encode as codec;
 use crate::geometry::patch::Patch;
 use crate::geometry::subpatch::SubPatch;
 use crate::geometry::triangle::Triangle;
 use crate::math::Aabb;
 use crate::sampling::mix64;
 use crate::scene::Geometry;
-use crate::session::scene_wire::{put_geometry_settings, put_patch, put_trims};
 use crate::session::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_at};
 use crate::trace_scene::{BuildStats, GeometrySettings};
 use crate::trim::prepared::{PreparedTrims, TrimBuildSettings};
 
 const MAGIC: &[u8; 8] = b"FFBUILD\0";
 /// Raised whenever the build's output changes for the same input (new split rules, say).
-pub const VERSION: u32 = 1;
+pub const VERSION: u32 = 2;
 
 /// Magic, version, key and payload hash.
 pub const HEADER_BYTES: usize = 28;
@@ -37,11 +37,11 @@ pub fn key(scene: &Geometry, settings: &GeometrySettings, trim: &TrimBuildSettin
         *h = mix64(*h ^ content_hash(&w.buf));
         w.buf.clear();
     };
-    put_geometry_settings(&mut w, settings);
+    w.buf.extend(codec(settings));
     w.str(&format!("{trim:?}"));
     w.u64(scene.patches.len() as u64);
     for p in &scene.patches {
-        put_patch(&mut w, &p.patch);
+        w.buf.extend(codec(&p.patch));
         if w.buf.len() > 1 << 16 {
             fold(&mut w, &mut h);
         }
@@ -53,7 +53,7 @@ pub fn key(scene: &Geometry, settings: &GeometrySettings, trim: &TrimBuildSettin
             fold(&mut w, &mut h);
         }
     }
-    put_trims(&mut w, &scene.trim_surfaces, &scene.patch_trims);
+    w.buf.extend(codec(&(&scene.trim_surfaces, &scene.patch_trims)));
     fold(&mut w, &mut h);
     h
 }

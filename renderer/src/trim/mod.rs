@@ -26,7 +26,8 @@ pub use crate::geometry::rational_patch::MAX_DEGREE;
 
 /// A rational Bézier curve segment of degree 1 to [`MAX_DEGREE`] in the `(s, t)` domain: the
 /// file's own curve (an IGES 126 piece, a circle as the rational quadratic it is).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(try_from = "crate::codec::SegmentNet")]
 pub struct TrimSegment {
     /// Control points, `degree + 1` of them.
     pub p: Vec<DVec2>,
@@ -189,7 +190,7 @@ pub fn eval_cubic(p: &[DVec2; 4], t: f64) -> DVec2 {
 
 /// A closed loop: each segment should start where the previous one ends (gaps are closed by
 /// [`repair`], with a warning).
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrimLoop {
     pub segments: Vec<TrimSegment>,
 }
@@ -238,7 +239,7 @@ impl TrimLoop {
 }
 
 /// The trim loops of one surface. A point is kept when it lies inside an odd number of them.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TrimSurface {
     pub loops: Vec<TrimLoop>,
 }
@@ -253,7 +254,7 @@ impl TrimSurface {
 /// `(s, t) = (s[0] + u (s[1] - s[0]), t[0] + v (t[1] - t[0]))`, or with `angular`, `t` is the
 /// angle that an exact rational quadratic arc from `t[0]` to `t[1]` reaches at `v`
 /// ([`arc_angle`]: a surface of revolution traced exactly, trimmed in its file's angles).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchTrim {
     pub patch: u32,
     pub surface: u32,

@@ -10,10 +10,10 @@ use std::time::{Duration, Instant};
 use anyhow::{Context, bail};
 use glam::Vec3;
 use renderer::camera::Camera;
+use renderer::codec::encode_scene;
 use renderer::glam::DVec3;
 use renderer::render::{RenderSettings, render, scene_camera};
 use renderer::scene::Scene;
-use renderer::session::scene_wire::encode_scene;
 use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings, WorkerCommand};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 

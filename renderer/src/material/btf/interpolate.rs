@@ -23,7 +23,7 @@ use super::directions::{
     vectors,
 };
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Scheme {
     Nearest,
     Quadrilinear,

@@ -11,7 +11,7 @@ use super::interpolate::{Role, Scheme, Taps, taps_dir};
 /// How a BTF is laid on a surface: `scale` tiles per unit of `(u, v)` (a patch's, or a
 /// mesh's texture coordinates; on triangles without them, per unit of world length), the
 /// texture turned by `rotation` radians, and the interpolation scheme.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BtfMapping {
     pub scale: f64,
     pub rotation: f64,
