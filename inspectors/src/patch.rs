@@ -182,7 +182,13 @@ impl Pick {
             }
             HitKind::Triangle { index, b1, b2 } => Target::Triangle { index, b1, b2 },
         };
-        Pick { t: hit.t, point: hit.point, normal: s.normal, material: s.material, target }
+        Pick {
+            t: hit.t,
+            point: hit.point,
+            normal: s.normal,
+            material: scene.shading.material_index(s.material),
+            target,
+        }
     }
 
     pub fn patch(&self) -> Option<&PatchPick> {

@@ -129,7 +129,7 @@ pub fn trace_tile_interleaved(
     let edge_rays = edge_rays.clamp(1, MAX_EDGE_RAYS);
     // The pixel centres of the tile and of a one-pixel apron around it.
     let apron = affected(r, 3, f.width, f.height);
-    let around = trace_aux(ts, f, apron);
+    let around = trace_aux(ts, scene, f, apron);
     let mut out = TileSums {
         color: Vec::with_capacity(n),
         light: Vec::with_capacity(n),

@@ -24,13 +24,14 @@ impl PixelAux {
     pub const BACKGROUND: PixelAux =
         PixelAux { depth: f32::INFINITY, normal: Vec3::ZERO, material: u32::MAX, patch: u32::MAX };
 
-    /// The data of hit `hit` on surface `s` of a ray along `dir`.
-    pub fn at(hit: &Hit, s: &Surface, dir: DVec3) -> Self {
+    /// The data of hit `hit` on surface `s` of a ray along `dir`, of material `material`
+    /// (the scene's for the surface's slot).
+    pub fn at(hit: &Hit, s: &Surface, dir: DVec3, material: u32) -> Self {
         let n = if s.normal.dot(dir) > 0.0 { -s.normal } else { s.normal };
         let patch = match hit.kind {
             HitKind::Patch { patch, .. } => patch,
             HitKind::Triangle { .. } => u32::MAX,
         };
-        PixelAux { depth: hit.t as f32, normal: n.as_vec3(), material: s.material, patch }
+        PixelAux { depth: hit.t as f32, normal: n.as_vec3(), material, patch }
     }
 }

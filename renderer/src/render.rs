@@ -160,14 +160,17 @@ pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect
 }
 
 /// The auxiliary data of a tile's pixels, row by row.
-pub fn trace_aux(ts: &TraceScene, f: &FrameSetup, r: TileRect) -> Vec<PixelAux> {
+pub fn trace_aux(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect) -> Vec<PixelAux> {
     let mut out = Vec::with_capacity(r.pixels());
     for y in r.y0..r.y0 + r.h {
         for x in r.x0..r.x0 + r.w {
             let ray = f.primary(x as f64 + 0.5, y as f64 + 0.5);
             out.push(match ts.intersect(&ray) {
                 None => PixelAux::BACKGROUND,
-                Some(hit) => PixelAux::at(&hit, &ts.surface(&hit), ray.dir),
+                Some(hit) => {
+                    let s = ts.surface(&hit);
+                    PixelAux::at(&hit, &s, ray.dir, scene.shading.material_index(s.material))
+                }
             });
         }
     }
@@ -236,7 +239,7 @@ mod tests {
     fn centre_depth(scene: &Scene, cam: &Camera) -> f32 {
         let ts = TraceScene::build(scene, &crate::trace_scene::GeometrySettings::default());
         let f = FrameSetup::new(scene, cam, 16, 16, 1);
-        let aux = trace_aux(&ts, &f, tile_rect(0, 16, 16));
+        let aux = trace_aux(&ts, scene, &f, tile_rect(0, 16, 16));
         aux[8 * 16 + 8].depth
     }
 

@@ -116,6 +116,10 @@ pub struct Geometry {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Shading {
     pub materials: Vec<Material>,
+    /// The material of each material slot, the index a patch or triangle carries; empty: slot
+    /// `i` is material `i`. Assigning a material to a part rewrites this table alone, so the
+    /// built geometry stays as it is.
+    pub slots: Vec<u32>,
     pub lights: Vec<Light>,
     pub background: DVec3,
     pub ambient: DVec3,
@@ -128,6 +132,25 @@ pub struct Shading {
     /// The compressed BTFs that `Bsdf::Btf` materials name by index.
     #[serde(with = "crate::codec::btfs")]
     pub btfs: Vec<Arc<Btf>>,
+}
+
+impl Shading {
+    /// The index of the material in slot `slot`.
+    #[inline]
+    pub fn material_index(&self, slot: u32) -> u32 {
+        self.slots.get(slot as usize).copied().unwrap_or(slot)
+    }
+
+    /// The material in slot `slot` (of a validated scene).
+    #[inline]
+    pub fn material(&self, slot: u32) -> &Material {
+        &self.materials[self.material_index(slot) as usize]
+    }
+
+    /// How many slots geometry may name.
+    pub fn slot_count(&self) -> usize {
+        if self.slots.is_empty() { self.materials.len() } else { self.slots.len() }
+    }
 }
 
 impl Scene {
@@ -237,6 +260,7 @@ impl Default for Shading {
     fn default() -> Self {
         Self {
             materials: vec![Material::default()],
+            slots: Vec::new(),
             lights: Vec::new(),
             background: DVec3::new(0.05, 0.06, 0.08),
             ambient: DVec3::splat(0.05),
@@ -276,7 +300,11 @@ impl Scene {
         if self.patches.is_empty() && self.triangles.is_empty() {
             return Err(SceneError::Empty);
         }
-        let count = self.shading.materials.len();
+        let count = self.shading.slot_count();
+        if let Some(slot) = self.shading.slots.iter().position(|&m| m as usize >= self.shading.materials.len()) {
+            let (material, count) = (self.shading.slots[slot], self.shading.materials.len());
+            return Err(SceneError::BadMaterial { what: "material slot", index: slot, material, count });
+        }
         for (index, p) in self.patches.iter().enumerate() {
             if !p.patch.is_finite() {
                 return Err(SceneError::NonFinitePatch { index });
@@ -353,9 +381,20 @@ impl Scene {
 
     /// Appends `other`'s geometry and materials (material indices are shifted).
     pub fn append(&mut self, other: Scene) {
-        let Scene { geometry, shading: o, camera: _ } = other;
+        let Scene { geometry, shading: mut o, camera: _ } = other;
         let other = Arc::unwrap_or_clone(geometry);
         let base = self.shading.materials.len() as u32;
+        // The geometry's slots shift by this scene's slot count, the other's table by its
+        // material count (tables made whole where either scene has one).
+        let slot_base = self.shading.slot_count() as u32;
+        if !(self.shading.slots.is_empty() && o.slots.is_empty()) {
+            for sh in [&mut self.shading, &mut o] {
+                if sh.slots.is_empty() {
+                    sh.slots = (0..sh.materials.len() as u32).collect();
+                }
+            }
+            self.shading.slots.extend(o.slots.iter().map(|m| m + base));
+        }
         let sh = &mut self.shading;
         let btf_base = sh.btfs.len() as u32;
         sh.btfs.extend(o.btfs);
@@ -393,11 +432,11 @@ impl Scene {
             t
         }));
         g.patches.extend(other.patches.into_iter().map(|mut p| {
-            p.material += base;
+            p.material += slot_base;
             p
         }));
         g.triangles.extend(other.triangles.into_iter().map(|mut t| {
-            t.material += base;
+            t.material += slot_base;
             t
         }));
     }
@@ -445,5 +484,70 @@ impl Geometry {
     pub fn origin_of(&self, patch: u32) -> Option<&PatchOrigin> {
         let i = self.origins.partition_point(|o| o.patches.start <= patch).checked_sub(1)?;
         self.origins[i].patches.contains(&patch).then(|| &self.origins[i])
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::render::{RenderSettings, render};
+    use crate::trace_scene::{GeometrySettings, TraceScene};
+
+    /// Two triangles in slots 0 and 1 facing the camera, two materials, no slot table.
+    fn two_slots() -> Scene {
+        let tri = |x: f64, material| SceneTriangle {
+            tri: Triangle { v: [DVec3::new(x, -1.0, 0.0), DVec3::new(x + 1.5, -1.0, 0.0), DVec3::new(x, 1.0, 0.0)] },
+            normals: None,
+            uv: None,
+            material,
+        };
+        let lambert = |name: &str, c| Material { name: name.into(), bsdf: Bsdf::lambert(c), texture: None };
+        Scene {
+            geometry: Arc::new(Geometry { triangles: vec![tri(-1.75, 0), tri(0.25, 1)], ..Geometry::default() }),
+            shading: Shading {
+                materials: vec![lambert("red", DVec3::X), lambert("blue", DVec3::Z)],
+                lights: vec![Light::Directional { towards: DVec3::Z, intensity: DVec3::ONE }],
+                ambient: DVec3::ZERO,
+                background: DVec3::ZERO,
+                ..Shading::default()
+            },
+            camera: Some(Camera::look_at(DVec3::Z * 6.0, DVec3::ZERO, DVec3::Y, 40.0)),
+        }
+    }
+
+    #[test]
+    fn a_slot_table_reassigns_materials_on_the_same_built_geometry() {
+        let mut s = two_slots();
+        let ts = TraceScene::build(&s, &GeometrySettings::default());
+        let cam = s.camera.expect("a camera");
+        let settings = RenderSettings { width: 32, height: 16, samples_per_pixel: 1 };
+        let colours = |s: &Scene| {
+            let img = render(&ts, s, &cam, &settings, &|_, _| {});
+            // The left and the right half of the middle row: one triangle each.
+            let row = &img.pixels[8 * 32..9 * 32];
+            [row[..16].iter().sum::<glam::Vec3>(), row[16..].iter().sum::<glam::Vec3>()]
+        };
+        let [l, r] = colours(&s);
+        assert!(l.x > 0.5 && l.z == 0.0 && r.z > 0.5 && r.x == 0.0, "{l} {r}");
+        // Both slots blue: the left triangle turns blue, nothing rebuilt.
+        s.shading.slots = vec![1, 1];
+        s.validate().expect("valid");
+        let [l2, r2] = colours(&s);
+        assert_eq!((l2, r2), (r, r));
+        s.shading.slots = vec![1, 2];
+        assert!(matches!(s.validate(), Err(SceneError::BadMaterial { what: "material slot", index: 1, .. })));
+        s.shading.slots = vec![0];
+        assert!(matches!(s.validate(), Err(SceneError::BadMaterial { what: "triangle", index: 1, .. })));
+    }
+
+    #[test]
+    fn appending_keeps_each_scenes_slots() {
+        let mut a = two_slots();
+        a.shading.slots = vec![1, 0];
+        let b = two_slots();
+        a.append(b);
+        a.validate().expect("valid");
+        let names: Vec<&str> = a.triangles.iter().map(|t| a.shading.material(t.material).name.as_str()).collect();
+        assert_eq!(names, ["blue", "red", "red", "blue"]);
     }
 }

@@ -129,10 +129,11 @@ fn trace(
         };
     };
     let s = ts.surface(&hit);
+    let material = scene.shading.material_index(s.material);
     if let Some(sp) = split.as_deref_mut() {
-        sp.hit = PixelAux::at(&hit, &s, ray.dir);
+        sp.hit = PixelAux::at(&hit, &s, ray.dir, material);
     }
-    let m = &scene.shading.materials[s.material as usize];
+    let m = &scene.shading.materials[material as usize];
     let dir = ray.dir.normalize();
     let view = -dir;
     // Two-sided: shade the side the ray sees.

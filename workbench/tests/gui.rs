@@ -82,13 +82,16 @@ fn gui_scene_panel_hides_and_moves_parts_and_cuts() {
     settle(&mut h, "the teapot to move", |w| w.scene.patches[0].patch.control_net()[0] != before);
     let moved = (h.state().scene.patches[0].patch.control_net()[0] - before).truncate();
     assert!((moved - DVec3::new(1.5, 0.0, 0.0)).length() < 1e-12, "{moved}");
-    // Assign the ground's material to the whole teapot: built again, the patches name it.
+    // Assign the ground's material to the whole teapot: a shading edit, the built geometry kept.
+    let trace = h.state().trace.clone();
     h.get_by_role_and_label(Role::ComboBox, "material").click();
     h.run_steps(3);
     h.get_by_role_and_label(Role::Button, "ground").click();
     h.run_steps(3);
     assert_eq!(h.state().doc.parts[0].material, Some(1));
-    settle(&mut h, "the material to be assigned", |w| w.scene.patches.iter().all(|p| p.material == 1));
+    let s = &h.state().scene;
+    assert!(s.patches.iter().all(|p| s.shading.material_index(p.material) == 1));
+    assert!(std::sync::Arc::ptr_eq(&h.state().trace, &trace), "assigning a material keeps the built geometry");
     // A cutting plane: added through the centre, flipped, removed; each sent at once.
     let sent = h.state().scenes_sent;
     click(&mut h, "Add Y plane");

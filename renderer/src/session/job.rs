@@ -155,7 +155,7 @@ impl GenContext {
                     TileResult { job, values: t.color, aux, light, albedo, cover, samples }
                 } else {
                     let samples = r.pixels() as u64 * count as u64;
-                    let aux = if pass == 0 { trace_aux(ts, f, r) } else { Vec::new() };
+                    let aux = if pass == 0 { trace_aux(ts, scene, f, r) } else { Vec::new() };
                     let values = trace_tile(ts, scene, f, r, start, count);
                     TileResult { job, values, aux, light: Vec::new(), albedo: Vec::new(), cover: Vec::new(), samples }
                 }

@@ -113,7 +113,7 @@ impl Workbench {
             AppCommand::SetPartMaterial(k, m) => {
                 if let Some(p) = self.doc.parts.get_mut(k) {
                     p.material = m.filter(|&m| (m as usize) < self.doc.materials.len());
-                    ch.geometry = true;
+                    ch.shading = true;
                 }
             }
             AppCommand::SetVariant(v) => {

@@ -60,6 +60,9 @@ pub struct Document {
     pub warnings: Vec<String>,
     /// An IGES file's conversion report.
     pub report: Option<String>,
+    /// The composed scene's material slots: (part, the loaded scene's slot) for each, so that
+    /// assigning a material to a part is a shading edit ([`Document::shade`]).
+    slots: Vec<(u32, u32)>,
 }
 
 impl Document {
@@ -67,6 +70,16 @@ impl Document {
         let parts = part_states(&base);
         let (materials, lights, environment) =
             (base.shading.materials.clone(), base.shading.lights.clone(), base.shading.environment.clone());
+        let (patch_part, tri_part) = owners(&parts, &base);
+        let mut slots = Vec::new();
+        let mut seen = std::collections::HashSet::new();
+        let used = patch_part.iter().zip(base.patches.iter().map(|p| p.material));
+        for pair in used.chain(tri_part.iter().zip(base.triangles.iter().map(|t| t.material))) {
+            let pair = (*pair.0, pair.1);
+            if seen.insert(pair) {
+                slots.push(pair);
+            }
+        }
         Self {
             path,
             base,
@@ -78,6 +91,7 @@ impl Document {
             clip_planes: Vec::new(),
             warnings,
             report: None,
+            slots,
         }
     }
 
@@ -113,8 +127,16 @@ impl Document {
     }
 
     /// Gives `scene` (composed from this document, now or earlier) the shading as it is now:
-    /// materials, lights, environment, cutting planes.
+    /// materials and the parts' assignments, lights, environment, cutting planes.
     pub fn shade(&self, scene: &mut Scene) {
+        let assigned = |(k, slot): (u32, u32)| {
+            self.parts
+                .get(k as usize)
+                .and_then(|p| p.material)
+                .filter(|&a| (a as usize) < self.materials.len())
+                .unwrap_or_else(|| self.base.shading.material_index(slot))
+        };
+        scene.shading.slots = self.slots.iter().map(|&pair| assigned(pair)).collect();
         scene.shading.materials = self.materials.clone();
         scene.shading.lights = self.lights.clone();
         scene.shading.environment = self.environment.clone();
@@ -125,16 +147,10 @@ impl Document {
     /// Trims, origins and parts are renumbered to the kept patches.
     pub fn compose(&self) -> Scene {
         let b = &self.base;
-        let mut patch_part = vec![u32::MAX; b.patches.len()];
-        let mut tri_part = vec![u32::MAX; b.triangles.len()];
-        for (k, p) in self.parts.iter().enumerate() {
-            for r in &p.part.patches {
-                mark(&mut patch_part, r, k as u32);
-            }
-            for r in &p.part.triangles {
-                mark(&mut tri_part, r, k as u32);
-            }
-        }
+        let (patch_part, tri_part) = owners(&self.parts, b);
+        let slot: std::collections::HashMap<(u32, u32), u32> =
+            self.slots.iter().enumerate().map(|(i, &pair)| (pair, i as u32)).collect();
+        let slot = |k: u32, m: u32| slot.get(&(k, m)).copied().unwrap_or(0);
         let visible = |k: u32| self.parts.get(k as usize).is_none_or(|p| p.visible);
         let patch_map = renumber(&patch_part, visible);
         let tri_map = renumber(&tri_part, visible);
@@ -143,13 +159,6 @@ impl Document {
         let place = |k: u32, x: DVec3| match placements.get(k as usize) {
             Some(Some((m, c, t))) => *m * (x - *c) + *c + *t,
             _ => x,
-        };
-        let assigned = |k: u32, m: u32| {
-            self.parts
-                .get(k as usize)
-                .and_then(|p| p.material)
-                .filter(|&a| (a as usize) < self.materials.len())
-                .unwrap_or(m)
         };
         let turn = |k: u32, n: DVec3| match placements.get(k as usize) {
             Some(Some((m, _, _))) => *m * n,
@@ -164,7 +173,7 @@ impl Document {
             if patch_map[i] != u32::MAX {
                 let k = patch_part[i];
                 let mut q = p.clone();
-                q.material = assigned(k, p.material);
+                q.material = slot(k, p.material);
                 if matches!(placements.get(k as usize), Some(Some(_))) {
                     q.patch = p.patch.map_points(|c| place(k, c));
                 }
@@ -175,7 +184,7 @@ impl Document {
             if tri_map[i] != u32::MAX {
                 let k = tri_part[i];
                 let mut q = *t;
-                q.material = assigned(k, t.material);
+                q.material = slot(k, t.material);
                 q.tri.v = t.tri.v.map(|v| place(k, v));
                 q.normals = t.normals.map(|ns| ns.map(|n| turn(k, n)));
                 s.geometry_mut().triangles.push(q);
@@ -208,13 +217,7 @@ impl Document {
     /// Which part holds patch `patch` of the composed scene (as [`Document::compose`] numbers it).
     pub fn part_of_composed_patch(&self, patch: u32) -> Option<usize> {
         let mut n = 0u32;
-        let mut owner = vec![u32::MAX; self.base.patches.len()];
-        for (k, p) in self.parts.iter().enumerate() {
-            for r in &p.part.patches {
-                mark(&mut owner, r, k as u32);
-            }
-        }
-        for o in owner {
+        for o in owners(&self.parts, &self.base).0 {
             if self.parts.get(o as usize).is_none_or(|p| p.visible) {
                 if n == patch {
                     return (o != u32::MAX).then_some(o as usize);
@@ -224,6 +227,21 @@ impl Document {
         }
         None
     }
+}
+
+/// The part of each of `base`'s patches and triangles (`u32::MAX`: none).
+fn owners(parts: &[PartState], base: &Scene) -> (Vec<u32>, Vec<u32>) {
+    let mut patch_part = vec![u32::MAX; base.patches.len()];
+    let mut tri_part = vec![u32::MAX; base.triangles.len()];
+    for (k, p) in parts.iter().enumerate() {
+        for r in &p.part.patches {
+            mark(&mut patch_part, r, k as u32);
+        }
+        for r in &p.part.triangles {
+            mark(&mut tri_part, r, k as u32);
+        }
+    }
+    (patch_part, tri_part)
 }
 
 fn mark(owner: &mut [u32], r: &Range<u32>, k: u32) {
@@ -390,10 +408,15 @@ mod tests {
         d.materials.push(Material { name: "red".into(), ..Material::default() });
         d.parts[0].material = Some(1);
         let s = d.compose();
-        let m: Vec<u32> = s.patches.iter().map(|p| p.material).collect();
+        let m: Vec<u32> = s.patches.iter().map(|p| s.shading.material_index(p.material)).collect();
         assert_eq!(m, [0, 1, 1, 0, 0]);
+        // The geometry is the same with or without the assignment: only the slot table differs.
+        let mut plain = d.clone();
+        plain.parts[0].material = None;
+        assert_eq!(plain.compose().geometry, s.geometry);
         d.parts[0].material = Some(7);
-        assert!(d.compose().patches.iter().all(|p| p.material == 0));
+        let s = d.compose();
+        assert!(s.patches.iter().all(|p| s.shading.material_index(p.material) == 0));
     }
 
     #[test]
