@@ -206,7 +206,15 @@ fn a_trimmed_scene_gives_the_same_bits_on_workers() {
 fn shading_edits_reach_a_worker_without_the_geometry_and_render_the_same_bits() {
     // The bench's large scene (teapots, cups and spoons), 20,000 patches: its geometry alone
     // is about 8 MB on the wire.
-    let s = workbench::bench::scenes::large(20_000).expect("the large scene");
+    let mut s = workbench::bench::scenes::large(20_000).expect("the large scene");
+    // And a BTF on the first material: sent with the scene, kept by the worker after.
+    use renderer::material::btf::{CompressSettings, MaterialKind, generate, surface::BtfMapping};
+    let btf =
+        generate(MaterialKind::Flat, 2, &CompressSettings { clusters: 1, components: 2, iterations: 1, reassign: 1 });
+    let btf_bytes = renderer::material::btf::file::encode(&btf).len();
+    s.shading.btfs = vec![Arc::new(btf)];
+    let mapping = BtfMapping { scale: 2.0, rotation: 0.0, scheme: renderer::material::btf::Scheme::Quadrilinear };
+    s.shading.materials[0].bsdf = Bsdf::Btf { btf: 0, mapping };
     let ts = Arc::new(TraceScene::build(&s, &GeometrySettings::default()));
     let cam = workbench::bench::scenes::large_camera(&s);
     let geometry_bytes = renderer::codec::encode_scene(&s).len();
@@ -240,8 +248,8 @@ fn shading_edits_reach_a_worker_without_the_geometry_and_render_the_same_bits() 
     assert!(log.iter().any(|l| l.contains("new shading applied")), "{log:#?}");
     let sent = st.workers[0].bytes_sent - before;
     assert!(
-        sent < 1 << 20 && (sent as usize) < geometry_bytes / 8,
-        "{sent} bytes for 10 shading edits (the geometry is {geometry_bytes} bytes)"
+        sent < 1 << 20 && (sent as usize) < geometry_bytes / 8 && (sent as usize) < btf_bytes,
+        "{sent} bytes for 10 shading edits (the geometry is {geometry_bytes} bytes, the BTF {btf_bytes})"
     );
     assert!(st.workers[0].tiles > 0, "the worker rendered");
     // What it rendered is the edited scene: the same bits as in-process.

@@ -10,7 +10,8 @@ use std::time::{Duration, Instant};
 use crossbeam::channel::{Receiver, Sender, select, unbounded};
 
 use crate::camera::Camera;
-use crate::scene::Scene;
+use crate::material::btf::Btf;
+use crate::scene::{Scene, Shading};
 use crate::trace_scene::TraceScene;
 
 use super::film::Accumulator;
@@ -64,6 +65,8 @@ pub(crate) struct Coordinator {
     pub(super) geometry_hash: u64,
     /// Shading sent since, on that geometry: a worker that joins gets both.
     pub(super) shading_frame: Option<Arc<Vec<u8>>>,
+    /// The BTFs of `scene_frame`'s scene.
+    sent_btfs: Vec<Arc<Btf>>,
     pub(super) ctx: Arc<GenContext>,
     pub(super) frame_msg: Arc<Vec<u8>>,
     pub(super) acc: Accumulator,
@@ -138,6 +141,7 @@ impl Coordinator {
             scene_frame,
             geometry_hash: 0,
             shading_frame: None,
+            sent_btfs: Vec::new(),
             frame_msg: Arc::new(Vec::new()),
             ctx,
             acc,
@@ -165,9 +169,18 @@ impl Coordinator {
             return None;
         }
         if same_geometry && self.scene_frame.is_some() {
-            let bytes = encode_shading(&self.ctx.scene.shading);
-            self.scene_hash = shading_hash(self.geometry_hash, &bytes);
-            let f = Arc::new(ToWorker::Shading { hash: self.scene_hash, geometry: self.geometry_hash, bytes }.encode());
+            // The BTFs of the last whole scene, which every worker has, are not sent again.
+            let shading = &self.ctx.scene.shading;
+            let keep_btfs = shading.btfs.len() == self.sent_btfs.len()
+                && shading.btfs.iter().zip(&self.sent_btfs).all(|(a, b)| Arc::ptr_eq(a, b));
+            let bytes = if keep_btfs {
+                encode_shading(&Shading { btfs: Vec::new(), ..shading.clone() })
+            } else {
+                encode_shading(shading)
+            };
+            self.scene_hash = shading_hash(self.geometry_hash, keep_btfs, &bytes);
+            let (hash, geometry) = (self.scene_hash, self.geometry_hash);
+            let f = Arc::new(ToWorker::Shading { hash, geometry, keep_btfs, bytes }.encode());
             self.shading_frame = Some(f.clone());
             return Some(f);
         }
@@ -177,6 +190,7 @@ impl Coordinator {
         let geometry = self.ctx.trace.settings;
         let f = Arc::new(ToWorker::Scene { hash: self.scene_hash, geometry, bytes }.encode());
         (self.scene_frame, self.shading_frame) = (Some(f.clone()), None);
+        self.sent_btfs = self.ctx.scene.shading.btfs.clone();
         Some(f)
     }
 

@@ -22,7 +22,7 @@ use super::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_a
 use crate::codec;
 
 /// Bumped on every change to the messages.
-pub const PROTOCOL_VERSION: u32 = 9;
+pub const PROTOCOL_VERSION: u32 = 10;
 pub const MAGIC: [u8; 4] = *b"FFWK";
 /// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
 pub const MAX_FRAME: u64 = 1 << 31;
@@ -63,10 +63,12 @@ pub enum ToWorker {
     },
     /// New shading ([`crate::codec::encode_shading`]) on the geometry of the
     /// scene `geometry` names (the hash of the last `Scene`): the worker keeps what it built.
-    /// `hash` ([`shading_hash`]) names the result.
+    /// `hash` ([`shading_hash`]) names the result. With `keep_btfs` the shading comes without
+    /// BTFs (megabytes each) and takes those of that `Scene`.
     Shading {
         hash: u64,
         geometry: u64,
+        keep_btfs: bool,
         bytes: Vec<u8>,
     },
     Frame {
@@ -93,9 +95,10 @@ pub enum FromWorker {
     Error(String),
 }
 
-/// The name of the scene made of geometry `geometry` (a scene's hash) and shading `bytes`.
-pub fn shading_hash(geometry: u64, bytes: &[u8]) -> u64 {
-    content_hash(bytes) ^ geometry.rotate_left(29).wrapping_mul(0x9e37_79b9_7f4a_7c15)
+/// The name of the scene made of geometry `geometry` (a scene's hash) and shading `bytes`
+/// (with that scene's BTFs if `keep_btfs`).
+pub fn shading_hash(geometry: u64, keep_btfs: bool, bytes: &[u8]) -> u64 {
+    content_hash(bytes) ^ geometry.rotate_left(29).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ keep_btfs as u64
 }
 
 /// Writes one frame.
@@ -210,11 +213,12 @@ impl ToWorker {
                 put_job(&mut w, j);
             }
             ToWorker::Bye => w.u8(4),
-            ToWorker::Shading { hash, geometry, bytes } => {
+            ToWorker::Shading { hash, geometry, keep_btfs, bytes } => {
                 w.buf.reserve(bytes.len() + 32);
                 w.u8(5);
                 w.u64(*hash);
                 w.u64(*geometry);
+                w.u8(*keep_btfs as u8);
                 w.bytes(bytes);
             }
         }
@@ -257,6 +261,7 @@ impl ToWorker {
             5 => ToWorker::Shading {
                 hash: r.u64("scene hash")?,
                 geometry: r.u64("geometry hash")?,
+                keep_btfs: r.bool("keep BTFs")?,
                 bytes: r.bytes("shading")?.to_vec(),
             },
             t => return Err(ProtocolError::UnknownTag(t)),
@@ -410,7 +415,7 @@ mod tests {
         let to = [
             ToWorker::Hello { version: PROTOCOL_VERSION },
             ToWorker::Scene { hash: 9, geometry: GeometrySettings::default(), bytes: vec![1, 2, 3] },
-            ToWorker::Shading { hash: 11, geometry: 9, bytes: vec![4, 5] },
+            ToWorker::Shading { hash: 11, geometry: 9, keep_btfs: true, bytes: vec![4, 5] },
             ToWorker::Frame { scene_hash: 9, spec },
             ToWorker::Tile(job),
             ToWorker::Bye,

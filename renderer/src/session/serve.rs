@@ -12,6 +12,8 @@ use std::time::Instant;
 
 use crossbeam::channel::{Receiver, unbounded};
 
+use crate::codec::{decode_scene, decode_shading};
+use crate::material::btf::Btf;
 use crate::scene::Scene;
 use crate::trace_scene::TraceScene;
 
@@ -20,7 +22,6 @@ use super::protocol::{
     FromWorker, MAX_FRAME, PROTOCOL_VERSION, ProtocolError, ToWorker, read_frame, shading_hash, write_frame,
 };
 use super::wire::content_hash;
-use crate::codec::{decode_scene, decode_shading};
 
 /// Test-only fault injection: what goes wrong after this many tile results.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -99,6 +100,17 @@ fn writer(out: impl Write, frames: Receiver<Vec<u8>>, faults: Faults) {
 }
 
 /// Serves one session until its `Bye` or the end of the input.
+/// What a worker has: the scene (named by `hash`), the hash of the last whole scene sent (its
+/// geometry, what shading messages apply to), the build and that scene's BTFs (what a shading
+/// message may keep).
+struct Built {
+    hash: u64,
+    geometry: u64,
+    scene: Arc<Scene>,
+    trace: Arc<TraceScene>,
+    btfs: Vec<Arc<Btf>>,
+}
+
 pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &ServeOptions) -> Result<(), ServeError> {
     let first = read_frame(&mut input, MAX_FRAME)?.ok_or(ServeError::NoHello)?;
     let ToWorker::Hello { version } = ToWorker::decode(&first)? else {
@@ -117,8 +129,7 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
     let pool =
         rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| ServeError::Pool(e.to_string()))?;
     let current = Arc::new(AtomicU64::new(0));
-    // (the scene's hash, its geometry's hash, the scene, what was built of it)
-    let mut scene: Option<(u64, u64, Arc<Scene>, Arc<TraceScene>)> = None;
+    let mut scene: Option<Built> = None;
     let mut ctx: Option<Arc<GenContext>> = None;
     let error = |e: String| FromWorker::Error(e).encode();
     while let Some(frame) = read_frame(&mut input, MAX_FRAME)? {
@@ -150,23 +161,28 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
                     }
                 };
                 let build_seconds = t0.elapsed().as_secs_f64();
-                scene = Some((hash, hash, Arc::new(s), Arc::new(ts)));
+                let btfs = s.shading.btfs.clone();
+                scene = Some(Built { hash, geometry: hash, scene: Arc::new(s), trace: Arc::new(ts), btfs });
                 ctx = None;
                 let _ = tx.send(FromWorker::SceneReady { hash, build_seconds }.encode());
             }
-            ToWorker::Shading { hash, geometry, bytes } => {
-                let Some((h, _, s, _)) = scene.as_mut().filter(|c| c.1 == geometry) else {
+            ToWorker::Shading { hash, geometry, keep_btfs, bytes } => {
+                let Some(Built { hash: h, scene: s, btfs, .. }) = scene.as_mut().filter(|c| c.geometry == geometry)
+                else {
                     let _ = tx.send(error(format!("shading for geometry {geometry:016x}, which was never sent")));
                     continue;
                 };
-                if shading_hash(geometry, &bytes) != hash {
+                if shading_hash(geometry, keep_btfs, &bytes) != hash {
                     let _ = tx.send(error(format!("the shading's bytes do not match its hash {hash:016x}")));
                     continue;
                 }
                 // In place (the tiles in flight keep the old scene), the built geometry kept.
                 ctx = None;
                 let shaded = Arc::make_mut(s);
-                let applied = decode_shading(&bytes).map_err(|e| e.to_string()).and_then(|shading| {
+                let applied = decode_shading(&bytes).map_err(|e| e.to_string()).and_then(|mut shading| {
+                    if keep_btfs {
+                        shading.btfs = btfs.clone();
+                    }
                     let before = std::mem::replace(&mut shaded.shading, shading);
                     shaded.validate().map_err(|e| {
                         shaded.shading = before;
@@ -181,7 +197,7 @@ pub fn serve(mut input: impl Read, output: impl Write + Send + 'static, opts: &S
                 let _ = tx.send(FromWorker::SceneReady { hash, build_seconds: 0.0 }.encode());
             }
             ToWorker::Frame { scene_hash, spec } => match &scene {
-                Some((h, _, s, ts)) if *h == scene_hash => {
+                Some(Built { hash: h, scene: s, trace: ts, .. }) if *h == scene_hash => {
                     ctx = Some(Arc::new(GenContext::new(spec, ts.clone(), s.clone())));
                     current.store(spec.generation, Ordering::Release);
                 }

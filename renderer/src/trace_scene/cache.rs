@@ -40,11 +40,10 @@ pub fn key(scene: &Geometry, settings: &GeometrySettings, trim: &TrimBuildSettin
     w.buf.extend(codec(settings));
     w.str(&format!("{trim:?}"));
     w.u64(scene.patches.len() as u64);
-    for p in &scene.patches {
-        w.buf.extend(codec(&p.patch));
-        if w.buf.len() > 1 << 16 {
-            fold(&mut w, &mut h);
-        }
+    for chunk in scene.patches.chunks(256) {
+        let patches: Vec<&Patch> = chunk.iter().map(|p| &p.patch).collect();
+        w.buf.extend(codec(&patches));
+        fold(&mut w, &mut h);
     }
     w.u64(scene.triangles.len() as u64);
     for t in &scene.triangles {
