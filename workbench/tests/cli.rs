@@ -425,3 +425,12 @@ fn scenes_at_the_edges_of_every_allowed_range_render_finite_pixels() {
         assert!(pixels.iter().any(|p| p[0] > 0.0), "exposure {exposure}: the image is black");
     }
 }
+
+#[test]
+fn gui_on_a_file_that_cannot_be_read_exits_with_the_error() {
+    // Refused before any window opens, so no display is needed.
+    let o = freeform(&["gui", "/nonexistent/model.igs"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("/nonexistent/model.igs") && e.contains("No such file"), "{e}");
+}

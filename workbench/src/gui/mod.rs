@@ -98,6 +98,11 @@ pub struct Workbench {
     pub viewport_rect: egui::Rect,
     /// Milliseconds the last frame spent in [`Workbench::ui`] (smoothed), the film upload included.
     pub ui_ms: f32,
+    /// Set for the file named on the command line: if it cannot be opened, the window closes
+    /// and `freeform gui` exits with the error ([`Workbench::failed_to_start`]).
+    pub exit_if_open_fails: bool,
+    /// Why the command line's file could not be opened.
+    pub failed_to_start: Option<String>,
 }
 
 impl Workbench {
@@ -134,6 +139,8 @@ impl Workbench {
             ui_fps: 0.0,
             viewport_rect: egui::Rect::NOTHING,
             ui_ms: 0.0,
+            exit_if_open_fails: false,
+            failed_to_start: None,
         };
         wb.start_session();
         if let Some(p) = open {
@@ -182,6 +189,8 @@ impl Workbench {
         if let Some(j) = &self.job {
             j.cancel();
         }
+        // Another file asked for: the command line's no longer decides the exit.
+        self.exit_if_open_fails = false;
         self.rebuild_pending = false;
         self.status = format!("opening {}", path.display());
         self.job = Some(if import::FileKind::of(&path).is_environment() {
@@ -216,7 +225,9 @@ impl Workbench {
     pub fn poll_job(&mut self) {
         let Some(result) = self.job.as_ref().and_then(Job::poll) else { return };
         let label = self.job.take().map(|j| j.label).unwrap_or_default();
+        let first = std::mem::take(&mut self.exit_if_open_fails);
         match result {
+            Err(e) if first => self.failed_to_start = Some(format!("{label} failed: {e}")),
             Err(e) => self.status = format!("{label} failed: {e}"),
             Ok(Output::Opened { path, scene, warnings, report, trace }) => {
                 self.settings.add_recent(&path);
