@@ -21,9 +21,17 @@ impl Camera {
     /// A camera looking at the box from the direction `from` (need not be unit) so that the
     /// whole box is in view.
     pub fn framing(b: &Aabb, from: DVec3, up: DVec3, fov_y: f64) -> Self {
+        Self::framing_in(b, from, up, fov_y, 1.0)
+    }
+
+    /// [`Camera::framing`] for an image `aspect` (width / height) wide: a portrait image fits
+    /// the box in its narrower horizontal angle.
+    pub fn framing_in(b: &Aabb, from: DVec3, up: DVec3, fov_y: f64, aspect: f64) -> Self {
         let c = b.center();
         let r = (b.diagonal() * 0.5).max(1e-9);
-        let dist = r / (0.5 * fov_y.to_radians()).sin() * 1.02;
+        let half_v = 0.5 * fov_y.to_radians();
+        let half_h = (half_v.tan() * aspect.clamp(1e-3, 1e3)).atan();
+        let dist = r / half_v.min(half_h).sin() * 1.02;
         Self { eye: c + from.normalize() * dist, target: c, up, fov_y }
     }
 

@@ -29,7 +29,13 @@ pub struct RenderSettings {
 
 /// The camera a scene is seen through: its own, or one framing its geometry.
 pub fn scene_camera(scene: &Scene) -> Camera {
-    scene.camera.unwrap_or_else(|| Camera::framing(&scene.bounds(), DVec3::new(1.0, 0.8, 1.6), DVec3::Y, 35.0))
+    scene_camera_in(scene, 1.0)
+}
+
+/// [`scene_camera`] for an image `aspect` (width / height) wide.
+pub fn scene_camera_in(scene: &Scene, aspect: f64) -> Camera {
+    let frame = || Camera::framing_in(&scene.bounds(), DVec3::new(1.0, 0.8, 1.6), DVec3::Y, 35.0, aspect);
+    scene.camera.unwrap_or_else(frame)
 }
 
 /// The lights a scene is lit by: its own, or the default pair relative to the camera.

@@ -354,3 +354,28 @@ fn gui_iges_models_open_exact_and_switch_to_the_papers_bicubics() {
     let bad = Settings { bicubic: Some(f64::NAN), ..small() };
     assert_eq!(bad.load_options().conversion, import::iges::Conversion::Exact);
 }
+
+#[test]
+fn gui_camera_menu_gives_standard_views_the_scene_camera_and_the_field_of_view() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    let scene_cam = h.state().camera;
+    click(&mut h, "Camera");
+    click(&mut h, "Top");
+    let c = h.state().camera;
+    let d = (c.eye - c.target).normalize();
+    assert!(d.y > 1.0 - 1e-9, "looking down: {d}");
+    assert_eq!(c.target, h.state().trace.bounds.center());
+    // The field of view slider widens it, the eye stays.
+    click(&mut h, "Camera");
+    h.get_by_role_and_label(Role::Slider, "vertical field of view").set_value_accesskit(60.0);
+    h.run_steps(3);
+    assert_eq!((h.state().camera.fov_y, h.state().camera.eye), (60.0, c.eye));
+    // Frame the selected teapot, then back to the scene's camera.
+    h.state_mut().apply([AppCommand::SelectPart(Some(0)), AppCommand::FrameSelection]);
+    let pot = h.state().doc.parts[0].bounds(&h.state().doc.base);
+    assert_eq!(h.state().camera.target, pot.center());
+    h.state_mut().apply([AppCommand::SceneCamera]);
+    let back = h.state().camera;
+    assert!((back.eye - scene_cam.eye).length() < 1e-9 * scene_cam.eye.length().max(1.0), "{back:?} {scene_cam:?}");
+}

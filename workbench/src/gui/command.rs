@@ -12,6 +12,7 @@ use renderer::camera::Camera;
 use renderer::scene::{ClipPlane, Light, Material};
 
 use super::dialogs::{Dialog, DialogKind};
+use super::viewport::View;
 use super::{SideTab, Workbench};
 
 #[derive(Clone, Debug, PartialEq)]
@@ -42,6 +43,12 @@ pub enum AppCommand {
     Inspect(Inspect),
     SetCamera(Camera),
     FrameAll,
+    /// The selected part framed (everything without a selection).
+    FrameSelection,
+    /// The scene file's camera, or the one framing the scene.
+    SceneCamera,
+    /// A standard view of the whole scene.
+    View(View),
     /// Inspect what film pixel `(x, y)` sees.
     Pick {
         x: f64,
@@ -139,6 +146,11 @@ impl Workbench {
             AppCommand::Inspect(c) => self.inspect(c, ch),
             AppCommand::SetCamera(cam) => self.set_camera(cam),
             AppCommand::FrameAll => self.frame_all(),
+            AppCommand::FrameSelection => self.frame_selection(),
+            AppCommand::SceneCamera => {
+                self.set_camera(renderer::render::scene_camera_in(&self.doc.base, self.aspect()))
+            }
+            AppCommand::View(v) => self.set_camera(v.camera(&self.camera, &self.trace.bounds, self.aspect())),
             AppCommand::Pick { x, y } => self.pick_pixel(x, y),
             AppCommand::SideTab(t) => self.side_tab = t,
             AppCommand::RestartSession => {

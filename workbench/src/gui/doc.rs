@@ -32,6 +32,24 @@ impl PartState {
         self.rotate != DVec3::ZERO || self.translate != DVec3::ZERO
     }
 
+    /// The part's bounds in `base` (the scene it belongs to) as placed now: its box's
+    /// corners moved.
+    pub fn bounds(&self, base: &Scene) -> Aabb {
+        let b = part_bounds(base, &self.part);
+        if b.is_empty() || !self.is_moved() {
+            return b;
+        }
+        let m = self.rotation();
+        Aabb::from_points((0..8).map(|k| {
+            let c = DVec3::new(
+                if k & 1 == 0 { b.min.x } else { b.max.x },
+                if k & 2 == 0 { b.min.y } else { b.max.y },
+                if k & 4 == 0 { b.min.z } else { b.max.z },
+            );
+            m * (c - self.centre) + self.centre + self.translate
+        }))
+    }
+
     /// The part's placement as a rotation matrix and the map of a point.
     fn rotation(&self) -> DMat3 {
         let r = self.rotate * (std::f64::consts::PI / 180.0);

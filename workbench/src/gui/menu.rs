@@ -4,6 +4,7 @@ use egui::Ui;
 
 use super::command::AppCommand;
 use super::dialogs::DialogKind;
+use super::viewport::View;
 use super::{Tone, Workbench};
 
 impl Workbench {
@@ -37,6 +38,29 @@ impl Workbench {
                     }
                     if ui.button("Default scene").clicked() {
                         out.push(AppCommand::DefaultScene);
+                    }
+                });
+                ui.menu_button("Camera", |ui| {
+                    if ui.button("Scene camera").clicked() {
+                        out.push(AppCommand::SceneCamera);
+                    }
+                    if ui.button("Frame all (F)").clicked() {
+                        out.push(AppCommand::FrameAll);
+                    }
+                    if ui.add_enabled(self.selected_part.is_some(), egui::Button::new("Frame selection")).clicked() {
+                        out.push(AppCommand::FrameSelection);
+                    }
+                    ui.separator();
+                    for v in View::ALL {
+                        if ui.button(v.name()).clicked() {
+                            out.push(AppCommand::View(v));
+                        }
+                    }
+                    ui.separator();
+                    let mut fov = self.camera.fov_y;
+                    let slider = egui::Slider::new(&mut fov, 5.0..=120.0).suffix(" degrees");
+                    if ui.add(slider.text("vertical field of view")).changed() {
+                        out.push(AppCommand::SetCamera(renderer::camera::Camera { fov_y: fov, ..self.camera }));
                     }
                 });
                 ui.menu_button("View", |ui| {

@@ -39,7 +39,7 @@ use inspectors::light_samples::LightSampleView;
 use inspectors::patch::{PatchInspector, Pick};
 use inspectors::trim_view::TrimView;
 use renderer::camera::Camera;
-use renderer::render::scene_camera;
+use renderer::render::{scene_camera, scene_camera_in};
 use renderer::scene::{Scene, clip_ray};
 use renderer::session::{RenderSession, SessionConfig, SessionSettings};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
@@ -214,7 +214,7 @@ impl Workbench {
         let scene = import::default_scene();
         let trace = TraceScene::build(&scene, &GeometrySettings::default());
         self.doc = Document::new(scene, None, Vec::new());
-        self.camera = scene_camera(&self.doc.base);
+        self.camera = scene_camera_in(&self.doc.base, self.aspect());
         self.selected_part = None;
         let cam = self.camera;
         self.set_scene(Arc::new(self.doc.compose()), Arc::new(trace));
@@ -249,7 +249,7 @@ impl Workbench {
                 }
                 self.doc = Document::new(scene, Some(path), warnings);
                 self.doc.report = report;
-                self.camera = scene_camera(&self.doc.base);
+                self.camera = scene_camera_in(&self.doc.base, self.aspect());
                 self.selected_part = None;
                 self.pick = None;
                 self.trim_view = TrimView::default();
@@ -324,8 +324,23 @@ impl Workbench {
         }
     }
 
+    /// The film's width over its height.
+    pub fn aspect(&self) -> f64 {
+        self.film_size[0].max(1) as f64 / self.film_size[1].max(1) as f64
+    }
+
     pub fn frame_all(&mut self) {
-        let cam = viewport::frame_all(&self.camera, &self.trace.bounds);
+        let cam = viewport::frame_all(&self.camera, &self.trace.bounds, self.aspect());
+        self.set_camera(cam);
+    }
+
+    /// Frames the selected part (all, without a selection), looking the way the camera looks.
+    pub fn frame_selection(&mut self) {
+        let b = match self.selected_part.and_then(|k| self.doc.parts.get(k)) {
+            Some(p) => p.bounds(&self.doc.base),
+            None => self.trace.bounds,
+        };
+        let cam = viewport::frame_all(&self.camera, &b, self.aspect());
         self.set_camera(cam);
     }
 

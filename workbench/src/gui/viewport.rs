@@ -86,13 +86,63 @@ pub fn apply(cam: &Camera, m: &Motion, size: f64, height: f32) -> Camera {
     c
 }
 
-/// A camera that shows all of `b`, looking the way `cam` looks.
-pub fn frame_all(cam: &Camera, b: &Aabb) -> Camera {
+/// A camera that shows all of `b` in an image `aspect` wide, looking the way `cam` looks.
+pub fn frame_all(cam: &Camera, b: &Aabb, aspect: f64) -> Camera {
     if b.is_empty() {
         return *cam;
     }
     let from = (cam.eye - cam.target).normalize_or(DVec3::new(1.0, 0.8, 1.6));
-    Camera::framing(b, from, cam.up, cam.fov_y)
+    Camera::framing_in(b, from, cam.up, cam.fov_y, aspect)
+}
+
+/// The standard views along the axes (y up, as the scene files and the default scene are).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum View {
+    Front,
+    Back,
+    Left,
+    Right,
+    Top,
+    Bottom,
+    Iso,
+}
+
+impl View {
+    pub const ALL: [View; 7] = [View::Front, View::Back, View::Left, View::Right, View::Top, View::Bottom, View::Iso];
+
+    /// Where the eye is, seen from the target, and the camera's up.
+    pub fn direction(self) -> (DVec3, DVec3) {
+        match self {
+            View::Front => (DVec3::Z, DVec3::Y),
+            View::Back => (-DVec3::Z, DVec3::Y),
+            View::Left => (-DVec3::X, DVec3::Y),
+            View::Right => (DVec3::X, DVec3::Y),
+            View::Top => (DVec3::Y, -DVec3::Z),
+            View::Bottom => (-DVec3::Y, DVec3::Z),
+            View::Iso => (DVec3::ONE, DVec3::Y),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            View::Front => "Front",
+            View::Back => "Back",
+            View::Left => "Left",
+            View::Right => "Right",
+            View::Top => "Top",
+            View::Bottom => "Bottom",
+            View::Iso => "Isometric",
+        }
+    }
+
+    /// This view of all of `b` with `cam`'s field of view, in an image `aspect` wide.
+    pub fn camera(self, cam: &Camera, b: &Aabb, aspect: f64) -> Camera {
+        let (from, up) = self.direction();
+        if b.is_empty() {
+            return *cam;
+        }
+        Camera::framing_in(b, from, up, cam.fov_y, aspect)
+    }
 }
 
 /// The film as a texture: re-uploaded only when the session has something new.
@@ -232,5 +282,36 @@ mod tests {
         let c = apply(&cam(), &m, 10.0, 600.0);
         assert!((c.eye - DVec3::new(0.0, 0.0, 8.0)).length() < 1e-9, "{}", c.eye);
         assert!((c.target - DVec3::new(0.0, 0.0, -2.0)).length() < 1e-9);
+    }
+
+    #[test]
+    fn standard_views_frame_the_box_from_their_side_in_any_aspect() {
+        let b = Aabb { min: DVec3::new(-1.0, 0.0, -2.0), max: DVec3::new(3.0, 1.0, 2.0) };
+        for aspect in [0.5, 1.0, 2.0] {
+            for v in View::ALL {
+                let c = v.camera(&cam(), &b, aspect);
+                let (from, _) = v.direction();
+                assert!(((c.eye - c.target).normalize() - from.normalize()).length() < 1e-12, "{v:?}");
+                assert_eq!(c.target, b.center());
+                // Every corner projects inside the image.
+                let (w, u, up) = {
+                    let w = (c.eye - c.target).normalize();
+                    let u = c.up.cross(w).normalize();
+                    (w, u, w.cross(u))
+                };
+                let h = (0.5 * c.fov_y.to_radians()).tan();
+                for k in 0..8 {
+                    let p = DVec3::new(
+                        if k & 1 == 0 { b.min.x } else { b.max.x },
+                        if k & 2 == 0 { b.min.y } else { b.max.y },
+                        if k & 4 == 0 { b.min.z } else { b.max.z },
+                    );
+                    let d = p - c.eye;
+                    let z = -d.dot(w);
+                    assert!(z > 0.0);
+                    assert!((d.dot(u) / z).abs() <= h * aspect && (d.dot(up) / z).abs() <= h, "{v:?} {aspect}");
+                }
+            }
+        }
     }
 }
