@@ -379,3 +379,17 @@ fn gui_camera_menu_gives_standard_views_the_scene_camera_and_the_field_of_view()
     let back = h.state().camera;
     assert!((back.eye - scene_cam.eye).length() < 1e-9 * scene_cam.eye.length().max(1.0), "{back:?} {scene_cam:?}");
 }
+
+#[test]
+fn gui_the_status_bar_shows_a_frame_rate_only_while_rendering() {
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    assert!(h.query_by_label_contains(" fps (").is_some(), "rendering: the window's frame rate shows");
+    let session = h.state().session.as_ref().expect("a session");
+    let generation = session.generation();
+    session.wait_for(Duration::from_secs(120), |f| f.generation == generation && f.converged).expect("converges");
+    settle(&mut h, "the converged stats", |w| w.session.as_ref().is_some_and(|s| s.stats().converged));
+    h.step();
+    assert!(h.query_by_label_contains(" fps (").is_none(), "idle: no stale frame rate");
+    assert!(h.query_by_label_contains("converged in").is_some());
+}

@@ -103,6 +103,8 @@ pub struct Workbench {
     pub exit_if_open_fails: bool,
     /// Why the command line's file could not be opened.
     pub failed_to_start: Option<String>,
+    /// The status message as last drawn and when it changed (messages expire).
+    status_shown: (String, Instant),
 }
 
 impl Workbench {
@@ -141,6 +143,7 @@ impl Workbench {
             ui_ms: 0.0,
             exit_if_open_fails: false,
             failed_to_start: None,
+            status_shown: (String::new(), Instant::now()),
         };
         wb.start_session();
         if let Some(p) = open {

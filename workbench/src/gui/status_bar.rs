@@ -1,14 +1,28 @@
 //! The status bar.
 
+use std::time::{Duration, Instant};
+
 use egui::Ui;
 
 use super::Workbench;
 use super::command::AppCommand;
 
+/// How long a message stays in the status bar (while no job runs).
+pub const MESSAGE_SECONDS: f32 = 12.0;
+
 impl Workbench {
-    /// The status bar: the job running (with Cancel), the session's progress, the last message.
-    pub(super) fn status_bar(&self, ui: &mut Ui) -> Vec<AppCommand> {
+    /// The status bar: the job running (with Cancel), the session's progress, the last message
+    /// (for [`MESSAGE_SECONDS`] after it changed), the window's frame rate while rendering.
+    pub(super) fn status_bar(&mut self, ui: &mut Ui) -> Vec<AppCommand> {
         let mut out = Vec::new();
+        if self.status_shown.0 != self.status {
+            self.status_shown = (self.status.clone(), Instant::now());
+        }
+        let age = self.status_shown.1.elapsed().as_secs_f32();
+        let message = self.job.is_some() || age < MESSAGE_SECONDS;
+        if message && self.job.is_none() {
+            ui.ctx().request_repaint_after(Duration::from_secs_f32(MESSAGE_SECONDS - age + 0.05));
+        }
         egui::Panel::bottom("status").show(ui, |ui| {
             ui.horizontal(|ui| {
                 if let Some(j) = &self.job {
@@ -21,10 +35,14 @@ impl Workbench {
                 }
                 if let Some(s) = &self.session {
                     let st = s.stats();
-                    ui.label(format!("{:.0} fps ({:.1} ms)", self.ui_fps, self.ui_ms)).on_hover_text(
-                        "frames per second of the window, and the time each spends in the workbench's code",
-                    );
-                    ui.separator();
+                    // The window repaints only while something changes: a rate when idle would
+                    // be the last one seen.
+                    if !st.converged {
+                        ui.label(format!("{:.0} fps ({:.1} ms)", self.ui_fps, self.ui_ms)).on_hover_text(
+                            "frames per second of the window, and the time each spends in the workbench's code",
+                        );
+                        ui.separator();
+                    }
                     ui.label(format!("{:.2} Mrays/s", st.rays_per_second / 1e6));
                     ui.separator();
                     ui.label(format!("{} / {} spp", st.samples_per_pixel, self.settings.samples_per_pixel));
@@ -42,7 +60,9 @@ impl Workbench {
                     ui.label(format!("{}x{}", self.film_size[0], self.film_size[1]));
                     ui.separator();
                 }
-                ui.label(&self.status);
+                if message {
+                    ui.label(&self.status);
+                }
             });
         });
         out
