@@ -235,12 +235,14 @@ impl Workbench {
             Ok(Output::Opened { path, scene, warnings, report, trace }) => {
                 self.settings.add_recent(&path);
                 let n = warnings.len();
+                let count =
+                    |n: usize, one: &str, many: &str| if n == 1 { format!("1 {one}") } else { format!("{n} {many}") };
                 self.status = format!(
-                    "{}: {} patches, {} triangles, {} parts{}",
+                    "{}: {}, {}, {}{}",
                     path.display(),
-                    scene.patches.len(),
-                    scene.triangles.len(),
-                    scene.parts.len().max(1),
+                    count(scene.patches.len(), "patch", "patches"),
+                    count(scene.triangles.len(), "triangle", "triangles"),
+                    count(scene.parts.len().max(1), "part", "parts"),
                     match n {
                         0 => String::new(),
                         1 => "; 1 warning (see the scene panel)".into(),
