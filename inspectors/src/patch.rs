@@ -86,9 +86,10 @@ fn outline(p: &Patch, r: [f64; 4]) -> [Vec<DVec3>; 4] {
     ]
 }
 
-/// The loops of trim surface `surface` mapped through its patches onto the model: each
-/// flattened loop point is evaluated on the patch whose `(s, t)` rectangle holds it; runs of
-/// points on no patch break the polyline. Loop `first` comes first.
+/// The loops of trim surface `surface` mapped through its patches onto the model: the
+/// flattened loop, resampled densely in `(s, t)`, is evaluated point by point on the patch whose
+/// `(s, t)` rectangle holds it; runs of points on no patch break the polyline. Loop `first`
+/// comes first.
 fn loops_on_surface(
     trace: &TraceScene,
     scene: &Scene,
@@ -112,16 +113,18 @@ fn loops_on_surface(
     for i in order {
         let Some(l) = loops.loops.get(i) else { continue };
         let mut run = Vec::new();
-        // The pick's fine polyline, thinned to what the viewport shows.
+        // The pick's polyline resampled at a spacing of `step` in (s, t), so that each short
+        // chord follows the surface (a straight trim segment is a curve on the model; its two
+        // end points alone cut across it).
         let step = 1e-3 * (loops.hi - loops.lo).length();
-        let mut last: Option<DVec2> = None;
         let n = l.points.len();
-        for (k, q) in l.points.iter().chain(l.points.first()).enumerate() {
-            if k != 0 && k != n && last.is_some_and(|a| (*q - a).length() < step) {
-                continue;
-            }
-            last = Some(*q);
-            match on(*q) {
+        let ends = l.points.iter().zip(l.points.iter().cycle().skip(1)).take(n);
+        let along = ends.flat_map(|(&a, &b)| {
+            let k = ((b - a).length() / step).ceil().clamp(1.0, 4096.0) as usize;
+            (0..k).map(move |i| a + (b - a) * (i as f64 / k as f64))
+        });
+        for q in along.chain(l.points.first().copied()) {
+            match on(q) {
                 Some(p) => run.push(p),
                 None if run.len() >= 2 => out.push(std::mem::take(&mut run)),
                 None => run.clear(),

@@ -383,3 +383,45 @@ fn light_sample_view_shows_the_set_the_renderer_lights_a_pixel_with() {
         .sum();
     assert!((split.light - expected).length() < 1e-9 * expected.length(), "{} vs {expected}", split.light);
 }
+
+/// The impeller's trim loops drawn on the surface follow it: consecutive points of every
+/// polyline are close on the model (a straight (s, t) segment drawn as one 3D chord cut across
+/// the hub on trim surfaces 67 and 32).
+#[test]
+fn trim_loops_on_the_surface_follow_the_impeller() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/iges/impeller.igs");
+    let scene = import::load(&path).expect("the impeller loads").scene;
+    let trace = TraceScene::build(&scene, &GeometrySettings::default());
+    let diag = trace.bounds.diagonal();
+    let mut checked = 0;
+    for surface in [67u32, 32] {
+        let patch = (0..scene.patches.len()).find(|&p| trace.trims.patch(p).is_some_and(|m| m.grid == surface));
+        let Some(patch) = patch else { panic!("no patch on trim surface {surface}") };
+        // A ray onto the patch from outside along its normal, at the first (u, v) it hits.
+        let hit = (1..8).flat_map(|i| (1..8).map(move |j| (i as f64 / 8.0, j as f64 / 8.0))).find_map(|(u, v)| {
+            let p = &trace.patches[patch];
+            let n = p.normal(u, v)?;
+            let at = p.eval(u, v);
+            [n, -n].into_iter().find_map(|n| {
+                let ray = renderer::math::Ray::new(at + n * diag, -n);
+                trace.intersect(&ray).filter(
+                    |h| matches!(h.kind, renderer::trace_scene::HitKind::Patch { patch: q, .. } if q as usize == patch),
+                )
+            })
+        });
+        let Some(hit) = hit else { continue };
+        let pick = Pick::new(&hit, &trace, &scene);
+        let curves = &pick.patch().expect("a patch pick").loop_curves;
+        assert!(!curves.is_empty(), "surface {surface}: no loop drawn");
+        for line in curves {
+            let longest = line.windows(2).map(|w| (w[1] - w[0]).length()).fold(0.0, f64::max);
+            assert!(
+                longest < 0.02 * diag,
+                "surface {surface}: a chord of {longest} ({} of the diagonal)",
+                longest / diag
+            );
+        }
+        checked += 1;
+    }
+    assert!(checked > 0, "no pick on the impeller's trim surfaces 67 and 32");
+}
