@@ -177,7 +177,8 @@ impl LightSampleView {
             self.k = env.samples.max(1);
             self.n = self.n.max(self.k).min(MAX_SAMPLES);
             self.k = self.k.min(self.n);
-            self.rotation_degrees = env.map.rotation.to_degrees();
+            // 0 to 360, as scene files give it (260 stays 260, not a clamped 180).
+            self.rotation_degrees = env.map.rotation.to_degrees().rem_euclid(360.0);
             self.seen = Some(now);
         }
     }
@@ -243,7 +244,7 @@ impl LightSampleView {
         if (self.n, self.k) != (n0, k0) {
             out.push(Command::SetLightSamples { n: self.n, k: self.k });
         }
-        if ui.add(egui::Slider::new(&mut self.rotation_degrees, -180.0..=180.0).text("Rotation (degrees)")).changed() {
+        if ui.add(egui::Slider::new(&mut self.rotation_degrees, 0.0..=360.0).text("Rotation (degrees)")).changed() {
             let r = self.rotation_degrees.to_radians();
             out.push(Command::SetEnvironmentRotation(r));
         }

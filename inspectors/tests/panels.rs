@@ -327,6 +327,20 @@ fn light_sample_view_edits_k_n_and_rotation_and_markers_follow() {
     let shift = (s_after - s_before).rem_euclid(1.0);
     assert!((shift - 0.25).abs() < 1e-9, "{s_before} -> {s_after}");
     assert!((harness.state().0.rotation_degrees - 90.0).abs() < 1e-9);
+    // The whole turn: 260 degrees is asked for as 260 (the slider once stopped at 180), and a
+    // map turned by -100 degrees shows as 260.
+    harness.get_by_role_and_label(Role::Slider, "Rotation (degrees)").set_value_accesskit(260.0);
+    harness.run();
+    assert!(
+        matches!(harness.state().2.last(), Some(Command::SetEnvironmentRotation(r)) if (r.to_degrees() - 260.0).abs() < 1e-9)
+    );
+    let mut env = harness.state().1.clone();
+    let mut map = (*env.map).clone();
+    map.rotation = (-100f64).to_radians();
+    env.map = std::sync::Arc::new(map);
+    harness.state_mut().1 = env;
+    harness.run();
+    assert!((harness.state().0.rotation_degrees - 260.0).abs() < 1e-9, "{}", harness.state().0.rotation_degrees);
 }
 
 #[test]

@@ -366,8 +366,8 @@ fn gui_camera_menu_gives_standard_views_the_scene_camera_and_the_field_of_view()
     let d = (c.eye - c.target).normalize();
     assert!(d.y > 1.0 - 1e-9, "looking down: {d}");
     assert_eq!(c.target, h.state().trace.bounds.center());
-    // The field of view slider widens it, the eye stays.
-    click(&mut h, "Camera");
+    // The menu stays open (its fields can be typed into); the field of view slider widens the
+    // view, the eye stays.
     h.get_by_role_and_label(Role::Slider, "vertical field of view").set_value_accesskit(60.0);
     h.run_steps(3);
     assert_eq!((h.state().camera.fov_y, h.state().camera.eye), (60.0, c.eye));

@@ -1,11 +1,17 @@
 //! The menu bar: files, the view and render settings, the IGES conversion.
 
 use egui::Ui;
+use egui::containers::menu::{MenuButton, MenuConfig};
 
 use super::command::AppCommand;
 use super::dialogs::DialogKind;
 use super::viewport::View;
 use super::{Tone, Workbench};
+
+/// A menu with settings to type into: it stays open until a click outside it.
+fn stays_open() -> MenuConfig {
+    MenuConfig::new().close_behavior(egui::PopupCloseBehavior::CloseOnClickOutside)
+}
 
 impl Workbench {
     /// The menu bar; the settings it shows are edited in place, the rest is asked for.
@@ -40,7 +46,7 @@ impl Workbench {
                         out.push(AppCommand::DefaultScene);
                     }
                 });
-                ui.menu_button("Camera", |ui| {
+                MenuButton::new("Camera").config(stays_open()).ui(ui, |ui| {
                     if ui.button("Scene camera").clicked() {
                         out.push(AppCommand::SceneCamera);
                     }
@@ -63,7 +69,7 @@ impl Workbench {
                         out.push(AppCommand::SetCamera(renderer::camera::Camera { fov_y: fov, ..self.camera }));
                     }
                 });
-                ui.menu_button("View", |ui| {
+                MenuButton::new("View").config(stays_open()).ui(ui, |ui| {
                     ui.checkbox(&mut self.settings.show_scene_panel, "Scene panel");
                     ui.checkbox(&mut self.settings.show_side_panel, "Side panel");
                     let mut scale = self.settings.render_scale;
