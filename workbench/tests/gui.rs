@@ -393,3 +393,25 @@ fn gui_the_status_bar_shows_a_frame_rate_only_while_rendering() {
     assert!(h.query_by_label_contains(" fps (").is_none(), "idle: no stale frame rate");
     assert!(h.query_by_label_contains("converged in").is_some());
 }
+
+#[test]
+fn gui_a_file_that_fails_to_open_keeps_the_scene_and_the_messages_tab_says_why_in_full() {
+    let dir = fixture("bad-open", &[]);
+    let text = std::fs::read(Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/iges/bladex_root.iges"))
+        .expect("the model");
+    let bad = dir.join("truncated.igs");
+    std::fs::write(&bad, &text[..5000]).expect("write");
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    let (trace, title) = (h.state().trace.clone(), h.state().doc.title());
+    h.state_mut().apply([AppCommand::Open(bad)]);
+    idle(&mut h);
+    h.step();
+    assert!(std::sync::Arc::ptr_eq(&h.state().trace, &trace) && h.state().doc.title() == title, "the scene stays");
+    click(&mut h, "Messages");
+    let full = "truncated.igs:62: truncated file: the last record is 59 columns long";
+    // In the status bar (cut at the window's edge) and, whole, in the log.
+    assert_eq!(h.query_all_by_label_contains(full).count(), 2, "status: {}", h.state().status);
+    assert!(h.query_all_by_label_contains(" UTC  opening ").count() >= 1, "the failure, logged with its time");
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -59,6 +59,8 @@ pub enum SideTab {
     Inspector,
     LightSamples,
     Btf,
+    /// Every message of the session and the warnings of the scene's import, in full.
+    Messages,
 }
 
 /// The whole workbench state, independent of eframe (the tests drive it through egui_kittest).
@@ -105,6 +107,8 @@ pub struct Workbench {
     pub failed_to_start: Option<String>,
     /// The status message as last drawn and when it changed (messages expire).
     status_shown: (String, Instant),
+    /// Every status message so far, oldest first (the newest 500), with its time.
+    pub messages: Vec<(std::time::SystemTime, String)>,
 }
 
 impl Workbench {
@@ -144,6 +148,7 @@ impl Workbench {
             exit_if_open_fails: false,
             failed_to_start: None,
             status_shown: (String::new(), Instant::now()),
+            messages: Vec::new(),
         };
         wb.start_session();
         if let Some(p) = open {

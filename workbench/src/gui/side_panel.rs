@@ -7,7 +7,8 @@ use super::command::AppCommand;
 use super::{SideTab, Workbench, panels};
 
 impl Workbench {
-    /// The right-hand panel: materials, the inspectors, light samples, the BTF sphere. The
+    /// The right-hand panel: materials, the inspectors, light samples, the BTF sphere, the
+    /// messages. The
     /// inspectors' view state lives in them; what changes the scene is asked for.
     pub(super) fn side_panel(&mut self, ui: &mut Ui) -> Vec<AppCommand> {
         let mut out = Vec::new();
@@ -16,6 +17,7 @@ impl Workbench {
             ui.selectable_value(&mut self.side_tab, SideTab::Inspector, "Inspector");
             ui.selectable_value(&mut self.side_tab, SideTab::LightSamples, "Light samples");
             ui.selectable_value(&mut self.side_tab, SideTab::Btf, "BTF");
+            ui.selectable_value(&mut self.side_tab, SideTab::Messages, "Messages");
         });
         ui.separator();
         egui::ScrollArea::vertical().show(ui, |ui| match self.side_tab {
@@ -36,6 +38,22 @@ impl Workbench {
                     ui.label("No environment map: File > Open environment map, or drop a .hdr or .exr file.");
                 }
             },
+            SideTab::Messages => {
+                ui.heading(format!("Warnings of {}", self.doc.title()));
+                if self.doc.warnings.is_empty() {
+                    ui.weak("none");
+                }
+                for w in &self.doc.warnings {
+                    ui.add(egui::Label::new(w).wrap());
+                }
+                ui.separator();
+                ui.heading("Messages");
+                for (t, m) in self.messages.iter().rev() {
+                    let secs = t.duration_since(std::time::UNIX_EPOCH).map_or(0, |d| d.as_secs());
+                    let (h, min, s) = ((secs / 3600) % 24, (secs / 60) % 60, secs % 60);
+                    ui.add(egui::Label::new(format!("{h:02}:{min:02}:{s:02} UTC  {m}")).wrap());
+                }
+            }
             SideTab::Btf => {
                 let btfs = self.scene.shading.btfs.clone();
                 if btfs.is_empty() {

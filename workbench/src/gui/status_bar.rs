@@ -9,6 +9,8 @@ use super::command::AppCommand;
 
 /// How long a message stays in the status bar (while no job runs).
 pub const MESSAGE_SECONDS: f32 = 12.0;
+/// How many messages the Messages tab keeps.
+pub const MAX_MESSAGES: usize = 500;
 
 impl Workbench {
     /// The status bar: the job running (with Cancel), the session's progress, the last message
@@ -17,6 +19,11 @@ impl Workbench {
         let mut out = Vec::new();
         if self.status_shown.0 != self.status {
             self.status_shown = (self.status.clone(), Instant::now());
+            if !self.status.is_empty() {
+                self.messages.push((std::time::SystemTime::now(), self.status.clone()));
+                let extra = self.messages.len().saturating_sub(MAX_MESSAGES);
+                self.messages.drain(..extra);
+            }
         }
         let age = self.status_shown.1.elapsed().as_secs_f32();
         let message = self.job.is_some() || age < MESSAGE_SECONDS;
@@ -61,7 +68,8 @@ impl Workbench {
                     ui.separator();
                 }
                 if message {
-                    ui.label(&self.status);
+                    // Cut at the window's edge; whole on hover and in the Messages tab.
+                    ui.add(egui::Label::new(&self.status).truncate()).on_hover_text(&self.status);
                 }
             });
         });
