@@ -18,6 +18,30 @@ pub enum DialogKind {
 pub struct Dialog {
     kind: DialogKind,
     answer: Receiver<Option<PathBuf>>,
+    started: std::time::Instant,
+}
+
+/// An answer sooner than this came from no dialog at all (no desktop portal or zenity), not
+/// from a person who cancelled one.
+pub const NO_DIALOG_SECONDS: f64 = 0.3;
+
+/// The first `freeform-NNN.png` in `dir` that does not exist yet.
+pub fn next_screenshot_path(dir: &std::path::Path) -> PathBuf {
+    (1..)
+        .map(|n| dir.join(format!("freeform-{n:03}.png")))
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| dir.join("freeform.png"))
+}
+
+/// Where screenshots go without a dialog: `~/Pictures` if it exists, else the home folder, else
+/// the working directory.
+pub fn screenshot_dir() -> PathBuf {
+    let home = std::env::var_os("HOME").filter(|h| !h.is_empty()).map(PathBuf::from);
+    match home {
+        Some(h) if h.join("Pictures").is_dir() => h.join("Pictures"),
+        Some(h) if h.is_dir() => h,
+        _ => PathBuf::from("."),
+    }
 }
 
 impl Dialog {
@@ -43,7 +67,12 @@ impl Dialog {
             };
             let _ = tx.send(r);
         });
-        spawned.ok().map(|_| Dialog { kind, answer })
+        spawned.ok().map(|_| Dialog { kind, answer, started: std::time::Instant::now() })
+    }
+
+    /// True if the answer came too soon for anyone to have seen a dialog.
+    pub fn was_not_shown(&self) -> bool {
+        self.started.elapsed().as_secs_f64() < NO_DIALOG_SECONDS
     }
 
     /// The user's answer once given (`None` inside: no file chosen, or the dialog died).
@@ -53,5 +82,22 @@ impl Dialog {
             Err(TryRecvError::Empty) => None,
             Err(TryRecvError::Disconnected) => Some((self.kind, None)),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn screenshots_without_a_dialog_take_the_next_free_number() {
+        let dir = std::env::temp_dir().join(format!("freeform-shots-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).expect("temp dir");
+        assert_eq!(next_screenshot_path(&dir), dir.join("freeform-001.png"));
+        for n in [1, 2, 4] {
+            std::fs::write(dir.join(format!("freeform-{n:03}.png")), b"").expect("write");
+        }
+        assert_eq!(next_screenshot_path(&dir), dir.join("freeform-003.png"));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }

@@ -386,8 +386,13 @@ impl Workbench {
 
     fn poll_dialog(&mut self) {
         let Some((kind, chosen)) = self.dialog.as_ref().and_then(Dialog::poll) else { return };
-        self.dialog = None;
+        let not_shown = self.dialog.take().is_some_and(|d| d.was_not_shown());
         match (chosen, kind) {
+            // No dialog on this system: the screenshot goes to a numbered file, and says where.
+            (None, DialogKind::Screenshot) if not_shown => {
+                self.request_screenshot(dialogs::next_screenshot_path(&dialogs::screenshot_dir()));
+                self.status = format!("no file dialog on this system: {}", self.status);
+            }
             (None, _) => {
                 self.status =
                     "no file chosen (without a desktop portal or zenity there is no dialog: drop the file on the window or pass it on the command line)".into()
