@@ -40,14 +40,7 @@ impl PartState {
             return b;
         }
         let m = self.rotation();
-        Aabb::from_points((0..8).map(|k| {
-            let c = DVec3::new(
-                if k & 1 == 0 { b.min.x } else { b.max.x },
-                if k & 2 == 0 { b.min.y } else { b.max.y },
-                if k & 4 == 0 { b.min.z } else { b.max.z },
-            );
-            m * (c - self.centre) + self.centre + self.translate
-        }))
+        Aabb::from_points(b.corners().map(|c| m * (c - self.centre) + self.centre + self.translate))
     }
 
     /// The part's placement as a rotation matrix and the map of a point.

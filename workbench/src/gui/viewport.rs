@@ -300,12 +300,7 @@ mod tests {
                     (w, u, w.cross(u))
                 };
                 let h = (0.5 * c.fov_y.to_radians()).tan();
-                for k in 0..8 {
-                    let p = DVec3::new(
-                        if k & 1 == 0 { b.min.x } else { b.max.x },
-                        if k & 2 == 0 { b.min.y } else { b.max.y },
-                        if k & 4 == 0 { b.min.z } else { b.max.z },
-                    );
+                for p in b.corners() {
                     let d = p - c.eye;
                     let z = -d.dot(w);
                     assert!(z > 0.0);
