@@ -18,6 +18,10 @@ pub const TEAPOT_NEWELL_TEXT: &str = include_str!("../../data/models/teapot_newe
 /// The name error messages give the embedded teapot.
 pub const TEAPOT_NEWELL_PATH: &str = "data/models/teapot_newell_32patches_306verts.txt";
 
+/// The ground square: centre, normal, size and material (what a saved built-in scene
+/// writes as its `plane`).
+pub const GROUND: ([f64; 3], [f64; 3], f64, u32) = ([0.0; 3], [0.0, 1.0, 0.0], 100.0, 1);
+
 pub fn default_scene() -> Scene {
     // The embedded file is fixed at compile time and parsed by the tests.
     let patches = parse_newell(TEAPOT_NEWELL_TEXT, Path::new(TEAPOT_NEWELL_PATH)).expect("the embedded teapot parses");
@@ -33,7 +37,7 @@ pub fn default_scene() -> Scene {
     Scene {
         geometry: std::sync::Arc::new(renderer::scene::Geometry {
             patches: patches.iter().map(|p| ScenePatch { patch: z_to_y.patch(&(*p).into()), material: 0 }).collect(),
-            triangles: square(DVec3::ZERO, DVec3::Y, 100.0, 1).to_vec(),
+            triangles: square(GROUND.0.into(), GROUND.1.into(), GROUND.2, GROUND.3).to_vec(),
             parts: vec![
                 Part {
                     name: "teapot".into(),

@@ -55,6 +55,29 @@
 //! diffuse = [0.1, 0.2, 0.8]
 //! ```
 //!
+//! What the workbench's `File > Save scene` adds (see [`scene_file::save`]):
+//!
+//! ```toml
+//! active_variant = "blue"   # the [[variant]] shown on opening
+//! [[material]]
+//! name = "ceramic"
+//! scene_default = true      # index 0 (objects without `material`) under its own name
+//! [[model_material]]        # new kind and parameters for a material an object file brought
+//! index = 0                 # 0: the first of those; keys as in [[material]], no texture or BTF
+//! name = "steel"
+//! kind = "mirror"
+//! [[clip]]                  # a cutting plane: what lies on the `normal` side is cut away
+//! point = [0, 0.5, 0]
+//! normal = [0, 1, 0]
+//! [[part]]                  # a part as the workbench lists them (index), shown edited
+//! index = 0
+//! name = "teapot"           # checked on opening
+//! visible = true
+//! rotate = [0, 30, 0]       # degrees about x, y, z, about the part's centre; then translate
+//! translate = [0.5, 0, 0]
+//! material_index = 1        # the material the whole part takes
+//! ```
+//!
 //! Trim loops are Bézier segments of 2 to 4 `[s, t]` points; a point is kept when it lies
 //! inside an odd number of loops. Gaps and degenerate segments are repaired with warnings.
 
@@ -86,6 +109,8 @@ pub struct Loaded {
     pub warnings: Vec<String>,
     /// An IGES file's conversion report.
     pub report: Option<iges::Report>,
+    /// A scene file's text and the workbench edits it holds.
+    pub scene_file: Option<scene_file::SceneExtras>,
 }
 
 /// How models are loaded.
@@ -118,7 +143,7 @@ fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportErr
             Ok(c) => {
                 let mut warnings = c.warnings;
                 warnings.push(error::warning(path, None, &format!("read from the model cache {}", cp.display())));
-                return Ok(Loaded { scene: c.scene, warnings, report: Some(c.report) });
+                return Ok(Loaded { scene: c.scene, warnings, report: Some(c.report), scene_file: None });
             }
             Err(cache::CacheMiss::Absent | cache::CacheMiss::OtherKey) => {}
             Err(miss) => {
@@ -143,7 +168,7 @@ fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportErr
         notes.push(error::warning(path, None, &format!("cannot write the model cache {}: {e}", cp.display())));
     }
     warnings.extend(notes);
-    Ok(Loaded { scene: r.scene, warnings, report: Some(r.report) })
+    Ok(Loaded { scene: r.scene, warnings, report: Some(r.report), scene_file: None })
 }
 
 /// Loads `path` by its extension: `.toml` a scene file, `.obj` a mesh, `.igs`/`.iges` an IGES
@@ -204,7 +229,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError>
         FileKind::Iges => return load_iges_cached(path, opts),
         FileKind::Converted => {
             let c = cache::read(path, None).map_err(|e| ImportError::in_file(path, format!("converted model: {e}")))?;
-            return Ok(Loaded { scene: c.scene, warnings: c.warnings, report: Some(c.report) });
+            return Ok(Loaded { scene: c.scene, warnings: c.warnings, report: Some(c.report), scene_file: None });
         }
         FileKind::Radiance | FileKind::OpenExr => {
             return Err(ImportError::in_file(
@@ -235,7 +260,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError>
         }
     };
     scene.validate().map_err(|e| ImportError::in_file(path, e.to_string()))?;
-    Ok(Loaded { scene, warnings, report: None })
+    Ok(Loaded { scene, warnings, report: None, scene_file: None })
 }
 
 #[cfg(test)]

@@ -21,8 +21,8 @@ use renderer::material::texture::Texture;
 use renderer::memory::Limit;
 use renderer::scene::{Environment, Light, Material, Part, Scene, ScenePatch, SceneTriangle, Variant};
 use renderer::trim::{PatchTrim, TrimLoop, TrimSegment, TrimSurface};
-use serde::Deserialize;
 use serde::de::{self, Deserializer, SeqAccess, Visitor};
+use serde::{Deserialize, Serialize};
 use toml::Spanned;
 
 use crate::Loaded;
@@ -34,25 +34,82 @@ use crate::shapes::square;
 use crate::texture::load_texture;
 use crate::transform::Transform;
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct SceneDef {
     background: Option<Spanned<Triple>>,
     ambient: Option<Spanned<Triple>>,
+    /// The `[[variant]]` the workbench shows on opening (by name).
+    active_variant: Option<Spanned<String>>,
     camera: Option<Spanned<CameraDef>>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     material: Vec<MaterialDef>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     light: Vec<Spanned<LightDef>>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     object: Vec<Spanned<ObjectDef>>,
+    /// Replacements for materials the object files brought (after loading them).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    model_material: Vec<MaterialDef>,
     environment: Option<EnvironmentDef>,
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     variant: Vec<VariantDef>,
+    /// Cutting planes.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    clip: Vec<Spanned<ClipDef>>,
+    /// The workbench's edits of parts, applied on opening ([`SceneExtras::parts`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    part: Vec<Spanned<PartDef>>,
+}
+
+/// `[[clip]]`: a cutting plane; what lies on the side `normal` points to is cut away.
+#[derive(Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct ClipDef {
+    point: [f64; 3],
+    normal: [f64; 3],
+}
+
+/// `[[part]]`: how the workbench shows part `index` (in the order it lists them).
+#[derive(Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct PartDef {
+    index: u32,
+    /// The part's name, checked on opening.
+    name: Option<String>,
+    visible: Option<bool>,
+    /// Degrees about x, then y, then z, about the part's centre; then `translate`.
+    rotate: Option<[f64; 3]>,
+    translate: Option<[f64; 3]>,
+    /// The index of the material the whole part takes.
+    material_index: Option<Spanned<u32>>,
+}
+
+/// A part's state as saved by the workbench, which applies it ([`SceneExtras`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PartEdit {
+    pub index: usize,
+    pub name: Option<String>,
+    pub visible: bool,
+    pub rotate: DVec3,
+    pub translate: DVec3,
+    pub material: Option<u32>,
+}
+
+/// What a scene file holds besides the scene: the workbench's edits it was saved with, and
+/// its text (to save it again with new edits, [`save::scene_text`]).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct SceneExtras {
+    pub text: String,
+    pub parts: Vec<PartEdit>,
+    /// Index into the scene's variants.
+    pub variant: Option<usize>,
+    /// The `[environment]` map's file.
+    pub environment_file: Option<std::path::PathBuf>,
 }
 
 /// `[[variant]] name = "red"` with `[[variant.material]]` replacements.
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct VariantDef {
     name: Spanned<String>,
@@ -61,7 +118,7 @@ struct VariantDef {
 }
 
 /// `[environment] file = "sky.hdr"`: an HDR lat-long map lighting the scene.
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct EnvironmentDef {
     file: Spanned<String>,
@@ -72,7 +129,7 @@ struct EnvironmentDef {
     samples: Option<Spanned<u32>>,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct CameraDef {
     eye: Option<[f64; 3]>,
@@ -81,7 +138,7 @@ struct CameraDef {
     fov: Option<Spanned<f64>>,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct MaterialDef {
     name: Spanned<String>,
@@ -112,24 +169,30 @@ struct MaterialDef {
     texture: Option<Spanned<String>>,
     /// Repeats of the texture over `(u, v)` in `[0, 1]`: a number or `[su, sv]` (default 1).
     texture_scale: Option<Spanned<Scale2>>,
+    /// The scene's default material (index 0, for objects without a `material`) under its
+    /// own name.
+    scene_default: Option<bool>,
+    /// In `[[model_material]]` only: which material the object files brought (0: the first)
+    /// this replaces the kind and parameters of.
+    index: Option<Spanned<u32>>,
 }
 
 /// A number `s` (meaning `[s, s]`) or an array of 2 numbers.
-#[derive(Clone, Copy, Deserialize)]
+#[derive(Clone, Copy, Deserialize, Serialize)]
 #[serde(untagged)]
 enum Scale2 {
     One(f64),
     Two([f64; 2]),
 }
 
-#[derive(Clone, Copy, Deserialize)]
+#[derive(Clone, Copy, Deserialize, Serialize)]
 #[serde(rename_all = "lowercase")]
 enum LightKind {
     Directional,
     Point,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct LightDef {
     kind: Option<LightKind>,
@@ -138,7 +201,7 @@ struct LightDef {
     intensity: Option<Spanned<Triple>>,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct ObjectDef {
     /// The part's name in the workbench (absent: the file name, or "plane" / "patches").
@@ -158,7 +221,7 @@ struct ObjectDef {
 }
 
 /// The object's patches as one trimmed surface.
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct TrimDef {
     /// `[nu, nv]`: patch `k` covers `[k % nu, k % nu + 1] x [k / nu, k / nu + 1]` of the
@@ -175,7 +238,7 @@ struct TrimDef {
     polygons: Vec<Spanned<Vec<[f64; 2]>>>,
 }
 
-#[derive(Deserialize)]
+#[derive(Clone, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 struct PlaneDef {
     center: Option<[f64; 3]>,
@@ -186,6 +249,12 @@ struct PlaneDef {
 /// A number `s` (meaning `[s, s, s]`) or an array of 3 numbers.
 #[derive(Clone, Copy)]
 struct Triple(DVec3);
+
+impl Serialize for Triple {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        self.0.to_array().serialize(s)
+    }
+}
 
 impl<'de> Deserialize<'de> for Triple {
     fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
@@ -248,6 +317,7 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
         scene.shading.ambient = b.color(c, "ambient")?;
     }
     let names = b.materials(&def.material, &mut scene.shading.materials)?;
+    let own_materials = scene.shading.materials.len();
     b.btfs(&def.material, &names, &mut scene)?;
     for l in &def.light {
         scene.shading.lights.push(b.light(l)?);
@@ -271,18 +341,58 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
             .map_err(|e| b.err(o.span(), e.0))?;
         }
     }
+    for d in &def.model_material {
+        b.model_material(d, own_materials, &mut scene.shading.materials)?;
+    }
     for v in &def.variant {
         scene.shading.variants.push(b.variant(v, &names)?);
     }
+    let mut extras = SceneExtras { text: text.to_owned(), ..SceneExtras::default() };
     if let Some(e) = &def.environment {
         scene.shading.environment = Some(b.environment(e, &mut warnings)?);
+        extras.environment_file = Some(b.dir.join(e.file.get_ref()));
+    }
+    for c in &def.clip {
+        let (point, normal) = (DVec3::from(c.get_ref().point), DVec3::from(c.get_ref().normal));
+        if !(point.is_finite() && normal.is_finite() && normal.length() > 0.0) {
+            return Err(b.err(c.span(), "a `[[clip]]` needs a finite `point` and a finite non-zero `normal`"));
+        }
+        scene.shading.clip_planes.push(renderer::scene::ClipPlane { point, normal });
+    }
+    for p in &def.part {
+        extras.parts.push(b.part(p, scene.shading.materials.len())?);
+    }
+    if let Some(v) = &def.active_variant {
+        let found = scene.shading.variants.iter().position(|x| x.name == *v.get_ref());
+        extras.variant =
+            Some(found.ok_or_else(|| b.err(v.span(), format!("no `[[variant]]` is named `{}`", v.get_ref())))?);
     }
     scene.validate().map_err(|e| ImportError::in_file(file, e.to_string()))?;
     if let Some(c) = &def.camera {
         scene.camera = Some(b.camera(c, &scene)?);
     }
     warnings.extend(b.notes.take());
-    Ok(Loaded { scene, warnings, report: None })
+    Ok(Loaded { scene, warnings, report: None, scene_file: Some(extras) })
+}
+
+/// The scene material index each `[[material]]` takes (0: the default, `scene_default` or
+/// named "default"); `None` for a name defined twice or a second default.
+fn material_slots(defs: &[MaterialDef]) -> Vec<Option<u32>> {
+    let mut names = std::collections::HashSet::new();
+    let (mut default_given, mut next) = (false, 1);
+    defs.iter()
+        .map(|d| {
+            let name = d.name.get_ref();
+            if !names.insert(name.as_str()) {
+                return None;
+            }
+            if d.scene_default == Some(true) || name == "default" {
+                return (!std::mem::replace(&mut default_given, true)).then_some(0);
+            }
+            next += 1;
+            Some(next - 1)
+        })
+        .collect()
 }
 
 /// The 1-based line holding byte `offset` of `text`.
@@ -476,23 +586,64 @@ impl Builder<'_> {
         materials: &mut Vec<Material>,
     ) -> Result<HashMap<String, u32>, ImportError> {
         let mut names = HashMap::from([("default".to_owned(), 0u32)]);
-        let mut default_given = false;
-        for d in defs {
+        for (d, slot) in defs.iter().zip(material_slots(defs)) {
             let name = d.name.get_ref();
+            if let Some(i) = &d.index {
+                return Err(self.err(i.span(), "`index` is for `[[model_material]]` only"));
+            }
             let m = self.material(d)?;
-            match names.get(name) {
-                Some(0) if !default_given => {
-                    materials[0] = m;
-                    default_given = true;
-                }
-                Some(_) => return Err(self.err(d.name.span(), format!("material `{name}` is defined twice"))),
+            match slot {
+                Some(0) => materials[0] = m,
+                Some(_) => materials.push(m),
                 None => {
-                    names.insert(name.clone(), materials.len() as u32);
-                    materials.push(m);
+                    return Err(
+                        self.err(d.name.span(), format!("material `{name}` is defined twice, or a second default"))
+                    );
                 }
             }
+            names.insert(name.clone(), slot.unwrap_or(0));
         }
         Ok(names)
+    }
+
+    /// `[[model_material]]`: new kind and parameters for material `index` of those the object
+    /// files brought (after the scene's `own` materials); its texture stays.
+    fn model_material(&self, d: &MaterialDef, own: usize, materials: &mut [Material]) -> Result<(), ImportError> {
+        let i = d.index.as_ref().ok_or_else(|| self.err(d.name.span(), "a `[[model_material]]` needs `index`"))?;
+        let brought = materials.len() - own;
+        let m = materials.get_mut(own + *i.get_ref() as usize).ok_or_else(|| {
+            self.err(i.span(), format!("`index` {}: the object files brought {brought} materials", i.get_ref()))
+        })?;
+        if d.kind.as_ref().is_some_and(|k| k.get_ref() == "btf") || d.texture.is_some() || d.scene_default.is_some() {
+            return Err(self.err(d.name.span(), "a `[[model_material]]` takes no BTF, texture or `scene_default`"));
+        }
+        m.bsdf = self.material(d)?.bsdf;
+        Ok(())
+    }
+
+    /// A `[[part]]` edit; `materials`: how many the scene has.
+    fn part(&self, p: &Spanned<PartDef>, materials: usize) -> Result<PartEdit, ImportError> {
+        let d = p.get_ref();
+        let (rotate, translate) =
+            (DVec3::from(d.rotate.unwrap_or_default()), DVec3::from(d.translate.unwrap_or_default()));
+        if !(rotate.is_finite() && translate.is_finite()) {
+            return Err(self.err(p.span(), "a part's `rotate` and `translate` must be finite"));
+        }
+        let material = match &d.material_index {
+            Some(m) if *m.get_ref() as usize >= materials => {
+                return Err(self
+                    .err(m.span(), format!("`material_index` {}: the scene has {materials} materials", m.get_ref())));
+            }
+            m => m.as_ref().map(|m| *m.get_ref()),
+        };
+        Ok(PartEdit {
+            index: d.index as usize,
+            name: d.name.clone(),
+            visible: d.visible.unwrap_or(true),
+            rotate,
+            translate,
+            material,
+        })
     }
 
     fn material(&self, d: &MaterialDef) -> Result<Material, ImportError> {
@@ -567,6 +718,9 @@ impl Builder<'_> {
         }
         let mut materials = Vec::new();
         for d in &v.material {
+            if d.index.is_some() || d.scene_default.is_some() {
+                return Err(self.err(d.name.span(), "a variant's material takes no `index` or `scene_default`"));
+            }
             let Some(&i) = names.get(d.name.get_ref()) else {
                 let msg = format!(
                     "variant `{}` replaces material `{}`, which the scene does not define",
@@ -605,7 +759,10 @@ impl Builder<'_> {
                     .direction
                     .as_ref()
                     .ok_or_else(|| self.err(l.span(), "a directional light needs `direction` (towards the light)"))?;
-                Ok(Light::Directional { towards: self.nonzero(dir, "direction")?.normalize(), intensity })
+                // A unit direction (to rounding: as saved) is kept as it is.
+                let d = self.nonzero(dir, "direction")?;
+                let towards = if (d.length_squared() - 1.0).abs() <= 4.0 * f64::EPSILON { d } else { d.normalize() };
+                Ok(Light::Directional { towards, intensity })
             }
             LightKind::Point => {
                 if let Some(p) = &d.direction {
@@ -949,6 +1106,9 @@ impl Builder<'_> {
         Ok(Camera::look_at(eye, target, up, fov))
     }
 }
+
+#[path = "scene_save.rs"]
+pub mod save;
 
 #[cfg(test)]
 #[path = "scene_file_tests.rs"]

@@ -306,3 +306,66 @@ fn iges_objects_are_exact_unless_the_scene_asks_for_bicubics() {
     let e = error("bicubic-neg", "[[object]]\nfile = \"knob.igs\"\nbicubic = -1\n");
     assert!(e.contains("`bicubic` must be a positive tolerance"), "{e}");
 }
+
+#[test]
+fn a_saved_scene_reads_back_to_the_scene_as_edited() {
+    use renderer::scene::ClipPlane;
+    let variant = "[[variant]]\nname = \"gold\"\n[[variant.material]]\nname = \"red\"\nkind = \"mirror\"\n";
+    let text = format!("{SCENE}{variant}");
+    let dir = fixture("save", &[("scene.toml", &text), ("patch.txt", PATCH), ("tri.obj", OBJ), ("tri.mtl", MTL)]);
+    let path = dir.join("scene.toml");
+    let l = parse_scene(&text, &path).expect("loads");
+    let extras = l.scene_file.clone().expect("a scene file's extras");
+    let base = l.scene;
+    // The variant shown and edited, the OBJ's own material edited, a light dimmed.
+    let mut materials = base.shading.materials.clone();
+    base.shading.variants[0].apply(&mut materials);
+    materials[1].bsdf = Bsdf::Mirror { tint: DVec3::new(0.9, 0.8, 0.1) };
+    materials[2].bsdf = Bsdf::Glass { ior: 1.33, tint: DVec3::ONE, thin: true };
+    let mut lights = base.shading.lights.clone();
+    lights[1] = Light::Point { position: DVec3::new(0.1, 5.0, 0.3), intensity: DVec3::splat(7.5) };
+    let clip = [ClipPlane { point: DVec3::new(0.25, 0.0, 0.0), normal: DVec3::new(-1.0, 0.0, 0.0) }];
+    let parts = [PartEdit {
+        index: 1,
+        name: Some("tri.obj".into()),
+        visible: false,
+        rotate: DVec3::new(0.0, 12.5, 0.0),
+        translate: DVec3::new(0.1, 0.2, 0.3),
+        material: Some(2),
+    }];
+    let camera = Camera::look_at(DVec3::new(1.0 / 3.0, 2.0, 9.0), DVec3::new(0.1, 0.2, 0.0), DVec3::Y, 41.5);
+    let state = save::State {
+        source: save::Source::Scene { text: &extras.text, path: &path },
+        base: &base,
+        materials: &materials,
+        variant: Some(0),
+        lights: &lights,
+        environment: None,
+        clip_planes: &clip,
+        camera,
+        parts: &parts,
+    };
+    // Into a folder of its own: the object files are named relative to it.
+    std::fs::create_dir_all(dir.join("saved")).expect("dir");
+    let to = dir.join("saved/again.toml");
+    save::save_scene(&state, &to).expect("saves");
+    let written = std::fs::read_to_string(&to).expect("reads");
+    let back = parse_scene(&written, &to);
+    let _ = std::fs::remove_dir_all(&dir);
+    let back = back.unwrap_or_else(|e| panic!("{e}\n{written}"));
+    let x = back.scene_file.expect("extras");
+    assert!(written.contains("file = \"../patch.txt\""), "{written}");
+    assert_eq!(back.scene.geometry, base.geometry, "the same geometry");
+    let mut shown = back.scene.shading.materials.clone();
+    assert_eq!(x.variant, Some(0));
+    back.scene.shading.variants[0].apply(&mut shown);
+    assert_eq!(shown, materials, "the variant shows the materials as edited");
+    assert_eq!(back.scene.shading.materials[1], base.shading.materials[1], "the scene keeps its own red");
+    assert_eq!(back.scene.shading.lights, lights);
+    assert_eq!(back.scene.shading.clip_planes, clip);
+    assert_eq!(back.scene.camera, Some(camera));
+    assert_eq!(x.parts, parts);
+    // Saving what was read back gives the same file.
+    let again = save::State { source: save::Source::Scene { text: &written, path: &to }, base: &back.scene, ..state };
+    assert_eq!(save::scene_text(&again, &to).expect("text"), written);
+}
