@@ -124,5 +124,16 @@ pub fn load_scene_with(path: Option<&Path>, model: &ModelArgs) -> anyhow::Result
     for w in &loaded.warnings {
         eprintln!("warning: {w}");
     }
-    Ok(loaded.scene)
+    // A scene the workbench saved: its parts and variant as the workbench shows them.
+    Ok(match &loaded.scene_file {
+        Some(x) if !x.parts.is_empty() || x.variant.is_some() => {
+            let mut doc = gui::doc::Document::new(loaded.scene, Some(path.to_path_buf()), Vec::new());
+            doc.apply_saved(x);
+            for w in &doc.warnings {
+                eprintln!("warning: {w}");
+            }
+            doc.compose()
+        }
+        _ => loaded.scene,
+    })
 }

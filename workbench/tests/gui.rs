@@ -6,43 +6,13 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 
 use egui::{Key, Role};
-use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use glam::DVec3;
 use renderer::material::bsdf::Bsdf;
 use workbench::gui::{AppCommand, Settings, Workbench};
 
-fn small() -> Settings {
-    Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() }
-}
-
-fn harness(wb: Workbench) -> Harness<'static, Workbench> {
-    Harness::builder().with_size(egui::vec2(1100.0, 700.0)).build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), wb)
-}
-
-/// Steps the UI until `done` holds (the UI thread never blocks, so background work needs
-/// frames and a little time to arrive).
-fn settle(h: &mut Harness<'_, Workbench>, what: &str, done: impl Fn(&Workbench) -> bool) {
-    for _ in 0..4000 {
-        h.step();
-        if done(h.state()) {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    panic!("gave up waiting for {what}; status: {}", h.state().status);
-}
-
-/// Clicks the widget labelled `label` and lets the UI react (a popup or a new row shows in
-/// the frame after the click).
-fn click(h: &mut Harness<'_, Workbench>, label: &str) {
-    h.get_by_label(label).click();
-    h.run_steps(3);
-}
-
-fn idle(h: &mut Harness<'_, Workbench>) {
-    settle(h, "the job", |w| w.job.is_none());
-}
+mod common;
+use common::{click, harness, idle, settle, small};
 
 fn fixture(name: &str, files: &[(&str, &str)]) -> PathBuf {
     let dir = std::env::temp_dir().join(format!("freeform-gui-{name}-{}", std::process::id()));

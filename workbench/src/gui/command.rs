@@ -12,6 +12,7 @@ use renderer::camera::Camera;
 use renderer::scene::{ClipPlane, Light, Material};
 
 use super::dialogs::{Dialog, DialogKind};
+use super::history::EditKey;
 use super::viewport::View;
 use super::{SideTab, Workbench};
 
@@ -61,6 +62,37 @@ pub enum AppCommand {
     SessionSettings,
     /// Tone mapping changed: map the film again.
     RemapFilm,
+    Undo,
+    Redo,
+    /// Save to the scene file opened or saved to, else ask where.
+    Save,
+    /// Ask where to save the scene file.
+    SaveAs,
+    /// Close the window (asking first if there are unsaved edits).
+    Quit,
+    /// The answer to the unsaved-edits prompt.
+    Answer(Answer),
+}
+
+/// What the unsaved-edits prompt was answered with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Answer {
+    /// Save the edits, then go on.
+    Save,
+    /// Drop the edits and go on.
+    Discard,
+    /// Stay with the edits.
+    Cancel,
+}
+
+/// What drops the document's edits, and waits for the prompt's answer when there are unsaved
+/// ones.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Pending {
+    Open(PathBuf),
+    DefaultScene,
+    Reopen,
+    Quit,
 }
 
 /// What a frame's commands changed, so that it re-renders once.
@@ -84,23 +116,152 @@ impl Workbench {
         }
     }
 
+    /// Carries out `c`; an edit of the document is recorded for undo.
     fn apply_one(&mut self, c: AppCommand, ch: &mut Changes) {
-        match c {
-            AppCommand::Open(p) => self.open(p),
-            AppCommand::Dialog(kind) => {
-                let dir = self.settings.recent.first().and_then(|p| p.parent()).map(PathBuf::from);
-                match Dialog::start(kind, dir) {
-                    Some(d) => self.dialog = Some(d),
-                    None => self.status = "cannot start the file dialog".into(),
-                }
+        let Some((label, key)) = self.edit_of(&c) else {
+            return self.apply_other(c, ch);
+        };
+        let before = self.doc.state();
+        self.apply_other(c, ch);
+        if self.doc.state() != before {
+            self.history.record(label, key, before, self.pointer_down);
+        }
+    }
+
+    /// What an edit command is called in the Edit menu, and the field it changes; `None`: not
+    /// an edit of the document.
+    fn edit_of(&self, c: &AppCommand) -> Option<(String, EditKey)> {
+        let part = |k: usize| self.doc.parts.get(k).map_or_else(|| format!("part {k}"), |p| p.part.name.clone());
+        Some(match c {
+            AppCommand::SetPartVisible(k, v) => {
+                (format!("{} {}", if *v { "show" } else { "hide" }, part(*k)), ("visible", *k))
             }
-            AppCommand::DefaultScene => self.default_scene(),
-            AppCommand::CancelJob => self.cancel_job(),
-            AppCommand::Reopen => {
+            AppCommand::PlacePart { part: k, .. } => (format!("move {}", part(*k)), ("place", *k)),
+            AppCommand::SetPartMaterial(k, _) => (format!("material of {}", part(*k)), ("part material", *k)),
+            AppCommand::SetVariant(v) => {
+                let name =
+                    v.and_then(|v| self.doc.base.shading.variants.get(v)).map_or("(scene materials)", |v| &v.name);
+                (format!("variant {name}"), ("variant", 0))
+            }
+            AppCommand::SetMaterial(i, m) => (format!("edit {}", m.name), ("material", *i)),
+            AppCommand::SetLight(i, _) => (format!("light {}", i + 1), ("light", *i)),
+            AppCommand::SetClipPlanes(_) => ("cutting planes".into(), ("clip", 0)),
+            AppCommand::Inspect(Inspect::SetLightSamples { .. }) => ("light samples".into(), ("light samples", 0)),
+            AppCommand::Inspect(Inspect::SetBtfScheme(_)) => ("BTF interpolation".into(), ("btf scheme", 0)),
+            AppCommand::Inspect(Inspect::SetEnvironmentRotation(_)) => {
+                ("environment rotation".into(), ("environment rotation", 0))
+            }
+            _ => return None,
+        })
+    }
+
+    /// Goes back (`undo`) or forward one step.
+    fn step_history(&mut self, undo: bool, ch: &mut Changes) {
+        let now = self.doc.state();
+        let label = if undo { self.history.undo_label() } else { self.history.redo_label() }.map(String::from);
+        let back = if undo { self.history.undo(now.clone()) } else { self.history.redo(now.clone()) };
+        let (Some(state), Some(label)) = (back, label) else { return };
+        if state.geometry_differs(&now) {
+            ch.geometry = true;
+        } else {
+            ch.shading = true;
+        }
+        self.doc.restore(state);
+        self.status = format!("{} {label}", if undo { "undid" } else { "redid" });
+    }
+
+    /// Does what drops the document's edits, or asks first if some are not saved. A new
+    /// environment map is an edit, not a new document.
+    pub fn drop_edits(&mut self, p: Pending) {
+        let env = matches!(&p, Pending::Open(f) if import::FileKind::of(f).is_environment());
+        if self.history.is_modified() && !env {
+            self.prompt = Some(p);
+        } else {
+            self.proceed(p);
+        }
+    }
+
+    fn proceed(&mut self, p: Pending) {
+        match p {
+            Pending::Open(p) => self.open(p),
+            Pending::DefaultScene => self.default_scene(),
+            Pending::Reopen => {
                 if let Some(p) = self.doc.path.clone().filter(|p| import::FileKind::of(p) == import::FileKind::Iges) {
                     self.open(p);
                 }
             }
+            Pending::Quit => self.quitting = true,
+        }
+    }
+
+    fn answer(&mut self, a: Answer) {
+        let Some(p) = self.prompt.take() else { return };
+        match a {
+            Answer::Discard => self.proceed(p),
+            Answer::Cancel => self.status = "the edits stay".into(),
+            Answer::Save => match self.doc.save_path().map(PathBuf::from) {
+                Some(to) => {
+                    if self.save_to(to) {
+                        self.proceed(p);
+                    }
+                }
+                None => {
+                    self.after_save = Some(p);
+                    self.start_dialog(DialogKind::SaveScene);
+                }
+            },
+        }
+    }
+
+    fn start_dialog(&mut self, kind: DialogKind) {
+        let dir = match kind {
+            DialogKind::SaveScene => self.doc.save_path().or(self.doc.path.as_deref()).and_then(|p| p.parent()),
+            _ => self.settings.recent.first().and_then(|p| p.parent()),
+        };
+        match Dialog::start(kind, dir.map(PathBuf::from)) {
+            Some(d) => self.dialog = Some(d),
+            None => self.status = "cannot start the file dialog".into(),
+        }
+    }
+
+    /// Saves the document as a scene file at `to` (seen by the camera now); false if it could
+    /// not be written (the status says why).
+    pub fn save_to(&mut self, to: PathBuf) -> bool {
+        let opts = self.settings.load_options();
+        let bicubic = (opts.conversion == import::iges::Conversion::Bicubic).then_some(opts.tolerance);
+        match self.doc.save(&to, self.camera, bicubic) {
+            Ok(()) => {
+                self.history.mark_saved();
+                self.settings.add_recent(&to);
+                self.status = format!("saved {}", to.display());
+                self.doc.saved_as = Some(to);
+                true
+            }
+            Err(e) => {
+                self.status = format!("not saved: {e}");
+                false
+            }
+        }
+    }
+
+    fn apply_other(&mut self, c: AppCommand, ch: &mut Changes) {
+        match c {
+            AppCommand::Open(p) => self.drop_edits(Pending::Open(p)),
+            AppCommand::Dialog(kind) => self.start_dialog(kind),
+            AppCommand::DefaultScene => self.drop_edits(Pending::DefaultScene),
+            AppCommand::CancelJob => self.cancel_job(),
+            AppCommand::Reopen => self.drop_edits(Pending::Reopen),
+            AppCommand::Undo => self.step_history(true, ch),
+            AppCommand::Redo => self.step_history(false, ch),
+            AppCommand::Save => match self.doc.save_path().map(PathBuf::from) {
+                Some(to) => {
+                    self.save_to(to);
+                }
+                None => self.start_dialog(DialogKind::SaveScene),
+            },
+            AppCommand::SaveAs => self.start_dialog(DialogKind::SaveScene),
+            AppCommand::Quit => self.drop_edits(Pending::Quit),
+            AppCommand::Answer(a) => self.answer(a),
             AppCommand::SelectPart(k) => self.selected_part = k.filter(|&k| k < self.doc.parts.len()),
             AppCommand::SetPartVisible(k, v) => {
                 if let Some(p) = self.doc.parts.get_mut(k) {

@@ -12,6 +12,8 @@ pub enum DialogKind {
     Environment,
     /// Where to write the converged image.
     Screenshot,
+    /// Where to save the scene file.
+    SaveScene,
 }
 
 /// A file dialog running on its own thread.
@@ -27,21 +29,27 @@ pub const NO_DIALOG_SECONDS: f64 = 0.3;
 
 /// The first `freeform-NNN.png` in `dir` that does not exist yet.
 pub fn next_screenshot_path(dir: &std::path::Path) -> PathBuf {
-    (1..)
-        .map(|n| dir.join(format!("freeform-{n:03}.png")))
-        .find(|p| !p.exists())
-        .unwrap_or_else(|| dir.join("freeform.png"))
+    next_free_path(dir, "freeform", "png")
 }
 
-/// Where screenshots go without a dialog: `~/Pictures` if it exists, else the home folder, else
-/// the working directory.
+/// The first `STEM-NNN.EXT` in `dir` that does not exist yet.
+pub fn next_free_path(dir: &std::path::Path, stem: &str, ext: &str) -> PathBuf {
+    (1..1000)
+        .map(|n| dir.join(format!("{stem}-{n:03}.{ext}")))
+        .find(|p| !p.exists())
+        .unwrap_or_else(|| dir.join(format!("{stem}.{ext}")))
+}
+
+/// Where screenshots go without a dialog: `~/Pictures` if it exists, else [`home_dir`].
 pub fn screenshot_dir() -> PathBuf {
+    let home = home_dir();
+    if home.join("Pictures").is_dir() { home.join("Pictures") } else { home }
+}
+
+/// The home folder, else the working directory.
+pub fn home_dir() -> PathBuf {
     let home = std::env::var_os("HOME").filter(|h| !h.is_empty()).map(PathBuf::from);
-    match home {
-        Some(h) if h.join("Pictures").is_dir() => h.join("Pictures"),
-        Some(h) if h.is_dir() => h,
-        _ => PathBuf::from("."),
-    }
+    home.filter(|h| h.is_dir()).unwrap_or_else(|| PathBuf::from("."))
 }
 
 impl Dialog {
@@ -64,6 +72,7 @@ impl Dialog {
                     .add_filter("OpenEXR", &["exr"])
                     .set_file_name("freeform.png")
                     .save_file(),
+                DialogKind::SaveScene => d.add_filter("scene files", &["toml"]).set_file_name("scene.toml").save_file(),
             };
             let _ = tx.send(r);
         });

@@ -5,9 +5,12 @@
 //! loaded scene is never modified.
 
 use std::ops::Range;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use glam::{DMat3, DVec3};
+use import::scene_file::save::{self, Source};
+use import::scene_file::{PartEdit, SceneExtras};
+use renderer::camera::Camera;
 use renderer::material::bsdf::Bsdf;
 use renderer::material::btf::Scheme;
 use renderer::math::Aabb;
@@ -74,6 +77,46 @@ pub struct Document {
     /// The composed scene's material slots: (part, the loaded scene's slot) for each, so that
     /// assigning a material to a part is a shading edit ([`Document::shade`]).
     slots: Vec<(u32, u32)>,
+    /// The environment map's file (for saving).
+    pub environment_file: Option<PathBuf>,
+    /// A scene file's text, from which a save keeps its objects and variants.
+    pub scene_text: Option<String>,
+    /// The scene file last saved to (Save writes there again).
+    pub saved_as: Option<PathBuf>,
+}
+
+/// What the user can change (and undo): everything in a [`Document`] on top of the loaded
+/// scene.
+#[derive(Clone, Debug)]
+pub struct DocState {
+    /// Each part's visibility, rotation, translation and material.
+    parts: Vec<(bool, DVec3, DVec3, Option<u32>)>,
+    variant: Option<usize>,
+    materials: Vec<Material>,
+    lights: Vec<Light>,
+    environment: Option<Environment>,
+    environment_file: Option<PathBuf>,
+    clip_planes: Vec<ClipPlane>,
+}
+
+impl PartialEq for DocState {
+    fn eq(&self, o: &Self) -> bool {
+        // The same map is the same Arc (comparing texels would take milliseconds).
+        let env = match (&self.environment, &o.environment) {
+            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(&a.map, &b.map) && a.samples == b.samples,
+            (a, b) => a.is_none() && b.is_none(),
+        };
+        env && (&self.parts, self.variant, &self.materials, &self.lights, &self.environment_file, &self.clip_planes)
+            == (&o.parts, o.variant, &o.materials, &o.lights, &o.environment_file, &o.clip_planes)
+    }
+}
+
+impl DocState {
+    /// True if going from `self` to `o` moves, shows or hides a part (the geometry is built
+    /// again).
+    pub fn geometry_differs(&self, o: &DocState) -> bool {
+        self.parts.iter().zip(&o.parts).any(|(a, b)| (a.0, a.1, a.2) != (b.0, b.1, b.2))
+    }
 }
 
 impl Document {
@@ -93,21 +136,121 @@ impl Document {
         }
         Self {
             path,
-            base,
             parts,
             variant: None,
             materials,
             lights,
             environment,
-            clip_planes: Vec::new(),
+            clip_planes: base.shading.clip_planes.clone(),
+            base,
             warnings,
             report: None,
             slots,
+            environment_file: None,
+            scene_text: None,
+            saved_as: None,
         }
     }
 
+    /// The document as a scene file saved it: its parts' edits and the variant shown. Parts
+    /// that do not match (another version of a model) are left as loaded, with a warning.
+    pub fn apply_saved(&mut self, x: &SceneExtras) {
+        for e in &x.parts {
+            match self.parts.get_mut(e.index) {
+                Some(p) if e.name.as_ref().is_none_or(|n| *n == p.part.name) => {
+                    (p.visible, p.rotate, p.translate) = (e.visible, e.rotate, e.translate);
+                    p.material = e.material.filter(|&m| (m as usize) < self.materials.len());
+                }
+                _ => self.warnings.push(format!(
+                    "the saved edits of part {} ({}) are left out: the scene has no such part",
+                    e.index,
+                    e.name.as_deref().unwrap_or("unnamed")
+                )),
+            }
+        }
+        if x.variant.is_some() {
+            self.set_variant(x.variant);
+        }
+        self.environment_file.clone_from(&x.environment_file);
+        self.scene_text = Some(x.text.clone());
+    }
+
+    /// True if a part is hidden or moved (the loaded scene's build does not fit).
+    pub fn geometry_edited(&self) -> bool {
+        self.parts.iter().any(|p| !p.visible || p.is_moved())
+    }
+
+    pub fn state(&self) -> DocState {
+        DocState {
+            parts: self.parts.iter().map(|p| (p.visible, p.rotate, p.translate, p.material)).collect(),
+            variant: self.variant,
+            materials: self.materials.clone(),
+            lights: self.lights.clone(),
+            environment: self.environment.clone(),
+            environment_file: self.environment_file.clone(),
+            clip_planes: self.clip_planes.clone(),
+        }
+    }
+
+    pub fn restore(&mut self, s: DocState) {
+        for (p, (visible, rotate, translate, material)) in self.parts.iter_mut().zip(s.parts) {
+            (p.visible, p.rotate, p.translate, p.material) = (visible, rotate, translate, material);
+        }
+        (self.variant, self.materials, self.lights) = (s.variant, s.materials, s.lights);
+        (self.environment, self.environment_file, self.clip_planes) =
+            (s.environment, s.environment_file, s.clip_planes);
+    }
+
+    /// Where Save writes without asking: the scene file saved to or opened.
+    pub fn save_path(&self) -> Option<&Path> {
+        let opened = self.path.as_deref().filter(|p| import::FileKind::of(p) == import::FileKind::Scene);
+        self.saved_as.as_deref().or(opened)
+    }
+
+    /// Writes the document, seen by `camera`, as a scene file at `to`; `bicubic`: the IGES
+    /// conversion it was opened with.
+    pub fn save(&self, to: &Path, camera: Camera, bicubic: Option<f64>) -> Result<(), import::ImportError> {
+        let source = match (&self.path, &self.scene_text) {
+            (Some(path), Some(text)) => Source::Scene { text, path },
+            (Some(path), None) => Source::Model {
+                path,
+                bicubic: bicubic.filter(|_| import::FileKind::of(path) == import::FileKind::Iges),
+            },
+            (None, _) => Source::BuiltIn,
+        };
+        let parts: Vec<PartEdit> = (self.parts.iter().enumerate())
+            .map(|(index, p)| PartEdit {
+                index,
+                name: Some(p.part.name.clone()),
+                visible: p.visible,
+                rotate: p.rotate,
+                translate: p.translate,
+                material: p.material,
+            })
+            .collect();
+        let environment = match (&self.environment, &self.environment_file) {
+            (Some(e), Some(f)) => Some((e, f.as_path())),
+            (Some(_), None) => {
+                return Err(import::ImportError::in_file(to, "the environment map has no file to name"));
+            }
+            (None, _) => None,
+        };
+        let st = save::State {
+            source,
+            base: &self.base,
+            materials: &self.materials,
+            variant: self.variant,
+            lights: &self.lights,
+            environment,
+            clip_planes: &self.clip_planes,
+            camera,
+            parts: &parts,
+        };
+        save::save_scene(&st, to)
+    }
+
     pub fn title(&self) -> String {
-        match &self.path {
+        match self.saved_as.as_ref().or(self.path.as_ref()) {
             Some(p) => p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().into_owned()),
             None => "default scene".into(),
         }

@@ -11,14 +11,16 @@ use std::time::Instant;
 use renderer::scene::{Environment, Scene};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
+use super::doc::Document;
+
 /// What a finished job hands back.
 pub enum Output {
-    /// A model or scene file, imported and built.
-    Opened { path: PathBuf, scene: Scene, warnings: Vec<String>, report: Option<String>, trace: TraceScene },
+    /// A model or scene file, imported (with the edits a saved scene holds) and built.
+    Opened { doc: Box<Document>, trace: TraceScene },
     /// An environment map for the current scene.
     Environment { path: PathBuf, env: Environment, warnings: Vec<String> },
     /// The document's scene after a geometry edit (visibility, a moved part), built.
-    Rebuilt { scene: Scene, trace: TraceScene },
+    Rebuilt { scene: Box<Scene>, trace: TraceScene },
 }
 
 pub struct Job {
@@ -58,11 +60,18 @@ impl Job {
             if cancel.load(Ordering::Acquire) {
                 return Err("cancelled".into());
             }
-            let mut warnings = loaded.warnings;
-            let trace = import::cache::trace_scene(&loaded.scene, opts.cache_dir.as_deref(), &mut warnings)
+            let mut doc = Document::new(loaded.scene, Some(path), loaded.warnings);
+            doc.report = loaded.report.map(|r| r.to_string());
+            if let Some(x) = &loaded.scene_file {
+                doc.apply_saved(x);
+            }
+            // The loaded scene's build (shared with the command line's cache) unless a saved
+            // edit hid or moved a part.
+            let composed = doc.geometry_edited().then(|| doc.compose());
+            let scene = composed.as_ref().unwrap_or(&doc.base);
+            let trace = import::cache::trace_scene(scene, opts.cache_dir.as_deref(), &mut doc.warnings)
                 .map_err(|e| e.to_string())?;
-            let report = loaded.report.map(|r| r.to_string());
-            Ok(Output::Opened { path, scene: loaded.scene, warnings, report, trace })
+            Ok(Output::Opened { doc: Box::new(doc), trace })
         })
     }
 
@@ -80,7 +89,7 @@ impl Job {
         Job::spawn("building the scene".into(), move |_| {
             scene.validate().map_err(|e| e.to_string())?;
             let trace = TraceScene::try_build(&scene, &GeometrySettings::default()).map_err(|e| e.to_string())?;
-            Ok(Output::Rebuilt { scene, trace })
+            Ok(Output::Rebuilt { scene: Box::new(scene), trace })
         })
     }
 

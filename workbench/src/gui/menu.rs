@@ -36,14 +36,33 @@ impl Workbench {
                             }
                         }
                     });
+                    if ui.button("Default scene").clicked() {
+                        out.push(AppCommand::DefaultScene);
+                    }
+                    ui.separator();
+                    if ui.button("Save scene (Ctrl+S)").clicked() {
+                        out.push(AppCommand::Save);
+                    }
+                    if ui.button("Save scene as…").clicked() {
+                        out.push(AppCommand::SaveAs);
+                    }
                     if ui.button("Screenshot…").clicked() {
                         out.push(AppCommand::Dialog(DialogKind::Screenshot));
                     }
+                    ui.separator();
                     if ui.button("Quit (Ctrl+Q)").clicked() {
-                        ui.ctx().send_viewport_cmd(egui::ViewportCommand::Close);
+                        out.push(AppCommand::Quit);
                     }
-                    if ui.button("Default scene").clicked() {
-                        out.push(AppCommand::DefaultScene);
+                });
+                ui.menu_button("Edit", |ui| {
+                    let undo = self.history.undo_label().map_or_else(|| "Undo".to_owned(), |l| format!("Undo {l}"));
+                    let redo = self.history.redo_label().map_or_else(|| "Redo".to_owned(), |l| format!("Redo {l}"));
+                    let can = (self.history.undo_label().is_some(), self.history.redo_label().is_some());
+                    if ui.add_enabled(can.0, egui::Button::new(undo).shortcut_text("Ctrl+Z")).clicked() {
+                        out.push(AppCommand::Undo);
+                    }
+                    if ui.add_enabled(can.1, egui::Button::new(redo).shortcut_text("Ctrl+Shift+Z")).clicked() {
+                        out.push(AppCommand::Redo);
                     }
                 });
                 MenuButton::new("Camera").config(stays_open()).ui(ui, |ui| {
@@ -147,7 +166,7 @@ impl Workbench {
                     }
                 });
                 ui.separator();
-                ui.label(self.doc.title());
+                ui.label(self.title());
             });
         });
         out

@@ -9,7 +9,8 @@
 //! Panels, menus, inspectors and the viewport return [`AppCommand`]s, which
 //! [`Workbench::apply`] carries out once a frame ([`command`]).
 //!
-//! - [`doc`]: the loaded scene and the user's changes on top of it.
+//! - [`doc`]: the loaded scene and the user's changes on top of it; [`history`]: undo, redo
+//!   and whether the edits are saved.
 //! - [`command`]: what the UI asks for, and the one place that does it.
 //! - [`menu`], [`status_bar`], [`side_panel`], [`panels`] (the scene and material panels),
 //!   [`viewport`] (camera controls and the film texture): what is drawn.
@@ -21,6 +22,7 @@ pub mod app;
 pub mod command;
 pub mod dialogs;
 pub mod doc;
+pub mod history;
 pub mod jobs;
 pub mod menu;
 pub mod panels;
@@ -45,9 +47,10 @@ use renderer::session::{RenderSession, SessionConfig, SessionSettings};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 pub use self::app::{App, run};
-pub use self::command::AppCommand;
+pub use self::command::{Answer, AppCommand, Pending};
 use self::dialogs::{Dialog, DialogKind};
 use self::doc::Document;
+use self::history::History;
 use self::jobs::{Job, Output};
 pub use self::settings::{Settings, Tone};
 use self::viewport::FilmTexture;
@@ -109,6 +112,17 @@ pub struct Workbench {
     status_shown: (String, Instant),
     /// Every status message so far, oldest first (the newest 500), with its time.
     pub messages: Vec<(std::time::SystemTime, String)>,
+    pub history: History,
+    /// What waits for the unsaved-edits prompt's answer.
+    pub prompt: Option<Pending>,
+    /// What goes on once the Save-as dialog has saved.
+    after_save: Option<Pending>,
+    /// A pointer button is down this frame (edits of one field coalesce).
+    pointer_down: bool,
+    /// The window closes (asked for, and the edits saved or dropped).
+    pub quitting: bool,
+    /// The window title as last set.
+    title_shown: String,
 }
 
 impl Workbench {
@@ -149,6 +163,12 @@ impl Workbench {
             failed_to_start: None,
             status_shown: (String::new(), Instant::now()),
             messages: Vec::new(),
+            history: History::default(),
+            prompt: None,
+            after_save: None,
+            pointer_down: false,
+            quitting: false,
+            title_shown: String::new(),
         };
         wb.start_session();
         if let Some(p) = open {
@@ -222,6 +242,7 @@ impl Workbench {
         let scene = import::default_scene();
         let trace = TraceScene::build(&scene, &GeometrySettings::default());
         self.doc = Document::new(scene, None, Vec::new());
+        self.history = History::default();
         self.camera = scene_camera_in(&self.doc.base, self.aspect());
         self.selected_part = None;
         let cam = self.camera;
@@ -237,8 +258,10 @@ impl Workbench {
         match result {
             Err(e) if first => self.failed_to_start = Some(format!("{label} failed: {e}")),
             Err(e) => self.status = format!("{label} failed: {e}"),
-            Ok(Output::Opened { path, scene, warnings, report, trace }) => {
+            Ok(Output::Opened { doc, trace }) => {
+                let path = doc.path.clone().unwrap_or_default();
                 self.settings.add_recent(&path);
+                let (warnings, scene) = (&doc.warnings, &doc.base);
                 let n = warnings.len();
                 let count =
                     |n: usize, one: &str, many: &str| if n == 1 { format!("1 {one}") } else { format!("{n} {many}") };
@@ -257,8 +280,8 @@ impl Workbench {
                 if let Some(w) = warnings.first() {
                     self.status.push_str(&format!("; {w}"));
                 }
-                self.doc = Document::new(scene, Some(path), warnings);
-                self.doc.report = report;
+                self.doc = *doc;
+                self.history = History::default();
                 self.camera = scene_camera_in(&self.doc.base, self.aspect());
                 self.selected_part = None;
                 self.pick = None;
@@ -274,13 +297,16 @@ impl Workbench {
                 if let Some(w) = warnings.first() {
                     self.status.push_str(&format!("; {w}"));
                 }
-                self.doc.environment = Some(env);
+                let before = self.doc.state();
+                let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+                (self.doc.environment, self.doc.environment_file) = (Some(env), Some(path));
+                self.history.record(format!("environment map {name}"), ("environment map", 0), before, false);
                 self.shading_changed();
             }
             Ok(Output::Rebuilt { mut scene, trace }) => {
                 // Shading as it is now: edits made while the job ran are kept.
                 self.doc.shade(&mut scene);
-                self.set_scene(Arc::new(scene), Arc::new(trace));
+                self.set_scene(Arc::new(*scene), Arc::new(trace));
                 self.status =
                     format!("{} patches, {} triangles in view", self.scene.patches.len(), self.scene.triangles.len());
             }
@@ -393,12 +419,36 @@ impl Workbench {
                 self.request_screenshot(dialogs::next_screenshot_path(&dialogs::screenshot_dir()));
                 self.status = format!("no file dialog on this system: {}", self.status);
             }
+            // No dialog: the scene goes next to the file opened (or home), and says where.
+            (None, DialogKind::SaveScene) if not_shown => {
+                let stem = self.doc.path.as_ref().and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned());
+                let dir = self.doc.path.as_ref().and_then(|p| p.parent()).filter(|d| d.is_dir());
+                let dir = dir.map_or_else(dialogs::home_dir, PathBuf::from);
+                let to = dialogs::next_free_path(&dir, &format!("{}-saved", stem.as_deref().unwrap_or("scene")), "toml");
+                self.saved_through_dialog(to, "no file dialog on this system: ");
+            }
+            (None, DialogKind::SaveScene) => {
+                self.after_save = None;
+                self.status = "not saved: no file chosen".into();
+            }
+            (Some(p), DialogKind::SaveScene) => self.saved_through_dialog(p, ""),
             (None, _) => {
                 self.status =
                     "no file chosen (without a desktop portal or zenity there is no dialog: drop the file on the window or pass it on the command line)".into()
             }
             (Some(p), DialogKind::Screenshot) => self.request_screenshot(p),
-            (Some(p), _) => self.open(p),
+            (Some(p), _) => self.drop_edits(Pending::Open(p)),
+        }
+    }
+
+    /// Saves to `to`, chosen for Save as (the status starts with `note`), and goes on with
+    /// what waited for the save.
+    fn saved_through_dialog(&mut self, to: PathBuf, note: &str) {
+        let next = self.after_save.take();
+        let saved = self.save_to(to);
+        self.status.insert_str(0, note);
+        if let (true, Some(p)) = (saved, next) {
+            self.drop_edits(p);
         }
     }
 
@@ -440,6 +490,57 @@ impl Workbench {
         !st.converged
     }
 
+    /// The document's name, with a `*` while it has unsaved edits.
+    pub fn title(&self) -> String {
+        format!("{}{}", self.doc.title(), if self.history.is_modified() { "*" } else { "" })
+    }
+
+    /// Ctrl+Z, Ctrl+Shift+Z or Ctrl+Y, Ctrl+S, Ctrl+Q (not while a text field has the keys).
+    fn shortcuts(&self, ctx: &egui::Context) -> Vec<AppCommand> {
+        use egui::{KeyboardShortcut as K, Modifiers as M};
+        if ctx.egui_wants_keyboard_input() {
+            return Vec::new();
+        }
+        ctx.input_mut(|i| {
+            // Shift+Z first: the plain shortcut would take it too.
+            let keys = [
+                (K::new(M::COMMAND | M::SHIFT, Key::Z), AppCommand::Redo),
+                (K::new(M::COMMAND, Key::Y), AppCommand::Redo),
+                (K::new(M::COMMAND, Key::Z), AppCommand::Undo),
+                (K::new(M::COMMAND, Key::S), AppCommand::Save),
+                (K::new(M::COMMAND, Key::Q), AppCommand::Quit),
+            ];
+            keys.into_iter().filter(|(k, _)| i.consume_shortcut(k)).map(|(_, c)| c).collect()
+        })
+    }
+
+    /// The modal asking whether to save edits that would be dropped.
+    fn unsaved_prompt(&self, ctx: &egui::Context) -> Vec<AppCommand> {
+        let Some(p) = &self.prompt else { return Vec::new() };
+        let what = match p {
+            Pending::Open(f) => format!("Opening {}", f.display()),
+            Pending::DefaultScene => "The default scene".into(),
+            Pending::Reopen => "Opening the model again".into(),
+            Pending::Quit => "Quitting".into(),
+        };
+        let mut out = Vec::new();
+        let modal = egui::Modal::new(egui::Id::unique("unsaved-edits")).show(ctx, |ui| {
+            ui.heading("Unsaved edits");
+            ui.label(format!("{what} drops the edits of {}. Save them first?", self.doc.title()));
+            ui.horizontal(|ui| {
+                for (label, a) in [("Save", Answer::Save), ("Discard", Answer::Discard), ("Cancel", Answer::Cancel)] {
+                    if ui.button(label).clicked() {
+                        out.push(AppCommand::Answer(a));
+                    }
+                }
+            });
+        });
+        if out.is_empty() && modal.should_close() {
+            out.push(AppCommand::Answer(Answer::Cancel));
+        }
+        out
+    }
+
     /// Draws the whole workbench.
     pub fn ui(&mut self, ui: &mut Ui) {
         let ctx = ui.ctx().clone();
@@ -449,11 +550,14 @@ impl Workbench {
         self.ui_fps = if self.ui_fps == 0.0 { 1.0 / dt } else { 0.9 * self.ui_fps + 0.1 / dt };
         self.poll_job();
         self.poll_dialog();
-        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
-        if let Some(p) = dropped.into_iter().next() {
-            self.open(p);
+        self.pointer_down = ctx.input(|i| i.pointer.any_down());
+        if !self.pointer_down {
+            self.history.close();
         }
-        let mut commands = self.menu_bar(ui);
+        let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
+        let mut commands: Vec<AppCommand> = dropped.into_iter().take(1).map(AppCommand::Open).collect();
+        commands.extend(self.shortcuts(&ctx));
+        commands.extend(self.menu_bar(ui));
         commands.extend(self.status_bar(ui));
         if self.settings.show_scene_panel {
             egui::Panel::left("scene_panel").default_size(300.0).size_range(200.0..=520.0).show(ui, |ui| {
@@ -484,12 +588,23 @@ impl Workbench {
                 .show(ui, |ui| commands.extend(self.side_panel(ui)));
         }
         egui::CentralPanel::no_frame().show(ui, |ui| commands.extend(self.viewport(ui, dt)));
+        commands.extend(self.unsaved_prompt(&ctx));
+        // The window's close button: unsaved edits ask first.
+        if ctx.input(|i| i.viewport().close_requested()) && !self.quitting && self.history.is_modified() {
+            ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
+            self.prompt.get_or_insert(Pending::Quit);
+        }
         self.apply(commands);
-        let rendering = self.update_film(&ctx);
-        self.take_screenshot_if_converged();
-        if ctx.input(|i| i.modifiers.command && i.key_pressed(Key::Q)) {
+        if self.quitting {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
+        let title = format!("{} - Freeform Workbench", self.title());
+        if title != self.title_shown {
+            ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
+            self.title_shown = title;
+        }
+        let rendering = self.update_film(&ctx);
+        self.take_screenshot_if_converged();
         self.ui_ms = 0.9 * self.ui_ms + 0.1 * now.elapsed().as_secs_f32() * 1e3;
         if rendering || self.job.is_some() || self.dialog.is_some() || self.screenshot.is_some() {
             ctx.request_repaint();

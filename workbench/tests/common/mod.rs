@@ -1,0 +1,41 @@
+//! What the kittest suites share: a small, fast film, the harness, and steps that wait for
+//! the workbench's background work.
+#![allow(dead_code)]
+
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use workbench::gui::{Settings, Workbench};
+
+pub fn small() -> Settings {
+    Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() }
+}
+
+pub fn harness(wb: Workbench) -> Harness<'static, Workbench> {
+    Harness::builder().with_size(egui::vec2(1100.0, 700.0)).build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), wb)
+}
+
+/// Steps the UI until `done` holds (the UI thread never blocks, so background work needs
+/// frames and a little time to arrive).
+pub fn settle(h: &mut Harness<'_, Workbench>, what: &str, done: impl Fn(&Workbench) -> bool) {
+    for _ in 0..4000 {
+        h.step();
+        if done(h.state()) {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("gave up waiting for {what}; status: {}", h.state().status);
+}
+
+/// Clicks the widget labelled `label` and lets the UI react (a popup or a new row shows in
+/// the frame after the click).
+pub fn click(h: &mut Harness<'_, Workbench>, label: &str) {
+    h.get_by_label(label).click();
+    h.run_steps(3);
+}
+
+pub fn idle(h: &mut Harness<'_, Workbench>) {
+    settle(h, "the job", |w| w.job.is_none());
+}
