@@ -165,7 +165,8 @@ pub fn scene_text(st: &State, to: &Path) -> Result<String, ImportError> {
             let moved = |v: DVec3| (v != DVec3::ZERO).then(|| v.to_array());
             sp(PartDef {
                 index: p.index as u32,
-                name: p.name.clone(),
+                // A model opened alone names its parts otherwise than as a scene's object.
+                name: p.name.clone().filter(|_| !matches!(st.source, Source::Model { .. })),
                 visible: Some(p.visible),
                 rotate: moved(p.rotate),
                 translate: moved(p.translate),

@@ -259,3 +259,67 @@ fn gui_unsaved_edits_ask_before_they_are_dropped() {
     assert_eq!(h.state().doc.title(), "default scene");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn gui_an_environment_map_and_its_edits_undo_and_save() {
+    let dir = fixture("environment");
+    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/envmaps/studio.exr");
+    let mut h = harness(Workbench::new(small(), None));
+    h.step();
+    // A new map lights the scene on show: an edit, not another document (nothing asks).
+    h.state_mut().apply([AppCommand::Open(map)]);
+    idle(&mut h);
+    assert!(h.state().doc.environment.is_some() && h.state().prompt.is_none(), "{}", h.state().status);
+    h.state_mut().apply([
+        AppCommand::Inspect(inspectors::Command::SetEnvironmentRotation(260f64.to_radians())),
+        AppCommand::Inspect(inspectors::Command::SetLightSamples { n: 256, k: 4 }),
+    ]);
+    assert_eq!(h.state().history.undo_label(), Some("light samples"));
+    let shown = image(&mut h);
+    // Undo takes back the edits, then the map itself; redo brings all three back.
+    h.state_mut().apply([AppCommand::Undo, AppCommand::Undo]);
+    let env = h.state().doc.environment.as_ref().expect("the map");
+    assert_eq!((env.map.rotation, env.samples), (0.0, small().environment_samples));
+    h.state_mut().apply([AppCommand::Undo]);
+    assert!(h.state().scene.shading.environment.is_none());
+    h.state_mut().apply([AppCommand::Redo, AppCommand::Redo, AppCommand::Redo]);
+    same(&image(&mut h), &shown, "redone");
+    let saved = dir.join("lit.toml");
+    assert!(h.state_mut().save_to(saved.clone()), "{}", h.state().status);
+    let text = std::fs::read_to_string(&saved).expect("written");
+    assert!(text.contains("rotation = 260.0") && text.contains("samples = 4"), "{text}");
+    h.state_mut().apply([AppCommand::Open(saved)]);
+    idle(&mut h);
+    let env = h.state().doc.environment.as_ref().expect("the map, from the saved file");
+    assert_eq!((env.map.rotation, env.samples), (260f64.to_radians(), 4));
+    same(&image(&mut h), &shown, "the saved lit scene");
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn gui_a_model_opened_alone_saves_its_own_materials_and_placement() {
+    let dir = fixture("model");
+    let obj = "mtllib quad.mtl\nv -1 -1 0\nv 1 -1 0\nv 1 1 0\nv -1 1 0\nusemtl blue\nf 1 2 3 4\n";
+    std::fs::write(dir.join("quad.obj"), obj).expect("write");
+    std::fs::write(dir.join("quad.mtl"), "newmtl blue\nKd 0.1 0.1 0.9\n").expect("write");
+    let mut h = harness(Workbench::new(small(), Some(dir.join("quad.obj"))));
+    idle(&mut h);
+    let blue = h.state().doc.materials.iter().position(|m| m.name == "blue").expect("the MTL's material");
+    let mut red = h.state().doc.materials[blue].clone();
+    red.bsdf = Bsdf::lambert(DVec3::new(0.8, 0.1, 0.1));
+    h.state_mut().apply([
+        AppCommand::SetMaterial(blue, red),
+        AppCommand::PlacePart { part: 0, rotate: DVec3::new(0.0, 0.0, 15.0), translate: DVec3::new(0.2, 0.0, 0.0) },
+    ]);
+    let shown = image(&mut h);
+    let saved = dir.join("quad.toml");
+    assert!(h.state_mut().save_to(saved.clone()), "{}", h.state().status);
+    let text = std::fs::read_to_string(&saved).expect("written");
+    assert!(text.contains("[[model_material]]") && text.contains("file = \"quad.obj\""), "{text}");
+    h.state_mut().apply([AppCommand::Open(saved)]);
+    idle(&mut h);
+    assert!(h.state().doc.warnings.is_empty(), "{:?}", h.state().doc.warnings);
+    assert!(h.state().doc.parts[0].is_moved(), "the placement, saved");
+    same(&image(&mut h), &shown, "the saved model");
+    let _ = std::fs::remove_dir_all(&dir);
+}
