@@ -5,5 +5,6 @@ pub mod rational_patch;
 pub mod small_net;
 pub mod subpatch;
 pub mod surface;
+pub mod tangent_cones;
 pub mod tessellate;
 pub mod triangle;

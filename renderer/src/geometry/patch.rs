@@ -8,6 +8,7 @@ use crate::geometry::bezier_patch;
 use crate::geometry::bezier_patch::{BezierPatch, SurfacePoint};
 use crate::geometry::rational_patch::RationalPatch;
 use crate::geometry::surface::{self, BezierSurface, PieceVisitor, extent_of};
+use crate::geometry::tangent_cones;
 use crate::intersect::subdivision;
 use crate::math::Aabb;
 
@@ -219,7 +220,11 @@ impl BezierSurface for RationalPatch {
         surface::NormalGrid { c, deg }
     }
     fn single_valued_in_ray_space(&self) -> bool {
-        self.jacobian_has_one_sign()
+        // Above degree 3 the Jacobian's net is dear (3 x 8: ~30,000 instructions) and the
+        // tangent cones, linear in the net, often decide first; below, the unrolled Jacobian
+        // costs less than the cones' test.
+        let high = self.deg[0].max(self.deg[1]) > 3;
+        (high && tangent_cones::separate(self.deg, &self.cp)) || self.jacobian_has_one_sign()
     }
     fn winding_number(&self, tol: f64) -> Option<i32> {
         let mut w = 0;

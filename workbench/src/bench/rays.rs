@@ -200,7 +200,8 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             random.len(),
             shadow.len()
         );
-        let stem = name.rsplit_once('.').map_or(name.as_str(), |s| s.0).to_owned();
+        // The whole file name: the OCC `bracket.igs` and the shared `bracket.iges` are two models.
+        let stem = name.replace('.', "_");
         let mut ours = [0.0; 2];
         for (k, (kind, rays)) in [("camera", &camera), ("random", &random), ("shadow", &shadow)].into_iter().enumerate()
         {
