@@ -369,3 +369,57 @@ fn a_saved_scene_reads_back_to_the_scene_as_edited() {
     let again = save::State { source: save::Source::Scene { text: &written, path: &to }, base: &back.scene, ..state };
     assert_eq!(save::scene_text(&again, &to).expect("text"), written);
 }
+
+#[test]
+fn the_workbenchs_keys_are_checked_and_errors_name_their_line() {
+    let obj = "[[object]]\nfile = \"patch.txt\"\n";
+    let cases = [
+        (
+            "index",
+            "[[material]]\nname = \"red\"\nindex = 0\n",
+            "scene.toml:3: `index` is for `[[model_material]]` only",
+        ),
+        (
+            "two_defaults",
+            "[[material]]\nname = \"a\"\nscene_default = true\n[[material]]\nname = \"default\"\n",
+            "scene.toml:5: material `default` is defined twice, or a second default",
+        ),
+        (
+            "model_index",
+            &format!("{obj}[[model_material]]\nname = \"x\"\nindex = 0\n"),
+            "scene.toml:5: `index` 0: the object files brought 0 materials",
+        ),
+        ("model_no_index", "[[model_material]]\nname = \"x\"\n", "scene.toml:2: a `[[model_material]]` needs `index`"),
+        ("variant", "active_variant = \"gold\"\n", "scene.toml:1: no `[[variant]]` is named `gold`"),
+        (
+            "clip",
+            "[[clip]]\npoint = [0, 0, 0]\nnormal = [0, 0, 0]\n",
+            "scene.toml:1: a `[[clip]]` needs a finite `point` and a finite non-zero `normal`",
+        ),
+        (
+            "part_material",
+            &format!("{obj}[[part]]\nindex = 0\nmaterial_index = 3\n"),
+            "scene.toml:5: `material_index` 3: the scene has 1 materials",
+        ),
+        ("part_key", "[[part]]\nindex = 0\nshown = true\n", "scene.toml:3: unknown field `shown`"),
+    ];
+    for (test, scene, want) in cases {
+        let e = error(test, scene);
+        assert!(e.starts_with(want), "{test}: {e}");
+    }
+    // A default of its own name: index 0, found by both names.
+    let dir = fixture(
+        "scene_default",
+        &[
+            (
+                "scene.toml",
+                "[[material]]\nname = \"ceramic\"\nscene_default = true\ndiffuse = 0.7\n[[object]]\nfile = \"patch.txt\"\nmaterial = \"ceramic\"\n",
+            ),
+            ("patch.txt", PATCH),
+        ],
+    );
+    let l = load_scene(&dir).expect("loads");
+    let _ = std::fs::remove_dir_all(&dir);
+    let names: Vec<&str> = l.scene.shading.materials.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!((names.as_slice(), l.scene.patches[0].material), (["ceramic"].as_slice(), 0));
+}

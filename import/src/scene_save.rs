@@ -90,8 +90,8 @@ pub fn scene_text(st: &State, to: &Path) -> Result<String, ImportError> {
     // A variant of the file's own, shown: the scene keeps the materials it replaces as they
     // were loaded, the variant takes them as they are now.
     let file_variants = def.variant.len();
-    let active =
-        st.variant.filter(|&v| matches!(st.source, Source::Scene { .. }) && v + file_variants >= b.variants.len());
+    let file_variant = |v: usize| v < b.variants.len() && v + file_variants >= b.variants.len();
+    let active = st.variant.filter(|&v| matches!(st.source, Source::Scene { .. }) && file_variant(v));
     let replaced: Vec<u32> =
         active.map_or_else(Vec::new, |v| b.variants[v].materials.iter().map(|(i, _)| *i).collect());
     let slots = material_slots(&def.material);

@@ -253,7 +253,21 @@ fn gui_unsaved_edits_ask_before_they_are_dropped() {
     assert_eq!(h.state().doc.title(), "teapot-edited.toml", "{}", h.state().status);
     assert!(h.state().doc.clip_planes.is_empty(), "the unsaved cut is dropped");
     assert_eq!(h.state().doc.materials[0].bsdf, Bsdf::lambert(DVec3::Y), "the saved edit is there");
-    // Without edits nothing asks.
+    // The window's close button asks too; Discard closes.
+    h.state_mut().apply([AppCommand::SetClipPlanes(vec![ClipPlane { point: DVec3::ZERO, normal: DVec3::Z }])]);
+    let root = h.input_mut().viewports.entry(egui::ViewportId::ROOT).or_default();
+    root.events.push(egui::ViewportEvent::Close);
+    h.step();
+    assert_eq!(h.state().prompt, Some(Pending::Quit));
+    if let Some(v) = h.input_mut().viewports.get_mut(&egui::ViewportId::ROOT) {
+        v.events.clear();
+    }
+    h.run_steps(2);
+    click(&mut h, "Discard");
+    assert!(h.state().quitting);
+    h.state_mut().quitting = false;
+    // Without unsaved edits nothing asks.
+    h.state_mut().apply([AppCommand::Undo]);
     h.state_mut().apply([AppCommand::DefaultScene]);
     assert_eq!(h.state().prompt, None);
     assert_eq!(h.state().doc.title(), "default scene");
