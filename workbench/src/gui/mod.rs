@@ -559,9 +559,16 @@ impl Workbench {
         commands.extend(self.shortcuts(&ctx));
         commands.extend(self.menu_bar(ui));
         commands.extend(self.status_bar(ui));
+        // Side panels keep the width they are given (content scrolls rather than widening
+        // them); each folds to a thin strip from its own button.
+        let width = |ui: &Ui| ui.ctx().content_rect().width();
         if self.settings.show_scene_panel {
-            egui::Panel::left("scene_panel").default_size(300.0).size_range(200.0..=520.0).show(ui, |ui| {
-                egui::ScrollArea::vertical().show(ui, |ui| {
+            let max = (0.4 * width(ui)).max(220.0);
+            egui::Panel::left("scene_panel").default_size(270.0).size_range(200.0..=max).show(ui, |ui| {
+                if fold_button(ui, "<<", "fold the scene panel") {
+                    self.settings.show_scene_panel = false;
+                }
+                egui::ScrollArea::both().auto_shrink([false, false]).show(ui, |ui| {
                     let bounds = self.trace.bounds;
                     commands.extend(panels::scene_panel(ui, &self.doc, self.selected_part, &bounds));
                     if let Some(r) = &self.doc.report {
@@ -572,7 +579,9 @@ impl Workbench {
                     }
                     if !self.doc.warnings.is_empty() {
                         ui.separator();
-                        egui::CollapsingHeader::new(format!("{} warnings", self.doc.warnings.len())).show(ui, |ui| {
+                        let n = self.doc.warnings.len();
+                        let title = if n == 1 { "1 warning".to_string() } else { format!("{n} warnings") };
+                        egui::CollapsingHeader::new(title).show(ui, |ui| {
                             for w in self.doc.warnings.iter().take(200) {
                                 ui.label(w);
                             }
@@ -580,12 +589,25 @@ impl Workbench {
                     }
                 });
             });
+        } else {
+            egui::Panel::left("scene_panel_folded").exact_size(22.0).resizable(false).show(ui, |ui| {
+                if fold_button(ui, ">>", "show the scene panel") {
+                    self.settings.show_scene_panel = true;
+                }
+            });
         }
         if self.settings.show_side_panel {
+            let max = (0.4 * width(ui)).max(260.0);
             egui::Panel::right("side_panel")
-                .default_size(360.0)
-                .size_range(240.0..=460.0)
+                .default_size(330.0)
+                .size_range(240.0..=max)
                 .show(ui, |ui| commands.extend(self.side_panel(ui)));
+        } else {
+            egui::Panel::right("side_panel_folded").exact_size(22.0).resizable(false).show(ui, |ui| {
+                if fold_button(ui, "<<", "show the side panel") {
+                    self.settings.show_side_panel = true;
+                }
+            });
         }
         egui::CentralPanel::no_frame().show(ui, |ui| commands.extend(self.viewport(ui, dt)));
         commands.extend(self.unsaved_prompt(&ctx));
@@ -612,4 +634,11 @@ impl Workbench {
             ctx.request_repaint_after(Duration::from_millis(200));
         }
     }
+}
+
+/// A small button that folds or unfolds a side panel (`hint` is also its accessible name).
+fn fold_button(ui: &mut Ui, text: &str, hint: &str) -> bool {
+    let r = ui.add(egui::Button::new(text).small()).on_hover_text(hint);
+    r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, hint));
+    r.clicked()
 }

@@ -128,7 +128,7 @@ fn cutting_planes(ui: &mut Ui, planes: &[ClipPlane], b: &Aabb, size: f64) -> Opt
         planes.remove(i);
         ch = true;
     }
-    ui.horizontal(|ui| {
+    ui.horizontal_wrapped(|ui| {
         for (label, n) in [("Add X plane", DVec3::X), ("Add Y plane", DVec3::Y), ("Add Z plane", DVec3::Z)] {
             if ui.button(label).clicked() {
                 planes.push(ClipPlane { point: centre, normal: n });

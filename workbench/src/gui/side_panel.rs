@@ -12,7 +12,11 @@ impl Workbench {
     /// inspectors' view state lives in them; what changes the scene is asked for.
     pub(super) fn side_panel(&mut self, ui: &mut Ui) -> Vec<AppCommand> {
         let mut out = Vec::new();
-        ui.horizontal(|ui| {
+        // Tabs wrap rather than widen the panel.
+        ui.horizontal_wrapped(|ui| {
+            if super::fold_button(ui, ">>", "fold the side panel") {
+                self.settings.show_side_panel = false;
+            }
             ui.selectable_value(&mut self.side_tab, SideTab::Materials, "Materials");
             ui.selectable_value(&mut self.side_tab, SideTab::Inspector, "Inspector");
             ui.selectable_value(&mut self.side_tab, SideTab::LightSamples, "Light samples");
@@ -20,7 +24,7 @@ impl Workbench {
             ui.selectable_value(&mut self.side_tab, SideTab::Messages, "Messages");
         });
         ui.separator();
-        egui::ScrollArea::vertical().show(ui, |ui| match self.side_tab {
+        egui::ScrollArea::both().auto_shrink([false, false]).show(ui, |ui| match self.side_tab {
             SideTab::Materials => out.extend(panels::material_panel(ui, &self.doc.materials)),
             SideTab::Inspector => {
                 let mut cmds = self.patch_inspector.ui(ui, self.pick.as_ref());

@@ -4,7 +4,9 @@
 //! (dollies towards the target); keys: W/S fly forward and back, A/D sideways, Q/E down and up
 //! (0.4 of the distance to the target per second), F frames all. A click without a drag picks.
 
-use egui::{ColorImage, Key, PointerButton, Sense, TextureHandle, TextureOptions, Ui};
+use std::time::{Duration, Instant};
+
+use egui::{ColorImage, Key, PointerButton, Rect, Sense, TextureHandle, TextureOptions, Ui};
 use glam::DVec3;
 use renderer::camera::Camera;
 use renderer::math::Aabb;
@@ -95,6 +97,17 @@ pub fn frame_all(cam: &Camera, b: &Aabb, aspect: f64) -> Camera {
     Camera::framing_in(b, from, cam.up, cam.fov_y, aspect)
 }
 
+/// The largest rectangle of the film's aspect centred in `rect` (the rest is bars).
+pub fn letterboxed(rect: Rect, film: [u32; 2]) -> Rect {
+    let aspect = film[0].max(1) as f32 / film[1].max(1) as f32;
+    let (w, h) = if rect.width() > rect.height() * aspect {
+        (rect.height() * aspect, rect.height())
+    } else {
+        (rect.width(), rect.width() / aspect)
+    };
+    Rect::from_center_size(rect.center(), egui::vec2(w, h))
+}
+
 /// The standard views along the axes (y up, as the scene files and the default scene are).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum View {
@@ -145,6 +158,10 @@ impl View {
     }
 }
 
+/// How long a new viewport size must hold before the film takes it: dragging a panel's or the
+/// window's edge restarts the render once, when it rests, not on every frame of the drag.
+pub const RESIZE_SETTLE: Duration = Duration::from_millis(300);
+
 /// The film as a texture: re-uploaded only when the session has something new.
 #[derive(Default)]
 pub struct FilmTexture {
@@ -154,9 +171,37 @@ pub struct FilmTexture {
     /// Film size of the texture.
     pub size: [u32; 2],
     pub uploads: u64,
+    /// A viewport size the film does not have yet, and since when it has held.
+    resize: Option<([u32; 2], Instant)>,
 }
 
 impl FilmTexture {
+    /// Whether the film, now `current`, should take the viewport's size `wanted` at `now`:
+    /// at once before the first image, else once `wanted` has held for [`RESIZE_SETTLE`]
+    /// (meanwhile the old image stays on show, letterboxed).
+    pub fn settle(&mut self, current: [u32; 2], wanted: [u32; 2], now: Instant) -> bool {
+        if wanted == current {
+            self.resize = None;
+            return false;
+        }
+        match self.resize {
+            _ if self.texture.is_none() => {}
+            Some((size, since)) if size == wanted && now.duration_since(since) >= RESIZE_SETTLE => {}
+            Some((size, _)) if size == wanted => return false,
+            _ => {
+                self.resize = Some((wanted, now));
+                return false;
+            }
+        }
+        self.resize = None;
+        true
+    }
+
+    /// Whether a new size waits to settle (the UI repaints until it does).
+    pub fn resizing(&self) -> bool {
+        self.resize.is_some()
+    }
+
     /// Whether the session's progress `key` differs from what is on show.
     pub fn is_stale(&self, key: (u64, u32, u64)) -> bool {
         self.shown != Some(key)
@@ -194,18 +239,23 @@ impl Workbench {
             ((rect.width() * ppp * scale).round() as u32).clamp(16, 8192),
             ((rect.height() * ppp * scale).round() as u32).clamp(16, 8192),
         ];
-        if size != self.film_size {
+        if self.film.settle(self.film_size, size, std::time::Instant::now()) {
             self.film_size = size;
             out.push(AppCommand::SessionSettings);
+        }
+        if self.film.resizing() {
+            ui.ctx().request_repaint_after(RESIZE_SETTLE / 4);
         }
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 0.0, egui::Color32::from_gray(20));
         if let Some(t) = &self.film.texture {
             let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-            painter.image(t.id(), rect, uv, egui::Color32::WHITE);
+            painter.image(t.id(), letterboxed(rect, self.film.size), uv, egui::Color32::WHITE);
         }
+        // The film's place in the viewport: where picks and overlays map to its pixels.
+        let shown = letterboxed(rect, self.film_size);
         if let Some(p) = &self.pick {
-            p.draw_overlay(&painter, rect, &self.camera, &self.patch_inspector.overlay());
+            p.draw_overlay(&painter, shown, &self.camera, &self.patch_inspector.overlay());
         }
         if ui.ctx().input(|i| !i.raw.hovered_files.is_empty()) {
             painter.text(
@@ -242,9 +292,11 @@ impl Workbench {
             && let Some(pos) = response.interact_pointer_pos()
         {
             let [w, h] = self.film_size;
-            let x = (pos.x - rect.left()) / rect.width().max(1.0) * w as f32;
-            let y = (pos.y - rect.top()) / rect.height().max(1.0) * h as f32;
-            out.push(AppCommand::Pick { x: x as f64, y: y as f64 });
+            let x = (pos.x - shown.left()) / shown.width().max(1.0) * w as f32;
+            let y = (pos.y - shown.top()) / shown.height().max(1.0) * h as f32;
+            if (0.0..w as f32).contains(&x) && (0.0..h as f32).contains(&y) {
+                out.push(AppCommand::Pick { x: x as f64, y: y as f64 });
+            }
         }
         out
     }
@@ -282,6 +334,33 @@ mod tests {
         let c = apply(&cam(), &m, 10.0, 600.0);
         assert!((c.eye - DVec3::new(0.0, 0.0, 8.0)).length() < 1e-9, "{}", c.eye);
         assert!((c.target - DVec3::new(0.0, 0.0, -2.0)).length() < 1e-9);
+    }
+
+    #[test]
+    fn the_film_keeps_its_aspect_in_any_viewport() {
+        let r = Rect::from_min_size(egui::pos2(10.0, 20.0), egui::vec2(400.0, 300.0));
+        assert_eq!(letterboxed(r, [800, 600]), r);
+        let wide = letterboxed(r, [200, 50]);
+        assert_eq!((wide.width(), wide.height(), wide.center()), (400.0, 100.0, r.center()));
+        let tall = letterboxed(r, [100, 300]);
+        assert_eq!((tall.width(), tall.height(), tall.center()), (100.0, 300.0, r.center()));
+    }
+
+    #[test]
+    fn a_new_size_takes_effect_once_it_has_held() {
+        let t0 = Instant::now();
+        let mut f = FilmTexture::default();
+        assert!(f.settle([320, 240], [640, 480], t0), "before the first image: at once");
+        // With an image on show: only once the new size has held for the settle time.
+        let ctx = egui::Context::default();
+        f.texture =
+            Some(ctx.load_texture("film", ColorImage::filled([4, 3], egui::Color32::BLACK), TextureOptions::LINEAR));
+        let later = |ms: u64| t0 + Duration::from_millis(ms);
+        assert!(!f.settle([320, 240], [320, 240], t0) && !f.resizing());
+        assert!(!f.settle([320, 240], [500, 240], later(0)) && f.resizing());
+        assert!(!f.settle([320, 240], [600, 240], later(200)), "still moving: the clock starts again");
+        assert!(!f.settle([320, 240], [600, 240], later(450)));
+        assert!(f.settle([320, 240], [600, 240], later(500)) && !f.resizing());
     }
 
     #[test]
