@@ -337,3 +337,32 @@ fn gui_a_model_opened_alone_saves_its_own_materials_and_placement() {
     same(&image(&mut h), &shown, "the saved model");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_shipped_scenes_save_and_read_back_the_same() {
+    let dir = fixture("shipped");
+    // A small generated BTF stands for scenes/btf_interior.toml (whose BTFs take 40 s to make).
+    let btf = "[[material]]\nname = \"hide\"\nkind = \"btf\"\nbtf = \"leather\"\nbtf_size = 2\nbtf_scale = 3\n\
+               btf_rotation = 30\nbtf_scheme = \"barycentric\"\n[[object]]\nfile = \"teapot.txt\"\nmaterial = \"hide\"\n";
+    std::fs::write(dir.join("btf.toml"), btf).expect("write");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let shipped =
+        ["data/scenes/hole_plate.toml", "data/scenes/sunglasses_glass.toml", "data/scenes/teapot_car_paint.toml"];
+    let shipped = shipped.into_iter().chain(["scenes/exterior.toml", "scenes/interior.toml"]).map(|n| root.join(n));
+    std::fs::create_dir_all(dir.join("saved")).expect("dir");
+    for path in shipped.chain([dir.join("btf.toml")]) {
+        let name = path.display().to_string();
+        let opts = import::LoadOptions { cache_dir: import::cache::default_dir(), ..Default::default() };
+        let loaded = import::load_with(&path, &opts).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let mut doc = workbench::gui::doc::Document::new(loaded.scene, Some(path.clone()), Vec::new());
+        doc.apply_saved(loaded.scene_file.as_ref().expect("a scene file"));
+        let camera = renderer::render::scene_camera(&doc.base);
+        let to = dir.join("saved").join(path.file_name().expect("a name"));
+        doc.save(&to, camera, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let back = import::load_with(&to, &opts).unwrap_or_else(|e| panic!("{name} saved: {e}"));
+        assert!(back.scene.geometry == doc.base.geometry, "{name}: the same geometry");
+        assert!(back.scene.shading == doc.base.shading, "{name}: the same shading");
+        assert_eq!(back.scene.camera, Some(camera), "{name}");
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
