@@ -226,6 +226,9 @@ fn gui_unsaved_edits_ask_before_they_are_dropped() {
     click(&mut h, "Default scene");
     assert_eq!(h.state().prompt, Some(Pending::DefaultScene));
     assert!(h.query_by_label_contains("drops the edits of teapot.txt").is_some(), "the prompt shows");
+    h.key_press_modifiers(Modifiers::COMMAND, Key::Z);
+    h.run_steps(1);
+    assert_eq!(h.state().doc.materials[0], red, "the prompt waits: no undo behind it");
     click(&mut h, "Cancel");
     assert_eq!(h.state().prompt, None);
     assert_eq!(h.state().doc.materials[0], red, "the edit stays");

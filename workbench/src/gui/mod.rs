@@ -498,7 +498,8 @@ impl Workbench {
     /// Ctrl+Z, Ctrl+Shift+Z or Ctrl+Y, Ctrl+S, Ctrl+Q (not while a text field has the keys).
     fn shortcuts(&self, ctx: &egui::Context) -> Vec<AppCommand> {
         use egui::{KeyboardShortcut as K, Modifiers as M};
-        if ctx.egui_wants_keyboard_input() {
+        // The prompt waits for its answer; a text field keeps its own keys.
+        if self.prompt.is_some() || ctx.egui_wants_keyboard_input() {
             return Vec::new();
         }
         ctx.input_mut(|i| {
