@@ -89,6 +89,7 @@ pub mod error;
 pub mod iges;
 pub mod mtl;
 pub mod obj;
+pub mod progress;
 pub mod scene_file;
 pub mod shapes;
 mod text;
@@ -122,18 +123,21 @@ pub struct LoadOptions {
     pub conversion: iges::Conversion,
     /// Folder of the converted-model cache ([`cache`]); `None`: always convert.
     pub cache_dir: Option<std::path::PathBuf>,
+    /// Where the load says what it is doing (a window shows it while it waits).
+    pub progress: progress::Progress,
 }
 
 impl Default for LoadOptions {
     fn default() -> Self {
         let o = iges::Options::default();
-        Self { tolerance: o.tolerance, conversion: o.conversion, cache_dir: None }
+        Self { tolerance: o.tolerance, conversion: o.conversion, cache_dir: None, progress: Default::default() }
     }
 }
 
 /// An IGES file, converted or read from the cache; a cache that is absent, stale or corrupt
 /// is rebuilt (corrupt ones with a warning).
 fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
+    opts.progress.stage(format!("reading {}", progress::file_name(path)), 0);
     let bytes = error::read_file(path)?;
     let key = cache::CacheKey::new(&bytes, opts.tolerance, opts.conversion);
     let cache_file = opts.cache_dir.as_ref().map(|dir| cache::cache_path(dir, path, &key));
@@ -151,7 +155,8 @@ fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportErr
             }
         }
     }
-    let r = iges::parse_iges(&bytes, path, &iges::Options { tolerance: opts.tolerance, conversion: opts.conversion })?;
+    let iges_opts = iges::Options { tolerance: opts.tolerance, conversion: opts.conversion };
+    let r = iges::parse_iges_with(&bytes, path, &iges_opts, &opts.progress)?;
     if r.scene.patches.is_empty() {
         let msg = format!(
             "no surface this importer supports ({} failed; skipped entity types: {})",
@@ -228,6 +233,7 @@ pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError>
     match kind {
         FileKind::Iges => return load_iges_cached(path, opts),
         FileKind::Converted => {
+            opts.progress.stage(format!("reading {}", path.display()), 0);
             let c = cache::read(path, None).map_err(|e| ImportError::in_file(path, format!("converted model: {e}")))?;
             return Ok(Loaded { scene: c.scene, warnings: c.warnings, report: Some(c.report), scene_file: None });
         }

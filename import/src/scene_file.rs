@@ -325,8 +325,9 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
     // The scene grows object by object: stop at the first that takes it over the memory limit.
     let limit = Limit::current().map_err(|e| ImportError::in_file(file, e.to_string()))?;
     let mut bytes = 0;
-    for o in &def.object {
+    for (k, o) in def.object.iter().enumerate() {
         let (patches, triangles) = (scene.patches.len(), scene.triangles.len());
+        opts.progress.outer(format!("object {} of {}", k + 1, def.object.len()));
         b.object(o, &names, &mut scene, &mut warnings)?;
         bytes += scene.patches[patches..].iter().map(|p| p.patch.memory_bytes() as u64 + 4).sum::<u64>()
             + (scene.triangles.len() - triangles) as u64 * std::mem::size_of::<SceneTriangle>() as u64;
@@ -341,6 +342,7 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
             .map_err(|e| b.err(o.span(), e.0))?;
         }
     }
+    opts.progress.outer("");
     for d in &def.model_material {
         b.model_material(d, own_materials, &mut scene.shading.materials)?;
     }
@@ -516,7 +518,12 @@ impl Builder<'_> {
     /// material once) and gives the material its `Bsdf::Btf`.
     fn btfs(&self, defs: &[MaterialDef], names: &HashMap<String, u32>, scene: &mut Scene) -> Result<(), ImportError> {
         let mut loaded: HashMap<(String, u32), u32> = HashMap::new();
-        for d in defs.iter().filter(|d| d.kind.as_ref().is_some_and(|k| k.get_ref() == "btf")) {
+        let is_btf = |d: &&MaterialDef| d.kind.as_ref().is_some_and(|k| k.get_ref() == "btf");
+        let count = defs.iter().filter(is_btf).count();
+        for (k, d) in defs.iter().filter(is_btf).enumerate() {
+            let progress = &self.opts.progress;
+            progress.stage(format!("BTF materials: `{}`", d.name.get_ref()), count);
+            progress.step(k);
             let source = d.btf.as_ref().ok_or_else(|| {
                 self.err(d.name.span(), "a `btf` material needs `btf = \"FILE.btf\"` or a generated material name (leather, cloth, wood, plastic)")
             })?;
@@ -990,8 +997,14 @@ impl Builder<'_> {
         let key = format!("{}\0{iges:?}", path.display());
         let cached = self.models.borrow().get(&key).cloned();
         let model = match cached {
-            Some(m) => m,
+            Some(m) => {
+                self.opts.progress.stage(format!("placing {} again", crate::progress::file_name(&path)), 0);
+                m
+            }
             None => {
+                if !kind.is_cad() {
+                    self.opts.progress.stage(format!("reading {}", crate::progress::file_name(&path)), 0);
+                }
                 let m = std::rc::Rc::new(self.read_model(f, &path, kind, iges, warnings)?);
                 self.models.borrow_mut().insert(key, m.clone());
                 m

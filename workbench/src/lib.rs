@@ -50,13 +50,17 @@ impl ModelArgs {
     pub fn options(&self) -> import::LoadOptions {
         let cache_dir = if self.no_cache { None } else { import::cache::default_dir() };
         match self.bicubic {
-            Some(tolerance) => {
-                import::LoadOptions { tolerance, conversion: import::iges::Conversion::Bicubic, cache_dir }
-            }
+            Some(tolerance) => import::LoadOptions {
+                tolerance,
+                conversion: import::iges::Conversion::Bicubic,
+                cache_dir,
+                ..Default::default()
+            },
             None => import::LoadOptions {
                 tolerance: self.tolerance,
                 conversion: import::iges::Conversion::Exact,
                 cache_dir,
+                ..Default::default()
             },
         }
     }

@@ -339,7 +339,18 @@ const QUIET: [i32; 20] =
     [0, 100, 102, 104, 106, 110, 112, 116, 124, 126, 141, 142, 308, 314, 402, 406, 502, 504, 508, 510];
 
 pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImport, ImportError> {
+    parse_iges_with(bytes, path, opts, &crate::progress::Progress::default())
+}
+
+/// [`parse_iges`], saying what it does in `progress` (parsing, then each surface converted).
+pub fn parse_iges_with(
+    bytes: &[u8],
+    path: &Path,
+    opts: &Options,
+    progress: &crate::progress::Progress,
+) -> Result<IgesImport, ImportError> {
     let start = Instant::now();
+    progress.stage("parsing IGES", 0);
     let model = Model::parse(bytes, path)?;
     let mut warnings: Vec<String> = Vec::new();
     let mut warn = |line: usize, msg: &str| warnings.push(warning(path, Some(line), msg));
@@ -475,7 +486,9 @@ pub fn parse_iges(bytes: &[u8], path: &Path, opts: &Options) -> Result<IgesImpor
     let mut scene = Scene::default();
     let mut colours: Vec<(DVec3, u32)> = Vec::new();
     let (mut sum_sq, mut samples) = (0.0, 0usize);
-    for (j, trims) in jobs.iter().zip(trims) {
+    progress.stage("converting surfaces", jobs.len());
+    for (k, (j, trims)) in jobs.iter().zip(trims).enumerate() {
+        progress.step(k);
         let material = match j.colour {
             None => 0,
             Some(c) => match colours.iter().find(|(k, _)| *k == c) {

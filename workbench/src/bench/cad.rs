@@ -35,7 +35,7 @@ pub fn run(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
         let name = file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
         let load = |conversion, tolerance| -> anyhow::Result<(import::Loaded, f64)> {
             let t0 = Instant::now();
-            let l = import::load_with(file, &LoadOptions { tolerance, conversion, cache_dir: None })
+            let l = import::load_with(file, &LoadOptions { tolerance, conversion, ..Default::default() })
                 .with_context(|| format!("bench model {}", file.display()))?;
             Ok((l, t0.elapsed().as_secs_f64()))
         };

@@ -60,7 +60,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             let start = Instant::now();
             let l = import::load_with(
                 file,
-                &LoadOptions { tolerance: tol, conversion: import::iges::Conversion::Bicubic, cache_dir: None },
+                &LoadOptions { tolerance: tol, conversion: import::iges::Conversion::Bicubic, ..Default::default() },
             )
             .with_context(|| format!("bench model {}", file.display()))?;
             let seconds = start.elapsed().as_secs_f64();

@@ -26,6 +26,8 @@ pub enum Output {
 pub struct Job {
     pub label: String,
     pub started: Instant,
+    /// What the job is doing now (stages of an import and build; empty for other jobs).
+    pub progress: import::progress::Progress,
     cancel: Arc<AtomicBool>,
     rx: Receiver<Result<Output, String>>,
 }
@@ -41,7 +43,7 @@ impl Job {
                 let _ = tx.send(r);
             }
         });
-        let job = Job { label, started: Instant::now(), cancel, rx };
+        let job = Job { label, started: Instant::now(), progress: Default::default(), cancel, rx };
         if let Err(e) = spawned {
             // No thread: the job reports the failure at the next poll.
             let (tx, rx) = channel();
@@ -55,7 +57,9 @@ impl Job {
     /// cache) and builds it.
     pub fn open(path: PathBuf, opts: import::LoadOptions) -> Job {
         let label = format!("opening {}", path.display());
-        Job::spawn(label, move |cancel| {
+        let progress = import::progress::Progress::new();
+        let opts = import::LoadOptions { progress: progress.clone(), ..opts };
+        let job = Job::spawn(label, move |cancel| {
             let loaded = import::load_with(&path, &opts).map_err(|e| e.to_string())?;
             if cancel.load(Ordering::Acquire) {
                 return Err("cancelled".into());
@@ -69,10 +73,13 @@ impl Job {
             // edit hid or moved a part.
             let composed = doc.geometry_edited().then(|| doc.compose());
             let scene = composed.as_ref().unwrap_or(&doc.base);
+            opts.progress
+                .stage(format!("building {} patches: split, trims, BVH (or the build cache)", scene.patches.len()), 0);
             let trace = import::cache::trace_scene(scene, opts.cache_dir.as_deref(), &mut doc.warnings)
                 .map_err(|e| e.to_string())?;
             Ok(Output::Opened { doc: Box::new(doc), trace })
-        })
+        });
+        Job { progress, ..job }
     }
 
     /// Loads an HDR (.hdr) or OpenEXR (.exr) lat-long map with `samples` light samples.

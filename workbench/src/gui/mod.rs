@@ -112,6 +112,8 @@ pub struct Workbench {
     status_shown: (String, Instant),
     /// Every status message so far, oldest first (the newest 500), with its time.
     pub messages: Vec<(std::time::SystemTime, String)>,
+    /// The stages of the last file opened, each with its start in seconds.
+    pub load_stages: Vec<(f64, String)>,
     pub history: History,
     /// What waits for the unsaved-edits prompt's answer.
     pub prompt: Option<Pending>,
@@ -163,6 +165,7 @@ impl Workbench {
             failed_to_start: None,
             status_shown: (String::new(), Instant::now()),
             messages: Vec::new(),
+            load_stages: Vec::new(),
             history: History::default(),
             prompt: None,
             after_save: None,
@@ -253,7 +256,11 @@ impl Workbench {
     /// Takes a finished job's result.
     pub fn poll_job(&mut self) {
         let Some(result) = self.job.as_ref().and_then(Job::poll) else { return };
-        let label = self.job.take().map(|j| j.label).unwrap_or_default();
+        let Some(job) = self.job.take() else { return };
+        let (label, stages) = (job.label, job.progress.seen());
+        if !stages.is_empty() {
+            self.load_stages = stages;
+        }
         let first = std::mem::take(&mut self.exit_if_open_fails);
         match result {
             Err(e) if first => self.failed_to_start = Some(format!("{label} failed: {e}")),

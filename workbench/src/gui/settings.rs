@@ -77,9 +77,12 @@ impl Settings {
     pub fn load_options(&self) -> import::LoadOptions {
         let cache_dir = import::cache::default_dir();
         match self.bicubic.filter(|t| *t > 0.0 && t.is_finite()) {
-            Some(tolerance) => {
-                import::LoadOptions { tolerance, conversion: import::iges::Conversion::Bicubic, cache_dir }
-            }
+            Some(tolerance) => import::LoadOptions {
+                tolerance,
+                conversion: import::iges::Conversion::Bicubic,
+                cache_dir,
+                ..Default::default()
+            },
             None => import::LoadOptions { cache_dir, ..import::LoadOptions::default() },
         }
     }

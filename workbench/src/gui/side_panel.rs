@@ -50,6 +50,13 @@ impl Workbench {
                 for w in &self.doc.warnings {
                     ui.add(egui::Label::new(w).wrap());
                 }
+                if !self.load_stages.is_empty() {
+                    ui.separator();
+                    ui.heading("Stages of the last load");
+                    for (t, stage) in &self.load_stages {
+                        ui.add(egui::Label::new(format!("{t:8.2} s  {stage}")).wrap());
+                    }
+                }
                 ui.separator();
                 ui.heading("Messages");
                 for (t, m) in self.messages.iter().rev() {

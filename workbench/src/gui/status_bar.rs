@@ -35,6 +35,13 @@ impl Workbench {
                 if let Some(j) = &self.job {
                     ui.spinner();
                     ui.label(format!("{} ({:.1} s)", j.label, j.started.elapsed().as_secs_f32()));
+                    if let Some(stage) = j.progress.now() {
+                        ui.separator();
+                        if let Some(f) = stage.fraction() {
+                            ui.add(egui::ProgressBar::new(f).desired_width(90.0));
+                        }
+                        ui.label(stage.line());
+                    }
                     if ui.button("Cancel").clicked() {
                         out.push(AppCommand::CancelJob);
                     }
