@@ -82,3 +82,24 @@ fn the_side_panel_keeps_its_width_whatever_its_tab_shows() {
     assert!(!h.state().settings.show_side_panel);
     assert!(width(&h) > before + 200.0);
 }
+
+#[test]
+fn samples_per_pixel_never_go_back_while_the_image_refines() {
+    let settings = Settings { render_scale: 0.125, samples_per_pixel: 16, ..Settings::default() };
+    let mut h = harness(Workbench::new(settings, None));
+    run_for(&mut h, RESIZE_SETTLE * 2);
+    let generation = h.state().session.as_ref().expect("a session").stats().generation;
+    let mut last = 0;
+    for _ in 0..3000 {
+        h.step();
+        let st = h.state().session.as_ref().expect("a session").stats();
+        assert_eq!(st.generation, generation, "nothing changed: the film never restarts");
+        assert!(st.samples_per_pixel >= last, "{} spp after {last}", st.samples_per_pixel);
+        last = st.samples_per_pixel;
+        if st.converged {
+            break;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    assert_eq!(last, 16, "the image converged");
+}
