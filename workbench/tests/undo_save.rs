@@ -369,3 +369,34 @@ fn the_shipped_scenes_save_and_read_back_the_same() {
     }
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn gui_save_as_without_a_file_dialog_writes_beside_the_file_and_says_where() {
+    if std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some() {
+        // A desktop might show a real dialog, which no one would answer.
+        eprintln!("skipped: a display is set, so a file dialog could open");
+        return;
+    }
+    let dir = fixture("save-as");
+    let mut h = harness(Workbench::new(small(), Some(dir.join("teapot.txt"))));
+    idle(&mut h);
+    h.state_mut().apply([AppCommand::SetClipPlanes(vec![ClipPlane { point: DVec3::ZERO, normal: DVec3::Y }])]);
+    // Save has nowhere to write yet (a model, not a scene file): it asks, as Save as does.
+    let camera = h.state().camera;
+    h.key_press_modifiers(Modifiers::COMMAND, Key::S);
+    settle(&mut h, "the save", |w| w.status.contains("saved"));
+    assert_eq!(h.state().camera, camera, "Ctrl+S is no fly key");
+    let to = dir.join("teapot-saved-001.toml");
+    let status = h.state().status.clone();
+    assert!(
+        status.starts_with("no file dialog on this system: saved") && status.contains("teapot-saved-001.toml"),
+        "{status}"
+    );
+    assert!(to.is_file() && !h.state().title().ends_with('*'));
+    // Saved once, Save writes there again without asking.
+    h.state_mut().apply([AppCommand::SetClipPlanes(Vec::new())]);
+    h.state_mut().apply([AppCommand::Save]);
+    assert!(!h.state().title().ends_with('*'), "{}", h.state().status);
+    assert!(!std::fs::read_to_string(&to).expect("saved").contains("[[clip]]"));
+    let _ = std::fs::remove_dir_all(&dir);
+}

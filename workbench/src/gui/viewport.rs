@@ -35,8 +35,11 @@ impl Motion {
         self.orbit == egui::Vec2::ZERO && self.pan == egui::Vec2::ZERO && self.zoom == 0.0 && self.fly == DVec3::ZERO
     }
 
-    /// The fly keys held this frame.
+    /// The fly keys held this frame (none with Ctrl held: Ctrl+S saves, Ctrl+Q quits).
     pub fn fly_keys(i: &egui::InputState) -> DVec3 {
+        if i.modifiers.command {
+            return DVec3::ZERO;
+        }
         let axis = |plus: Key, minus: Key| (i.key_down(plus) as i32 - i.key_down(minus) as i32) as f64;
         DVec3::new(axis(Key::D, Key::A), axis(Key::E, Key::Q), axis(Key::W, Key::S))
     }
