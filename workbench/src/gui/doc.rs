@@ -574,6 +574,25 @@ mod tests {
     }
 
     #[test]
+    fn a_saved_files_part_edits_apply_and_those_that_do_not_fit_warn() {
+        let mut d = doc();
+        let edit = |index: usize, name: &str| PartEdit {
+            index,
+            name: Some(name.into()),
+            visible: false,
+            rotate: DVec3::new(0.0, 90.0, 0.0),
+            translate: DVec3::X,
+            material: Some(0),
+        };
+        let x = SceneExtras { parts: vec![edit(0, "a"), edit(1, "other"), edit(9, "a")], ..SceneExtras::default() };
+        d.apply_saved(&x);
+        assert!(!d.parts[0].visible && d.parts[0].is_moved() && d.parts[0].material == Some(0));
+        assert!(d.parts[1].visible && !d.parts[1].is_moved(), "a part of another name is left as loaded");
+        assert_eq!(d.warnings.len(), 2, "{:?}", d.warnings);
+        assert!(d.geometry_edited());
+    }
+
+    #[test]
     fn moving_a_part_moves_only_its_patches() {
         let mut d = doc();
         d.parts[0].translate = DVec3::new(0.0, 0.0, 1.0);

@@ -94,3 +94,48 @@ fn shift(from: &mut Vec<Step>, to: &mut Vec<Step>, now: DocState) -> Option<DocS
     to.push(s);
     Some(back)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::gui::doc::Document;
+
+    fn state(shininess: f64) -> DocState {
+        let mut d = Document::new(import::default_scene(), None, Vec::new());
+        d.materials[0].bsdf =
+            renderer::material::bsdf::Bsdf::Phong { diffuse: glam::DVec3::ONE, specular: glam::DVec3::ZERO, shininess };
+        d.state()
+    }
+
+    #[test]
+    fn the_saved_state_is_unmodified_whichever_way_it_is_reached() {
+        let mut h = History::default();
+        assert!(!h.is_modified());
+        h.record("a".into(), ("material", 0), state(1.0), false);
+        h.mark_saved();
+        assert!(!h.is_modified());
+        assert!(h.undo(state(2.0)) == Some(state(1.0)));
+        assert!(h.is_modified(), "before the save");
+        assert!(h.redo(state(1.0)) == Some(state(2.0)));
+        assert!(!h.is_modified(), "back at the save");
+        // Undone past the save, then another edit: the saved state cannot come back by redo.
+        h.undo(state(2.0));
+        h.record("b".into(), ("material", 0), state(1.0), false);
+        assert!(h.is_modified() && h.redo_label().is_none());
+    }
+
+    #[test]
+    fn edits_of_one_field_during_a_drag_are_one_step() {
+        let mut h = History::default();
+        h.record("a".into(), ("material", 0), state(1.0), true);
+        h.record("a".into(), ("material", 0), state(2.0), true);
+        h.record("light".into(), ("light", 0), state(3.0), true);
+        h.close();
+        h.record("light".into(), ("light", 0), state(4.0), false);
+        // Three steps: the drag of material 0, the light, the light again after the release.
+        assert!(h.undo(state(5.0)) == Some(state(4.0)));
+        assert!(h.undo(state(4.0)) == Some(state(3.0)));
+        assert!(h.undo(state(3.0)) == Some(state(1.0)), "the drag's state before it began");
+        assert!(h.undo_label().is_none());
+    }
+}
