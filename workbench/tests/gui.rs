@@ -38,12 +38,12 @@ fn gui_scene_panel_hides_and_moves_parts_and_cuts() {
     assert_eq!(h.state().scene.patches.len(), 32);
     assert_eq!(h.state().scene.triangles.len(), 2);
     // Hide the ground: the scene is built again off the UI thread, without its triangles.
-    click(&mut h, "ground");
+    click(&mut h, "show ground");
     assert!(!h.state().doc.parts[1].visible);
     settle(&mut h, "the ground to go", |w| w.scene.triangles.is_empty());
     assert_eq!(h.state().scene.patches.len(), 32);
     // Select the teapot and move it 1.5 along x.
-    click(&mut h, "32 patches, 0 triangles");
+    click(&mut h, "teapot");
     assert_eq!(h.state().selected_part, Some(0));
     let before = h.state().scene.patches[0].patch.control_net()[0];
     h.get_all_by_role(Role::SpinButton).next().expect("the translate x field").set_value_accesskit(1.5);
@@ -56,7 +56,8 @@ fn gui_scene_panel_hides_and_moves_parts_and_cuts() {
     let trace = h.state().trace.clone();
     h.get_by_role_and_label(Role::ComboBox, "material").click();
     h.run_steps(3);
-    h.get_by_role_and_label(Role::Button, "ground").click();
+    // (The part named "ground" in the panel, then the material in the popup.)
+    h.get_all_by_role_and_label(Role::Button, "ground").last().expect("the ground material").click();
     h.run_steps(3);
     assert_eq!(h.state().doc.parts[0].material, Some(1));
     let s = &h.state().scene;
@@ -183,7 +184,7 @@ fn gui_viewport_keys_drag_and_pick() {
     let b = h.state().scene.bounds();
     assert!((c3.target - b.center()).length() < 1e-9);
     // A click on the teapot picks a patch for the inspector.
-    click(&mut h, "ground"); // hide the ground so the centre is the pot
+    click(&mut h, "show ground"); // hide the ground so the centre is the pot
     settle(&mut h, "the ground to go", |w| w.scene.triangles.is_empty());
     h.key_press(Key::F);
     h.step();
@@ -352,7 +353,8 @@ fn gui_camera_menu_gives_standard_views_the_scene_camera_and_the_field_of_view()
 
 #[test]
 fn gui_the_status_bar_shows_a_frame_rate_only_while_rendering() {
-    let mut h = harness(Workbench::new(small(), None));
+    // Samples enough that the first frame comes long before the image converges.
+    let mut h = harness(Workbench::new(Settings { samples_per_pixel: 256, ..small() }, None));
     h.step();
     assert!(h.query_by_label_contains(" fps (").is_some(), "rendering: the window's frame rate shows");
     let session = h.state().session.as_ref().expect("a session");

@@ -74,6 +74,8 @@ pub struct Document {
     pub warnings: Vec<String>,
     /// An IGES file's conversion report.
     pub report: Option<String>,
+    /// The model's length unit where the file names one (IGES: `MM`, `IN`, ...).
+    pub units: Option<String>,
     /// The composed scene's material slots: (part, the loaded scene's slot) for each, so that
     /// assigning a material to a part is a shading edit ([`Document::shade`]).
     slots: Vec<(u32, u32)>,
@@ -145,6 +147,7 @@ impl Document {
             base,
             warnings,
             report: None,
+            units: None,
             slots,
             environment_file: None,
             scene_text: None,
@@ -370,16 +373,14 @@ impl Document {
 
     /// Which part holds patch `patch` of the composed scene (as [`Document::compose`] numbers it).
     pub fn part_of_composed_patch(&self, patch: u32) -> Option<usize> {
-        let mut n = 0u32;
-        for o in owners(&self.parts, &self.base).0 {
-            if self.parts.get(o as usize).is_none_or(|p| p.visible) {
-                if n == patch {
-                    return (o != u32::MAX).then_some(o as usize);
-                }
-                n += 1;
-            }
-        }
-        None
+        self.composed_patch_parts().get(patch as usize).filter(|&&o| o != u32::MAX).map(|&o| o as usize)
+    }
+
+    /// The part of each patch of the composed scene (hidden parts' patches are not in it),
+    /// `u32::MAX` for none.
+    pub fn composed_patch_parts(&self) -> Vec<u32> {
+        let visible = |o: &u32| self.parts.get(*o as usize).is_none_or(|p| p.visible);
+        owners(&self.parts, &self.base).0.into_iter().filter(visible).collect()
     }
 }
 

@@ -65,6 +65,7 @@ impl Job {
                 return Err("cancelled".into());
             }
             let mut doc = Document::new(loaded.scene, Some(path), loaded.warnings);
+            doc.units = loaded.report.as_ref().map(|r| r.units.to_lowercase());
             doc.report = loaded.report.map(|r| r.to_string());
             if let Some(x) = &loaded.scene_file {
                 doc.apply_saved(x);

@@ -114,6 +114,8 @@ pub struct Workbench {
     pub messages: Vec<(std::time::SystemTime, String)>,
     /// The stages of the last file opened, each with its start in seconds.
     pub load_stages: Vec<(f64, String)>,
+    /// For (selected part, scenes sent): whether each patch of the scene on show is selected.
+    pub highlight: ((Option<usize>, u64), Vec<bool>),
     pub history: History,
     /// What waits for the unsaved-edits prompt's answer.
     pub prompt: Option<Pending>,
@@ -166,6 +168,7 @@ impl Workbench {
             status_shown: (String::new(), Instant::now()),
             messages: Vec::new(),
             load_stages: Vec::new(),
+            highlight: ((None, u64::MAX), Vec::new()),
             history: History::default(),
             prompt: None,
             after_save: None,
@@ -484,6 +487,16 @@ impl Workbench {
     /// Copies and uploads the film when the session has new tiles (at most ~30 times a second
     /// while it renders).
     fn update_film(&mut self, ctx: &egui::Context) -> bool {
+        // The selected part's patches, marked by the composed scene's patch index.
+        let want = (self.selected_part, self.scenes_sent);
+        if self.highlight.0 != want {
+            let parts = match self.selected_part {
+                Some(k) => self.doc.composed_patch_parts().into_iter().map(|o| o as usize == k).collect(),
+                None => Vec::new(),
+            };
+            self.highlight = (want, parts);
+            self.film.invalidate();
+        }
         let Some(session) = &self.session else { return false };
         let st = session.stats();
         let key = (st.generation, st.samples_per_pixel, st.tiles_done);
@@ -491,7 +504,7 @@ impl Workbench {
         if self.film.is_stale(key) && (due || self.film.texture.is_none()) {
             let film = session.film();
             let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
-            self.film.upload(ctx, &film, &tone, key);
+            self.film.upload(ctx, &film, &tone, key, &self.highlight.1);
             self.last_upload = Instant::now();
         }
         !st.converged

@@ -18,35 +18,55 @@ pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds:
     let n = doc.parts.len();
     for (k, p) in doc.parts.iter().enumerate() {
         ui.horizontal(|ui| {
-            // The checkbox shows and hides, the label beside it selects.
+            // The box shows and hides; the name selects (outlined in the viewport).
             let mut visible = p.visible;
-            if ui.checkbox(&mut visible, &p.part.name).on_hover_text("visible").changed() {
+            let hint = format!("show {}", p.part.name);
+            let r = ui.checkbox(&mut visible, "").on_hover_text("shown in the viewport");
+            r.widget_info(|| egui::WidgetInfo::selected(egui::Role::CheckBox, true, visible, &hint));
+            if r.changed() {
                 out.push(AppCommand::SetPartVisible(k, visible));
             }
-            let label = format!("{} patches, {} triangles", count(&p.part.patches), count(&p.part.triangles));
-            if ui.selectable_label(selected == Some(k), label).on_hover_text("select to move").clicked() {
+            let name = ui.selectable_label(selected == Some(k), &p.part.name);
+            if name.on_hover_text("select: outlined in the viewport, moved below").clicked() {
                 out.push(AppCommand::SelectPart(if selected == Some(k) { None } else { Some(k) }));
             }
+            let (np, nt) = (count(&p.part.patches), count(&p.part.triangles));
+            ui.weak(match (np, nt) {
+                (_, 0) => format!("{np} patches"),
+                (0, _) => format!("{nt} triangles"),
+                _ => format!("{np} patches, {nt} triangles"),
+            });
         });
     }
     if let Some(k) = selected.filter(|&k| k < n) {
         let p = &doc.parts[k];
         ui.separator();
         ui.label(format!("Move {}", p.part.name));
-        let step = (size * 0.002).max(1e-6);
+        // A drag across the panel moves the part about a fifth of the scene; values snap to
+        // a thousandth of the scene's size (a power of ten), angles to half degrees.
+        let snap = 10f64.powf((size * 1e-3).log10().floor());
+        let decimals = (-snap.log10()).max(0.0) as usize;
+        let unit = doc.units.as_deref().map_or(String::new(), |u| format!(" {u}"));
         let (mut translate, mut rotate) = (p.translate, p.rotate);
         let mut moved = false;
-        ui.horizontal(|ui| {
+        ui.horizontal_wrapped(|ui| {
             ui.label("translate");
             for (axis, v) in ["x", "y", "z"].iter().zip([&mut translate.x, &mut translate.y, &mut translate.z]) {
-                moved |= ui.add(DragValue::new(v).speed(step).prefix(format!("{axis} "))).changed();
+                let d = DragValue::new(v).speed(size * 5e-4).prefix(format!("{axis} ")).suffix(&unit);
+                if ui.add(d.max_decimals(decimals)).changed() {
+                    *v = (*v / snap).round() * snap;
+                    moved = true;
+                }
             }
         });
-        ui.horizontal(|ui| {
-            ui.label("rotate °");
+        ui.horizontal_wrapped(|ui| {
+            ui.label("rotate");
             for (axis, v) in ["x", "y", "z"].iter().zip([&mut rotate.x, &mut rotate.y, &mut rotate.z]) {
-                moved |=
-                    ui.add(DragValue::new(v).speed(0.5).range(-360.0..=360.0).prefix(format!("{axis} "))).changed();
+                let d = DragValue::new(v).speed(0.25).range(-360.0..=360.0).prefix(format!("{axis} ")).suffix("°");
+                if ui.add(d.max_decimals(1)).changed() {
+                    *v = (*v * 2.0).round() / 2.0;
+                    moved = true;
+                }
             }
         });
         if moved {

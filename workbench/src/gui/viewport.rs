@@ -10,6 +10,7 @@ use egui::{ColorImage, Key, PointerButton, Rect, Sense, TextureHandle, TextureOp
 use glam::DVec3;
 use renderer::camera::Camera;
 use renderer::math::Aabb;
+use renderer::pixel_aux::PixelAux;
 use renderer::session::FilmView;
 use renderer::tonemap::ToneMap;
 
@@ -98,6 +99,36 @@ pub fn frame_all(cam: &Camera, b: &Aabb, aspect: f64) -> Camera {
     }
     let from = (cam.eye - cam.target).normalize_or(DVec3::new(1.0, 0.8, 1.6));
     Camera::framing_in(b, from, cam.up, cam.fov_y, aspect)
+}
+
+/// The selection's colour in the viewport.
+pub const SELECTION: [u8; 3] = [255, 150, 30];
+
+/// Tints the pixels showing a patch marked in `selected` a quarter of the way to
+/// [`SELECTION`] and paints their outline (where a neighbour shows anything else) in it, on the
+/// film's sRGB bytes `rgb` (`width` pixels a row; `aux` gives each pixel's patch).
+pub fn highlight(rgb: &mut [u8], aux: &[PixelAux], width: usize, selected: &[bool]) {
+    let sel = |i: usize| aux.get(i).is_some_and(|a| selected.get(a.patch as usize).copied().unwrap_or(false));
+    let height = aux.len() / width.max(1);
+    for y in 0..height {
+        for x in 0..width {
+            let i = y * width + x;
+            if !sel(i) {
+                continue;
+            }
+            let edge = x == 0
+                || y == 0
+                || x + 1 == width
+                || y + 1 == height
+                || !sel(i - 1)
+                || !sel(i + 1)
+                || !sel(i - width)
+                || !sel(i + width);
+            for (c, s) in rgb[3 * i..3 * i + 3].iter_mut().zip(SELECTION) {
+                *c = if edge { s } else { ((3 * *c as u16 + s as u16) / 4) as u8 };
+            }
+        }
+    }
 }
 
 /// The largest rectangle of the film's aspect centred in `rect` (the rest is bars).
@@ -215,8 +246,20 @@ impl FilmTexture {
         self.shown = None;
     }
 
-    pub fn upload(&mut self, ctx: &egui::Context, film: &FilmView, tone: &ToneMap, key: (u64, u32, u64)) {
-        let rgb = tone.to_srgb8(&film.pixels);
+    /// Uploads `film` tone mapped, the patches marked in `selected` (by patch index) tinted
+    /// and outlined.
+    pub fn upload(
+        &mut self,
+        ctx: &egui::Context,
+        film: &FilmView,
+        tone: &ToneMap,
+        key: (u64, u32, u64),
+        selected: &[bool],
+    ) {
+        let mut rgb = tone.to_srgb8(&film.pixels);
+        if selected.contains(&true) {
+            highlight(&mut rgb, &film.aux, film.width as usize, selected);
+        }
         let img = ColorImage::from_rgb([film.width as usize, film.height as usize], &rgb);
         match &mut self.texture {
             Some(t) => t.set(img, TextureOptions::LINEAR),
@@ -337,6 +380,31 @@ mod tests {
         let c = apply(&cam(), &m, 10.0, 600.0);
         assert!((c.eye - DVec3::new(0.0, 0.0, 8.0)).length() < 1e-9, "{}", c.eye);
         assert!((c.target - DVec3::new(0.0, 0.0, -2.0)).length() < 1e-9);
+    }
+
+    #[test]
+    fn the_selection_is_tinted_inside_and_outlined_at_its_edge() {
+        // 5 x 4 pixels: patch 1 (selected) in the middle 3 x 2 block, patch 0 around it.
+        let (w, h) = (5, 4);
+        let aux: Vec<PixelAux> = (0..w * h)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let patch = if (1..4).contains(&x) && (1..3).contains(&y) { 1 } else { 0 };
+                PixelAux { patch, ..PixelAux::BACKGROUND }
+            })
+            .collect();
+        let mut rgb = vec![100u8; 3 * w * h];
+        highlight(&mut rgb, &aux, w, &[false, true]);
+        let px = |x: usize, y: usize| [rgb[3 * (y * w + x)], rgb[3 * (y * w + x) + 1], rgb[3 * (y * w + x) + 2]];
+        assert_eq!(px(0, 0), [100; 3], "not selected: untouched");
+        assert_eq!(px(1, 1), SELECTION, "every pixel of a two-row block is at its edge");
+        let mut rgb = vec![100u8; 3 * w * h];
+        let aux_all: Vec<PixelAux> = (0..w * h).map(|_| PixelAux { patch: 1, ..PixelAux::BACKGROUND }).collect();
+        highlight(&mut rgb, &aux_all, w, &[false, true]);
+        let inside = [rgb[3 * (w + 1)], rgb[3 * (w + 1) + 1], rgb[3 * (w + 1) + 2]];
+        let quarter = |s: u16| ((300 + s) / 4) as u8;
+        assert_eq!(inside, [quarter(255), quarter(150), quarter(30)], "tinted a quarter of the way");
+        assert_eq!([rgb[0], rgb[1], rgb[2]], SELECTION, "the film's border is an edge");
     }
 
     #[test]

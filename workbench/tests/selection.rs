@@ -1,0 +1,42 @@
+//! Selecting parts (issue 18, item 4): the name selects, the box beside it hides, and the
+//! selected part's patches are what the viewport outlines.
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use workbench::gui::{Settings, Workbench};
+
+#[test]
+fn the_name_selects_the_box_hides_and_the_selection_is_outlined() {
+    let settings = Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() };
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1100.0, 700.0))
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    h.run_steps(3);
+    assert_eq!(h.state().selected_part, None);
+    assert!(!h.state().highlight.1.contains(&true), "nothing outlined");
+
+    h.get_by_label("teapot").click();
+    h.run_steps(3);
+    assert_eq!(h.state().selected_part, Some(0));
+    assert!(h.state().doc.parts[0].visible, "selecting does not hide");
+    let marked = &h.state().highlight.1;
+    assert_eq!(marked.len(), h.state().scene.patches.len());
+    assert!(marked.iter().all(|&m| m), "every teapot patch is outlined: {marked:?}");
+    // The translate fields give the step the scene's size calls for.
+    assert!(h.query_by_label_contains("translate").is_some());
+
+    // The ground is triangles: selected, no patch is marked; its box hides it.
+    h.get_by_label("ground").click();
+    h.run_steps(3);
+    assert_eq!(h.state().selected_part, Some(1));
+    assert!(!h.state().highlight.1.contains(&true));
+    h.get_by_label("show ground").click();
+    h.run_steps(3);
+    assert!(!h.state().doc.parts[1].visible);
+    assert_eq!(h.state().selected_part, Some(1), "hiding keeps the selection");
+
+    // A second click on the selected name clears the selection.
+    h.get_by_label("ground").click();
+    h.run_steps(3);
+    assert_eq!(h.state().selected_part, None);
+}
