@@ -85,7 +85,7 @@ fn gui_undo_and_redo_of_a_material_edit_restore_the_image() {
     h.run_steps(1);
     assert!(matches!(h.state().scene.shading.materials[0].bsdf, Bsdf::Phong { shininess: 3.0, .. }));
     // Geometry edits undo too: hiding the ground is built again, and so is its undo.
-    click(&mut h, "ground");
+    click(&mut h, "show ground");
     settle(&mut h, "the ground to go", |w| w.job.is_none() && w.scene.triangles.is_empty());
     h.state_mut().apply([AppCommand::Undo]);
     settle(&mut h, "the ground back", |w| w.job.is_none() && w.scene.triangles.len() == 2);
