@@ -24,6 +24,18 @@ impl Camera {
         Self::framing_in(b, from, up, fov_y, 1.0)
     }
 
+    /// This camera for an image `aspect` (width / height) wide: narrower than 4:3, the vertical
+    /// field of view grows so that the horizontal one stays what it is at 4:3 (a scene's
+    /// camera frames its subject for a landscape image; a portrait viewport would crop it).
+    pub fn widened_for(self, aspect: f64) -> Camera {
+        const LANDSCAPE: f64 = 4.0 / 3.0;
+        if !(aspect > 0.0 && aspect < LANDSCAPE) {
+            return self;
+        }
+        let half = (0.5 * self.fov_y.to_radians()).tan() * LANDSCAPE / aspect;
+        Camera { fov_y: (2.0 * half.atan()).to_degrees().min(170.0), ..self }
+    }
+
     /// [`Camera::framing`] for an image `aspect` (width / height) wide: a portrait image fits
     /// the box in its narrower horizontal angle.
     pub fn framing_in(b: &Aabb, from: DVec3, up: DVec3, fov_y: f64, aspect: f64) -> Self {
@@ -65,5 +77,21 @@ impl CameraFrame {
     #[inline]
     pub fn ray(&self, x: f64, y: f64) -> Ray {
         Ray::new(self.eye, (self.corner + self.dx * x + self.dy * y).normalize())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_narrow_image_keeps_the_landscape_horizontal_angle() {
+        let c = Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 40.0);
+        assert_eq!(c.widened_for(16.0 / 9.0), c);
+        assert_eq!(c.widened_for(4.0 / 3.0), c);
+        let tall = c.widened_for(0.5);
+        let horizontal = |cam: &Camera, aspect: f64| (0.5 * cam.fov_y.to_radians()).tan() * aspect;
+        assert!((horizontal(&tall, 0.5) - horizontal(&c, 4.0 / 3.0)).abs() < 1e-12);
+        assert!(tall.fov_y > c.fov_y && tall.eye == c.eye);
     }
 }

@@ -29,13 +29,18 @@ pub struct RenderSettings {
 
 /// The camera a scene is seen through: its own, or one framing its geometry.
 pub fn scene_camera(scene: &Scene) -> Camera {
-    scene_camera_in(scene, 1.0)
+    scene.camera.unwrap_or_else(|| framing(scene, 1.0))
 }
 
-/// [`scene_camera`] for an image `aspect` (width / height) wide.
+/// [`scene_camera`] for an image `aspect` (width / height) wide: a portrait image keeps the
+/// scene camera's landscape horizontal angle ([`Camera::widened_for`]).
 pub fn scene_camera_in(scene: &Scene, aspect: f64) -> Camera {
-    let frame = || Camera::framing_in(&scene.bounds(), DVec3::new(1.0, 0.8, 1.6), DVec3::Y, 35.0, aspect);
-    scene.camera.unwrap_or_else(frame)
+    scene.camera.map_or_else(|| framing(scene, aspect), |c| c.widened_for(aspect))
+}
+
+/// The default view of the whole scene.
+fn framing(scene: &Scene, aspect: f64) -> Camera {
+    Camera::framing_in(&scene.bounds(), DVec3::new(1.0, 0.8, 1.6), DVec3::Y, 35.0, aspect)
 }
 
 /// The lights a scene is lit by: its own, or the default pair relative to the camera.

@@ -41,7 +41,7 @@ use inspectors::light_samples::LightSampleView;
 use inspectors::patch::{PatchInspector, Pick};
 use inspectors::trim_view::TrimView;
 use renderer::camera::Camera;
-use renderer::render::{scene_camera, scene_camera_in};
+use renderer::render::scene_camera_in;
 use renderer::scene::{Scene, clip_ray};
 use renderer::session::{RenderSession, SessionConfig, SessionSettings};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
@@ -134,7 +134,7 @@ impl Workbench {
     pub fn new(settings: Settings, open: Option<PathBuf>) -> Workbench {
         let scene = import::default_scene();
         let trace = TraceScene::build(&scene, &GeometrySettings::default());
-        let camera = scene_camera(&scene);
+        let camera = scene_camera_in(&scene, 320.0 / 240.0);
         let mut wb = Workbench {
             settings,
             doc: Document::new(scene.clone(), None, Vec::new()),
@@ -142,7 +142,7 @@ impl Workbench {
             trace: Arc::new(trace),
             camera,
             session: None,
-            film_size: [320, 240],
+            film_size: [320, 240], // (the camera above is for it)
             job: None,
             rebuild_pending: false,
             status: "default scene: open a file (File > Open) or drop one on the window".into(),

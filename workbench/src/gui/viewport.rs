@@ -286,7 +286,12 @@ impl Workbench {
             ((rect.height() * ppp * scale).round() as u32).clamp(16, 8192),
         ];
         if self.film.settle(self.film_size, size, std::time::Instant::now()) {
+            // The scene's camera follows the film's aspect until the view is moved.
+            let unmoved = self.camera == renderer::render::scene_camera_in(&self.doc.base, self.aspect());
             self.film_size = size;
+            if unmoved {
+                out.push(AppCommand::SceneCamera);
+            }
             out.push(AppCommand::SessionSettings);
         }
         if self.film.resizing() {
