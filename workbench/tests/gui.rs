@@ -382,8 +382,8 @@ fn gui_a_file_that_fails_to_open_keeps_the_scene_and_the_messages_tab_says_why_i
     assert!(std::sync::Arc::ptr_eq(&h.state().trace, &trace) && h.state().doc.title() == title, "the scene stays");
     click(&mut h, "Messages");
     let full = "truncated.igs:62: truncated file: the last record is 59 columns long";
-    // In the status bar (cut at the window's edge) and, whole, in the log.
-    assert_eq!(h.query_all_by_label_contains(full).count(), 2, "status: {}", h.state().status);
+    // In the status bar (cut at the window's edge) and, whole, in the log and a toast.
+    assert_eq!(h.query_all_by_label_contains(full).count(), 3, "status: {}", h.state().status);
     assert!(h.query_all_by_label_contains(" UTC  opening ").count() >= 1, "the failure, logged with its time");
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -371,7 +371,7 @@ fn the_shipped_scenes_save_and_read_back_the_same() {
 }
 
 #[test]
-fn gui_save_as_without_a_file_dialog_writes_beside_the_file_and_says_where() {
+fn gui_save_as_without_a_file_dialog_proposes_a_file_beside_the_model_in_the_browser() {
     if std::env::var_os("DISPLAY").is_some() || std::env::var_os("WAYLAND_DISPLAY").is_some() {
         // A desktop might show a real dialog, which no one would answer.
         eprintln!("skipped: a display is set, so a file dialog could open");
@@ -384,14 +384,16 @@ fn gui_save_as_without_a_file_dialog_writes_beside_the_file_and_says_where() {
     // Save has nowhere to write yet (a model, not a scene file): it asks, as Save as does.
     let camera = h.state().camera;
     h.key_press_modifiers(Modifiers::COMMAND, Key::S);
-    settle(&mut h, "the save", |w| w.status.contains("saved"));
+    // No dialog shows: the built-in browser proposes the next free name beside the model.
+    settle(&mut h, "the built-in browser", |w| w.browser.is_some());
+    h.run_steps(2);
     assert_eq!(h.state().camera, camera, "Ctrl+S is no fly key");
     let to = dir.join("teapot-saved-001.toml");
+    assert_eq!(h.state().browser.as_ref().map(|b| b.path.clone()), Some(to.display().to_string()));
+    h.key_press(Key::Enter);
+    h.run_steps(2);
     let status = h.state().status.clone();
-    assert!(
-        status.starts_with("no file dialog on this system: saved") && status.contains("teapot-saved-001.toml"),
-        "{status}"
-    );
+    assert!(status.starts_with("saved") && status.contains("teapot-saved-001.toml"), "{status}");
     assert!(to.is_file() && !h.state().title().ends_with('*'));
     // Saved once, Save writes there again without asking.
     h.state_mut().apply([AppCommand::SetClipPlanes(Vec::new())]);

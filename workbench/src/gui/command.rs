@@ -20,8 +20,12 @@ use super::{SideTab, Workbench};
 pub enum AppCommand {
     /// Open a model, scene or environment map.
     Open(PathBuf),
-    /// Ask for a file.
+    /// Ask for a file (rfd's dialog; the built-in browser where it shows none).
     Dialog(DialogKind),
+    /// Ask for a file in the built-in browser.
+    Browse(DialogKind),
+    /// The file a dialog or the browser gave (`None`: cancelled).
+    Chosen(DialogKind, Option<PathBuf>),
     /// Back to the built-in scene.
     DefaultScene,
     CancelJob,
@@ -220,7 +224,7 @@ impl Workbench {
         };
         match Dialog::start(kind, dir.map(PathBuf::from)) {
             Some(d) => self.dialog = Some(d),
-            None => self.status = "cannot start the file dialog".into(),
+            None => self.browse(kind),
         }
     }
 
@@ -239,6 +243,7 @@ impl Workbench {
             }
             Err(e) => {
                 self.status = format!("not saved: {e}");
+                self.notify(super::notify::Level::Error, self.status.clone(), false);
                 false
             }
         }
@@ -248,6 +253,8 @@ impl Workbench {
         match c {
             AppCommand::Open(p) => self.drop_edits(Pending::Open(p)),
             AppCommand::Dialog(kind) => self.start_dialog(kind),
+            AppCommand::Browse(kind) => self.browse(kind),
+            AppCommand::Chosen(kind, p) => self.chosen(kind, p),
             AppCommand::DefaultScene => self.drop_edits(Pending::DefaultScene),
             AppCommand::CancelJob => self.cancel_job(),
             AppCommand::Reopen => self.drop_edits(Pending::Reopen),
@@ -313,7 +320,10 @@ impl Workbench {
             }
             AppCommand::View(v) => self.set_camera(v.camera(&self.camera, &self.trace.bounds, self.aspect())),
             AppCommand::Pick { x, y } => self.pick_pixel(x, y),
-            AppCommand::SideTab(t) => self.side_tab = t,
+            AppCommand::SideTab(t) => {
+                self.side_tab = t;
+                self.settings.show_side_panel = true;
+            }
             AppCommand::RestartSession => {
                 // The old session stops as it drops.
                 self.session = None;

@@ -63,10 +63,12 @@ impl Dialog {
             }
             let r = match kind {
                 DialogKind::Open => d
-                    .add_filter("models and scenes", &["igs", "iges", "toml", "obj", "txt", "bez"])
+                    .add_filter("models, scenes and maps", super::browser::extensions(kind))
                     .add_filter("all files", &["*"])
                     .pick_file(),
-                DialogKind::Environment => d.add_filter("environment maps", &["hdr", "exr"]).pick_file(),
+                DialogKind::Environment => {
+                    d.add_filter("environment maps", super::browser::extensions(kind)).pick_file()
+                }
                 DialogKind::Screenshot => d
                     .add_filter("PNG", &["png"])
                     .add_filter("OpenEXR", &["exr"])

@@ -14,17 +14,20 @@
 //! - [`command`]: what the UI asks for, and the one place that does it.
 //! - [`menu`], [`status_bar`], [`side_panel`], [`panels`] (the scene and material panels),
 //!   [`viewport`] (camera controls and the film texture): what is drawn.
-//! - [`dialogs`]: file dialogs on their own threads.
+//! - [`dialogs`]: file dialogs on their own threads; [`browser`]: the built-in one, where
+//!   they show none; [`notify`]: toasts.
 //! - [`jobs`]: import and build off the UI thread, with cancel.
 //! - [`settings`]: what persists between runs; [`app`]: the eframe window around it all.
 
 pub mod app;
+pub mod browser;
 pub mod command;
 pub mod dialogs;
 pub mod doc;
 pub mod history;
 pub mod jobs;
 pub mod menu;
+pub mod notify;
 pub mod panels;
 pub mod settings;
 pub mod side_panel;
@@ -47,11 +50,13 @@ use renderer::session::{RenderSession, SessionConfig, SessionSettings};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
 
 pub use self::app::{App, run};
+use self::browser::FileBrowser;
 pub use self::command::{Answer, AppCommand, Pending};
-use self::dialogs::{Dialog, DialogKind};
+use self::dialogs::Dialog;
 use self::doc::Document;
 use self::history::History;
 use self::jobs::{Job, Output};
+use self::notify::{Level, Toasts};
 pub use self::settings::{Settings, Tone};
 use self::viewport::FilmTexture;
 
@@ -95,6 +100,9 @@ pub struct Workbench {
     pub scenes_sent: u64,
     pub screenshot: Option<PathBuf>,
     dialog: Option<Dialog>,
+    /// The built-in file browser, while it is open.
+    pub browser: Option<FileBrowser>,
+    pub toasts: Toasts,
     last_upload: Instant,
     last_frame: Instant,
     /// Smoothed UI frames per second.
@@ -158,6 +166,8 @@ impl Workbench {
             scenes_sent: 0,
             screenshot: None,
             dialog: None,
+            browser: None,
+            toasts: Toasts::default(),
             last_upload: Instant::now(),
             last_frame: Instant::now(),
             ui_fps: 0.0,
@@ -267,7 +277,11 @@ impl Workbench {
         let first = std::mem::take(&mut self.exit_if_open_fails);
         match result {
             Err(e) if first => self.failed_to_start = Some(format!("{label} failed: {e}")),
-            Err(e) => self.status = format!("{label} failed: {e}"),
+            Err(e) => {
+                // The scene on show stays; the toast says why, in full.
+                self.status = format!("{label} failed: {e}");
+                self.notify(Level::Error, self.status.clone(), false);
+            }
             Ok(Output::Opened { doc, trace }) => {
                 let path = doc.path.clone().unwrap_or_default();
                 self.settings.add_recent(&path);
@@ -289,6 +303,9 @@ impl Workbench {
                 );
                 if let Some(w) = warnings.first() {
                     self.status.push_str(&format!("; {w}"));
+                    let more = if n > 1 { format!(" (and {} more)", n - 1) } else { String::new() };
+                    let text = format!("{}: {w}{more}", path.display());
+                    self.notify(Level::Warning, text, true);
                 }
                 self.doc = *doc;
                 self.history = History::default();
@@ -306,6 +323,7 @@ impl Workbench {
                 self.status = format!("{}: environment map, {}x{}", path.display(), env.map.width, env.map.height);
                 if let Some(w) = warnings.first() {
                     self.status.push_str(&format!("; {w}"));
+                    self.notify(Level::Warning, format!("{}: {w}", path.display()), true);
                 }
                 let before = self.doc.state();
                 let name = path.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
@@ -418,47 +436,18 @@ impl Workbench {
                 self.status = "nothing there".into();
             }
         }
+        log(&self.status);
     }
 
     fn poll_dialog(&mut self) {
         let Some((kind, chosen)) = self.dialog.as_ref().and_then(Dialog::poll) else { return };
         let not_shown = self.dialog.take().is_some_and(|d| d.was_not_shown());
-        match (chosen, kind) {
-            // No dialog on this system: the screenshot goes to a numbered file, and says where.
-            (None, DialogKind::Screenshot) if not_shown => {
-                self.request_screenshot(dialogs::next_screenshot_path(&dialogs::screenshot_dir()));
-                self.status = format!("no file dialog on this system: {}", self.status);
-            }
-            // No dialog: the scene goes next to the file opened (or home), and says where.
-            (None, DialogKind::SaveScene) if not_shown => {
-                let stem = self.doc.path.as_ref().and_then(|p| p.file_stem()).map(|s| s.to_string_lossy().into_owned());
-                let dir = self.doc.path.as_ref().and_then(|p| p.parent()).filter(|d| d.is_dir());
-                let dir = dir.map_or_else(dialogs::home_dir, PathBuf::from);
-                let to = dialogs::next_free_path(&dir, &format!("{}-saved", stem.as_deref().unwrap_or("scene")), "toml");
-                self.saved_through_dialog(to, "no file dialog on this system: ");
-            }
-            (None, DialogKind::SaveScene) => {
-                self.after_save = None;
-                self.status = "not saved: no file chosen".into();
-            }
-            (Some(p), DialogKind::SaveScene) => self.saved_through_dialog(p, ""),
-            (None, _) => {
-                self.status =
-                    "no file chosen (without a desktop portal or zenity there is no dialog: drop the file on the window or pass it on the command line)".into()
-            }
-            (Some(p), DialogKind::Screenshot) => self.request_screenshot(p),
-            (Some(p), _) => self.drop_edits(Pending::Open(p)),
-        }
-    }
-
-    /// Saves to `to`, chosen for Save as (the status starts with `note`), and goes on with
-    /// what waited for the save.
-    fn saved_through_dialog(&mut self, to: PathBuf, note: &str) {
-        let next = self.after_save.take();
-        let saved = self.save_to(to);
-        self.status.insert_str(0, note);
-        if let (true, Some(p)) = (saved, next) {
-            self.drop_edits(p);
+        if chosen.is_none() && not_shown {
+            // No dialog on this system (no desktop portal or zenity): the built-in one.
+            self.browse(kind);
+            self.status = "no file dialog on this system: the built-in file browser".into();
+        } else {
+            self.chosen(kind, chosen);
         }
     }
 
@@ -480,8 +469,12 @@ impl Workbench {
             Ok(()) => {
                 format!("wrote {} ({}x{}, {} spp)", path.display(), film.width, film.height, film.samples_per_pixel)
             }
-            Err(e) => format!("{e:#}"),
+            Err(e) => {
+                self.notify(Level::Error, format!("{e:#}"), false);
+                format!("{e:#}")
+            }
         };
+        log(&self.status);
     }
 
     /// Copies and uploads the film when the session has new tiles (at most ~30 times a second
@@ -519,7 +512,7 @@ impl Workbench {
     fn shortcuts(&self, ctx: &egui::Context) -> Vec<AppCommand> {
         use egui::{KeyboardShortcut as K, Modifiers as M};
         // The prompt waits for its answer; a text field keeps its own keys.
-        if self.prompt.is_some() || ctx.egui_wants_keyboard_input() {
+        if self.prompt.is_some() || self.browser.is_some() || ctx.egui_wants_keyboard_input() {
             return Vec::new();
         }
         ctx.input_mut(|i| {
@@ -632,6 +625,8 @@ impl Workbench {
         }
         egui::CentralPanel::no_frame().show(ui, |ui| commands.extend(self.viewport(ui, dt)));
         commands.extend(self.unsaved_prompt(&ctx));
+        commands.extend(self.file_browser(&ctx));
+        commands.extend(self.toasts.show(&ctx));
         // The window's close button: unsaved edits ask first.
         if ctx.input(|i| i.viewport().close_requested()) && !self.quitting && self.history.is_modified() {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
@@ -655,6 +650,11 @@ impl Workbench {
             ctx.request_repaint_after(Duration::from_millis(200));
         }
     }
+}
+
+/// A line of the log on stderr (the smoke test waits for them).
+pub fn log(line: &str) {
+    eprintln!("freeform: {line}");
 }
 
 /// A small button that folds or unfolds a side panel (`hint` is also its accessible name).
