@@ -136,6 +136,8 @@ struct CameraDef {
     target: Option<[f64; 3]>,
     up: Option<[f64; 3]>,
     fov: Option<Spanned<f64>>,
+    /// Parallel projection (`fov` then sets the image's height at the target).
+    orthographic: Option<bool>,
 }
 
 #[derive(Clone, Deserialize, Serialize)]
@@ -1116,7 +1118,7 @@ impl Builder<'_> {
                 self.err(c.span(), "the camera's `up` must be finite, non-zero and not along the view direction")
             );
         }
-        Ok(Camera::look_at(eye, target, up, fov))
+        Ok(Camera { orthographic: d.orthographic.unwrap_or(false), ..Camera::look_at(eye, target, up, fov) })
     }
 }
 

@@ -147,6 +147,7 @@ pub fn scene_text(st: &State, to: &Path) -> Result<String, ImportError> {
         target: Some(c.target.to_array()),
         up: Some(c.up.to_array()),
         fov: Some(sp(c.fov_y)),
+        orthographic: c.orthographic.then_some(true),
     }));
     def.light = st.lights.iter().map(|l| sp(light_def(l))).collect();
     def.environment = st.environment.map(|(e, file)| EnvironmentDef {

@@ -358,6 +358,8 @@ pub struct Projector {
     aspect: f64,
     rect: Rect,
     near: f64,
+    /// Orthographic: the target's distance, at which the image is as tall as the pinhole's.
+    parallel: Option<f64>,
 }
 
 impl Projector {
@@ -371,7 +373,8 @@ impl Projector {
         }
         let near = 1e-6 * (camera.eye - camera.target).length();
         let aspect = rect.width() as f64 / rect.height().max(1.0) as f64;
-        Some(Projector { eye: camera.eye, u, v: w.cross(u), w, h, aspect, rect, near })
+        let parallel = camera.orthographic.then(|| (camera.eye - camera.target).length());
+        Some(Projector { eye: camera.eye, u, v: w.cross(u), w, h, aspect, rect, near, parallel })
     }
 
     /// Camera-space `(x, y, depth)`.
@@ -381,8 +384,9 @@ impl Projector {
     }
 
     fn screen(&self, c: DVec3) -> Pos2 {
-        let x = c.x / (c.z * self.h * self.aspect);
-        let y = c.y / (c.z * self.h);
+        let depth = self.parallel.unwrap_or(c.z);
+        let x = c.x / (depth * self.h * self.aspect);
+        let y = c.y / (depth * self.h);
         let r = self.rect;
         Pos2::new(r.left() + ((x + 1.0) * 0.5) as f32 * r.width(), r.top() + ((1.0 - y) * 0.5) as f32 * r.height())
     }

@@ -32,10 +32,10 @@ pub fn scene_camera(scene: &Scene) -> Camera {
     scene.camera.unwrap_or_else(|| framing(scene, 1.0))
 }
 
-/// [`scene_camera`] for an image `aspect` (width / height) wide: a portrait image keeps the
-/// scene camera's landscape horizontal angle ([`Camera::widened_for`]).
+/// [`scene_camera`] for an image `aspect` (width / height) wide: the scene's own camera as
+/// it is (a saved view reopens exactly), else one framing the geometry in that image.
 pub fn scene_camera_in(scene: &Scene, aspect: f64) -> Camera {
-    scene.camera.map_or_else(|| framing(scene, aspect), |c| c.widened_for(aspect))
+    scene.camera.unwrap_or_else(|| framing(scene, aspect))
 }
 
 /// The default view of the whole scene.

@@ -40,3 +40,31 @@ fn the_name_selects_the_box_hides_and_the_selection_is_outlined() {
     h.run_steps(3);
     assert_eq!(h.state().selected_part, None);
 }
+
+#[test]
+fn the_o_key_and_the_camera_menu_switch_to_orthographic_and_standard_views_keep_it() {
+    use egui::Key;
+    let settings = Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() };
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1100.0, 700.0))
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    h.run_steps(3);
+    let before = h.state().camera;
+    assert!(!before.orthographic);
+    h.key_press(Key::O);
+    h.run_steps(2);
+    let c = h.state().camera;
+    assert!(c.orthographic && c.eye == before.eye && c.target == before.target, "{c:?}");
+    h.state_mut().apply([workbench::gui::AppCommand::View(workbench::gui::viewport::View::Top)]);
+    assert!(h.state().camera.orthographic, "a standard view keeps the projection");
+    // The session renders it: a converged image of the teapot from above.
+    let session = h.state().session.as_ref().expect("a session");
+    let film = session.wait_converged(std::time::Duration::from_secs(60)).expect("converges");
+    assert!(film.aux.iter().any(|a| a.patch != u32::MAX), "the teapot is in the orthographic view");
+    // Through the menu: back to perspective.
+    h.get_by_label("Camera").click();
+    h.run_steps(2);
+    h.get_by_label("Orthographic (O)").click();
+    h.run_steps(2);
+    assert!(!h.state().camera.orthographic);
+}

@@ -82,6 +82,14 @@ impl Workbench {
                         }
                     }
                     ui.separator();
+                    let mut ortho = self.camera.orthographic;
+                    let r = ui.checkbox(&mut ortho, "Orthographic (O)");
+                    if r.on_hover_text("parallel rays: the image at the target as the perspective one").changed() {
+                        out.push(AppCommand::SetCamera(renderer::camera::Camera {
+                            orthographic: ortho,
+                            ..self.camera
+                        }));
+                    }
                     let mut fov = self.camera.fov_y;
                     let slider = egui::Slider::new(&mut fov, 5.0..=120.0).suffix(" degrees");
                     if ui.add(slider.text("vertical field of view")).changed() {

@@ -2,7 +2,8 @@
 //!
 //! Mouse: left drag orbits about the target, right or middle drag pans, the wheel zooms
 //! (dollies towards the target); keys: W/S fly forward and back, A/D sideways, Q/E down and up
-//! (0.4 of the distance to the target per second), F frames all. A click without a drag picks.
+//! (0.4 of the distance to the target per second), F frames all, O switches between perspective
+//! and orthographic. A click without a drag picks.
 
 use std::time::{Duration, Instant};
 
@@ -98,7 +99,7 @@ pub fn frame_all(cam: &Camera, b: &Aabb, aspect: f64) -> Camera {
         return *cam;
     }
     let from = (cam.eye - cam.target).normalize_or(DVec3::new(1.0, 0.8, 1.6));
-    Camera::framing_in(b, from, cam.up, cam.fov_y, aspect)
+    Camera { orthographic: cam.orthographic, ..Camera::framing_in(b, from, cam.up, cam.fov_y, aspect) }
 }
 
 /// The selection's colour in the viewport.
@@ -188,7 +189,7 @@ impl View {
         if b.is_empty() {
             return *cam;
         }
-        Camera::framing_in(b, from, up, cam.fov_y, aspect)
+        Camera { orthographic: cam.orthographic, ..Camera::framing_in(b, from, up, cam.fov_y, aspect) }
     }
 }
 
@@ -332,6 +333,9 @@ impl Workbench {
             m.fly = ui.ctx().input(Motion::fly_keys);
             if ui.ctx().input(|i| i.key_pressed(Key::F)) {
                 out.push(AppCommand::FrameAll);
+            }
+            if ui.ctx().input(|i| i.key_pressed(Key::O) && !i.modifiers.command) {
+                out.push(AppCommand::SetCamera(Camera { orthographic: !self.camera.orthographic, ..self.camera }));
             }
         }
         if !m.is_still() {
