@@ -1,7 +1,8 @@
 //! The workbench window end to end: `.ci/gui_smoke.sh` starts this build's `freeform` under
-//! Xvfb on an IGES model and checks a screenshot of the viewport. Where Xvfb, xauth and
-//! ImageMagick are not installed (`apt-get install xvfb xauth imagemagick`), the test says so
-//! and passes: the panels are tested without a display in `gui.rs`.
+//! Xvfb and drives it with xdotool: an IGES model opened through the built-in file browser, a
+//! screenshot of the viewport checked, a surface picked, File > Screenshot written. Where Xvfb,
+//! xauth, ImageMagick or xdotool are not installed (`apt-get install xvfb xauth imagemagick
+//! xdotool`), the test says so and passes: the panels are tested without a display in `gui.rs`.
 
 use std::path::Path;
 use std::process::Command;
@@ -15,11 +16,13 @@ static XVFB: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 /// True where the window tests can run; else says what is missing.
 fn display_tools() -> bool {
-    let missing: Vec<&str> =
-        ["xvfb-run", "xauth", "import", "identify", "/usr/bin/convert"].into_iter().filter(|t| !installed(t)).collect();
+    let missing: Vec<&str> = ["xvfb-run", "xauth", "import", "identify", "/usr/bin/convert", "xdotool"]
+        .into_iter()
+        .filter(|t| !installed(t))
+        .collect();
     if !missing.is_empty() {
         eprintln!(
-            "skipped the window check: {} not installed (apt-get install xvfb xauth imagemagick)",
+            "skipped the window check: {} not installed (apt-get install xvfb xauth imagemagick xdotool)",
             missing.join(", ")
         );
     }
@@ -52,7 +55,7 @@ fn a_command_line_file_that_fails_to_load_closes_the_window_with_the_error() {
 }
 
 #[test]
-fn the_window_opens_a_model_and_shows_it() {
+fn the_window_opens_a_model_through_the_browser_shows_it_picks_and_takes_a_screenshot() {
     if !display_tools() {
         return;
     }

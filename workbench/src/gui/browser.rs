@@ -21,6 +21,8 @@ pub fn extensions(kind: DialogKind) -> &'static [&'static str] {
     }
 }
 
+const FOCUS_FRAMES: u8 = 10;
+
 /// The built-in browser's state while it is open.
 pub struct FileBrowser {
     pub kind: DialogKind,
@@ -32,8 +34,9 @@ pub struct FileBrowser {
     entries: Vec<(String, bool)>,
     /// Why the folder could not be listed or the path not taken.
     pub error: Option<String>,
-    /// The path field takes the keys when the browser opens.
-    focus: bool,
+    /// Frames left in which the path field asks for the keys (a new window's first frame
+    /// may not give them).
+    focus: u8,
 }
 
 impl FileBrowser {
@@ -41,7 +44,8 @@ impl FileBrowser {
     /// save to) or empty.
     pub fn new(kind: DialogKind, dir: PathBuf, file: Option<PathBuf>) -> FileBrowser {
         let path = file.map(|f| f.display().to_string()).unwrap_or_default();
-        let mut b = FileBrowser { kind, dir: PathBuf::new(), path, entries: Vec::new(), error: None, focus: true };
+        let mut b =
+            FileBrowser { kind, dir: PathBuf::new(), path, entries: Vec::new(), error: None, focus: FOCUS_FRAMES };
         b.enter(dir);
         b
     }
@@ -143,13 +147,14 @@ impl FileBrowser {
                     .hint_text("a file name, or a path (~ is the home folder)")
                     .desired_width(f32::INFINITY);
                 let r = ui.add(field).labelled_by(label.id);
-                if std::mem::take(&mut self.focus) {
+                if self.focus > 0 {
                     r.request_focus();
+                    self.focus = if r.has_focus() { 0 } else { self.focus - 1 };
                 }
                 if r.lost_focus() && ui.input(|i| i.key_pressed(Key::Enter)) {
                     answer = self.accept().map(Some);
                     // A folder was entered: the field keeps the keys.
-                    self.focus = answer.is_none();
+                    self.focus = if answer.is_none() { FOCUS_FRAMES } else { 0 };
                 }
             });
             ui.label(RichText::new(self.dir.display().to_string()).weak());
