@@ -60,6 +60,28 @@ struct SceneDef {
     /// The workbench's edits of parts, applied on opening ([`SceneExtras::parts`]).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     part: Vec<Spanned<PartDef>>,
+    /// How the image is shown: the scene's exposure and tone mapping.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    view: Option<ViewDef>,
+}
+
+/// `[view] exposure = -1.5`, `tone = "filmic"`: how the workbench shows the image.
+#[derive(Clone, Default, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ViewDef {
+    #[serde(skip_serializing_if = "Option::is_none")]
+    exposure: Option<Spanned<f64>>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    tone: Option<Spanned<String>>,
+}
+
+/// The tone mappings a scene file may name.
+pub const TONES: [&str; 5] = ["auto", "linear", "logarithmic", "reinhard", "filmic"];
+
+impl ViewDef {
+    pub fn new(exposure: f64, tone: &str) -> ViewDef {
+        ViewDef { exposure: Some(Spanned::new(0..0, exposure)), tone: Some(Spanned::new(0..0, tone.to_owned())) }
+    }
 }
 
 /// `[[clip]]`: a cutting plane; what lies on the side `normal` points to is cut away.
@@ -106,6 +128,9 @@ pub struct SceneExtras {
     pub variant: Option<usize>,
     /// The `[environment]` map's file.
     pub environment_file: Option<std::path::PathBuf>,
+    /// `[view]`: exposure in stops and a tone mapping of [`TONES`].
+    pub exposure: Option<f64>,
+    pub tone: Option<String>,
 }
 
 /// `[[variant]] name = "red"` with `[[variant.material]]` replacements.
@@ -365,6 +390,22 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
     }
     for p in &def.part {
         extras.parts.push(b.part(p, scene.shading.materials.len())?);
+    }
+    if let Some(v) = &def.view {
+        if let Some(e) = &v.exposure {
+            if !(e.get_ref().is_finite() && e.get_ref().abs() <= 20.0) {
+                return Err(b.err(e.span(), format!("`exposure` must be -20 to 20 stops, found {}", e.get_ref())));
+            }
+            extras.exposure = Some(*e.get_ref());
+        }
+        if let Some(t) = &v.tone {
+            if !TONES.contains(&t.get_ref().as_str()) {
+                return Err(
+                    b.err(t.span(), format!("`tone` must be one of {}, found `{}`", TONES.join(", "), t.get_ref()))
+                );
+            }
+            extras.tone = Some(t.get_ref().clone());
+        }
     }
     if let Some(v) = &def.active_variant {
         let found = scene.shading.variants.iter().position(|x| x.name == *v.get_ref());

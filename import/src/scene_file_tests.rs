@@ -344,6 +344,7 @@ fn a_saved_scene_reads_back_to_the_scene_as_edited() {
         clip_planes: &clip,
         camera,
         parts: &parts,
+        view: (0.0, "auto"),
     };
     // Into a folder of its own: the object files are named relative to it.
     std::fs::create_dir_all(dir.join("saved")).expect("dir");

@@ -36,6 +36,8 @@ pub struct State<'a> {
     pub camera: Camera,
     /// The parts as the workbench lists them; unedited ones are left out of the file.
     pub parts: &'a [PartEdit],
+    /// Exposure in stops and the tone mapping (one of [`crate::scene_file::TONES`]).
+    pub view: (f64, &'a str),
 }
 
 fn sp<T>(v: T) -> Spanned<T> {
@@ -156,6 +158,9 @@ pub fn scene_text(st: &State, to: &Path) -> Result<String, ImportError> {
         rotation: Some(degrees(e.map.rotation)),
         samples: Some(sp(e.samples)),
     });
+    // The default view is no `[view]`.
+    let (exposure, tone) = st.view;
+    def.view = (exposure != 0.0 || tone != "auto").then(|| ViewDef::new(exposure, tone));
     def.clip =
         st.clip_planes.iter().map(|c| sp(ClipDef { point: c.point.to_array(), normal: c.normal.to_array() })).collect();
     def.part = st

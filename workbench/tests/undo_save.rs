@@ -361,7 +361,7 @@ fn the_shipped_scenes_save_and_read_back_the_same() {
         doc.apply_saved(loaded.scene_file.as_ref().expect("a scene file"));
         let camera = renderer::render::scene_camera(&doc.base);
         let to = dir.join("saved").join(path.file_name().expect("a name"));
-        doc.save(&to, camera, None).unwrap_or_else(|e| panic!("{name}: {e}"));
+        doc.save(&to, camera, None, (0.0, "auto")).unwrap_or_else(|e| panic!("{name}: {e}"));
         let back = import::load_with(&to, &opts).unwrap_or_else(|e| panic!("{name} saved: {e}"));
         assert!(back.scene.geometry == doc.base.geometry, "{name}: the same geometry");
         assert!(back.scene.shading == doc.base.shading, "{name}: the same shading");

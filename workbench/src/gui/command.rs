@@ -66,6 +66,8 @@ pub enum AppCommand {
     SessionSettings,
     /// Tone mapping changed: map the film again.
     RemapFilm,
+    /// Exposure 0 EV and auto tone mapping.
+    ResetView,
     Undo,
     Redo,
     /// Save to the scene file opened or saved to, else ask where.
@@ -233,7 +235,8 @@ impl Workbench {
     pub fn save_to(&mut self, to: PathBuf) -> bool {
         let opts = self.settings.load_options();
         let bicubic = (opts.conversion == import::iges::Conversion::Bicubic).then_some(opts.tolerance);
-        match self.doc.save(&to, self.camera, bicubic) {
+        let view = (self.settings.exposure_ev as f64, self.settings.tone.name());
+        match self.doc.save(&to, self.camera, bicubic, view) {
             Ok(()) => {
                 self.history.mark_saved();
                 self.settings.add_recent(&to);
@@ -335,6 +338,10 @@ impl Workbench {
                 self.send(|x| x.set_settings(s));
             }
             AppCommand::RemapFilm => self.film.invalidate(),
+            AppCommand::ResetView => {
+                (self.settings.exposure_ev, self.settings.tone) = (0.0, super::Tone::Auto);
+                self.film.invalidate();
+            }
         }
     }
 

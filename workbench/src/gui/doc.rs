@@ -16,6 +16,8 @@ use renderer::material::btf::Scheme;
 use renderer::math::Aabb;
 use renderer::scene::{ClipPlane, Environment, Light, Material, Part, PatchOrigin, Scene};
 
+use super::settings::Tone;
+
 /// A part as the scene panel shows it, with the user's changes.
 #[derive(Clone, Debug, PartialEq)]
 pub struct PartState {
@@ -85,6 +87,9 @@ pub struct Document {
     pub scene_text: Option<String>,
     /// The scene file last saved to (Save writes there again).
     pub saved_as: Option<PathBuf>,
+    /// How the scene asks to be shown: exposure in stops and tone mapping (`[view]`; 0 and
+    /// auto for any other file). The workbench takes it on opening.
+    pub view: (f32, Tone),
 }
 
 /// What the user can change (and undo): everything in a [`Document`] on top of the loaded
@@ -148,6 +153,7 @@ impl Document {
             warnings,
             report: None,
             units: None,
+            view: (0.0, Tone::Auto),
             slots,
             environment_file: None,
             scene_text: None,
@@ -175,6 +181,8 @@ impl Document {
             self.set_variant(x.variant);
         }
         self.environment_file.clone_from(&x.environment_file);
+        self.view =
+            (x.exposure.unwrap_or(0.0) as f32, x.tone.as_deref().and_then(Tone::from_name).unwrap_or(Tone::Auto));
         self.scene_text = Some(x.text.clone());
     }
 
@@ -212,7 +220,14 @@ impl Document {
 
     /// Writes the document, seen by `camera`, as a scene file at `to`; `bicubic`: the IGES
     /// conversion it was opened with.
-    pub fn save(&self, to: &Path, camera: Camera, bicubic: Option<f64>) -> Result<(), import::ImportError> {
+    /// `view`: the exposure in stops and the tone mapping's name.
+    pub fn save(
+        &self,
+        to: &Path,
+        camera: Camera,
+        bicubic: Option<f64>,
+        view: (f64, &str),
+    ) -> Result<(), import::ImportError> {
         let source = match (&self.path, &self.scene_text) {
             (Some(path), Some(text)) => Source::Scene { text, path },
             (Some(path), None) => Source::Model {
@@ -248,6 +263,7 @@ impl Document {
             clip_planes: &self.clip_planes,
             camera,
             parts: &parts,
+            view,
         };
         save::save_scene(&st, to)
     }

@@ -258,6 +258,8 @@ impl Workbench {
         let scene = import::default_scene();
         let trace = TraceScene::build(&scene, &GeometrySettings::default());
         self.doc = Document::new(scene, None, Vec::new());
+        (self.settings.exposure_ev, self.settings.tone) = self.doc.view;
+        self.film.invalidate();
         self.history = History::default();
         self.camera = scene_camera_in(&self.doc.base, self.aspect());
         self.selected_part = None;
@@ -308,6 +310,9 @@ impl Workbench {
                     self.notify(Level::Warning, text, true);
                 }
                 self.doc = *doc;
+                // The scene's own exposure and tone mapping (none: the defaults), not the last file's.
+                (self.settings.exposure_ev, self.settings.tone) = self.doc.view;
+                self.film.invalidate();
                 self.history = History::default();
                 self.camera = scene_camera_in(&self.doc.base, self.aspect());
                 self.selected_part = None;

@@ -17,6 +17,19 @@ pub enum Tone {
     Filmic,
 }
 
+impl Tone {
+    pub const ALL: [Tone; 5] = [Tone::Auto, Tone::Linear, Tone::Logarithmic, Tone::Reinhard, Tone::Filmic];
+
+    /// Its name in a scene file's `[view] tone` ([`import::scene_file::TONES`], in this order).
+    pub fn name(self) -> &'static str {
+        import::scene_file::TONES[self as usize]
+    }
+
+    pub fn from_name(name: &str) -> Option<Tone> {
+        Tone::ALL.into_iter().find(|t| t.name() == name)
+    }
+}
+
 /// What persists between runs.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default)]

@@ -35,15 +35,16 @@ impl Workbench {
                 if let Some(j) = &self.job {
                     ui.spinner();
                     ui.label(format!("{} ({:.1} s)", j.label, j.started.elapsed().as_secs_f32()));
+                    // Cancel before the stage, whose text changes: the button stays put.
+                    if ui.button("Cancel").clicked() {
+                        out.push(AppCommand::CancelJob);
+                    }
                     if let Some(stage) = j.progress.now() {
                         ui.separator();
                         if let Some(f) = stage.fraction() {
                             ui.add(egui::ProgressBar::new(f).desired_width(90.0));
                         }
                         ui.label(stage.line());
-                    }
-                    if ui.button("Cancel").clicked() {
-                        out.push(AppCommand::CancelJob);
                     }
                     ui.separator();
                 }
@@ -73,6 +74,16 @@ impl Workbench {
                     ui.separator();
                     ui.label(format!("{}x{}", self.film_size[0], self.film_size[1]));
                     ui.separator();
+                    // A view other than the default says so, and resets on a click.
+                    let (ev, tone) = (self.settings.exposure_ev, self.settings.tone);
+                    if ev != 0.0 || tone != super::Tone::Auto {
+                        let text = format!("{ev:+.1} EV, {}", tone.name());
+                        let hint = "this scene's exposure and tone mapping (View menu; saved with the scene): click for 0 EV, auto";
+                        if ui.add(egui::Button::new(text).small()).on_hover_text(hint).clicked() {
+                            out.push(AppCommand::ResetView);
+                        }
+                        ui.separator();
+                    }
                 }
                 if message {
                     // Cut at the window's edge; whole on hover and in the Messages tab.

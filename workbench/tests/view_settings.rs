@@ -1,0 +1,75 @@
+//! Settings that belong to a scene stay with it (issue 18, item 7): a scene file's `[view]`
+//! exposure and tone mapping are taken on opening, any other file opens at 0 EV and auto, a
+//! view other than the default shows in the status bar (a click resets it), and a saved scene
+//! keeps it.
+
+use std::path::Path;
+use std::time::Duration;
+
+use egui_kittest::Harness;
+use egui_kittest::kittest::Queryable;
+use workbench::gui::{Settings, Tone, Workbench};
+
+fn idle(h: &mut Harness<'_, Workbench>) {
+    for _ in 0..4000 {
+        h.step();
+        if h.state().job.is_none() {
+            return;
+        }
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    panic!("the job did not end: {}", h.state().status);
+}
+
+#[test]
+fn a_scenes_exposure_and_tone_come_and_go_with_it() {
+    let teapot = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/teapot_newell_32patches_306verts.txt");
+    let dir = std::env::temp_dir().join(format!("freeform-view-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).expect("temp dir");
+    let object = format!("[[object]]\nfile = \"{}\"\n", teapot.display().to_string().replace('\\', "/"));
+    std::fs::write(dir.join("dark.toml"), format!("[view]\nexposure = -2.5\ntone = \"filmic\"\n\n{object}"))
+        .expect("scene");
+    std::fs::write(dir.join("plain.toml"), &object).expect("scene");
+    std::fs::write(dir.join("bad.toml"), format!("[view]\ntone = \"sepia\"\n\n{object}")).expect("scene");
+
+    let settings = Settings { render_scale: 0.125, samples_per_pixel: 1, exposure_ev: 3.0, ..Settings::default() };
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1100.0, 700.0))
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, Some(dir.join("dark.toml"))));
+    idle(&mut h);
+    h.run_steps(2);
+    assert_eq!((h.state().settings.exposure_ev, h.state().settings.tone), (-2.5, Tone::Filmic));
+    assert!(h.query_by_label("-2.5 EV, filmic").is_some(), "the status bar says so");
+
+    // Saved, the view goes with the scene.
+    let saved = dir.join("saved.toml");
+    assert!(h.state_mut().save_to(saved.clone()), "{}", h.state().status);
+    let text = std::fs::read_to_string(&saved).expect("saved");
+    assert!(
+        text.contains("[view]") && text.contains("exposure = -2.5") && text.contains("tone = \"filmic\""),
+        "{text}"
+    );
+
+    // Another file: its own view, the default.
+    h.state_mut().open(dir.join("plain.toml"));
+    idle(&mut h);
+    h.run_steps(2);
+    assert_eq!((h.state().settings.exposure_ev, h.state().settings.tone), (0.0, Tone::Auto));
+    assert!(h.query_by_label_contains(" EV, ").is_none(), "the default view needs no note");
+
+    // The saved one again; then the note resets it.
+    h.state_mut().open(saved);
+    idle(&mut h);
+    h.run_steps(2);
+    assert_eq!(h.state().settings.exposure_ev, -2.5);
+    h.get_by_label("-2.5 EV, filmic").click();
+    h.run_steps(2);
+    assert_eq!((h.state().settings.exposure_ev, h.state().settings.tone), (0.0, Tone::Auto));
+
+    // A tone the reader does not know is an error naming the line.
+    h.state_mut().open(dir.join("bad.toml"));
+    idle(&mut h);
+    let s = &h.state().status;
+    assert!(s.contains("bad.toml:2") && s.contains("sepia"), "{s}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
