@@ -73,3 +73,35 @@ fn a_scenes_exposure_and_tone_come_and_go_with_it() {
     assert!(s.contains("bad.toml:2") && s.contains("sepia"), "{s}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn the_environment_tab_turns_and_scales_the_map_and_both_undo() {
+    use egui::Role;
+    use workbench::gui::{AppCommand, SideTab};
+    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/envmaps/studio.exr");
+    let settings = Settings { render_scale: 0.125, samples_per_pixel: 1, ..Settings::default() };
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1100.0, 700.0))
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    h.step();
+    h.state_mut().side_tab = SideTab::Environment;
+    h.run_steps(2);
+    assert!(h.query_by_label("Open environment map...").is_some(), "no map yet: the tab offers one");
+    h.state_mut().open(map);
+    idle(&mut h);
+    h.run_steps(2);
+    let env = |h: &Harness<'_, Workbench>| {
+        h.state().scene.shading.environment.as_ref().map(|e| (e.map.rotation, e.map.intensity))
+    };
+    assert_eq!(env(&h), Some((0.0, 1.0)), "{}", h.state().status);
+    h.get_by_role_and_label(Role::Slider, "rotation about +y").set_value_accesskit(270.0);
+    h.run_steps(2);
+    h.get_by_role_and_label(Role::Slider, "intensity").set_value_accesskit(2.5);
+    h.run_steps(2);
+    let (r, k) = env(&h).expect("a map");
+    assert!((r - 270f64.to_radians()).abs() < 1e-9 && k == 2.5, "{r} {k}");
+    h.state_mut().apply([AppCommand::Undo]);
+    assert_eq!(env(&h).map(|e| e.1), Some(1.0), "the intensity undoes");
+    h.state_mut().apply([AppCommand::Undo]);
+    assert_eq!(env(&h).map(|e| e.0), Some(0.0), "then the rotation");
+}

@@ -68,6 +68,8 @@ pub enum AppCommand {
     RemapFilm,
     /// Exposure 0 EV and auto tone mapping.
     ResetView,
+    /// The environment map's radiance scale.
+    SetEnvironmentIntensity(f32),
     Undo,
     Redo,
     /// Save to the scene file opened or saved to, else ask where.
@@ -157,6 +159,7 @@ impl Workbench {
             AppCommand::Inspect(Inspect::SetEnvironmentRotation(_)) => {
                 ("environment rotation".into(), ("environment rotation", 0))
             }
+            AppCommand::SetEnvironmentIntensity(_) => ("environment intensity".into(), ("environment intensity", 0)),
             _ => return None,
         })
     }
@@ -338,6 +341,17 @@ impl Workbench {
                 self.send(|x| x.set_settings(s));
             }
             AppCommand::RemapFilm => self.film.invalidate(),
+            AppCommand::SetEnvironmentIntensity(k) => {
+                if let Some(env) = &mut self.doc.environment
+                    && k.is_finite()
+                    && k >= 0.0
+                {
+                    let mut m = (*env.map).clone();
+                    m.intensity = k;
+                    env.map = Arc::new(m);
+                    ch.shading = true;
+                }
+            }
             AppCommand::ResetView => {
                 (self.settings.exposure_ev, self.settings.tone) = (0.0, super::Tone::Auto);
                 self.film.invalidate();

@@ -67,6 +67,8 @@ pub enum SideTab {
     Inspector,
     LightSamples,
     Btf,
+    /// The environment map: file, rotation, intensity.
+    Environment,
     /// Every message of the session and the warnings of the scene's import, in full.
     Messages,
 }

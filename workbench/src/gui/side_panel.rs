@@ -21,6 +21,7 @@ impl Workbench {
             ui.selectable_value(&mut self.side_tab, SideTab::Inspector, "Inspector");
             ui.selectable_value(&mut self.side_tab, SideTab::LightSamples, "Light samples");
             ui.selectable_value(&mut self.side_tab, SideTab::Btf, "BTF");
+            ui.selectable_value(&mut self.side_tab, SideTab::Environment, "Environment");
             ui.selectable_value(&mut self.side_tab, SideTab::Messages, "Messages");
         });
         ui.separator();
@@ -42,6 +43,7 @@ impl Workbench {
                     ui.label("No environment map: File > Open environment map, or drop a .hdr or .exr file.");
                 }
             },
+            SideTab::Environment => out.extend(self.environment_panel(ui)),
             SideTab::Messages => {
                 ui.heading(format!("Warnings of {}", self.doc.title()));
                 if self.doc.warnings.is_empty() {
@@ -91,6 +93,43 @@ impl Workbench {
                 out.extend(self.btf_view.ui(ui, btf).into_iter().map(AppCommand::Inspect));
             }
         });
+        out
+    }
+}
+
+impl Workbench {
+    /// The Environment tab: the map, its rotation (0 to 360 degrees) and intensity, and
+    /// another map to open.
+    fn environment_panel(&self, ui: &mut Ui) -> Vec<AppCommand> {
+        let mut out = Vec::new();
+        ui.heading("Environment");
+        let Some(env) = &self.doc.environment else {
+            ui.label("No environment map: the scene is lit by its lights.");
+            if ui.button("Open environment map...").clicked() {
+                out.push(AppCommand::Dialog(super::dialogs::DialogKind::Environment));
+            }
+            return out;
+        };
+        let name = self.doc.environment_file.as_ref().map_or("(from the scene)".into(), |f| f.display().to_string());
+        ui.add(
+            egui::Label::new(format!(
+                "{name}: {} x {} texels, {} light samples",
+                env.map.width, env.map.height, env.samples
+            ))
+            .wrap(),
+        );
+        let mut deg = env.map.rotation.to_degrees().rem_euclid(360.0);
+        if ui.add(egui::Slider::new(&mut deg, 0.0..=360.0).suffix("°").text("rotation about +y")).changed() {
+            out.push(AppCommand::Inspect(inspectors::Command::SetEnvironmentRotation(deg.to_radians())));
+        }
+        let mut k = env.map.intensity;
+        let slider = egui::Slider::new(&mut k, 0.01..=100.0).logarithmic(true).text("intensity");
+        if ui.add(slider).changed() {
+            out.push(AppCommand::SetEnvironmentIntensity(k));
+        }
+        if ui.button("Open another map...").clicked() {
+            out.push(AppCommand::Dialog(super::dialogs::DialogKind::Environment));
+        }
         out
     }
 }
