@@ -504,7 +504,8 @@ impl Workbench {
         if self.film.is_stale(key) && (due || self.film.texture.is_none()) {
             let film = session.film();
             let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
-            self.film.upload(ctx, &film, &tone, key, &self.highlight.1);
+            let planes = &self.scene.shading.clip_planes;
+            self.film.upload(ctx, &film, &tone, key, &self.highlight.1, &self.camera, planes);
             self.last_upload = Instant::now();
         }
         !st.converged

@@ -12,6 +12,7 @@ use glam::DVec3;
 use renderer::camera::Camera;
 use renderer::math::Aabb;
 use renderer::pixel_aux::PixelAux;
+use renderer::scene::ClipPlane;
 use renderer::session::FilmView;
 use renderer::tonemap::ToneMap;
 
@@ -132,6 +133,54 @@ pub fn highlight(rgb: &mut [u8], aux: &[PixelAux], width: usize, selected: &[boo
     }
 }
 
+/// The colour of cutting planes and their cuts in the viewport.
+pub const CUT: [u8; 3] = [40, 220, 255];
+
+/// Paints the pixels whose surface point lies within a pixel's width of a cutting plane:
+/// the edges the planes cut (the surface point from the pixel's depth along its camera ray).
+pub fn cut_edges(rgb: &mut [u8], film: &FilmView, camera: &Camera, planes: &[ClipPlane]) {
+    let (w, h) = (film.width, film.height);
+    let frame = camera.frame(w, h);
+    for (i, a) in film.aux.iter().enumerate() {
+        if !a.depth.is_finite() {
+            continue;
+        }
+        let (x, y) = ((i as u32 % w) as f64 + 0.5, (i as u32 / w) as f64 + 0.5);
+        let (ray, next) = (frame.ray(x, y), frame.ray(x + 1.0, y));
+        let t = a.depth as f64;
+        let p = ray.at(t);
+        let pixel = (next.at(t) - p).length();
+        if planes.iter().any(|c| ((p - c.point).dot(c.normal.normalize_or_zero())).abs() <= 1.5 * pixel) {
+            rgb[3 * i..3 * i + 3].copy_from_slice(&CUT);
+        }
+    }
+}
+
+/// The outline of plane `c` within box `b` (its section, in order around it); empty where it
+/// misses the box.
+pub fn plane_section(c: &ClipPlane, b: &Aabb) -> Vec<DVec3> {
+    let n = c.normal.normalize_or_zero();
+    let k = b.corners();
+    let side = k.map(|p| (p - c.point).dot(n));
+    let mut pts = Vec::new();
+    for (i, j) in (0..8).flat_map(|i| [1, 2, 4].map(move |bit| (i, i ^ bit))).filter(|(i, j)| i < j) {
+        if (side[i] <= 0.0) != (side[j] <= 0.0) {
+            pts.push(k[i] + (k[j] - k[i]) * (side[i] / (side[i] - side[j])));
+        }
+    }
+    if pts.len() < 3 {
+        return Vec::new();
+    }
+    let centre = pts.iter().sum::<DVec3>() / pts.len() as f64;
+    let u = n.any_orthonormal_vector();
+    let v = n.cross(u);
+    pts.sort_by(|a, b| {
+        let angle = |p: &DVec3| (*p - centre).dot(v).atan2((*p - centre).dot(u));
+        angle(a).total_cmp(&angle(b))
+    });
+    pts
+}
+
 /// The largest rectangle of the film's aspect centred in `rect` (the rest is bars).
 pub fn letterboxed(rect: Rect, film: [u32; 2]) -> Rect {
     let aspect = film[0].max(1) as f32 / film[1].max(1) as f32;
@@ -248,7 +297,8 @@ impl FilmTexture {
     }
 
     /// Uploads `film` tone mapped, the patches marked in `selected` (by patch index) tinted
-    /// and outlined.
+    /// and outlined, and where `planes` cut the surfaces seen through `camera` drawn.
+    #[allow(clippy::too_many_arguments)]
     pub fn upload(
         &mut self,
         ctx: &egui::Context,
@@ -256,10 +306,15 @@ impl FilmTexture {
         tone: &ToneMap,
         key: (u64, u32, u64),
         selected: &[bool],
+        camera: &Camera,
+        planes: &[ClipPlane],
     ) {
         let mut rgb = tone.to_srgb8(&film.pixels);
         if selected.contains(&true) {
             highlight(&mut rgb, &film.aux, film.width as usize, selected);
+        }
+        if !planes.is_empty() {
+            cut_edges(&mut rgb, film, camera, planes);
         }
         let img = ColorImage::from_rgb([film.width as usize, film.height as usize], &rgb);
         match &mut self.texture {
@@ -308,6 +363,17 @@ impl Workbench {
         let shown = letterboxed(rect, self.film_size);
         if let Some(p) = &self.pick {
             p.draw_overlay(&painter, shown, &self.camera, &self.patch_inspector.overlay());
+        }
+        // The cutting planes, outlined where they cross the scene's box.
+        if let Some(proj) = inspectors::patch::Projector::new(&self.camera, shown) {
+            let stroke = egui::Stroke::new(1.5, egui::Color32::from_rgb(CUT[0], CUT[1], CUT[2]));
+            for c in &self.scene.shading.clip_planes {
+                let mut pts = plane_section(c, &self.trace.bounds);
+                if let Some(&first) = pts.first() {
+                    pts.push(first);
+                    proj.polyline(&painter, &pts, stroke);
+                }
+            }
         }
         if ui.ctx().input(|i| !i.raw.hovered_files.is_empty()) {
             painter.text(
@@ -414,6 +480,53 @@ mod tests {
         let quarter = |s: u16| ((300 + s) / 4) as u8;
         assert_eq!(inside, [quarter(255), quarter(150), quarter(30)], "tinted a quarter of the way");
         assert_eq!([rgb[0], rgb[1], rgb[2]], SELECTION, "the film's border is an edge");
+    }
+
+    #[test]
+    fn the_cut_of_a_plane_is_painted_where_the_surface_meets_it() {
+        // Looking down -z at the plane z = 0 from 10 away; the cutting plane x = 0 crosses it
+        // along the image's middle column.
+        let cam = Camera::look_at(DVec3::new(0.0, 0.0, 10.0), DVec3::ZERO, DVec3::Y, 40.0);
+        let (w, h) = (21u32, 11u32);
+        let frame = cam.frame(w, h);
+        let aux = (0..w * h)
+            .map(|i| {
+                let r = frame.ray((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+                PixelAux { depth: (-r.origin.z / r.dir.z) as f32, ..PixelAux::BACKGROUND }
+            })
+            .collect();
+        let film = FilmView {
+            width: w,
+            height: h,
+            generation: 1,
+            shown: true,
+            pixels: vec![glam::Vec3::ZERO; (w * h) as usize],
+            aux,
+            samples_per_pixel: 1,
+            converged: true,
+        };
+        let mut rgb = vec![0u8; 3 * (w * h) as usize];
+        cut_edges(&mut rgb, &film, &cam, &[ClipPlane { point: DVec3::ZERO, normal: DVec3::X }]);
+        let painted: Vec<u32> = (0..w * h).filter(|&i| rgb[3 * i as usize..3 * i as usize + 3] == CUT).collect();
+        assert!(!painted.is_empty() && painted.iter().all(|i| (i % w).abs_diff(w / 2) <= 1), "{painted:?}");
+        assert!((0..h).all(|y| painted.contains(&(y * w + w / 2))), "every row's middle pixel");
+    }
+
+    #[test]
+    fn a_plane_through_a_box_has_its_section_in_order() {
+        let b = Aabb { min: DVec3::ZERO, max: DVec3::ONE };
+        let c = ClipPlane { point: DVec3::splat(0.5), normal: DVec3::Y };
+        let s = plane_section(&c, &b);
+        assert_eq!(s.len(), 4);
+        assert!(s.iter().all(|p| (p.y - 0.5).abs() < 1e-15));
+        // In order around the section: consecutive corners are a side (length 1) apart.
+        for k in 0..4 {
+            assert!(((s[k] - s[(k + 1) % 4]).length() - 1.0).abs() < 1e-12, "{s:?}");
+        }
+        // A diagonal plane cuts a hexagon; one outside the box, nothing.
+        let hex = plane_section(&ClipPlane { point: DVec3::splat(0.5), normal: DVec3::ONE }, &b);
+        assert_eq!(hex.len(), 6);
+        assert!(plane_section(&ClipPlane { point: DVec3::splat(2.0), normal: DVec3::X }, &b).is_empty());
     }
 
     #[test]
