@@ -68,3 +68,29 @@ fn the_o_key_and_the_camera_menu_switch_to_orthographic_and_standard_views_keep_
     h.run_steps(2);
     assert!(!h.state().camera.orthographic);
 }
+
+#[test]
+fn a_click_that_closes_a_popup_picks_nothing() {
+    use egui::Role;
+    let settings = Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() };
+    let mut h = Harness::builder()
+        .with_size(egui::vec2(1100.0, 700.0))
+        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    h.run_steps(3);
+    let centre = h.state().viewport_rect.center();
+    let click_centre = |h: &mut Harness<'_, Workbench>| {
+        h.hover_at(centre);
+        h.step();
+        h.drag_at(centre);
+        h.step();
+        h.drop_at(centre);
+        h.run_steps(2);
+    };
+    h.get_by_role_and_label(Role::ComboBox, "variant").click();
+    h.run_steps(2);
+    assert!(h.query_by_label("(scene materials)").is_some());
+    click_centre(&mut h);
+    assert!(h.state().pick.is_none(), "the click closed the popup and picked nothing");
+    click_centre(&mut h);
+    assert!(h.state().pick.is_some(), "the next click picks the teapot: {}", h.state().status);
+}

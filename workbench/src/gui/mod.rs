@@ -137,6 +137,11 @@ pub struct Workbench {
     pub quitting: bool,
     /// The window title as last set.
     title_shown: String,
+    /// A popup (a colour picker, a combo box) was open when the pointer last went down: the
+    /// click in the viewport that closes it picks nothing.
+    popup_was_open: bool,
+    /// A popup was drawn in the last frame.
+    popup_last_frame: bool,
 }
 
 impl Workbench {
@@ -187,6 +192,8 @@ impl Workbench {
             pointer_down: false,
             quitting: false,
             title_shown: String::new(),
+            popup_was_open: false,
+            popup_last_frame: false,
         };
         wb.start_session();
         if let Some(p) = open {
@@ -570,6 +577,9 @@ impl Workbench {
         let dt = now.duration_since(self.last_frame).as_secs_f32().clamp(1e-4, 0.25);
         self.last_frame = now;
         self.ui_fps = if self.ui_fps == 0.0 { 1.0 / dt } else { 0.9 * self.ui_fps + 0.1 / dt };
+        if ctx.input(|i| i.pointer.any_pressed()) {
+            self.popup_was_open = self.popup_last_frame;
+        }
         self.poll_job();
         self.poll_dialog();
         self.pointer_down = ctx.input(|i| i.pointer.any_down());
@@ -649,6 +659,7 @@ impl Workbench {
             ctx.send_viewport_cmd(egui::ViewportCommand::Title(title.clone()));
             self.title_shown = title;
         }
+        self.popup_last_frame = ctx.any_popup_open();
         let rendering = self.update_film(&ctx);
         self.take_screenshot_if_converged();
         self.ui_ms = 0.9 * self.ui_ms + 0.1 * now.elapsed().as_secs_f32() * 1e3;

@@ -410,6 +410,7 @@ impl Workbench {
             ui.ctx().request_repaint();
         }
         if response.clicked()
+            && !self.popup_was_open
             && let Some(pos) = response.interact_pointer_pos()
         {
             let [w, h] = self.film_size;
