@@ -152,6 +152,10 @@ struct EnvironmentDef {
     rotation: Option<f64>,
     /// Directional light samples per camera sample.
     samples: Option<Spanned<u32>>,
+    /// Whether the map shows behind the scene (else the `background` colour); it lights the
+    /// scene either way.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    background: Option<bool>,
 }
 
 #[derive(Clone, Deserialize, Serialize)]
@@ -546,7 +550,7 @@ impl Builder<'_> {
             Some(s) => *s.get_ref(),
             None => 16,
         };
-        Ok(Environment::new(map, samples))
+        Ok(Environment { visible: e.background.unwrap_or(true), ..Environment::new(map, samples) })
     }
 
     fn nonzero(&self, v: &Spanned<[f64; 3]>, what: &str) -> Result<DVec3, ImportError> {

@@ -157,6 +157,7 @@ pub fn scene_text(st: &State, to: &Path) -> Result<String, ImportError> {
         intensity: Some(sp(e.map.intensity as f64)),
         rotation: Some(degrees(e.map.rotation)),
         samples: Some(sp(e.samples)),
+        background: (!e.visible).then_some(false),
     });
     // The default view is no `[view]`.
     let (exposure, tone) = st.view;

@@ -131,11 +131,12 @@ impl TryFrom<EnvMapData> for EnvMap {
 pub struct EnvironmentData {
     map: Arc<EnvMap>,
     samples: u32,
+    visible: bool,
 }
 
 impl From<EnvironmentData> for Environment {
     fn from(d: EnvironmentData) -> Self {
-        Environment::new(Arc::unwrap_or_clone(d.map), d.samples)
+        Environment { visible: d.visible, ..Environment::new(Arc::unwrap_or_clone(d.map), d.samples) }
     }
 }
 

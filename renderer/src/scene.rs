@@ -43,18 +43,21 @@ pub struct Environment {
     #[serde(skip_serializing)]
     pub distribution: Arc<LightDistribution>,
     pub samples: u32,
+    /// Whether camera rays that miss show the map (else the background colour); reflections,
+    /// refractions and the lighting see it either way.
+    pub visible: bool,
 }
 
 impl Environment {
     pub fn new(map: EnvMap, samples: u32) -> Self {
         let distribution = Arc::new(LightDistribution::new(&map));
-        Self { map: Arc::new(map), distribution, samples }
+        Self { map: Arc::new(map), distribution, samples, visible: true }
     }
 }
 
 impl PartialEq for Environment {
     fn eq(&self, o: &Self) -> bool {
-        self.map == o.map && self.samples == o.samples
+        self.map == o.map && self.samples == o.samples && self.visible == o.visible
     }
 }
 

@@ -124,8 +124,8 @@ fn trace(
 ) -> DVec3 {
     let Some(hit) = ts.intersect(ray) else {
         return match &scene.shading.environment {
-            Some(env) => env.map.radiance_filtered(ray.dir).as_dvec3(),
-            None => scene.shading.background,
+            Some(env) if env.visible || depth > 0 => env.map.radiance_filtered(ray.dir).as_dvec3(),
+            _ => scene.shading.background,
         };
     };
     let s = ts.surface(&hit);

@@ -74,22 +74,31 @@ fn a_scenes_exposure_and_tone_come_and_go_with_it() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
-#[test]
-fn the_environment_tab_turns_and_scales_the_map_and_both_undo() {
-    use egui::Role;
-    use workbench::gui::{AppCommand, SideTab};
-    let map = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/envmaps/studio.exr");
+/// The default scene with the Environment tab on show.
+fn environment_tab() -> Harness<'static, Workbench> {
     let settings = Settings { render_scale: 0.125, samples_per_pixel: 1, ..Settings::default() };
     let mut h = Harness::builder()
         .with_size(egui::vec2(1100.0, 700.0))
         .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
     h.step();
-    h.state_mut().side_tab = SideTab::Environment;
+    h.state_mut().side_tab = workbench::gui::SideTab::Environment;
     h.run_steps(2);
+    h
+}
+
+fn open_map(h: &mut Harness<'_, Workbench>) {
+    h.state_mut().open(Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/envmaps/studio.exr"));
+    idle(h);
+    h.run_steps(2);
+}
+
+#[test]
+fn the_environment_tab_turns_and_scales_the_map_and_both_undo() {
+    use egui::Role;
+    use workbench::gui::AppCommand;
+    let mut h = environment_tab();
     assert!(h.query_by_label("Open environment map...").is_some(), "no map yet: the tab offers one");
-    h.state_mut().open(map);
-    idle(&mut h);
-    h.run_steps(2);
+    open_map(&mut h);
     let env = |h: &Harness<'_, Workbench>| {
         h.state().scene.shading.environment.as_ref().map(|e| (e.map.rotation, e.map.intensity))
     };
@@ -104,4 +113,34 @@ fn the_environment_tab_turns_and_scales_the_map_and_both_undo() {
     assert_eq!(env(&h).map(|e| e.1), Some(1.0), "the intensity undoes");
     h.state_mut().apply([AppCommand::Undo]);
     assert_eq!(env(&h).map(|e| e.0), Some(0.0), "then the rotation");
+}
+
+#[test]
+fn the_map_can_be_hidden_behind_the_scene_and_still_light_it() {
+    use workbench::gui::AppCommand;
+    let mut h = environment_tab();
+    open_map(&mut h);
+    let converged = |h: &mut Harness<'_, Workbench>| {
+        let s = h.state().session.as_ref().expect("a session");
+        let g = s.generation();
+        s.wait_for(Duration::from_secs(60), |f| f.generation == g && f.converged).expect("converges")
+    };
+    let shown = converged(&mut h);
+    h.get_by_label("shown behind the scene").click();
+    h.run_steps(2);
+    assert_eq!(h.state().scene.shading.environment.as_ref().map(|e| e.visible), Some(false));
+    let hidden = converged(&mut h);
+    let background = h.state().scene.shading.background.as_vec3();
+    let (mut bg, mut lit_same) = (0, true);
+    for ((a, b), aux) in shown.pixels.iter().zip(&hidden.pixels).zip(&hidden.aux) {
+        if aux.depth.is_infinite() {
+            assert!((*b - background).length() < 1e-6, "a miss shows the background colour: {b}");
+            bg += 1;
+        } else {
+            lit_same &= (*a - *b).length() <= 1e-5 * a.length().max(1.0);
+        }
+    }
+    assert!(bg > 0 && lit_same, "misses show the background ({bg}); surfaces are lit as before");
+    h.state_mut().apply([AppCommand::Undo]);
+    assert_eq!(h.state().scene.shading.environment.as_ref().map(|e| e.visible), Some(true), "undoes");
 }

@@ -70,6 +70,8 @@ pub enum AppCommand {
     ResetView,
     /// The environment map's radiance scale.
     SetEnvironmentIntensity(f32),
+    /// Whether camera rays that miss see the map (else the background colour).
+    SetEnvironmentBackground(bool),
     Undo,
     Redo,
     /// Save to the scene file opened or saved to, else ask where.
@@ -160,6 +162,9 @@ impl Workbench {
                 ("environment rotation".into(), ("environment rotation", 0))
             }
             AppCommand::SetEnvironmentIntensity(_) => ("environment intensity".into(), ("environment intensity", 0)),
+            AppCommand::SetEnvironmentBackground(v) => {
+                (format!("{} the map behind", if *v { "show" } else { "hide" }), ("environment background", 0))
+            }
             _ => return None,
         })
     }
@@ -349,6 +354,12 @@ impl Workbench {
                     let mut m = (*env.map).clone();
                     m.intensity = k;
                     env.map = Arc::new(m);
+                    ch.shading = true;
+                }
+            }
+            AppCommand::SetEnvironmentBackground(v) => {
+                if let Some(env) = &mut self.doc.environment {
+                    env.visible = v;
                     ch.shading = true;
                 }
             }

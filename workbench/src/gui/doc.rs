@@ -110,7 +110,9 @@ impl PartialEq for DocState {
     fn eq(&self, o: &Self) -> bool {
         // The same map is the same Arc (comparing texels would take milliseconds).
         let env = match (&self.environment, &o.environment) {
-            (Some(a), Some(b)) => std::sync::Arc::ptr_eq(&a.map, &b.map) && a.samples == b.samples,
+            (Some(a), Some(b)) => {
+                std::sync::Arc::ptr_eq(&a.map, &b.map) && a.samples == b.samples && a.visible == b.visible
+            }
             (a, b) => a.is_none() && b.is_none(),
         };
         env && (&self.parts, self.variant, &self.materials, &self.lights, &self.environment_file, &self.clip_planes)

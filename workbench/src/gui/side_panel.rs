@@ -127,6 +127,11 @@ impl Workbench {
         if ui.add(slider).changed() {
             out.push(AppCommand::SetEnvironmentIntensity(k));
         }
+        let mut visible = env.visible;
+        let r = ui.checkbox(&mut visible, "shown behind the scene");
+        if r.on_hover_text("off: the background colour behind; the map lights the scene either way").changed() {
+            out.push(AppCommand::SetEnvironmentBackground(visible));
+        }
         if ui.button("Open another map...").clicked() {
             out.push(AppCommand::Dialog(super::dialogs::DialogKind::Environment));
         }
