@@ -4,18 +4,13 @@
 
 use std::time::Duration;
 
+mod common;
+
+use common::{harness, small};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use workbench::gui::viewport::{RESIZE_SETTLE, letterboxed};
 use workbench::gui::{Settings, SideTab, Workbench};
-
-fn harness(wb: Workbench) -> Harness<'static, Workbench> {
-    Harness::builder().with_size(egui::vec2(1100.0, 700.0)).build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), wb)
-}
-
-fn small() -> Settings {
-    Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() }
-}
 
 /// Steps frames for `d` of wall time (the settle clock is real time).
 fn run_for(h: &mut Harness<'_, Workbench>, d: Duration) {
@@ -85,7 +80,7 @@ fn the_side_panel_keeps_its_width_whatever_its_tab_shows() {
 
 #[test]
 fn samples_per_pixel_never_go_back_while_the_image_refines() {
-    let settings = Settings { render_scale: 0.125, samples_per_pixel: 16, ..Settings::default() };
+    let settings = Settings { samples_per_pixel: 16, ..small() };
     let mut h = harness(Workbench::new(settings, None));
     run_for(&mut h, RESIZE_SETTLE * 2);
     let generation = h.state().session.as_ref().expect("a session").stats().generation;

@@ -1,16 +1,16 @@
 //! Selecting parts (issue 18, item 4): the name selects, the box beside it hides, and the
 //! selected part's patches are what the viewport outlines.
 
+mod common;
+
+use common::{harness, small};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
-use workbench::gui::{Settings, Workbench};
+use workbench::gui::Workbench;
 
 #[test]
 fn the_name_selects_the_box_hides_and_the_selection_is_outlined() {
-    let settings = Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() };
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1100.0, 700.0))
-        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    let mut h = harness(Workbench::new(small(), None));
     h.run_steps(3);
     assert_eq!(h.state().selected_part, None);
     assert!(!h.state().highlight.1.contains(&true), "nothing outlined");
@@ -44,10 +44,7 @@ fn the_name_selects_the_box_hides_and_the_selection_is_outlined() {
 #[test]
 fn the_o_key_and_the_camera_menu_switch_to_orthographic_and_standard_views_keep_it() {
     use egui::Key;
-    let settings = Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() };
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1100.0, 700.0))
-        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    let mut h = harness(Workbench::new(small(), None));
     h.run_steps(3);
     let before = h.state().camera;
     assert!(!before.orthographic);
@@ -72,10 +69,7 @@ fn the_o_key_and_the_camera_menu_switch_to_orthographic_and_standard_views_keep_
 #[test]
 fn a_click_that_closes_a_popup_picks_nothing() {
     use egui::Role;
-    let settings = Settings { render_scale: 0.125, samples_per_pixel: 2, ..Settings::default() };
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1100.0, 700.0))
-        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    let mut h = harness(Workbench::new(small(), None));
     h.run_steps(3);
     let centre = h.state().viewport_rect.center();
     let click_centre = |h: &mut Harness<'_, Workbench>| {

@@ -6,20 +6,12 @@
 use std::path::Path;
 use std::time::Duration;
 
+mod common;
+
+use common::{harness, idle, small};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use workbench::gui::{Settings, Tone, Workbench};
-
-fn idle(h: &mut Harness<'_, Workbench>) {
-    for _ in 0..4000 {
-        h.step();
-        if h.state().job.is_none() {
-            return;
-        }
-        std::thread::sleep(Duration::from_millis(5));
-    }
-    panic!("the job did not end: {}", h.state().status);
-}
 
 #[test]
 fn a_scenes_exposure_and_tone_come_and_go_with_it() {
@@ -32,10 +24,8 @@ fn a_scenes_exposure_and_tone_come_and_go_with_it() {
     std::fs::write(dir.join("plain.toml"), &object).expect("scene");
     std::fs::write(dir.join("bad.toml"), format!("[view]\ntone = \"sepia\"\n\n{object}")).expect("scene");
 
-    let settings = Settings { render_scale: 0.125, samples_per_pixel: 1, exposure_ev: 3.0, ..Settings::default() };
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1100.0, 700.0))
-        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, Some(dir.join("dark.toml"))));
+    let settings = Settings { samples_per_pixel: 1, exposure_ev: 3.0, ..small() };
+    let mut h = harness(Workbench::new(settings, Some(dir.join("dark.toml"))));
     idle(&mut h);
     h.run_steps(2);
     assert_eq!((h.state().settings.exposure_ev, h.state().settings.tone), (-2.5, Tone::Filmic));
@@ -76,10 +66,7 @@ fn a_scenes_exposure_and_tone_come_and_go_with_it() {
 
 /// The default scene with the Environment tab on show.
 fn environment_tab() -> Harness<'static, Workbench> {
-    let settings = Settings { render_scale: 0.125, samples_per_pixel: 1, ..Settings::default() };
-    let mut h = Harness::builder()
-        .with_size(egui::vec2(1100.0, 700.0))
-        .build_ui_state(|ui, wb: &mut Workbench| wb.ui(ui), Workbench::new(settings, None));
+    let mut h = harness(Workbench::new(Settings { samples_per_pixel: 1, ..small() }, None));
     h.step();
     h.state_mut().side_tab = workbench::gui::SideTab::Environment;
     h.run_steps(2);
