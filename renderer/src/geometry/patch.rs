@@ -220,11 +220,14 @@ impl BezierSurface for RationalPatch {
         surface::NormalGrid { c, deg }
     }
     fn single_valued_in_ray_space(&self) -> bool {
-        // Above degree 3 the Jacobian's net is dear (3 x 8: ~30,000 instructions) and the
-        // tangent cones, linear in the net, often decide first; below, the unrolled Jacobian
-        // costs less than the cones' test.
+        // Above degree 3 the Jacobian's net is dear (3 x 8: ~30,000 instructions, 2 x 14 more)
+        // and mostly says no where the tangent cones, linear in the net, do: the fallback
+        // asks it of every piece it halves, so there the cones alone decide and a piece they
+        // cannot certify is halved once more (car body, instructions of the queries alone:
+        // random rays 3.21 G -> 1.14 G, shadow 289 -> 139 M, camera 79.7 -> 69.6 M). Below,
+        // the unrolled Jacobian costs less than the cones' test and decides more.
         let high = self.deg[0].max(self.deg[1]) > 3;
-        (high && tangent_cones::separate(self.deg, &self.cp)) || self.jacobian_has_one_sign()
+        if high { tangent_cones::separate(self.deg, &self.cp) } else { self.jacobian_has_one_sign() }
     }
     fn winding_number(&self, tol: f64) -> Option<i32> {
         let mut w = 0;
