@@ -12,7 +12,7 @@ use crate::accel::wide::Bvh4;
 use crate::geometry::patch::Patch;
 use crate::geometry::subpatch::{SubPatch, SubPatchBuild, Subdivision, split_patch};
 use crate::geometry::triangle::{Triangle, WatertightRay};
-use crate::intersect::{IntersectSettings, PatchHit, Query, RayPlanes, intersect_subpatch};
+use crate::intersect::{IntersectSettings, Keep, PatchHit, Query, RayPlanes, intersect_subpatch};
 use crate::math::{Aabb, Ray};
 use crate::memory::{Limit, MemoryError};
 use crate::scene::Geometry;
@@ -389,28 +389,26 @@ impl TraceScene {
             };
             let (diag, s) = (self.patch_diag[pi], &self.settings.intersect);
             let (ray, rp) = (setup.ray, setup.planes());
-            let run = |query: Query, found: &mut dyn FnMut(PatchHit)| match &self.patches[pi] {
+            let range = (ray.t_min, t_max);
+            let run = |query: Query, keep: Keep, found: &mut dyn FnMut(PatchHit)| match &self.patches[pi] {
                 Patch::Bicubic(p) => {
-                    intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, &mut { found })
+                    intersect_subpatch(p, diag, sub, rp, range, query, leaving, keep, s, &mut { found })
                 }
                 Patch::Rational(p) => {
-                    intersect_subpatch(p, diag, sub, rp, ray.t_min, t_max, query, leaving, s, &mut { found })
+                    intersect_subpatch(p, diag, sub, rp, range, query, leaving, keep, s, &mut { found })
                 }
             };
-            // A trimmed patch wants every root of the piece (a trimmed-away closest root may
-            // hide a kept farther one), and the trim decides before a hit is accepted. For any
-            // hit, the first root found comes first: kept, it is the answer (most are).
-            let Some(m) = self.trims.patch(pi) else { return run(query, &mut |h| out(hit(h))) };
-            if query == Query::Any {
-                let mut first = None;
-                run(Query::Any, &mut |h| first = Some(h));
-                match first {
-                    None => return,
-                    Some(h) if self.trims.keeps(m, h.u, h.v) => return out(hit(h)),
-                    Some(_) => {}
-                }
+            // On a trimmed patch the closest and any-hit queries stop only at kept roots (a
+            // trimmed-away root may hide a kept farther one); listing every hit, the trim
+            // sorts them.
+            let Some(m) = self.trims.patch(pi) else { return run(query, None, &mut |h| out(hit(h))) };
+            if query == Query::All {
+                run(Query::All, None, &mut |h| {
+                    if self.trims.keeps(m, h.u, h.v) { out(hit(h)) } else { trimmed(hit(h)) }
+                });
+            } else {
+                run(query, Some(&|u, v| self.trims.keeps(m, u, v)), &mut |h| out(hit(h)));
             }
-            run(Query::All, &mut |h| if self.trims.keeps(m, h.u, h.v) { out(hit(h)) } else { trimmed(hit(h)) });
         }
     }
 

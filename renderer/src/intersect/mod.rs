@@ -99,21 +99,33 @@ impl Default for IntersectSettings {
     }
 }
 
+/// Where a closest or any-hit query may stop: the roots `(u, v)` a trim keeps (`None`: every
+/// root). The search looks past the others, so a trimmed-away root never hides a kept one
+/// behind it, and a kept root bounds the search as an untrimmed one does.
+pub type Keep<'a> = Option<&'a dyn Fn(f64, f64) -> bool>;
+
+#[inline]
+pub(crate) fn kept(keep: Keep, u: f64, v: f64) -> bool {
+    keep.is_none_or(|k| k(u, v))
+}
+
 /// Intersects `ray` with the sub-patch `sub` of `patch`; `diag` is the patch's bounding
-/// diagonal. Calls `found` for the hits in `(t_min, t_max)` that `query` asks for.
+/// diagonal. Calls `found` for the hits in `(t_min, t_max)` that `query` asks for: with
+/// [`Query::All`] every root, else only those that `keep` keeps.
 #[allow(clippy::too_many_arguments)]
 pub fn intersect_subpatch<S: BezierSurface>(
     patch: &S,
     diag: f64,
     sub: &SubPatch,
     rp: &RayPlanes,
-    t_min: f64,
-    t_max: f64,
+    (t_min, t_max): (f64, f64),
     query: Query,
     leaving: Option<(f64, f64)>,
+    keep: Keep,
     s: &IntersectSettings,
     found: &mut impl FnMut(PatchHit),
 ) {
+    let keep = if query == Query::All { None } else { keep };
     let all = query == Query::All;
     let tol = s.newton_tolerance * diag;
     let guard = EDGE_GUARD * s.edge_margin * diag;
@@ -138,20 +150,15 @@ pub fn intersect_subpatch<S: BezierSurface>(
             let m = s.edge_margin;
             let inside = u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m;
             // Polish before trusting t: near the ray's own origin it decides.
-            let hit = if inside && rp.t_of(point) > t_min {
-                let (u, v, point) = newton::polish(patch, u, v, next);
-                let t = rp.t_of(point);
-                (t > t_min && t < t_max && admissible(u, v, point, rp, guard)).then_some(PatchHit {
-                    t,
-                    u,
-                    v,
-                    point,
-                    steps: steps + 1,
-                    fallback: false,
-                })
-            } else {
-                None
-            };
+            let hit =
+                if inside && rp.t_of(point) > t_min {
+                    let (u, v, point) = newton::polish(patch, u, v, next);
+                    let t = rp.t_of(point);
+                    (t > t_min && t < t_max && admissible(u, v, point, rp, guard) && kept(keep, u, v))
+                        .then_some(PatchHit { t, u, v, point, steps: steps + 1, fallback: false })
+                } else {
+                    None
+                };
 
             if graph {
                 // A unique root: inside the piece and the ray's range it is the hit, else
@@ -179,6 +186,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
                     range,
                     false,
                     leaving,
+                    keep,
                     s,
                     &mut |c| closer = Some(c),
                 );
@@ -187,7 +195,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
             }
         }
     }
-    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, guard, (t_min, t_max), all, leaving, s, found);
+    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, guard, (t_min, t_max), all, leaving, keep, s, found);
 }
 
 /// Hits in a patch's outer edge margin closer to the ray's origin than this many margins

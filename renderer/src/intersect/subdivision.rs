@@ -9,7 +9,7 @@ use glam::{DVec2, DVec4};
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::rational_patch::MAX_DEGREE;
 use crate::geometry::surface::{BezierSurface, PieceVisitor};
-use crate::intersect::{IntersectSettings, PatchHit, RayPlanes, admissible, newton};
+use crate::intersect::{IntersectSettings, Keep, PatchHit, RayPlanes, admissible, kept, newton};
 use crate::math::edge_lengths;
 
 const MAX_DEPTH: u32 = 64;
@@ -32,6 +32,9 @@ struct Search<'a, S: BezierSurface, F: FnMut(PatchHit)> {
     all: bool,
     s: &'a IntersectSettings,
     hits: Vec<PatchHit>,
+    /// Roots found that `keep` does not keep (they count towards [`MAX_HITS`]).
+    passed: usize,
+    keep: Keep<'a>,
     found: &'a mut F,
     /// The range searched and whether it is known to be a graph.
     start: ((f64, f64), (f64, f64), bool),
@@ -63,6 +66,7 @@ pub fn solve<S: BezierSurface>(
     (t_min, t_max): (f64, f64),
     all: bool,
     leaving: Option<(f64, f64)>,
+    keep: Keep,
     s: &IntersectSettings,
     found: &mut impl FnMut(PatchHit),
 ) {
@@ -78,6 +82,8 @@ pub fn solve<S: BezierSurface>(
         all,
         s,
         hits: Vec::new(),
+        passed: 0,
+        keep: if all { None } else { keep },
         found,
         start: (u, v, graph),
         leaving,
@@ -106,6 +112,10 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
     }
 
     fn accept(&mut self, h: PatchHit) {
+        if !kept(self.keep, h.u, h.v) {
+            self.passed += 1;
+            return;
+        }
         if !self.all {
             self.best = h.t;
         }
@@ -123,7 +133,7 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
         graph: bool,
         newton_failed: bool,
     ) {
-        if self.hits.len() >= MAX_HITS {
+        if self.hits.len() + self.passed >= MAX_HITS {
             return;
         }
         crate::stats::count(crate::stats::Event::FallbackNode);
