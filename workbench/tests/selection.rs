@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{harness, small};
+use common::{click_at, harness, small};
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use workbench::gui::Workbench;
@@ -72,14 +72,7 @@ fn a_click_that_closes_a_popup_picks_nothing() {
     let mut h = harness(Workbench::new(small(), None));
     h.run_steps(3);
     let centre = h.state().viewport_rect.center();
-    let click_centre = |h: &mut Harness<'_, Workbench>| {
-        h.hover_at(centre);
-        h.step();
-        h.drag_at(centre);
-        h.step();
-        h.drop_at(centre);
-        h.run_steps(2);
-    };
+    let click_centre = |h: &mut Harness<'_, Workbench>| click_at(h, centre);
     h.get_by_role_and_label(Role::ComboBox, "variant").click();
     h.run_steps(2);
     assert!(h.query_by_label("(scene materials)").is_some());

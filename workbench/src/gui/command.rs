@@ -12,6 +12,7 @@ use renderer::camera::Camera;
 use renderer::scene::{ClipPlane, Light, Material};
 
 use super::dialogs::{Dialog, DialogKind};
+use super::gizmo::GizmoMode;
 use super::history::EditKey;
 use super::viewport::View;
 use super::{SideTab, Workbench};
@@ -32,6 +33,8 @@ pub enum AppCommand {
     /// The IGES model on show again, with the conversion now set.
     Reopen,
     SelectPart(Option<usize>),
+    /// What the viewport's gizmo on the selected part does.
+    Gizmo(GizmoMode),
     SetPartVisible(usize, bool),
     /// Degrees about x, then y, then z about the part's centre, then the translation.
     PlacePart {
@@ -280,6 +283,7 @@ impl Workbench {
             AppCommand::SaveAs => self.start_dialog(DialogKind::SaveScene),
             AppCommand::Quit => self.drop_edits(Pending::Quit),
             AppCommand::Answer(a) => self.answer(a),
+            AppCommand::Gizmo(m) => self.gizmo_state.mode = m,
             AppCommand::SelectPart(k) => self.selected_part = k.filter(|&k| k < self.doc.parts.len()),
             AppCommand::SetPartVisible(k, v) => {
                 if let Some(p) = self.doc.parts.get_mut(k) {

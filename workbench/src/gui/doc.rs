@@ -50,9 +50,14 @@ impl PartState {
 
     /// The part's placement as a rotation matrix and the map of a point.
     fn rotation(&self) -> DMat3 {
-        let r = self.rotate * (std::f64::consts::PI / 180.0);
-        DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x)
+        euler_matrix(self.rotate)
     }
+}
+
+/// The rotation of Euler angles in degrees: about x, then y, then z (as parts are placed).
+pub fn euler_matrix(degrees: DVec3) -> DMat3 {
+    let r = degrees * (std::f64::consts::PI / 180.0);
+    DMat3::from_rotation_z(r.z) * DMat3::from_rotation_y(r.y) * DMat3::from_rotation_x(r.x)
 }
 
 /// The name the geometry in no part gets.
@@ -268,6 +273,11 @@ impl Document {
             view,
         };
         save::save_scene(&st, to)
+    }
+
+    /// The length unit after a number (" mm"), empty where the file names none.
+    pub fn unit_suffix(&self) -> String {
+        self.units.as_deref().map_or(String::new(), |u| format!(" {u}"))
     }
 
     pub fn title(&self) -> String {

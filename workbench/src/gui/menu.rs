@@ -5,6 +5,7 @@ use egui::containers::menu::{MenuButton, MenuConfig};
 
 use super::command::AppCommand;
 use super::dialogs::DialogKind;
+use super::gizmo::GizmoMode;
 use super::viewport::View;
 use super::{Tone, Workbench};
 
@@ -63,6 +64,16 @@ impl Workbench {
                     }
                     if ui.add_enabled(can.1, egui::Button::new(redo).shortcut_text("Ctrl+Shift+Z")).clicked() {
                         out.push(AppCommand::Redo);
+                    }
+                    ui.separator();
+                    // The gizmo's mode (it shows on the selected part).
+                    for (mode, key) in [(GizmoMode::Move, "G"), (GizmoMode::Rotate, "R")] {
+                        let on = self.gizmo_state.mode == mode;
+                        let b = egui::Button::selectable(on, format!("{} the selected part", mode.name()));
+                        let r = ui.add(b.shortcut_text(key)).on_hover_text("with the gizmo's handles in the viewport");
+                        if r.clicked() {
+                            out.push(AppCommand::Gizmo(mode));
+                        }
                     }
                 });
                 MenuButton::new("Camera").config(stays_open()).ui(ui, |ui| {

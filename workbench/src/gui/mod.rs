@@ -13,7 +13,8 @@
 //!   and whether the edits are saved.
 //! - [`command`]: what the UI asks for, and the one place that does it.
 //! - [`menu`], [`status_bar`], [`side_panel`], [`panels`] (the scene and material panels),
-//!   [`viewport`] (camera controls and the film texture): what is drawn.
+//!   [`viewport`] (camera controls and the film texture), [`gizmo`] (moving and turning the
+//!   selected part in the viewport): what is drawn.
 //! - [`dialogs`]: file dialogs on their own threads; [`browser`]: the built-in one, where
 //!   they show none; [`notify`]: toasts.
 //! - [`jobs`]: import and build off the UI thread, with cancel.
@@ -24,6 +25,7 @@ pub mod browser;
 pub mod command;
 pub mod dialogs;
 pub mod doc;
+pub mod gizmo;
 pub mod history;
 pub mod jobs;
 pub mod menu;
@@ -89,6 +91,8 @@ pub struct Workbench {
     rebuild_pending: bool,
     pub status: String,
     pub selected_part: Option<usize>,
+    /// The move/rotate gizmo on the selected part: its mode and the drag on it.
+    pub gizmo_state: gizmo::GizmoState,
     pub pick: Option<Pick>,
     pub patch_inspector: PatchInspector,
     pub trim_view: TrimView,
@@ -162,6 +166,7 @@ impl Workbench {
             rebuild_pending: false,
             status: "default scene: open a file (File > Open) or drop one on the window".into(),
             selected_part: None,
+            gizmo_state: gizmo::GizmoState::default(),
             pick: None,
             patch_inspector: PatchInspector::default(),
             trim_view: TrimView::default(),

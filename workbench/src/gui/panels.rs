@@ -9,6 +9,7 @@ use renderer::scene::{ClipPlane, Light, Material};
 
 use super::command::AppCommand;
 use super::doc::Document;
+use super::gizmo::Snap;
 
 /// The scene panel. `selected` is the selected part; `bounds` those of the scene on show.
 pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds: &Aabb) -> Vec<AppCommand> {
@@ -44,17 +45,16 @@ pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds:
         ui.label(format!("Move {}", p.part.name));
         // A drag across the panel moves the part about a fifth of the scene; values snap to
         // a thousandth of the scene's size (a power of ten), angles to half degrees.
-        let snap = 10f64.powf((size * 1e-3).log10().floor());
-        let decimals = (-snap.log10()).max(0.0) as usize;
-        let unit = doc.units.as_deref().map_or(String::new(), |u| format!(" {u}"));
+        let snap = Snap::for_size(size);
+        let unit = doc.unit_suffix();
         let (mut translate, mut rotate) = (p.translate, p.rotate);
         let mut moved = false;
         ui.horizontal_wrapped(|ui| {
             ui.label("translate");
             for (axis, v) in ["x", "y", "z"].iter().zip([&mut translate.x, &mut translate.y, &mut translate.z]) {
                 let d = DragValue::new(v).speed(size * 5e-4).prefix(format!("{axis} ")).suffix(&unit);
-                if ui.add(d.max_decimals(decimals)).changed() {
-                    *v = (*v / snap).round() * snap;
+                if ui.add(d.max_decimals(snap.decimals())).changed() {
+                    *v = snap.snap_length(*v);
                     moved = true;
                 }
             }
@@ -64,7 +64,7 @@ pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds:
             for (axis, v) in ["x", "y", "z"].iter().zip([&mut rotate.x, &mut rotate.y, &mut rotate.z]) {
                 let d = DragValue::new(v).speed(0.25).range(-360.0..=360.0).prefix(format!("{axis} ")).suffix("°");
                 if ui.add(d.max_decimals(1)).changed() {
-                    *v = (*v * 2.0).round() / 2.0;
+                    *v = snap.snap_angle(*v);
                     moved = true;
                 }
             }

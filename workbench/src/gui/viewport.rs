@@ -3,7 +3,8 @@
 //! Mouse: left drag orbits about the target, right or middle drag pans, the wheel zooms
 //! (dollies towards the target); keys: W/S fly forward and back, A/D sideways, Q/E down and up
 //! (0.4 of the distance to the target per second), F frames all, O switches between perspective
-//! and orthographic. A click without a drag picks.
+//! and orthographic, G and R switch the gizmo on the selected part to moving and turning
+//! ([`super::gizmo`]). A click without a drag picks.
 
 use std::time::{Duration, Instant};
 
@@ -18,6 +19,7 @@ use renderer::tonemap::ToneMap;
 
 use super::Workbench;
 use super::command::AppCommand;
+use super::gizmo::GizmoMode;
 
 /// The input of one frame that moves the camera.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -375,6 +377,9 @@ impl Workbench {
                 }
             }
         }
+        // The gizmo on the selected part: a press on one of its handles drags it, and neither
+        // orbits nor picks.
+        let on_gizmo = self.gizmo_input(&response, &painter, &mut out);
         if ui.ctx().input(|i| !i.raw.hovered_files.is_empty()) {
             painter.text(
                 rect.center(),
@@ -385,7 +390,7 @@ impl Workbench {
             );
         }
         let mut m = Motion { dt, ..Motion::default() };
-        if response.dragged_by(PointerButton::Primary) {
+        if response.dragged_by(PointerButton::Primary) && !on_gizmo {
             m.orbit = response.drag_delta();
         }
         if response.dragged_by(PointerButton::Secondary) || response.dragged_by(PointerButton::Middle) {
@@ -403,6 +408,11 @@ impl Workbench {
             if ui.ctx().input(|i| i.key_pressed(Key::O) && !i.modifiers.command) {
                 out.push(AppCommand::SetCamera(Camera { orthographic: !self.camera.orthographic, ..self.camera }));
             }
+            for (key, mode) in [(Key::G, GizmoMode::Move), (Key::R, GizmoMode::Rotate)] {
+                if ui.ctx().input(|i| i.key_pressed(key) && !i.modifiers.command) {
+                    out.push(AppCommand::Gizmo(mode));
+                }
+            }
         }
         if !m.is_still() {
             let size = self.trace.bounds.diagonal().max(1e-9);
@@ -411,6 +421,7 @@ impl Workbench {
         }
         if response.clicked()
             && !self.popup_was_open
+            && !on_gizmo
             && let Some(pos) = response.interact_pointer_pos()
         {
             let [w, h] = self.film_size;

@@ -4,6 +4,7 @@
 
 use std::time::Duration;
 
+use egui::Pos2;
 use egui_kittest::Harness;
 use egui_kittest::kittest::Queryable;
 use workbench::gui::{Settings, Workbench};
@@ -38,4 +39,28 @@ pub fn click(h: &mut Harness<'_, Workbench>, label: &str) {
 
 pub fn idle(h: &mut Harness<'_, Workbench>) {
     settle(h, "the job", |w| w.job.is_none());
+}
+
+/// Presses at `from`, moves to `to` over a few frames and releases there.
+pub fn drag(h: &mut Harness<'_, Workbench>, from: Pos2, to: Pos2) {
+    h.hover_at(from);
+    h.step();
+    h.drag_at(from);
+    h.step();
+    for k in 1..=4 {
+        h.hover_at(from + (to - from) * (k as f32 / 4.0));
+        h.step();
+    }
+    h.drop_at(to);
+    h.run_steps(2);
+}
+
+/// A click at `p` (quick enough to be one: kittest's frames are a quarter second apart).
+pub fn click_at(h: &mut Harness<'_, Workbench>, p: Pos2) {
+    h.hover_at(p);
+    h.step();
+    h.drag_at(p);
+    h.step();
+    h.drop_at(p);
+    h.run_steps(2);
 }
