@@ -92,6 +92,7 @@ pub mod obj;
 pub mod progress;
 pub mod scene_file;
 pub mod shapes;
+pub mod step;
 mod text;
 pub mod texture;
 pub mod transform;
@@ -108,7 +109,7 @@ pub use error::ImportError;
 pub struct Loaded {
     pub scene: Scene,
     pub warnings: Vec<String>,
-    /// An IGES file's conversion report.
+    /// An IGES or STEP file's conversion report.
     pub report: Option<iges::Report>,
     /// A scene file's text and the workbench edits it holds.
     pub scene_file: Option<scene_file::SceneExtras>,
@@ -134,9 +135,9 @@ impl Default for LoadOptions {
     }
 }
 
-/// An IGES file, converted or read from the cache; a cache that is absent, stale or corrupt
-/// is rebuilt (corrupt ones with a warning).
-fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
+/// An IGES or STEP file, converted or read from the cache; a cache that is absent, stale or
+/// corrupt is rebuilt (corrupt ones with a warning).
+fn load_cad_cached(path: &Path, opts: &LoadOptions, kind: FileKind) -> Result<Loaded, ImportError> {
     opts.progress.stage(format!("reading {}", progress::file_name(path)), 0);
     let bytes = error::read_file(path)?;
     let key = cache::CacheKey::new(&bytes, opts.tolerance, opts.conversion);
@@ -156,7 +157,12 @@ fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportErr
         }
     }
     let iges_opts = iges::Options { tolerance: opts.tolerance, conversion: opts.conversion };
-    let r = iges::parse_iges_with(&bytes, path, &iges_opts, &opts.progress)?;
+    let r = if kind == FileKind::Step {
+        let s = step::parse_step_with(&bytes, path, &iges_opts, &opts.progress)?;
+        iges::IgesImport { scene: s.scene, warnings: s.warnings, report: s.report }
+    } else {
+        iges::parse_iges_with(&bytes, path, &iges_opts, &opts.progress)?
+    };
     if r.scene.patches.is_empty() {
         let msg = format!(
             "no surface this importer supports ({} failed; skipped entity types: {})",
@@ -177,7 +183,8 @@ fn load_iges_cached(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportErr
 }
 
 /// Loads `path` by its extension: `.toml` a scene file, `.obj` a mesh, `.igs`/`.iges` an IGES
-/// file ([`iges`]; [`Loaded::report`] is its conversion report), `.ffmodel` a converted model
+/// file ([`iges`]; [`Loaded::report`] is its conversion report), `.stp`/`.step` a STEP file
+/// ([`step`], the same report), `.ffmodel` a converted model
 /// ([`cache`]), anything else a Bézier patch text file. A bare model keeps its own coordinates and has no camera and no
 /// lights.
 pub fn load(path: &Path) -> Result<Loaded, ImportError> {
@@ -191,6 +198,8 @@ pub enum FileKind {
     Scene,
     /// `.igs`, `.iges`: IGES.
     Iges,
+    /// `.stp`, `.step` (or `.stp.gz`, `.step.gz`, gzip-compressed): STEP (ISO 10303-21).
+    Step,
     /// `.ffmodel`: a converted model (`freeform import --out`, the model cache).
     Converted,
     /// `.obj`: a triangle mesh.
@@ -209,6 +218,15 @@ impl FileKind {
         match ext.as_deref() {
             Some("toml") => FileKind::Scene,
             Some("igs" | "iges") => FileKind::Iges,
+            Some("stp" | "step" | "p21") => FileKind::Step,
+            // A gzip-compressed STEP file (`.stp.gz`, `.step.gz`).
+            Some("gz")
+                if path.file_stem().map(Path::new).and_then(|s| s.extension()).and_then(|e| e.to_str()).is_some_and(
+                    |e| matches!(e.to_ascii_lowercase().as_str(), "stp" | "step" | "p21"),
+                ) =>
+            {
+                FileKind::Step
+            }
             Some("ffmodel") => FileKind::Converted,
             Some("obj") => FileKind::Mesh,
             Some("hdr") => FileKind::Radiance,
@@ -217,9 +235,9 @@ impl FileKind {
         }
     }
 
-    /// Trimmed CAD surfaces: IGES, or a model converted from it.
+    /// Trimmed CAD surfaces: IGES, STEP, or a model converted from one.
     pub fn is_cad(self) -> bool {
-        matches!(self, FileKind::Iges | FileKind::Converted)
+        matches!(self, FileKind::Iges | FileKind::Step | FileKind::Converted)
     }
 
     pub fn is_environment(self) -> bool {
@@ -231,7 +249,7 @@ impl FileKind {
 pub fn load_with(path: &Path, opts: &LoadOptions) -> Result<Loaded, ImportError> {
     let kind = FileKind::of(path);
     match kind {
-        FileKind::Iges => return load_iges_cached(path, opts),
+        FileKind::Iges | FileKind::Step => return load_cad_cached(path, opts, kind),
         FileKind::Converted => {
             opts.progress.stage(format!("reading {}", path.display()), 0);
             let c = cache::read(path, None).map_err(|e| ImportError::in_file(path, format!("converted model: {e}")))?;

@@ -213,8 +213,15 @@ impl Pick {
                         // The file's name (the panel shows the whole path on hover).
                         let name = std::path::Path::new(&o.file).file_name().map(|n| n.to_string_lossy().into_owned());
                         r.push(("File", name.unwrap_or_else(|| "(built in)".into())));
-                        if o.entity != 0 {
-                            r.push(("Entity", format!("type {} at DE line {}", o.entity, o.de_line)));
+                        match o.entity {
+                            0 => {}
+                            renderer::scene::STEP_ADVANCED_FACE => {
+                                r.push(("Entity", format!("#{} ADVANCED_FACE", o.de_line)));
+                            }
+                            renderer::scene::STEP_FACE_SURFACE => {
+                                r.push(("Entity", format!("#{} FACE_SURFACE", o.de_line)));
+                            }
+                            t => r.push(("Entity", format!("type {t} at DE line {}", o.de_line))),
                         }
                         r.push(("Name", if o.name.is_empty() { "(none)".into() } else { o.name.clone() }));
                         r.push((

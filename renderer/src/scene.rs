@@ -236,13 +236,19 @@ pub struct Part {
     pub triangles: Vec<Range<u32>>,
 }
 
+/// [`PatchOrigin::entity`] of a STEP `ADVANCED_FACE` (its `de_line` is the instance's `#N`).
+pub const STEP_ADVANCED_FACE: i32 = -1;
+/// [`PatchOrigin::entity`] of a STEP `FACE_SURFACE`.
+pub const STEP_FACE_SURFACE: i32 = -2;
+
 /// The source of a run of patches, for the patch inspector: one IGES surface (or one
 /// patch file) and what its conversion did.
 #[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchOrigin {
     pub patches: Range<u32>,
     pub file: String,
-    /// IGES entity type (128, 144, 120, ...) and its directory-entry line; 0 for other files.
+    /// IGES entity type (128, 144, 120, ...) and its directory-entry line; 0 for other files;
+    /// for a STEP face [`STEP_ADVANCED_FACE`] or [`STEP_FACE_SURFACE`], `de_line` its `#N`.
     pub entity: i32,
     pub de_line: usize,
     /// The entity's name (406 or the DE label), or the object's name.

@@ -14,7 +14,7 @@ use crate::ModelArgs;
 
 #[derive(Args, Debug, Clone)]
 pub struct ImportArgs {
-    /// The IGES file (.igs or .iges).
+    /// The IGES (.igs, .iges) or STEP (.stp, .step) file.
     pub file: PathBuf,
     #[command(flatten)]
     pub model: ModelArgs,
@@ -31,7 +31,17 @@ pub fn report_table(r: &import::iges::Report, ts: &TraceScene, load_seconds: f64
         let _ = writeln!(s, "| {k} | {v} |");
     };
     let _ = writeln!(s, "| | |\n|---|---:|");
+    if r.format == "STEP" {
+        row(&mut s, "format", format!("STEP ({})", r.schema));
+    }
     row(&mut s, "entities", r.entities.to_string());
+    if r.format == "STEP" {
+        row(&mut s, "faces", r.faces.to_string());
+        row(&mut s, "surfaces by type", r.surface_summary());
+        row(&mut s, "parts (placed instances)", r.parts.to_string());
+        row(&mut s, "colours", r.colours.to_string());
+        row(&mut s, "unit", r.units.clone());
+    }
     row(&mut s, "input surfaces (NURBS and analytic)", r.nurbs_surfaces.to_string());
     row(&mut s, "trimmed surfaces", r.trimmed_surfaces.to_string());
     row(&mut s, "input 2D trim curves", r.trim_curves.to_string());
@@ -83,8 +93,8 @@ pub fn peak_memory_mb() -> Option<f64> {
 }
 
 pub fn run(a: &ImportArgs) -> anyhow::Result<()> {
-    if import::FileKind::of(&a.file) != import::FileKind::Iges {
-        bail!("{}: `freeform import` reads IGES files (.igs, .iges)", a.file.display());
+    if !matches!(import::FileKind::of(&a.file), import::FileKind::Iges | import::FileKind::Step) {
+        bail!("{}: `freeform import` reads IGES (.igs, .iges) and STEP (.stp, .step) files", a.file.display());
     }
     let start = Instant::now();
     let opts = a.model.options();

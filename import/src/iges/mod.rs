@@ -105,6 +105,25 @@ pub struct Report {
     pub max_trim_error: f64,
     pub units: String,
     pub seconds: f64,
+    /// "STEP" for a STEP file (empty: IGES).
+    #[serde(default)]
+    pub format: String,
+    /// STEP: the file's schema (FILE_SCHEMA).
+    #[serde(default)]
+    pub schema: String,
+    /// STEP: faces converted, by surface type.
+    #[serde(default)]
+    pub faces: usize,
+    #[serde(default)]
+    pub surface_types: BTreeMap<String, usize>,
+    /// STEP: faces skipped by surface type.
+    #[serde(default)]
+    pub skipped_types: BTreeMap<String, usize>,
+    /// Parts (placed instances) and distinct colours (materials) made.
+    #[serde(default)]
+    pub parts: usize,
+    #[serde(default)]
+    pub colours: usize,
 }
 
 impl Report {
@@ -118,20 +137,40 @@ impl Report {
         v.join(", ")
     }
 
-    /// `type 114: 4, type 186: 2` for the skipped entity types.
+    /// `type 114: 4, type 186: 2` for the skipped entity types (STEP: faces by surface type).
     pub fn skipped_summary(&self) -> String {
-        let v: Vec<String> = self.skipped.iter().map(|(t, (n, _))| format!("type {t}: {n}")).collect();
+        let mut v: Vec<String> = self.skipped.iter().map(|(t, (n, _))| format!("type {t}: {n}")).collect();
+        v.extend(self.skipped_types.iter().map(|(t, n)| format!("{t}: {n}")));
+        if v.is_empty() { "none".into() } else { v.join(", ") }
+    }
+
+    /// `B-spline: 12, plane: 4` for a STEP file's faces.
+    pub fn surface_summary(&self) -> String {
+        let v: Vec<String> = self.surface_types.iter().map(|(t, n)| format!("{t}: {n}")).collect();
         if v.is_empty() { "none".into() } else { v.join(", ") }
     }
 }
 
 impl fmt::Display for Report {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if self.format == "STEP" {
+            write!(
+                f,
+                "STEP ({}): {} faces ({}), {} parts, {} colours, unit {}; ",
+                self.schema,
+                self.faces,
+                self.surface_summary(),
+                self.parts,
+                self.colours,
+                self.units
+            )?;
+        }
         write!(
             f,
-            "IGES: {} surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated, {} of them degree-reduced with bound {:.2e}) \
+            "{}: {} surfaces ({} trimmed, {} loops, {} 2D curves) -> {} Bezier pieces ({} exact, {} approximated, {} of them degree-reduced with bound {:.2e}) \
              -> {} patches ({}), {} trim segments; max error {:.3e} (RMS {:.3e}) at tolerance {:.3e} {} \
              (1e{:.1} of the diagonal {:.4}); trim curves max error {:.1e} of their domain; {} failed, {} blanked; {:.2} s",
+            if self.format == "STEP" { "patches" } else { "IGES" },
             self.nurbs_surfaces,
             self.trimmed_surfaces,
             self.loops,
@@ -245,6 +284,177 @@ fn parts(model: &Model, jobs: &[Job], origins: &[PatchOrigin], path: &Path) -> V
         parts.push(Part { name, patches, ..Part::default() });
     }
     parts
+}
+
+/// Sums of squared sample errors over a conversion, for its RMS.
+#[derive(Default)]
+pub(crate) struct ErrorSums {
+    sum_sq: f64,
+    samples: usize,
+}
+
+impl ErrorSums {
+    pub(crate) fn rms(&self) -> f64 {
+        if self.samples > 0 { (self.sum_sq / self.samples as f64).sqrt() } else { 0.0 }
+    }
+}
+
+/// The material of a file colour: one per distinct colour (`prefix rgb R G B`), 0 for none.
+pub(crate) fn colour_material(scene: &mut Scene, colours: &mut Vec<(DVec3, u32)>, c: Option<DVec3>, prefix: &str) -> u32 {
+    match c {
+        None => 0,
+        Some(c) => match colours.iter().find(|(k, _)| *k == c) {
+            Some(&(_, m)) => m,
+            None => {
+                let m = scene.shading.materials.len() as u32;
+                let name = format!("{prefix} rgb {:.2} {:.2} {:.2}", c.x, c.y, c.z);
+                scene.shading.materials.push(Material { name, bsdf: Bsdf::default().map_diffuse(|_| c), texture: None });
+                colours.push((c, m));
+                m
+            }
+        },
+    }
+}
+
+/// One surface for [`emit_surface`], from an IGES entity or a STEP face.
+pub(crate) struct SurfaceJob<'a> {
+    pub surface: &'a Surface,
+    /// Its placement in the model.
+    pub xf: DAffine3,
+    pub material: u32,
+    /// How messages name it: `144 at D 7`, `#12 ADVANCED_FACE`.
+    pub label: String,
+    /// The line messages point at.
+    pub line: usize,
+    /// The IGES entity read (for messages about what it points to).
+    pub within: Option<(i32, usize)>,
+    /// [`PatchOrigin::entity`] and [`PatchOrigin::de_line`].
+    pub entity: i32,
+    pub number: usize,
+    pub name: String,
+}
+
+/// Converts one surface and its trims (if any) into the scene's patches, trims and origin,
+/// measuring its error against the source surface, and counts it in the report.
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn emit_surface(
+    scene: &mut Scene,
+    report: &mut Report,
+    acc: &mut ErrorSums,
+    warn: &mut dyn FnMut(usize, &str),
+    j: &SurfaceJob,
+    trims: Option<Result<trim::Trims, EntityError>>,
+    conversion: Conversion,
+    path: &Path,
+) {
+    // The tolerance applies in model space; convert in the surface's own space, where a
+    // distance is at most `scale` times smaller.
+    let scale = stretch(j.xf.matrix3).max(1e-300);
+    let mut out: Vec<Converted> = Vec::new();
+    let mut stats = ConvertStats::default();
+    // A surface that cannot be traced keeps its (empty) place: origins follow the jobs.
+    let pieces = j.surface.to_patches(conversion, report.tolerance / scale, &mut out, &mut stats);
+    let pieces = pieces.unwrap_or_else(|msg| {
+        report.failed += 1;
+        warn(j.line, &format!("{} skipped: {msg}", j.label));
+        out.clear();
+        0
+    });
+    if stats.unmet > 0 {
+        let msg = format!(
+            "{}: {} bicubic patches miss the tolerance {:.3e} {} (largest degree-reduction bound {:.3e}): \
+             the request cannot be met at the depth limit; the exact conversion has no such error",
+            j.label,
+            stats.unmet,
+            report.tolerance,
+            report.units,
+            stats.max_bound * scale
+        );
+        warn(j.line, &msg);
+    }
+    report.bezier_pieces += pieces;
+    report.exact_pieces += stats.exact_pieces;
+    report.approximated_pieces += stats.approximated_pieces;
+    report.reduced_pieces += stats.reduced_pieces;
+    report.max_reduction_bound = report.max_reduction_bound.max(stats.max_bound * scale);
+    report.nurbs_surfaces += 1;
+    let surface_index = scene.trim_surfaces.len() as u32;
+    let first_patch = scene.patches.len() as u32;
+    let mut surface_error: f64 = 0.0;
+    let mut trimmed = false;
+    if let Some(t) = trims {
+        match t {
+            Ok(t) => {
+                for (line, msg) in &t.warnings {
+                    warn(*line, &format!("{}: {msg}", j.label));
+                }
+                if t.projected > 0 {
+                    let msg = format!(
+                        "{}: {} trim curves projected from model space onto the surface (largest distance {:.2e} {})",
+                        j.label, t.projected, t.max_projection_distance, report.units
+                    );
+                    warn(j.line, &msg);
+                }
+                report.trimmed_surfaces += 1;
+                report.trim_curves += t.curves;
+                let domain = j.surface.domain();
+                let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
+                report.max_trim_error = report.max_trim_error.max(t.max_error / d.max(1e-300));
+                report.loops += t.loops.len();
+                let ts = TrimSurface { loops: t.loops };
+                report.trim_segments += ts.segment_count();
+                scene.geometry_mut().trim_surfaces.push(ts);
+                trimmed = true;
+            }
+            Err(err) => warn(
+                err.line,
+                &format!("{}: trims left out: {}", j.label, err.text_within(j.within)),
+            ),
+        }
+    }
+    for c in out {
+        for b in 0..9 {
+            for a in 0..9 {
+                let (u, v) = (a as f64 / 8.0, b as f64 / 8.0);
+                let st = c.st(u, v);
+                let e = (j.xf.transform_point3(c.patch.eval(u, v))
+                    - j.xf.transform_point3(j.surface.eval(st.x, st.y)))
+                .length();
+                surface_error = surface_error.max(e);
+                acc.sum_sq += e * e;
+                acc.samples += 1;
+            }
+        }
+        let patch = c.patch.map_points(|p| j.xf.transform_point3(p));
+        let [m, n] = patch.degree();
+        *report.patch_kinds.entry((m, n, patch.is_rational())).or_insert(0) += 1;
+        if trimmed {
+            let index = scene.patches.len() as u32;
+            scene.geometry_mut().patch_trims.push(PatchTrim {
+                patch: index,
+                surface: surface_index,
+                s: c.s,
+                t: c.t,
+                angular: c.angular,
+            });
+        }
+        scene.geometry_mut().patches.push(ScenePatch { patch, material: j.material });
+    }
+    report.max_error = report.max_error.max(surface_error);
+    let (degree, rational) = j.surface.degree();
+    let end = scene.patches.len() as u32;
+    scene.geometry_mut().origins.push(PatchOrigin {
+        patches: first_patch..end,
+        file: path.display().to_string(),
+        entity: j.entity,
+        de_line: j.number,
+        name: j.name.clone(),
+        degree,
+        rational,
+        pieces: pieces as u32,
+        approximated: stats.approximated_pieces > 0,
+        max_error: surface_error,
+    });
 }
 
 /// Whether the loops bound the surface (not just its domain rectangle).
@@ -485,145 +695,27 @@ pub fn parse_iges_with(
     report.tolerance = opts.tolerance * report.diagonal;
     let mut scene = Scene::default();
     let mut colours: Vec<(DVec3, u32)> = Vec::new();
-    let (mut sum_sq, mut samples) = (0.0, 0usize);
+    let mut acc = ErrorSums::default();
     progress.stage("converting surfaces", jobs.len());
     for (k, (j, trims)) in jobs.iter().zip(trims).enumerate() {
         progress.step(k);
-        let material = match j.colour {
-            None => 0,
-            Some(c) => match colours.iter().find(|(k, _)| *k == c) {
-                Some(&(_, m)) => m,
-                None => {
-                    let m = scene.shading.materials.len() as u32;
-                    let name = format!("iges rgb {:.2} {:.2} {:.2}", c.x, c.y, c.z);
-                    scene.shading.materials.push(Material {
-                        name,
-                        bsdf: Bsdf::default().map_diffuse(|_| c),
-                        texture: None,
-                    });
-                    colours.push((c, m));
-                    m
-                }
-            },
-        };
-        // The tolerance applies in model space; convert in the surface's own space, where a
-        // distance is at most `scale` times smaller.
-        let scale = stretch(j.xf.matrix3).max(1e-300);
-        let mut out: Vec<Converted> = Vec::new();
-        let mut stats = ConvertStats::default();
-        // A surface that cannot be traced keeps its (empty) place: origins follow the jobs.
-        let pieces = j.surface.to_patches(opts.conversion, report.tolerance / scale, &mut out, &mut stats);
-        let pieces = pieces.unwrap_or_else(|msg| {
-            report.failed += 1;
-            warn(j.top.line, &format!("{} at D {} skipped: {msg}", j.top.etype, j.top.de));
-            out.clear();
-            0
-        });
-        if stats.unmet > 0 {
-            let msg = format!(
-                "{} at D {}: {} bicubic patches miss the tolerance {:.3e} {} (largest degree-reduction bound {:.3e}): \
-                 the request cannot be met at the depth limit; the exact conversion has no such error",
-                j.top.etype,
-                j.top.de,
-                stats.unmet,
-                report.tolerance,
-                report.units,
-                stats.max_bound * scale
-            );
-            warn(j.top.line, &msg);
-        }
-        report.bezier_pieces += pieces;
-        report.exact_pieces += stats.exact_pieces;
-        report.approximated_pieces += stats.approximated_pieces;
-        report.reduced_pieces += stats.reduced_pieces;
-        report.max_reduction_bound = report.max_reduction_bound.max(stats.max_bound * scale);
-        report.nurbs_surfaces += 1;
-        let surface_index = scene.trim_surfaces.len() as u32;
-        let first_patch = scene.patches.len() as u32;
-        let mut surface_error: f64 = 0.0;
-        let mut trimmed = false;
-        if let Some(t) = trims {
-            match t {
-                Ok(t) => {
-                    for (line, msg) in &t.warnings {
-                        warn(*line, &format!("{} at D {}: {msg}", j.top.etype, j.top.de));
-                    }
-                    if t.projected > 0 {
-                        let msg = format!(
-                            "{} at D {}: {} trim curves projected from model space onto the surface (largest distance {:.2e} {})",
-                            j.top.etype, j.top.de, t.projected, t.max_projection_distance, report.units
-                        );
-                        warn(j.top.line, &msg);
-                    }
-                    report.trimmed_surfaces += 1;
-                    report.trim_curves += t.curves;
-                    let domain = j.surface.domain();
-                    let d = ((domain[0][1] - domain[0][0]).powi(2) + (domain[1][1] - domain[1][0]).powi(2)).sqrt();
-                    report.max_trim_error = report.max_trim_error.max(t.max_error / d.max(1e-300));
-                    report.loops += t.loops.len();
-                    let ts = TrimSurface { loops: t.loops };
-                    report.trim_segments += ts.segment_count();
-                    scene.geometry_mut().trim_surfaces.push(ts);
-                    trimmed = true;
-                }
-                Err(err) => warn(
-                    err.line,
-                    &format!(
-                        "{} at D {}: trims left out: {}",
-                        j.top.etype,
-                        j.top.de,
-                        err.text_within(Some((j.top.etype, j.top.de)))
-                    ),
-                ),
-            }
-        }
-        for c in out {
-            for b in 0..9 {
-                for a in 0..9 {
-                    let (u, v) = (a as f64 / 8.0, b as f64 / 8.0);
-                    let st = c.st(u, v);
-                    let e = (j.xf.transform_point3(c.patch.eval(u, v))
-                        - j.xf.transform_point3(j.surface.eval(st.x, st.y)))
-                    .length();
-                    surface_error = surface_error.max(e);
-                    sum_sq += e * e;
-                    samples += 1;
-                }
-            }
-            let patch = c.patch.map_points(|p| j.xf.transform_point3(p));
-            let [m, n] = patch.degree();
-            *report.patch_kinds.entry((m, n, patch.is_rational())).or_insert(0) += 1;
-            if trimmed {
-                let index = scene.patches.len() as u32;
-                scene.geometry_mut().patch_trims.push(PatchTrim {
-                    patch: index,
-                    surface: surface_index,
-                    s: c.s,
-                    t: c.t,
-                    angular: c.angular,
-                });
-            }
-            scene.geometry_mut().patches.push(ScenePatch { patch, material });
-        }
-        report.max_error = report.max_error.max(surface_error);
-        let (degree, rational) = j.surface.degree();
-        let end = scene.patches.len() as u32;
-        scene.geometry_mut().origins.push(PatchOrigin {
-            patches: first_patch..end,
-            file: path.display().to_string(),
+        let material = colour_material(&mut scene, &mut colours, j.colour, "iges");
+        let job = SurfaceJob {
+            surface: &j.surface,
+            xf: j.xf,
+            material,
+            label: format!("{} at D {}", j.top.etype, j.top.de),
+            line: j.top.line,
+            within: Some((j.top.etype, j.top.de)),
             entity: j.top.etype,
-            de_line: j.top.de,
+            number: j.top.de,
             name: j.name.clone(),
-            degree,
-            rational,
-            pieces: pieces as u32,
-            approximated: stats.approximated_pieces > 0,
-            max_error: surface_error,
-        });
+        };
+        emit_surface(&mut scene, &mut report, &mut acc, &mut warn, &job, trims, opts.conversion, path);
     }
     scene.geometry_mut().parts = parts(&model, &jobs, &scene.origins, path);
     report.patches = scene.patches.len();
-    report.rms_error = if samples > 0 { (sum_sq / samples as f64).sqrt() } else { 0.0 };
+    report.rms_error = acc.rms();
     report.seconds = start.elapsed().as_secs_f64();
     Ok(IgesImport { scene, warnings, report })
 }

@@ -1,0 +1,719 @@
+//! STEP curves and surfaces (ISO 10303-42) in the importer's own terms.
+//!
+//! Curves (3D, and 2D in a pcurve's parameter space as z = 0): `LINE`, `CIRCLE`, `ELLIPSE`,
+//! `B_SPLINE_CURVE_WITH_KNOTS` (also in the rational complex form, and the quasi-uniform,
+//! uniform and Bézier variants), `TRIMMED_CURVE`, and `SURFACE_CURVE` / `SEAM_CURVE` (their
+//! 3D curve). Each evaluates at its own parameter, inverts a point to its parameter, and (2D)
+//! gives the exact rational Bézier trim segments of a parameter range.
+//!
+//! Surfaces become [`Surface`]s the IGES conversion makes exact rational patches of:
+//! `B_SPLINE_SURFACE_WITH_KNOTS` (and its variants) and `PLANE` as NURBS in the file's own
+//! `(u, v)`; `CYLINDRICAL_SURFACE`, `CONICAL_SURFACE`, `SPHERICAL_SURFACE`,
+//! `TOROIDAL_SURFACE` and `SURFACE_OF_REVOLUTION` as surfaces of revolution (the file's `u`
+//! is the angle, traced exactly along rational quadratic arcs, trimmed in the file's angles);
+//! `SURFACE_OF_LINEAR_EXTRUSION` as the exact NURBS of degree 1 along the extrusion. A
+//! [`StMap`] maps the file's `(u, v)` to the surface's `(s, t)`: a swap for revolutions, and
+//! where a direction of the surface is a rational arc (a sphere's or torus's meridian, an
+//! extruded circle) the angle-to-arc-parameter map of [`renderer::trim::arc_param`].
+
+use std::f64::consts::{FRAC_PI_2, TAU};
+
+use glam::{DVec2, DVec3};
+use renderer::trim::TrimSegment;
+
+use super::entity::{Ent, Frame, Model};
+use super::part21::Value;
+use crate::iges::convert::curve_to_segments;
+use crate::iges::nurbs::{CurvePiece, H, NurbsCurve, NurbsSurface};
+use crate::iges::params::{EntityError, R};
+use crate::iges::surface::{Generatrix, Revolution, Surface};
+
+/// A curve at its own parameter.
+#[derive(Clone, Debug)]
+pub enum Curve {
+    /// `p + t d`.
+    Line {
+        p: DVec3,
+        d: DVec3,
+    },
+    /// `o + a cos(t) x + b sin(t) y` (`t` in radians).
+    Conic {
+        f: Frame,
+        a: f64,
+        b: f64,
+    },
+    Nurbs(NurbsCurve),
+}
+
+const DEPTH: usize = 16;
+
+impl Curve {
+    pub fn eval(&self, t: f64) -> DVec3 {
+        match self {
+            Curve::Line { p, d } => *p + *d * t,
+            Curve::Conic { f, a, b } => f.o + f.x * (a * t.cos()) + f.y * (b * t.sin()),
+            Curve::Nurbs(c) => c.eval3(t),
+        }
+    }
+
+    /// The period of a closed curve's parameter.
+    pub fn period(&self) -> Option<f64> {
+        matches!(self, Curve::Conic { .. }).then_some(TAU)
+    }
+
+    /// The parameter of the curve point nearest `p` (a conic's in `[0, 2 pi)`).
+    pub fn param_of(&self, p: DVec3) -> f64 {
+        match self {
+            Curve::Line { p: o, d } => (p - *o).dot(*d) / d.length_squared().max(1e-300),
+            Curve::Conic { f, a, b } => {
+                let q = f.local(p);
+                (q.y / b).atan2(q.x / a).rem_euclid(TAU)
+            }
+            Curve::Nurbs(c) => {
+                let [lo, hi] = c.domain();
+                let n = 16 * c.pts.len().max(4);
+                let mut best = lo;
+                let mut bd = f64::INFINITY;
+                for k in 0..=n {
+                    let t = lo + (hi - lo) * k as f64 / n as f64;
+                    let d = (c.eval3(t) - p).length_squared();
+                    if d < bd {
+                        (best, bd) = (t, d);
+                    }
+                }
+                // Newton on (C(t) - p) . C'(t) = 0 with difference derivatives.
+                let h = (hi - lo) * 1e-7;
+                let mut t = best;
+                for _ in 0..20 {
+                    let f = |t: f64| {
+                        let d1 = (c.eval3((t + h).min(hi)) - c.eval3((t - h).max(lo))) / (2.0 * h);
+                        ((c.eval3(t) - p).dot(d1), d1)
+                    };
+                    let (g, d1) = f(t);
+                    let (g2, _) = f((t + h).min(hi));
+                    let dg = (g2 - g) / h;
+                    if !dg.is_normal() || d1 == DVec3::ZERO {
+                        break;
+                    }
+                    let next = (t - g / dg).clamp(lo, hi);
+                    let moved = (next - t).abs();
+                    t = next;
+                    if moved < h * 1e-3 {
+                        break;
+                    }
+                }
+                if (c.eval3(t) - p).length_squared() <= bd { t } else { best }
+            }
+        }
+    }
+
+    /// The exact trim segments of the 2D curve over `[t0, t1]` (in either direction).
+    pub fn segments(&self, t0: f64, t1: f64, tol: f64, out: &mut Vec<TrimSegment>) {
+        let (a, b) = (t0.min(t1), t0.max(t1));
+        let mut segs = Vec::new();
+        match self {
+            Curve::Line { .. } => segs.push(TrimSegment::line(self.eval(a).truncate(), self.eval(b).truncate())),
+            Curve::Conic { f, a: ra, b: rb } => {
+                let n = ((b - a) / FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
+                let map = |q: DVec2| (f.o + f.x * (ra * q.x) + f.y * (rb * q.y)).truncate();
+                for k in 0..n {
+                    let (x0, x1) = (a + (b - a) * k as f64 / n as f64, a + (b - a) * (k + 1) as f64 / n as f64);
+                    let mut s = TrimSegment::arc(DVec2::ZERO, 1.0, x0, x1);
+                    s.p.iter_mut().for_each(|q| *q = map(*q));
+                    segs.push(s);
+                }
+            }
+            Curve::Nurbs(c) => {
+                for piece in c.bezier_pieces() {
+                    let [s0, s1] = piece.span;
+                    if s1 <= a || s0 >= b || s1 <= s0 {
+                        continue;
+                    }
+                    let (x0, x1) = ((a.max(s0) - s0) / (s1 - s0), (b.min(s1) - s0) / (s1 - s0));
+                    let h: Vec<DVec3> = piece.pts.iter().map(|q| DVec3::new(q[0], q[1], q[3])).collect();
+                    let right = if x0 > 0.0 { renderer::trim::split_homogeneous(&h, x0).1 } else { h };
+                    let mid = if x1 < 1.0 {
+                        renderer::trim::split_homogeneous(&right, (x1 - x0) / (1.0 - x0)).0
+                    } else {
+                        right
+                    };
+                    let pts: Vec<H> = mid.iter().map(|q| [q.x, q.y, 0.0, q.z]).collect();
+                    let mut cut = Vec::new();
+                    curve_to_segments(&CurvePiece { pts, span: [a.max(s0), b.min(s1)] }, tol, &mut cut);
+                    segs.extend(cut.into_iter().map(|(s, _)| s));
+                }
+            }
+        }
+        if t1 < t0 {
+            segs.reverse();
+            segs.iter_mut().for_each(|s| *s = s.reversed());
+        }
+        out.extend(segs);
+    }
+}
+
+/// A curve and the part of its parameter range a `TRIMMED_CURVE` keeps (`None`: all of it).
+#[derive(Clone, Debug)]
+pub struct Bounded {
+    pub curve: Curve,
+    pub range: Option<[f64; 2]>,
+}
+
+/// Knots from multiplicities.
+fn expand_knots(e: &Ent, mults: &[i64], knots: &[f64]) -> R<Vec<f64>> {
+    if mults.len() != knots.len() || mults.iter().any(|m| !(1..=64).contains(m)) {
+        return Err(e.err(format!(
+            "{} knot multiplicities for {} knots, or one out of 1..64",
+            mults.len(),
+            knots.len()
+        )));
+    }
+    let mut out = Vec::new();
+    for (k, &m) in knots.iter().zip(mults) {
+        if !k.is_finite() || out.last().is_some_and(|l| k < l) {
+            return Err(e.err("knots that decrease or are not numbers"));
+        }
+        out.extend(std::iter::repeat_n(*k, m as usize));
+    }
+    Ok(out)
+}
+
+/// Knots of a uniform, quasi-uniform or Bézier B-spline of `n` control points.
+fn implied_knots(kind: &str, deg: usize, n: usize) -> Vec<f64> {
+    match kind {
+        "UNIFORM" => (0..n + deg + 1).map(|k| k as f64 - deg as f64).collect(),
+        "BEZIER" => {
+            // Pieces of deg + 1 points sharing ends.
+            let pieces = (n - 1) / deg.max(1);
+            let mut k = vec![0.0; deg + 1];
+            for p in 1..pieces {
+                k.extend(std::iter::repeat_n(p as f64, deg));
+            }
+            k.extend(std::iter::repeat_n(pieces.max(1) as f64, deg + 1));
+            k
+        }
+        _ => {
+            let inner = n - deg - 1;
+            let mut k = vec![0.0; deg + 1];
+            k.extend((1..=inner).map(|i| i as f64));
+            k.extend(std::iter::repeat_n(inner as f64 + 1.0, deg + 1));
+            k
+        }
+    }
+}
+
+fn check_knots(e: &Ent, knots: &[f64], deg: usize, n: usize) -> R<()> {
+    if deg == 0 || deg > renderer::geometry::rational_patch::MAX_DEGREE {
+        return Err(e.err(format!("degree {deg} (1 to {} are traced)", renderer::geometry::rational_patch::MAX_DEGREE)));
+    }
+    if n <= deg || knots.len() != n + deg + 1 {
+        return Err(e.err(format!(
+            "{n} control points of degree {deg} need {} knots, not {}",
+            n + deg + 1,
+            knots.len()
+        )));
+    }
+    if knots[deg] >= knots[n] {
+        return Err(e.err("an empty knot domain"));
+    }
+    Ok(())
+}
+
+fn weights_ok(e: &Ent, w: &[f64]) -> R<()> {
+    if w.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+        return Err(e.err("a weight that is not a positive number"));
+    }
+    Ok(())
+}
+
+/// The name of the B-spline subtype an instance carries, and its record.
+fn bspline_kind<'a>(inst: &'a super::part21::Instance, base: &str) -> Option<(&'static str, Ent<'a>)> {
+    for (kind, suffix) in [("KNOTS", "_WITH_KNOTS"), ("UNIFORM", ""), ("QUASI_UNIFORM", ""), ("BEZIER", "")] {
+        let name = match kind {
+            "KNOTS" => format!("{base}{suffix}"),
+            "UNIFORM" => format!("UNIFORM_{}", base.trim_start_matches("B_SPLINE_")),
+            "QUASI_UNIFORM" => format!("QUASI_UNIFORM_{}", base.trim_start_matches("B_SPLINE_")),
+            _ => format!("BEZIER_{}", base.trim_start_matches("B_SPLINE_")),
+        };
+        if let Some(rec) = inst.part(&name) {
+            return Some((kind, Ent { inst, rec }));
+        }
+    }
+    None
+}
+
+impl Model<'_> {
+    /// A B-spline curve: the simple forms or the complex (rational) one.
+    fn bspline_curve(&self, id: u64, from: usize) -> R<NurbsCurve> {
+        let inst = self.inst(id, from)?;
+        let Some((kind, sub)) = bspline_kind(inst, "B_SPLINE_CURVE") else {
+            return Err(EntityError::new(inst.line, format!("#{id} {} is not a B-spline curve", inst.type_name())));
+        };
+        // The base attributes sit in a B_SPLINE_CURVE record (complex) or lead the subtype's.
+        let (base, off) = match inst.part("B_SPLINE_CURVE") {
+            Some(rec) => (Ent { inst, rec }, 0),
+            None => (sub, 1),
+        };
+        let deg = base.int(off)?;
+        let ids = base.refs(off + 1)?;
+        if !(1..=64).contains(&deg) || ids.len() > 1 << 22 || ids.len() < 2 {
+            return Err(base.err(format!("degree {deg} with {} control points", ids.len())));
+        }
+        let deg = deg as usize;
+        let n = ids.len();
+        let knots = match kind {
+            "KNOTS" => {
+                let k = if inst.complex { 0 } else { 6 };
+                expand_knots(&sub, &sub.ints(k)?, &sub.reals(k + 1)?)?
+            }
+            k if n > deg => implied_knots(k, deg, n),
+            _ => Vec::new(),
+        };
+        check_knots(&base, &knots, deg, n)?;
+        let w = match inst.part("RATIONAL_B_SPLINE_CURVE") {
+            Some(rec) => Ent { inst, rec }.reals(0)?,
+            None => vec![1.0; n],
+        };
+        if w.len() != n {
+            return Err(base.err(format!("{} weights for {n} control points", w.len())));
+        }
+        weights_ok(&base, &w)?;
+        let mut pts = Vec::with_capacity(n);
+        for (i, &w) in ids.iter().zip(&w) {
+            let p = self.point(*i, base.line())?;
+            pts.push([p.x * w, p.y * w, p.z * w, w]);
+        }
+        let rational = w.iter().any(|x| *x != w[0]);
+        Ok(NurbsCurve { deg, knots, pts, rational })
+    }
+
+    /// A curve and its trimming, through TRIMMED_CURVE, SURFACE_CURVE and SEAM_CURVE.
+    pub fn curve(&self, id: u64, from: usize, depth: usize) -> R<Bounded> {
+        let inst = self.inst(id, from)?;
+        if depth > DEPTH {
+            return Err(EntityError::new(inst.line, format!("#{id}: curves nested deeper than {DEPTH} (cyclic?)")));
+        }
+        let first = self.any(id, from)?;
+        let unbounded = |curve| Ok(Bounded { curve, range: None });
+        if let Some(rec) = inst.part("LINE") {
+            let e = Ent { inst, rec };
+            let p = self.point(e.reference(1)?, e.line())?;
+            let v = self.ent(e.reference(2)?, e.line(), "VECTOR")?;
+            let d = self.direction(v.reference(1)?, v.line())? * v.real(2)?;
+            return unbounded(Curve::Line { p, d });
+        }
+        if let Some(rec) = inst.part("CIRCLE") {
+            let e = Ent { inst, rec };
+            let f = self.frame(e.reference(1)?, e.line())?;
+            let r = e.real(2)?;
+            if !(r > 0.0 && r.is_finite()) {
+                return Err(e.err(format!("radius {r}")));
+            }
+            return unbounded(Curve::Conic { f, a: r, b: r });
+        }
+        if let Some(rec) = inst.part("ELLIPSE") {
+            let e = Ent { inst, rec };
+            let f = self.frame(e.reference(1)?, e.line())?;
+            let (a, b) = (e.real(2)?, e.real(3)?);
+            if !(a > 0.0 && b > 0.0 && a.is_finite() && b.is_finite()) {
+                return Err(e.err(format!("semi-axes {a}, {b}")));
+            }
+            return unbounded(Curve::Conic { f, a, b });
+        }
+        if bspline_kind(inst, "B_SPLINE_CURVE").is_some() {
+            return unbounded(Curve::Nurbs(self.bspline_curve(id, from)?));
+        }
+        if let Some(rec) = inst.part("TRIMMED_CURVE") {
+            let e = Ent { inst, rec };
+            let basis = self.curve(e.reference(1)?, e.line(), depth + 1)?;
+            let trim = |k: usize| -> R<Option<f64>> {
+                // A trimming select: a parameter value (preferred) or a point.
+                let mut par = None;
+                let mut pt = None;
+                for v in e.list(k)? {
+                    match v {
+                        Value::Typed(n, a) if n == "PARAMETER_VALUE" => {
+                            par = a.first().and_then(super::entity::real_of)
+                        }
+                        Value::Real(x) => par = Some(*x),
+                        Value::Ref(r) => pt = Some(self.point(*r, e.line())?),
+                        _ => {}
+                    }
+                }
+                let scale = if matches!(basis.curve, Curve::Conic { .. }) { self.angle } else { 1.0 };
+                Ok(par.map(|x| x * scale).or_else(|| pt.map(|p| basis.curve.param_of(p))))
+            };
+            let (t1, t2) = (trim(2)?, trim(3)?);
+            let sense = e.boolean(4)?;
+            let (Some(mut a), Some(mut b)) = (t1, t2) else { return Err(e.err("a trim without a parameter or point")) };
+            if let Some(p) = basis.curve.period() {
+                if sense && b <= a {
+                    b += p;
+                } else if !sense && a <= b {
+                    a += p;
+                }
+            }
+            return Ok(Bounded { curve: basis.curve, range: Some([a, b]) });
+        }
+        for name in ["SURFACE_CURVE", "SEAM_CURVE", "INTERSECTION_CURVE", "BOUNDED_SURFACE_CURVE"] {
+            if let Some(rec) = inst.part(name) {
+                let e = Ent { inst, rec };
+                return self.curve(e.reference(1)?, e.line(), depth + 1);
+            }
+        }
+        Err(first.err("a curve type this importer does not read yet"))
+    }
+
+    /// A surface and, for the conversion, how the file's `(u, v)` map to its `(s, t)`.
+    /// `uv` are the file-parameter points the face's trims reach (they size the unbounded
+    /// surfaces: a plane's rectangle, a cylinder's length and angle range).
+    pub fn surface(&self, id: u64, from: usize, uv: &[DVec2]) -> R<StepSurface> {
+        let inst = self.inst(id, from)?;
+        let first = self.any(id, from)?;
+        let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+        for q in uv {
+            (lo, hi) = (lo.min(*q), hi.max(*q));
+        }
+        if uv.is_empty() || !(lo.is_finite() && hi.is_finite()) {
+            return Err(first.err("an unbounded surface with no bounds to size it"));
+        }
+        // The angle range of a revolution: the trims' (at most one turn).
+        let angles = |lo: f64, hi: f64| {
+            let hi = hi.min(lo + TAU).max(lo + 1e-9);
+            [lo, hi]
+        };
+        let pad = |lo: f64, hi: f64| {
+            let p = (hi - lo).abs().max(1e-9) * 1e-3;
+            (lo - p, hi + p)
+        };
+        let kind = inst.type_name();
+        if let Some(rec) = inst.part("PLANE") {
+            let e = Ent { inst, rec };
+            let f = self.frame(e.reference(1)?, e.line())?;
+            let (u0, u1) = pad(lo.x, hi.x);
+            let (v0, v1) = pad(lo.y, hi.y);
+            let corner = |u: f64, v: f64| {
+                let q = f.o + f.x * u + f.y * v;
+                [q.x, q.y, q.z, 1.0]
+            };
+            let pts = vec![corner(u0, v0), corner(u1, v0), corner(u0, v1), corner(u1, v1)];
+            let n = NurbsSurface {
+                deg: [1, 1],
+                n: [2, 2],
+                knots: [vec![u0, u0, u1, u1], vec![v0, v0, v1, v1]],
+                pts,
+                rational: false,
+            };
+            return Ok(StepSurface { surface: Surface::Nurbs(n), map: StMap::default(), kind: "plane" });
+        }
+        if bspline_kind(inst, "B_SPLINE_SURFACE").is_some() {
+            let n = self.bspline_surface(id, from)?;
+            return Ok(StepSurface { surface: Surface::Nurbs(n), map: StMap::default(), kind: "B-spline" });
+        }
+        // Revolutions: generatrix (a line or an arc in the frame's xz half-plane) about z.
+        let line_gen = |f: &Frame, at: &dyn Fn(f64) -> DVec3| {
+            let (v0, v1) = pad(lo.y, hi.y);
+            let (a, b) = (at(v0), at(v1));
+            let c = NurbsCurve {
+                deg: 1,
+                knots: vec![v0, v0, v1, v1],
+                pts: vec![[a.x, a.y, a.z, 1.0], [b.x, b.y, b.z, 1.0]],
+                rational: false,
+            };
+            Revolution {
+                p: f.o,
+                d: f.z,
+                generatrix: Generatrix::Curve(c, glam::DAffine3::IDENTITY),
+                angles: angles(lo.x, hi.x),
+            }
+        };
+        if let Some(rec) = inst.part("CYLINDRICAL_SURFACE") {
+            let e = Ent { inst, rec };
+            let f = self.frame(e.reference(1)?, e.line())?;
+            let r = positive(&e, 2)?;
+            let rev = line_gen(&f, &|v| f.o + f.x * r + f.z * v);
+            return Ok(StepSurface { surface: Surface::Revolution(rev), map: StMap::swapped(), kind: "cylinder" });
+        }
+        if let Some(rec) = inst.part("CONICAL_SURFACE") {
+            let e = Ent { inst, rec };
+            let f = self.frame(e.reference(1)?, e.line())?;
+            let r = e.real(2)?;
+            let tan = (e.real(3)? * self.angle).tan();
+            if !(r >= 0.0 && tan.is_finite()) {
+                return Err(e.err("a negative radius or a bad semi-angle"));
+            }
+            let rev = line_gen(&f, &|v| f.o + f.x * (r + v * tan) + f.z * v);
+            return Ok(StepSurface { surface: Surface::Revolution(rev), map: StMap::swapped(), kind: "cone" });
+        }
+        let arc_gen = |f: &Frame, centre: f64, r: f64, v: [f64; 2]| -> (Revolution, ArcKnots) {
+            let arcs = ArcKnots::new(v[0], v[1]);
+            let c = arcs.circle(f.o + f.x * centre, f.x * r, f.z * r);
+            let rev = Revolution {
+                p: f.o,
+                d: f.z,
+                generatrix: Generatrix::Curve(c, glam::DAffine3::IDENTITY),
+                angles: angles(lo.x, hi.x),
+            };
+            (rev, arcs)
+        };
+        if let Some(rec) = inst.part("SPHERICAL_SURFACE") {
+            let e = Ent { inst, rec };
+            let f = self.frame(e.reference(1)?, e.line())?;
+            let r = positive(&e, 2)?;
+            let (v0, v1) = pad(lo.y.max(-FRAC_PI_2), hi.y.min(FRAC_PI_2));
+            let (rev, arcs) = arc_gen(&f, 0.0, r, [v0.max(-FRAC_PI_2), v1.min(FRAC_PI_2)]);
+            let map = StMap { swap: true, arcs: Some(arcs) };
+            return Ok(StepSurface { surface: Surface::Revolution(rev), map, kind: "sphere" });
+        }
+        if let Some(rec) = inst.part("TOROIDAL_SURFACE").or_else(|| inst.part("DEGENERATE_TOROIDAL_SURFACE")) {
+            let e = Ent { inst, rec };
+            let f = self.frame(e.reference(1)?, e.line())?;
+            let (big, small) = (e.real(2)?, positive(&e, 3)?);
+            let (v0, v1) = pad(lo.y, hi.y);
+            let (rev, arcs) = arc_gen(&f, big, small, [v0, v1.min(v0 + TAU)]);
+            let map = StMap { swap: true, arcs: Some(arcs) };
+            return Ok(StepSurface { surface: Surface::Revolution(rev), map, kind: "torus" });
+        }
+        if let Some(rec) = inst.part("SURFACE_OF_REVOLUTION") {
+            let e = Ent { inst, rec };
+            let b = self.curve(e.reference(1)?, e.line(), 0)?;
+            let (p, d) = self.axis1(e.reference(2)?, e.line())?;
+            let (v0, v1) = pad(lo.y, hi.y);
+            let (c, arcs) = self.as_nurbs(&b.curve, [v0, v1], &e)?;
+            let rev = Revolution {
+                p,
+                d,
+                generatrix: Generatrix::Curve(c, glam::DAffine3::IDENTITY),
+                angles: angles(lo.x, hi.x),
+            };
+            return Ok(StepSurface {
+                surface: Surface::Revolution(rev),
+                map: StMap { swap: true, arcs },
+                kind: "revolution",
+            });
+        }
+        if let Some(rec) = inst.part("SURFACE_OF_LINEAR_EXTRUSION") {
+            let e = Ent { inst, rec };
+            let b = self.curve(e.reference(1)?, e.line(), 0)?;
+            let v = self.ent(e.reference(2)?, e.line(), "VECTOR")?;
+            let d = self.direction(v.reference(1)?, v.line())? * v.real(2)?;
+            let (u0, u1) = pad(lo.x, hi.x);
+            let (v0, v1) = pad(lo.y, hi.y);
+            let (c, arcs) = self.as_nurbs(&b.curve, [u0, u1], &e)?;
+            let row = |t: f64| -> Vec<H> {
+                c.pts
+                    .iter()
+                    .map(|h| [h[0] + d.x * t * h[3], h[1] + d.y * t * h[3], h[2] + d.z * t * h[3], h[3]])
+                    .collect()
+            };
+            let n = NurbsSurface {
+                deg: [c.deg, 1],
+                n: [c.pts.len(), 2],
+                knots: [c.knots.clone(), vec![v0, v0, v1, v1]],
+                pts: [row(v0), row(v1)].concat(),
+                rational: c.rational,
+            };
+            return Ok(StepSurface { surface: Surface::Nurbs(n), map: StMap { swap: false, arcs }, kind: "extrusion" });
+        }
+        Err(first.err(format!("a surface type ({kind}) this importer does not read yet")))
+    }
+
+    /// A swept curve as a NURBS over (at least) `range` of its parameter: lines and B-splines
+    /// as they are; conics as rational quadratic arcs whose knots are the angles (with the
+    /// angle-to-parameter map).
+    fn as_nurbs(&self, c: &Curve, range: [f64; 2], e: &Ent) -> R<(NurbsCurve, Option<ArcKnots>)> {
+        match c {
+            Curve::Nurbs(n) => Ok((n.clone(), None)),
+            Curve::Line { p, d } => {
+                let (a, b) = (*p + *d * range[0], *p + *d * range[1]);
+                let n = NurbsCurve {
+                    deg: 1,
+                    knots: vec![range[0], range[0], range[1], range[1]],
+                    pts: vec![[a.x, a.y, a.z, 1.0], [b.x, b.y, b.z, 1.0]],
+                    rational: false,
+                };
+                Ok((n, None))
+            }
+            Curve::Conic { f, a, b } => {
+                if range[1] - range[0] > TAU + 1e-6 {
+                    return Err(e.err("a swept conic over more than one turn"));
+                }
+                let arcs = ArcKnots::new(range[0], range[1]);
+                Ok((arcs.circle(f.o, f.x * *a, f.y * *b), Some(arcs)))
+            }
+        }
+    }
+
+    fn bspline_surface(&self, id: u64, from: usize) -> R<NurbsSurface> {
+        let inst = self.inst(id, from)?;
+        let Some((kind, sub)) = bspline_kind(inst, "B_SPLINE_SURFACE") else {
+            return Err(EntityError::new(inst.line, format!("#{id} {} is not a B-spline surface", inst.type_name())));
+        };
+        let (base, off) = match inst.part("B_SPLINE_SURFACE") {
+            Some(rec) => (Ent { inst, rec }, 0),
+            None => (sub, 1),
+        };
+        let (du, dv) = (base.int(off)?, base.int(off + 1)?);
+        let rows = base.list(off + 2)?;
+        if !(1..=64).contains(&du) || !(1..=64).contains(&dv) {
+            return Err(base.err(format!("degrees {du} x {dv}")));
+        }
+        let (du, dv) = (du as usize, dv as usize);
+        let nu = rows.len();
+        let nv = match rows.first() {
+            Some(Value::List(r)) => r.len(),
+            _ => 0,
+        };
+        if nu < 2 || nv < 2 || nu * nv > 1 << 24 {
+            return Err(base.err(format!("{nu} x {nv} control points")));
+        }
+        let grid = |v: &[Value], what: &str| -> R<Vec<Vec<Value>>> {
+            let mut out = Vec::with_capacity(nu);
+            for r in v {
+                match r {
+                    Value::List(r) if r.len() == nv => out.push(r.clone()),
+                    _ => return Err(base.err(format!("the {what} are not a {nu} x {nv} grid"))),
+                }
+            }
+            Ok(out)
+        };
+        let ids = grid(rows, "control points")?;
+        let (ku, kv) = match kind {
+            "KNOTS" => {
+                let k = if inst.complex { 0 } else { 8 };
+                let um = expand_knots(&sub, &sub.ints(k)?, &sub.reals(k + 2)?)?;
+                let vm = expand_knots(&sub, &sub.ints(k + 1)?, &sub.reals(k + 3)?)?;
+                (um, vm)
+            }
+            k => (implied_knots(k, du, nu), implied_knots(k, dv, nv)),
+        };
+        check_knots(&base, &ku, du, nu)?;
+        check_knots(&base, &kv, dv, nv)?;
+        let w: Option<Vec<Vec<Value>>> = match inst.part("RATIONAL_B_SPLINE_SURFACE") {
+            Some(rec) => Some(grid(Ent { inst, rec }.list(0)?, "weights")?),
+            None => None,
+        };
+        let mut pts = vec![[0.0; 4]; nu * nv];
+        let mut first_w = None;
+        let mut rational = false;
+        for i in 0..nu {
+            for j in 0..nv {
+                let Value::Ref(r) = ids[i][j] else { return Err(base.err("a control point that is not a reference")) };
+                let p = self.point(r, base.line())?;
+                let wt = match &w {
+                    Some(w) => {
+                        super::entity::real_of(&w[i][j]).ok_or_else(|| base.err("a weight that is not a number"))?
+                    }
+                    None => 1.0,
+                };
+                weights_ok(&base, &[wt])?;
+                rational |= *first_w.get_or_insert(wt) != wt;
+                pts[i + nu * j] = [p.x * wt, p.y * wt, p.z * wt, wt];
+            }
+        }
+        Ok(NurbsSurface { deg: [du, dv], n: [nu, nv], knots: [ku, kv], pts, rational })
+    }
+}
+
+fn positive(e: &Ent, k: usize) -> R<f64> {
+    let r = e.real(k)?;
+    if r > 0.0 && r.is_finite() { Ok(r) } else { Err(e.err(format!("argument {} is {r}, not a positive size", k + 1))) }
+}
+
+/// A surface ready for conversion.
+#[derive(Clone, Debug)]
+pub struct StepSurface {
+    pub surface: Surface,
+    pub map: StMap,
+    /// `plane`, `cylinder`, `B-spline`, ... for the report.
+    pub kind: &'static str,
+}
+
+/// An angle range split into arcs of at most 90 degrees, whose knots are the angles: the
+/// rational quadratic NURBS of a circle over it, and the map from an angle to its parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArcKnots {
+    pub breaks: Vec<f64>,
+}
+
+impl ArcKnots {
+    pub fn new(a0: f64, a1: f64) -> Self {
+        let n = ((a1 - a0) / FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
+        Self { breaks: (0..=n).map(|k| a0 + (a1 - a0) * k as f64 / n as f64).collect() }
+    }
+
+    /// `c + cos(t) x + sin(t) y` over the range as an exact rational quadratic NURBS.
+    pub fn circle(&self, c: DVec3, x: DVec3, y: DVec3) -> NurbsCurve {
+        let mut pts: Vec<H> = Vec::new();
+        let mut knots = vec![self.breaks[0]; 3];
+        for w in self.breaks.windows(2) {
+            let (a0, a1) = (w[0], w[1]);
+            let h = 0.5 * (a1 - a0);
+            let at = |t: f64, s: f64| c + (x * t.cos() + y * t.sin()) * s;
+            if pts.is_empty() {
+                let p = at(a0, 1.0);
+                pts.push([p.x, p.y, p.z, 1.0]);
+            }
+            let (m, e) = (at(a0 + h, 1.0 / h.cos()), at(a1, 1.0));
+            let wm = h.cos();
+            pts.push([m.x * wm, m.y * wm, m.z * wm, wm]);
+            pts.push([e.x, e.y, e.z, 1.0]);
+            knots.extend([a1, a1]);
+        }
+        knots.push(*self.breaks.last().unwrap_or(&0.0));
+        NurbsCurve { deg: 2, knots, pts, rational: true }
+    }
+
+    /// The NURBS parameter of an angle.
+    pub fn param(&self, angle: f64) -> f64 {
+        let n = self.breaks.len() - 1;
+        let k = self.breaks.partition_point(|&b| b <= angle).clamp(1, n) - 1;
+        let (a0, a1) = (self.breaks[k], self.breaks[k + 1]);
+        a0 + (a1 - a0) * renderer::trim::arc_param(a0, a1 - a0, angle)
+    }
+}
+
+/// How the file's `(u, v)` become the surface's `(s, t)`.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StMap {
+    /// `(s, t) = (v, u)`: surfaces of revolution (the file's `u` is the angle).
+    pub swap: bool,
+    /// `s` is a rational arc's parameter: the file gives its angle.
+    pub arcs: Option<ArcKnots>,
+}
+
+impl StMap {
+    fn swapped() -> Self {
+        Self { swap: true, arcs: None }
+    }
+
+    /// Whether the map is affine (trim curves map exactly).
+    pub fn affine(&self) -> bool {
+        self.arcs.is_none()
+    }
+
+    pub fn apply(&self, uv: DVec2) -> DVec2 {
+        let q = if self.swap { DVec2::new(uv.y, uv.x) } else { uv };
+        match &self.arcs {
+            Some(a) => DVec2::new(a.param(q.x), q.y),
+            None => q,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn arc_knots_trace_the_circle_at_the_angle() {
+        let a = ArcKnots::new(-0.3, 4.0);
+        let c = a.circle(DVec3::ZERO, DVec3::X * 2.0, DVec3::Y * 2.0);
+        for k in 0..=20 {
+            let t = -0.3 + 4.3 * k as f64 / 20.0;
+            let want = DVec3::new(2.0 * t.cos(), 2.0 * t.sin(), 0.0);
+            let got = c.eval3(a.param(t));
+            assert!((got - want).length() < 1e-13, "{t}: {got} {want}");
+        }
+    }
+}
