@@ -376,13 +376,17 @@ fn project(
                 let l = f.local(p);
                 return DVec2::new(l.x, l.y);
             }
+            // On the axis (a cone's apex, a sphere's pole) any angle is the point's: NaN, for
+            // the neighbours to decide.
             Kind::Cylinder(f) | Kind::Cone(f) => {
                 let l = f.local(p);
-                DVec2::new(l.y.atan2(l.x), l.z)
+                let u = if l.x.hypot(l.y) <= 1e-9 * (1.0 + l.length()) { f64::NAN } else { l.y.atan2(l.x) };
+                DVec2::new(u, l.z)
             }
             Kind::Sphere(f) => {
                 let l = f.local(p);
-                DVec2::new(l.y.atan2(l.x), l.z.atan2(l.x.hypot(l.y)))
+                let u = if l.x.hypot(l.y) <= 1e-9 * (1.0 + l.length()) { f64::NAN } else { l.y.atan2(l.x) };
+                DVec2::new(u, l.z.atan2(l.x.hypot(l.y)))
             }
             Kind::Torus(f, big) => {
                 let l = f.local(p);
@@ -397,22 +401,40 @@ fn project(
                 let (s, co) = (-u).sin_cos();
                 let back = *o + r * co + d.cross(r) * s + *d * (d.dot(r) * (1.0 - co));
                 let u = wrap(u, near.x);
-                return DVec2::new(u, b.curve.param_of(back));
+                let v = b.curve.param_of(back);
+                let v = if b.curve.period().is_some() { wrap(v, near.y) } else { v };
+                return DVec2::new(u, v);
             }
             Kind::Extrusion(b, d) => {
-                let mut v = 0.0;
-                let mut u = 0.0;
-                for _ in 0..4 {
-                    u = b.curve.param_of(p - *d * v);
-                    v = (p - b.curve.eval(u)).dot(*d) / d.length_squared().max(1e-300);
+                // Gauss-Newton on |C(u) + v d - p|^2 from the nearby answer (or the curve's
+                // nearest point).
+                let c = &b.curve;
+                let (mut u, mut v) = if near.is_finite() { (near.x, near.y) } else { (c.param_of(p), 0.0) };
+                let h = 1e-7 * (1.0 + u.abs());
+                for _ in 0..24 {
+                    let cu = (c.eval(u + h) - c.eval(u - h)) / (2.0 * h);
+                    let r = p - c.eval(u) - *d * v;
+                    let (a, bb, cc) = (cu.dot(cu), cu.dot(*d), d.dot(*d));
+                    let det = a * cc - bb * bb;
+                    if !det.is_normal() {
+                        break;
+                    }
+                    let (gu, gv) = (cu.dot(r), d.dot(r));
+                    let (du, dv) = ((cc * gu - bb * gv) / det, (a * gv - bb * gu) / det);
+                    u += du;
+                    v += dv;
+                    if du.abs() <= 1e-13 * (1.0 + u.abs()) && dv.abs() <= 1e-13 * (1.0 + v.abs()) {
+                        break;
+                    }
                 }
+                let u = if c.period().is_some() { wrap(u, near.x) } else { u };
                 return DVec2::new(u, v);
             }
             Kind::Free => {
                 let (Some(inv), Some(surf)) = (inverter, free) else { return DVec2::ZERO };
                 let residual = |q: &DVec2| (surf.eval(q.x, q.y) - p).length_squared();
                 if !near.is_finite() {
-                    return inv.invert(p, inv.start(p));
+                    return free_params(surf, inv.invert(p, inv.start(p)), p);
                 }
                 // From the nearby answer; the grid's start only where that is not on the
                 // curve (a jump to another sheet), and where both are as near (a closed
@@ -420,13 +442,13 @@ fn project(
                 let a = inv.invert(p, near);
                 let close = (1e-7 * (1.0 + p.length())).powi(2);
                 if residual(&a) <= close {
-                    return a;
+                    return free_params(surf, a, p);
                 }
                 let b = inv.invert(p, inv.start(p));
                 let slack = (1e-9 * (1.0 + p.length())).powi(2);
                 let (ra, rb) = (residual(&a), residual(&b));
-                let pick_a = ra <= rb + slack;
-                return if pick_a { a } else { b };
+                let q = if ra <= rb + slack { a } else { b };
+                return free_params(surf, q, p);
             }
         };
         DVec2::new(wrap(q.x, near.x), q.y)
@@ -438,11 +460,27 @@ fn project(
         let t = t0 + (t1 - t0) * k as f64 / n as f64;
         let q = uv(c.eval(t), last);
         samples.push(q);
-        last = q;
+        last = DVec2::new(if q.x.is_finite() { q.x } else { last.x }, if q.y.is_finite() { q.y } else { last.y });
+    }
+    // A parameter a pole leaves free takes its neighbour's value (the curve's limit there).
+    for axis in 0..2 {
+        let Some(first) = samples.iter().position(|q| q[axis].is_finite()) else {
+            // The whole edge lies on a pole: nothing in (u, v); the loop closes the gap.
+            return Projected { segs: Vec::new(), fit_error: 0.0, fit_bound: f64::INFINITY, distance: 0.0 };
+        };
+        let mut v = samples[first][axis];
+        for q in &mut samples {
+            if q[axis].is_finite() {
+                v = q[axis];
+            } else {
+                q[axis] = v;
+            }
+        }
     }
     let f = |x: f64| {
         let k = (x.clamp(0.0, 1.0) * n as f64).round() as usize;
-        uv(c.eval(t0 + (t1 - t0) * x), samples[k])
+        let q = uv(c.eval(t0 + (t1 - t0) * x), samples[k]);
+        DVec2::new(if q.x.is_finite() { q.x } else { samples[k].x }, if q.y.is_finite() { q.y } else { samples[k].y })
     };
     let scale = samples
         .iter()
@@ -464,6 +502,20 @@ fn project(
         }
     }
     Projected { segs: fitted.into_iter().map(|(s, _)| s).collect(), fit_error, fit_bound: 4.0 * tol * extent, distance }
+}
+
+/// `q` with the parameter NaN that the surface does not depend on at `q` (a pole: a
+/// boundary collapsed to the point `p`).
+fn free_params(surf: &Surface, q: DVec2, p: DVec3) -> DVec2 {
+    let d = surf.domain();
+    let eps = 1e-9 * (1.0 + p.length());
+    let moved = |du: f64, dv: f64| {
+        let a = DVec2::new((q.x - du).max(d[0][0]), (q.y - dv).max(d[1][0]));
+        let b = DVec2::new((q.x + du).min(d[0][1]), (q.y + dv).min(d[1][1]));
+        (surf.eval(a.x, a.y) - surf.eval(b.x, b.y)).length()
+    };
+    let (hu, hv) = (1e-4 * (d[0][1] - d[0][0]), 1e-4 * (d[1][1] - d[1][0]));
+    DVec2::new(if moved(hu, 0.0) <= eps { f64::NAN } else { q.x }, if moved(0.0, hv) <= eps { f64::NAN } else { q.y })
 }
 
 /// A projected edge: its segments, their largest distance from the inverted curve in
