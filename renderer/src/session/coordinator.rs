@@ -210,7 +210,9 @@ impl Coordinator {
 
     pub fn run(mut self) {
         loop {
-            self.dispatch();
+            if !self.shared.paused.load(Ordering::Acquire) {
+                self.dispatch();
+            }
             self.publish_stats(false);
             select! {
                 recv(self.commands) -> m => match m {

@@ -26,7 +26,7 @@ mod stats;
 pub mod wire;
 pub mod worker_pool;
 
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex};
 use std::thread::JoinHandle;
 use std::time::Duration;
@@ -139,6 +139,8 @@ pub struct SessionStats {
     /// Tiles handed out again after their worker was dropped.
     pub retraced_tiles: u64,
     pub converged: bool,
+    /// No new tiles are handed out ([`RenderSession::pause`]).
+    pub paused: bool,
     /// Seconds from the start of this generation to convergence.
     pub converge_seconds: Option<f64>,
     pub workers: Vec<WorkerStats>,
@@ -156,6 +158,8 @@ pub(crate) struct Shared {
     log: Mutex<Vec<String>>,
     /// The newest generation asked for; tiles of older ones are skipped.
     generation: Arc<AtomicU64>,
+    /// No new tiles go out while set (those in flight still land).
+    paused: AtomicBool,
     echo_log: bool,
 }
 
@@ -208,6 +212,7 @@ impl RenderSession {
             stats: Mutex::new(SessionStats::default()),
             log: Mutex::new(Vec::new()),
             generation: Arc::new(AtomicU64::new(1)),
+            paused: AtomicBool::new(false),
             echo_log: config.echo_log,
         });
         let (tx, rx) = unbounded();
@@ -248,6 +253,18 @@ impl RenderSession {
     /// geometry in use.
     pub fn set_shading(&self, shading: Arc<Shading>) -> Result<u64, SessionError> {
         self.send(Command::Shading(shading))
+    }
+
+    /// Pauses (`true`) or resumes the rendering: while paused no new tiles are handed out,
+    /// the tiles in flight land, and the film and its generation stay as they are (commands
+    /// still apply: a resumed session renders the newest state). The workbench pauses the
+    /// scene on show while a new one loads.
+    pub fn pause(&self, paused: bool) {
+        self.shared.paused.store(paused, Ordering::Release);
+    }
+
+    pub fn is_paused(&self) -> bool {
+        self.shared.paused.load(Ordering::Acquire)
     }
 
     /// The newest generation asked for.
@@ -376,5 +393,37 @@ mod tests {
         let capacity: usize = st.workers.iter().map(|w| w.capacity).sum();
         assert!(st.stale_tiles as usize <= capacity, "{} stale tiles, {capacity} in flight at most", st.stale_tiles);
         assert_eq!(v.pixels, render_from(1, settings, cam2).pixels, "the new view, as if rendered afresh");
+    }
+
+    #[test]
+    fn a_paused_session_hands_out_no_tiles_until_it_resumes() {
+        let (s, ts, cam) = scene();
+        let settings = SessionSettings { samples_per_pass: 1, ..SessionSettings::new(96, 64, 64) };
+        let config = SessionConfig { local_threads: 2, tiles_in_flight: 4, ..SessionConfig::default() };
+        let session = RenderSession::start(s, ts, cam, settings, config).expect("start");
+        let until = |what: &str, done: &dyn Fn(&SessionStats) -> bool| {
+            for _ in 0..30_000 {
+                if done(&session.stats()) {
+                    return session.stats();
+                }
+                std::thread::sleep(Duration::from_millis(2));
+            }
+            panic!("gave up waiting for {what}: {:?}", session.stats());
+        };
+        until("a few tiles", &|st| st.tiles_done >= 4);
+        session.pause(true);
+        // The tiles in flight land; then nothing more while paused.
+        let held = until("the tiles in flight", &|st| st.paused && st.tiles_in_flight == 0);
+        assert!(!held.converged, "64 passes of a 96 x 64 film are not done yet");
+        let film = session.film();
+        std::thread::sleep(Duration::from_millis(300));
+        let still = session.stats();
+        assert_eq!((still.tiles_done, still.generation), (held.tiles_done, held.generation), "no pass landed");
+        assert_eq!(session.film().samples_per_pixel, film.samples_per_pixel);
+        assert!(session.is_paused());
+        session.pause(false);
+        let v = session.wait_converged(Duration::from_secs(120)).expect("converges once resumed");
+        assert_eq!(v.generation, held.generation, "the same generation goes on");
+        assert_eq!(v.pixels, render(1, settings).pixels, "and ends as if never paused");
     }
 }

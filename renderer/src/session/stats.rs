@@ -42,6 +42,7 @@ impl Coordinator {
             stale_tiles: self.stale_tiles,
             retraced_tiles: self.retraced_tiles,
             converged: self.acc.converged(),
+            paused: self.shared.paused.load(Ordering::Acquire),
             converge_seconds: self.converge_seconds,
             workers,
         };

@@ -28,12 +28,20 @@ pub struct Job {
     pub started: Instant,
     /// What the job is doing now (stages of an import and build; empty for other jobs).
     pub progress: import::progress::Progress,
+    /// It loads a model or scene file (the scene on show pauses meanwhile).
+    pub loads: bool,
     cancel: Arc<AtomicBool>,
     rx: Receiver<Result<Output, String>>,
 }
 
 impl Job {
-    fn spawn(label: String, work: impl FnOnce(&AtomicBool) -> Result<Output, String> + Send + 'static) -> Job {
+    /// Runs `work` on its own thread (it may watch the flag for a cancel); `loads`: it loads a
+    /// file, and the scene on show pauses meanwhile.
+    pub fn spawn(
+        label: String,
+        loads: bool,
+        work: impl FnOnce(&AtomicBool) -> Result<Output, String> + Send + 'static,
+    ) -> Job {
         let (tx, rx) = channel();
         let cancel = Arc::new(AtomicBool::new(false));
         let flag = cancel.clone();
@@ -43,7 +51,7 @@ impl Job {
                 let _ = tx.send(r);
             }
         });
-        let job = Job { label, started: Instant::now(), progress: Default::default(), cancel, rx };
+        let job = Job { label, started: Instant::now(), progress: Default::default(), loads, cancel, rx };
         if let Err(e) = spawned {
             // No thread: the job reports the failure at the next poll.
             let (tx, rx) = channel();
@@ -59,7 +67,7 @@ impl Job {
         let label = format!("opening {}", path.display());
         let progress = import::progress::Progress::new();
         let opts = import::LoadOptions { progress: progress.clone(), ..opts };
-        let job = Job::spawn(label, move |cancel| {
+        let job = Job::spawn(label, true, move |cancel| {
             let loaded = import::load_with(&path, &opts).map_err(|e| e.to_string())?;
             if cancel.load(Ordering::Acquire) {
                 return Err("cancelled".into());
@@ -86,7 +94,7 @@ impl Job {
     /// Loads an HDR (.hdr) or OpenEXR (.exr) lat-long map with `samples` light samples.
     pub fn environment(path: PathBuf, samples: u32) -> Job {
         let label = format!("loading {}", path.display());
-        Job::spawn(label, move |_| {
+        Job::spawn(label, false, move |_| {
             let (map, warnings) = import::envmap::load_envmap(&path).map_err(|e| e.to_string())?;
             Ok(Output::Environment { path, env: Environment::new(map, samples.max(1)), warnings })
         })
@@ -94,7 +102,7 @@ impl Job {
 
     /// Builds the `TraceScene` of an edited scene.
     pub fn rebuild(scene: Scene) -> Job {
-        Job::spawn("building the scene".into(), move |_| {
+        Job::spawn("building the scene".into(), false, move |_| {
             scene.validate().map_err(|e| e.to_string())?;
             let trace = TraceScene::try_build(&scene, &GeometrySettings::default()).map_err(|e| e.to_string())?;
             Ok(Output::Rebuilt { scene: Box::new(scene), trace })

@@ -366,6 +366,17 @@ impl Workbench {
         }
     }
 
+    /// The scene on show stops rendering while a model or scene file loads (the load wants the
+    /// cores), and goes on once the load ends, fails or is cancelled.
+    fn pause_while_loading(&self) {
+        let loading = self.job.as_ref().is_some_and(|j| j.loads);
+        if let Some(s) = &self.session
+            && s.is_paused() != loading
+        {
+            s.pause(loading);
+        }
+    }
+
     fn set_scene(&mut self, scene: Arc<Scene>, trace: Arc<TraceScene>) {
         self.scene = scene.clone();
         self.trace = trace.clone();
@@ -586,6 +597,7 @@ impl Workbench {
             self.popup_was_open = self.popup_last_frame;
         }
         self.poll_job();
+        self.pause_while_loading();
         self.poll_dialog();
         self.pointer_down = ctx.input(|i| i.pointer.any_down());
         if !self.pointer_down {

@@ -64,6 +64,8 @@ impl Workbench {
                     ui.separator();
                     ui.label(if st.converged {
                         format!("converged in {:.2} s", st.converge_seconds.unwrap_or(0.0))
+                    } else if st.paused {
+                        "paused while the file loads".to_owned()
                     } else {
                         format!(
                             "{:.0} % ({:.1} passes/s)",
