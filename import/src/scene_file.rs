@@ -1060,6 +1060,12 @@ impl Builder<'_> {
         match &*model {
             ObjectModel::Cad(model) => {
                 let mut model = (**model).clone();
+                if material.is_some() {
+                    // The object's material replaces the model's own: listed, they would show
+                    // (three "default"s) and be saved, but shade nothing.
+                    let sh = &mut model.shading;
+                    (sh.materials, sh.slots, sh.variants) = (Vec::new(), Vec::new(), Vec::new());
+                }
                 for p in model.geometry_mut().patches.iter_mut() {
                     p.patch = xf.patch(&p.patch);
                 }

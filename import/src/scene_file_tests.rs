@@ -308,6 +308,26 @@ fn iges_objects_are_exact_unless_the_scene_asks_for_bicubics() {
 }
 
 #[test]
+fn an_iges_object_given_a_material_brings_none_of_its_own() {
+    let knob = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/occ/knob.igs"))
+        .expect("the knob model");
+    let names = |scene: &str, test: &str| {
+        let dir = fixture(test, &[("knob.igs", &knob), ("scene.toml", scene)]);
+        let s = load_scene(&dir).expect("loads").scene;
+        assert!(s.patches.iter().all(|p| (s.shading.material_index(p.material) as usize) < s.shading.materials.len()));
+        (s.shading.materials.iter().map(|m| m.name.clone()).collect::<Vec<_>>(), s)
+    };
+    let (own, _) = names("[[object]]\nfile = \"knob.igs\"\n", "iges-own-materials");
+    assert!(own.len() >= 2, "the scene's default and the model's own: {own:?}");
+    let scene = "[[material]]\nname = \"red\"\ndiffuse = [0.8, 0.1, 0.1]\n\n\
+                 [[object]]\nfile = \"knob.igs\"\nmaterial = \"red\"\n\n\
+                 [[object]]\nfile = \"knob.igs\"\nmaterial = \"red\"\n";
+    let (given, s) = names(scene, "iges-given-material");
+    assert_eq!(given, ["default", "red"], "no unused \"default\" of each copy");
+    assert!(s.patches.iter().all(|p| s.shading.materials[s.shading.material_index(p.material) as usize].name == "red"));
+}
+
+#[test]
 fn a_saved_scene_reads_back_to_the_scene_as_edited() {
     use renderer::scene::ClipPlane;
     let variant = "[[variant]]\nname = \"gold\"\n[[variant.material]]\nname = \"red\"\nkind = \"mirror\"\n";
