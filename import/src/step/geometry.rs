@@ -71,6 +71,13 @@ impl Curve {
             }
             Curve::Nurbs(c) => {
                 let [lo, hi] = c.domain();
+                // Edges mostly end where their curves do.
+                let near = 1e-12 * (1.0 + p.length());
+                for t in [lo, hi] {
+                    if (c.eval3(t) - p).length() <= near {
+                        return t;
+                    }
+                }
                 let n = 16 * c.pts.len().max(4);
                 let mut best = lo;
                 let mut bd = f64::INFINITY;

@@ -669,4 +669,112 @@ mod tests {
             let _ = load(&b);
         }
     }
+    /// A square plate (one planar face, no pcurves) placed twice in an assembly, coloured red
+    /// by its face, in inches with angles in degrees.
+    const ASSEMBLY: &str = "ISO-10303-21;
+HEADER;
+FILE_SCHEMA(('AUTOMOTIVE_DESIGN'));
+ENDSEC;
+DATA;
+#1=CARTESIAN_POINT('',(0.,0.,0.));
+#2=DIRECTION('',(0.,0.,1.));
+#3=DIRECTION('',(1.,0.,0.));
+#4=AXIS2_PLACEMENT_3D('',#1,#2,#3);
+#5=PLANE('',#4);
+#10=CARTESIAN_POINT('',(0.,0.,0.));
+#11=CARTESIAN_POINT('',(2.,0.,0.));
+#12=CARTESIAN_POINT('',(2.,1.,0.));
+#13=CARTESIAN_POINT('',(0.,1.,0.));
+#14=VERTEX_POINT('',#10);
+#15=VERTEX_POINT('',#11);
+#16=VERTEX_POINT('',#12);
+#17=VERTEX_POINT('',#13);
+#20=DIRECTION('',(1.,0.,0.));
+#21=DIRECTION('',(0.,1.,0.));
+#22=VECTOR('',#20,1.);
+#23=VECTOR('',#21,1.);
+#24=LINE('',#10,#22);
+#25=LINE('',#11,#23);
+#26=LINE('',#13,#22);
+#27=LINE('',#10,#23);
+#30=EDGE_CURVE('',#14,#15,#24,.T.);
+#31=EDGE_CURVE('',#15,#16,#25,.T.);
+#32=EDGE_CURVE('',#17,#16,#26,.T.);
+#33=EDGE_CURVE('',#14,#17,#27,.T.);
+#34=ORIENTED_EDGE('',*,*,#30,.T.);
+#35=ORIENTED_EDGE('',*,*,#31,.T.);
+#36=ORIENTED_EDGE('',*,*,#32,.F.);
+#37=ORIENTED_EDGE('',*,*,#33,.F.);
+#38=EDGE_LOOP('',(#34,#35,#36,#37));
+#39=FACE_OUTER_BOUND('',#38,.T.);
+#40=ADVANCED_FACE('plate face',(#39),#5,.T.);
+#41=OPEN_SHELL('',(#40));
+#42=SHELL_BASED_SURFACE_MODEL('',(#41));
+#50=( LENGTH_UNIT() NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) );
+#51=LENGTH_MEASURE_WITH_UNIT(LENGTH_MEASURE(25.4),#50);
+#52=DIMENSIONAL_EXPONENTS(1.,0.,0.,0.,0.,0.,0.);
+#53=( CONVERSION_BASED_UNIT('INCH',#51) LENGTH_UNIT() NAMED_UNIT(#52) );
+#54=( NAMED_UNIT(*) PLANE_ANGLE_UNIT() SI_UNIT($,.RADIAN.) );
+#55=PLANE_ANGLE_MEASURE_WITH_UNIT(PLANE_ANGLE_MEASURE(0.0174532925199433),#54);
+#56=( CONVERSION_BASED_UNIT('DEGREE',#55) NAMED_UNIT(#52) PLANE_ANGLE_UNIT() );
+#57=( GEOMETRIC_REPRESENTATION_CONTEXT(3) GLOBAL_UNIT_ASSIGNED_CONTEXT((#53,#56)) REPRESENTATION_CONTEXT('','') );
+#60=MANIFOLD_SURFACE_SHAPE_REPRESENTATION('plate',(#42,#4),#57);
+#61=SHAPE_REPRESENTATION('assembly',(#4),#57);
+#70=CARTESIAN_POINT('',(10.,0.,0.));
+#71=AXIS2_PLACEMENT_3D('',#70,#2,#21);
+#72=ITEM_DEFINED_TRANSFORMATION('','',#4,#71);
+#73=( REPRESENTATION_RELATIONSHIP('','',#60,#61) REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION(#72) SHAPE_REPRESENTATION_RELATIONSHIP() );
+#74=ITEM_DEFINED_TRANSFORMATION('','',#4,#4);
+#75=( REPRESENTATION_RELATIONSHIP('','',#60,#61) REPRESENTATION_RELATIONSHIP_WITH_TRANSFORMATION(#74) SHAPE_REPRESENTATION_RELATIONSHIP() );
+#80=PRODUCT('plate','Plate','',(#81));
+#81=PRODUCT_CONTEXT('',#82,'mechanical');
+#82=APPLICATION_CONTEXT('');
+#83=PRODUCT_DEFINITION_FORMATION('','',#80);
+#84=PRODUCT_DEFINITION('design','',#83,#85);
+#85=PRODUCT_DEFINITION_CONTEXT('part definition',#82,'design');
+#86=PRODUCT_DEFINITION_SHAPE('','',#84);
+#87=SHAPE_DEFINITION_REPRESENTATION(#86,#60);
+#90=COLOUR_RGB('',1.,0.,0.);
+#91=FILL_AREA_STYLE_COLOUR('',#90);
+#92=FILL_AREA_STYLE('',(#91));
+#93=SURFACE_STYLE_FILL_AREA(#92);
+#94=SURFACE_SIDE_STYLE('',(#93));
+#95=SURFACE_STYLE_USAGE(.BOTH.,#94);
+#96=PRESENTATION_STYLE_ASSIGNMENT((#95));
+#97=STYLED_ITEM('color',(#96),#40);
+ENDSEC;
+END-ISO-10303-21;
+";
+
+    #[test]
+    fn an_assembly_places_each_instance_with_its_name_colour_and_unit() {
+        let r = load(ASSEMBLY.as_bytes()).expect("loads");
+        assert_eq!((r.report.faces, r.report.parts, r.report.colours), (2, 2, 1), "{}", r.report);
+        assert_eq!(r.report.units, "inch");
+        assert_eq!(r.scene.parts.iter().map(|p| p.name.as_str()).collect::<Vec<_>>(), ["Plate", "Plate"]);
+        // The second placement: moved by 10 along x and turned 90 degrees about z.
+        let b = |k: usize| {
+            let range = r.scene.parts[k].patches[0].clone();
+            let p = &r.scene.patches[range.start as usize].patch;
+            (p.eval(0.5, 0.5), r.scene.patches[range.start as usize].material)
+        };
+        let (mut centres, mut mats) = (Vec::new(), Vec::new());
+        for k in 0..2 {
+            let (c, m) = b(k);
+            centres.push(c);
+            mats.push(m);
+        }
+        assert!(mats.iter().all(|&m| m == 1), "{mats:?}");
+        assert!(r.scene.shading.materials[1].name.contains("1.00 0.00 0.00"));
+        // Each plate's trims bound it exactly: the loop is the plate's outline in (u, v).
+        let t = &r.scene.trim_surfaces[0];
+        assert_eq!(t.loops.len(), 1);
+        let corners: Vec<glam::DVec2> = t.loops[0].segments.iter().map(|s| s.start()).collect();
+        assert_eq!(
+            corners,
+            [glam::DVec2::ZERO, glam::DVec2::new(2.0, 0.0), glam::DVec2::new(2.0, 1.0), glam::DVec2::new(0.0, 1.0)]
+        );
+        let moved = centres.iter().any(|c| c.x > 5.0);
+        assert!(moved && centres.iter().any(|c| c.x < 5.0), "{centres:?}");
+    }
 }

@@ -1,7 +1,8 @@
 //! The `import` group: IGES conversion time, patches and measured error against the
 //! tolerance (1e-2 to 1e-5 of the model's diagonal), the trade-off `--tolerance` offers; peak
-//! memory of a whole `freeform import` process for the largest file; and the time to open the
-//! converted model from the cache.
+//! memory of a whole `freeform import` process for the largest file; the time to open the
+//! converted model from the cache; and STEP load time and memory beside IGES (each OCC model
+//! in both forms, and the shared STEP files).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -118,6 +119,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         });
     }
     let _ = std::fs::remove_dir_all(&dir);
+    let step_md = step_beside_iges(rep, quick)?;
     let big_md = if quick { String::new() } else { big_scene(rep, out)? };
     plot(
         &out.join("import_error_vs_patches.png"),
@@ -132,10 +134,78 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             "Each model converted at each tolerance (relative to its bounding-box diagonal); the error is measured \
              (every output patch sampled on a 9 x 9 grid against its source surface), never estimated. Peak memory \
              is that of a whole `freeform import --no-cache` process. Plot: `import_error_vs_patches.png`.\n\n{md}\n\
-             Opening a converted model from the cache (default tolerance 1e-4):\n\n{cache_md}\n{big_md}"
+             Opening a converted model from the cache (default tolerance 1e-4):\n\n{cache_md}\n{step_md}\n{big_md}"
         ),
     );
     Ok(())
+}
+
+/// The STEP files measured beside their IGES form (OCC models: `NAME.igs` and `NAME.stp.gz`),
+/// then the STEP files that have no IGES form.
+fn step_files() -> (Vec<(PathBuf, PathBuf)>, Vec<PathBuf>) {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models");
+    let pairs = ["bottle", "bracket", "carbody", "holeplate", "knob"]
+        .iter()
+        .map(|n| (root.join(format!("occ/{n}.igs")), root.join(format!("occ/{n}.stp.gz"))))
+        .collect();
+    let alone = ["splinecage.stp", "linkrods.step.gz", "Ventilator.stp.gz", "race_car_nose.stp.gz"]
+        .iter()
+        .map(|n| root.join("step").join(n))
+        .collect();
+    (pairs, alone)
+}
+
+/// Exact conversion (no cache) of each file: load seconds in this process and the peak memory
+/// of a whole `freeform import --no-cache` process; the rows and the table.
+fn step_beside_iges(rep: &mut Report, quick: bool) -> anyhow::Result<String> {
+    let mut md = String::from(
+        "STEP beside IGES: each OCC model in both forms (the STEP form written by OpenCASCADE from the IGES), \
+         then the shared STEP files; exact conversion, no cache. Load: parse, faces, trims and conversion in this \
+         process (best of 3); peak: a whole `freeform import --no-cache` process.\n\n\
+         | model | format | faces | patches | trim segments | load s | peak MB (process) |\n|---|---|---:|---:|---:|---:|---:|\n",
+    );
+    let (pairs, alone) = step_files();
+    let mut files: Vec<PathBuf> = pairs.into_iter().flat_map(|(i, s)| [i, s]).collect();
+    files.extend(alone);
+    if quick {
+        files.truncate(2);
+    }
+    for file in files {
+        let name = file.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned());
+        let step = import::FileKind::of(&file) == import::FileKind::Step;
+        let mut best = f64::INFINITY;
+        let mut report = None;
+        for _ in 0..if quick { 1 } else { 3 } {
+            let t0 = Instant::now();
+            let l = import::load_with(&file, &LoadOptions::default())
+                .with_context(|| format!("bench model {}", file.display()))?;
+            best = best.min(t0.elapsed().as_secs_f64());
+            report = l.report;
+        }
+        let r = report.context("a conversion report")?;
+        let peak = if quick { None } else { peak_memory(&file, 1e-4) };
+        let faces = if step { r.faces } else { r.nurbs_surfaces };
+        md.push_str(&format!(
+            "| {name} | {} | {faces} | {} | {} | {best:.3} | {} |\n",
+            if step { "STEP" } else { "IGES" },
+            r.patches,
+            r.trim_segments,
+            peak.map_or_else(String::new, |m| format!("{m:.1}"))
+        ));
+        rep.rows.push(Row {
+            group: "import".into(),
+            scene: name,
+            method: if step { "load STEP".into() } else { "load IGES".into() },
+            setting: "exact".into(),
+            build_s: Some(best),
+            memory_bytes: peak.map(|m| (m * 1024.0 * 1024.0) as usize),
+            primitives: Some(r.patches),
+            max_error: Some(r.max_error / r.diagonal.max(1e-300)),
+            rms_error: Some(r.rms_error / r.diagonal.max(1e-300)),
+            ..Row::default()
+        });
+    }
+    Ok(md)
 }
 
 /// Impellers placed by the scene file [`big_scene`] writes (75 x 4,690 = 351,750 patches).
