@@ -14,7 +14,7 @@ use super::{Workbench, log};
 /// The files each kind lists (lower case; patch text is `.txt`).
 pub fn extensions(kind: DialogKind) -> &'static [&'static str] {
     match kind {
-        DialogKind::Open => &["igs", "iges", "toml", "obj", "ffmodel", "txt", "bez", "hdr", "exr"],
+        DialogKind::Open => &["igs", "iges", "stp", "step", "toml", "obj", "ffmodel", "txt", "bez", "hdr", "exr"],
         DialogKind::Environment => &["hdr", "exr"],
         DialogKind::Screenshot => &["png", "exr"],
         DialogKind::SaveScene => &["toml"],
