@@ -415,12 +415,13 @@ impl TraceScene {
     /// A ray from farther than [`FAR`] diagonals restarts a diagonal before the scene
     /// ([`Ray::advanced`]); returns the ray to trace and the shift to add to its hits' `t`.
     fn near(&self, ray: &Ray) -> (Ray, f64) {
-        let (c, diag) = (self.bounds.center(), self.bounds.diagonal());
+        // Squared lengths: most rays start near, and need no square root.
+        let (c, diag2) = (self.bounds.center(), self.bounds.extent().length_squared());
         let dd = ray.dir.length_squared();
-        if !((ray.origin - c).length_squared() > (FAR * diag).powi(2)) || !(dd > 0.0) {
+        if !((ray.origin - c).length_squared() > FAR * FAR * diag2) || !(dd > 0.0) {
             return (*ray, 0.0);
         }
-        let s = (c - ray.origin).dot(ray.dir) / dd - diag / dd.sqrt();
+        let s = (c - ray.origin).dot(ray.dir) / dd - self.bounds.diagonal() / dd.sqrt();
         if s > ray.t_min { (ray.advanced(s), s) } else { (*ray, 0.0) }
     }
 

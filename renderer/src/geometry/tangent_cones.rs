@@ -31,16 +31,22 @@ pub fn separate(deg: [usize; 2], cp: &[DVec4]) -> bool {
     if cp.len() != s * (n + 1) || cp.iter().any(|h| !(h.w > 0.0)) {
         return false;
     }
-    let mut pts = [DVec2::ZERO; MAX_NET];
-    if cp.len() > MAX_NET {
-        return false;
-    }
+    // The points on the stack up to a fillet's 45 (zeroing a larger array cost 7 % of the
+    // car body's random rays), on the heap beyond.
+    let (mut stack, mut heap) = ([DVec2::ZERO; STACK_NET], Vec::new());
+    let pts: &mut [DVec2] = if cp.len() <= STACK_NET {
+        &mut stack[..cp.len()]
+    } else {
+        heap.resize(cp.len(), DVec2::ZERO);
+        &mut heap
+    };
     for (q, h) in pts.iter_mut().zip(cp) {
         *q = DVec2::new(h.x, h.y) / h.w;
     }
+    let pts = &*pts;
     // `u`: rows `i` (fixed `i`, `j` running) step to rows `i + 1`; `v` the transpose.
-    let u = Net { pts: &pts, w: cp, stride: [1, s], len: [m, n] };
-    let v = Net { pts: &pts, w: cp, stride: [s, 1], len: [n, m] };
+    let u = Net { pts, w: cp, stride: [1, s], len: [m, n] };
+    let v = Net { pts, w: cp, stride: [s, 1], len: [n, m] };
     let (Some((ulo, uhi)), Some((vlo, vhi))) = (u.tangent_cone(), v.tangent_cone()) else {
         return false;
     };
@@ -59,8 +65,9 @@ pub fn separate(deg: [usize; 2], cp: &[DVec4]) -> bool {
     true
 }
 
-/// Nets up to this many control points are tested (a fillet of degree 2 x 14 has 45).
-const MAX_NET: usize = 256;
+/// Nets up to this many control points are held on the stack (a fillet of degree 2 x 14 has
+/// 45).
+const STACK_NET: usize = 48;
 
 /// A net's points read along one parameter direction: `at(i, j)` steps `i` along it
 /// (`0..=len[0]`) and `j` across (`0..=len[1]`).
