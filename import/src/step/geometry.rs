@@ -724,3 +724,61 @@ mod tests {
         }
     }
 }
+
+#[cfg(test)]
+mod map_tests {
+    use super::*;
+    use crate::step::part21;
+
+    /// Each analytic surface, at the file's `(u, v)` mapped by its [`StMap`], is the surface
+    /// ISO 10303-42 defines there (so trims in the file's parameters land where they should).
+    #[test]
+    fn analytic_surfaces_at_the_files_parameters() {
+        let text = "ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(1.,2.,3.));\n#2=DIRECTION('',(0.,0.6,0.8));\n\
+            #3=DIRECTION('',(1.,0.,0.));\n#4=AXIS2_PLACEMENT_3D('',#1,#2,#3);\n#5=CYLINDRICAL_SURFACE('',#4,2.);\n\
+            #6=CONICAL_SURFACE('',#4,2.,0.3);\n#7=SPHERICAL_SURFACE('',#4,2.);\n#8=TOROIDAL_SURFACE('',#4,5.,2.);\n\
+            #9=PLANE('',#4);\nENDSEC;\nEND-ISO-10303-21;\n";
+        let x = part21::parse(text.as_bytes()).expect("parses");
+        let m = Model { x: &x, angle: 1.0 };
+        let f = m.frame(4, 1).expect("frame");
+        let (o, ex, ey, ez) = (f.o, f.x, f.y, f.z);
+        type Want = fn(DVec3, DVec3, DVec3, DVec3, f64, f64) -> DVec3;
+        let cases: [(u64, Want); 5] = [
+            (5, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * 2.0 + z * v),
+            (6, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (2.0 + v * 0.3f64.tan()) + z * v),
+            (7, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (2.0 * v.cos()) + z * (2.0 * v.sin())),
+            (8, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (5.0 + 2.0 * v.cos()) + z * (2.0 * v.sin())),
+            (9, |o, x, y, _, u, v| o + x * u + y * v),
+        ];
+        let uv = [DVec2::new(-0.5, -1.2), DVec2::new(4.0, 1.3)];
+        for (id, want) in cases {
+            let s = m.surface(id, 1, &uv).expect("surface");
+            let mut out = Vec::new();
+            let mut stats = crate::iges::convert::ConvertStats::default();
+            s.surface.to_patches(crate::iges::Conversion::Exact, 1e-6, &mut out, &mut stats).expect("patches");
+            for k in 0..=10 {
+                for j in 0..=10 {
+                    let q = DVec2::new(-0.5 + 4.5 * k as f64 / 10.0, -1.2 + 2.5 * j as f64 / 10.0);
+                    let st = s.map.apply(q);
+                    let got = s.surface.eval(st.x, st.y);
+                    let w = want(o, ex, ey, ez, q.x, q.y);
+                    assert!((got - w).length() < 1e-12, "#{id} {}: at {q} {got} != {w}", s.kind);
+                    // And the exact patches cover it there.
+                    let c = out
+                        .iter()
+                        .find(|c| {
+                            st.x >= c.s[0] - 1e-12
+                                && st.x <= c.s[1] + 1e-12
+                                && st.y >= c.t[0] - 1e-12
+                                && st.y <= c.t[1] + 1e-12
+                        })
+                        .expect("a patch covers the point");
+                    let local = renderer::trim::PatchTrim { patch: 0, surface: 0, s: c.s, t: c.t, angular: c.angular }
+                        .unmap(st);
+                    let p = c.patch.eval(local.x, local.y);
+                    assert!((p - w).length() < 1e-11, "#{id} {}: patch at {q}: {p} != {w}", s.kind);
+                }
+            }
+        }
+    }
+}
