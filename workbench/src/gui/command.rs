@@ -391,7 +391,7 @@ impl Workbench {
             Inspect::SetBtfScheme(scheme) => {
                 let btf = self.btf_index.min(self.scene.shading.btfs.len().saturating_sub(1)) as u32;
                 let n = self.doc.set_btf_scheme(btf, scheme);
-                self.status = format!("{n} material(s) of BTF {btf} shaded with {}", scheme.name());
+                self.status = format!("{} of BTF {btf} shaded with {}", super::count(n, "material"), scheme.name());
                 ch.shading |= n > 0;
             }
             Inspect::SetEnvironmentRotation(r) => {

@@ -303,19 +303,13 @@ impl Workbench {
                 self.settings.add_recent(&path);
                 let (warnings, scene) = (&doc.warnings, &doc.base);
                 let n = warnings.len();
-                let count =
-                    |n: usize, one: &str, many: &str| if n == 1 { format!("1 {one}") } else { format!("{n} {many}") };
                 self.status = format!(
                     "{}: {}, {}, {}{}",
                     path.display(),
-                    count(scene.patches.len(), "patch", "patches"),
-                    count(scene.triangles.len(), "triangle", "triangles"),
-                    count(scene.parts.len().max(1), "part", "parts"),
-                    match n {
-                        0 => String::new(),
-                        1 => "; 1 warning (see the scene panel)".into(),
-                        n => format!("; {n} warnings (see the scene panel)"),
-                    }
+                    count(scene.patches.len(), "patch"),
+                    count(scene.triangles.len(), "triangle"),
+                    count(scene.parts.len().max(1), "part"),
+                    if n == 0 { String::new() } else { format!("; {} (see the scene panel)", count(n, "warning")) }
                 );
                 if let Some(w) = warnings.first() {
                     self.status.push_str(&format!("; {w}"));
@@ -354,8 +348,8 @@ impl Workbench {
                 // Shading as it is now: edits made while the job ran are kept.
                 self.doc.shade(&mut scene);
                 self.set_scene(Arc::new(*scene), Arc::new(trace));
-                self.status =
-                    format!("{} patches, {} triangles in view", self.scene.patches.len(), self.scene.triangles.len());
+                let (np, nt) = (self.scene.patches.len(), self.scene.triangles.len());
+                self.status = format!("{}, {} in view", count(np, "patch"), count(nt, "triangle"));
             }
         }
         // The log on stderr: what was opened or went wrong (the smoke test waits for it).
@@ -629,7 +623,7 @@ impl Workbench {
                     if !self.doc.warnings.is_empty() {
                         ui.separator();
                         let n = self.doc.warnings.len();
-                        let title = if n == 1 { "1 warning".to_string() } else { format!("{n} warnings") };
+                        let title = count(n, "warning");
                         egui::CollapsingHeader::new(title).show(ui, |ui| {
                             for w in self.doc.warnings.iter().take(200) {
                                 ui.label(w);
@@ -688,6 +682,15 @@ impl Workbench {
     }
 }
 
+/// `n` things: "1 patch", "2 patches", "0 triangles" (the plurals the workbench uses).
+pub fn count(n: usize, one: &str) -> String {
+    match (n, one) {
+        (1, _) => format!("1 {one}"),
+        (_, "patch") => format!("{n} patches"),
+        _ => format!("{n} {one}s"),
+    }
+}
+
 /// A line of the log on stderr (the smoke test waits for them).
 pub fn log(line: &str) {
     eprintln!("freeform: {line}");
@@ -698,4 +701,16 @@ fn fold_button(ui: &mut Ui, text: &str, hint: &str) -> bool {
     let r = ui.add(egui::Button::new(text).small()).on_hover_text(hint);
     r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, hint));
     r.clicked()
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn counts_are_singular_for_one() {
+        assert_eq!(super::count(1, "part"), "1 part");
+        assert_eq!(super::count(0, "part"), "0 parts");
+        assert_eq!(super::count(1, "patch"), "1 patch");
+        assert_eq!(super::count(32, "patch"), "32 patches");
+        assert_eq!(super::count(2, "triangle"), "2 triangles");
+    }
 }

@@ -31,11 +31,12 @@ pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds:
             if name.on_hover_text("select: outlined in the viewport, moved below").clicked() {
                 out.push(AppCommand::SelectPart(if selected == Some(k) { None } else { Some(k) }));
             }
-            let (np, nt) = (count(&p.part.patches), count(&p.part.triangles));
+            let (np, nt) = (total(&p.part.patches), total(&p.part.triangles));
+            let (patches, triangles) = (super::count(np as usize, "patch"), super::count(nt as usize, "triangle"));
             ui.weak(match (np, nt) {
-                (_, 0) => format!("{np} patches"),
-                (0, _) => format!("{nt} triangles"),
-                _ => format!("{np} patches, {nt} triangles"),
+                (_, 0) => patches,
+                (0, _) => triangles,
+                _ => format!("{patches}, {triangles}"),
             });
         });
     }
@@ -114,7 +115,7 @@ pub fn scene_panel(ui: &mut Ui, doc: &Document, selected: Option<usize>, bounds:
     out
 }
 
-fn count(rs: &[std::ops::Range<u32>]) -> u32 {
+fn total(rs: &[std::ops::Range<u32>]) -> u32 {
     rs.iter().map(|r| r.end.saturating_sub(r.start)).sum()
 }
 
