@@ -121,6 +121,8 @@ impl Curve {
         match self {
             Curve::Line { .. } => segs.push(TrimSegment::line(self.eval(a).truncate(), self.eval(b).truncate())),
             Curve::Conic { f, a: ra, b: rb } => {
+                // At most one turn (a file's absurd trimming range cannot make millions of arcs).
+                let b = b.min(a + TAU);
                 let n = ((b - a) / FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
                 let map = |q: DVec2| (f.o + f.x * (ra * q.x) + f.y * (rb * q.y)).truncate();
                 for k in 0..n {

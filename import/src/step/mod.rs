@@ -198,6 +198,10 @@ fn product_names(m: &Model) -> HashMap<u64, String> {
     out
 }
 
+/// The most placed instances read (a file that places a shape twice in a shape placed twice,
+/// 32 levels deep, would otherwise ask for 2^32).
+const MAX_PLACEMENTS: usize = 100_000;
+
 /// Every placed instance of every shape representation with geometry, from the roots down.
 fn placements(m: &Model, warn: &mut dyn FnMut(usize, String)) -> Vec<Placed> {
     let l = links(m, warn);
@@ -266,7 +270,14 @@ fn placements(m: &Model, warn: &mut dyn FnMut(usize, String)) -> Vec<Placed> {
     let mut stack: Vec<(u64, DAffine3, usize, String)> =
         groups.iter().filter(|g| !is_child.contains(g)).map(|&g| (g, DAffine3::IDENTITY, 0, String::new())).collect();
     stack.reverse();
+    let mut visited = 0usize;
     while let Some((g, xf, depth, _)) = stack.pop() {
+        visited += 1;
+        if visited > MAX_PLACEMENTS {
+            let line = m.x.get(g).map_or(1, |i| i.line);
+            warn(line, format!("more than {MAX_PLACEMENTS} placed instances; the rest are left out"));
+            break;
+        }
         if depth > 32 {
             warn(
                 m.x.get(g).map_or(1, |i| i.line),
@@ -479,6 +490,10 @@ pub fn parse_step_with(
                 report.failed += 1;
                 warn(err.line, &format!("{}; its faces are left out", err.text()));
             }
+        }
+        if faces.len() + list.len() > MAX_PLACEMENTS * 10 {
+            warn(1, &format!("more than {} placed faces; the rest are left out", MAX_PLACEMENTS * 10));
+            break;
         }
         for (f, within) in list {
             match m.face(f, 1, opts.tolerance) {
