@@ -35,6 +35,11 @@ fn near_tangent_rays_agree_with_the_closed_form() {
         }
         let closest = ts.intersect(&Ray::new(o, tangent));
         assert_eq!(closest.map(|h| h.t).is_some(), !expect.is_empty(), "ray {k}: closest-hit query");
+        // The closest-hit query finds the same root as the search for all of them, not a
+        // point Newton stopped at within its tolerance of the ray, short of the root.
+        if let (Some(c), Some(first)) = (closest, got.first()) {
+            assert!((c.t - first.t).abs() <= 1e-12 * (1.0 + first.t), "ray {k}: closest t {} vs {}", c.t, first.t);
+        }
     }
     assert!(checked > 15_000, "only {checked} rays checked");
 }

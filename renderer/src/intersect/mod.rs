@@ -173,8 +173,15 @@ pub fn intersect_subpatch<S: BezierSurface>(
                 return;
             }
             if let (Some(h), Query::Closest) = (hit, query) {
+                // Near a tangency a converged root may lie off the exact one along the ray by
+                // about `tol / cos`: the search looks that far past it too, and a root it finds
+                // there (the exact one) replaces Newton's.
+                let d = patch.eval_derivs(h.u, h.v);
+                let n = d.du.cross(d.dv);
+                let cos = n.dot(rp.dir).abs() * rp.inv_len / n.length();
+                let past = 4.0 * tol * rp.inv_len / cos;
                 let mut closer = None;
-                let range = (t_min, h.t);
+                let range = (t_min, if past.is_finite() { (h.t + past).min(t_max) } else { t_max });
                 subdivision::solve(
                     patch,
                     rp,
