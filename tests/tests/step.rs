@@ -138,3 +138,19 @@ fn occ_models_trace_the_same_as_step_and_iges() {
     eprintln!("{}", summary.join("\n"));
     assert!(failures.is_empty(), "{}\n{}", failures.join("\n"), summary.join("\n"));
 }
+
+#[test]
+fn fuzz_findings_load_or_fail_cleanly() {
+    // Inputs `cargo fuzz run step_parse` (import/fuzz) once made the reader exhaust memory
+    // (an out-of-memory finding of 2026-12-17, fixed by bounding a conic's trim range and the
+    // placed instances): each must now load or fail with an error, quickly and within memory.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/fuzz/step_parse");
+    let mut n = 0;
+    for entry in std::fs::read_dir(&dir).expect("data/fuzz/step_parse") {
+        let path = entry.expect("entry").path();
+        let bytes = std::fs::read(&path).expect("read");
+        let _ = import::step::parse_step(&bytes, &path, &Options::default());
+        n += 1;
+    }
+    assert!(n > 0);
+}
