@@ -221,9 +221,12 @@ impl FileKind {
             Some("stp" | "step" | "p21") => FileKind::Step,
             // A gzip-compressed STEP file (`.stp.gz`, `.step.gz`).
             Some("gz")
-                if path.file_stem().map(Path::new).and_then(|s| s.extension()).and_then(|e| e.to_str()).is_some_and(
-                    |e| matches!(e.to_ascii_lowercase().as_str(), "stp" | "step" | "p21"),
-                ) =>
+                if path
+                    .file_stem()
+                    .map(Path::new)
+                    .and_then(|s| s.extension())
+                    .and_then(|e| e.to_str())
+                    .is_some_and(|e| matches!(e.to_ascii_lowercase().as_str(), "stp" | "step" | "p21")) =>
             {
                 FileKind::Step
             }
@@ -238,6 +241,11 @@ impl FileKind {
     /// Trimmed CAD surfaces: IGES, STEP, or a model converted from one.
     pub fn is_cad(self) -> bool {
         matches!(self, FileKind::Iges | FileKind::Step | FileKind::Converted)
+    }
+
+    /// A CAD exchange file (IGES, STEP), converted on loading as the conversion options say.
+    pub fn is_exchange(self) -> bool {
+        matches!(self, FileKind::Iges | FileKind::Step)
     }
 
     pub fn is_environment(self) -> bool {

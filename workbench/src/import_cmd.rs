@@ -93,7 +93,7 @@ pub fn peak_memory_mb() -> Option<f64> {
 }
 
 pub fn run(a: &ImportArgs) -> anyhow::Result<()> {
-    if !matches!(import::FileKind::of(&a.file), import::FileKind::Iges | import::FileKind::Step) {
+    if !import::FileKind::of(&a.file).is_exchange() {
         bail!("{}: `freeform import` reads IGES (.igs, .iges) and STEP (.stp, .step) files", a.file.display());
     }
     let start = Instant::now();

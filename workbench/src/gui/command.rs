@@ -203,7 +203,7 @@ impl Workbench {
             Pending::Open(p) => self.open(p),
             Pending::DefaultScene => self.default_scene(),
             Pending::Reopen => {
-                if let Some(p) = self.doc.path.clone().filter(|p| import::FileKind::of(p) == import::FileKind::Iges) {
+                if let Some(p) = self.doc.path.clone().filter(|p| import::FileKind::of(p).is_exchange()) {
                     self.open(p);
                 }
             }

@@ -237,10 +237,9 @@ impl Document {
     ) -> Result<(), import::ImportError> {
         let source = match (&self.path, &self.scene_text) {
             (Some(path), Some(text)) => Source::Scene { text, path },
-            (Some(path), None) => Source::Model {
-                path,
-                bicubic: bicubic.filter(|_| import::FileKind::of(path) == import::FileKind::Iges),
-            },
+            (Some(path), None) => {
+                Source::Model { path, bicubic: bicubic.filter(|_| import::FileKind::of(path).is_exchange()) }
+            }
             (None, _) => Source::BuiltIn,
         };
         let parts: Vec<PartEdit> = (self.parts.iter().enumerate())
