@@ -300,7 +300,12 @@ impl ErrorSums {
 }
 
 /// The material of a file colour: one per distinct colour (`prefix rgb R G B`), 0 for none.
-pub(crate) fn colour_material(scene: &mut Scene, colours: &mut Vec<(DVec3, u32)>, c: Option<DVec3>, prefix: &str) -> u32 {
+pub(crate) fn colour_material(
+    scene: &mut Scene,
+    colours: &mut Vec<(DVec3, u32)>,
+    c: Option<DVec3>,
+    prefix: &str,
+) -> u32 {
     match c {
         None => 0,
         Some(c) => match colours.iter().find(|(k, _)| *k == c) {
@@ -308,7 +313,11 @@ pub(crate) fn colour_material(scene: &mut Scene, colours: &mut Vec<(DVec3, u32)>
             None => {
                 let m = scene.shading.materials.len() as u32;
                 let name = format!("{prefix} rgb {:.2} {:.2} {:.2}", c.x, c.y, c.z);
-                scene.shading.materials.push(Material { name, bsdf: Bsdf::default().map_diffuse(|_| c), texture: None });
+                scene.shading.materials.push(Material {
+                    name,
+                    bsdf: Bsdf::default().map_diffuse(|_| c),
+                    texture: None,
+                });
                 colours.push((c, m));
                 m
             }
@@ -406,10 +415,7 @@ pub(crate) fn emit_surface(
                 scene.geometry_mut().trim_surfaces.push(ts);
                 trimmed = true;
             }
-            Err(err) => warn(
-                err.line,
-                &format!("{}: trims left out: {}", j.label, err.text_within(j.within)),
-            ),
+            Err(err) => warn(err.line, &format!("{}: trims left out: {}", j.label, err.text_within(j.within))),
         }
     }
     for c in out {
@@ -417,9 +423,8 @@ pub(crate) fn emit_surface(
             for a in 0..9 {
                 let (u, v) = (a as f64 / 8.0, b as f64 / 8.0);
                 let st = c.st(u, v);
-                let e = (j.xf.transform_point3(c.patch.eval(u, v))
-                    - j.xf.transform_point3(j.surface.eval(st.x, st.y)))
-                .length();
+                let e = (j.xf.transform_point3(c.patch.eval(u, v)) - j.xf.transform_point3(j.surface.eval(st.x, st.y)))
+                    .length();
                 surface_error = surface_error.max(e);
                 acc.sum_sq += e * e;
                 acc.samples += 1;
