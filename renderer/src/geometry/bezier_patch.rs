@@ -33,9 +33,12 @@ impl Lerp for DVec3 {
 }
 
 impl Lerp for glam::DVec4 {
+    /// One 4-lane fused multiply-add (glam's f64 vectors are scalar code): de Casteljau on
+    /// rational nets is made of these.
     #[inline(always)]
     fn lerp_to(self, other: Self, t: f64) -> Self {
-        self.lerp(other, t)
+        let (a, b) = (wide::f64x4::from(self.to_array()), wide::f64x4::from(other.to_array()));
+        glam::DVec4::from_array((b - a).mul_add(wide::f64x4::splat(t), a).to_array())
     }
 }
 

@@ -66,6 +66,44 @@ fn project(h: DVec4) -> DVec3 {
     h.truncate() / h.w
 }
 
+/// `S` from the net (rows of `m + 1` points) and the bases along `u` and `v`.
+#[inline(always)]
+fn sum_point(cp: &[DVec4], m: usize, bu: &[f64], bv: &[f64]) -> DVec3 {
+    let mut h = f64x4::ZERO;
+    for (row, &b) in cp.chunks_exact(m + 1).zip(bv) {
+        let mut c = f64x4::ZERO;
+        for (p, &a) in row.iter().zip(bu) {
+            c = f64x4::from_array(p.to_array()).mul_add(f64x4::splat(a), c);
+        }
+        h = c.mul_add(f64x4::splat(b), h);
+    }
+    project(DVec4::from_array(h.to_array()))
+}
+
+/// `S`, `S_u`, `S_v` from the net (rows of `m + 1` points) and the bases along `u` and `v`:
+/// the homogeneous sums, each point one 4-lane fused multiply-add, then the quotient rule.
+#[inline(always)]
+fn sum_derivs(cp: &[DVec4], m: usize, bu: &[f64], du: &[f64], bv: &[f64], dv: &[f64]) -> SurfacePoint {
+    let zero = f64x4::ZERO;
+    let (mut h, mut hu, mut hv) = (zero, zero, zero);
+    for ((row, &b), &d) in cp.chunks_exact(m + 1).zip(bv).zip(dv) {
+        let (mut c, mut cu) = (zero, zero);
+        for ((p, &bi), &di) in row.iter().zip(bu).zip(du) {
+            let p = f64x4::from_array(p.to_array());
+            c = p.mul_add(f64x4::splat(bi), c);
+            cu = p.mul_add(f64x4::splat(di), cu);
+        }
+        h = c.mul_add(f64x4::splat(b), h);
+        hv = c.mul_add(f64x4::splat(d), hv);
+        hu = cu.mul_add(f64x4::splat(b), hu);
+    }
+    let (h, hu, hv) =
+        (DVec4::from_array(h.to_array()), DVec4::from_array(hu.to_array()), DVec4::from_array(hv.to_array()));
+    let p = project(h);
+    let iw = 1.0 / h.w;
+    SurfacePoint { p, du: (hu.truncate() - p * hu.w) * iw, dv: (hv.truncate() - p * hv.w) * iw }
+}
+
 impl RationalPatch {
     /// Checks degree, count, weights and finiteness.
     pub fn new(deg: [usize; 2], cp: Vec<DVec4>) -> Result<Self, RationalPatchError> {
@@ -138,31 +176,13 @@ impl RationalPatch {
         }
     }
 
-    /// Unrolled for a fixed degree, each homogeneous point one 4-lane fused multiply-add.
+    /// Unrolled for a fixed degree.
     #[inline(always)]
     pub(crate) fn eval_derivs_fixed<const M: usize, const NV: usize>(cp: &[DVec4], u: f64, v: f64) -> SurfacePoint {
         let (mut bu, mut du, mut bv, mut dv) = ([0.0; 4], [0.0; 4], [0.0; 4], [0.0; 4]);
         bernstein_derivs(M, u, &mut bu, &mut du);
         bernstein_derivs(NV, v, &mut bv, &mut dv);
-        let cp = &cp[..(M + 1) * (NV + 1)];
-        let zero = f64x4::ZERO;
-        let (mut h, mut hu, mut hv) = (zero, zero, zero);
-        for j in 0..=NV {
-            let (mut c, mut cu) = (zero, zero);
-            for i in 0..=M {
-                let p = f64x4::from_array(cp[i + (M + 1) * j].to_array());
-                c = p.mul_add(f64x4::splat(bu[i]), c);
-                cu = p.mul_add(f64x4::splat(du[i]), cu);
-            }
-            h = c.mul_add(f64x4::splat(bv[j]), h);
-            hv = c.mul_add(f64x4::splat(dv[j]), hv);
-            hu = cu.mul_add(f64x4::splat(bv[j]), hu);
-        }
-        let (h, hu, hv) =
-            (DVec4::from_array(h.to_array()), DVec4::from_array(hu.to_array()), DVec4::from_array(hv.to_array()));
-        let p = project(h);
-        let iw = 1.0 / h.w;
-        SurfacePoint { p, du: (hu.truncate() - p * hu.w) * iw, dv: (hv.truncate() - p * hv.w) * iw }
+        sum_derivs(&cp[..(M + 1) * (NV + 1)], M, &bu, &du, &bv, &dv)
     }
 
     #[inline]
@@ -171,20 +191,7 @@ impl RationalPatch {
         let (mut bu, mut du, mut bv, mut dv) = ([0.0; K], [0.0; K], [0.0; K], [0.0; K]);
         bernstein_derivs(m, u, &mut bu, &mut du);
         bernstein_derivs(n, v, &mut bv, &mut dv);
-        let (mut h, mut hu, mut hv) = (DVec4::ZERO, DVec4::ZERO, DVec4::ZERO);
-        for (j, row) in self.cp.chunks_exact(m + 1).enumerate() {
-            let (mut c, mut cu) = (DVec4::ZERO, DVec4::ZERO);
-            for ((p, &b), &d) in row.iter().zip(&bu).zip(&du) {
-                c += *p * b;
-                cu += *p * d;
-            }
-            h += c * bv[j];
-            hv += c * dv[j];
-            hu += cu * bv[j];
-        }
-        let p = project(h);
-        let iw = 1.0 / h.w;
-        SurfacePoint { p, du: (hu.truncate() - p * hu.w) * iw, dv: (hv.truncate() - p * hv.w) * iw }
+        sum_derivs(&self.cp, m, &bu, &du, &bv, &dv)
     }
 
     #[inline]
@@ -197,16 +204,7 @@ impl RationalPatch {
         let (mut bu, mut bv) = ([0.0; 4], [0.0; 4]);
         bernstein(M, u, &mut bu);
         bernstein(NV, v, &mut bv);
-        let cp = &cp[..(M + 1) * (NV + 1)];
-        let mut h = f64x4::ZERO;
-        for j in 0..=NV {
-            let mut c = f64x4::ZERO;
-            for i in 0..=M {
-                c = f64x4::from_array(cp[i + (M + 1) * j].to_array()).mul_add(f64x4::splat(bu[i]), c);
-            }
-            h = c.mul_add(f64x4::splat(bv[j]), h);
-        }
-        project(DVec4::from_array(h.to_array()))
+        sum_point(&cp[..(M + 1) * (NV + 1)], M, &bu, &bv)
     }
 
     #[inline]
@@ -224,15 +222,7 @@ impl RationalPatch {
         let (mut bu, mut bv) = ([0.0; K], [0.0; K]);
         bernstein(m, u, &mut bu);
         bernstein(n, v, &mut bv);
-        let mut h = DVec4::ZERO;
-        for (row, &b) in self.cp.chunks_exact(m + 1).zip(&bv) {
-            let mut c = DVec4::ZERO;
-            for (p, &a) in row.iter().zip(&bu) {
-                c += *p * a;
-            }
-            h += c * b;
-        }
-        project(h)
+        sum_point(&self.cp, m, &bu, &bv)
     }
 
     /// The unit normal `Su x Sv`; where the surface is degenerate (a pole, a collapsed edge),
