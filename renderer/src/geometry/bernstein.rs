@@ -110,6 +110,27 @@ pub fn restrict_grid<P: Lerp>(grid: &mut [P], deg: [usize; 2], u0: f64, u1: f64,
     }
 }
 
+/// Both halves at `t` of the tensor-product Bézier grid of degree `deg` (as in
+/// [`restrict_grid`]), along `u` if `along_u` else along `v`: one de Casteljau pass per line
+/// gives both (a restriction to each half would take two).
+pub fn split_grid<P: Lerp>(grid: &[P], deg: [usize; 2], t: f64, along_u: bool) -> (Vec<P>, Vec<P>) {
+    let [m, n] = deg;
+    let (mut left, mut right) = (grid.to_vec(), grid.to_vec());
+    let (lines, len, stride, step) = if along_u { (n + 1, m, 1, m + 1) } else { (m + 1, n, m + 1, 1) };
+    for l in 0..lines {
+        let at = |i: usize| l * step + i * stride;
+        // Level k of the triangle overwrites right[..=len - k]; its first point is the left
+        // half's k-th, its last the right half's.
+        for k in 1..=len {
+            for i in 0..=len - k {
+                right[at(i)] = right[at(i)].lerp_to(right[at(i + 1)], t);
+            }
+            left[at(k)] = right[at(0)];
+        }
+    }
+    (left, right)
+}
+
 /// Whether the coefficients of a Bézier polynomial have one sign, not all zero: then the
 /// polynomial has that sign wherever it is nonzero.
 pub fn one_sign(coefficients: impl IntoIterator<Item = f64>) -> bool {

@@ -11,7 +11,7 @@
 use glam::{DVec3, DVec4};
 use wide::f64x4;
 
-use crate::geometry::bernstein::{bernstein, bernstein_derivs, one_sign, restrict_grid};
+use crate::geometry::bernstein::{bernstein, bernstein_derivs, one_sign, restrict_grid, split_grid};
 use crate::geometry::bezier_patch::SurfacePoint;
 use crate::math::Aabb;
 
@@ -239,11 +239,16 @@ impl RationalPatch {
     }
 
     pub fn split_u(&self, t: f64) -> (RationalPatch, RationalPatch) {
-        (self.restrict(0.0, t, 0.0, 1.0), self.restrict(t, 1.0, 0.0, 1.0))
+        self.split(t, true)
     }
 
     pub fn split_v(&self, t: f64) -> (RationalPatch, RationalPatch) {
-        (self.restrict(0.0, 1.0, 0.0, t), self.restrict(0.0, 1.0, t, 1.0))
+        self.split(t, false)
+    }
+
+    fn split(&self, t: f64, along_u: bool) -> (RationalPatch, RationalPatch) {
+        let (a, b) = split_grid(&self.cp, self.deg, t, along_u);
+        (RationalPatch { deg: self.deg, cp: a }, RationalPatch { deg: self.deg, cp: b })
     }
 
     /// The corners `S(0, 0), S(1, 0), S(1, 1), S(0, 1)` (interpolated by the net).
@@ -511,6 +516,27 @@ mod tests {
             assert!((r.eval(s, t) - p.eval(0.2 + 0.5 * s, 0.1 + 0.3 * t)).length() < 1e-14);
             assert!((l.eval(s, t) - p.eval(0.6 * s, t)).length() < 1e-14);
             assert!((rr.eval(s, t) - p.eval(0.6 + 0.4 * s, t)).length() < 1e-14);
+        }
+        // A 4 x 6 net with uneven weights: both halves of one de Casteljau pass are the
+        // restrictions to each half, in either direction.
+        let cp = (0..35)
+            .map(|k| {
+                let (i, j) = ((k % 5) as f64, (k / 5) as f64);
+                let w = 1.0 + 0.5 * (i * 0.9 + j * 1.7).sin().abs();
+                (DVec3::new(i, j, (i * j).cos()) * w).extend(w)
+            })
+            .collect();
+        let q = RationalPatch::new([4, 6], cp).expect("valid");
+        for (t, along_u) in [(0.3, true), (0.55, false)] {
+            let (a, b) = if along_u { q.split_u(t) } else { q.split_v(t) };
+            let (ra, rb) = if along_u {
+                (q.restrict(0.0, t, 0.0, 1.0), q.restrict(t, 1.0, 0.0, 1.0))
+            } else {
+                (q.restrict(0.0, 1.0, 0.0, t), q.restrict(0.0, 1.0, t, 1.0))
+            };
+            for (x, y) in a.cp.iter().chain(&b.cp).zip(ra.cp.iter().chain(&rb.cp)) {
+                assert!((*x - *y).length() < 1e-14, "{x} vs {y}");
+            }
         }
     }
 
