@@ -53,6 +53,23 @@ fn shared_step_files_load_with_their_faces_parts_colours_and_unit() {
         if r.scene.origins.iter().any(|o| o.entity >= 0) {
             failures.push(format!("{file}: an origin that is not a STEP face"));
         }
+        // Every trim lies in a finite, sane part of its surface's domain, and the scene builds.
+        for (k, t) in r.scene.trim_surfaces.iter().enumerate() {
+            let (mut lo, mut hi) = (glam::DVec2::splat(f64::INFINITY), glam::DVec2::splat(f64::NEG_INFINITY));
+            for q in t.loops.iter().flat_map(|l| &l.segments).flat_map(|s| &s.p) {
+                (lo, hi) = (lo.min(*q), hi.max(*q));
+            }
+            let extent = (hi - lo).max_element();
+            if !((hi - lo).is_finite() && extent < 1e9 && extent > 1e-9 * (1.0 + lo.abs().max_element())) {
+                let patch = r.scene.patch_trims.iter().find(|p| p.surface as usize == k).map_or(0, |p| p.patch);
+                let face = r.scene.origins.iter().find(|o| o.patches.contains(&patch)).map_or(0, |o| o.de_line);
+                failures.push(format!("{file}: the trims of face #{face} span {lo} to {hi}"));
+            }
+        }
+        let ts = TraceScene::build(&r.scene, &GeometrySettings::default());
+        if ts.trims.warnings.iter().any(|w| w.contains("floating-point")) {
+            failures.push(format!("{file}: {:?}", ts.trims.warnings));
+        }
     }
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

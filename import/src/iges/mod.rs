@@ -119,6 +119,9 @@ pub struct Report {
     /// STEP: faces skipped by surface type.
     #[serde(default)]
     pub skipped_types: BTreeMap<String, usize>,
+    /// STEP: instances of geometric entity types the reader does not read, by type.
+    #[serde(default)]
+    pub unsupported: BTreeMap<String, usize>,
     /// Parts (placed instances) and distinct colours (materials) made.
     #[serde(default)]
     pub parts: usize,
@@ -141,6 +144,7 @@ impl Report {
     pub fn skipped_summary(&self) -> String {
         let mut v: Vec<String> = self.skipped.iter().map(|(t, (n, _))| format!("type {t}: {n}")).collect();
         v.extend(self.skipped_types.iter().map(|(t, n)| format!("{t}: {n}")));
+        v.extend(self.unsupported.iter().map(|(t, n)| format!("{n} x {t}")));
         if v.is_empty() { "none".into() } else { v.join(", ") }
     }
 

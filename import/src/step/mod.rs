@@ -21,6 +21,7 @@
 
 pub mod entity;
 pub mod geometry;
+pub mod known;
 pub mod part21;
 pub mod topology;
 
@@ -475,6 +476,11 @@ pub fn parse_step_with(
     for (line, msg) in notes {
         warn(line, &msg);
     }
+    // Geometry of types not read: one counted warning per type.
+    for (ty, u) in known::unread(&x) {
+        warn(u.line, &format!("{} x {ty} unsupported (first #{}, line {}); left out", u.count, u.first, u.line));
+        report.unsupported.insert(ty, u.count);
+    }
     let colour_of = colours(&m);
     // Faces per placed instance, converted (surface and trims) in the shape's own space.
     let stem = path.file_stem().map_or_else(|| "model".to_string(), |s| s.to_string_lossy().into_owned());
@@ -760,6 +766,35 @@ DATA;
 ENDSEC;
 END-ISO-10303-21;
 ";
+
+    #[test]
+    fn unread_geometry_is_counted_once_per_type_and_the_rest_stays_quiet() {
+        // The assembly's products, contexts, units and styles: no warning at all.
+        let r = load(ASSEMBLY.as_bytes()).expect("loads");
+        let unsupported = |r: &StepImport| r.warnings.iter().filter(|w| w.contains("unsupported")).count();
+        assert!(unsupported(&r) == 0 && r.report.unsupported.is_empty(), "{:?}", r.warnings);
+        // Two polylines and a curve-bounded surface: one counted warning per type, naming the
+        // first instance and its line.
+        let text = ASSEMBLY.replace(
+            "ENDSEC;\nEND",
+            "#98=POLYLINE('',(#10,#11));\n#99=POLYLINE('',(#11,#12));\n\
+             #100=(BOUNDED_SURFACE() CURVE_BOUNDED_SURFACE('',#5,(),.F.) GEOMETRIC_REPRESENTATION_ITEM() \
+             REPRESENTATION_ITEM('') SURFACE());\nENDSEC;\nEND",
+        );
+        let line = text.lines().position(|l| l.starts_with("#98=")).expect("#98") + 1;
+        let r = load(text.as_bytes()).expect("loads");
+        let want = format!("2 x POLYLINE unsupported (first #98, line {line})");
+        assert!(
+            r.warnings.iter().any(|w| w.contains(&want) && w.starts_with(&format!("t.stp:{line}"))),
+            "{:?}",
+            r.warnings
+        );
+        assert!(r.warnings.iter().any(|w| w.contains("1 x CURVE_BOUNDED_SURFACE unsupported (first #100")));
+        assert_eq!(unsupported(&r), 2, "{:?}", r.warnings);
+        assert_eq!(r.report.unsupported.get("POLYLINE"), Some(&2));
+        assert!(r.report.skipped_summary().contains("2 x POLYLINE"), "{}", r.report.skipped_summary());
+        assert_eq!(r.report.faces, 2);
+    }
 
     #[test]
     fn an_assembly_places_each_instance_with_its_name_colour_and_unit() {

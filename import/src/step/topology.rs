@@ -406,29 +406,61 @@ fn project(
                 return DVec2::new(u, v);
             }
             Kind::Extrusion(b, d) => {
-                // Gauss-Newton on |C(u) + v d - p|^2 from the nearby answer (or the curve's
-                // nearest point).
                 let c = &b.curve;
-                let (mut u, mut v) = if near.is_finite() { (near.x, near.y) } else { (c.param_of(p), 0.0) };
-                let h = 1e-7 * (1.0 + u.abs());
-                for _ in 0..24 {
-                    let cu = (c.eval(u + h) - c.eval(u - h)) / (2.0 * h);
-                    let r = p - c.eval(u) - *d * v;
-                    let (a, bb, cc) = (cu.dot(cu), cu.dot(*d), d.dot(*d));
-                    let det = a * cc - bb * bb;
-                    if !det.is_normal() {
-                        break;
+                // A B-spline directrix is evaluated within its domain only (beyond it the
+                // parameter is clamped, and a step that left it could never come back).
+                let [lo, hi] = match c {
+                    Curve::Nurbs(n) => n.domain(),
+                    _ => [f64::NEG_INFINITY, f64::INFINITY],
+                };
+                let dn = d.normalize_or_zero();
+                // Distance of p from the line C(u) + R d.
+                let off = |u: f64| {
+                    let r = p - c.eval(u);
+                    (r - dn * dn.dot(r)).length()
+                };
+                // Gauss-Newton on |C(u) + v d - p|^2 from (u, v).
+                let solve = |mut u: f64, mut v: f64| {
+                    for _ in 0..32 {
+                        let h = 1e-7 * (1.0 + u.abs());
+                        let (a, z) = ((u - h).max(lo), (u + h).min(hi));
+                        let cu = (c.eval(z) - c.eval(a)) / (z - a);
+                        let r = p - c.eval(u) - *d * v;
+                        let (a, bb, cc) = (cu.dot(cu), cu.dot(*d), d.dot(*d));
+                        let det = a * cc - bb * bb;
+                        if !det.is_normal() {
+                            break;
+                        }
+                        let (gu, gv) = (cu.dot(r), d.dot(r));
+                        let (du, dv) = ((cc * gu - bb * gv) / det, (a * gv - bb * gu) / det);
+                        let next = (u + du).clamp(lo, hi);
+                        let moved = (next - u).abs();
+                        u = next;
+                        v += dv;
+                        if moved <= 1e-13 * (1.0 + u.abs()) && dv.abs() <= 1e-13 * (1.0 + v.abs()) {
+                            break;
+                        }
                     }
-                    let (gu, gv) = (cu.dot(r), d.dot(r));
-                    let (du, dv) = ((cc * gu - bb * gv) / det, (a * gv - bb * gu) / det);
-                    u += du;
-                    v += dv;
-                    if du.abs() <= 1e-13 * (1.0 + u.abs()) && dv.abs() <= 1e-13 * (1.0 + v.abs()) {
-                        break;
+                    let v = dn.dot(p - c.eval(u)) / d.length().max(1e-300);
+                    (u, v, off(u))
+                };
+                // From the nearby answer, and where that does not reach the point (another
+                // sheet, a start beyond the domain) from the best of a scan along the curve.
+                let close = 1e-9 * (1.0 + p.length());
+                let mut best = if near.is_finite() { solve(near.x, near.y) } else { (0.0, 0.0, f64::INFINITY) };
+                if best.2 > close {
+                    let [a, z] = if lo.is_finite() { [lo, hi] } else { [c.param_of(p) - 3.2, c.param_of(p) + 3.2] };
+                    let u0 = (0..=64)
+                        .map(|k| a + (z - a) * k as f64 / 64.0)
+                        .min_by(|x, y| off(*x).total_cmp(&off(*y)))
+                        .unwrap_or(a);
+                    let other = solve(u0, 0.0);
+                    if other.2 < best.2 {
+                        best = other;
                     }
                 }
-                let u = if c.period().is_some() { wrap(u, near.x) } else { u };
-                return DVec2::new(u, v);
+                let u = if c.period().is_some() { wrap(best.0, near.x) } else { best.0 };
+                return DVec2::new(u, best.1);
             }
             Kind::Free => {
                 let (Some(inv), Some(surf)) = (inverter, free) else { return DVec2::ZERO };

@@ -77,6 +77,13 @@ impl TrimGrid {
             lo = lo.min(p.lo);
             hi = hi.max(p.hi);
         }
+        if !(hi - lo).is_finite() && !pieces.is_empty() {
+            // Points so far apart that their distance overflows: no grid can hold them.
+            warnings.push(
+                "the trim's points span more than the floating-point range: the surface is kept untrimmed".into(),
+            );
+            pieces.clear();
+        }
         let untrimmed = pieces.is_empty();
         if untrimmed {
             if !surface.loops.is_empty() {
@@ -87,15 +94,18 @@ impl TrimGrid {
         }
         let size = (hi - lo).max_element().max(f64::MIN_POSITIVE);
         let on_tol = s.on_curve * size;
-        // A margin so that every piece lies strictly inside the grid.
-        let margin = 1e-6 * size + 2.0 * on_tol;
+        // A margin so that every piece lies strictly inside the grid, at least a few units in
+        // the last place of the coordinates (a loop within rounding of one point has no extent
+        // of its own).
+        let ulps = 4.0 * f64::EPSILON * lo.abs().max(hi.abs()).max_element();
+        let margin = (1e-6 * size + 2.0 * on_tol).max(ulps);
         let (lo, hi) = (lo - margin, hi + margin);
         let ext = hi - lo;
         let cells = (pieces.len() as f64 * s.cells_per_piece).max(1.0);
         let aspect = ext.x / ext.y;
         let max = s.max_cells_per_side.max(1) as f64;
-        let nx = (cells * aspect).sqrt().ceil().clamp(1.0, max) as u32;
-        let ny = (cells / aspect).sqrt().ceil().clamp(1.0, max) as u32;
+        let nx = ((cells * aspect).sqrt().ceil().clamp(1.0, max) as u32).max(1);
+        let ny = ((cells / aspect).sqrt().ceil().clamp(1.0, max) as u32).max(1);
         let cell = DVec2::new(ext.x / nx as f64, ext.y / ny as f64);
         let inv_cell = DVec2::new(nx as f64 / ext.x, ny as f64 / ext.y);
         let mut g = TrimGrid {
@@ -443,5 +453,24 @@ mod tests {
         let g = TrimGrid::build(&surf, &TrimGridSettings::default());
         assert!(g.contains(v(5.0, 5.0)));
         assert!(!g.warnings.is_empty());
+    }
+
+    #[test]
+    fn a_loop_within_rounding_of_one_point_keeps_nothing_and_never_panics() {
+        // Four segments a few units in the last place long, at 43 (a Ventilator face's
+        // projected edges): the grid once had no extent, 0 cells and an index out of bounds.
+        let (a, e) = (v(43.234751738617746, 10.392615279400886), 8.0 * f64::EPSILON);
+        let pts = [a, a + v(43.0 * e, 0.0), a + v(43.0 * e, 10.0 * e), a + v(0.0, 10.0 * e)];
+        let surf = TrimSurface { loops: vec![TrimLoop::polygon(&pts)] };
+        let g = TrimGrid::build(&surf, &TrimGridSettings::default());
+        assert!(!g.contains(v(43.0, 10.0)) && !g.contains(v(44.0, 10.39)));
+    }
+
+    #[test]
+    fn points_whose_distance_overflows_keep_everything_with_a_warning() {
+        // Finite points 2e308 apart: their distance is infinite.
+        let surf = TrimSurface { loops: vec![TrimLoop::polygon(&[v(-1e308, 0.0), v(1e308, 0.0), v(0.0, 1.0)])] };
+        let g = TrimGrid::build(&surf, &TrimGridSettings::default());
+        assert!(g.contains(v(0.0, 0.5)) && !g.warnings.is_empty(), "{:?}", g.warnings);
     }
 }
