@@ -18,6 +18,8 @@ pub enum Event {
     NewtonStart,
     /// ... that did not converge.
     NewtonFail,
+    /// A ruled patch's sub-patch solved by elimination ([`crate::intersect::ruled`]).
+    Ruled,
     /// An entry to the subdivision fallback.
     Fallback,
     /// A node of the fallback's recursion.
@@ -29,12 +31,13 @@ pub enum Event {
 }
 
 impl Event {
-    pub const ALL: [Event; 9] = [
+    pub const ALL: [Event; 10] = [
         Event::BvhNode,
         Event::SubPatch,
         Event::CornerPass,
         Event::NewtonStart,
         Event::NewtonFail,
+        Event::Ruled,
         Event::Fallback,
         Event::FallbackNode,
         Event::TrimLookup,
@@ -48,6 +51,7 @@ impl Event {
             Event::CornerPass => "corner tests passed",
             Event::NewtonStart => "Newton starts",
             Event::NewtonFail => "Newton failures",
+            Event::Ruled => "ruled-patch solves",
             Event::Fallback => "fallback entries",
             Event::FallbackNode => "fallback nodes",
             Event::TrimLookup => "trim look-ups",

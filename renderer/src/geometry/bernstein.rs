@@ -3,11 +3,12 @@
 
 use crate::geometry::bezier_patch::Lerp;
 
-/// Binomial coefficients `C(n, i)` for `n` up to 25 (the highest patch degree), exact in f64.
-const BINOMIAL: [[f64; 26]; 26] = {
-    let mut c = [[0.0; 26]; 26];
+/// Binomial coefficients `C(n, i)` for `n` up to 50 (twice the highest patch degree: products
+/// of two polynomials), exact in f64.
+pub(crate) static BINOMIAL: [[f64; 51]; 51] = {
+    let mut c = [[0.0; 51]; 51];
     let mut n = 0;
-    while n < 26 {
+    while n < 51 {
         c[n][0] = 1.0;
         let mut i = 1;
         while i <= n {
@@ -118,17 +119,25 @@ pub fn split_grid<P: Lerp>(grid: &[P], deg: [usize; 2], t: f64, along_u: bool) -
     let (mut left, mut right) = (grid.to_vec(), grid.to_vec());
     let (lines, len, stride, step) = if along_u { (n + 1, m, 1, m + 1) } else { (m + 1, n, m + 1, 1) };
     for l in 0..lines {
-        let at = |i: usize| l * step + i * stride;
-        // Level k of the triangle overwrites right[..=len - k]; its first point is the left
-        // half's k-th, its last the right half's.
-        for k in 1..=len {
-            for i in 0..=len - k {
-                right[at(i)] = right[at(i)].lerp_to(right[at(i + 1)], t);
-            }
-            left[at(k)] = right[at(0)];
-        }
+        split_line(&mut left, &mut right, l * step, stride, len, t);
     }
     (left, right)
+}
+
+/// Both halves at `t` of the `len + 1` points at `stride` from `from` of `right`, which keeps
+/// the right half while `left` gets the left: level k of de Casteljau's triangle overwrites
+/// the first `len + 1 - k` points; its first point is the left half's k-th, its last the
+/// right half's.
+#[inline]
+pub(crate) fn split_line<P: Lerp>(left: &mut [P], right: &mut [P], from: usize, stride: usize, len: usize, t: f64) {
+    let at = |i: usize| from + i * stride;
+    left[at(0)] = right[at(0)];
+    for k in 1..=len {
+        for i in 0..=len - k {
+            right[at(i)] = right[at(i)].lerp_to(right[at(i + 1)], t);
+        }
+        left[at(k)] = right[at(0)];
+    }
 }
 
 /// Whether the coefficients of a Bézier polynomial have one sign, not all zero: then the

@@ -25,6 +25,13 @@ pub trait Lerp: Copy {
     fn lerp_to(self, other: Self, t: f64) -> Self;
 }
 
+impl Lerp for f64 {
+    #[inline(always)]
+    fn lerp_to(self, other: Self, t: f64) -> Self {
+        (other - self).mul_add(t, self)
+    }
+}
+
 impl Lerp for DVec3 {
     #[inline(always)]
     fn lerp_to(self, other: Self, t: f64) -> Self {

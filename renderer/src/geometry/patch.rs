@@ -242,6 +242,9 @@ impl BezierSurface for RationalPatch {
     fn extent_along(&self, n: DVec2) -> (f64, f64) {
         extent_of(self.points(), n)
     }
+    fn as_ruled(&self) -> Option<&RationalPatch> {
+        crate::intersect::ruled::is_ruled(self).then_some(self)
+    }
     fn visit_piece(&self, u: (f64, f64), v: (f64, f64), f: impl Fn(DVec3) -> DVec3, visitor: &mut impl PieceVisitor) {
         RationalPatch::visit_piece(self, u, v, f, visitor)
     }

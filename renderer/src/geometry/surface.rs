@@ -44,6 +44,11 @@ pub trait BezierSurface: Sized {
     fn min_z(&self) -> f64;
     /// The least and greatest `n . (x, y)` over the control points (given in ray space).
     fn extent_along(&self, n: DVec2) -> (f64, f64);
+    /// The patch as a ruled rational net, for the exact intersector
+    /// ([`crate::intersect::ruled`]), where it is one.
+    fn as_ruled(&self) -> Option<&crate::geometry::rational_patch::RationalPatch> {
+        None
+    }
     /// Hands `visitor` the piece over `u x v` with its points mapped by the affine `f`, in
     /// the cheapest net type its degree allows (a rational net of degree up to 3 x 3 on the
     /// stack).

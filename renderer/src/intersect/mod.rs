@@ -2,6 +2,7 @@
 //! (Kajiya 1982, "Ray tracing parametric patches"), with a robust subdivision fallback.
 
 pub mod newton;
+pub mod ruled;
 pub mod subdivision;
 
 use glam::DVec3;
@@ -176,6 +177,19 @@ pub fn intersect_subpatch<S: BezierSurface>(
                 // Near a tangency a converged root may lie off the exact one along the ray by
                 // about `tol / cos`: the search looks that far past it too, and a root it finds
                 // there (the exact one) replaces Newton's.
+                // A ruled patch's roots are known exactly: the closest kept one is the hit.
+                if let Some(r) = patch.as_ruled() {
+                    let mut closest = None;
+                    let query = Query::Closest;
+                    let solved =
+                        ruled::intersect_ruled(r, diag, sub, rp, (t_min, t_max), query, leaving, keep, s, &mut |c| {
+                            closest = Some(c)
+                        });
+                    if solved {
+                        found(closest.unwrap_or(h));
+                        return;
+                    }
+                }
                 let d = patch.eval_derivs(h.u, h.v);
                 let n = d.du.cross(d.dv);
                 let cos = n.dot(rp.dir).abs() * rp.inv_len / n.length();
@@ -202,12 +216,19 @@ pub fn intersect_subpatch<S: BezierSurface>(
             }
         }
     }
+    // Where Newton failed or cannot be trusted alone: a ruled patch's exact roots, else
+    // subdivision.
+    if let Some(r) = patch.as_ruled().filter(|_| !s.robust_only)
+        && ruled::intersect_ruled(r, diag, sub, rp, (t_min, t_max), query, leaving, keep, s, found)
+    {
+        return;
+    }
     subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, guard, (t_min, t_max), all, leaving, keep, s, found);
 }
 
 /// Hits in a patch's outer edge margin closer to the ray's origin than this many margins
 /// (in units of the patch size) are the ray's own edge: see [`admissible`].
-const EDGE_GUARD: f64 = 16.0;
+pub(crate) const EDGE_GUARD: f64 = 16.0;
 
 /// Whether a hit may count. The edge margin lets a ray through a shared edge hit both
 /// patches; but a ray that starts on a sharp edge (a crease where trimmed surfaces meet)
