@@ -1015,7 +1015,7 @@ impl Builder<'_> {
                 surface,
                 s,
                 t: [j, j + 1.0],
-                angular: false,
+                angular: [false; 2],
             });
         }
         Ok(())

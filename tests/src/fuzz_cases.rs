@@ -43,7 +43,7 @@ fn fixture() -> &'static Fixture {
             surface: 0,
             s: [0.0, 1.0],
             t: [0.0, 1.0],
-            angular: false,
+            angular: [false; 2],
         });
         for k in 0..2 {
             let z = -1.0 - k as f64;

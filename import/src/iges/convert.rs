@@ -37,16 +37,14 @@ pub struct Converted {
     pub patch: Patch,
     pub s: [f64; 2],
     pub t: [f64; 2],
-    /// `t` is the angle of an exact arc ([`renderer::trim::PatchTrim::angular`]).
-    pub angular: bool,
+    /// `s`, `t` is the angle of an exact arc ([`renderer::trim::PatchTrim::angular`]).
+    pub angular: [bool; 2],
 }
 
 impl Converted {
     /// The surface parameters of the patch's `(u, v)`.
     pub fn st(&self, u: f64, v: f64) -> DVec2 {
-        let dt = self.t[1] - self.t[0];
-        let t = if self.angular { renderer::trim::arc_angle(self.t[0], dt, v) } else { self.t[0] + dt * v };
-        DVec2::new(self.s[0] + (self.s[1] - self.s[0]) * u, t)
+        DVec2::new(renderer::trim::along(self.s, self.angular[0], u), renderer::trim::along(self.t, self.angular[1], v))
     }
 }
 
@@ -189,7 +187,7 @@ pub fn piece_to_patches(
     if conversion == Conversion::Exact && !(p <= 3 && q <= 3 && polynomial(&piece.pts)) {
         let cp = piece.pts.iter().map(|h| glam::DVec4::from_array(*h)).collect();
         let patch = RationalPatch::new(piece.deg, cp).map_err(|e| e.to_string())?;
-        out.push(Converted { patch: patch.into(), s: piece.s, t: piece.t, angular: false });
+        out.push(Converted { patch: patch.into(), s: piece.s, t: piece.t, angular: [false; 2] });
         stats.exact_pieces += 1;
         return Ok(());
     }
@@ -211,7 +209,7 @@ pub fn piece_to_bicubic(piece: &SurfacePiece, tol: f64, out: &mut Vec<Converted>
                 cp[4 * j + i] = x;
             }
         }
-        out.push(Converted { patch: BezierPatch::new(cp).into(), s: piece.s, t: piece.t, angular: false });
+        out.push(Converted { patch: BezierPatch::new(cp).into(), s: piece.s, t: piece.t, angular: [false; 2] });
         stats.exact_pieces += 1;
         return;
     }
@@ -331,7 +329,7 @@ fn reduce(
     }
     stats.max_bound = stats.max_bound.max(bound);
     let map = |r: [f64; 2], d: [f64; 2]| [d[0] + (d[1] - d[0]) * r[0], d[0] + (d[1] - d[0]) * r[1]];
-    out.push(Converted { patch: patch.into(), s: map(u, piece.s), t: map(v, piece.t), angular: false });
+    out.push(Converted { patch: patch.into(), s: map(u, piece.s), t: map(v, piece.t), angular: [false; 2] });
 }
 
 /// Fits bicubics to `f` over `[s0, s1] x [t0, t1]` (surface parameters), splitting in four
@@ -368,7 +366,7 @@ pub fn fit(
     if err > tol {
         stats.unmet += 1;
     }
-    out.push(Converted { patch: patch.into(), s, t, angular: false });
+    out.push(Converted { patch: patch.into(), s, t, angular: [false; 2] });
 }
 
 /// Converts one curve piece to its exact trim segment (a rational Bézier curve of the piece's

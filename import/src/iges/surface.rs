@@ -3,12 +3,14 @@
 //! parameterized as IGES says, `(u, theta)` with `u` along the generatrix's own parameter
 //! and `theta` the angle in radians, so that 144 trims apply unchanged.
 
+use std::f64::consts::FRAC_PI_2;
+
 use glam::{DAffine3, DVec2, DVec3};
 
 use super::convert::{Conversion, ConvertStats, Converted, elevate, fit, piece_to_patches};
 use super::curve::{model_curve, model_curve_points};
 use super::model::{Entry, Model};
-use super::nurbs::{NurbsCurve, NurbsSurface, SurfacePiece, project};
+use super::nurbs::{H, NurbsCurve, NurbsSurface, SurfacePiece, project};
 use super::params::{EntityError, R};
 use super::spline::SplineSurface;
 use renderer::geometry::rational_patch::RationalPatch;
@@ -102,7 +104,7 @@ impl Revolution {
                     }
                 }
                 let patch = RationalPatch::new([g.len() - 1, 2], cp).map_err(|e| e.to_string())?;
-                out.push(Converted { patch: patch.into(), s: *span, t: [a0, a1], angular: true });
+                out.push(Converted { patch: patch.into(), s: *span, t: [a0, a1], angular: [false, true] });
                 stats.exact_pieces += 1;
             }
         }
@@ -113,6 +115,78 @@ impl Revolution {
         let v = self.generatrix.eval(u) - self.p;
         let (s, c) = theta.sin_cos();
         self.p + v * c + self.d.cross(v) * s + self.d * (self.d.dot(v) * (1.0 - c))
+    }
+}
+
+/// An angle range split into arcs of at most 90 degrees, whose knots are the angles: the
+/// rational quadratic NURBS of a circle over it, and the map from an angle to its parameter.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ArcKnots {
+    pub breaks: Vec<f64>,
+}
+
+impl ArcKnots {
+    pub fn new(a0: f64, a1: f64) -> Self {
+        let n = ((a1 - a0) / FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
+        Self { breaks: (0..=n).map(|k| a0 + (a1 - a0) * k as f64 / n as f64).collect() }
+    }
+
+    /// `c + cos(t) x + sin(t) y` over the range as an exact rational quadratic NURBS.
+    pub fn circle(&self, c: DVec3, x: DVec3, y: DVec3) -> NurbsCurve {
+        let mut pts: Vec<H> = Vec::new();
+        let mut knots = vec![self.breaks[0]; 3];
+        for w in self.breaks.windows(2) {
+            let (a0, a1) = (w[0], w[1]);
+            let h = 0.5 * (a1 - a0);
+            let at = |t: f64, s: f64| c + (x * t.cos() + y * t.sin()) * s;
+            if pts.is_empty() {
+                let p = at(a0, 1.0);
+                pts.push([p.x, p.y, p.z, 1.0]);
+            }
+            let (m, e) = (at(a0 + h, 1.0 / h.cos()), at(a1, 1.0));
+            let wm = h.cos();
+            pts.push([m.x * wm, m.y * wm, m.z * wm, wm]);
+            pts.push([e.x, e.y, e.z, 1.0]);
+            knots.extend([a1, a1]);
+        }
+        knots.push(*self.breaks.last().unwrap_or(&0.0));
+        NurbsCurve { deg: 2, knots, pts, rational: true }
+    }
+
+    /// The NURBS parameter of an angle.
+    pub fn param(&self, angle: f64) -> f64 {
+        let n = self.breaks.len() - 1;
+        let k = self.breaks.partition_point(|&b| b <= angle).clamp(1, n) - 1;
+        let (a0, a1) = (self.breaks[k], self.breaks[k + 1]);
+        a0 + (a1 - a0) * renderer::trim::arc_param(a0, a1 - a0, angle)
+    }
+}
+
+/// A surface whose `s` is an angle where `inner`'s is the parameter of a circle's exact
+/// rational quadratic arcs with knots at the angles `arcs.breaks` (a sphere's or torus's
+/// meridian, an extruded circle: ISO 10303-42 parameterizes them by the angle):
+/// `S(angle, t) = inner(arcs.param(angle), t)`. Its exact patches are `inner`'s, each
+/// spanning one arc, with `s` marked angular ([`renderer::trim::arc_angle`] maps `u` to the
+/// angle exactly), so trims in the angle need no fitting.
+#[derive(Clone, Debug)]
+pub struct AngleS {
+    pub inner: Box<Surface>,
+    pub arcs: ArcKnots,
+}
+
+impl AngleS {
+    pub fn new(inner: Surface, arcs: ArcKnots) -> Surface {
+        Surface::AngleS(Self { inner: Box::new(inner), arcs })
+    }
+
+    fn exact_patches(&self, tol: f64, out: &mut Vec<Converted>, stats: &mut ConvertStats) -> Result<usize, String> {
+        let first = out.len();
+        let n = self.inner.to_patches(Conversion::Exact, tol, out, stats)?;
+        for c in &mut out[first..] {
+            // Each exact piece spans one arc (knot insertion at the arcs' double knots).
+            c.angular[0] = true;
+        }
+        Ok(n)
     }
 }
 
@@ -238,7 +312,7 @@ impl Ruled {
                 ([p, 1], a.iter().chain(&b).map(unit).collect())
             };
             let patch = RationalPatch::new(deg, cp).map_err(|e| e.to_string())?;
-            out.push(Converted { patch: patch.into(), s: [span[0], span[1]], t: [0.0, 1.0], angular: false });
+            out.push(Converted { patch: patch.into(), s: [span[0], span[1]], t: [0.0, 1.0], angular: [false; 2] });
             stats.exact_pieces += 1;
         }
         Ok(breaks.len() - 1)
@@ -276,6 +350,7 @@ pub enum Surface {
     Revolution(Revolution),
     Spline(SplineSurface),
     Ruled(Ruled),
+    AngleS(AngleS),
 }
 
 /// A 108 plane `A x + B y + C z = D` as the exact bilinear NURBS `o + s e1 + t e2` (`o` the
@@ -420,6 +495,7 @@ impl Surface {
                 let [(a, _), (b, _)] = &r.curves;
                 ((a.deg.max(b.deg) as u32, 1), a.rational || b.rational || r.arc_tables.is_some())
             }
+            Self::AngleS(a) => a.inner.degree(),
         }
     }
 
@@ -429,6 +505,7 @@ impl Surface {
             Self::Revolution(r) => [r.generatrix.domain(), r.angles],
             Self::Spline(s) => s.domain(),
             Self::Ruled(_) => [[0.0, 1.0], [0.0, 1.0]],
+            Self::AngleS(a) => a.inner.domain(),
         }
     }
 
@@ -438,6 +515,7 @@ impl Surface {
             Self::Revolution(r) => r.eval(s, t),
             Self::Spline(p) => p.eval(s, t),
             Self::Ruled(r) => r.eval(s, t),
+            Self::AngleS(a) => a.inner.eval(a.arcs.param(s), t),
         }
     }
 
@@ -460,6 +538,7 @@ impl Surface {
                 }
                 pts
             }
+            Self::AngleS(a) => a.inner.hull_points(),
         }
     }
 
@@ -508,6 +587,17 @@ impl Surface {
                     }
                 }
                 n * (breaks.len() - 1)
+            }
+            Self::AngleS(a) if conversion == Conversion::Exact => a.exact_patches(tol, out, stats)?,
+            Self::AngleS(a) => {
+                // Bicubics over the exact pieces' rectangles, fitted in the angle.
+                let mut exact = Vec::new();
+                let n = a.exact_patches(tol, &mut exact, &mut ConvertStats::default())?;
+                for c in &exact {
+                    stats.approximated_pieces += 1;
+                    fit(&|s, t| self.eval(s, t), c.s, c.t, tol, 0, out, stats);
+                }
+                n
             }
         })
     }

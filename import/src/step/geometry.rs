@@ -12,9 +12,10 @@
 //! `TOROIDAL_SURFACE` and `SURFACE_OF_REVOLUTION` as surfaces of revolution (the file's `u`
 //! is the angle, traced exactly along rational quadratic arcs, trimmed in the file's angles);
 //! `SURFACE_OF_LINEAR_EXTRUSION` as the exact NURBS of degree 1 along the extrusion. A
-//! [`StMap`] maps the file's `(u, v)` to the surface's `(s, t)`: a swap for revolutions, and
-//! where a direction of the surface is a rational arc (a sphere's or torus's meridian, an
-//! extruded circle) the angle-to-arc-parameter map of [`renderer::trim::arc_param`].
+//! [`StMap`] maps the file's `(u, v)` to the surface's `(s, t)`: a swap for revolutions. Where
+//! a direction of the surface is a circle's rational arcs (a sphere's or torus's meridian, an
+//! extruded circle) the surface takes the file's angle there ([`AngleS`]), its patches mapping
+//! it exactly ([`renderer::trim::arc_angle`]), so trims stay in the file's angles.
 
 use std::f64::consts::{FRAC_PI_2, TAU};
 
@@ -26,7 +27,7 @@ use super::part21::Value;
 use crate::iges::convert::curve_to_segments;
 use crate::iges::nurbs::{CurvePiece, H, NurbsCurve, NurbsSurface};
 use crate::iges::params::{EntityError, R};
-use crate::iges::surface::{Generatrix, Revolution, Surface};
+use crate::iges::surface::{AngleS, ArcKnots, Generatrix, Revolution, Surface};
 
 /// A curve at its own parameter.
 #[derive(Clone, Debug)]
@@ -471,8 +472,11 @@ impl Model<'_> {
             let r = positive(&e, 2)?;
             let (v0, v1) = pad(lo.y.max(-FRAC_PI_2), hi.y.min(FRAC_PI_2));
             let (rev, arcs) = arc_gen(&f, 0.0, r, [v0.max(-FRAC_PI_2), v1.min(FRAC_PI_2)]);
-            let map = StMap { swap: true, arcs: Some(arcs) };
-            return Ok(StepSurface { surface: Surface::Revolution(rev), map, kind: "sphere" });
+            return Ok(StepSurface {
+                surface: AngleS::new(Surface::Revolution(rev), arcs),
+                map: StMap::swapped(),
+                kind: "sphere",
+            });
         }
         if let Some(rec) = inst.part("TOROIDAL_SURFACE").or_else(|| inst.part("DEGENERATE_TOROIDAL_SURFACE")) {
             let e = Ent { inst, rec };
@@ -480,8 +484,11 @@ impl Model<'_> {
             let (big, small) = (e.real(2)?, positive(&e, 3)?);
             let (v0, v1) = pad(lo.y, hi.y);
             let (rev, arcs) = arc_gen(&f, big, small, [v0, v1.min(v0 + TAU)]);
-            let map = StMap { swap: true, arcs: Some(arcs) };
-            return Ok(StepSurface { surface: Surface::Revolution(rev), map, kind: "torus" });
+            return Ok(StepSurface {
+                surface: AngleS::new(Surface::Revolution(rev), arcs),
+                map: StMap::swapped(),
+                kind: "torus",
+            });
         }
         if let Some(rec) = inst.part("SURFACE_OF_REVOLUTION") {
             let e = Ent { inst, rec };
@@ -495,11 +502,12 @@ impl Model<'_> {
                 generatrix: Generatrix::Curve(c, glam::DAffine3::IDENTITY),
                 angles: angles(lo.x, hi.x),
             };
-            return Ok(StepSurface {
-                surface: Surface::Revolution(rev),
-                map: StMap { swap: true, arcs },
-                kind: "revolution",
-            });
+            let surface = Surface::Revolution(rev);
+            let surface = match arcs {
+                Some(a) => AngleS::new(surface, a),
+                None => surface,
+            };
+            return Ok(StepSurface { surface, map: StMap::swapped(), kind: "revolution" });
         }
         if let Some(rec) = inst.part("SURFACE_OF_LINEAR_EXTRUSION") {
             let e = Ent { inst, rec };
@@ -522,7 +530,11 @@ impl Model<'_> {
                 pts: [row(v0), row(v1)].concat(),
                 rational: c.rational,
             };
-            return Ok(StepSurface { surface: Surface::Nurbs(n), map: StMap { swap: false, arcs }, kind: "extrusion" });
+            let surface = match arcs {
+                Some(a) => AngleS::new(Surface::Nurbs(n), a),
+                None => Surface::Nurbs(n),
+            };
+            return Ok(StepSurface { surface, map: StMap::default(), kind: "extrusion" });
         }
         Err(first.err(format!("a surface type ({kind}) this importer does not read yet")))
     }
@@ -638,75 +650,22 @@ pub struct StepSurface {
     pub kind: &'static str,
 }
 
-/// An angle range split into arcs of at most 90 degrees, whose knots are the angles: the
-/// rational quadratic NURBS of a circle over it, and the map from an angle to its parameter.
-#[derive(Clone, Debug, PartialEq)]
-pub struct ArcKnots {
-    pub breaks: Vec<f64>,
-}
-
-impl ArcKnots {
-    pub fn new(a0: f64, a1: f64) -> Self {
-        let n = ((a1 - a0) / FRAC_PI_2 - 1e-9).ceil().max(1.0) as usize;
-        Self { breaks: (0..=n).map(|k| a0 + (a1 - a0) * k as f64 / n as f64).collect() }
-    }
-
-    /// `c + cos(t) x + sin(t) y` over the range as an exact rational quadratic NURBS.
-    pub fn circle(&self, c: DVec3, x: DVec3, y: DVec3) -> NurbsCurve {
-        let mut pts: Vec<H> = Vec::new();
-        let mut knots = vec![self.breaks[0]; 3];
-        for w in self.breaks.windows(2) {
-            let (a0, a1) = (w[0], w[1]);
-            let h = 0.5 * (a1 - a0);
-            let at = |t: f64, s: f64| c + (x * t.cos() + y * t.sin()) * s;
-            if pts.is_empty() {
-                let p = at(a0, 1.0);
-                pts.push([p.x, p.y, p.z, 1.0]);
-            }
-            let (m, e) = (at(a0 + h, 1.0 / h.cos()), at(a1, 1.0));
-            let wm = h.cos();
-            pts.push([m.x * wm, m.y * wm, m.z * wm, wm]);
-            pts.push([e.x, e.y, e.z, 1.0]);
-            knots.extend([a1, a1]);
-        }
-        knots.push(*self.breaks.last().unwrap_or(&0.0));
-        NurbsCurve { deg: 2, knots, pts, rational: true }
-    }
-
-    /// The NURBS parameter of an angle.
-    pub fn param(&self, angle: f64) -> f64 {
-        let n = self.breaks.len() - 1;
-        let k = self.breaks.partition_point(|&b| b <= angle).clamp(1, n) - 1;
-        let (a0, a1) = (self.breaks[k], self.breaks[k + 1]);
-        a0 + (a1 - a0) * renderer::trim::arc_param(a0, a1 - a0, angle)
-    }
-}
-
-/// How the file's `(u, v)` become the surface's `(s, t)`.
+/// How the file's `(u, v)` become the surface's `(s, t)`: a swap for revolutions (the file's
+/// `u` is the angle), else as they are. Where a direction is a circle's arc the surface takes
+/// the angle itself ([`AngleS`]), so every map is exact and trim curves map unchanged.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct StMap {
-    /// `(s, t) = (v, u)`: surfaces of revolution (the file's `u` is the angle).
+    /// `(s, t) = (v, u)`.
     pub swap: bool,
-    /// `s` is a rational arc's parameter: the file gives its angle.
-    pub arcs: Option<ArcKnots>,
 }
 
 impl StMap {
     fn swapped() -> Self {
-        Self { swap: true, arcs: None }
-    }
-
-    /// Whether the map is affine (trim curves map exactly).
-    pub fn affine(&self) -> bool {
-        self.arcs.is_none()
+        Self { swap: true }
     }
 
     pub fn apply(&self, uv: DVec2) -> DVec2 {
-        let q = if self.swap { DVec2::new(uv.y, uv.x) } else { uv };
-        match &self.arcs {
-            Some(a) => DVec2::new(a.param(q.x), q.y),
-            None => q,
-        }
+        if self.swap { DVec2::new(uv.y, uv.x) } else { uv }
     }
 }
 

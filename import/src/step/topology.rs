@@ -66,6 +66,21 @@ struct Edge {
     distance: f64,
 }
 
+impl Kind {
+    /// Which of the surface's parameters `(u, v)` are angles (ISO 10303-42): the file gives
+    /// them in its plane-angle unit.
+    fn angular(&self) -> [bool; 2] {
+        let conic = |b: &Bounded| matches!(b.curve, Curve::Conic { .. });
+        match self {
+            Kind::Plane(_) | Kind::Free => [false, false],
+            Kind::Cylinder(_) | Kind::Cone(_) => [true, false],
+            Kind::Sphere(_) | Kind::Torus(..) => [true, true],
+            Kind::Revolution(.., b) => [true, conic(b)],
+            Kind::Extrusion(b, _) => [conic(b), false],
+        }
+    }
+}
+
 impl Model<'_> {
     fn kind(&self, id: u64, from: usize) -> R<Kind> {
         let inst = self.inst(id, from)?;
@@ -202,31 +217,10 @@ impl Model<'_> {
             max_projection_distance: distance,
             ..Trims::default()
         };
-        // The file's (u, v) to the surface's (s, t): exact where affine, else fitted.
-        if surface.map.affine() {
-            for l in &mut loops {
-                for s in &mut l.segments {
-                    s.p.iter_mut().for_each(|q| *q = surface.map.apply(*q));
-                }
-            }
-        } else {
-            let d = surface.surface.domain();
-            let tol_st = tol * ((d[0][1] - d[0][0]).hypot(d[1][1] - d[1][0]));
-            for l in &mut loops {
-                let mut out = Vec::new();
-                for s in &l.segments {
-                    let f = |x: f64| surface.map.apply(s.eval(x));
-                    let mut segs = Vec::new();
-                    fit_curve(&f, [0.0, 1.0], tol_st, 0, &mut segs);
-                    for (seg, [a, b]) in segs {
-                        for k in 0..=8 {
-                            let x = k as f64 / 8.0;
-                            t.max_error = t.max_error.max((seg.eval(x) - f(a + (b - a) * x)).length());
-                        }
-                        out.push(seg);
-                    }
-                }
-                l.segments = out;
+        // The file's (u, v) to the surface's (s, t): a swap at most, exact.
+        for l in &mut loops {
+            for s in &mut l.segments {
+                s.p.iter_mut().for_each(|q| *q = surface.map.apply(*q));
             }
         }
         if loops.is_empty() {
@@ -321,8 +315,19 @@ impl Model<'_> {
                 let items = dr.refs(1)?;
                 let Some(&c2) = items.first() else { return Err(dr.err("no curve")) };
                 let c2 = self.curve(c2, dr.line(), 0)?;
+                // The pcurve shares the edge curve's parameter as the file writes it: a
+                // conic's in the file's angle unit (ISO 10303-41 plane_angle_measure), while
+                // the reader keeps every angle in radians.
+                let conic = |c: &Curve| if matches!(c, Curve::Conic { .. }) { self.angle } else { 1.0 };
+                let f = conic(&c2.curve) / conic(&b.curve);
                 let mut segs = Vec::new();
-                c2.curve.segments(t0, t1, tol, &mut segs);
+                c2.curve.segments(t0 * f, t1 * f, tol, &mut segs);
+                // Its coordinates in the surface's angle directions, in radians too (exact: a
+                // scaling of the control points).
+                let [su, sv] = kind.angular().map(|a| if a { self.angle } else { 1.0 });
+                if (su, sv) != (1.0, 1.0) {
+                    segs.iter_mut().flat_map(|s| s.p.iter_mut()).for_each(|q| *q *= DVec2::new(su, sv));
+                }
                 options.push(segs);
             }
         }

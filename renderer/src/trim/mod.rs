@@ -251,32 +251,42 @@ impl TrimSurface {
 }
 
 /// Patch `patch` belongs to trimmed surface `surface`; its `(u, v)` in `[0, 1]^2` maps to
-/// `(s, t) = (s[0] + u (s[1] - s[0]), t[0] + v (t[1] - t[0]))`, or with `angular`, `t` is the
-/// angle that an exact rational quadratic arc from `t[0]` to `t[1]` reaches at `v`
-/// ([`arc_angle`]: a surface of revolution traced exactly, trimmed in its file's angles).
+/// `(s, t) = (s[0] + u (s[1] - s[0]), t[0] + v (t[1] - t[0]))`, except that a direction marked
+/// `angular` (`[s, t]`) is the angle that an exact rational quadratic arc over its range
+/// reaches ([`arc_angle`]): a surface of revolution, a sphere's or torus's meridian, an
+/// extruded circle, traced exactly and trimmed in its file's angles.
 #[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PatchTrim {
     pub patch: u32,
     pub surface: u32,
     pub s: [f64; 2],
     pub t: [f64; 2],
-    pub angular: bool,
+    pub angular: [bool; 2],
 }
 
 impl PatchTrim {
     #[inline(always)]
     pub fn map(&self, u: f64, v: f64) -> DVec2 {
-        let dt = self.t[1] - self.t[0];
-        let t = if self.angular { arc_angle(self.t[0], dt, v) } else { self.t[0] + v * dt };
-        DVec2::new(self.s[0] + u * (self.s[1] - self.s[0]), t)
+        DVec2::new(along(self.s, self.angular[0], u), along(self.t, self.angular[1], v))
     }
 
     /// The `(u, v)` of a point of the surface's domain (the inverse of [`PatchTrim::map`]).
     pub fn unmap(&self, st: DVec2) -> DVec2 {
-        let dt = self.t[1] - self.t[0];
-        let v = if self.angular { arc_param(self.t[0], dt, st.y) } else { (st.y - self.t[0]) / dt };
-        DVec2::new((st.x - self.s[0]) / (self.s[1] - self.s[0]), v)
+        DVec2::new(back(self.s, self.angular[0], st.x), back(self.t, self.angular[1], st.y))
     }
+}
+
+/// The point at `x` in `[0, 1]` of the range `r`: linear, or `angular`, the angle of the
+/// exact arc over it ([`arc_angle`]).
+#[inline(always)]
+pub fn along(r: [f64; 2], angular: bool, x: f64) -> f64 {
+    if angular { arc_angle(r[0], r[1] - r[0], x) } else { r[0] + x * (r[1] - r[0]) }
+}
+
+/// The inverse of [`along`].
+#[inline]
+pub fn back(r: [f64; 2], angular: bool, y: f64) -> f64 {
+    if angular { arc_param(r[0], r[1] - r[0], y) } else { (y - r[0]) / (r[1] - r[0]) }
 }
 
 /// The angle at parameter `v` of the rational quadratic arc (middle weight `cos(dt / 2)`) from
@@ -310,5 +320,31 @@ impl TrimState {
             TrimState::Kept => "kept",
             TrimState::Trimmed => "trimmed",
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn angular_directions_follow_the_exact_arc_and_invert() {
+        // The rational quadratic arcs over each range (as the patches are built): the angle
+        // the map gives at u (v) is the angle of the arc's point there, in either direction.
+        let (sa, ta) = (TrimSegment::arc(DVec2::ZERO, 1.0, 0.2, 1.5), TrimSegment::arc(DVec2::ZERO, 1.0, -0.4, 0.9));
+        let pt = PatchTrim { patch: 0, surface: 0, s: [0.2, 1.5], t: [-0.4, 0.9], angular: [true, true] };
+        let prepared = prepared::PreparedTrims::build(&[TrimSurface::default()], &[pt], 1, &Default::default());
+        let m = prepared.patch(0).expect("trimmed");
+        for k in 0..=16 {
+            let x = k as f64 / 16.0;
+            let (p, q) = (sa.eval(x), ta.eval(1.0 - x));
+            let st = pt.map(x, 1.0 - x);
+            assert!((st.x - p.y.atan2(p.x)).abs() < 1e-14 && (st.y - q.y.atan2(q.x)).abs() < 1e-14, "{x}: {st}");
+            assert!((pt.unmap(st) - DVec2::new(x, 1.0 - x)).length() < 1e-13);
+            assert_eq!(m.st(x, 1.0 - x), st);
+        }
+        // One direction only: the other is linear.
+        let pt = PatchTrim { angular: [false, true], ..pt };
+        assert!((pt.map(0.25, 0.0).x - (0.2 + 0.25 * 1.3)).abs() < 1e-15);
     }
 }

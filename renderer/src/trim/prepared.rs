@@ -39,17 +39,18 @@ pub struct PatchMap {
     pub ds: f64,
     pub t0: f64,
     pub dt: f64,
-    /// `t` is an arc's angle ([`crate::trim::PatchTrim::angular`]).
-    pub angular: bool,
+    /// `s`, `t` is an arc's angle ([`crate::trim::PatchTrim::angular`]).
+    pub angular: [bool; 2],
 }
 
-const UNTRIMMED: PatchMap = PatchMap { grid: u32::MAX, s0: 0.0, ds: 1.0, t0: 0.0, dt: 1.0, angular: false };
+const UNTRIMMED: PatchMap = PatchMap { grid: u32::MAX, s0: 0.0, ds: 1.0, t0: 0.0, dt: 1.0, angular: [false; 2] };
 
 impl PatchMap {
     #[inline(always)]
     pub fn st(&self, u: f64, v: f64) -> DVec2 {
-        let t = if self.angular { crate::trim::arc_angle(self.t0, self.dt, v) } else { self.t0 + v * self.dt };
-        DVec2::new(self.s0 + u * self.ds, t)
+        let s = if self.angular[0] { crate::trim::arc_angle(self.s0, self.ds, u) } else { self.s0 + u * self.ds };
+        let t = if self.angular[1] { crate::trim::arc_angle(self.t0, self.dt, v) } else { self.t0 + v * self.dt };
+        DVec2::new(s, t)
     }
 
     /// The `(s, t)` box of the `(u, v)` box.

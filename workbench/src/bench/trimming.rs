@@ -80,7 +80,7 @@ pub fn plate_scene(nu: usize, nv: usize, trim: Option<TrimSurface>) -> Scene {
         scene.geometry_mut().patch_trims = (0..nu * nv)
             .map(|p| {
                 let (i, j) = ((p % nu) as f64, (p / nu) as f64);
-                PatchTrim { patch: p as u32, surface: 0, s: [i, i + 1.0], t: [j, j + 1.0], angular: false }
+                PatchTrim { patch: p as u32, surface: 0, s: [i, i + 1.0], t: [j, j + 1.0], angular: [false; 2] }
             })
             .collect();
     }
