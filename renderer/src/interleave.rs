@@ -71,7 +71,7 @@ pub fn light_pick(x: u32, y: u32, i: u32, block: u32) -> LightPick {
 #[inline]
 pub fn block_pick(x: u32, y: u32, i: u32, block: u32) -> LightPick {
     let b = block.max(1);
-    LightPick { seed: light_key(x / b, y / b, i) ^ 0x1ea5, sets: b * b, set: x % b + b * (y % b) }
+    LightPick::new(light_key(x / b, y / b, i) ^ 0x1ea5, b * b, x % b + b * (y % b))
 }
 
 /// The most camera rays one sample of a pixel on a discontinuity may take.
@@ -89,6 +89,19 @@ pub struct TileSums {
     pub cover: Vec<f32>,
     pub aux: Vec<PixelAux>,
     pub rays: u64,
+}
+
+impl TileSums {
+    fn with_capacity(n: usize) -> Self {
+        Self {
+            color: Vec::with_capacity(n),
+            light: Vec::with_capacity(n),
+            albedo: Vec::with_capacity(n),
+            cover: Vec::with_capacity(n),
+            aux: Vec::with_capacity(n),
+            rays: 0,
+        }
+    }
 }
 
 /// Whether pixel `(x, y)` of a `w x h` array of pixel-centre data lies on a discontinuity:
@@ -130,14 +143,7 @@ pub fn trace_tile_interleaved(
     // The pixel centres of the tile and of a one-pixel apron around it.
     let apron = affected(r, 3, f.width, f.height);
     let around = trace_aux(ts, scene, f, apron);
-    let mut out = TileSums {
-        color: Vec::with_capacity(n),
-        light: Vec::with_capacity(n),
-        albedo: Vec::with_capacity(n),
-        cover: Vec::with_capacity(n),
-        aux: Vec::with_capacity(n),
-        rays: 0,
-    };
+    let mut out = TileSums::with_capacity(n);
     for y in r.y0..r.y0 + r.h {
         for x in r.x0..r.x0 + r.w {
             let (ax, ay) = (x - apron.x0, y - apron.y0);
@@ -164,6 +170,43 @@ pub fn trace_tile_interleaved(
             out.cover.push((m as f64 * inv) as f32);
             out.aux.push(centre);
             out.rays += (count * rays) as u64;
+        }
+    }
+    out
+}
+
+/// The interactive preview's budget per grid point: one environment light sample, interleaved
+/// over blocks of [`PREVIEW_BLOCK`] x [`PREVIEW_BLOCK`] points and filtered on the grid as the
+/// passes are on the film, and paths of at most [`PREVIEW_DEPTH`] surfaces (the first, its
+/// reflection, and one more: a pane of glass and the paint behind it). The whole image takes
+/// up to [`crate::shade::MAX_DEPTH`] and every light sample.
+pub const PREVIEW_BLOCK: u32 = 3;
+pub const PREVIEW_LIGHTS: u32 = 1;
+pub const PREVIEW_DEPTH: u32 = 3;
+
+/// A tile's points of the preview grid of `stride` ([`crate::render::preview_points`]), row by
+/// row, traced with the preview's budget: radiance, the first surface's light and texture
+/// factor and its pixel-centre data, for the filter on the grid. The same light pattern every
+/// generation, so a moving view does not flicker.
+pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, stride: u32) -> TileSums {
+    let s = stride.max(1);
+    let (xs, ys) = crate::render::preview_points(r, s);
+    let n = xs.len() * ys.len();
+    let mut out = TileSums { rays: n as u64, ..TileSums::with_capacity(n) };
+    let half = s as f64 * 0.5;
+    let mut split = Split::default();
+    for gy in ys {
+        for gx in xs.clone() {
+            let pick =
+                LightPick { lights: PREVIEW_LIGHTS, depth: PREVIEW_DEPTH, ..block_pick(gx, gy, 0, PREVIEW_BLOCK) };
+            let ray = f.primary((gx * s) as f64 + half, (gy * s) as f64 + half);
+            let c = radiance_split(ts, scene, &f.lights, &ray, pick, &mut split);
+            let on = split.hit.material != u32::MAX;
+            out.color.push(to_film(c));
+            out.light.push(to_film(split.light));
+            out.albedo.push(to_film(split.albedo));
+            out.cover.push(if on { 1.0 } else { 0.0 });
+            out.aux.push(split.hit);
         }
     }
     out

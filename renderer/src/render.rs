@@ -2,7 +2,7 @@
 //! stratified positions (the pixel's own scrambled Sobol sequence, [`owen_sobol_2d`]).
 //!
 //! [`render`] traces a whole still on the rayon pool. The pieces it is made of,
-//! [`FrameSetup`], [`tile_rect`], [`pixel_sum`], [`trace_tile`] and [`trace_preview`], are
+//! [`FrameSetup`], [`tile_rect`], [`pixel_sum`], [`trace_tile`] and [`preview_points`], are
 //! shared with the progressive [`crate::session`] and its worker processes, so that a tile
 //! traced anywhere gives the same bits.
 
@@ -107,9 +107,27 @@ pub fn tile_count(width: u32, height: u32) -> u32 {
 
 /// Tile `index` of an image of `width x height`.
 pub fn tile_rect(index: u32, width: u32, height: u32) -> TileRect {
-    let tiles_x = width.div_ceil(TILE).max(1);
-    let (x0, y0) = (index % tiles_x * TILE, index / tiles_x * TILE);
-    TileRect { x0, y0, w: (x0 + TILE).min(width).saturating_sub(x0), h: (y0 + TILE).min(height).saturating_sub(y0) }
+    square_rect(index, width, height, TILE)
+}
+
+/// Square `index` of side `side` of an image of `width x height`, row by row.
+fn square_rect(index: u32, width: u32, height: u32, side: u32) -> TileRect {
+    let tiles_x = width.div_ceil(side).max(1);
+    let (x0, y0) = (index % tiles_x * side, index / tiles_x * side);
+    TileRect { x0, y0, w: (x0 + side).min(width).saturating_sub(x0), h: (y0 + side).min(height).saturating_sub(y0) }
+}
+
+/// A preview's tiles are `stride` tiles wide, so each holds up to `TILE x TILE` points of its
+/// grid whatever the stride (small jobs would cost more to hand out than to trace): how many
+/// an image of `width x height` has...
+pub fn preview_tile_count(width: u32, height: u32, stride: u32) -> u32 {
+    let side = TILE * stride.max(1);
+    width.div_ceil(side) * height.div_ceil(side)
+}
+
+/// ... and preview tile `index`.
+pub fn preview_tile_rect(index: u32, width: u32, height: u32, stride: u32) -> TileRect {
+    square_rect(index, width, height, TILE * stride.max(1))
 }
 
 /// The seed of the environment light samples for sample `i` of pixel `(x, y)`: a fresh,
@@ -156,18 +174,19 @@ pub fn trace_tile(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, s
     out
 }
 
-/// A coarse look at a tile for interaction: one ray through the centre of the top-left pixel of
-/// every `stride x stride` block, row by row over the blocks.
-pub fn trace_preview(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, stride: u32) -> Vec<Vec3> {
+/// The interactive preview's grid: one point per `stride x stride` block of the image,
+/// anchored at the image's corner (so any stride from 1 to [`TILE`] works across tiles). Point
+/// `(gx, gy)` is traced through the centre of pixels `gx * stride .. (gx + 1) * stride` (and
+/// the same in y). Returns the grid's size for an image of `width x height`.
+pub fn preview_grid(width: u32, height: u32, stride: u32) -> (u32, u32) {
     let s = stride.max(1);
-    let mut out = Vec::new();
-    for y in (r.y0..r.y0 + r.h).step_by(s as usize) {
-        for x in (r.x0..r.x0 + r.w).step_by(s as usize) {
-            let ray = f.primary(x as f64 + 0.5, y as f64 + 0.5);
-            out.push(to_film(radiance(ts, scene, &f.lights, &ray, light_key(x, y, 0))));
-        }
-    }
-    out
+    (width.div_ceil(s), height.div_ceil(s))
+}
+
+/// The grid points of [`preview_grid`] whose block starts inside tile `r`: columns and rows.
+pub fn preview_points(r: TileRect, stride: u32) -> (std::ops::Range<u32>, std::ops::Range<u32>) {
+    let s = stride.max(1);
+    (r.x0.div_ceil(s)..(r.x0 + r.w).div_ceil(s), r.y0.div_ceil(s)..(r.y0 + r.h).div_ceil(s))
 }
 
 /// The auxiliary data of a tile's pixels, row by row.

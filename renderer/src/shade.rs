@@ -35,16 +35,32 @@ pub fn default_lights(view_dir: DVec3, up: DVec3) -> Vec<Light> {
 /// Heidrich 2001): part `set` of a set `sets` times as large that the `sets` pixels of a
 /// block share, each part carrying `sets` times its power, so that every part alone is a
 /// consistent estimate and the parts together are the whole set.
+///
+/// A pick also carries the camera sample's budget: at most `lights` of the environment's
+/// samples per surface (the interactive preview takes 1) and paths at most `depth` surfaces
+/// long ([`MAX_DEPTH`] for the full image).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct LightPick {
     pub seed: u64,
     pub sets: u32,
     pub set: u32,
+    pub lights: u32,
+    pub depth: u32,
 }
 
 impl LightPick {
     pub fn alone(seed: u64) -> Self {
-        Self { seed, sets: 1, set: 0 }
+        Self::new(seed, 1, 0)
+    }
+
+    /// Part `set` of `sets`, with the full budget.
+    pub fn new(seed: u64, sets: u32, set: u32) -> Self {
+        Self { seed, sets, set, lights: u32::MAX, depth: MAX_DEPTH }
+    }
+
+    /// The environment's light samples per camera sample under this pick's budget.
+    pub fn count(&self, env: &crate::scene::Environment) -> usize {
+        env.samples.min(self.lights) as usize
     }
 
     /// Which of the `k * sets` samples of the whole set are this pick's part, for `k`
@@ -57,7 +73,7 @@ impl LightPick {
     /// Samples `range` of the whole set, as the renderer draws them (each with the power of
     /// one sample of the whole set; a part alone is scaled by `sets`).
     pub fn samples(&self, env: &crate::scene::Environment, range: std::ops::Range<usize>) -> Vec<LightSample> {
-        let n = env.samples as usize * self.sets.max(1) as usize;
+        let n = self.count(env) * self.sets.max(1) as usize;
         env.distribution.samples(&env.map, n, range.start, range.len(), self.seed | 1)
     }
 }
@@ -168,7 +184,7 @@ fn trace(
         keep(split, e, plain, texel.unwrap_or(DVec3::ONE));
         c += e;
     }
-    if depth + 1 < MAX_DEPTH {
+    if depth + 1 < key.depth {
         for k in bsdf.specular(dir, s.normal) {
             let w = weight * k.weight;
             if w.max_element() < MIN_WEIGHT {
@@ -215,7 +231,7 @@ fn environment_light<const K: usize>(
 ) -> [DVec3; K] {
     let sets = key.sets.max(1) as usize;
     let mut c = [DVec3::ZERO; K];
-    for ls in key.samples(env, key.part(env.samples as usize)) {
+    for ls in key.samples(env, key.part(key.count(env))) {
         let f = lobes.map(|l| l.direct(n, view, ls.dir));
         if f.iter().any(|f| *f != DVec3::ZERO) && visible(ls.dir, f64::INFINITY) {
             for (c, f) in c.iter_mut().zip(f) {

@@ -24,6 +24,56 @@ pub struct LightDistribution {
     cols: Vec<f64>,
     width: usize,
     total: f64,
+    /// Guide tables (Chen & Asau 1974, the cutpoint method): for bucket `k` of `rows` and
+    /// of each row of `cols`, the bucket of the table that holds the value at the bucket's
+    /// lower end, so that a look-up scans a step or two instead of a binary search (which
+    /// took a third of an exterior frame). The result is the binary search's, exactly.
+    row_guide: Guide,
+    col_guides: Vec<u32>,
+}
+
+/// A guide over one cumulative table: `start[k]` is the table's bucket at `k * step`.
+#[derive(Clone, Debug)]
+struct Guide {
+    start: Vec<u32>,
+    step: f64,
+}
+
+impl Guide {
+    fn new(cdf: &[f64], buckets: usize, out: &mut Vec<u32>) -> Self {
+        let total = cdf[cdf.len() - 1];
+        let step = total / buckets as f64;
+        let mut i = 0;
+        for k in 0..buckets {
+            let x = k as f64 * step;
+            // The first entry with cdf > x, as `upper_index` finds it.
+            while i < cdf.len() && cdf[i] <= x {
+                i += 1;
+            }
+            out.push(i.saturating_sub(1).min(cdf.len() - 2) as u32);
+        }
+        Self { start: Vec::new(), step }
+    }
+
+    /// [`upper_index`] of `x`, starting from the guide's bucket (`start` is this table's
+    /// slice of starts).
+    #[inline]
+    fn find(cdf: &[f64], start: &[u32], step: f64, x: f64) -> usize {
+        if !(step > 0.0) || !(x >= 0.0) {
+            return upper_index(cdf, x);
+        }
+        let mut k = ((x / step) as usize).min(start.len() - 1);
+        // Rounding may put x just below its bucket's lower end: step back.
+        while k > 0 && k as f64 * step > x {
+            k -= 1;
+        }
+        let mut i = start[k] as usize;
+        let last = cdf.len() - 2;
+        while i < last && cdf[i + 1] <= x {
+            i += 1;
+        }
+        i
+    }
 }
 
 /// The `i`-th point of the 2D Sobol (0, 2) sequence, XOR-scrambled by `scramble`
@@ -57,7 +107,14 @@ impl LightDistribution {
             total += acc;
             rows.push(total);
         }
-        Self { rows, cols, width: w, total }
+        let mut row_start = Vec::with_capacity(h);
+        let mut row_guide = Guide::new(&rows, h.max(1), &mut row_start);
+        row_guide.start = row_start;
+        let mut col_guides = Vec::with_capacity(h * w);
+        for y in 0..h {
+            Guide::new(&cols[y * (w + 1)..(y + 1) * (w + 1)], w.max(1), &mut col_guides);
+        }
+        Self { rows, cols, width: w, total, row_guide, col_guides }
     }
 
     /// Luminance-weighted integral of the map (before `intensity`).
@@ -82,10 +139,11 @@ impl LightDistribution {
             .map(|i| {
                 let (a, b) = sobol_02(i as u32, scramble);
                 // Row by the second coordinate, texel within it by the first.
-                let y = upper_index(&self.rows, b * self.total);
+                let y = Guide::find(&self.rows, &self.row_guide.start, self.row_guide.step, b * self.total);
                 let row = &self.cols[y * (self.width + 1)..(y + 1) * (self.width + 1)];
                 let row_total = row[self.width];
-                let x = upper_index(row, a * row_total);
+                let guide = &self.col_guides[y * self.width..(y + 1) * self.width];
+                let x = Guide::find(row, guide, row_total / self.width as f64, a * row_total);
                 // Where inside the texel: the leftover fractions of both coordinates.
                 let fy = ((b * self.total - self.rows[y]) / (self.rows[y + 1] - self.rows[y])).clamp(0.0, 1.0);
                 let fx = ((a * row_total - row[x]) / (row[x + 1] - row[x]).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
@@ -137,6 +195,34 @@ mod tests {
         let lum = |v: DVec3| 0.2126 * v.x + 0.7152 * v.y + 0.0722 * v.z;
         assert!((lum(sum) - lum(exact)).abs() < 1e-6 * lum(exact), "luminance {} vs {}", lum(sum), lum(exact));
         assert!((sum - exact).length() < 0.02 * exact.length(), "rgb {sum} vs {exact}");
+    }
+
+    #[test]
+    fn the_guide_tables_find_what_the_binary_search_finds() {
+        // Zero-weight runs (a black band) make equal entries; every x lands where the search says.
+        let mut m = test_map();
+        for t in &mut m.texels[128 * 30..128 * 34] {
+            *t = Vec3::ZERO;
+        }
+        let d = LightDistribution::new(&m);
+        let mut r = 0x2545_f491_4f6c_dd1du64;
+        for k in 0..200_000u32 {
+            r = crate::sampling::mix64(r ^ k as u64);
+            let x = match k % 4 {
+                0 => (r >> 11) as f64 / (1u64 << 53) as f64 * d.total,
+                // Exactly on entries and just beside them.
+                1 => d.rows[(r % d.rows.len() as u64) as usize],
+                2 => d.rows[(r % d.rows.len() as u64) as usize].next_down(),
+                _ => d.rows[(r % d.rows.len() as u64) as usize].next_up().min(d.total),
+            };
+            let got = Guide::find(&d.rows, &d.row_guide.start, d.row_guide.step, x);
+            assert_eq!(got, upper_index(&d.rows, x), "row of {x}");
+            let y = got;
+            let row = &d.cols[y * (d.width + 1)..(y + 1) * (d.width + 1)];
+            let xr = ((r >> 7) as f64 / (1u64 << 57) as f64) * row[d.width];
+            let g = &d.col_guides[y * d.width..(y + 1) * d.width];
+            assert_eq!(Guide::find(row, g, row[d.width] / d.width as f64, xr), upper_index(row, xr), "texel of {xr}");
+        }
     }
 
     #[test]

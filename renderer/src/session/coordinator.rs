@@ -77,8 +77,12 @@ pub(crate) struct Coordinator {
     pub(super) stale_tiles: u64,
     pub(super) retraced_tiles: u64,
     pub(super) tiles_done: u64,
-    /// Measured primary samples per second over all workers (for the preview size).
-    pub(super) rate: Option<f64>,
+    /// Preview points per second over all workers, a running mean over the last previews
+    /// (it sizes the next one).
+    pub(super) preview_rate: Option<f64>,
+    pub(super) preview_samples: u64,
+    /// Seconds from the start of this generation to its whole preview.
+    pub(super) preview_seconds: Option<f64>,
     pub(super) last_stats: Instant,
 }
 
@@ -152,7 +156,9 @@ impl Coordinator {
             stale_tiles: 0,
             retraced_tiles: 0,
             tiles_done: 0,
-            rate: None,
+            preview_rate: None,
+            preview_samples: 0,
+            preview_seconds: None,
             last_stats: now,
         };
         c.encode_scene(false);
@@ -194,18 +200,17 @@ impl Coordinator {
         Some(f)
     }
 
-    /// The preview's block size: one ray per block, so that it takes about the target frame
-    /// time at the measured rate; none if a full pass fits.
+    /// The preview's block size: one point per `stride x stride` pixels, so that the whole
+    /// preview takes about the target frame time at the rate the last previews ran at.
     fn preview_stride(&self) -> Option<u32> {
         let s = &self.ctx.spec.settings;
         if !s.preview || s.passes() <= 1 {
             return None;
         }
-        let Some(rate) = self.rate else { return Some(8) };
+        let Some(rate) = self.preview_rate else { return Some(8) };
         let budget = rate * self.config.target_frame_time.as_secs_f64();
-        let pixels = s.width as f64 * s.height as f64 * s.samples_per_pass as f64;
-        let stride = (pixels / budget.max(1.0)).sqrt().ceil().max(1.0) as u32;
-        (stride > 1).then(|| stride.next_power_of_two().min(crate::render::TILE))
+        let pixels = s.width as f64 * s.height as f64;
+        Some((pixels / budget.max(1.0)).sqrt().ceil().clamp(1.0, crate::render::TILE as f64) as u32)
     }
 
     pub fn run(mut self) {
@@ -264,7 +269,6 @@ impl Coordinator {
             }
             msg = self.commands.try_recv().ok();
         }
-        let old_settings = self.ctx.spec.settings;
         let same_geometry = Arc::ptr_eq(&trace, &self.ctx.trace);
         self.ctx = Arc::new(GenContext::new(spec, trace, scene));
         let scene_msg = if new_scene { self.encode_scene(same_geometry) } else { None };
@@ -284,21 +288,14 @@ impl Coordinator {
             }
             link.send(self.frame_msg.clone());
         }
-        // The rate of the interrupted generation sizes the next preview (while the camera moves,
-        // generations rarely converge).
-        let secs = self.gen_start.elapsed().as_secs_f64();
-        if self.converge_seconds.is_none() && secs > 0.02 && self.gen_samples > 0 {
-            self.rate = Some(self.gen_samples as f64 / secs);
-        }
-        if old_settings.width * old_settings.height != spec.settings.width * spec.settings.height {
-            self.rate = None;
-        }
         self.acc = Accumulator::new(spec.settings, spec.generation);
         self.acc.begin(&self.shared.film);
         self.queue = Queue { retry: VecDeque::new(), generation: spec.generation, preview: None, phase: 0, tile: 0 };
         self.queue.preview = self.preview_stride();
         self.gen_start = Instant::now();
         self.gen_samples = 0;
+        self.preview_samples = 0;
+        self.preview_seconds = None;
         self.tiles_done = 0;
         self.converge_seconds = None;
         true
@@ -407,16 +404,19 @@ impl Coordinator {
                     self.stale_tiles += 1;
                     return;
                 }
-                let rect =
-                    crate::render::tile_rect(job.tile, self.ctx.spec.settings.width, self.ctx.spec.settings.height);
-                let want = match job.kind {
-                    JobKind::Preview { stride } => (rect.w.div_ceil(stride) * rect.h.div_ceil(stride)) as usize,
-                    JobKind::Pass { .. } => rect.pixels(),
+                let rect = self.ctx.spec.settings.rect(job.kind, job.tile);
+                let (want, aux_ok, split) = match job.kind {
+                    JobKind::Preview { stride } => {
+                        let (xs, ys) = crate::render::preview_points(rect, stride);
+                        let n = xs.len() * ys.len();
+                        (n, r.aux.len() == n, n)
+                    }
+                    // Interleaved passes carry the light and texture sums the filter needs.
+                    JobKind::Pass { .. } => {
+                        let split = if self.ctx.spec.settings.interleave > 1 { rect.pixels() } else { 0 };
+                        (rect.pixels(), r.aux.is_empty() || r.aux.len() == rect.pixels(), split)
+                    }
                 };
-                let aux_ok = r.aux.is_empty() || r.aux.len() == rect.pixels();
-                // Interleaved passes carry the light and texture sums the filter needs.
-                let interleaved = self.ctx.spec.settings.interleave > 1 && matches!(job.kind, JobKind::Pass { .. });
-                let split = if interleaved { rect.pixels() } else { 0 };
                 let split_ok = r.light.len() == split && r.albedo.len() == split && r.cover.len() == split;
                 if r.values.len() != want || !aux_ok || !split_ok {
                     return self.drop_worker(
@@ -426,11 +426,20 @@ impl Coordinator {
                 }
                 self.gen_samples += r.samples;
                 self.tiles_done += 1;
+                let preview = matches!(job.kind, JobKind::Preview { .. });
+                if preview {
+                    self.preview_samples += r.samples;
+                }
                 self.acc.add(r, &self.shared.film);
+                if preview && self.preview_seconds.is_none() && self.acc.preview_done() {
+                    let secs = self.gen_start.elapsed().as_secs_f64().max(1e-6);
+                    self.preview_seconds = Some(secs);
+                    let rate = self.preview_samples as f64 / secs;
+                    self.preview_rate = Some(self.preview_rate.map_or(rate, |r| 0.5 * (r + rate)));
+                    self.publish_stats(true);
+                }
                 if self.acc.converged() && self.converge_seconds.is_none() {
-                    let secs = self.gen_start.elapsed().as_secs_f64();
-                    self.converge_seconds = Some(secs);
-                    self.rate = Some(self.gen_samples as f64 / secs.max(1e-6));
+                    self.converge_seconds = Some(self.gen_start.elapsed().as_secs_f64());
                     self.publish_stats(true);
                 }
             }

@@ -12,9 +12,9 @@ use std::sync::{Condvar, Mutex};
 use glam::{DVec3, Vec3};
 
 use crate::film::{Film, to_film};
-use crate::interleave::{FilterPixel, affected, filter_pixel};
+use crate::interleave::{FilterPixel, PREVIEW_BLOCK, affected, filter_image, filter_pixel};
 use crate::pixel_aux::PixelAux;
-use crate::render::{TileRect, tile_rect};
+use crate::render::{TileRect, preview_grid, preview_points, tile_rect};
 
 use super::job::{JobKind, SessionSettings, TileResult};
 
@@ -32,6 +32,9 @@ pub struct FilmView {
     /// Samples per pixel that every pixel has.
     pub samples_per_pixel: u32,
     pub converged: bool,
+    /// The preview of this generation has landed whole: filtered and upscaled, it is the frame
+    /// shown while the view moves (where no pass is in yet).
+    pub preview_done: bool,
 }
 
 impl FilmView {
@@ -46,6 +49,7 @@ impl FilmView {
             aux: vec![PixelAux::BACKGROUND; n],
             samples_per_pixel: 0,
             converged: false,
+            preview_done: false,
         }
     }
 
@@ -116,6 +120,18 @@ pub(crate) struct Accumulator {
     /// With interleaving: every pixel's means, for the discontinuity buffer, which runs here
     /// on the whole film (see [`crate::interleave`]); empty otherwise.
     filter: Vec<FilterPixel>,
+    preview: Option<PreviewGrid>,
+}
+
+/// The preview's points as they land ([`crate::render::preview_grid`]), filtered and upscaled
+/// to the film when the last tile's are in.
+struct PreviewGrid {
+    stride: u32,
+    px: Vec<FilterPixel>,
+    aux: Vec<PixelAux>,
+    /// Which tiles' points are in, and how many.
+    landed: Vec<bool>,
+    tiles: usize,
 }
 
 impl Accumulator {
@@ -140,11 +156,104 @@ impl Accumulator {
         passes_hist[0] = tiles.len() as u32;
         let n = if interleaved { settings.width as usize * settings.height as usize } else { 0 };
         let filter = vec![FilterPixel::default(); n];
-        Self { settings, generation, tiles, tiles_converged: 0, passes_hist, passes_completed: 0, filter }
+        Self {
+            settings,
+            generation,
+            tiles,
+            tiles_converged: 0,
+            passes_hist,
+            passes_completed: 0,
+            filter,
+            preview: None,
+        }
     }
 
     pub fn converged(&self) -> bool {
         self.tiles_converged as usize == self.tiles.len()
+    }
+
+    /// Whether every tile's preview has landed.
+    pub fn preview_done(&self) -> bool {
+        self.preview.as_ref().is_some_and(|p| p.tiles == p.landed.len())
+    }
+
+    /// Whether pixel `(x, y)` still shows no pass of this generation.
+    fn unpassed(&self, x: u32, y: u32) -> bool {
+        let tiles_x = self.settings.width.div_ceil(crate::render::TILE);
+        let t = (y / crate::render::TILE) * tiles_x + x / crate::render::TILE;
+        self.tiles.get(t as usize).is_some_and(|t| t.passes_done == 0)
+    }
+
+    /// A preview tile: its points go on show at once, each filling its block; once every
+    /// tile's are in, the grid is filtered (the interleaved light, as passes are) and
+    /// upscaled bilinearly to the film, wherever no pass has landed yet.
+    fn add_preview(&mut self, r: &TileResult, stride: u32, shared: &SharedFilm) {
+        let (s, st) = (self.settings, stride.max(1));
+        let rect = s.rect(r.job.kind, r.job.tile);
+        let jobs = s.jobs(r.job.kind) as usize;
+        let (gw, gh) = preview_grid(s.width, s.height, st);
+        let (xs, ys) = preview_points(rect, st);
+        let n = xs.len() * ys.len();
+        if [r.values.len(), r.light.len(), r.albedo.len(), r.cover.len(), r.aux.len()].iter().any(|&l| l != n) {
+            return;
+        }
+        let mut p = self.preview.take().unwrap_or_else(|| PreviewGrid {
+            stride: st,
+            px: vec![FilterPixel::default(); (gw * gh) as usize],
+            aux: vec![PixelAux::BACKGROUND; (gw * gh) as usize],
+            landed: vec![false; jobs],
+            tiles: 0,
+        });
+        if p.stride != st || p.landed.get(r.job.tile as usize) != Some(&false) {
+            self.preview = Some(p);
+            return;
+        }
+        let mut v = shared.lock();
+        let mut k = 0;
+        for gy in ys {
+            for gx in xs.clone() {
+                let i = (gy * gw + gx) as usize;
+                let d = |c: Vec3| c.as_dvec3();
+                p.px[i] = FilterPixel::from_sums(d(r.values[k]), d(r.light[k]), d(r.albedo[k]), r.cover[k] as f64, 1);
+                p.aux[i] = r.aux[k];
+                for y in gy * st..((gy + 1) * st).min(s.height) {
+                    for x in gx * st..((gx + 1) * st).min(s.width) {
+                        if self.unpassed(x, y) {
+                            v.pixels[(y * s.width + x) as usize] = r.values[k];
+                        }
+                    }
+                }
+                k += 1;
+            }
+        }
+        p.landed[r.job.tile as usize] = true;
+        p.tiles += 1;
+        if p.tiles == jobs {
+            let g = filter_image(gw, gh, PREVIEW_BLOCK, &p.px, &p.aux);
+            let at = |x: u32, y: u32| g[(y * gw + x) as usize];
+            // Grid point (gx, gy) sits at the centre of its block: ((gx + 0.5) st, (gy + 0.5) st).
+            let coord = |px: u32, n: u32| {
+                let u = ((px as f32 + 0.5) / st as f32 - 0.5).clamp(0.0, (n - 1) as f32);
+                let i = (u as u32).min(n - 1);
+                (i, (i + 1).min(n - 1), u - i as f32)
+            };
+            for y in 0..s.height {
+                let (y0, y1, fy) = coord(y, gh);
+                for x in 0..s.width {
+                    if !self.unpassed(x, y) {
+                        continue;
+                    }
+                    let (x0, x1, fx) = coord(x, gw);
+                    let top = at(x0, y0).lerp(at(x1, y0), fx);
+                    let bottom = at(x0, y1).lerp(at(x1, y1), fx);
+                    v.pixels[(y * s.width + x) as usize] = top.lerp(bottom, fy);
+                }
+            }
+            v.preview_done = true;
+        }
+        v.shown = true;
+        drop(v);
+        self.preview = Some(p);
     }
 
     /// Starts a generation on the shared view: resized if need be, otherwise the old pixels
@@ -158,6 +267,7 @@ impl Accumulator {
         v.shown = false;
         v.samples_per_pixel = 0;
         v.converged = false;
+        v.preview_done = false;
         drop(v);
         shared.notify();
     }
@@ -166,25 +276,14 @@ impl Accumulator {
     /// `GenContext::accepts`), and shows what changed.
     pub fn add(&mut self, r: TileResult, shared: &SharedFilm) {
         let s = self.settings;
+        if let JobKind::Preview { stride } = r.job.kind {
+            self.add_preview(&r, stride, shared);
+            return shared.notify();
+        }
         let Some(t) = self.tiles.get_mut(r.job.tile as usize) else { return };
         let rect = t.rect;
         match r.job.kind {
-            JobKind::Preview { stride } => {
-                if t.passes_done > 0 {
-                    return;
-                }
-                let bw = rect.w.div_ceil(stride.max(1));
-                let mut v = shared.lock();
-                for y in 0..rect.h {
-                    for x in 0..rect.w {
-                        let k = ((y / stride) * bw + x / stride) as usize;
-                        if let Some(p) = r.values.get(k) {
-                            v.pixels[((rect.y0 + y) * s.width + rect.x0 + x) as usize] = *p;
-                        }
-                    }
-                }
-                v.shown = true;
-            }
+            JobKind::Preview { .. } => {}
             JobKind::Pass { pass } => {
                 let split_len = if s.interleave > 1 { rect.pixels() } else { 0 };
                 if pass < t.passes_done

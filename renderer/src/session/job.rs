@@ -9,7 +9,7 @@ use glam::Vec3;
 use crate::camera::Camera;
 use crate::interleave::trace_tile_interleaved;
 use crate::pixel_aux::PixelAux;
-use crate::render::{FrameSetup, tile_count, tile_rect, trace_aux, trace_preview, trace_tile};
+use crate::render::{FrameSetup, tile_count, tile_rect, trace_aux, trace_tile};
 use crate::scene::Scene;
 use crate::trace_scene::TraceScene;
 
@@ -58,11 +58,28 @@ impl SessionSettings {
     pub fn tiles(&self) -> u32 {
         tile_count(self.width, self.height)
     }
+
+    /// How many jobs of `kind` make the whole image.
+    pub fn jobs(&self, kind: JobKind) -> u32 {
+        match kind {
+            JobKind::Preview { stride } => crate::render::preview_tile_count(self.width, self.height, stride),
+            JobKind::Pass { .. } => self.tiles(),
+        }
+    }
+
+    /// The pixels job `tile` of `kind` covers.
+    pub fn rect(&self, kind: JobKind, tile: u32) -> crate::render::TileRect {
+        match kind {
+            JobKind::Preview { stride } => crate::render::preview_tile_rect(tile, self.width, self.height, stride),
+            JobKind::Pass { .. } => tile_rect(tile, self.width, self.height),
+        }
+    }
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum JobKind {
-    /// One ray per `stride x stride` block: a quick look while the camera moves.
+    /// One ray per `stride x stride` block of the image, on the preview's budget
+    /// ([`crate::interleave::trace_preview`]): the frame shown while the view moves.
     Preview { stride: u32 },
     /// Pass `pass` of the samples (see [`SessionSettings::pass_samples`]).
     Pass { pass: u32 },
@@ -75,14 +92,14 @@ pub struct Job {
     pub kind: JobKind,
 }
 
-/// A traced job: per pixel the sum of the pass's samples (or the preview values), and for
-/// pass 0 the per-pixel auxiliary data.
+/// A traced job: per pixel the sum of the pass's samples, and for pass 0 the per-pixel
+/// auxiliary data; for a preview, the same per point of its grid.
 #[derive(Clone, Debug, PartialEq)]
 pub struct TileResult {
     pub job: Job,
     pub values: Vec<Vec3>,
     pub aux: Vec<PixelAux>,
-    /// With interleaving (passes only): per pixel the sums of the first surface's environment
+    /// With interleaving, and always for a preview: per pixel (or grid point) the sums of the first surface's environment
     /// light without texture and of the texture factor ([`crate::shade::Split`]) over the
     /// samples on the pixel centre's surface, and how many those are
     /// ([`crate::interleave::TileSums`]); empty otherwise.
@@ -120,7 +137,7 @@ impl GenContext {
     pub fn accepts(&self, job: &Job) -> bool {
         let s = &self.spec.settings;
         job.generation == self.spec.generation
-            && job.tile < s.tiles()
+            && job.tile < s.jobs(job.kind)
             && match job.kind {
                 JobKind::Preview { stride } => (1..=crate::render::TILE).contains(&stride),
                 JobKind::Pass { pass } => pass < s.passes(),
@@ -129,21 +146,13 @@ impl GenContext {
 
     pub fn run(&self, job: Job) -> TileResult {
         let s = &self.spec.settings;
-        let r = tile_rect(job.tile, s.width, s.height);
+        let r = s.rect(job.kind, job.tile);
         let (ts, scene, f) = (&*self.trace, &*self.scene, &self.setup);
         match job.kind {
             JobKind::Preview { stride } => {
-                let values = trace_preview(ts, scene, f, r, stride);
-                let samples = values.len() as u64;
-                TileResult {
-                    job,
-                    values,
-                    aux: Vec::new(),
-                    light: Vec::new(),
-                    albedo: Vec::new(),
-                    cover: Vec::new(),
-                    samples,
-                }
+                let t = crate::interleave::trace_preview(ts, scene, f, r, stride);
+                let (light, albedo, cover, aux, samples) = (t.light, t.albedo, t.cover, t.aux, t.rays);
+                TileResult { job, values: t.color, aux, light, albedo, cover, samples }
             }
             JobKind::Pass { pass } => {
                 let (start, count) = s.pass_samples(pass);

@@ -70,7 +70,8 @@ pub struct SessionConfig {
     pub stall_timeout: Duration,
     /// How long a worker may take to start and build the scene.
     pub upload_timeout: Duration,
-    /// The preview after a change aims to take about this long.
+    /// The preview after a change (the frame shown while the view moves) aims to take about
+    /// this long.
     pub target_frame_time: Duration,
     /// Also print the log to stderr.
     pub echo_log: bool,
@@ -84,7 +85,7 @@ impl Default for SessionConfig {
             tiles_in_flight: 4,
             stall_timeout: Duration::from_secs(30),
             upload_timeout: Duration::from_secs(300),
-            target_frame_time: Duration::from_millis(50),
+            target_frame_time: Duration::from_secs_f64(1.0 / 15.0),
             echo_log: false,
         }
     }
@@ -143,6 +144,11 @@ pub struct SessionStats {
     pub paused: bool,
     /// Seconds from the start of this generation to convergence.
     pub converge_seconds: Option<f64>,
+    /// This generation's preview: pixels per side of its blocks (the film shown is
+    /// `1 / stride` of the resolution in each direction until the passes land)...
+    pub preview_stride: Option<u32>,
+    /// ... and the seconds from the generation's start until it was whole on show.
+    pub preview_seconds: Option<f64>,
     pub workers: Vec<WorkerStats>,
 }
 
@@ -393,6 +399,44 @@ mod tests {
         let capacity: usize = st.workers.iter().map(|w| w.capacity).sum();
         assert!(st.stale_tiles as usize <= capacity, "{} stale tiles, {capacity} in flight at most", st.stale_tiles);
         assert_eq!(v.pixels, render_from(1, settings, cam2).pixels, "the new view, as if rendered afresh");
+    }
+
+    #[test]
+    fn the_preview_lands_whole_and_the_passes_then_replace_it() {
+        let (s, ts, cam) = scene();
+        let settings = SessionSettings { samples_per_pass: 1, ..SessionSettings::new(96, 64, 3) };
+        let config = SessionConfig { local_threads: 2, ..SessionConfig::default() };
+        let session = RenderSession::start(s, ts, cam, settings, config).expect("start");
+        let first = session.wait_for(Duration::from_secs(60), |v| v.preview_done).expect("a whole preview");
+        // Before any measured rate the preview takes one point per 8 x 8 pixels.
+        let (gw, gh) = crate::render::preview_grid(96, 64, 8);
+        assert_eq!((gw, gh), (12, 8));
+        assert!(first.pixels.iter().filter(|p| p.x > 0.05).count() > 100, "the patch shows in the preview");
+        let v = session.wait_converged(Duration::from_secs(60)).expect("converges");
+        let st = session.stop();
+        assert!(v.preview_done && st.preview_seconds.is_some(), "{st:?}");
+        assert_eq!(st.preview_stride, Some(8));
+        let plain = render(1, SessionSettings { preview: false, ..settings });
+        assert_eq!(v.pixels, plain.pixels, "no trace of the preview in the converged image");
+    }
+
+    #[test]
+    fn preview_tiles_cover_the_image_once_whatever_the_stride() {
+        for stride in 1..=crate::render::TILE {
+            let (w, h) = (203, 97);
+            let (gw, gh) = crate::render::preview_grid(w, h, stride);
+            let mut seen = vec![0u8; (gw * gh) as usize];
+            for t in 0..crate::render::preview_tile_count(w, h, stride) {
+                let (xs, ys) = crate::render::preview_points(crate::render::preview_tile_rect(t, w, h, stride), stride);
+                assert!(xs.len() <= 16 && ys.len() <= 16);
+                for y in ys {
+                    for x in xs.clone() {
+                        seen[(y * gw + x) as usize] += 1;
+                    }
+                }
+            }
+            assert!(seen.iter().all(|&n| n == 1), "stride {stride}");
+        }
     }
 
     #[test]

@@ -4,8 +4,8 @@ use std::collections::VecDeque;
 
 use super::job::{Job, JobKind, SessionSettings};
 
-/// The order jobs go out in: jobs of dropped workers first, then the preview of every
-/// tile, then pass 0 of every tile, pass 1, and so on.
+/// The order jobs go out in: jobs of dropped workers first, then the preview's tiles, then
+/// pass 0 of every tile, pass 1, and so on.
 pub(crate) struct Queue {
     pub retry: VecDeque<Job>,
     pub generation: u64,
@@ -22,17 +22,18 @@ impl Queue {
             }
         }
         let first_pass = if self.preview.is_some() { 1 } else { 0 };
-        if self.tile >= s.tiles() {
+        let kind = |phase: u32| match self.preview {
+            Some(stride) if phase == 0 => JobKind::Preview { stride },
+            _ => JobKind::Pass { pass: phase - first_pass },
+        };
+        if self.tile >= s.jobs(kind(self.phase)) {
             self.tile = 0;
             self.phase += 1;
         }
         if self.phase >= first_pass + s.passes() {
             return None;
         }
-        let kind = match self.preview {
-            Some(stride) if self.phase == 0 => JobKind::Preview { stride },
-            _ => JobKind::Pass { pass: self.phase - first_pass },
-        };
+        let kind = kind(self.phase);
         let j = Job { generation: self.generation, tile: self.tile, kind };
         self.tile += 1;
         Some(j)

@@ -44,6 +44,8 @@ impl Coordinator {
             converged: self.acc.converged(),
             paused: self.shared.paused.load(Ordering::Acquire),
             converge_seconds: self.converge_seconds,
+            preview_stride: self.queue.preview,
+            preview_seconds: self.preview_seconds,
             workers,
         };
         *self.shared.stats.lock().unwrap_or_else(|e| e.into_inner()) = st;

@@ -26,7 +26,7 @@ const LIGHT_SAMPLES: u32 = 8;
 /// Camera rays per sample at discontinuity pixels in the edge-sampled runs.
 const EDGE_RAYS: u32 = 2;
 
-fn exterior() -> anyhow::Result<Scene> {
+pub(super) fn exterior() -> anyhow::Result<Scene> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/exterior.toml");
     let mut s = import::load(&p).with_context(|| format!("bench scene {}", p.display()))?.scene;
     if let Some(e) = s.shading.environment.as_mut() {

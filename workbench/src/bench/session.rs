@@ -214,6 +214,140 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
     rep.table(|r| r.group == "session" && r.scene == "large");
 
     converge(rep, &scene, &ts, cam, quick)?;
+    moving(rep, quick)?;
+    Ok(())
+}
+
+/// The paper's figures (section 6: the exterior and interior scenes at 640x480 on a dual
+/// 2.4 GHz Opteron PC).
+const PAPER_EXTERIOR_FPS: f64 = 3.0;
+const PAPER_INTERIOR_FPS: f64 = 0.86;
+
+/// A design review's two states on `scenes/exterior.toml` at 640x480 on 2 threads: the camera
+/// orbiting (a new camera as soon as the last frame is on show: the frames per second the
+/// session sustains, each a whole filtered preview upscaled to 640x480), then at rest: seconds
+/// from the stop to an RMSE under 0.01 against a 256-spp reference and to 64 spp.
+fn moving(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
+    const THRESHOLD: f64 = 0.01;
+    let (w, h, spp, ref_spp, frames) = if quick { (160, 120, 16, 64, 20) } else { (640, 480, 64, 256, 90) };
+    let threads = 2;
+    let scene = Arc::new(super::lighting::exterior()?);
+    let ts = Arc::new(TraceScene::build(&scene, &GeometrySettings::default()));
+    let cam = scene_camera(&scene);
+    let config = SessionConfig { local_threads: threads, ..SessionConfig::default() };
+    let target = config.target_frame_time.as_secs_f64();
+    let session = start(&scene, &ts, cam, config)?;
+    let settings = SessionSettings { interleave: 3, ..SessionSettings::new(w, h, spp) };
+    session.set_settings(settings)?;
+    // An orbit about the target, a degree per frame.
+    let orbit = |k: usize| {
+        let a = (k as f64).to_radians();
+        let d = cam.eye - cam.target;
+        let (s, c) = a.sin_cos();
+        Camera { eye: cam.target + DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z), ..cam }
+    };
+    let frame = |k: usize| -> anyhow::Result<(f64, Option<u32>)> {
+        let g = session.set_camera(orbit(k))?;
+        if session.wait_for(TIMEOUT, |v| v.generation == g && v.preview_done).is_none() {
+            bail!("frame {k}: the preview did not land");
+        }
+        let st = session.stats();
+        Ok((st.preview_seconds.unwrap_or(f64::NAN), st.preview_stride))
+    };
+    // The first frames find the rate that sizes the preview.
+    for k in 0..10 {
+        frame(k)?;
+    }
+    let t0 = Instant::now();
+    let mut strides = Vec::new();
+    for k in 10..10 + frames {
+        strides.push(frame(k)?.1.unwrap_or(1));
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    let fps = frames as f64 / secs;
+    strides.sort_unstable();
+    let (lo, hi, mid) = (strides[0], strides[strides.len() - 1], strides[strides.len() / 2]);
+    let points =
+        strides.iter().map(|&s| renderer::render::preview_grid(w, h, s)).map(|(a, b)| (a * b) as f64).sum::<f64>();
+    rep.rows.push(Row {
+        group: "session".into(),
+        scene: "exterior".into(),
+        method: "camera orbiting".into(),
+        setting: format!(
+            "moving: {fps:.1} fps at {w}x{h} shown, {frames} frames; preview 1/{mid} of the resolution per side (1/{lo} to 1/{hi}), 1 light sample per point interleaved 3x3 and filtered, 3 surfaces deep; target {:.0} fps",
+            1.0 / target
+        ),
+        threads: Some(threads),
+        mrays_per_s: Some(points / secs / 1e6),
+        build_s: Some(secs / frames as f64),
+        rays: Some(points as usize),
+        ..Default::default()
+    });
+    // The camera stops.
+    let stop = orbit(10 + frames);
+    let reference =
+        render(&ts, &scene, &stop, &RenderSettings { width: w, height: h, samples_per_pixel: ref_spp }, &|_, _| {});
+    let t0 = Instant::now();
+    let g = session.set_camera(stop)?;
+    let mut under: Option<(f64, f64, u32)> = None;
+    let last = loop {
+        let v = session.wait_for(Duration::from_millis(20), |v| v.generation == g && v.converged);
+        let done = v.is_some();
+        let v = v.unwrap_or_else(|| session.film());
+        let t = t0.elapsed().as_secs_f64();
+        if under.is_none() && v.generation == g && v.samples_per_pixel >= 1 {
+            let (e, _) = rmse(&v.pixels, &reference.pixels);
+            if e < THRESHOLD {
+                under = Some((t, e, v.samples_per_pixel));
+            }
+        }
+        if done {
+            break (t, v);
+        }
+        if t > TIMEOUT.as_secs_f64() {
+            bail!("the still did not converge");
+        }
+    };
+    session.stop();
+    let (e_last, m_last) = rmse(&last.1.pixels, &reference.pixels);
+    let mut marks = vec![(format!("stop to {spp} spp"), last.0, e_last, spp)];
+    match under {
+        Some((t, e, s)) => marks.insert(0, (format!("stop to RMSE < {THRESHOLD}"), t, e, s)),
+        None => {
+            marks.insert(0, (format!("stop to RMSE < {THRESHOLD}: not reached by {spp} spp"), f64::NAN, e_last, spp))
+        }
+    }
+    for (what, t, e, s) in marks {
+        rep.rows.push(Row {
+            group: "session".into(),
+            scene: "exterior".into(),
+            method: what,
+            setting: format!("still: {w}x{h}, at {s} spp, interleaved 3x3 + filter; against {ref_spp} spp"),
+            threads: Some(threads),
+            build_s: Some(t),
+            rms_error: Some(e),
+            max_error: (s == spp).then_some(m_last),
+            ..Default::default()
+        });
+    }
+    for (what, f) in [("exterior", PAPER_EXTERIOR_FPS), ("interior", PAPER_INTERIOR_FPS)] {
+        rep.rows.push(Row {
+            group: "session".into(),
+            scene: "exterior".into(),
+            method: format!("paper: {what}"),
+            setting: format!("moving: {f} fps at 640x480 (2006, dual 2.4 GHz Opteron, 2 CPUs)"),
+            threads: Some(2),
+            ..Default::default()
+        });
+    }
+    rep.section(
+        "Session: a design review, moving and at rest",
+        &format!(
+            "`scenes/exterior.toml` (IGES hood in car paint, glass visor, ground, HDR map, 8 light samples) at {w}x{h} on {threads} threads. Moving: the camera orbits a degree per frame, the next camera sent as soon as the last frame is whole on show: **{fps:.1} fps** sustained (the paper: {PAPER_EXTERIOR_FPS} fps exterior, {PAPER_INTERIOR_FPS} fps interior, at 640x480). Each frame is a preview sized to the {:.0} fps target at 1/{mid} of the resolution per side (1/{lo} to 1/{hi}), upscaled to {w}x{h}; `build_s` is seconds per frame, `mrays_per_s` millions of preview points per second. At rest: `build_s` is seconds from the stop; errors are RMSE and largest difference (linear RGB clamped to [0, 1]) against an in-process {ref_spp}-spp render without interleaving.",
+            1.0 / target
+        ),
+    );
+    rep.table(|r| r.group == "session" && r.scene == "exterior");
     Ok(())
 }
 
