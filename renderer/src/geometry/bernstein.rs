@@ -83,28 +83,29 @@ fn split_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t: f64, left: bool) 
     }
 }
 
+/// The row restricted to `[t0, t1]`, which may reach beyond `[0, 1]`.
 #[inline]
 fn restrict_row<P: Lerp>(p: &mut [P], stride: usize, n: usize, t0: f64, t1: f64) {
-    if t0 > 0.0 {
+    if t0 != 0.0 {
         split_row(p, stride, n, t0, false);
     }
-    if t1 < 1.0 {
+    if t1 != 1.0 {
         let s = (t1 - t0) / (1.0 - t0);
         split_row(p, stride, n, s, true);
     }
 }
 
 /// The tensor-product Bézier grid of degree `deg` (`grid[i + (deg[0] + 1) j]`) restricted to
-/// `[u0, u1] x [v0, v1]`, in place.
+/// `[u0, u1] x [v0, v1]` (which may reach beyond `[0, 1]^2`), in place.
 #[inline]
 pub fn restrict_grid<P: Lerp>(grid: &mut [P], deg: [usize; 2], u0: f64, u1: f64, v0: f64, v1: f64) {
     let [m, n] = deg;
-    if u0 > 0.0 || u1 < 1.0 {
+    if u0 != 0.0 || u1 != 1.0 {
         for j in 0..=n {
             restrict_row(&mut grid[(m + 1) * j..], 1, m, u0, u1);
         }
     }
-    if v0 > 0.0 || v1 < 1.0 {
+    if v0 != 0.0 || v1 != 1.0 {
         for i in 0..=m {
             restrict_row(&mut grid[i..], m + 1, n, v0, v1);
         }

@@ -12,7 +12,7 @@
 
 use glam::DVec4;
 
-use crate::geometry::bernstein::{BINOMIAL, bernstein, split_line};
+use crate::geometry::bernstein::{BINOMIAL, bernstein, restrict_grid, split_line};
 use crate::geometry::bezier_patch::Lerp;
 use crate::geometry::rational_patch::{MAX_DEGREE, RationalPatch};
 use crate::geometry::subpatch::SubPatch;
@@ -94,7 +94,7 @@ pub fn intersect_ruled(
     }
     // Over the sub-patch's range, with the edge margin either side.
     let (lo, hi) = (a0 - e, a1 + e);
-    restrict(&mut r[..=2 * d], lo, hi);
+    restrict_grid(&mut r[..=2 * d], [2 * d, 0], lo, hi, 0.0, 1.0);
     let mut roots = Roots { s: [0.0; MAX_ROOTS], len: 0 };
     if isolate(&r[..=2 * d], 0.0, 1.0, 0, &mut roots).is_err() {
         return false;
@@ -149,23 +149,6 @@ pub fn intersect_ruled(
         }
     }
     true
-}
-
-/// The Bernstein polynomial `c` over `[0, 1]` restricted to `[lo, hi]` (which may reach a
-/// margin beyond it), by de Casteljau: the part right of `lo`, then the left of that.
-fn restrict(c: &mut [f64], lo: f64, hi: f64) {
-    let n = c.len() - 1;
-    for k in 1..=n {
-        for i in 0..=n - k {
-            c[i] = c[i].lerp_to(c[i + 1], lo);
-        }
-    }
-    let t = (hi - lo) / (1.0 - lo);
-    for k in 1..=n {
-        for i in (k..=n).rev() {
-            c[i] = c[i - 1].lerp_to(c[i], t);
-        }
-    }
 }
 
 struct Roots {
