@@ -63,6 +63,29 @@ struct SceneDef {
     /// How the image is shown: the scene's exposure and tone mapping.
     #[serde(skip_serializing_if = "Option::is_none")]
     view: Option<ViewDef>,
+    /// Named views for a design review ([`SceneExtras::bookmarks`]).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    bookmark: Vec<Spanned<BookmarkDef>>,
+}
+
+/// `[[bookmark]]`: a named view, with the camera's keys (`eye`, `target`, `up`, `fov`,
+/// `orthographic`).
+#[derive(Clone, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+struct BookmarkDef {
+    name: Spanned<String>,
+    eye: Option<[f64; 3]>,
+    target: Option<[f64; 3]>,
+    up: Option<[f64; 3]>,
+    fov: Option<Spanned<f64>>,
+    orthographic: Option<bool>,
+}
+
+/// A named view of the scene (`[[bookmark]]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Bookmark {
+    pub name: String,
+    pub camera: Camera,
 }
 
 /// `[view] exposure = -1.5`, `tone = "filmic"`: how the workbench shows the image.
@@ -131,6 +154,8 @@ pub struct SceneExtras {
     /// `[view]`: exposure in stops and a tone mapping of [`TONES`].
     pub exposure: Option<f64>,
     pub tone: Option<String>,
+    /// `[[bookmark]]`s, in the file's order.
+    pub bookmarks: Vec<Bookmark>,
 }
 
 /// `[[variant]] name = "red"` with `[[variant.material]]` replacements.
@@ -419,6 +444,19 @@ pub fn parse_scene_with(text: &str, file: &Path, opts: &crate::LoadOptions) -> R
     scene.validate().map_err(|e| ImportError::in_file(file, e.to_string()))?;
     if let Some(c) = &def.camera {
         scene.camera = Some(b.camera(c, &scene)?);
+    }
+    for m in &def.bookmark {
+        let d = m.get_ref();
+        let name = d.name.get_ref().trim();
+        if name.is_empty() {
+            return Err(b.err(d.name.span(), "a bookmark needs a non-empty `name`"));
+        }
+        if extras.bookmarks.iter().any(|x: &Bookmark| x.name == name) {
+            return Err(b.err(d.name.span(), format!("two bookmarks are named `{name}`")));
+        }
+        let (eye, target, up, fov, orthographic) = (d.eye, d.target, d.up, d.fov.clone(), d.orthographic);
+        let c = Spanned::new(m.span(), CameraDef { eye, target, up, fov, orthographic });
+        extras.bookmarks.push(Bookmark { name: name.to_owned(), camera: b.camera(&c, &scene)? });
     }
     warnings.extend(b.notes.take());
     Ok(Loaded { scene, warnings, report: None, scene_file: Some(extras) })

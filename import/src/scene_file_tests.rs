@@ -354,6 +354,16 @@ fn a_saved_scene_reads_back_to_the_scene_as_edited() {
         material: Some(2),
     }];
     let camera = Camera::look_at(DVec3::new(1.0 / 3.0, 2.0, 9.0), DVec3::new(0.1, 0.2, 0.0), DVec3::Y, 41.5);
+    let bookmarks = [
+        Bookmark { name: "front".into(), camera: Camera { fov_y: 27.25, ..camera } },
+        Bookmark {
+            name: "top, parallel".into(),
+            camera: Camera {
+                orthographic: true,
+                ..Camera::look_at(DVec3::new(0.1, 7.0, 0.2), DVec3::ZERO, DVec3::Z, 30.0)
+            },
+        },
+    ];
     let state = save::State {
         source: save::Source::Scene { text: &extras.text, path: &path },
         base: &base,
@@ -365,6 +375,7 @@ fn a_saved_scene_reads_back_to_the_scene_as_edited() {
         camera,
         parts: &parts,
         view: (0.0, "auto"),
+        bookmarks: &bookmarks,
     };
     // Into a folder of its own: the object files are named relative to it.
     std::fs::create_dir_all(dir.join("saved")).expect("dir");
@@ -386,6 +397,7 @@ fn a_saved_scene_reads_back_to_the_scene_as_edited() {
     assert_eq!(back.scene.shading.clip_planes, clip);
     assert_eq!(back.scene.camera, Some(camera));
     assert_eq!(x.parts, parts);
+    assert_eq!(x.bookmarks, bookmarks, "the bookmarks, exactly");
     // Saving what was read back gives the same file.
     let again = save::State { source: save::Source::Scene { text: &written, path: &to }, base: &back.scene, ..state };
     assert_eq!(save::scene_text(&again, &to).expect("text"), written);
@@ -423,6 +435,22 @@ fn the_workbenchs_keys_are_checked_and_errors_name_their_line() {
             "scene.toml:5: `material_index` 3: the scene has 1 materials",
         ),
         ("part_key", "[[part]]\nindex = 0\nshown = true\n", "scene.toml:3: unknown field `shown`"),
+        (
+            "bookmark_name",
+            &format!("{obj}[[bookmark]]\nname = \" \"\neye = [0, 0, 1]\n"),
+            "scene.toml:4: a bookmark needs a non-empty `name`",
+        ),
+        (
+            "bookmark_twice",
+            &format!("{obj}[[bookmark]]\nname = \"a\"\n[[bookmark]]\nname = \"a\"\n"),
+            "scene.toml:6: two bookmarks are named `a`",
+        ),
+        (
+            "bookmark_eye",
+            &format!("{obj}[[bookmark]]\nname = \"a\"\neye = [0, 0, 0]\ntarget = [0, 0, 0]\n"),
+            "scene.toml:3: the camera's `eye` and `target` must be finite and distinct",
+        ),
+        ("bookmark_key", "[[bookmark]]\nname = \"a\"\nzoom = 2\n", "scene.toml:3: unknown field `zoom`"),
     ];
     for (test, scene, want) in cases {
         let e = error(test, scene);

@@ -38,6 +38,7 @@ pub struct State<'a> {
     pub parts: &'a [PartEdit],
     /// Exposure in stops and the tone mapping (one of [`crate::scene_file::TONES`]).
     pub view: (f64, &'a str),
+    pub bookmarks: &'a [Bookmark],
 }
 
 fn sp<T>(v: T) -> Spanned<T> {
@@ -151,6 +152,21 @@ pub fn scene_text(st: &State, to: &Path) -> Result<String, ImportError> {
         fov: Some(sp(c.fov_y)),
         orthographic: c.orthographic.then_some(true),
     }));
+    def.bookmark = st
+        .bookmarks
+        .iter()
+        .map(|m| {
+            let c = m.camera;
+            sp(BookmarkDef {
+                name: sp(m.name.clone()),
+                eye: Some(c.eye.to_array()),
+                target: Some(c.target.to_array()),
+                up: Some(c.up.to_array()),
+                fov: Some(sp(c.fov_y)),
+                orthographic: c.orthographic.then_some(true),
+            })
+        })
+        .collect();
     def.light = st.lights.iter().map(|l| sp(light_def(l))).collect();
     def.environment = st.environment.map(|(e, file)| EnvironmentDef {
         file: sp(relative(file, dir)),

@@ -50,6 +50,13 @@ pub enum AppCommand {
     SetClipPlanes(Vec<ClipPlane>),
     Inspect(Inspect),
     SetCamera(Camera),
+    /// Design reviews ([`super::present`]): a timed move to bookmark k, the current view kept
+    /// as a bookmark of this name, a bookmark deleted, the turntable, presentation mode.
+    GoToBookmark(usize),
+    AddBookmark(String),
+    DeleteBookmark(usize),
+    Turntable(bool),
+    Present(bool),
     FrameAll,
     /// The selected part framed (everything without a selection).
     FrameSelection,
@@ -159,6 +166,11 @@ impl Workbench {
             AppCommand::SetMaterial(i, m) => (format!("edit {}", m.name), ("material", *i)),
             AppCommand::SetLight(i, _) => (format!("light {}", i + 1), ("light", *i)),
             AppCommand::SetClipPlanes(_) => ("cutting planes".into(), ("clip", 0)),
+            AppCommand::AddBookmark(n) => (format!("add bookmark {n}"), ("bookmark", 0)),
+            AppCommand::DeleteBookmark(k) => {
+                let name = self.doc.bookmarks.get(*k).map_or("", |b| b.name.as_str());
+                (format!("delete bookmark {name}"), ("bookmark", 1))
+            }
             AppCommand::Inspect(Inspect::SetLightSamples { .. }) => ("light samples".into(), ("light samples", 0)),
             AppCommand::Inspect(Inspect::SetBtfScheme(_)) => ("BTF interpolation".into(), ("btf scheme", 0)),
             AppCommand::Inspect(Inspect::SetEnvironmentRotation(_)) => {
@@ -328,6 +340,11 @@ impl Workbench {
             }
             AppCommand::Inspect(c) => self.inspect(c, ch),
             AppCommand::SetCamera(cam) => self.set_camera(cam),
+            c @ (AppCommand::GoToBookmark(_)
+            | AppCommand::AddBookmark(_)
+            | AppCommand::DeleteBookmark(_)
+            | AppCommand::Turntable(_)
+            | AppCommand::Present(_)) => self.apply_presenter(c),
             AppCommand::FrameAll => self.frame_all(),
             AppCommand::FrameSelection => self.frame_selection(),
             AppCommand::SceneCamera => {

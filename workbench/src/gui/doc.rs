@@ -9,7 +9,7 @@ use std::path::{Path, PathBuf};
 
 use glam::{DMat3, DVec3};
 use import::scene_file::save::{self, Source};
-use import::scene_file::{PartEdit, SceneExtras};
+use import::scene_file::{Bookmark, PartEdit, SceneExtras};
 use renderer::camera::Camera;
 use renderer::material::bsdf::Bsdf;
 use renderer::material::btf::Scheme;
@@ -95,6 +95,8 @@ pub struct Document {
     /// How the scene asks to be shown: exposure in stops and tone mapping (`[view]`; 0 and
     /// auto for any other file). The workbench takes it on opening.
     pub view: (f32, Tone),
+    /// Named views (`[[bookmark]]`), keys 1 to 9 in this order.
+    pub bookmarks: Vec<Bookmark>,
 }
 
 /// What the user can change (and undo): everything in a [`Document`] on top of the loaded
@@ -109,6 +111,7 @@ pub struct DocState {
     environment: Option<Environment>,
     environment_file: Option<PathBuf>,
     clip_planes: Vec<ClipPlane>,
+    bookmarks: Vec<Bookmark>,
 }
 
 impl PartialEq for DocState {
@@ -122,6 +125,7 @@ impl PartialEq for DocState {
         };
         env && (&self.parts, self.variant, &self.materials, &self.lights, &self.environment_file, &self.clip_planes)
             == (&o.parts, o.variant, &o.materials, &o.lights, &o.environment_file, &o.clip_planes)
+            && self.bookmarks == o.bookmarks
     }
 }
 
@@ -165,6 +169,7 @@ impl Document {
             environment_file: None,
             scene_text: None,
             saved_as: None,
+            bookmarks: Vec::new(),
         }
     }
 
@@ -191,6 +196,7 @@ impl Document {
         self.view =
             (x.exposure.unwrap_or(0.0) as f32, x.tone.as_deref().and_then(Tone::from_name).unwrap_or(Tone::Auto));
         self.scene_text = Some(x.text.clone());
+        self.bookmarks.clone_from(&x.bookmarks);
     }
 
     /// True if a part is hidden or moved (the loaded scene's build does not fit).
@@ -207,6 +213,7 @@ impl Document {
             environment: self.environment.clone(),
             environment_file: self.environment_file.clone(),
             clip_planes: self.clip_planes.clone(),
+            bookmarks: self.bookmarks.clone(),
         }
     }
 
@@ -217,6 +224,7 @@ impl Document {
         (self.variant, self.materials, self.lights) = (s.variant, s.materials, s.lights);
         (self.environment, self.environment_file, self.clip_planes) =
             (s.environment, s.environment_file, s.clip_planes);
+        self.bookmarks = s.bookmarks;
     }
 
     /// Where Save writes without asking: the scene file saved to or opened.
@@ -270,6 +278,7 @@ impl Document {
             camera,
             parts: &parts,
             view,
+            bookmarks: &self.bookmarks,
         };
         save::save_scene(&st, to)
     }

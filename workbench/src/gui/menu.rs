@@ -110,13 +110,22 @@ impl Workbench {
                 MenuButton::new("View").config(stays_open()).ui(ui, |ui| {
                     ui.checkbox(&mut self.settings.show_scene_panel, "Scene panel");
                     ui.checkbox(&mut self.settings.show_side_panel, "Side panel");
+                    if ui.add(egui::Button::new("Present").shortcut_text("F5")).clicked() {
+                        out.push(AppCommand::Present(true));
+                    }
                     let mut scale = self.settings.render_scale;
                     ui.add(egui::Slider::new(&mut scale, 0.125..=1.0).text("render scale"));
                     let mut threads = self.settings.render_threads;
                     let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
                     let r = ui.add(egui::Slider::new(&mut threads, 0..=cores).text("render threads (0: all cores)"));
                     self.settings.render_threads = threads;
-                    if r.drag_stopped() || (r.changed() && !r.dragged()) {
+                    let mut restart = r.drag_stopped() || (r.changed() && !r.dragged());
+                    let fps = egui::Slider::new(&mut self.settings.target_fps, 2.0..=60.0)
+                        .text("frames per second while moving");
+                    let r =
+                        ui.add(fps).on_hover_text("the preview shown while the view moves is sized to hold this rate");
+                    restart |= r.drag_stopped() || (r.changed() && !r.dragged());
+                    if restart {
                         out.push(AppCommand::RestartSession);
                     }
                     self.settings.render_scale = scale;

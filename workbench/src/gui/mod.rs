@@ -31,6 +31,7 @@ pub mod jobs;
 pub mod menu;
 pub mod notify;
 pub mod panels;
+pub mod present;
 pub mod settings;
 pub mod side_panel;
 pub mod status_bar;
@@ -73,6 +74,8 @@ pub enum SideTab {
     Environment,
     /// Every message of the session and the warnings of the scene's import, in full.
     Messages,
+    /// Camera bookmarks, the turntable and presentation mode.
+    Views,
 }
 
 /// The whole workbench state, independent of eframe (the tests drive it through egui_kittest).
@@ -146,6 +149,12 @@ pub struct Workbench {
     popup_was_open: bool,
     /// A popup was drawn in the last frame.
     popup_last_frame: bool,
+    /// The camera's generation as last sent and when; a newer camera waits for that frame
+    /// ([`Workbench::send_held_camera`]).
+    camera_sent: (u64, Instant),
+    camera_held: bool,
+    /// Bookmarks, transitions, the turntable and presentation mode.
+    pub present: present::Presenter,
 }
 
 impl Workbench {
@@ -199,6 +208,9 @@ impl Workbench {
             title_shown: String::new(),
             popup_was_open: false,
             popup_last_frame: false,
+            camera_sent: (0, Instant::now()),
+            camera_held: false,
+            present: present::Presenter::default(),
         };
         wb.start_session();
         if let Some(p) = open {
@@ -226,7 +238,11 @@ impl Workbench {
             0 => rayon::current_num_threads(),
             n => n,
         };
-        let config = SessionConfig { local_threads: threads, ..SessionConfig::default() };
+        let config = SessionConfig {
+            local_threads: threads,
+            target_frame_time: self.settings.frame_time(),
+            ..SessionConfig::default()
+        };
         let s = self.session_settings();
         match RenderSession::start(self.scene.clone(), self.trace.clone(), self.camera, s, config) {
             Ok(session) => self.session = Some(session),
@@ -405,10 +421,32 @@ impl Workbench {
         self.job = Some(Job::rebuild(scene));
     }
 
+    /// The view moves to `cam`. While it keeps moving, a camera goes to the session once the
+    /// frame of the last one is whole on show (its preview landed), so every frame shown is
+    /// one view rather than tiles of several; the newest camera waits, at most two frame
+    /// times.
     pub fn set_camera(&mut self, cam: Camera) {
         if cam != self.camera && cam.eye.is_finite() && cam.target.is_finite() && cam.eye != cam.target {
             self.camera = cam;
-            self.send(|s| s.set_camera(cam));
+            self.camera_held = true;
+            self.send_held_camera();
+        }
+    }
+
+    /// Sends the camera waiting in [`Workbench::set_camera`] if the last one's frame is in.
+    fn send_held_camera(&mut self) {
+        let Some(session) = self.camera_held.then_some(()).and(self.session.as_ref()) else { return };
+        let (g, at) = self.camera_sent;
+        let st = session.stats();
+        let landed = st.generation > g || (st.generation == g && (st.preview_seconds.is_some() || st.converged));
+        let late = at.elapsed() > 2 * self.settings.frame_time();
+        if landed || late || st.paused || st.preview_stride.is_none() && st.generation == g {
+            let cam = self.camera;
+            match session.set_camera(cam) {
+                Ok(g) => self.camera_sent = (g, Instant::now()),
+                Err(e) => self.status = format!("renderer: {e}"),
+            }
+            self.camera_held = false;
         }
     }
 
@@ -600,6 +638,15 @@ impl Workbench {
         let dropped: Vec<PathBuf> = ctx.input(|i| i.raw.dropped_files.iter().map(|f| f.path().to_path_buf()).collect());
         let mut commands: Vec<AppCommand> = dropped.into_iter().take(1).map(AppCommand::Open).collect();
         commands.extend(self.shortcuts(&ctx));
+        commands.extend(self.presenter_keys(&ctx));
+        self.step_presenter(dt as f64);
+        if self.present.presenting {
+            commands.extend(self.presentation(ui, dt));
+            commands.extend(self.unsaved_prompt(&ctx));
+            commands.extend(self.toasts.show(&ctx));
+            self.end_frame(&ctx, commands, now);
+            return;
+        }
         commands.extend(self.menu_bar(ui));
         commands.extend(self.status_bar(ui));
         // Side panels keep the width they are given (content scrolls rather than widening
@@ -656,12 +703,21 @@ impl Workbench {
         commands.extend(self.unsaved_prompt(&ctx));
         commands.extend(self.file_browser(&ctx));
         commands.extend(self.toasts.show(&ctx));
+        self.end_frame(&ctx, commands, now);
+    }
+
+    /// The frame's commands carried out, the window told what changed, the film uploaded.
+    fn end_frame(&mut self, ctx: &egui::Context, commands: Vec<AppCommand>, now: Instant) {
         // The window's close button: unsaved edits ask first.
         if ctx.input(|i| i.viewport().close_requested()) && !self.quitting && self.history.is_modified() {
             ctx.send_viewport_cmd(egui::ViewportCommand::CancelClose);
             self.prompt.get_or_insert(Pending::Quit);
         }
         self.apply(commands);
+        if self.present.full_screen != self.present.presenting {
+            self.present.full_screen = self.present.presenting;
+            ctx.send_viewport_cmd(egui::ViewportCommand::Fullscreen(self.present.presenting));
+        }
         if self.quitting {
             ctx.send_viewport_cmd(egui::ViewportCommand::Close);
         }
@@ -671,7 +727,8 @@ impl Workbench {
             self.title_shown = title;
         }
         self.popup_last_frame = ctx.any_popup_open();
-        let rendering = self.update_film(&ctx);
+        self.send_held_camera();
+        let rendering = self.update_film(ctx) || self.camera_held || self.presenter_moving();
         self.take_screenshot_if_converged();
         self.ui_ms = 0.9 * self.ui_ms + 0.1 * now.elapsed().as_secs_f32() * 1e3;
         if rendering || self.job.is_some() || self.dialog.is_some() || self.screenshot.is_some() {

@@ -47,6 +47,11 @@ pub struct Settings {
     pub show_side_panel: bool,
     /// Render threads; 0: one per core.
     pub render_threads: usize,
+    /// Frames per second the view holds while it moves (the preview's resolution follows).
+    pub target_fps: f32,
+    /// Seconds a move to a bookmark takes.
+    pub transition_seconds: f32,
+    pub turntable_degrees_per_second: f32,
     /// Interleaved light samples with the discontinuity buffer over blocks of 3x3 or 5x5
     /// pixels; 0: off.
     pub interleave: u32,
@@ -69,6 +74,9 @@ impl Default for Settings {
             show_scene_panel: true,
             show_side_panel: true,
             render_threads: 0,
+            target_fps: 15.0,
+            transition_seconds: 1.5,
+            turntable_degrees_per_second: 15.0,
             interleave: 0,
             edge_rays: 2,
             bicubic: None,
@@ -98,6 +106,13 @@ impl Settings {
             },
             None => import::LoadOptions { cache_dir, ..import::LoadOptions::default() },
         }
+    }
+
+    /// The time a frame may take while the view moves (an unusable setting: 15 fps).
+    pub fn frame_time(&self) -> std::time::Duration {
+        let fps =
+            if self.target_fps.is_finite() && self.target_fps > 0.0 { self.target_fps.clamp(1.0, 120.0) } else { 15.0 };
+        std::time::Duration::from_secs_f64(1.0 / fps as f64)
     }
 
     pub fn tone_map(&self, hdr_scene: bool) -> ToneMap {

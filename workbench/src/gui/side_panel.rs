@@ -22,6 +22,7 @@ impl Workbench {
             ui.selectable_value(&mut self.side_tab, SideTab::LightSamples, "Light samples");
             ui.selectable_value(&mut self.side_tab, SideTab::Btf, "BTF");
             ui.selectable_value(&mut self.side_tab, SideTab::Environment, "Environment");
+            ui.selectable_value(&mut self.side_tab, SideTab::Views, "Views");
             ui.selectable_value(&mut self.side_tab, SideTab::Messages, "Messages");
         });
         ui.separator();
@@ -44,6 +45,7 @@ impl Workbench {
                 }
             },
             SideTab::Environment => out.extend(self.environment_panel(ui)),
+            SideTab::Views => out.extend(self.views_panel(ui)),
             SideTab::Messages => {
                 ui.heading(format!("Warnings of {}", self.doc.title()));
                 if self.doc.warnings.is_empty() {

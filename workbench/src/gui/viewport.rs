@@ -415,6 +415,8 @@ impl Workbench {
             }
         }
         if !m.is_still() {
+            // The user steers: a move to a bookmark stops, and the view is no longer the bookmark.
+            (self.present.transition, self.present.current) = (None, None);
             let size = self.trace.bounds.diagonal().max(1e-9);
             out.push(AppCommand::SetCamera(apply(&self.camera, &m, size, rect.height())));
             ui.ctx().request_repaint();
@@ -516,6 +518,7 @@ mod tests {
             aux,
             samples_per_pixel: 1,
             converged: true,
+            preview_done: false,
         };
         let mut rgb = vec![0u8; 3 * (w * h) as usize];
         cut_edges(&mut rgb, &film, &cam, &[ClipPlane { point: DVec3::ZERO, normal: DVec3::X }]);
