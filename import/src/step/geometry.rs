@@ -397,9 +397,8 @@ impl Model<'_> {
             (lo - p, hi + p)
         };
         let kind = inst.type_name();
-        if let Some(rec) = inst.part("PLANE") {
-            let e = Ent { inst, rec };
-            let f = self.frame(e.reference(1)?, e.line())?;
+        let el = self.elementary(id, from, 0)?;
+        if let Some((Elementary::Plane(f), name)) = el {
             let (u0, u1) = pad(lo.x, hi.x);
             let (v0, v1) = pad(lo.y, hi.y);
             let corner = |u: f64, v: f64| {
@@ -414,7 +413,7 @@ impl Model<'_> {
                 pts,
                 rational: false,
             };
-            return Ok(StepSurface { surface: Surface::Nurbs(n), map: StMap::default(), kind: "plane" });
+            return Ok(StepSurface { surface: Surface::Nurbs(n), map: StMap::default(), kind: name });
         }
         if bspline_kind(inst, "B_SPLINE_SURFACE").is_some() {
             let n = self.bspline_surface(id, from)?;
@@ -437,24 +436,6 @@ impl Model<'_> {
                 angles: angles(lo.x, hi.x),
             }
         };
-        if let Some(rec) = inst.part("CYLINDRICAL_SURFACE") {
-            let e = Ent { inst, rec };
-            let f = self.frame(e.reference(1)?, e.line())?;
-            let r = positive(&e, 2)?;
-            let rev = line_gen(&f, &|v| f.o + f.x * r + f.z * v);
-            return Ok(StepSurface { surface: Surface::Revolution(rev), map: StMap::swapped(), kind: "cylinder" });
-        }
-        if let Some(rec) = inst.part("CONICAL_SURFACE") {
-            let e = Ent { inst, rec };
-            let f = self.frame(e.reference(1)?, e.line())?;
-            let r = e.real(2)?;
-            let tan = (e.real(3)? * self.angle).tan();
-            if !(r >= 0.0 && tan.is_finite()) {
-                return Err(e.err("a negative radius or a bad semi-angle"));
-            }
-            let rev = line_gen(&f, &|v| f.o + f.x * (r + v * tan) + f.z * v);
-            return Ok(StepSurface { surface: Surface::Revolution(rev), map: StMap::swapped(), kind: "cone" });
-        }
         let arc_gen = |f: &Frame, centre: f64, r: f64, v: [f64; 2]| -> (Revolution, ArcKnots) {
             let arcs = ArcKnots::new(v[0], v[1]);
             let c = arcs.circle(f.o + f.x * centre, f.x * r, f.z * r);
@@ -466,29 +447,29 @@ impl Model<'_> {
             };
             (rev, arcs)
         };
-        if let Some(rec) = inst.part("SPHERICAL_SURFACE") {
-            let e = Ent { inst, rec };
-            let f = self.frame(e.reference(1)?, e.line())?;
-            let r = positive(&e, 2)?;
-            let (v0, v1) = pad(lo.y.max(-FRAC_PI_2), hi.y.min(FRAC_PI_2));
-            let (rev, arcs) = arc_gen(&f, 0.0, r, [v0.max(-FRAC_PI_2), v1.min(FRAC_PI_2)]);
-            return Ok(StepSurface {
-                surface: AngleS::new(Surface::Revolution(rev), arcs),
-                map: StMap::swapped(),
-                kind: "sphere",
-            });
-        }
-        if let Some(rec) = inst.part("TOROIDAL_SURFACE").or_else(|| inst.part("DEGENERATE_TOROIDAL_SURFACE")) {
-            let e = Ent { inst, rec };
-            let f = self.frame(e.reference(1)?, e.line())?;
-            let (big, small) = (e.real(2)?, positive(&e, 3)?);
-            let (v0, v1) = pad(lo.y, hi.y);
-            let (rev, arcs) = arc_gen(&f, big, small, [v0, v1.min(v0 + TAU)]);
-            return Ok(StepSurface {
-                surface: AngleS::new(Surface::Revolution(rev), arcs),
-                map: StMap::swapped(),
-                kind: "torus",
-            });
+        match el {
+            Some((Elementary::Cylinder(f, r), name)) => {
+                let rev = line_gen(&f, &|v| f.o + f.x * r + f.z * v);
+                return Ok(StepSurface { surface: Surface::Revolution(rev), map: StMap::swapped(), kind: name });
+            }
+            Some((Elementary::Cone(f, r, alpha), name)) => {
+                let tan = alpha.tan();
+                let rev = line_gen(&f, &|v| f.o + f.x * (r + v * tan) + f.z * v);
+                return Ok(StepSurface { surface: Surface::Revolution(rev), map: StMap::swapped(), kind: name });
+            }
+            Some((Elementary::Sphere(f, r), name)) => {
+                let (v0, v1) = pad(lo.y.max(-FRAC_PI_2), hi.y.min(FRAC_PI_2));
+                let (rev, arcs) = arc_gen(&f, 0.0, r, [v0.max(-FRAC_PI_2), v1.min(FRAC_PI_2)]);
+                let surface = AngleS::new(Surface::Revolution(rev), arcs);
+                return Ok(StepSurface { surface, map: StMap::swapped(), kind: name });
+            }
+            Some((Elementary::Torus(f, big, small), name)) => {
+                let (v0, v1) = pad(lo.y, hi.y);
+                let (rev, arcs) = arc_gen(&f, big, small, [v0, v1.min(v0 + TAU)]);
+                let surface = AngleS::new(Surface::Revolution(rev), arcs);
+                return Ok(StepSurface { surface, map: StMap::swapped(), kind: name });
+            }
+            _ => {}
         }
         if let Some(rec) = inst.part("SURFACE_OF_REVOLUTION") {
             let e = Ent { inst, rec };
@@ -636,6 +617,117 @@ impl Model<'_> {
     }
 }
 
+/// An ISO 10303-42 elementary surface: its placement and sizes (a cone's semi-angle in
+/// radians).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Elementary {
+    Plane(Frame),
+    Cylinder(Frame, f64),
+    Cone(Frame, f64, f64),
+    Sphere(Frame, f64),
+    Torus(Frame, f64, f64),
+}
+
+impl Elementary {
+    /// The surface moved by `d` along its unit normal `S_u x S_v` (ISO 10303-42
+    /// offset_surface), which is again elementary: the plane moved along its axis, the
+    /// cylinder's, sphere's and torus's (tube) radius grown by `d`, the cone's radius by
+    /// `d cos(alpha)` with its apex moved `-d sin(alpha)` along the axis, so that each keeps
+    /// the basis surface's `(u, v)`. `None` where the offset passes the axis or centre.
+    pub fn offset(&self, d: f64) -> Option<Self> {
+        let grown = |r: f64| (r + d > 0.0).then_some(r + d);
+        Some(match *self {
+            Elementary::Plane(f) => Elementary::Plane(Frame { o: f.o + f.z * d, ..f }),
+            Elementary::Cylinder(f, r) => Elementary::Cylinder(f, grown(r)?),
+            Elementary::Sphere(f, r) => Elementary::Sphere(f, grown(r)?),
+            Elementary::Torus(f, big, small) => Elementary::Torus(f, big, grown(small)?),
+            Elementary::Cone(f, r, a) => {
+                let r = r + d * a.cos();
+                (r >= 0.0).then_some(())?;
+                Elementary::Cone(Frame { o: f.o - f.z * (d * a.sin()), ..f }, r, a)
+            }
+        })
+    }
+}
+
+impl Model<'_> {
+    /// Instance `id` as an elementary surface (also offset, through OFFSET_SURFACE, any
+    /// depth up to 8), with its kind for the report; `None` for other surfaces. An offset of
+    /// another surface (a B-spline's offset is not rational) is an error of its own type,
+    /// counted per type by the reader.
+    pub fn elementary(&self, id: u64, from: usize, depth: usize) -> R<Option<(Elementary, &'static str)>> {
+        let inst = self.inst(id, from)?;
+        let framed = |name: &str| -> R<Option<(Ent, Frame)>> {
+            match inst.part(name) {
+                Some(rec) => {
+                    let e = Ent { inst, rec };
+                    let f = self.frame(e.reference(1)?, e.line())?;
+                    Ok(Some((e, f)))
+                }
+                None => Ok(None),
+            }
+        };
+        if let Some((_, f)) = framed("PLANE")? {
+            return Ok(Some((Elementary::Plane(f), "plane")));
+        }
+        if let Some((e, f)) = framed("CYLINDRICAL_SURFACE")? {
+            return Ok(Some((Elementary::Cylinder(f, positive(&e, 2)?), "cylinder")));
+        }
+        if let Some((e, f)) = framed("CONICAL_SURFACE")? {
+            let (r, a) = (e.real(2)?, e.real(3)? * self.angle);
+            if !(r >= 0.0 && a.tan().is_finite() && a.abs() < FRAC_PI_2) {
+                return Err(e.err("a negative radius or a bad semi-angle"));
+            }
+            return Ok(Some((Elementary::Cone(f, r, a), "cone")));
+        }
+        if let Some((e, f)) = framed("SPHERICAL_SURFACE")? {
+            return Ok(Some((Elementary::Sphere(f, positive(&e, 2)?), "sphere")));
+        }
+        for name in ["TOROIDAL_SURFACE", "DEGENERATE_TOROIDAL_SURFACE"] {
+            if let Some((e, f)) = framed(name)? {
+                let big = e.real(2)?;
+                if !big.is_finite() {
+                    return Err(e.err(format!("major radius {big}")));
+                }
+                return Ok(Some((Elementary::Torus(f, big, positive(&e, 3)?), "torus")));
+            }
+        }
+        if let Some(rec) = inst.part("OFFSET_SURFACE") {
+            let e = Ent { inst, rec };
+            if depth > 8 {
+                return Err(e.err("offsets nested deeper than 8 (cyclic?)"));
+            }
+            let (basis, d) = (e.reference(1)?, e.real(2)?);
+            if !(d.is_finite() && d.abs() <= 1e15) {
+                return Err(e.err(format!("offset distance {d}")));
+            }
+            let Some((el, _)) = self.elementary(basis, e.line(), depth + 1)? else {
+                let b = self.inst(basis, e.line())?;
+                let of = match bspline_kind(b, "B_SPLINE_SURFACE") {
+                    Some(_) => "B_SPLINE_SURFACE".to_string(),
+                    None => b.records.first().map_or_else(String::new, |r| r.name.clone()),
+                };
+                return Err(e.err(format!(
+                    "a surface type (OFFSET_SURFACE of {of}) this importer does not read yet: only offsets of \
+                     planes, cylinders, cones, spheres and tori are exact surfaces of their own kind"
+                )));
+            };
+            let name = match el {
+                Elementary::Plane(_) => "offset plane",
+                Elementary::Cylinder(..) => "offset cylinder",
+                Elementary::Cone(..) => "offset cone",
+                Elementary::Sphere(..) => "offset sphere",
+                Elementary::Torus(..) => "offset torus",
+            };
+            return match el.offset(d) {
+                Some(o) => Ok(Some((o, name))),
+                None => Err(e.err(format!("an offset of {d} passes the basis surface's axis or centre"))),
+            };
+        }
+        Ok(None)
+    }
+}
+
 fn positive(e: &Ent, k: usize) -> R<f64> {
     let r = e.real(k)?;
     if r > 0.0 && r.is_finite() { Ok(r) } else { Err(e.err(format!("argument {} is {r}, not a positive size", k + 1))) }
@@ -691,25 +783,39 @@ mod map_tests {
     use super::*;
     use crate::step::part21;
 
-    /// Each analytic surface, at the file's `(u, v)` mapped by its [`StMap`], is the surface
-    /// ISO 10303-42 defines there (so trims in the file's parameters land where they should).
+    /// Each analytic surface (and its offsets), at the file's `(u, v)` mapped by its
+    /// [`StMap`], is the surface ISO 10303-42 defines there (so trims in the file's
+    /// parameters land where they should).
     #[test]
     fn analytic_surfaces_at_the_files_parameters() {
         let text = "ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(1.,2.,3.));\n#2=DIRECTION('',(0.,0.6,0.8));\n\
             #3=DIRECTION('',(1.,0.,0.));\n#4=AXIS2_PLACEMENT_3D('',#1,#2,#3);\n#5=CYLINDRICAL_SURFACE('',#4,2.);\n\
             #6=CONICAL_SURFACE('',#4,2.,0.3);\n#7=SPHERICAL_SURFACE('',#4,2.);\n#8=TOROIDAL_SURFACE('',#4,5.,2.);\n\
-            #9=PLANE('',#4);\nENDSEC;\nEND-ISO-10303-21;\n";
+            #9=PLANE('',#4);\n#10=OFFSET_SURFACE('',#5,0.5,.F.);\n#11=OFFSET_SURFACE('',#6,0.5,.F.);\n\
+            #12=OFFSET_SURFACE('',#7,-0.5,.F.);\n#13=OFFSET_SURFACE('',#8,0.5,.F.);\n#14=OFFSET_SURFACE('',#9,0.7,.F.);\n\
+            #15=OFFSET_SURFACE('',#13,-1.,.F.);\nENDSEC;\nEND-ISO-10303-21;\n";
         let x = part21::parse(text.as_bytes()).expect("parses");
         let m = Model { x: &x, angle: 1.0 };
         let f = m.frame(4, 1).expect("frame");
         let (o, ex, ey, ez) = (f.o, f.x, f.y, f.z);
         type Want = fn(DVec3, DVec3, DVec3, DVec3, f64, f64) -> DVec3;
-        let cases: [(u64, Want); 5] = [
+        let cases: [(u64, Want); 11] = [
             (5, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * 2.0 + z * v),
             (6, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (2.0 + v * 0.3f64.tan()) + z * v),
             (7, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (2.0 * v.cos()) + z * (2.0 * v.sin())),
             (8, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (5.0 + 2.0 * v.cos()) + z * (2.0 * v.sin())),
             (9, |o, x, y, _, u, v| o + x * u + y * v),
+            // Offsets: the basis point plus the distance along the unit normal S_u x S_v
+            // (ISO 10303-42), at the basis surface's (u, v).
+            (10, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * 2.5 + z * v),
+            (11, |o, x, y, z, u, v| {
+                let (er, a) = (x * u.cos() + y * u.sin(), 0.3f64);
+                o + er * (2.0 + v * a.tan()) + z * v + (er * a.cos() - z * a.sin()) * 0.5
+            }),
+            (12, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (1.5 * v.cos()) + z * (1.5 * v.sin())),
+            (13, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (5.0 + 2.5 * v.cos()) + z * (2.5 * v.sin())),
+            (14, |o, x, y, z, u, v| o + x * u + y * v + z * 0.7),
+            (15, |o, x, y, z, u, v| o + (x * u.cos() + y * u.sin()) * (5.0 + 1.5 * v.cos()) + z * (1.5 * v.sin())),
         ];
         let uv = [DVec2::new(-0.5, -1.2), DVec2::new(4.0, 1.3)];
         for (id, want) in cases {
@@ -741,5 +847,17 @@ mod map_tests {
                 }
             }
         }
+        // An offset through the axis is an error naming the instance; an offset of a surface
+        // that is not elementary is a type the reader counts as unsupported.
+        let text = "ISO-10303-21;\nDATA;\n#1=CARTESIAN_POINT('',(0.,0.,0.));\n#2=DIRECTION('',(0.,0.,1.));\n\
+            #3=DIRECTION('',(1.,0.,0.));\n#4=AXIS2_PLACEMENT_3D('',#1,#2,#3);\n#5=SPHERICAL_SURFACE('',#4,2.);\n\
+            #6=OFFSET_SURFACE('',#5,-3.,.F.);\n#7=OFFSET_SURFACE('',#8,1.,.F.);\n\
+            #8=SURFACE_OF_LINEAR_EXTRUSION('',#9,#10);\nENDSEC;\nEND-ISO-10303-21;\n";
+        let x = part21::parse(text.as_bytes()).expect("parses");
+        let m = Model { x: &x, angle: 1.0 };
+        let e = m.elementary(6, 1, 0).err().map(|e| e.message).unwrap_or_default();
+        assert!(e.starts_with("#6 OFFSET_SURFACE") && e.contains("passes"), "{e}");
+        let e = m.elementary(7, 1, 0).err().map(|e| e.message).unwrap_or_default();
+        assert!(e.contains("(OFFSET_SURFACE of SURFACE_OF_LINEAR_EXTRUSION) this importer does not read yet"), "{e}");
     }
 }

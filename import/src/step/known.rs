@@ -49,6 +49,8 @@ const READ: &[&str] = &[
     "LINE",
     "LOOP",
     "MANIFOLD_SOLID_BREP",
+    "MAPPED_ITEM",
+    "OFFSET_SURFACE",
     "OPEN_SHELL",
     "ORIENTED_CLOSED_SHELL",
     "ORIENTED_EDGE",
@@ -191,8 +193,8 @@ mod tests {
 
     #[test]
     fn geometry_is_counted_and_the_rest_is_quiet() {
-        let text = "ISO-10303-21;\nDATA;\n#1=OFFSET_SURFACE('',#9,1.,.F.);\n#2=PRODUCT('a','b','',(#3));\n\
-            #3=PRODUCT_CONTEXT('',#4,'mechanical');\n#4=APPLICATION_CONTEXT('');\n#5=OFFSET_SURFACE('',#9,2.,.F.);\n\
+        let text = "ISO-10303-21;\nDATA;\n#1=RECTANGULAR_TRIMMED_SURFACE('',#9,0.,1.,0.,1.,.T.,.T.);\n#2=PRODUCT('a','b','',(#3));\n\
+            #3=PRODUCT_CONTEXT('',#4,'mechanical');\n#4=APPLICATION_CONTEXT('');\n#5=RECTANGULAR_TRIMMED_SURFACE('',#9,0.,2.,0.,1.,.T.,.T.);\n\
             #6=(NAMED_UNIT(*) SI_UNIT(.MILLI.,.METRE.) LENGTH_UNIT());\n#7=POLYLINE('',(#8,#8));\n\
             #8=CARTESIAN_POINT('',(0.,0.,0.));\n#9=PLANE('',#10);\n#10=COLOUR_RGB('',1.,0.,0.);\n\
             #11=MECHANICAL_DESIGN_GEOMETRIC_PRESENTATION_REPRESENTATION('',(),#12);\n\
@@ -202,6 +204,9 @@ mod tests {
         let u = unread(&x);
         let got: Vec<(&str, usize, u64, usize)> =
             u.iter().map(|(k, v)| (k.as_str(), v.count, v.first, v.line)).collect();
-        assert_eq!(got, [("CURVE_BOUNDED_SURFACE", 1, 13, 15), ("OFFSET_SURFACE", 2, 1, 3), ("POLYLINE", 1, 7, 9)]);
+        assert_eq!(
+            got,
+            [("CURVE_BOUNDED_SURFACE", 1, 13, 15), ("POLYLINE", 1, 7, 9), ("RECTANGULAR_TRIMMED_SURFACE", 2, 1, 3)]
+        );
     }
 }

@@ -199,6 +199,26 @@ fn product_names(m: &Model) -> HashMap<u64, String> {
     out
 }
 
+/// A representation's items (its second argument).
+fn rep_items(inst: &part21::Instance) -> Option<&[Value]> {
+    inst.records.iter().find_map(|rec| match rec.args.get(1) {
+        Some(Value::List(l)) if rec.name.ends_with("REPRESENTATION") => Some(&l[..]),
+        _ => None,
+    })
+}
+
+/// A MAPPED_ITEM's representation and the transform placing it: `target * origin^-1`.
+fn mapped(m: &Model, mi: Ent) -> R<(u64, DAffine3)> {
+    let map = m.ent(mi.reference(1)?, mi.line(), "REPRESENTATION_MAP")?;
+    let origin = m.frame(map.reference(0)?, map.line())?;
+    let target = m.frame(mi.reference(2)?, mi.line())?;
+    let xf = target.affine() * origin.affine().inverse();
+    if !xf.is_finite() {
+        return Err(mi.err("a placement that is not finite"));
+    }
+    Ok((map.reference(1)?, xf))
+}
+
 /// The most placed instances read (a file that places a shape twice in a shape placed twice,
 /// 32 levels deep, would otherwise ask for 2^32).
 const MAX_PLACEMENTS: usize = 100_000;
@@ -247,6 +267,24 @@ fn placements(m: &Model, warn: &mut dyn FnMut(usize, String)) -> Vec<Placed> {
         children.entry(gp).or_default().push((gc, xf));
         is_child.insert(gc);
     }
+    // ISO 10303-43 mapped items: an item of one representation placing another (the
+    // REPRESENTATION_MAP's representation, moved from its origin placement to the item's
+    // target placement), as a relationship with a transformation does.
+    for &r in &reps {
+        let Some(list) = m.x.get(r).and_then(rep_items) else { continue };
+        for v in list {
+            let Value::Ref(i) = v else { continue };
+            let Some((mi, rec)) = m.x.get(*i).and_then(|mi| Some((mi, mi.part("MAPPED_ITEM")?))) else { continue };
+            match mapped(m, Ent { inst: mi, rec }) {
+                Ok((child, xf)) => {
+                    let (gc, gp) = (find(&mut parent, child), find(&mut parent, r));
+                    children.entry(gp).or_default().push((gc, xf));
+                    is_child.insert(gc);
+                }
+                Err(err) => warn(err.line, format!("{}; the mapped item is left out", err.text())),
+            }
+        }
+    }
     let solid = |id: u64| {
         m.x.get(id).is_some_and(|i| {
             i.records.iter().any(|r| {
@@ -290,12 +328,7 @@ fn placements(m: &Model, warn: &mut dyn FnMut(usize, String)) -> Vec<Placed> {
         let mut items = Vec::new();
         let mut name = String::new();
         for r in &reps {
-            if let Some(inst) = m.x.get(*r)
-                && let Some(Value::List(list)) = inst
-                    .records
-                    .iter()
-                    .find_map(|rec| (rec.name.ends_with("REPRESENTATION") && rec.args.len() >= 2).then(|| &rec.args[1]))
-            {
+            if let Some(list) = m.x.get(*r).and_then(rep_items) {
                 items.extend(
                     list.iter()
                         .filter_map(|v| if let Value::Ref(i) = v { Some(*i) } else { None })
@@ -794,6 +827,29 @@ END-ISO-10303-21;
         assert_eq!(r.report.unsupported.get("POLYLINE"), Some(&2));
         assert!(r.report.skipped_summary().contains("2 x POLYLINE"), "{}", r.report.skipped_summary());
         assert_eq!(r.report.faces, 2);
+    }
+
+    #[test]
+    fn mapped_items_place_their_representation() {
+        // The plate placed by two MAPPED_ITEMs of one REPRESENTATION_MAP (ISO 10303-43)
+        // instead of two relationships: at its origin and moved by 10 along x.
+        let mut text = ASSEMBLY.to_string();
+        for k in ["#73=", "#75="] {
+            let a = text.find(k).expect("relationship");
+            let b = a + text[a..].find('\n').expect("line end") + 1;
+            text.replace_range(a..b, "");
+        }
+        let text = text.replace(
+            "#61=SHAPE_REPRESENTATION('assembly',(#4),#57);",
+            "#61=SHAPE_REPRESENTATION('assembly',(#4,#77,#78),#57);\n\
+             #76=REPRESENTATION_MAP(#4,#60);\n#77=MAPPED_ITEM('',#76,#71);\n#78=MAPPED_ITEM('',#76,#4);",
+        );
+        let r = load(text.as_bytes()).expect("loads");
+        assert_eq!((r.report.faces, r.report.parts), (2, 2), "{}\n{:?}", r.report, r.warnings);
+        assert!(r.report.unsupported.is_empty(), "{:?}", r.report.unsupported);
+        let centres: Vec<DVec3> =
+            r.scene.parts.iter().map(|p| r.scene.patches[p.patches[0].start as usize].patch.eval(0.5, 0.5)).collect();
+        assert!(centres.iter().any(|c| c.x > 5.0) && centres.iter().any(|c| c.x < 5.0), "{centres:?}");
     }
 
     #[test]

@@ -24,7 +24,7 @@ use glam::{DVec2, DVec3};
 use renderer::trim::{TrimLoop, TrimSegment};
 
 use super::entity::{Ent, Frame, Model};
-use super::geometry::{Bounded, Curve, StepSurface};
+use super::geometry::{Bounded, Curve, Elementary, StepSurface};
 use crate::iges::convert::fit_curve;
 use crate::iges::params::{EntityError, R};
 use crate::iges::project::Inverter;
@@ -84,32 +84,13 @@ impl Kind {
 impl Model<'_> {
     fn kind(&self, id: u64, from: usize) -> R<Kind> {
         let inst = self.inst(id, from)?;
-        let frame = |name: &str| -> R<Option<(Ent, Frame)>> {
-            match inst.part(name) {
-                Some(rec) => {
-                    let e = Ent { inst, rec };
-                    let f = self.frame(e.reference(1)?, e.line())?;
-                    Ok(Some((e, f)))
-                }
-                None => Ok(None),
-            }
-        };
-        if let Some((_, f)) = frame("PLANE")? {
-            return Ok(Kind::Plane(f));
-        }
-        if let Some((_, f)) = frame("CYLINDRICAL_SURFACE")? {
-            return Ok(Kind::Cylinder(f));
-        }
-        if let Some((_, f)) = frame("CONICAL_SURFACE")? {
-            return Ok(Kind::Cone(f));
-        }
-        if let Some((_, f)) = frame("SPHERICAL_SURFACE")? {
-            return Ok(Kind::Sphere(f));
-        }
-        for name in ["TOROIDAL_SURFACE", "DEGENERATE_TOROIDAL_SURFACE"] {
-            if let Some((e, f)) = frame(name)? {
-                return Ok(Kind::Torus(f, e.real(2)?));
-            }
+        match self.elementary(id, from, 0)? {
+            Some((Elementary::Plane(f), _)) => return Ok(Kind::Plane(f)),
+            Some((Elementary::Cylinder(f, _), _)) => return Ok(Kind::Cylinder(f)),
+            Some((Elementary::Cone(f, ..), _)) => return Ok(Kind::Cone(f)),
+            Some((Elementary::Sphere(f, _), _)) => return Ok(Kind::Sphere(f)),
+            Some((Elementary::Torus(f, big, _), _)) => return Ok(Kind::Torus(f, big)),
+            None => {}
         }
         if let Some(rec) = inst.part("SURFACE_OF_REVOLUTION") {
             let e = Ent { inst, rec };
