@@ -474,7 +474,7 @@ pub fn parse_step_with(
     progress: &crate::progress::Progress,
 ) -> Result<StepImport, ImportError> {
     let start = Instant::now();
-    let unpacked;
+    let mut unpacked = Vec::new();
     let bytes = if bytes.starts_with(&[0x1f, 0x8b]) {
         progress.stage("decompressing", 0);
         unpacked = gunzip(bytes).map_err(|e| ImportError::in_file(path, e))?;
@@ -484,6 +484,8 @@ pub fn parse_step_with(
     };
     progress.stage("parsing STEP", 0);
     let x = part21::parse(bytes).map_err(|e| ImportError::at(path, e.line, e.message))?;
+    // The instances hold what is needed: the decompressed text goes.
+    drop(unpacked);
     let (unit, angle) = units(&x);
     let m = Model { x: &x, angle };
     let mut warnings: Vec<String> = Vec::new();
@@ -517,7 +519,7 @@ pub fn parse_step_with(
     let colour_of = colours(&m);
     // Faces per placed instance, converted (surface and trims) in the shape's own space.
     let stem = path.file_stem().map_or_else(|| "model".to_string(), |s| s.to_string_lossy().into_owned());
-    let mut faces: Vec<(usize, topology::Face, Option<DVec3>)> = Vec::new();
+    let mut faces: Vec<(usize, topology::Face, Option<DVec3>, bool)> = Vec::new();
     let mut skipped: BTreeMap<String, (usize, usize)> = BTreeMap::new();
     let total: usize = placed.len();
     progress.stage("reading faces", total);
@@ -538,7 +540,8 @@ pub fn parse_step_with(
             match m.face(f, 1, opts.tolerance) {
                 Ok(face) => {
                     let colour = std::iter::once(&f).chain(within.iter().rev()).find_map(|i| colour_of.get(i)).copied();
-                    faces.push((k, face, colour));
+                    let advanced = x.get(f).is_some_and(|i| i.is("ADVANCED_FACE"));
+                    faces.push((k, face, colour, advanced));
                 }
                 Err(err) => {
                     report.failed += 1;
@@ -560,7 +563,7 @@ pub fn parse_step_with(
     report.skipped_types = skipped.iter().map(|(t, (n, _))| (t.clone(), *n)).collect();
     // The model's extent (from the trims where they bound the surface), for the tolerance.
     let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
-    for (k, f, _) in &faces {
+    for (k, f, ..) in &faces {
         let xf = placed[*k].xf;
         let mut add = |q: DVec3| {
             let q = xf.transform_point3(q);
@@ -583,14 +586,16 @@ pub fn parse_step_with(
     let mut materials: Vec<(DVec3, u32)> = Vec::new();
     let mut acc = ErrorSums::default();
     let mut part_patches: Vec<Vec<std::ops::Range<u32>>> = vec![Vec::new(); placed.len()];
+    // The parsed file is not needed to convert the faces read from it: freed before the
+    // patches are made, so the two never add up in the peak.
+    drop(colour_of);
+    drop(x);
     progress.stage("converting surfaces", faces.len());
-    for (n, (k, f, colour)) in faces.into_iter().enumerate() {
+    for (n, (k, f, colour, advanced)) in faces.into_iter().enumerate() {
         progress.step(n);
         report.faces += 1;
         *report.surface_types.entry(f.surface.kind.to_string()).or_insert(0) += 1;
         let material = colour_material(&mut scene, &mut materials, colour, "step");
-        let inst = x.get(f.id);
-        let advanced = inst.is_some_and(|i| i.is("ADVANCED_FACE"));
         let type_name = if advanced { "ADVANCED_FACE" } else { "FACE_SURFACE" };
         let job = SurfaceJob {
             surface: &f.surface.surface,

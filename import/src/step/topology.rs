@@ -430,11 +430,12 @@ fn project(
                     let v = dn.dot(p - c.eval(u)) / d.length().max(1e-300);
                     (u, v, off(u))
                 };
-                // From the nearby answer, and where that does not reach the point (another
-                // sheet, a start beyond the domain) from the best of a scan along the curve.
+                // From the nearby answer, and where that does not reach the point and stopped
+                // at an end of the domain (or there is none) from the best of a scan along
+                // the curve.
                 let close = 1e-9 * (1.0 + p.length());
                 let mut best = if near.is_finite() { solve(near.x, near.y) } else { (0.0, 0.0, f64::INFINITY) };
-                if best.2 > close {
+                if best.2 > close && (!near.is_finite() || best.0 <= lo || best.0 >= hi) {
                     let [a, z] = if lo.is_finite() { [lo, hi] } else { [c.param_of(p) - 3.2, c.param_of(p) + 3.2] };
                     let u0 = (0..=64)
                         .map(|k| a + (z - a) * k as f64 / 64.0)
