@@ -175,7 +175,8 @@ pub struct AngleS {
 }
 
 impl AngleS {
-    pub fn new(inner: Surface, arcs: ArcKnots) -> Surface {
+    /// `inner` with its `s` taken as the angle.
+    pub fn surface(inner: Surface, arcs: ArcKnots) -> Surface {
         Surface::AngleS(Self { inner: Box::new(inner), arcs })
     }
 

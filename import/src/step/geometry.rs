@@ -460,13 +460,13 @@ impl Model<'_> {
             Some((Elementary::Sphere(f, r), name)) => {
                 let (v0, v1) = pad(lo.y.max(-FRAC_PI_2), hi.y.min(FRAC_PI_2));
                 let (rev, arcs) = arc_gen(&f, 0.0, r, [v0.max(-FRAC_PI_2), v1.min(FRAC_PI_2)]);
-                let surface = AngleS::new(Surface::Revolution(rev), arcs);
+                let surface = AngleS::surface(Surface::Revolution(rev), arcs);
                 return Ok(StepSurface { surface, map: StMap::swapped(), kind: name });
             }
             Some((Elementary::Torus(f, big, small), name)) => {
                 let (v0, v1) = pad(lo.y, hi.y);
                 let (rev, arcs) = arc_gen(&f, big, small, [v0, v1.min(v0 + TAU)]);
-                let surface = AngleS::new(Surface::Revolution(rev), arcs);
+                let surface = AngleS::surface(Surface::Revolution(rev), arcs);
                 return Ok(StepSurface { surface, map: StMap::swapped(), kind: name });
             }
             _ => {}
@@ -485,7 +485,7 @@ impl Model<'_> {
             };
             let surface = Surface::Revolution(rev);
             let surface = match arcs {
-                Some(a) => AngleS::new(surface, a),
+                Some(a) => AngleS::surface(surface, a),
                 None => surface,
             };
             return Ok(StepSurface { surface, map: StMap::swapped(), kind: "revolution" });
@@ -512,7 +512,7 @@ impl Model<'_> {
                 rational: c.rational,
             };
             let surface = match arcs {
-                Some(a) => AngleS::new(Surface::Nurbs(n), a),
+                Some(a) => AngleS::surface(Surface::Nurbs(n), a),
                 None => Surface::Nurbs(n),
             };
             return Ok(StepSurface { surface, map: StMap::default(), kind: "extrusion" });
