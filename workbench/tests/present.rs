@@ -165,3 +165,65 @@ fn gui_presentation_mode_hides_and_restores_the_panels() {
     h.run_steps(2);
     assert!(h.query_by_label("show the scene panel").is_some() && !h.state().settings.show_scene_panel);
 }
+
+#[test]
+fn gui_a_still_renders_off_the_ui_thread_with_progress_and_cancels() {
+    let dir = fixture("still");
+    let mut h = opened(&dir);
+    h.state_mut().apply([AppCommand::RenderStill]);
+    h.run_steps(2);
+    h.get_by_label("Render still");
+    // A large still: its progress shows, the viewport's session waits, Cancel ends it.
+    let big = dir.join("big.png");
+    if let Some(f) = &mut h.state_mut().still_form {
+        (f.width, f.height, f.samples, f.path) = (2400, 1800, 1024, big.display().to_string());
+    }
+    click(&mut h, "Render");
+    assert!(h.state().still.is_some() && h.state().still_form.is_none(), "{}", h.state().status);
+    settle(&mut h, "the viewport to pause", |w| w.session.as_ref().is_some_and(|s| s.is_paused()));
+    h.get_by_label("Rendering a still");
+    click(&mut h, "Cancel");
+    assert!(h.state().still.is_none());
+    settle(&mut h, "the viewport to go on", |w| w.session.as_ref().is_some_and(|s| !s.is_paused()));
+    // A small one is written when its last pass lands.
+    h.state_mut().apply([AppCommand::RenderStill]);
+    h.run_steps(2);
+    let small_png = dir.join("small.png");
+    if let Some(f) = &mut h.state_mut().still_form {
+        (f.width, f.height, f.samples, f.path) = (64, 48, 4, small_png.display().to_string());
+    }
+    click(&mut h, "Render");
+    settle(&mut h, "the still", |w| w.still.is_none());
+    let img = image::open(&small_png).map(|i| (i.width(), i.height()));
+    let _ = std::fs::remove_dir_all(&dir);
+    assert_eq!(img.ok(), Some((64, 48)), "{}", h.state().status);
+    assert!(!big.exists());
+    assert!(h.state().status.starts_with("wrote the still"), "{}", h.state().status);
+}
+
+#[test]
+fn gui_a_scene_file_opens_with_each_surface_in_its_own_material() {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/presenter.toml");
+    let mut h = harness(Workbench::new(small(), Some(path)));
+    idle(&mut h);
+    let w = h.state();
+    let names = |s: &renderer::scene::Scene| -> Vec<String> {
+        let mut v: Vec<String> =
+            s.patches.iter().map(|p| s.shading.material(p.material).name.clone()).collect::<Vec<_>>();
+        v.dedup();
+        v
+    };
+    assert_eq!(names(&w.scene), names(&w.doc.base), "{}", w.status);
+    assert_eq!(names(&w.scene), ["paint", "glass"]);
+    // What the renderer shades: the traced surfaces' materials, seen through the scene.
+    let [fw, fh] = w.film_size;
+    let frame = w.camera.frame(fw, fh);
+    let mut seen = std::collections::BTreeSet::new();
+    for k in 0..400 {
+        let ray = frame.ray((k % 20) as f64 * fw as f64 / 20.0, (k / 20) as f64 * fh as f64 / 20.0);
+        if let Some(hit) = w.trace.intersect(&ray) {
+            seen.insert(w.scene.shading.material(w.trace.surface(&hit).material).name.clone());
+        }
+    }
+    assert_eq!(seen.into_iter().collect::<Vec<_>>(), ["glass", "ground", "paint"]);
+}

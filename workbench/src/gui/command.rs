@@ -57,6 +57,8 @@ pub enum AppCommand {
     DeleteBookmark(usize),
     Turntable(bool),
     Present(bool),
+    /// File > Render still...: the form.
+    RenderStill,
     FrameAll,
     /// The selected part framed (everything without a selection).
     FrameSelection,
@@ -345,6 +347,7 @@ impl Workbench {
             | AppCommand::DeleteBookmark(_)
             | AppCommand::Turntable(_)
             | AppCommand::Present(_)) => self.apply_presenter(c),
+            AppCommand::RenderStill => self.open_still_form(),
             AppCommand::FrameAll => self.frame_all(),
             AppCommand::FrameSelection => self.frame_selection(),
             AppCommand::SceneCamera => {

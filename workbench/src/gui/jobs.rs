@@ -78,10 +78,11 @@ impl Job {
             if let Some(x) = &loaded.scene_file {
                 doc.apply_saved(x);
             }
-            // The loaded scene's build (shared with the command line's cache) unless a saved
-            // edit hid or moved a part.
-            let composed = doc.geometry_edited().then(|| doc.compose());
-            let scene = composed.as_ref().unwrap_or(&doc.base);
+            // The composed scene's build: its material slots are the document's (a part and
+            // the loaded slot each), which the loaded scene's need not be (the exterior scene's
+            // hood was shaded as glass).
+            let composed = doc.compose();
+            let scene = &composed;
             opts.progress
                 .stage(format!("building {} patches: split, trims, BVH (or the build cache)", scene.patches.len()), 0);
             let trace = import::cache::trace_scene(scene, opts.cache_dir.as_deref(), &mut doc.warnings)

@@ -50,6 +50,9 @@ impl Workbench {
                     if ui.button("Screenshot…").clicked() {
                         out.push(AppCommand::Dialog(DialogKind::Screenshot));
                     }
+                    if ui.add_enabled(self.still.is_none(), egui::Button::new("Render still…")).clicked() {
+                        out.push(AppCommand::RenderStill);
+                    }
                     ui.separator();
                     if ui.button("Quit (Ctrl+Q)").clicked() {
                         out.push(AppCommand::Quit);

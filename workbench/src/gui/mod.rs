@@ -35,6 +35,7 @@ pub mod present;
 pub mod settings;
 pub mod side_panel;
 pub mod status_bar;
+pub mod still;
 pub mod viewport;
 
 use std::path::PathBuf;
@@ -155,6 +156,9 @@ pub struct Workbench {
     camera_held: bool,
     /// Bookmarks, transitions, the turntable and presentation mode.
     pub present: present::Presenter,
+    /// File > Render still...: the form while it is open, the still while it renders.
+    pub still_form: Option<still::StillForm>,
+    pub still: Option<still::Still>,
 }
 
 impl Workbench {
@@ -211,6 +215,8 @@ impl Workbench {
             camera_sent: (0, Instant::now()),
             camera_held: false,
             present: present::Presenter::default(),
+            still_form: None,
+            still: None,
         };
         wb.start_session();
         if let Some(p) = open {
@@ -233,13 +239,17 @@ impl Workbench {
         }
     }
 
-    fn start_session(&mut self) {
-        let threads = match self.settings.render_threads {
+    /// The render threads the settings ask for.
+    pub fn render_threads(&self) -> usize {
+        match self.settings.render_threads {
             0 => rayon::current_num_threads(),
             n => n,
-        };
+        }
+    }
+
+    fn start_session(&mut self) {
         let config = SessionConfig {
-            local_threads: threads,
+            local_threads: self.render_threads(),
             target_frame_time: self.settings.frame_time(),
             ..SessionConfig::default()
         };
@@ -379,7 +389,8 @@ impl Workbench {
     /// The scene on show stops rendering while a model or scene file loads (the load wants the
     /// cores), and goes on once the load ends, fails or is cancelled.
     fn pause_while_loading(&self) {
-        let loading = self.job.as_ref().is_some_and(|j| j.loads);
+        // A still being rendered has the cores too.
+        let loading = self.job.as_ref().is_some_and(|j| j.loads) || self.still.is_some();
         if let Some(s) = &self.session
             && s.is_paused() != loading
         {
@@ -702,6 +713,7 @@ impl Workbench {
         egui::CentralPanel::no_frame().show(ui, |ui| commands.extend(self.viewport(ui, dt)));
         commands.extend(self.unsaved_prompt(&ctx));
         commands.extend(self.file_browser(&ctx));
+        self.still_window(&ctx);
         commands.extend(self.toasts.show(&ctx));
         self.end_frame(&ctx, commands, now);
     }
@@ -730,8 +742,10 @@ impl Workbench {
         self.send_held_camera();
         let rendering = self.update_film(ctx) || self.camera_held || self.presenter_moving();
         self.take_screenshot_if_converged();
+        self.poll_still();
         self.ui_ms = 0.9 * self.ui_ms + 0.1 * now.elapsed().as_secs_f32() * 1e3;
-        if rendering || self.job.is_some() || self.dialog.is_some() || self.screenshot.is_some() {
+        let busy = self.job.is_some() || self.dialog.is_some() || self.screenshot.is_some() || self.still.is_some();
+        if rendering || busy {
             ctx.request_repaint();
         } else {
             ctx.request_repaint_after(Duration::from_millis(200));

@@ -64,6 +64,8 @@ impl Workbench {
                     ui.separator();
                     ui.label(if st.converged {
                         format!("converged in {:.2} s", st.converge_seconds.unwrap_or(0.0))
+                    } else if st.paused && self.still.is_some() {
+                        "paused while the still renders".to_owned()
                     } else if st.paused {
                         "paused while the file loads".to_owned()
                     } else {
