@@ -4,12 +4,13 @@
 
 use std::time::Instant;
 
-use glam::{DVec2, DVec3};
+use glam::{DVec2, DVec3, DVec4};
 use rayon::prelude::*;
 
 use crate::accel::bvh::{BuildPrim, Bvh, BvhSettings, RayBox};
 use crate::accel::wide::Bvh4;
 use crate::geometry::patch::Patch;
+use crate::geometry::rational_patch::RationalPatch;
 use crate::geometry::subpatch::{SubPatch, SubPatchBuild, Subdivision, split_patch};
 use crate::geometry::triangle::{Triangle, WatertightRay};
 use crate::intersect::{IntersectSettings, Keep, PatchHit, Query, RayPlanes, intersect_subpatch};
@@ -124,6 +125,8 @@ pub struct BuildEstimate {
 struct Derived {
     patch_diag: Vec<f64>,
     subpatches: Vec<SubPatch>,
+    /// [`restricted_nets`] of the sub-patches.
+    nets: (Vec<RationalPatch>, Vec<u32>),
     bvh: Bvh4,
     bounds: Aabb,
     stats: BuildStats,
@@ -134,6 +137,12 @@ pub struct TraceScene {
     patch_diag: Vec<f64>,
     patch_material: Vec<u32>,
     pub subpatches: Vec<SubPatch>,
+    /// The control nets of the sub-patches of rational patches above degree 3, restricted to
+    /// their ranges once here rather than by every fallback entry (a degree-14 column's
+    /// restriction costs thousands of instructions; below degree 4 it is cheap, on the stack):
+    /// `nets[net_of[sub]]`, `net_of[sub] == u32::MAX` where there is none.
+    nets: Vec<RationalPatch>,
+    net_of: Vec<u32>,
     pub triangles: Vec<Triangle>,
     triangle_normals: Vec<Option<[DVec3; 3]>>,
     triangle_uvs: Vec<Option<[DVec2; 3]>>,
@@ -264,8 +273,10 @@ impl TraceScene {
         let bvh = Bvh4::from_binary(&binary);
         let bvh_seconds = t1.elapsed().as_secs_f64();
         let subpatches: Vec<SubPatch> = pieces.into_iter().map(|p| p.sub).collect();
+        let nets = restricted_nets(&patches, &subpatches);
         let memory_bytes = patches.iter().map(|p| p.memory_bytes() + 12).sum::<usize>()
-            + subpatches.len() * std::mem::size_of::<SubPatch>()
+            + subpatches.len() * (std::mem::size_of::<SubPatch>() + 4)
+            + nets.0.iter().map(net_bytes).sum::<usize>()
             + triangles.len() * (std::mem::size_of::<Triangle>() + 4)
             + bvh.memory_bytes();
         let stats = BuildStats {
@@ -278,7 +289,7 @@ impl TraceScene {
             bvh_seconds,
             memory_bytes,
         };
-        let derived = Derived { patch_diag, subpatches, bvh, bounds, stats };
+        let derived = Derived { patch_diag, subpatches, nets, bvh, bounds, stats };
         Self::assemble(scene, settings, patches, triangles, derived, trims)
     }
 
@@ -292,8 +303,10 @@ impl TraceScene {
         derived: Derived,
         trims: PreparedTrims,
     ) -> TraceScene {
-        let Derived { patch_diag, subpatches, bvh, bounds, stats } = derived;
+        let Derived { patch_diag, subpatches, nets: (nets, net_of), bvh, bounds, stats } = derived;
         TraceScene {
+            nets,
+            net_of,
             patch_material: scene.patches.iter().map(|p| p.material).collect(),
             patches,
             patch_diag,
@@ -390,12 +403,13 @@ impl TraceScene {
             let (diag, s) = (self.patch_diag[pi], &self.settings.intersect);
             let (ray, rp) = (setup.ray, setup.planes());
             let range = (ray.t_min, t_max);
+            let net = self.nets.get(self.net_of[r as usize] as usize);
             let run = |query: Query, keep: Keep, found: &mut dyn FnMut(PatchHit)| match &self.patches[pi] {
                 Patch::Bicubic(p) => {
-                    intersect_subpatch(p, diag, sub, rp, range, query, leaving, keep, s, &mut { found })
+                    intersect_subpatch(p, diag, sub, None, rp, range, query, leaving, keep, s, &mut { found })
                 }
                 Patch::Rational(p) => {
-                    intersect_subpatch(p, diag, sub, rp, range, query, leaving, keep, s, &mut { found })
+                    intersect_subpatch(p, diag, sub, net, rp, range, query, leaving, keep, s, &mut { found })
                 }
             };
             // On a trimmed patch the closest and any-hit queries stop only at kept roots (a
@@ -563,5 +577,78 @@ impl TraceScene {
                 Surface { normal: n, geometric_normal: g, material: self.triangle_material[i], uv }
             }
         }
+    }
+}
+
+/// Memory the restricted nets may take: a car body's 2 x 14 fillets need 8 MB; a scene of
+/// 75 impellers, whose 5 x 5 pieces would take some 170 MB, keeps to this.
+const NET_BUDGET: usize = 64 << 20;
+
+/// The restricted nets of the sub-patches of rational patches above degree 3
+/// ([`TraceScene`]'s `nets`), in order up to [`NET_BUDGET`], and each sub-patch's index into
+/// them.
+pub(crate) fn restricted_nets(patches: &[Patch], subpatches: &[SubPatch]) -> (Vec<RationalPatch>, Vec<u32>) {
+    let mut left = NET_BUDGET;
+    let mut picked = Vec::new();
+    let net_of = subpatches
+        .iter()
+        .map(|s| match &patches[s.patch as usize] {
+            Patch::Rational(p) if p.deg[0].max(p.deg[1]) > 3 && left >= net_bytes(p) => {
+                left -= net_bytes(p);
+                picked.push((s, p));
+                picked.len() as u32 - 1
+            }
+            _ => u32::MAX,
+        })
+        .collect();
+    let nets = picked.par_iter().map(|(s, p)| p.restrict(s.u0 as f64, s.u1 as f64, s.v0 as f64, s.v1 as f64)).collect();
+    (nets, net_of)
+}
+
+fn net_bytes(p: &RationalPatch) -> usize {
+    p.cp.len() * std::mem::size_of::<DVec4>() + std::mem::size_of::<RationalPatch>()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::ScenePatch;
+
+    #[test]
+    fn sub_patches_with_restricted_nets_trace_as_without() {
+        // A wavy rational 6 x 4 patch with uneven weights: many sub-patches, each with a net.
+        let cp = (0..35)
+            .map(|k| {
+                let (i, j) = ((k % 7) as f64 / 6.0, (k / 7) as f64 / 4.0);
+                let w = 1.0 + 0.6 * (i * 5.0 + j * 3.0).sin().abs();
+                (DVec3::new(i, j, 0.4 * (i * 9.0).sin() * (j * 5.0).cos()) * w).extend(w)
+            })
+            .collect();
+        let patch = RationalPatch::new([6, 4], cp).expect("valid");
+        let g =
+            Geometry { patches: vec![ScenePatch { patch: Patch::Rational(patch), material: 0 }], ..Default::default() };
+        let with = TraceScene::build(&g, &GeometrySettings::default());
+        assert!(with.subpatches.len() > 8 && with.nets.len() == with.subpatches.len());
+        let mut without = TraceScene::build(&g, &GeometrySettings::default());
+        without.net_of.iter_mut().for_each(|n| *n = u32::MAX);
+        let mut hits = 0;
+        stats::start();
+        for k in 0..4000 {
+            let (x, y) = ((k % 63) as f64 / 60.0, (k / 63) as f64 / 60.0);
+            // Steep rays, and level ones through the waves, which cross them again and again
+            // (the fallback's work).
+            let ray = if k % 2 == 0 {
+                Ray::new(DVec3::new(x, y, 1.0), DVec3::new(0.1, 0.2, -1.0))
+            } else {
+                Ray::new(DVec3::new(-0.1, y, 0.6 * x - 0.3), DVec3::new(1.0, 0.1, 0.01))
+            };
+            let (a, b) = (with.intersect(&ray), without.intersect(&ray));
+            assert_eq!(a, b, "ray {k}");
+            assert_eq!(with.intersect_all(&ray), without.intersect_all(&ray), "ray {k}");
+            hits += usize::from(a.is_some());
+        }
+        let counts = stats::finish();
+        assert!(hits > 1000, "{hits} hits");
+        assert!(counts[Event::Fallback as usize] > 100, "{counts:?}: the nets must be used");
     }
 }

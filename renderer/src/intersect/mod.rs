@@ -7,6 +7,7 @@ pub mod subdivision;
 
 use glam::DVec3;
 
+use crate::geometry::rational_patch::RationalPatch;
 use crate::geometry::subpatch::SubPatch;
 use crate::geometry::surface::BezierSurface;
 use crate::math::{Ray, inverse_bilinear_in, orthonormal_basis};
@@ -110,14 +111,15 @@ pub(crate) fn kept(keep: Keep, u: f64, v: f64) -> bool {
     keep.is_none_or(|k| k(u, v))
 }
 
-/// Intersects `ray` with the sub-patch `sub` of `patch`; `diag` is the patch's bounding
-/// diagonal. Calls `found` for the hits in `(t_min, t_max)` that `query` asks for: with
+/// Intersects `ray` with the sub-patch `sub` of `patch`, whose control net restricted to
+/// `sub`'s range may be given as `net`; `diag` is the patch's bounding diagonal. Calls `found` for the hits in `(t_min, t_max)` that `query` asks for: with
 /// [`Query::All`] every root, else only those that `keep` keeps.
 #[allow(clippy::too_many_arguments)]
 pub fn intersect_subpatch<S: BezierSurface>(
     patch: &S,
     diag: f64,
     sub: &SubPatch,
+    net: Option<&RationalPatch>,
     rp: &RayPlanes,
     (t_min, t_max): (f64, f64),
     query: Query,
@@ -198,6 +200,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
                 let range = (t_min, if past.is_finite() { (h.t + past).min(t_max) } else { t_max });
                 subdivision::solve(
                     patch,
+                    net,
                     rp,
                     (u0, u1),
                     (v0, v1),
@@ -223,7 +226,8 @@ pub fn intersect_subpatch<S: BezierSurface>(
     {
         return;
     }
-    subdivision::solve(patch, rp, (u0, u1), (v0, v1), graph, tol, guard, (t_min, t_max), all, leaving, keep, s, found);
+    let range = (t_min, t_max);
+    subdivision::solve(patch, net, rp, (u0, u1), (v0, v1), graph, tol, guard, range, all, leaving, keep, s, found);
 }
 
 /// Hits in a patch's outer edge margin closer to the ray's origin than this many margins

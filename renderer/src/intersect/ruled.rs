@@ -288,7 +288,7 @@ mod tests {
         let mut hits = Vec::new();
         let range = (ray.t_min, ray.t_max);
         if general {
-            intersect_subpatch(p, 2.0, &whole(p), &rp, range, Query::All, None, None, &s, &mut |h| hits.push(h));
+            intersect_subpatch(p, 2.0, &whole(p), None, &rp, range, Query::All, None, None, &s, &mut |h| hits.push(h));
         } else if !intersect_ruled(p, 2.0, &whole(p), &rp, range, Query::All, None, None, &s, &mut |h| hits.push(h)) {
             return None;
         }

@@ -7,7 +7,7 @@
 use glam::{DVec2, DVec4};
 
 use crate::geometry::bezier_patch::BezierPatch;
-use crate::geometry::rational_patch::MAX_DEGREE;
+use crate::geometry::rational_patch::{MAX_DEGREE, RationalPatch};
 use crate::geometry::surface::{BezierSurface, PieceVisitor};
 use crate::intersect::{IntersectSettings, Keep, PatchHit, RayPlanes, admissible, kept, newton};
 use crate::math::edge_lengths;
@@ -53,10 +53,12 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> PieceVisitor for Search<'_, S, F> {
     }
 }
 
-/// Finds the hits of the ray on `patch` over `u x v`, closest first when `all == false`.
+/// Finds the hits of the ray on `patch` over `u x v`, closest first when `all == false`;
+/// `net`, where given, is `patch`'s net restricted to `u x v`.
 #[allow(clippy::too_many_arguments)]
 pub fn solve<S: BezierSurface>(
     patch: &S,
+    net: Option<&RationalPatch>,
     rp: &RayPlanes,
     u: (f64, f64),
     v: (f64, f64),
@@ -88,7 +90,10 @@ pub fn solve<S: BezierSurface>(
         start: (u, v, graph),
         leaving,
     };
-    patch.visit_piece(u, v, |p| rp.to_ray_space(p), &mut search);
+    match net {
+        Some(net) => search.visit(net.map_points(|p| rp.to_ray_space(p))),
+        None => patch.visit_piece(u, v, |p| rp.to_ray_space(p), &mut search),
+    }
     let Search { mut hits, found, all, .. } = search;
     if all {
         hits.sort_by(|a, b| a.t.total_cmp(&b.t));

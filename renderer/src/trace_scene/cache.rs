@@ -253,8 +253,9 @@ pub fn decode(
     (t.box_area_before, t.box_area_after) = (area_before, area_after);
     let stats =
         BuildStats { patches, subpatches: n, triangles, nodes, depth, split_seconds, bvh_seconds, memory_bytes };
-    let derived = Derived { patch_diag, subpatches, bvh, bounds, stats };
     let patch_list: Vec<Patch> = scene.patches.iter().map(|p| p.patch.clone()).collect();
+    let nets = super::restricted_nets(&patch_list, &subpatches);
+    let derived = Derived { patch_diag, subpatches, nets, bvh, bounds, stats };
     let triangle_list: Vec<Triangle> = scene.triangles.iter().map(|t| t.tri).collect();
     Ok(TraceScene::assemble(scene, settings, patch_list, triangle_list, derived, trims))
 }
