@@ -38,8 +38,8 @@ fn plate_scene() -> Scene {
             TrimSurface { loops: vec![TrimLoop::circle(v(0.5, 0.5), 0.45)] },
         ],
         patch_trims: vec![
-            PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 1.0], angular: false },
-            PatchTrim { patch: 1, surface: 1, s: [0.0, 1.0], t: [0.0, 1.0], angular: false },
+            PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 1.0], angular: [false; 2] },
+            PatchTrim { patch: 1, surface: 1, s: [0.0, 1.0], t: [0.0, 1.0], angular: [false; 2] },
         ],
         origins: vec![PatchOrigin {
             patches: 0..1,
