@@ -222,7 +222,13 @@ mod tests {
                         ],
                     }],
                 }],
-                patch_trims: vec![PatchTrim { patch: 0, surface: 0, s: [0.0, 1.0], t: [0.0, 2.0], angular: [false, true] }],
+                patch_trims: vec![PatchTrim {
+                    patch: 0,
+                    surface: 0,
+                    s: [0.0, 1.0],
+                    t: [0.0, 2.0],
+                    angular: [false, true],
+                }],
                 ..Default::default()
             }),
             shading: Shading {
