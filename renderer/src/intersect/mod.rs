@@ -112,8 +112,9 @@ pub(crate) fn kept(keep: Keep, u: f64, v: f64) -> bool {
 }
 
 /// Intersects `ray` with the sub-patch `sub` of `patch`, whose control net restricted to
-/// `sub`'s range may be given as `net`; `diag` is the patch's bounding diagonal. Calls `found` for the hits in `(t_min, t_max)` that `query` asks for: with
-/// [`Query::All`] every root, else only those that `keep` keeps.
+/// `sub`'s range may be given as `net`; `diag` is the patch's bounding diagonal. Calls `found`
+/// for the hits in `(t_min, t_max)` that `query` asks for: with [`Query::All`] every root, else
+/// only those that `keep` keeps.
 #[allow(clippy::too_many_arguments)]
 pub fn intersect_subpatch<S: BezierSurface>(
     patch: &S,
@@ -176,9 +177,6 @@ pub fn intersect_subpatch<S: BezierSurface>(
                 return;
             }
             if let (Some(h), Query::Closest) = (hit, query) {
-                // Near a tangency a converged root may lie off the exact one along the ray by
-                // about `tol / cos`: the search looks that far past it too, and a root it finds
-                // there (the exact one) replaces Newton's.
                 // A ruled patch's roots are known exactly: the closest kept one is the hit.
                 if let Some(r) = patch.as_ruled() {
                     let mut closest = None;
@@ -192,6 +190,9 @@ pub fn intersect_subpatch<S: BezierSurface>(
                         return;
                     }
                 }
+                // Near a tangency a converged root may lie off the exact one along the ray by
+                // about `tol / cos`: the search looks that far past it too, and a root it finds
+                // there (the exact one) replaces Newton's.
                 let d = patch.eval_derivs(h.u, h.v);
                 let n = d.du.cross(d.dv);
                 let cos = n.dot(rp.dir).abs() * rp.inv_len / n.length();
