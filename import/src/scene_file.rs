@@ -198,7 +198,8 @@ struct CameraDef {
 #[serde(deny_unknown_fields)]
 struct MaterialDef {
     name: Spanned<String>,
-    /// "phong" (the default), "car_paint", "glass", "thin_glass" or "mirror".
+    /// "phong" (the default), "car_paint", "glass", "thin_glass", "mirror", "btf" or
+    /// "shadow_catcher".
     kind: Option<Spanned<String>>,
     diffuse: Option<Spanned<Triple>>,
     specular: Option<Spanned<Triple>>,
@@ -210,6 +211,11 @@ struct MaterialDef {
     ior: Option<Spanned<f64>>,
     /// Glass transmittance (per unit length when solid, once when thin); mirror reflectance.
     tint: Option<Spanned<Triple>>,
+    /// `kind = "shadow_catcher"`: how much of the light the objects hide darkens the
+    /// backdrop (0 to 1, default 1), and the weight of the objects' reflection in it (0 to 1,
+    /// default 0, times Fresnel's).
+    shadow: Option<Spanned<f64>>,
+    reflection: Option<Spanned<f64>>,
     /// `kind = "btf"`: a compressed BTF file (relative to the scene) or the name of a
     /// generated micro-geometry material (leather, cloth, wood, plastic).
     btf: Option<Spanned<String>>,
@@ -548,11 +554,24 @@ impl Builder<'_> {
             "glass" => Bsdf::Glass { ior, tint: tint(1.0)?, thin: false },
             "thin_glass" => Bsdf::Glass { ior, tint: tint(1.0)?, thin: true },
             "mirror" => Bsdf::Mirror { tint: tint(0.9)? },
+            "shadow_catcher" => {
+                let unit = |v: &Option<Spanned<f64>>, what: &str, default: f64| match v {
+                    Some(x) if !(0.0..=1.0).contains(x.get_ref()) => {
+                        Err(self.err(x.span(), format!("`{what}` must be between 0 and 1, found {}", x.get_ref())))
+                    }
+                    Some(x) => Ok(*x.get_ref()),
+                    None => Ok(default),
+                };
+                Bsdf::ShadowCatcher {
+                    shadow: unit(&d.shadow, "shadow", 1.0)?,
+                    reflection: unit(&d.reflection, "reflection", 0.0)?,
+                }
+            }
             other => {
                 return Err(self.err(
                     kind.span(),
                     format!(
-                        "unknown material kind `{other}`; the kinds are phong, car_paint, glass, thin_glass, mirror, btf"
+                        "unknown material kind `{other}`; the kinds are phong, car_paint, glass, thin_glass, mirror, btf, shadow_catcher"
                     ),
                 ));
             }

@@ -262,6 +262,9 @@ fn material_def(m: &Material, like: Option<&MaterialDef>, to: &Path) -> Result<M
             (d.ior, d.tint) = (Some(sp(*ior)), c(*tint));
         }
         Bsdf::Mirror { tint } => (d.kind, d.tint) = (kind("mirror"), c(*tint)),
+        Bsdf::ShadowCatcher { shadow, reflection } => {
+            (d.kind, d.shadow, d.reflection) = (kind("shadow_catcher"), Some(sp(*shadow)), Some(sp(*reflection)));
+        }
         Bsdf::Btf { mapping, .. } => {
             if d.btf.is_none() {
                 return Err(ImportError::in_file(to, format!("material `{}`: its BTF has no source to name", m.name)));

@@ -370,6 +370,9 @@ impl Scene {
                 Bsdf::Glass { ior, tint, .. } => vec![("tint", tint), ("ior", DVec3::splat(ior))],
                 Bsdf::Mirror { tint } => vec![("tint", tint)],
                 Bsdf::Btf { .. } => Vec::new(),
+                Bsdf::ShadowCatcher { shadow, reflection } => {
+                    vec![("shadow", DVec3::splat(shadow)), ("reflection", DVec3::splat(reflection))]
+                }
             };
             for (what, v) in values {
                 radiometric(format!("material {material} ({})'s {what}", m.name), v)?;

@@ -10,6 +10,7 @@ use crate::environment::samples::LightSample;
 use crate::material::Reflect;
 use crate::material::bsdf::{Bsdf, absorption};
 use crate::material::btf::surface::{BtfPoint, patch_mapping, planar_mapping, triangle_mapping};
+use crate::material::optics::{fresnel_dielectric, reflect};
 use crate::math::Ray;
 use crate::pixel_aux::PixelAux;
 use crate::sampling::mix64;
@@ -138,12 +139,7 @@ fn trace(
     weight: DVec3,
     mut split: Option<&mut Split>,
 ) -> DVec3 {
-    let Some(hit) = ts.intersect(ray) else {
-        return match &scene.shading.environment {
-            Some(env) if env.visible || depth > 0 => env.map.radiance_filtered(ray.dir).as_dvec3(),
-            _ => scene.shading.background,
-        };
-    };
+    let Some(hit) = ts.intersect(ray) else { return backdrop(scene, ray.dir, depth) };
     let s = ts.surface(&hit);
     let material = scene.shading.material_index(s.material);
     if let Some(sp) = split.as_deref_mut() {
@@ -156,6 +152,11 @@ fn trace(
     let n = if s.normal.dot(view) < 0.0 { -s.normal } else { s.normal };
     let ng = if s.geometric_normal.dot(view) < 0.0 { -s.geometric_normal } else { s.geometric_normal };
     let visible = |wi: DVec3, dist: f64| !ts.occluded_departing(&ts.leave(&hit, ng, wi, dist * (1.0 - 1e-9)));
+    if let Bsdf::ShadowCatcher { shadow, reflection } = m.bsdf {
+        let c =
+            ShadowCatcher { shadow, reflection }.shade(ts, scene, lights, (ray, &hit, ng), key, depth, weight, split);
+        return if c.is_finite() { c } else { DVec3::ZERO };
+    }
     // A texture scales the diffuse reflectance.
     let texel = m.texture.as_ref().map(|t| t.sample(s.uv));
     let bsdf = texel.map_or(m.bsdf, |t| m.bsdf.map_diffuse(|d| d * t));
@@ -206,8 +207,92 @@ fn trace(
     if c.is_finite() { c } else { DVec3::ZERO }
 }
 
+/// What a ray that leaves the scene along `dir` sees: the environment map (a camera ray only
+/// where the map is the visible background), else the background colour.
+fn backdrop(scene: &Scene, dir: DVec3, depth: u32) -> DVec3 {
+    match &scene.shading.environment {
+        Some(env) if env.visible || depth > 0 => env.map.radiance_filtered(dir).as_dvec3(),
+        _ => scene.shading.background,
+    }
+}
+
+/// [`Bsdf::ShadowCatcher`]'s shading (Debevec 1998's differential rendering, with the local
+/// scene's own radiance left out): the backdrop behind the surface times
+/// `1 - shadow (1 - V)`, where `V` is the fraction of the lights' and the environment
+/// samples' cosine-weighted irradiance that reaches the surface unshadowed, plus the
+/// reflection of the scene's other surfaces (not of the environment, which the backdrop
+/// already is) weighted by `reflection` times Fresnel's (index 1.5).
+struct ShadowCatcher {
+    shadow: f64,
+    reflection: f64,
+}
+
+impl ShadowCatcher {
+    #[allow(clippy::too_many_arguments)]
+    fn shade(
+        &self,
+        ts: &TraceScene,
+        scene: &Scene,
+        lights: &[Light],
+        (ray, hit, ng): (&Ray, &Hit, DVec3),
+        key: LightPick,
+        depth: u32,
+        weight: DVec3,
+        split: Option<&mut Split>,
+    ) -> DVec3 {
+        let dir = ray.dir.normalize();
+        let behind = backdrop(scene, dir, depth);
+        let visible = |wi: DVec3, dist: f64| !ts.occluded_departing(&ts.leave(hit, ng, wi, dist * (1.0 - 1e-9)));
+        let (mut lit, mut all) = (0.0, 0.0);
+        let mut add = |wi: DVec3, dist: f64, e: f64| {
+            let cos = ng.dot(wi);
+            if cos > 0.0 && e > 0.0 {
+                all += e * cos;
+                if visible(wi, dist) {
+                    lit += e * cos;
+                }
+            }
+        };
+        for (wi, dist, e) in light_rays(lights, hit.point) {
+            add(wi, dist, luminance(e));
+        }
+        if let Some(env) = &scene.shading.environment {
+            for ls in key.samples(env, key.part(key.count(env))) {
+                add(ls.dir, f64::INFINITY, luminance(ls.power));
+            }
+        }
+        let unshadowed = if all > 0.0 { lit / all } else { 1.0 };
+        let scale = behind * self.shadow.clamp(0.0, 1.0);
+        let mut c = behind - scale + scale * unshadowed;
+        // The discontinuity buffer smooths the unshadowed fraction, the noisy part.
+        keep(split, scale * unshadowed, DVec3::splat(unshadowed), scale);
+        if self.reflection > 0.0 && depth + 1 < key.depth {
+            let cos = -dir.dot(ng);
+            let w = self.reflection.min(1.0) * fresnel_dielectric(cos.abs(), 1.0, 1.5);
+            if (weight * w).max_element() >= MIN_WEIGHT {
+                let next = ts.leave(hit, ng, reflect(dir, ng), f64::INFINITY).ray;
+                let other = ts.intersect(&next).map(|h| ts.surface(&h).material);
+                let catcher = |mat: u32| {
+                    let m = &scene.shading.materials[scene.shading.material_index(mat) as usize];
+                    matches!(m.bsdf, Bsdf::ShadowCatcher { .. })
+                };
+                if other.is_some_and(|mat| !catcher(mat)) {
+                    let l = trace(ts, scene, lights, &next, key, depth + 1, weight * w, None);
+                    c = c * (1.0 - w) + l * w;
+                }
+            }
+        }
+        c
+    }
+}
+
+/// Rec. 709 luminance of a linear RGB value.
+fn luminance(c: DVec3) -> f64 {
+    c.dot(DVec3::new(0.2126, 0.7152, 0.0722))
+}
+
 /// Direction towards each light, its distance, and the irradiance it brings.
-fn light_rays(lights: &[Light], p: DVec3) -> impl Iterator<Item = (DVec3, f64, DVec3)> + '_ {
+pub(crate) fn light_rays(lights: &[Light], p: DVec3) -> impl Iterator<Item = (DVec3, f64, DVec3)> + '_ {
     lights.iter().map(move |l| match l {
         Light::Directional { towards, intensity } => (towards.normalize(), f64::INFINITY, *intensity),
         Light::Point { position, intensity } => {

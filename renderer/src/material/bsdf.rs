@@ -29,6 +29,14 @@ pub enum Bsdf {
     /// evaluates it through [`crate::material::btf::surface::Reflector`]; here it reflects
     /// nothing.
     Btf { btf: u32, mapping: BtfMapping },
+    /// A shadow catcher (Debevec 1998, "Rendering synthetic objects into real scenes": the
+    /// local scene seen only through the light it loses): it shows what lies behind it (the
+    /// environment, or the background), darkened by the fraction of the light the scene's
+    /// objects hide from it, weighted by `shadow` (1: the full shadow), plus the objects'
+    /// mirror reflection weighted by `reflection` times Fresnel's (0: none). Where nothing
+    /// shadows or is reflected it is the backdrop exactly, so its edge never shows. The
+    /// integrator shades it (see `shade`); here it reflects nothing.
+    ShadowCatcher { shadow: f64, reflection: f64 },
 }
 
 /// A specular continuation: direction and the throughput weight it carries.
@@ -75,7 +83,7 @@ impl Bsdf {
         match *self {
             Bsdf::Phong { diffuse, .. } => diffuse,
             Bsdf::CarPaint { base, .. } => base,
-            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } => DVec3::ZERO,
+            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } | Bsdf::ShadowCatcher { .. } => DVec3::ZERO,
         }
     }
 
@@ -111,7 +119,7 @@ impl Bsdf {
         match &mut b {
             Bsdf::Phong { diffuse, .. } => *diffuse = f(*diffuse),
             Bsdf::CarPaint { base, .. } => *base = f(*base),
-            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } => {}
+            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } | Bsdf::ShadowCatcher { .. } => {}
         }
         b
     }
@@ -133,7 +141,7 @@ impl Bsdf {
                     * (1.0 - fresnel_dielectric(n.dot(wo), 1.0, coat_ior));
                 (base * (cos_i / std::f64::consts::PI) + flake * normalized_blinn(n, wo, wi, flake_shininess)) * t
             }
-            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } => DVec3::ZERO,
+            Bsdf::Glass { .. } | Bsdf::Mirror { .. } | Bsdf::Btf { .. } | Bsdf::ShadowCatcher { .. } => DVec3::ZERO,
         }
     }
 
@@ -144,7 +152,7 @@ impl Bsdf {
         let cos_i = -d.dot(n);
         let r = reflect(d, n);
         match *self {
-            Bsdf::Phong { .. } | Bsdf::Btf { .. } => Vec::new(),
+            Bsdf::Phong { .. } | Bsdf::Btf { .. } | Bsdf::ShadowCatcher { .. } => Vec::new(),
             Bsdf::CarPaint { coat_ior, .. } => {
                 let f = fresnel_dielectric(cos_i, 1.0, coat_ior);
                 vec![Continuation { dir: r, weight: DVec3::splat(f), transmits: false }]

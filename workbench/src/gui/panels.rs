@@ -218,7 +218,7 @@ fn color(ui: &mut Ui, label: &str, c: &mut DVec3) -> bool {
 
 /// The kinds a material can be switched to, with their default parameters (a diffuse
 /// colour carried over).
-fn kinds(m: &Material) -> [(&'static str, Bsdf); 5] {
+fn kinds(m: &Material) -> [(&'static str, Bsdf); 6] {
     let (has_diffuse, diffuse) = (m.bsdf.has_diffuse(), m.bsdf.diffuse());
     let diffuse = if has_diffuse { diffuse } else { Bsdf::default().diffuse() };
     [
@@ -227,6 +227,7 @@ fn kinds(m: &Material) -> [(&'static str, Bsdf); 5] {
         ("glass", Bsdf::Glass { ior: 1.5, tint: DVec3::ONE, thin: false }),
         ("thin glass", Bsdf::Glass { ior: 1.5, tint: DVec3::ONE, thin: true }),
         ("mirror", Bsdf::Mirror { tint: DVec3::splat(0.9) }),
+        ("shadow catcher", Bsdf::ShadowCatcher { shadow: 1.0, reflection: 0.0 }),
     ]
 }
 
@@ -238,6 +239,7 @@ pub fn kind_name(m: &Material) -> &'static str {
         Bsdf::Glass { thin: true, .. } => "thin glass",
         Bsdf::Mirror { .. } => "mirror",
         Bsdf::Btf { .. } => "BTF",
+        Bsdf::ShadowCatcher { .. } => "shadow catcher",
     }
 }
 
@@ -293,6 +295,11 @@ fn shader_params(ui: &mut Ui, m: &mut Material) -> bool {
         }
         Bsdf::Mirror { tint } => {
             c |= color(ui, "reflectance", tint);
+        }
+        Bsdf::ShadowCatcher { shadow, reflection } => {
+            ui.label("shows the backdrop behind it, darkened where the objects shadow it");
+            c |= ui.add(Slider::new(shadow, 0.0..=1.0).text("shadow")).changed();
+            c |= ui.add(Slider::new(reflection, 0.0..=1.0).text("reflection")).changed();
         }
         Bsdf::Btf { btf, mapping } => {
             ui.label(format!("measured material: the scene's BTF {btf} (BTF tab: its sample sphere)"));
