@@ -122,6 +122,55 @@ impl LightDistribution {
         self.total
     }
 
+    /// The texel `(x, y)` that `(a, b)` in `[0, 1)^2` picks (row by `b`, texel within it by
+    /// `a`, each with probability proportional to its weight) and where inside it: the leftover
+    /// fractions `(fx, fy)` of both coordinates, uniform in the texel's `(s, t)` rectangle.
+    #[inline]
+    fn locate(&self, a: f64, b: f64) -> (usize, usize, f64, f64) {
+        let y = Guide::find(&self.rows, &self.row_guide.start, self.row_guide.step, b * self.total);
+        let row = &self.cols[y * (self.width + 1)..(y + 1) * (self.width + 1)];
+        let row_total = row[self.width];
+        let guide = &self.col_guides[y * self.width..(y + 1) * self.width];
+        let x = Guide::find(row, guide, row_total / self.width as f64, a * row_total);
+        let fy = ((b * self.total - self.rows[y]) / (self.rows[y + 1] - self.rows[y])).clamp(0.0, 1.0);
+        let fx = ((a * row_total - row[x]) / (row[x + 1] - row[x]).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+        (x, y, fx, fy)
+    }
+
+    /// One direction drawn from the map's distribution by `u` in `[0, 1)^2`, with its density
+    /// per unit solid angle ([`LightDistribution::pdf`]): the light-sampling strategy of a
+    /// path tracer's next-event estimation, whose density multiple importance sampling needs
+    /// exactly (Veach 1997, ch. 9). `None` where the map is black or at a pole.
+    pub fn sample_dir(&self, map: &EnvMap, u: (f64, f64)) -> Option<(DVec3, f64)> {
+        if self.total <= 0.0 {
+            return None;
+        }
+        let (x, y, fx, fy) = self.locate(u.0, u.1);
+        let dir = map.direction((x as f64 + fx) / map.width as f64, (y as f64 + fy) / map.height as f64);
+        let pdf = self.pdf(map, dir);
+        (pdf > 0.0 && pdf.is_finite()).then_some((dir, pdf))
+    }
+
+    /// The density per unit solid angle with which [`LightDistribution::sample_dir`] draws
+    /// `dir`: the texel's probability `lum omega / total`, spread uniformly over the texel's
+    /// `(s, t)` rectangle (area `1 / (w h)`), and `d omega = 2 pi^2 sin(theta) ds dt`
+    /// (pbrt-v4's image infinite light, with the exact Jacobian instead of the texel mean).
+    pub fn pdf(&self, map: &EnvMap, dir: DVec3) -> f64 {
+        if self.total <= 0.0 {
+            return 0.0;
+        }
+        let (s, t) = map.position(dir);
+        let x = ((s * map.width as f64) as usize).min(self.width - 1);
+        let y = ((t * map.height as f64) as usize).min(map.height as usize - 1);
+        let row = &self.cols[y * (self.width + 1)..(y + 1) * (self.width + 1)];
+        let p = (row[x + 1] - row[x]) / self.total;
+        let sin_theta = (t * std::f64::consts::PI).sin();
+        if sin_theta <= 0.0 {
+            return 0.0;
+        }
+        p * (map.width as f64 * map.height as f64) / (2.0 * std::f64::consts::PI * std::f64::consts::PI * sin_theta)
+    }
+
     /// Samples `first..first + count` of an `n`-sample set; `seed` scrambles the sequence
     /// (a fresh set per frame for progressive refinement, the same set for the same seed).
     pub fn samples(&self, map: &EnvMap, n: usize, first: usize, count: usize, seed: u64) -> Vec<LightSample> {
@@ -138,15 +187,7 @@ impl LightDistribution {
         (first..(first + count).min(n))
             .map(|i| {
                 let (a, b) = sobol_02(i as u32, scramble);
-                // Row by the second coordinate, texel within it by the first.
-                let y = Guide::find(&self.rows, &self.row_guide.start, self.row_guide.step, b * self.total);
-                let row = &self.cols[y * (self.width + 1)..(y + 1) * (self.width + 1)];
-                let row_total = row[self.width];
-                let guide = &self.col_guides[y * self.width..(y + 1) * self.width];
-                let x = Guide::find(row, guide, row_total / self.width as f64, a * row_total);
-                // Where inside the texel: the leftover fractions of both coordinates.
-                let fy = ((b * self.total - self.rows[y]) / (self.rows[y + 1] - self.rows[y])).clamp(0.0, 1.0);
-                let fx = ((a * row_total - row[x]) / (row[x + 1] - row[x]).max(f64::MIN_POSITIVE)).clamp(0.0, 1.0);
+                let (x, y, fx, fy) = self.locate(a, b);
                 let dir = map.direction((x as f64 + fx) / w, (y as f64 + fy) / h);
                 let l = map.texels[y * self.width + x].as_dvec3() * map.intensity as f64;
                 let lum = luminance(map.texels[y * self.width + x]) as f64 * map.intensity as f64;
@@ -247,6 +288,36 @@ mod tests {
             counts.iter().zip(&expected).filter(|(_, e)| **e > 5.0).map(|(c, e)| (c - e) * (c - e) / e).sum();
         // 31 degrees of freedom: the 99.9% quantile is 61.1.
         assert!(chi2 < 61.1, "chi-square {chi2}");
+    }
+
+    #[test]
+    fn single_direction_densities_integrate_to_one_and_match_the_draws() {
+        // The density integrates to one over the sphere (a fine midpoint rule in (s, t)), and
+        // the mean of L / pdf over draws is the map's integral (the estimator is unbiased).
+        let m = test_map();
+        let d = LightDistribution::new(&m);
+        let (ns, nt) = (1024, 512);
+        let mut total = 0.0;
+        for j in 0..nt {
+            let t = (j as f64 + 0.5) / nt as f64;
+            let omega =
+                std::f64::consts::TAU / ns as f64 * std::f64::consts::PI / nt as f64 * (t * std::f64::consts::PI).sin();
+            for i in 0..ns {
+                total += d.pdf(&m, m.direction((i as f64 + 0.5) / ns as f64, t)) * omega;
+            }
+        }
+        assert!((total - 1.0).abs() < 2e-3, "the density integrates to {total}");
+        let n = 1 << 16;
+        let mut sum = DVec3::ZERO;
+        for i in 0..n {
+            let (a, b) = sobol_02(i, (0x1234_5678, 0x9abc_def0));
+            let (dir, pdf) = d.sample_dir(&m, (a, b)).expect("a direction");
+            assert!((pdf - d.pdf(&m, dir)).abs() <= 1e-12 * pdf);
+            sum += m.radiance(dir).as_dvec3() / pdf;
+        }
+        let exact = m.integral();
+        let mean = sum / n as f64;
+        assert!((mean - exact).length() < 0.01 * exact.length(), "{mean} vs {exact}");
     }
 
     #[test]

@@ -1,10 +1,13 @@
 //! Surface scattering for the paper's shaders (section 3): Fresnel and refraction
-//! ([`optics`]), car paint, glass, thin panes and mirrors ([`shaders`]). Pure functions of
-//! directions in world space, so the integrator, the tests and the workbench share them.
+//! ([`optics`]), car paint, glass, thin panes and mirrors ([`bsdf`]), and the importance
+//! sampling of each ([`scatter`]) that the path-traced integrator draws directions with.
+//! Pure functions of directions in world space, so the integrators, the tests and the
+//! workbench share them.
 
 pub mod bsdf;
 pub mod btf;
 pub mod optics;
+pub mod scatter;
 pub mod texture;
 
 use glam::DVec3;

@@ -102,6 +102,28 @@ impl<'a> BtfPoint<'a> {
     pub fn direct(&self, _n: DVec3, _wo: DVec3, wi: DVec3) -> DVec3 {
         (self.value(wi) / std::f64::consts::PI).max(DVec3::ZERO)
     }
+
+    /// The path tracer's proposal for light directions at this point: cosine-weighted about
+    /// the normal (the BTF's value already holds its cosine, a measured material's largest
+    /// common factor), with the weight `direct / pdf` evaluated through the BTF itself.
+    /// Returns `(wi, weight, pdf)`; `None` where the BTF reflects nothing that way.
+    #[inline]
+    pub fn sample(&self, u: (f64, f64)) -> Option<(DVec3, DVec3, f64)> {
+        let wi = crate::material::scatter::cosine_hemisphere(self.normal, u);
+        let pdf = self.pdf(wi);
+        if !(pdf > 0.0) {
+            return None;
+        }
+        let f = self.direct(self.normal, wi, wi);
+        (f != DVec3::ZERO).then_some((wi, f / pdf, pdf))
+    }
+
+    /// The density per unit solid angle of [`BtfPoint::sample`]'s directions: exactly what
+    /// multiple importance sampling weighs light samples against.
+    #[inline]
+    pub fn pdf(&self, wi: DVec3) -> f64 {
+        crate::material::scatter::cosine_pdf(self.normal, wi)
+    }
 }
 
 #[cfg(test)]
@@ -143,5 +165,47 @@ mod tests {
             assert!((got - want).abs().max_element() < 0.015 * want.max_element() + 1e-6, "{wi}: {got} vs {want}");
         }
         assert_eq!(p.direct(n, wo, -n), DVec3::ZERO);
+    }
+
+    #[test]
+    fn the_btf_proposal_draws_with_its_density_and_estimates_the_btf_albedo() {
+        use crate::material::scatter::tests::{NP, NT, cell, chi_square, chi2_999, unit};
+        // Chi-square of the cosine proposal against the density the integrator uses, and the
+        // mean weight against the BTF's albedo by quadrature (its evaluation alone).
+        let raw = RawBtf::measure(&MicroGeometry::new(MaterialKind::Leather, 2, 2));
+        let btf = compress(&raw, &CompressSettings { clusters: 1, components: 4, iterations: 2, reassign: 1 }, None);
+        let frame = (0.3, 0.6, DVec3::X);
+        for wo in [DVec3::new(0.2, 0.1, 0.97).normalize(), DVec3::new(0.8, -0.3, 0.5).normalize()] {
+            let p = BtfPoint::new(&btf, Scheme::Quadrilinear, frame, DVec3::Z, wo, 0.4);
+            let n = 200_000;
+            let mut counts = vec![0.0; NT * NP + 1];
+            let (mut sum, mut sq) = (DVec3::ZERO, DVec3::ZERO);
+            for i in 0..n as u64 {
+                let u = (unit(2 * i + 0xb7f), unit(2 * i + 0xb80));
+                let wi = crate::material::scatter::cosine_hemisphere(DVec3::Z, u);
+                counts[cell(wi).unwrap_or(NT * NP)] += 1.0;
+                if let Some((wi, w, pdf)) = p.sample(u) {
+                    assert!((pdf - p.pdf(wi)).abs() < 1e-15 && (w - p.direct(DVec3::Z, wo, wi) / pdf).length() < 1e-12);
+                    sum += w;
+                    sq += w * w;
+                }
+            }
+            let (chi2, dof) = chi_square(&counts, n, &|wi| p.pdf(wi));
+            assert!(chi2 < chi2_999(dof), "chi-square {chi2:.1} over {dof} dof");
+            let (nt, np) = (200, 200);
+            let mut albedo = DVec3::ZERO;
+            for a in 0..nt {
+                let c = (a as f64 + 0.5) / nt as f64;
+                let r = (1.0 - c * c).sqrt();
+                for b in 0..np {
+                    let phi = (b as f64 + 0.5) / np as f64 * std::f64::consts::TAU;
+                    albedo += p.direct(DVec3::Z, wo, DVec3::new(r * phi.cos(), r * phi.sin(), c));
+                }
+            }
+            albedo *= std::f64::consts::TAU / (nt * np) as f64;
+            let mean = sum / n as f64;
+            let se = ((sq / n as f64 - mean * mean).max(DVec3::ZERO) / n as f64).powf(0.5);
+            assert!((mean - albedo).abs().cmple(se * 4.0 + DVec3::splat(2e-3)).all(), "{mean} vs {albedo}");
+        }
     }
 }
