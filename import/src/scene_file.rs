@@ -979,7 +979,18 @@ impl Builder<'_> {
             _ => Err(self.err(o.span(), "an object needs exactly one of `file`, `plane` and `patches`")),
         };
         placed?;
-        // One part per object, unless its model brought its own (IGES groups).
+        // One part per object, unless its model brought its own (IGES groups, STEP products):
+        // then the object's `name` names its one part, or heads the names of its several.
+        if let (Some(name), true) = (&d.name, scene.parts.len() > parts) {
+            let brought = &mut scene.geometry_mut().parts[parts..];
+            if let [one] = brought {
+                one.name = name.clone();
+            } else {
+                for p in brought {
+                    p.name = format!("{name} / {}", p.name);
+                }
+            }
+        }
         if scene.parts.len() == parts {
             let kind = if d.plane.is_some() { "plane" } else { "patches" };
             let file = d.file.as_ref().map(|f| f.get_ref().rsplit(['/', '\\']).next().unwrap_or(kind).to_owned());

@@ -472,3 +472,22 @@ fn the_workbenchs_keys_are_checked_and_errors_name_their_line() {
     let names: Vec<&str> = l.scene.shading.materials.iter().map(|m| m.name.as_str()).collect();
     assert_eq!((names.as_slice(), l.scene.patches[0].material), (["ceramic"].as_slice(), 0));
 }
+
+#[test]
+fn an_objects_name_names_the_parts_its_model_brings() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models");
+    for (file, path) in [("knob.igs", "occ/knob.igs"), ("bladex_root.iges", "iges/bladex_root.iges")] {
+        let text = std::fs::read_to_string(root.join(path)).expect("the model");
+        let parts = |scene: &str, test: &str| {
+            let dir = fixture(test, &[(file, &text), ("scene.toml", scene)]);
+            load_scene(&dir).expect("loads").scene.parts.iter().map(|p| p.name.clone()).collect::<Vec<_>>()
+        };
+        let own = parts(&format!("[[object]]\nfile = \"{file}\"\n"), "parts-own");
+        let named = parts(&format!("[[object]]\nname = \"lid\"\nfile = \"{file}\"\n"), "parts-named");
+        let want: Vec<String> = match own.as_slice() {
+            [_] => vec!["lid".into()],
+            many => many.iter().map(|p| format!("lid / {p}")).collect(),
+        };
+        assert_eq!(named, want, "{file}: its own parts {own:?}");
+    }
+}
