@@ -13,6 +13,8 @@
 //!   allocate.
 //! - [`stats`]: per-stage counts of the ray queries (`freeform trace --stats`).
 //! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
+//! - [`integrator`]: the direct-lighting default ([`shade`]) and progressive path tracing
+//!   ([`integrator::path`]) with next-event estimation and multiple importance sampling.
 //! - [`session::RenderSession`] renders progressively on a thread pool and on worker
 //!   processes speaking [`session::protocol`], with the same bits as in-process.
 
@@ -22,6 +24,7 @@ pub mod codec;
 pub mod environment;
 pub mod film;
 pub mod geometry;
+pub mod integrator;
 pub mod interleave;
 pub mod intersect;
 pub mod material;

@@ -135,6 +135,10 @@ pub struct Shading {
     /// The compressed BTFs that `Bsdf::Btf` materials name by index.
     #[serde(with = "crate::codec::btfs")]
     pub btfs: Vec<Arc<Btf>>,
+    /// Radiance each material emits from both sides, by material index (missing: none):
+    /// area light that the path-traced integrator ([`crate::integrator`]) finds by its BSDF
+    /// samples; the direct-lighting mode does not see it.
+    pub emission: Vec<DVec3>,
 }
 
 impl Shading {
@@ -277,6 +281,7 @@ impl Default for Shading {
             clip_planes: Vec::new(),
             variants: Vec::new(),
             btfs: Vec::new(),
+            emission: Vec::new(),
         }
     }
 }

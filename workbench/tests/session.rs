@@ -87,6 +87,19 @@ fn zero_one_and_two_workers_give_the_same_bits() {
 }
 
 #[test]
+fn path_traced_frames_are_the_same_bits_on_workers() {
+    // The path mode's random numbers depend on (pixel, sample, dimension) alone: two worker
+    // processes trace what the local threads do (issue 22).
+    let path = SessionSettings { integrator: renderer::integrator::Integrator::Path, ..settings() };
+    let (want, _, _) = run_with(path, 2, Vec::new(), None);
+    let (direct, _, _) = run_with(settings(), 2, Vec::new(), None);
+    assert!(want.pixels != direct.pixels, "the path mode traced the direct mode's image");
+    let (got, st, log) = run_with(path, 0, vec![worker(&[]); 2], None);
+    assert!(got.pixels == want.pixels && got.aux == want.aux, "the workers' path-traced frame differs: {log:#?}");
+    assert!(st.workers.iter().all(|w| w.dropped.is_none()), "{log:#?}");
+}
+
+#[test]
 fn a_worker_killed_mid_frame_changes_nothing() {
     let (want, _, _) = run_with(long_frame(), 2, Vec::new(), None);
     let (got, st, log) = run_with(long_frame(), 0, vec![worker(&["--die-after-tiles", "5"]), worker(&[])], None);

@@ -7,6 +7,7 @@ use std::sync::Arc;
 use glam::Vec3;
 
 use crate::camera::Camera;
+use crate::integrator::Integrator;
 use crate::interleave::trace_tile_interleaved;
 use crate::pixel_aux::PixelAux;
 use crate::render::{FrameSetup, tile_count, tile_rect, trace_aux, trace_tile};
@@ -29,6 +30,9 @@ pub struct SessionSettings {
     /// With interleaving: camera rays per sample at pixels on a discontinuity (1 to
     /// [`crate::interleave::MAX_EDGE_RAYS`]; 1: as everywhere else).
     pub edge_rays: u32,
+    /// What the passes are traced with once the view rests; the preview is always direct.
+    /// Path tracing takes no interleaving (see [`SessionSettings::normalized`]).
+    pub integrator: Integrator,
 }
 
 impl SessionSettings {
@@ -41,6 +45,16 @@ impl SessionSettings {
             preview: true,
             interleave: 0,
             edge_rays: 1,
+            integrator: Integrator::Direct,
+        }
+    }
+
+    /// These settings as the session runs them: the path-traced passes take no interleaved
+    /// sampling (its filter smooths the direct light of one bounce).
+    pub fn normalized(self) -> Self {
+        match self.integrator {
+            Integrator::Direct => self,
+            Integrator::Path => Self { interleave: 0, edge_rays: 1, ..self },
         }
     }
 
@@ -156,7 +170,12 @@ impl GenContext {
             }
             JobKind::Pass { pass } => {
                 let (start, count) = s.pass_samples(pass);
-                if s.interleave > 1 {
+                if s.integrator == Integrator::Path {
+                    let samples = r.pixels() as u64 * count as u64;
+                    let aux = if pass == 0 { trace_aux(ts, scene, f, r) } else { Vec::new() };
+                    let values = crate::integrator::trace_tile(ts, scene, f, r, start, count);
+                    TileResult { job, values, aux, light: Vec::new(), albedo: Vec::new(), cover: Vec::new(), samples }
+                } else if s.interleave > 1 {
                     // Every pass needs the pixel centres; pass 0 sends them.
                     let t = trace_tile_interleaved(ts, scene, f, r, start, count, s.interleave, s.edge_rays);
                     let aux = if pass == 0 { t.aux } else { Vec::new() };

@@ -213,6 +213,7 @@ impl RenderSession {
         if !crate::interleave::valid_block(settings.interleave) {
             return Err(SessionError::BadInterleave(settings.interleave));
         }
+        let settings = settings.normalized();
         let shared = Arc::new(Shared {
             film: film::SharedFilm::new(settings.width, settings.height),
             stats: Mutex::new(SessionStats::default()),
@@ -245,7 +246,7 @@ impl RenderSession {
         if !crate::interleave::valid_block(settings.interleave) {
             return Err(SessionError::BadInterleave(settings.interleave));
         }
-        self.send(Command::Settings(settings))
+        self.send(Command::Settings(settings.normalized()))
     }
 
     /// A new scene. `trace` must be built from `scene`'s geometry; passing the `TraceScene`

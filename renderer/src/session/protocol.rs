@@ -22,7 +22,7 @@ use super::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_a
 use crate::codec;
 
 /// Bumped on every change to the messages.
-pub const PROTOCOL_VERSION: u32 = 13;
+pub const PROTOCOL_VERSION: u32 = 14;
 pub const MAGIC: [u8; 4] = *b"FFWK";
 /// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
 pub const MAX_FRAME: u64 = 1 << 31;
@@ -201,12 +201,14 @@ impl ToWorker {
                     preview,
                     interleave,
                     edge_rays,
+                    integrator,
                 } = spec.settings;
                 [width, height, samples_per_pixel, samples_per_pass].into_iter().for_each(|v| w.u32(v));
                 w.u8(preview as u8);
                 w.u32(interleave);
                 // Clamped as the tracer clamps it, so workers trace what local threads do.
                 w.u32(edge_rays.clamp(1, crate::interleave::MAX_EDGE_RAYS));
+                w.u8(integrator.code());
             }
             ToWorker::Tile(j) => {
                 w.u8(3);
@@ -252,6 +254,11 @@ impl ToWorker {
                     edge_rays: match r.u32("edge rays")? {
                         k if (1..=crate::interleave::MAX_EDGE_RAYS).contains(&k) => k,
                         k => return Err(WireError::Invalid { what: "edge rays", value: k as u64 }.into()),
+                    },
+                    integrator: {
+                        let c = r.u8("integrator")?;
+                        crate::integrator::Integrator::from_code(c)
+                            .ok_or(WireError::Invalid { what: "integrator", value: c as u64 })?
                     },
                 };
                 ToWorker::Frame { scene_hash, spec: FrameSpec { generation, camera, settings } }
@@ -409,7 +416,12 @@ mod tests {
         let spec = FrameSpec {
             generation: 7,
             camera: Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 40.0),
-            settings: SessionSettings { interleave: 3, edge_rays: 4, ..SessionSettings::new(64, 48, 4) },
+            settings: SessionSettings {
+                interleave: 3,
+                edge_rays: 4,
+                integrator: crate::integrator::Integrator::Path,
+                ..SessionSettings::new(64, 48, 4)
+            },
         };
         let job = Job { generation: 7, tile: 3, kind: JobKind::Pass { pass: 2 } };
         let to = [
