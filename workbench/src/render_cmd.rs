@@ -7,6 +7,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, bail};
 use clap::Args;
+use renderer::integrator::Integrator;
 use renderer::render::scene_camera;
 use renderer::session::{RenderSession, SessionConfig, SessionSettings, WorkerCommand};
 use renderer::tonemap::{Operator, ToneMap};
@@ -64,6 +65,15 @@ pub struct RenderArgs {
     /// leaves, falls for a few percent more rays.
     #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..=16))]
     pub edge_rays: u32,
+    /// direct: the paper's shading (lights, environment samples, mirror and glass paths);
+    /// path: path tracing with next-event estimation and MIS, the light that bounces between
+    /// surfaces included (no interleaving).
+    #[arg(long, default_value = "direct", value_parser = parse_integrator)]
+    pub integrator: Integrator,
+}
+
+fn parse_integrator(s: &str) -> Result<Integrator, String> {
+    Integrator::from_name(s).ok_or_else(|| format!("`{s}`: the integrator is direct or path"))
 }
 
 fn parse_interleave(s: &str) -> Result<u32, String> {
@@ -134,6 +144,7 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
         preview: false,
         interleave: a.interleave,
         edge_rays: a.edge_rays,
+        integrator: a.integrator,
         ..SessionSettings::new(a.width, a.height, spp)
     };
     let config = SessionConfig {
@@ -164,11 +175,12 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     let st = session.stop();
     write_image(&view.to_film(), &a.out, &tone)?;
     eprintln!(
-        "{}: {}x{} at {} spp; {} patches -> {} sub-patches, {} triangles; load {load:.3} s, build {:.3} s, render {:.3} s ({:.2} Mrays/s primary); peak memory {}",
+        "{}: {}x{} at {} spp ({}); {} patches -> {} sub-patches, {} triangles; load {load:.3} s, build {:.3} s, render {:.3} s ({:.2} Mrays/s primary); peak memory {}",
         a.out.display(),
         a.width,
         a.height,
         spp,
+        a.integrator.name(),
         stats.patches,
         stats.subpatches,
         stats.triangles,

@@ -3,7 +3,9 @@
 //! time, with every pixel on its own light samples and with interleaved sampling plus the
 //! discontinuity buffer (paper 4.2) over 3x3 and 5x5 blocks, and the 3x3 filter with
 //! [`EDGE_RAYS`] camera rays per sample at discontinuities; and the frame time at 640x480 of
-//! the exterior scene (car paint, glass, HDR map) at 4 samples per pixel.
+//! the exterior scene (car paint, glass, HDR map) at 4 samples per pixel. And the interiors
+//! (issue 22): RMSE against a 4096-spp path-traced reference for 1 to 256 spp and time, the
+//! path-traced mode against the direct mode.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -11,8 +13,9 @@ use std::time::{Duration, Instant};
 
 use anyhow::Context;
 use renderer::camera::Camera;
+use renderer::integrator::Integrator;
 use renderer::interleave::on_discontinuity;
-use renderer::render::scene_camera;
+use renderer::render::{scene_camera, scene_camera_in};
 use renderer::scene::Scene;
 use renderer::session::{FilmView, RenderSession, SessionConfig, SessionSettings};
 use renderer::trace_scene::{GeometrySettings, TraceScene};
@@ -170,6 +173,144 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
              discontinuity takes 2) and `mrays_per_s` is millions of them per second. {target}"
         ),
     );
-    rep.table(|r| r.group == "lighting");
+    rep.table(|r| r.group == "lighting" && !INTERIORS.iter().any(|(n, _)| r.scene == *n));
+    interiors(rep, out, quick)
+}
+
+/// The interior scenes of the path-traced rows, and the exposure their RMSE is taken at
+/// (the one their README renders use: the BTF scene's HDR map is bright).
+const INTERIORS: [(&str, f32); 2] = [("interior", 1.0), ("btf_interior", 0.353_553_4)];
+/// Bump when the path tracer's answer changes, so cached references are traced again.
+const REFERENCE_VERSION: u32 = 1;
+
+fn interior(name: &str) -> anyhow::Result<(Scene, u64)> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join(format!("../scenes/{name}.toml"));
+    let text = std::fs::read(&p).with_context(|| format!("bench scene {}", p.display()))?;
+    let s = import::load(&p).with_context(|| format!("bench scene {}", p.display()))?.scene;
+    Ok((s, renderer::session::wire::content_hash(&text)))
+}
+
+/// The path-traced reference of `name` at `w x h` and `spp`, from the cache under `out`
+/// when one was traced from the same scene file by the same path tracer, else traced (and
+/// cached). Returns the pixels and the seconds it took to trace (`None`: from the cache).
+#[allow(clippy::too_many_arguments)]
+fn reference(
+    out: &Path,
+    name: &str,
+    hash: u64,
+    scene: &Arc<Scene>,
+    ts: &Arc<TraceScene>,
+    cam: Camera,
+    (w, h, spp): (u32, u32, u32),
+) -> anyhow::Result<(Vec<glam::Vec3>, Option<f64>)> {
+    let dir = out.join("reference");
+    let file = dir.join(format!("{name}_path_{w}x{h}_{spp}spp.bin"));
+    let key = format!("freeform path reference v{REFERENCE_VERSION} {hash:016x} {w}x{h} {spp}\n");
+    if let Ok(bytes) = std::fs::read(&file)
+        && let Some(body) = bytes.strip_prefix(key.as_bytes())
+        && body.len() == (w * h * 12) as usize
+    {
+        let px = body
+            .chunks_exact(12)
+            .map(|c| {
+                let f = |k: usize| f32::from_le_bytes([c[k], c[k + 1], c[k + 2], c[k + 3]]);
+                glam::Vec3::new(f(0), f(4), f(8))
+            })
+            .collect();
+        return Ok((px, None));
+    }
+    let s = SessionSettings { samples_per_pass: 64, ..path_settings(w, h, spp) };
+    let (v, secs, _) = frame(scene, ts, cam, s, 1)?;
+    let mut bytes = key.into_bytes();
+    for p in &v.pixels {
+        for c in p.to_array() {
+            bytes.extend_from_slice(&c.to_le_bytes());
+        }
+    }
+    std::fs::create_dir_all(&dir).with_context(|| format!("creating {}", dir.display()))?;
+    std::fs::write(&file, bytes).with_context(|| format!("writing {}", file.display()))?;
+    Ok((v.pixels, Some(secs)))
+}
+
+fn path_settings(w: u32, h: u32, spp: u32) -> SessionSettings {
+    SessionSettings { integrator: Integrator::Path, ..settings(w, h, spp, 0) }
+}
+
+/// The interiors (issue 22): RMSE against a long path-traced reference of the path-traced
+/// mode and of the direct mode, which converges to an image without the light that bounces
+/// between surfaces, for 1 to 256 spp, with the time each frame took.
+fn interiors(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
+    let (w, h, ref_spp) = if quick { (80, 60, 256) } else { (160, 120, 4096) };
+    let spps: &[u32] = if quick { &[1, 4, 16] } else { &[1, 4, 16, 64, 256] };
+    let rounds = if quick { 1 } else { 2 };
+    let mut notes = Vec::new();
+    for (name, exposure) in INTERIORS {
+        let (scene, hash) = interior(name)?;
+        let scene = Arc::new(scene);
+        let ts = Arc::new(TraceScene::build(&scene, &GeometrySettings::default()));
+        let cam = scene_camera_in(&scene, w as f64 / h as f64);
+        let (want, ref_secs) = reference(out, name, hash, &scene, &ts, cam, (w, h, ref_spp))?;
+        let scaled = |px: &[glam::Vec3]| px.iter().map(|p| *p * exposure).collect::<Vec<_>>();
+        let want = scaled(&want);
+        notes.push(format!(
+            "{name}: reference {}",
+            ref_secs.map_or_else(|| "from the cache".to_string(), |t| format!("traced in {t:.0} s"))
+        ));
+        let mut curves = Vec::new();
+        for (label, integrator) in [("path traced", Integrator::Path), ("direct", Integrator::Direct)] {
+            let mut by_spp = Series { label: format!("{name}, {label}"), points: Vec::new() };
+            let mut by_time = Series { label: format!("{name}, {label}"), points: Vec::new() };
+            for &spp in spps {
+                let s = SessionSettings { integrator, ..settings(w, h, spp, 0) };
+                let (v, secs, rays) = frame(&scene, &ts, cam, s, rounds)?;
+                let (e, m) = rmse(&scaled(&v.pixels), &want);
+                by_spp.points.push((spp as f64, e));
+                by_time.points.push((secs, e));
+                rep.rows.push(Row {
+                    group: "lighting".into(),
+                    scene: name.into(),
+                    method: label.into(),
+                    setting: format!("{w}x{h}, {spp} spp; reference: path traced, {ref_spp} spp"),
+                    threads: Some(rayon::current_num_threads()),
+                    mrays_per_s: Some(rays as f64 / secs / 1e6),
+                    build_s: Some(secs),
+                    max_error: Some(m),
+                    rms_error: Some(e),
+                    rays: Some(rays as usize),
+                    ..Default::default()
+                });
+            }
+            curves.push((by_spp, by_time));
+        }
+        let (spp_series, time_series): (Vec<Series>, Vec<Series>) = curves.into_iter().unzip();
+        plot(
+            &out.join(format!("lighting_{name}_rmse_vs_spp.png")),
+            &format!("{name}: RMSE against spp (path-traced reference)"),
+            "samples per pixel",
+            "RMSE",
+            &spp_series,
+        )?;
+        plot(
+            &out.join(format!("lighting_{name}_rmse_vs_time.png")),
+            &format!("{name}: RMSE against time"),
+            "seconds",
+            "RMSE",
+            &time_series,
+        )?;
+    }
+    rep.section(
+        "Lighting: the interiors, path traced against direct",
+        &format!(
+            "scenes/interior.toml (point lights, Phong, a mirror-polished IGES bracket) and \
+             scenes/btf_interior.toml (BTF leather, wood and cloth under an HDR map and a point light) at {w}x{h} \
+             (small, so that the {ref_spp}-spp path-traced reference stays within reach of 2 cores; it is cached \
+             under `reference/` in the output directory, keyed by the scene file and the tracer's version). RMSE of \
+             linear RGB, times the exposure the README renders use (1 and 2^-1.5) and clamped to [0, 1]; \
+             `build_s` is the frame's seconds (best of {rounds}), `rays` camera samples. The direct mode converges \
+             to an image without the interreflected light, so its RMSE levels off at that bias. {}.",
+            notes.join("; ")
+        ),
+    );
+    rep.table(|r| r.group == "lighting" && INTERIORS.iter().any(|(n, _)| r.scene == *n));
     Ok(())
 }

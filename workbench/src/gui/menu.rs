@@ -140,6 +140,18 @@ impl Workbench {
                         self.settings.samples_per_pixel = spp;
                         out.push(AppCommand::SessionSettings);
                     }
+                    let before = self.settings.integrator;
+                    ui.label("lighting once the view rests");
+                    ui.horizontal(|ui| {
+                        use renderer::integrator::Integrator;
+                        ui.radio_value(&mut self.settings.integrator, Integrator::Direct, "direct")
+                            .on_hover_text("lights, environment samples and mirror paths: the paper's shading");
+                        ui.radio_value(&mut self.settings.integrator, Integrator::Path, "path traced")
+                            .on_hover_text("global illumination: light bouncing between surfaces, converging to the reference; the view while moving stays direct");
+                    });
+                    if before != self.settings.integrator {
+                        out.push(AppCommand::SessionSettings);
+                    }
                     let before = (self.settings.interleave, self.settings.edge_rays);
                     let name = |b: u32| match b {
                         3 => "3x3 + filter",

@@ -235,6 +235,7 @@ impl Workbench {
             preview: true,
             interleave: if renderer::interleave::valid_block(b) { b } else { 0 },
             edge_rays: self.settings.edge_rays.clamp(1, renderer::interleave::MAX_EDGE_RAYS),
+            integrator: self.settings.integrator,
             ..SessionSettings::new(w, h, self.settings.samples_per_pixel)
         }
     }

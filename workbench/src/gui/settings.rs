@@ -57,6 +57,10 @@ pub struct Settings {
     pub interleave: u32,
     /// With interleaving: camera rays per sample on pixels at a discontinuity.
     pub edge_rays: u32,
+    /// What the passes are traced with once the view rests (View menu): a choice for this
+    /// run, not kept, so the workbench always opens on the interactive direct mode.
+    #[serde(skip)]
+    pub integrator: renderer::integrator::Integrator,
     /// IGES models as the paper's bicubic patches within this tolerance (relative to the
     /// diagonal), for comparison; `None`: exact, the file's own surfaces.
     pub bicubic: Option<f64>,
@@ -79,6 +83,7 @@ impl Default for Settings {
             turntable_degrees_per_second: 15.0,
             interleave: 0,
             edge_rays: 2,
+            integrator: renderer::integrator::Integrator::Direct,
             bicubic: None,
         }
     }
