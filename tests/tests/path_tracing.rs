@@ -198,3 +198,17 @@ fn path_traced_frames_are_bit_identical_for_any_thread_count() {
     assert!(bits(&a) == bits(&b) && bits(&b) == bits(&c), "the frames differ");
     assert!(a.pixels.iter().all(|p| p.is_finite() && p.min_element() > 0.0));
 }
+
+#[test]
+fn a_shadow_catcher_shows_its_backdrop_in_the_path_mode_too() {
+    // Unshadowed, a shadow catcher is exactly the backdrop; the path mode shades it as the
+    // direct mode defines it (not black, as a shader without lobes would be).
+    let mut scene = Scene::new(Default::default(), Shading { background: DVec3::ZERO, ..Shading::default() });
+    scene.shading.materials = vec![material("catcher", Bsdf::ShadowCatcher { shadow: 1.0, reflection: 0.0 })];
+    scene.shading.environment = Some(white_sky());
+    scene.shading.lights = vec![renderer::scene::Light::Directional { towards: DVec3::Y, intensity: DVec3::ZERO }];
+    scene.geometry_mut().triangles.extend(import::shapes::square(DVec3::ZERO, DVec3::Y, 40.0, 0));
+    let cam = Camera::look_at(DVec3::new(0.0, 2.0, 5.0), DVec3::ZERO, DVec3::Y, 45.0);
+    let v = render(scene, cam, path(32, 24, 4), 2);
+    assert!(v.pixels.iter().all(|p| (p.as_dvec3() - DVec3::ONE).abs().max_element() < 1e-4), "{:?}", &v.pixels[..4]);
+}

@@ -100,6 +100,12 @@ pub fn radiance(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, sam
             l += beta * *e;
         }
         let m = &shading.materials[mi];
+        if let Bsdf::ShadowCatcher { .. } = m.bsdf {
+            // A shadow catcher is defined against its backdrop by the direct mode's light
+            // samples (Debevec 1998's differential rendering): that shading ends the path.
+            l += beta * crate::shade::radiance(ts, scene, lights, &ray, sampler.seed());
+            break;
+        }
         let view = -ray.dir.normalize();
         let front = s.normal.dot(view) >= 0.0;
         let n = if front { s.normal } else { -s.normal };
