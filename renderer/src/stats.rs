@@ -22,6 +22,13 @@ pub enum Event {
     Ruled,
     /// An entry to the subdivision fallback.
     Fallback,
+    /// Why a sub-patch went on past Newton (to the ruled solve or the subdivision): Newton
+    /// did not converge ...
+    PastNewtonFailed,
+    /// ... it converged to no hit inside a piece the ray may cross more than once ...
+    PastNewtonFolding,
+    /// ... or to a closest hit on such a piece, which a closer root might hide.
+    PastNewtonConfirm,
     /// A node of the fallback's recursion.
     FallbackNode,
     /// A trim classification of a hit.
@@ -31,7 +38,7 @@ pub enum Event {
 }
 
 impl Event {
-    pub const ALL: [Event; 10] = [
+    pub const ALL: [Event; 13] = [
         Event::BvhNode,
         Event::SubPatch,
         Event::CornerPass,
@@ -39,6 +46,9 @@ impl Event {
         Event::NewtonFail,
         Event::Ruled,
         Event::Fallback,
+        Event::PastNewtonFailed,
+        Event::PastNewtonFolding,
+        Event::PastNewtonConfirm,
         Event::FallbackNode,
         Event::TrimLookup,
         Event::Triangle,
@@ -53,6 +63,9 @@ impl Event {
             Event::NewtonFail => "Newton failures",
             Event::Ruled => "ruled-patch solves",
             Event::Fallback => "fallback entries",
+            Event::PastNewtonFailed => "past Newton: it failed",
+            Event::PastNewtonFolding => "past Newton: no hit, may fold",
+            Event::PastNewtonConfirm => "past Newton: confirming a hit",
             Event::FallbackNode => "fallback nodes",
             Event::TrimLookup => "trim look-ups",
             Event::Triangle => "triangles tested",

@@ -141,6 +141,17 @@ fn print_stats(
 ) {
     let n = rays.len().max(1) as f64;
     let hits = answers.iter().filter(|h| !h.is_empty()).count();
+    let b = &ts.stats;
+    eprintln!(
+        "stats: scene: {} patches in {} sub-patches, {} triangles, {} BVH nodes, {:.2} MB; split {:.3} s, BVH {:.3} s",
+        b.patches,
+        b.subpatches,
+        b.triangles,
+        b.nodes,
+        b.memory_bytes as f64 / 1e6,
+        b.split_seconds,
+        b.bvh_seconds
+    );
     eprintln!(
         "stats: {} rays, {hits} hit, {} query on {threads} thread{}: {seconds:.6} s tracing alone, {:.3} Mrays/s",
         rays.len(),
@@ -155,9 +166,9 @@ fn print_stats(
     let counts = renderer::stats::finish();
     eprintln!("stats: per ray (a second, counted run):");
     for (e, c) in Event::ALL.iter().zip(counts) {
-        eprintln!("stats:   {:<22} {:>10.4}", e.label(), c as f64 / n);
+        eprintln!("stats:   {:<30} {:>10.4}", e.label(), c as f64 / n);
     }
-    eprintln!("stats:   {:<22} {:>10.4}", "hits by the fallback", fallback_hits as f64 / n);
+    eprintln!("stats:   {:<30} {:>10.4}", "hits by the fallback", fallback_hits as f64 / n);
 }
 
 pub fn run(a: &TraceArgs) -> anyhow::Result<()> {

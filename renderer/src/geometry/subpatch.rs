@@ -89,7 +89,7 @@ fn make<S: BezierSurface>(patch_id: u32, piece: &S, cone: (DVec3, f64), u: (f64,
 const RATIONAL_CONE: f64 = 0.5;
 /// Rational pieces of degree 3 or more lie within this fraction of the scene's size of their
 /// corners' hull (see [`split_patch`]).
-const HIGH_DEGREE_FLATNESS: f64 = 2e-3;
+const HIGH_DEGREE_FLATNESS: f64 = 2.5e-4;
 
 /// Splits one patch into sub-patches; `scene_size` is the scene's bounding diagonal.
 ///
@@ -101,7 +101,9 @@ const HIGH_DEGREE_FLATNESS: f64 = 2e-3;
 /// thread, instructions against the paper's bicubics at 1e-6 (was, with quarter cones and no
 /// cap) and renderer memory: knob 1.01x (1.06x) in 0.31 MB (0.41), bottle 0.96x (0.97x) in
 /// 0.40 MB (1.16), bracket 0.97x (0.99x) in 0.65 MB (1.74); car body 238 -> 181 M
-/// instructions for 2 x 19,200 rays, in 2.12 MB (3.90).
+/// instructions for 2 x 19,200 rays, in 2.12 MB (3.90). The cap was 2e-3, tuned on camera
+/// rays alone; random rays, whose misses near a loose piece end in the fallback, asked for
+/// 2.5e-4 (car body: random -27 %, camera -31 %, shadow -48 %, 12 -> 17 MB with the nets).
 pub fn split_patch(patch_id: u32, p: &Patch, mode: Subdivision, scene_size: f64, out: &mut Vec<SubPatchBuild>) {
     match p {
         Patch::Bicubic(b) => split(patch_id, b, mode, f64::INFINITY, out),

@@ -149,6 +149,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
         let r = newton::solve(patch, rp, gu, gv, tol, s.newton_max_steps);
         if r == newton::Outcome::Failed {
             stats::count(Event::NewtonFail);
+            stats::count(Event::PastNewtonFailed);
         }
         if let newton::Outcome::Converged { u, v, point, steps, next } = r {
             let m = s.edge_margin;
@@ -176,6 +177,7 @@ pub fn intersect_subpatch<S: BezierSurface>(
                 found(h);
                 return;
             }
+            stats::count(if hit.is_some() { Event::PastNewtonConfirm } else { Event::PastNewtonFolding });
             if let (Some(h), Query::Closest) = (hit, query) {
                 // A ruled patch's roots are known exactly: the closest kept one is the hit.
                 if let Some(r) = patch.as_ruled() {
