@@ -371,6 +371,18 @@ pub(crate) mod tests {
                 }
                 let (chi2, dof) = chi_square(&counts, n, &|wi| s.pdf(DVec3::Z, wo, wi));
                 assert!(chi2 < chi2_999(dof), "{s:?} from {wo}: chi-square {chi2:.1} over {dof} dof");
+                // The control: the same draws against a slightly wrong density (the highlight
+                // chosen 30% more often and 15% sharper, or a few percent of a cos^1 lobe in
+                // Lambert's) are refused.
+                if let Bsdf::Phong { diffuse, specular, shininess } = *s {
+                    let wrong = if specular == DVec3::ZERO {
+                        Bsdf::Phong { diffuse: diffuse * 1.05, specular: diffuse * 0.05, shininess: 1.0 }
+                    } else {
+                        Bsdf::Phong { diffuse, specular: specular * 1.3, shininess: shininess * 1.15 }
+                    };
+                    let (bad, dof) = chi_square(&counts, n, &|wi| wrong.pdf(DVec3::Z, wo, wi));
+                    assert!(bad > chi2_999(dof), "{s:?} from {wo}: a wrong density passes ({bad:.1} over {dof} dof)");
+                }
             }
         }
     }
