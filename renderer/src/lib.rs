@@ -12,6 +12,8 @@
 //! - [`memory`]: the memory limit that loads and builds are checked against before they
 //!   allocate.
 //! - [`stats`]: per-stage counts of the ray queries (`freeform trace --stats`).
+//! - [`analysis`]: surface-quality shading (zebra, curvature, isoparms, draft) from the exact
+//!   second derivatives ([`geometry::jet`]).
 //! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
 //! - [`integrator`]: the direct-lighting default ([`shade`]) and progressive path tracing
 //!   ([`integrator::path`]) with next-event estimation and multiple importance sampling.
@@ -19,6 +21,7 @@
 //!   processes speaking [`session::protocol`], with the same bits as in-process.
 
 pub mod accel;
+pub mod analysis;
 pub mod camera;
 pub mod codec;
 pub mod environment;

@@ -135,6 +135,9 @@ pub struct Shading {
     /// The compressed BTFs that `Bsdf::Btf` materials name by index.
     #[serde(with = "crate::codec::btfs")]
     pub btfs: Vec<Arc<Btf>>,
+    /// A surface analysis mode (zebra, curvature, isoparms, draft): camera rays show it in
+    /// place of the lit image ([`crate::analysis`]); `None`: lit.
+    pub analysis: Option<crate::analysis::Analysis>,
     /// Radiance each material emits from both sides, by material index (missing: none):
     /// area light that the path-traced integrator ([`crate::integrator`]) finds by its BSDF
     /// samples; the direct-lighting mode does not see it.
@@ -281,6 +284,7 @@ impl Default for Shading {
             clip_planes: Vec::new(),
             variants: Vec::new(),
             btfs: Vec::new(),
+            analysis: None,
             emission: Vec::new(),
         }
     }

@@ -139,6 +139,15 @@ fn trace(
     weight: DVec3,
     mut split: Option<&mut Split>,
 ) -> DVec3 {
+    if let Some(a) = &scene.shading.analysis {
+        // Surface analysis: the first hit's colour by its derivatives, nothing lit.
+        let hit = ts.intersect(ray);
+        if let (Some(sp), Some(h)) = (split.as_deref_mut(), &hit) {
+            let s = ts.surface(h);
+            sp.hit = PixelAux::at(h, &s, ray.dir, scene.shading.material_index(s.material));
+        }
+        return crate::analysis::shade(a, ts, ray, hit.as_ref());
+    }
     let Some(hit) = ts.intersect(ray) else { return backdrop(scene, ray.dir, depth) };
     let s = ts.surface(&hit);
     let material = scene.shading.material_index(s.material);

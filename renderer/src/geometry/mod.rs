@@ -1,5 +1,6 @@
 pub mod bernstein;
 pub mod bezier_patch;
+pub mod jet;
 pub mod patch;
 pub mod rational_patch;
 pub mod small_net;
