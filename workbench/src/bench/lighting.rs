@@ -307,7 +307,9 @@ fn interiors(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
              under `reference/` in the output directory, keyed by the scene file and the tracer's version). RMSE of \
              linear RGB, times the exposure the README renders use (1 and 2^-1.5) and clamped to [0, 1]; \
              `build_s` is the frame's seconds (best of {rounds}), `rays` camera samples. The direct mode converges \
-             to an image without the interreflected light, so its RMSE levels off at that bias. {}.",
+             to an image without the interreflected light, so its RMSE levels off at that bias. The reference \
+             shares its first samples with the path-traced frames (each pixel's sequence is the same): at 256 spp \
+             1/16 of it, which lowers their RMSE by about 6%. {}.",
             notes.join("; ")
         ),
     );
