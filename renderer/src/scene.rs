@@ -365,6 +365,9 @@ impl Scene {
             let (Light::Directional { intensity, .. } | Light::Point { intensity, .. }) = l;
             radiometric(format!("light {index}'s intensity"), *intensity)?;
         }
+        for (material, e) in self.shading.emission.iter().enumerate() {
+            radiometric(format!("material {material}'s emission"), *e)?;
+        }
         for (material, m) in self.shading.materials.iter().enumerate() {
             let values = match m.bsdf {
                 Bsdf::Phong { diffuse, specular, shininess } => {
@@ -417,6 +420,11 @@ impl Scene {
             self.shading.slots.extend(o.slots.iter().map(|m| m + base));
         }
         let sh = &mut self.shading;
+        // Emission is by material index: the other's follows this scene's materials.
+        if !o.emission.is_empty() {
+            sh.emission.resize(base as usize, DVec3::ZERO);
+            sh.emission.extend(o.emission);
+        }
         let btf_base = sh.btfs.len() as u32;
         sh.btfs.extend(o.btfs);
         sh.materials.extend(o.materials.into_iter().map(|mut m| {
@@ -534,6 +542,18 @@ mod tests {
             },
             camera: Some(Camera::look_at(DVec3::Z * 6.0, DVec3::ZERO, DVec3::Y, 40.0)),
         }
+    }
+
+    #[test]
+    fn emission_follows_its_materials_when_scenes_are_appended_and_is_validated() {
+        let mut a = two_slots();
+        let mut b = two_slots();
+        b.shading.emission = vec![DVec3::ZERO, DVec3::new(0.5, 1.0, 2.0)];
+        a.append(b.clone());
+        assert_eq!(a.shading.emission, vec![DVec3::ZERO, DVec3::ZERO, DVec3::ZERO, DVec3::new(0.5, 1.0, 2.0)]);
+        assert_eq!(a.validate(), Ok(()));
+        b.shading.emission[0] = DVec3::new(-1.0, 0.0, 0.0);
+        assert!(matches!(b.validate(), Err(SceneError::BadValue { .. })));
     }
 
     #[test]
