@@ -15,7 +15,9 @@ use glam::DVec3;
 
 use crate::camera::Camera;
 use crate::geometry::jet::SurfaceJet;
+use crate::material::bsdf::Bsdf;
 use crate::math::Ray;
+use crate::scene::Scene;
 use crate::trace_scene::{Hit, HitKind, TraceScene};
 
 /// An analysis mode and its settings.
@@ -129,7 +131,7 @@ impl Analysis {
     pub fn named(name: &str) -> Option<Analysis> {
         Some(match name {
             "zebra" => Analysis::Zebra(Zebra {
-                count: 24,
+                count: 16,
                 width: 0.5,
                 follow_camera: true,
                 angle: 0.0,
@@ -142,7 +144,7 @@ impl Analysis {
                 auto: true,
                 log: false,
             }),
-            "isoparms" => Analysis::Isoparms(Isoparms { lines: 3, width: 1.0, footprint: [1e-3, 0.0] }),
+            "isoparms" => Analysis::Isoparms(Isoparms { lines: 1, width: 1.0, footprint: [1e-3, 0.0] }),
             "draft" => Analysis::Draft(Draft { pull: DVec3::Y, min_angle: 3.0 }),
             _ => return None,
         })
@@ -302,11 +304,15 @@ pub fn curvatures_at(ts: &TraceScene, hit: &Hit, dir: DVec3) -> Option<Curvature
 /// What the analysis shows where a ray meets nothing.
 pub const BACKGROUND: DVec3 = DVec3::new(0.05, 0.05, 0.06);
 
-/// The colour of a camera ray under analysis `a` (resolved), `hit` its first hit.
-pub fn shade(a: &Analysis, ts: &TraceScene, ray: &Ray, hit: Option<&Hit>) -> DVec3 {
+/// The colour of a camera ray under analysis `a` (resolved), `hit` its first hit. A shadow
+/// catcher (a stage's ground, no part of the design) shows as the background.
+pub fn shade(a: &Analysis, ts: &TraceScene, scene: &Scene, ray: &Ray, hit: Option<&Hit>) -> DVec3 {
     let Some(hit) = hit else { return BACKGROUND };
     let dir = ray.dir.normalize();
     let s = ts.surface(hit);
+    if matches!(scene.shading.material(s.material).bsdf, Bsdf::ShadowCatcher { .. }) {
+        return BACKGROUND;
+    }
     let n = if s.normal.dot(dir) > 0.0 { -s.normal } else { s.normal };
     let lit = 0.3 + 0.7 * n.dot(-dir).clamp(0.0, 1.0);
     match a {

@@ -146,7 +146,7 @@ fn trace(
             let s = ts.surface(h);
             sp.hit = PixelAux::at(h, &s, ray.dir, scene.shading.material_index(s.material));
         }
-        return crate::analysis::shade(a, ts, ray, hit.as_ref());
+        return crate::analysis::shade(a, ts, scene, ray, hit.as_ref());
     }
     let Some(hit) = ts.intersect(ray) else { return backdrop(scene, ray.dir, depth) };
     let s = ts.surface(&hit);

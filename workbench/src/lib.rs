@@ -8,6 +8,7 @@
 //! - [`output`]: PNG and EXR writing.
 //! - [`gui`]: the workbench window (`freeform`, `freeform gui [FILE]`).
 
+pub mod analysis_args;
 pub mod bench;
 pub mod btf_cmd;
 pub mod gui;

@@ -70,6 +70,8 @@ pub struct RenderArgs {
     /// surfaces included (no interleaving).
     #[arg(long, default_value = "direct", value_parser = parse_integrator)]
     pub integrator: Integrator,
+    #[command(flatten)]
+    pub analysis: crate::analysis_args::AnalysisArgs,
 }
 
 fn parse_integrator(s: &str) -> Result<Integrator, String> {
@@ -131,20 +133,29 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     let need = a.width as u64 * a.height as u64 * 100;
     renderer::memory::check(need, || format!("a {}x{} image", a.width, a.height))?;
     let t_load = Instant::now();
-    let scene = load_scene_with(a.scene.as_deref(), &a.model)?;
+    let mut scene = load_scene_with(a.scene.as_deref(), &a.model)?;
     let load = t_load.elapsed().as_secs_f64();
-    let tone = tone_map(a, scene.shading.environment.is_some())?;
+    let mut tone = tone_map(a, scene.shading.environment.is_some())?;
+    let analysis = a.analysis.analysis()?;
     scene.validate()?;
     let t0 = Instant::now();
     let ts = crate::trace_scene(&scene, &a.model)?;
     let build = t0.elapsed().as_secs_f64();
+    let camera = scene_camera(&scene);
+    // An analysis shows display colours, by the direct mode's camera rays only.
+    let analysis = analysis.map(|x| x.resolve(&ts, &camera, a.width, a.height));
+    let integrator = if analysis.is_some() { Integrator::Direct } else { a.integrator };
+    if analysis.is_some() {
+        scene.shading.analysis = analysis;
+        tone = ToneMap { operator: Operator::Linear, exposure_ev: 0.0, auto_exposure: false };
+    }
     let spp = a.spp;
     let settings = SessionSettings {
         samples_per_pass: a.spp_per_pass.unwrap_or(spp).clamp(1, spp),
         preview: false,
         interleave: a.interleave,
         edge_rays: a.edge_rays,
-        integrator: a.integrator,
+        integrator,
         ..SessionSettings::new(a.width, a.height, spp)
     };
     let config = SessionConfig {
@@ -154,7 +165,6 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
         echo_log: true,
         ..SessionConfig::default()
     };
-    let camera = scene_camera(&scene);
     let (stats, (tiles, passes)) = (ts.stats, (settings.tiles() as u64, settings.passes() as u64));
     let t1 = Instant::now();
     let session = RenderSession::start(Arc::new(scene), Arc::new(ts), camera, settings, config)?;
@@ -173,14 +183,18 @@ pub fn run(a: &RenderArgs) -> anyhow::Result<()> {
     pb.finish_and_clear();
     let secs = t1.elapsed().as_secs_f64();
     let st = session.stop();
-    write_image(&view.to_film(), &a.out, &tone)?;
+    let mut film = view.to_film();
+    if let Some(legend) = analysis.as_ref().and_then(|x| crate::analysis_args::draw_legend(&mut film, x)) {
+        eprintln!("{legend}");
+    }
+    write_image(&film, &a.out, &tone)?;
     eprintln!(
         "{}: {}x{} at {} spp ({}); {} patches -> {} sub-patches, {} triangles; load {load:.3} s, build {:.3} s, render {:.3} s ({:.2} Mrays/s primary); peak memory {}",
         a.out.display(),
         a.width,
         a.height,
         spp,
-        a.integrator.name(),
+        if analysis.is_some() { "analysis" } else { integrator.name() },
         stats.patches,
         stats.subpatches,
         stats.triangles,
