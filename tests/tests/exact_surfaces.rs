@@ -151,10 +151,7 @@ fn occ_models_traced_exact_agree_with_the_subdivision_reference() {
         let scene = &loaded.scene;
         assert!(scene.patches.iter().any(|p| matches!(p.patch, Patch::Rational(_)) || name == "holeplate.igs"));
         let fast = TraceScene::build(scene, &GeometrySettings::default());
-        let reference_settings = GeometrySettings {
-            intersect: IntersectSettings { newton_tolerance: 1e-13, robust_only: true, ..Default::default() },
-            ..Default::default()
-        };
+        let reference_settings = GeometrySettings { intersect: IntersectSettings::reference(), ..Default::default() };
         let reference = TraceScene::build(scene, &reference_settings);
         let diag = fast.bounds.diagonal();
         let mut rays = Vec::new();
@@ -354,10 +351,7 @@ fn departing_rays_skip_only_what_they_cannot_hit() {
         let ts = TraceScene::build(&scene, &GeometrySettings::default());
         let reference = TraceScene::build(
             &scene,
-            &GeometrySettings {
-                intersect: IntersectSettings { newton_tolerance: 1e-13, robust_only: true, ..Default::default() },
-                ..Default::default()
-            },
+            &GeometrySettings { intersect: IntersectSettings::reference(), ..Default::default() },
         );
         let (c, diag) = (ts.bounds.center(), ts.bounds.diagonal());
         let cam = Camera::framing(&ts.bounds, DVec3::new(1.0, 0.7, 1.3), DVec3::Y, 40.0).frame(40, 40);

@@ -41,6 +41,10 @@ pub struct TraceArgs {
     /// Threads to trace on (default: all).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Trace with the slow reference intersector the benches measure errors against
+    /// (subdivision only, to 1e-13 of the patch size, no Newton fast path).
+    #[arg(long)]
+    pub reference: bool,
 }
 
 /// Parses ray lines; errors name the file and line.
@@ -180,7 +184,10 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
         std::fs::read_to_string(&a.rays).with_context(|| format!("cannot read {}", a.rays.display()))?
     };
     let rays = parse_rays(&text, &a.rays)?;
-    let ts = crate::trace_scene(&scene, &a.model)?;
+    let mut ts = crate::trace_scene(&scene, &a.model)?;
+    if a.reference {
+        ts.settings.intersect = renderer::intersect::IntersectSettings::reference();
+    }
     for w in &ts.trims.warnings {
         eprintln!("warning: {w}");
     }

@@ -101,6 +101,14 @@ impl Default for IntersectSettings {
     }
 }
 
+impl IntersectSettings {
+    /// The slow reference the benches and tests measure errors against: subdivision only, to
+    /// 1e-13 of the patch size.
+    pub fn reference() -> Self {
+        Self { newton_tolerance: 1e-13, robust_only: true, ..Default::default() }
+    }
+}
+
 /// Where a closest or any-hit query may stop: the roots `(u, v)` a trim keeps (`None`: every
 /// root). The search looks past the others, so a trimmed-away root never hides a kept one
 /// behind it, and a kept root bounds the search as an untrimmed one does.

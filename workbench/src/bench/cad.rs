@@ -45,10 +45,7 @@ pub fn run(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
         let cam = Camera::framing(&ts.bounds, DVec3::new(1.0, 0.7, 1.3), DVec3::Y, 40.0);
         let rays = primary_rays(&cam, w, h);
         let reference: Vec<Option<Hit>> = {
-            let s = GeometrySettings {
-                intersect: IntersectSettings { newton_tolerance: 1e-13, robust_only: true, ..Default::default() },
-                ..Default::default()
-            };
+            let s = GeometrySettings { intersect: IntersectSettings::reference(), ..Default::default() };
             let r = TraceScene::build(&exact.scene, &s);
             rays.par_iter().map(|ray| r.intersect(ray)).collect()
         };

@@ -103,10 +103,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             ref_rays.len()
         );
         let reference = {
-            let s = GeometrySettings {
-                intersect: IntersectSettings { newton_tolerance: 1e-13, robust_only: true, ..Default::default() },
-                ..Default::default()
-            };
+            let s = GeometrySettings { intersect: IntersectSettings::reference(), ..Default::default() };
             let ts = TraceScene::build(scene, &s);
             let refs: Vec<Option<Hit>> = ref_rays.par_iter().map(|r| ts.intersect(r)).collect();
             refs

@@ -182,10 +182,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
         let ts = TraceScene::build(&loaded.scene, &GeometrySettings::default());
         let reference = TraceScene::build(
             &loaded.scene,
-            &GeometrySettings {
-                intersect: IntersectSettings { newton_tolerance: 1e-13, robust_only: true, ..Default::default() },
-                ..Default::default()
-            },
+            &GeometrySettings { intersect: IntersectSettings::reference(), ..Default::default() },
         );
         let cam = Camera::framing(&ts.bounds, DVec3::new(1.0, 0.7, 1.3), DVec3::Y, 40.0);
         let camera = primary_rays(&cam, W, H);
