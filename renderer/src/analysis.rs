@@ -287,6 +287,23 @@ pub fn curvatures(jet: &SurfaceJet, n: DVec3) -> Option<Curvatures> {
     Some(Curvatures { gaussian, mean, min, max, min_dir, max_dir })
 }
 
+/// The normal curvature of the surface at `jet` along the tangent `w` (any length), signed
+/// as [`curvatures`] signs it for the unit normal `n`: `-II(w, w) / I(w, w)` (Euler's
+/// curvature of the normal section along `w`). `None` where the first form is singular.
+pub fn normal_curvature(jet: &SurfaceJet, n: DVec3, w: DVec3) -> Option<f64> {
+    let (e, f, g) = (jet.du.dot(jet.du), jet.du.dot(jet.dv), jet.dv.dot(jet.dv));
+    let det = e * g - f * f;
+    if !(det > 1e-24 * (e * g).max(1e-300)) || !det.is_finite() || w.length_squared() == 0.0 {
+        return None;
+    }
+    // w's (du, dv) coordinates: I^-1 (S_u . w, S_v . w).
+    let (a, b) = (jet.du.dot(w), jet.dv.dot(w));
+    let (p, q) = ((g * a - f * b) / det, (e * b - f * a) / det);
+    let second = jet.duu.dot(n) * p * p + 2.0 * jet.duv.dot(n) * p * q + jet.dvv.dot(n) * q * q;
+    let first = e * p * p + 2.0 * f * p * q + g * q * q;
+    (first > 0.0).then(|| -second / first)
+}
+
 /// The jet and unit normal of a patch hit (`None` for triangles, which carry no curvature).
 pub fn jet_at(ts: &TraceScene, hit: &Hit) -> Option<(SurfaceJet, DVec3)> {
     let HitKind::Patch { patch, u, v, .. } = hit.kind else { return None };

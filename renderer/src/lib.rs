@@ -13,7 +13,7 @@
 //!   allocate.
 //! - [`stats`]: per-stage counts of the ray queries (`freeform trace --stats`).
 //! - [`analysis`]: surface-quality shading (zebra, curvature, isoparms, draft) from the exact
-//!   second derivatives ([`geometry::jet`]).
+//!   second derivatives ([`geometry::jet`]); [`continuity`]: G0/G1/G2 across patch edges.
 //! - [`render::render`] traces an image in parallel tiles into a [`film::Film`].
 //! - [`integrator`]: the direct-lighting default ([`shade`]) and progressive path tracing
 //!   ([`integrator::path`]) with next-event estimation and multiple importance sampling.
@@ -24,6 +24,7 @@ pub mod accel;
 pub mod analysis;
 pub mod camera;
 pub mod codec;
+pub mod continuity;
 pub mod environment;
 pub mod film;
 pub mod geometry;

@@ -11,6 +11,7 @@
 pub mod analysis_args;
 pub mod bench;
 pub mod btf_cmd;
+pub mod check_cmd;
 pub mod gui;
 pub mod import_cmd;
 pub mod output;

@@ -8,7 +8,7 @@ use clap::{Parser, Subcommand};
 #[command(
     name = "freeform",
     version,
-    about = "Direct ray tracing of freeform CAD surfaces: the workbench window (no command, or gui), render, trace, import, bench, worker."
+    about = "Direct ray tracing of freeform CAD surfaces: the workbench window (no command, or gui), render, trace, import, check, bench, worker."
 )]
 struct Cli {
     /// None: open the workbench window on the default scene.
@@ -49,6 +49,11 @@ enum Command {
     /// Serve a render session on stdin and stdout (started by `freeform render --workers`,
     /// or through `--worker-cmd 'ssh HOST freeform worker'`; not for interactive use).
     Worker(workbench::worker::WorkerArgs),
+    /// Check the continuity across patch edges: G0 gap, G1 normal angle, G2 curvature
+    /// difference, the worst edges first; fails (exit status 1) when an edge exceeds a tolerance.
+    ///
+    /// Example: freeform check data/models/iges/beetle_front_hood.igs --g0 0.01 --g1 0.1deg
+    Check(workbench::check_cmd::CheckArgs),
     /// Make a BTF from procedural micro-geometry (`btf make`) or show a BTF file (`btf info`).
     ///
     /// Example: freeform btf make leather --out leather.btf
@@ -66,6 +71,7 @@ fn main() -> ExitCode {
         Some(Command::Bench(a)) => workbench::bench::run(&a),
         Some(Command::Worker(a)) => workbench::worker::run(&a),
         Some(Command::Btf(a)) => workbench::btf_cmd::run(&a),
+        Some(Command::Check(a)) => workbench::check_cmd::run(&a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
