@@ -231,58 +231,40 @@ fn moving(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
     const THRESHOLD: f64 = 0.01;
     let (w, h, spp, ref_spp, frames) = if quick { (160, 120, 16, 64, 20) } else { (640, 480, 64, 256, 90) };
     let threads = 2;
+    let config = SessionConfig { local_threads: threads, ..SessionConfig::default() };
+    let target = config.target_frame_time.as_secs_f64();
+    // The interior first: its orbit alone (its still is not a Done-when figure).
+    {
+        let p = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../scenes/interior.toml");
+        let scene = Arc::new(import::load(&p).with_context(|| format!("bench scene {}", p.display()))?.scene);
+        let ts = Arc::new(TraceScene::build(&scene, &GeometrySettings::default()));
+        let cam = scene_camera(&scene);
+        let session = start(&scene, &ts, cam, config.clone())?;
+        session.set_settings(SessionSettings { interleave: 3, ..SessionSettings::new(w, h, spp) })?;
+        let o = orbit_frames(&session, cam, frames, w, h)?;
+        session.stop();
+        rep.rows.push(o.row("interior", w, h, frames, threads, target, "2 point lights with shadows, 3 surfaces deep"));
+    }
     let scene = Arc::new(super::lighting::exterior()?);
     let ts = Arc::new(TraceScene::build(&scene, &GeometrySettings::default()));
     let cam = scene_camera(&scene);
-    let config = SessionConfig { local_threads: threads, ..SessionConfig::default() };
-    let target = config.target_frame_time.as_secs_f64();
     let session = start(&scene, &ts, cam, config)?;
     let settings = SessionSettings { interleave: 3, ..SessionSettings::new(w, h, spp) };
     session.set_settings(settings)?;
-    // An orbit about the target, a degree per frame.
-    let orbit = |k: usize| {
-        let a = (k as f64).to_radians();
-        let d = cam.eye - cam.target;
-        let (s, c) = a.sin_cos();
-        Camera { eye: cam.target + DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z), ..cam }
-    };
-    let frame = |k: usize| -> anyhow::Result<(f64, Option<u32>)> {
-        let g = session.set_camera(orbit(k))?;
-        if session.wait_for(TIMEOUT, |v| v.generation == g && v.preview_done).is_none() {
-            bail!("frame {k}: the preview did not land");
-        }
-        let st = session.stats();
-        Ok((st.preview_seconds.unwrap_or(f64::NAN), st.preview_stride))
-    };
-    // The first frames find the rate that sizes the preview.
-    for k in 0..10 {
-        frame(k)?;
-    }
-    let t0 = Instant::now();
-    let mut strides = Vec::new();
-    for k in 10..10 + frames {
-        strides.push(frame(k)?.1.unwrap_or(1));
-    }
-    let secs = t0.elapsed().as_secs_f64();
-    let fps = frames as f64 / secs;
-    strides.sort_unstable();
-    let (lo, hi, mid) = (strides[0], strides[strides.len() - 1], strides[strides.len() / 2]);
-    let points =
-        strides.iter().map(|&s| renderer::render::preview_grid(w, h, s)).map(|(a, b)| (a * b) as f64).sum::<f64>();
-    rep.rows.push(Row {
-        group: "session".into(),
-        scene: "exterior".into(),
-        method: "camera orbiting".into(),
-        setting: format!(
-            "moving: {fps:.1} fps at {w}x{h} shown, {frames} frames; preview 1/{mid} of the resolution per side (1/{lo} to 1/{hi}), 1 light sample per point interleaved 3x3 and filtered, 3 surfaces deep; target {:.0} fps",
-            1.0 / target
-        ),
-        threads: Some(threads),
-        mrays_per_s: Some(points / secs / 1e6),
-        build_s: Some(secs / frames as f64),
-        rays: Some(points as usize),
-        ..Default::default()
-    });
+    let o = orbit_frames(&session, cam, frames, w, h)?;
+    let fps = o.fps();
+    let (lo, hi, mid) = o.strides();
+    rep.rows.push(o.row(
+        "exterior",
+        w,
+        h,
+        frames,
+        threads,
+        target,
+        "1 light sample per point interleaved 3x3 and filtered, 3 surfaces deep",
+    ));
+    upload_rows(rep, &session, &o.last, mid, quick)?;
+    let orbit = |k: usize| orbit_camera(cam, k);
     // The camera stops.
     let stop = orbit(10 + frames);
     let reference =
@@ -343,11 +325,147 @@ fn moving(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
     rep.section(
         "Session: a design review, moving and at rest",
         &format!(
-            "`scenes/exterior.toml` (IGES hood in car paint, glass visor, ground, HDR map, 8 light samples) at {w}x{h} on {threads} threads. Moving: the camera orbits a degree per frame, the next camera sent as soon as the last frame is whole on show: **{fps:.1} fps** sustained (the paper: {PAPER_EXTERIOR_FPS} fps exterior, {PAPER_INTERIOR_FPS} fps interior, at 640x480). Each frame is a preview sized to the {:.0} fps target at 1/{mid} of the resolution per side (1/{lo} to 1/{hi}), upscaled to {w}x{h}; `build_s` is seconds per frame, `mrays_per_s` millions of preview points per second. At rest: `build_s` is seconds from the stop; errors are RMSE and largest difference (linear RGB clamped to [0, 1]) against an in-process {ref_spp}-spp render without interleaving.",
+            "`scenes/exterior.toml` (IGES hood in car paint, glass visor, ground, HDR map, 8 light samples) at {w}x{h} on {threads} threads. Moving: the camera orbits a degree per frame, the next camera sent as soon as the last frame is whole on show: **{fps:.1} fps** sustained (the paper: {PAPER_EXTERIOR_FPS} fps exterior, {PAPER_INTERIOR_FPS} fps interior, at 640x480); `scenes/interior.toml` (two point lights, a mirror bracket, the teapot) orbits the same way. The `UI:` rows are the workbench's share of a moving frame: the film copied out of the session, and its upload (tone map, egui's texture delta) whole or at the preview's resolution, upscaled by the texture's filtering (`memory_bytes`: bytes uploaded). Each frame is a preview sized to the {:.0} fps target at 1/{mid} of the resolution per side (1/{lo} to 1/{hi}), upscaled to {w}x{h}; `build_s` is seconds per frame, `mrays_per_s` millions of preview points per second. At rest: `build_s` is seconds from the stop; errors are RMSE and largest difference (linear RGB clamped to [0, 1]) against an in-process {ref_spp}-spp render without interleaving.",
             1.0 / target
         ),
     );
-    rep.table(|r| r.group == "session" && r.scene == "exterior");
+    rep.table(|r| r.group == "session" && (r.scene == "exterior" || r.scene == "interior"));
+    Ok(())
+}
+
+/// The camera orbited `k` degrees about its target.
+fn orbit_camera(cam: Camera, k: usize) -> Camera {
+    let a = (k as f64).to_radians();
+    let d = cam.eye - cam.target;
+    let (s, c) = a.sin_cos();
+    Camera { eye: cam.target + DVec3::new(c * d.x + s * d.z, d.y, -s * d.x + c * d.z), ..cam }
+}
+
+/// An orbit's frames: each a new camera sent as soon as the last frame's preview is whole
+/// on show.
+struct Orbit {
+    secs: f64,
+    frames: usize,
+    strides: Vec<u32>,
+    points: f64,
+    /// The last frame as shown (a whole preview, no pass yet).
+    last: FilmView,
+}
+
+impl Orbit {
+    fn fps(&self) -> f64 {
+        self.frames as f64 / self.secs
+    }
+
+    /// Lowest, highest and median preview stride.
+    fn strides(&self) -> (u32, u32, u32) {
+        let mut s = self.strides.clone();
+        s.sort_unstable();
+        (s[0], s[s.len() - 1], s[s.len() / 2])
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn row(&self, scene: &str, w: u32, h: u32, frames: usize, threads: usize, target: f64, what: &str) -> Row {
+        let (lo, hi, mid) = self.strides();
+        Row {
+            group: "session".into(),
+            scene: scene.into(),
+            method: "camera orbiting".into(),
+            setting: format!(
+                "moving: {:.1} fps at {w}x{h} shown, {frames} frames; preview 1/{mid} of the resolution per side (1/{lo} to 1/{hi}), {what}; target {:.0} fps",
+                self.fps(),
+                1.0 / target
+            ),
+            threads: Some(threads),
+            mrays_per_s: Some(self.points / self.secs / 1e6),
+            build_s: Some(self.secs / frames as f64),
+            rays: Some(self.points as usize),
+            ..Default::default()
+        }
+    }
+}
+
+/// Orbits `cam` a degree per frame: 10 frames to find the rate that sizes the preview, then
+/// `frames` timed.
+fn orbit_frames(session: &RenderSession, cam: Camera, frames: usize, w: u32, h: u32) -> anyhow::Result<Orbit> {
+    let frame = |k: usize| -> anyhow::Result<(Option<u32>, FilmView)> {
+        let g = session.set_camera(orbit_camera(cam, k))?;
+        let Some(v) = session.wait_for(TIMEOUT, |v| v.generation == g && v.preview_done) else {
+            bail!("frame {k}: the preview did not land");
+        };
+        Ok((session.stats().preview_stride, v))
+    };
+    let mut last = None;
+    for k in 0..10 {
+        last = Some(frame(k)?.1);
+    }
+    let t0 = Instant::now();
+    let mut strides = Vec::new();
+    for k in 10..10 + frames {
+        let (s, v) = frame(k)?;
+        strides.push(s.unwrap_or(1));
+        last = Some(v);
+    }
+    let secs = t0.elapsed().as_secs_f64();
+    let points =
+        strides.iter().map(|&s| renderer::render::preview_grid(w, h, s)).map(|(a, b)| (a * b) as f64).sum::<f64>();
+    Ok(Orbit { secs, frames, strides, points, last: last.context("no frame")? })
+}
+
+/// The workbench's upload of a moving frame (`gui::viewport::FilmTexture::upload` on a
+/// headless egui context, each upload followed by an empty egui frame that takes the texture
+/// delta): the session's film copied out, then tone mapped and handed to egui whole, or at
+/// the preview's own resolution for the texture's filtering to upscale. The GPU's copy of
+/// the texture is not in these figures (it scales with the pixels uploaded).
+fn upload_rows(
+    rep: &mut Report,
+    session: &RenderSession,
+    view: &FilmView,
+    stride: u32,
+    quick: bool,
+) -> anyhow::Result<()> {
+    use crate::gui::viewport::FilmTexture;
+    let n = if quick { 5 } else { 40 };
+    let t0 = Instant::now();
+    for _ in 0..n {
+        std::hint::black_box(session.film());
+    }
+    let snapshot = t0.elapsed().as_secs_f64() / n as f64;
+    let ctx = egui::Context::default();
+    let tone = renderer::tonemap::ToneMap {
+        operator: renderer::tonemap::Operator::Filmic,
+        exposure_ev: 0.0,
+        auto_exposure: true,
+    };
+    let cam = Camera::look_at(DVec3::Z, DVec3::ZERO, DVec3::Y, 40.0);
+    let secs = |stride: Option<u32>| {
+        let mut f = FilmTexture::default();
+        let mut best = f64::INFINITY;
+        for k in 0..n {
+            let t0 = Instant::now();
+            f.upload(&ctx, view, &tone, (k as u64, 0, 0), &[], &cam, &[], stride);
+            let _ = ctx.run_ui(egui::RawInput::default(), |_| {});
+            best = best.min(t0.elapsed().as_secs_f64());
+        }
+        (best, f.uploaded_pixels)
+    };
+    let (full, full_px) = secs(None);
+    let (small, small_px) = secs(Some(stride));
+    for (method, s, px) in [
+        ("UI: film copied out of the session".to_string(), snapshot, view.pixels.len()),
+        ("UI: upload, the whole film".to_string(), full, full_px),
+        (format!("UI: upload, preview-sized (1/{stride} per side)"), small, small_px),
+    ] {
+        rep.rows.push(Row {
+            group: "session".into(),
+            scene: "exterior".into(),
+            method,
+            setting: format!("a moving frame of {}x{}: {px} pixels uploaded", view.width, view.height),
+            build_s: Some(s),
+            memory_bytes: Some(px * 4),
+            ..Default::default()
+        });
+    }
     Ok(())
 }
 

@@ -572,7 +572,7 @@ impl Workbench {
             let film = session.film();
             let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
             let planes = &self.scene.shading.clip_planes;
-            self.film.upload(ctx, &film, &tone, key, &self.highlight.1, &self.camera, planes);
+            self.film.upload(ctx, &film, &tone, key, &self.highlight.1, &self.camera, planes, st.preview_stride);
             self.last_upload = Instant::now();
         }
         !st.converged

@@ -256,6 +256,11 @@ pub struct FilmTexture {
     shown: Option<(u64, u32, u64)>,
     /// Film size of the texture.
     pub size: [u32; 2],
+    /// The part of the texture that is the film: all of it, or of a preview-sized texture
+    /// the grid's reach beyond the film's edge cut off.
+    pub uv: Option<egui::Rect>,
+    /// Pixels of the last upload (a moving frame's preview grid: far fewer than the film's).
+    pub uploaded_pixels: usize,
     pub uploads: u64,
     /// A viewport size the film does not have yet, and since when it has held.
     resize: Option<([u32; 2], Instant)>,
@@ -300,6 +305,12 @@ impl FilmTexture {
 
     /// Uploads `film` tone mapped, the patches marked in `selected` (by patch index) tinted
     /// and outlined, and where `planes` cut the surfaces seen through `camera` drawn.
+    ///
+    /// A moving frame (the whole preview on show, no pass yet; `preview_stride` from the
+    /// session's statistics) is the film's bilinear upscale of one point per block: then only
+    /// the block centres are tone mapped and uploaded, and the texture's own bilinear
+    /// filtering upscales them again (at 1/3 of the resolution per side, a ninth of the
+    /// work; `freeform bench --only session` measures both).
     #[allow(clippy::too_many_arguments)]
     pub fn upload(
         &mut self,
@@ -310,23 +321,64 @@ impl FilmTexture {
         selected: &[bool],
         camera: &Camera,
         planes: &[ClipPlane],
+        preview_stride: Option<u32>,
     ) {
-        let mut rgb = tone.to_srgb8(&film.pixels);
-        if selected.contains(&true) {
-            highlight(&mut rgb, &film.aux, film.width as usize, selected);
-        }
-        if !planes.is_empty() {
-            cut_edges(&mut rgb, film, camera, planes);
-        }
-        let img = ColorImage::from_rgb([film.width as usize, film.height as usize], &rgb);
+        let overlays = selected.contains(&true) || !planes.is_empty();
+        let (img, uv) = match preview_stride {
+            Some(st) if st > 1 && film.preview_done && film.samples_per_pixel == 0 && !overlays => {
+                preview_image(film, tone, st)
+            }
+            _ => {
+                let mut rgb = tone.to_srgb8(&film.pixels);
+                if selected.contains(&true) {
+                    highlight(&mut rgb, &film.aux, film.width as usize, selected);
+                }
+                if !planes.is_empty() {
+                    cut_edges(&mut rgb, film, camera, planes);
+                }
+                (ColorImage::from_rgb([film.width as usize, film.height as usize], &rgb), None)
+            }
+        };
+        self.uploaded_pixels = img.width() * img.height();
         match &mut self.texture {
             Some(t) => t.set(img, TextureOptions::LINEAR),
             None => self.texture = Some(ctx.load_texture("film", img, TextureOptions::LINEAR)),
         }
+        self.uv = uv;
         self.shown = Some(key);
         self.size = [film.width, film.height];
         self.uploads += 1;
     }
+
+    /// Where the texture's film lies in it (texture coordinates).
+    pub fn film_uv(&self) -> egui::Rect {
+        self.uv.unwrap_or(egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0)))
+    }
+}
+
+/// A moving frame at its preview's resolution: the film at each `stride x stride` block's
+/// centre pixel (where the session's bilinear upscale gives the grid point's value: exactly
+/// for odd strides, within half a pixel's blend for even ones), tone mapped; and the texture
+/// coordinates of the film in it (the last blocks may reach past the film's edge). Drawn
+/// with linear filtering, texel `(gx, gy)` centred on `((gx + 0.5) stride, (gy + 0.5)
+/// stride)`, as the session places grid points.
+pub fn preview_image(film: &FilmView, tone: &ToneMap, stride: u32) -> (ColorImage, Option<egui::Rect>) {
+    let (w, h) = (film.width, film.height);
+    let (gw, gh) = renderer::render::preview_grid(w, h, stride);
+    let mut grid = Vec::with_capacity((gw * gh) as usize);
+    for gy in 0..gh {
+        let y = (gy * stride + stride / 2).min(h - 1);
+        for gx in 0..gw {
+            let x = (gx * stride + stride / 2).min(w - 1);
+            grid.push(film.pixels[(y * w + x) as usize]);
+        }
+    }
+    let rgb = tone.to_srgb8(&grid);
+    let uv = egui::Rect::from_min_max(
+        egui::pos2(0.0, 0.0),
+        egui::pos2(w as f32 / (gw * stride) as f32, h as f32 / (gh * stride) as f32),
+    );
+    (ColorImage::from_rgb([gw as usize, gh as usize], &rgb), Some(uv))
 }
 
 impl Workbench {
@@ -358,8 +410,7 @@ impl Workbench {
         let painter = ui.painter_at(rect);
         painter.rect_filled(rect, 0.0, egui::Color32::from_gray(20));
         if let Some(t) = &self.film.texture {
-            let uv = egui::Rect::from_min_max(egui::pos2(0.0, 0.0), egui::pos2(1.0, 1.0));
-            painter.image(t.id(), letterboxed(rect, self.film.size), uv, egui::Color32::WHITE);
+            painter.image(t.id(), letterboxed(rect, self.film.size), self.film.film_uv(), egui::Color32::WHITE);
         }
         // The film's place in the viewport: where picks and overlays map to its pixels.
         let shown = letterboxed(rect, self.film_size);
