@@ -55,10 +55,12 @@ fn blinn(n: DVec3, wo: DVec3, wi: DVec3, s: f64) -> f64 {
     n.dot(h).max(0.0).powf(s) / std::f64::consts::PI * n.dot(wi).max(0.0)
 }
 
-/// The same lobe scaled by `(s + 8) / 8` so that its albedo stays near one as `s` grows
-/// (Akenine-Moller et al., "Real-Time Rendering", 7.8): car paint's metallic flakes.
+/// The same lobe scaled so that it reflects all it receives seen head-on, and less towards the
+/// horizon, which cuts it (the exact factor `(s + 2)(s + 4) / (8 (2^(-s/2) + s))`, Giesen 2009,
+/// "On the Blinn-Phong normalization factor"; Real-Time Rendering's `(s + 8) / 8` approximates
+/// it and reflected up to 1.09): car paint's metallic flakes.
 fn normalized_blinn(n: DVec3, wo: DVec3, wi: DVec3, s: f64) -> f64 {
-    (s + 8.0) / 8.0 * blinn(n, wo, wi, s)
+    (s + 2.0) * (s + 4.0) / (8.0 * ((-0.5 * s).exp2() + s)) * blinn(n, wo, wi, s)
 }
 
 /// A material that names no kind: grey Phong.

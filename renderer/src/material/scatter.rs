@@ -423,10 +423,6 @@ pub(crate) mod tests {
     fn every_lobe_alone_conserves_energy() {
         // Each lobe at full strength, by the evaluation and by the sampled estimate: never
         // more out than in; the lossless dielectrics exactly all.
-        // The flakes' `(s + 8) / (8 pi)` normalization (Real-Time Rendering 7.8) is an
-        // approximation that reflects up to 1.09 bare at normal incidence, 1.003 under the
-        // coat's two crossings: that excess, measured, is the bound it is held to (a test that
-        // fails if it grows); the direct mode's images depend on the lobe as it is.
         let lobes = [
             ("Lambert", Bsdf::lambert(DVec3::ONE), None, 1.0),
             ("Blinn highlight", Bsdf::Phong { diffuse: DVec3::ZERO, specular: DVec3::ONE, shininess: 40.0 }, None, 1.0),
@@ -446,7 +442,19 @@ pub(crate) mod tests {
                 "flakes under the coat",
                 Bsdf::CarPaint { base: DVec3::ZERO, flake: DVec3::ONE, flake_shininess: 30.0, coat_ior: 1.5 },
                 None,
-                1.004,
+                1.0,
+            ),
+            (
+                "bare flakes",
+                Bsdf::CarPaint { base: DVec3::ZERO, flake: DVec3::ONE, flake_shininess: 30.0, coat_ior: 1.0 },
+                None,
+                1.0,
+            ),
+            (
+                "bare broad flakes",
+                Bsdf::CarPaint { base: DVec3::ZERO, flake: DVec3::ONE, flake_shininess: 2.0, coat_ior: 1.0 },
+                None,
+                1.0,
             ),
             ("mirror", Bsdf::Mirror { tint: DVec3::ONE }, Some(1.0), 1.0),
             ("solid glass", Bsdf::Glass { ior: 1.5, tint: DVec3::ONE, thin: false }, Some(1.0), 1.0),
