@@ -16,6 +16,8 @@ struct Cli {
     command: Option<Command>,
 }
 
+// Parsed once per run: the size of its largest variant (render's options) costs nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Subcommand)]
 enum Command {
     /// Open the workbench window on FILE (a model, scene or environment map) or the default scene.

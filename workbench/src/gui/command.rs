@@ -46,6 +46,8 @@ pub enum AppCommand {
     SetPartMaterial(usize, Option<u32>),
     SetVariant(Option<usize>),
     SetMaterial(usize, Material),
+    /// The surface analysis shown in place of the lit image (`None`: lit); not an edit.
+    SetAnalysis(Option<renderer::analysis::Analysis>),
     SetLight(usize, Light),
     SetClipPlanes(Vec<ClipPlane>),
     Inspect(Inspect),
@@ -368,6 +370,13 @@ impl Workbench {
             AppCommand::SessionSettings => {
                 let s = self.session_settings();
                 self.send(|x| x.set_settings(s));
+            }
+            AppCommand::SetAnalysis(a) => {
+                self.analysis = a;
+                ch.shading = true;
+                let s = self.session_settings();
+                self.send(|x| x.set_settings(s));
+                self.film.invalidate();
             }
             AppCommand::RemapFilm => self.film.invalidate(),
             AppCommand::SetEnvironmentIntensity(k) => {

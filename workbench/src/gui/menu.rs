@@ -140,6 +140,9 @@ impl Workbench {
                         self.settings.samples_per_pixel = spp;
                         out.push(AppCommand::SessionSettings);
                     }
+                    ui.separator();
+                    out.extend(self.analysis_menu(ui));
+                    ui.separator();
                     let before = self.settings.integrator;
                     ui.label("lighting once the view rests");
                     ui.horizontal(|ui| {
@@ -212,6 +215,73 @@ impl Workbench {
                 ui.label(self.title());
             });
         });
+        out
+    }
+}
+
+impl Workbench {
+    /// View > Analysis: the surface analysis in place of the lit image (F6 steps through the
+    /// modes), with each mode's main settings.
+    fn analysis_menu(&self, ui: &mut egui::Ui) -> Vec<AppCommand> {
+        use renderer::analysis::{Analysis, CurvatureKind};
+        let mut out = Vec::new();
+        ui.label("analysis (F6)");
+        let current = self.analysis.map(|a| a.name());
+        ui.horizontal(|ui| {
+            if ui.radio(current.is_none(), "off").clicked() && current.is_some() {
+                out.push(AppCommand::SetAnalysis(None));
+            }
+            for name in Analysis::NAMES {
+                if ui.radio(current == Some(name), name).clicked() && current != Some(name) {
+                    out.push(AppCommand::SetAnalysis(Analysis::named(name)));
+                }
+            }
+        });
+        let Some(mut a) = self.analysis else { return out };
+        let before = a;
+        match &mut a {
+            Analysis::Zebra(z) => {
+                ui.add(egui::Slider::new(&mut z.count, 2..=96).text("light bars"));
+                ui.add(egui::Slider::new(&mut z.width, 0.05..=0.95).text("lit fraction"));
+                ui.add(egui::Slider::new(&mut z.angle, -90.0..=90.0).text("bar angle (degrees)"));
+                ui.checkbox(&mut z.follow_camera, "bars follow the camera");
+            }
+            Analysis::Curvature(c) => {
+                ui.horizontal(|ui| {
+                    for k in CurvatureKind::ALL {
+                        ui.radio_value(&mut c.kind, k, k.name());
+                    }
+                });
+                ui.checkbox(&mut c.log, "logarithmic scale");
+                ui.checkbox(&mut c.auto, "range from the visible surfaces");
+                if !c.auto {
+                    let mut hi = c.range[1].abs().max(1e-12);
+                    let speed = hi * 0.01;
+                    if ui.add(egui::DragValue::new(&mut hi).speed(speed).prefix("range +- ")).changed() {
+                        c.range = [-hi, hi];
+                    }
+                }
+                if let Some(r) = self.scene.shading.analysis.and_then(|x| x.legend().map(|l| l.range)) {
+                    ui.label(format!("shown: {:.4e} to {:.4e} ({})", r[0], r[1], c.kind.unit()));
+                }
+            }
+            Analysis::Isoparms(i) => {
+                ui.add(egui::Slider::new(&mut i.lines, 0..=15).text("lines between knot lines"));
+                ui.add(egui::Slider::new(&mut i.width, 0.5..=4.0).text("line width (pixels)"));
+            }
+            Analysis::Draft(d) => {
+                ui.add(egui::Slider::new(&mut d.min_angle, 0.0..=15.0).text("least draft (degrees)"));
+                ui.horizontal(|ui| {
+                    ui.label("pull");
+                    for (name, v) in [("+x", glam::DVec3::X), ("+y", glam::DVec3::Y), ("+z", glam::DVec3::Z)] {
+                        ui.radio_value(&mut d.pull, v, name);
+                    }
+                });
+            }
+        }
+        if a != before {
+            out.push(AppCommand::SetAnalysis(Some(a)));
+        }
         out
     }
 }

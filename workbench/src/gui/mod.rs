@@ -106,6 +106,9 @@ pub struct Workbench {
     pub btf_index: usize,
     pub side_tab: SideTab,
     pub film: FilmTexture,
+    /// The surface analysis shown in place of the lit image (View > Analysis, F6), as set:
+    /// resolved for the view whenever the shading or the camera goes to the session.
+    pub analysis: Option<renderer::analysis::Analysis>,
     /// Scenes sent to the session (for the status line and the tests).
     pub scenes_sent: u64,
     pub screenshot: Option<PathBuf>,
@@ -188,6 +191,7 @@ impl Workbench {
             btf_index: 0,
             side_tab: SideTab::Materials,
             film: FilmTexture::default(),
+            analysis: None,
             scenes_sent: 0,
             screenshot: None,
             dialog: None,
@@ -235,7 +239,12 @@ impl Workbench {
             preview: true,
             interleave: if renderer::interleave::valid_block(b) { b } else { 0 },
             edge_rays: self.settings.edge_rays.clamp(1, renderer::interleave::MAX_EDGE_RAYS),
-            integrator: self.settings.integrator,
+            // An analysis is shown by the direct mode's camera rays.
+            integrator: if self.analysis.is_some() {
+                renderer::integrator::Integrator::Direct
+            } else {
+                self.settings.integrator
+            },
             ..SessionSettings::new(w, h, self.settings.samples_per_pixel)
         }
     }
@@ -412,6 +421,7 @@ impl Workbench {
         // The geometry is shared, not copied.
         let mut s = (*self.scene).clone();
         self.doc.shade(&mut s);
+        s.shading.analysis = self.resolved_analysis(&self.camera);
         let shading = Arc::new(s.shading.clone());
         self.scene = Arc::new(s);
         self.pick = None;
@@ -445,8 +455,21 @@ impl Workbench {
         }
     }
 
+    /// The analysis set, resolved for `cam` and the film (the zebra's bars following the
+    /// camera, the isoparms' pixel, an automatic curvature range from what is in view).
+    pub fn resolved_analysis(&self, cam: &Camera) -> Option<renderer::analysis::Analysis> {
+        let [w, h] = self.film_size;
+        self.analysis.map(|a| a.resolve(&self.trace, cam, w, h))
+    }
+
     /// Sends the camera waiting in [`Workbench::set_camera`] if the last one's frame is in.
     fn send_held_camera(&mut self) {
+        // An analysis that depends on the view goes with the camera (same geometry).
+        let shading = self.camera_held.then(|| self.resolved_analysis(&self.camera)).flatten().map(|a| {
+            let mut sh = self.scene.shading.clone();
+            sh.analysis = Some(a);
+            sh
+        });
         let Some(session) = self.camera_held.then_some(()).and(self.session.as_ref()) else { return };
         let (g, at) = self.camera_sent;
         let st = session.stats();
@@ -454,6 +477,11 @@ impl Workbench {
         let late = at.elapsed() > 2 * self.settings.frame_time();
         if landed || late || st.paused || st.preview_stride.is_none() && st.generation == g {
             let cam = self.camera;
+            if let Some(sh) = shading {
+                let sh = Arc::new(sh);
+                let _ = session.set_shading(sh.clone());
+                self.scene = Arc::new(Scene { shading: (*sh).clone(), ..(*self.scene).clone() });
+            }
             match session.set_camera(cam) {
                 Ok(g) => self.camera_sent = (g, Instant::now()),
                 Err(e) => self.status = format!("renderer: {e}"),
@@ -538,7 +566,7 @@ impl Workbench {
         }
         let Some(path) = self.screenshot.take() else { return };
         let film = session.film();
-        let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
+        let tone = self.tone_shown();
         self.status = match crate::output::write_image(&film.to_film(), &path, &tone) {
             Ok(()) => {
                 format!("wrote {} ({}x{}, {} spp)", path.display(), film.width, film.height, film.samples_per_pixel)
@@ -570,12 +598,22 @@ impl Workbench {
         let due = self.last_upload.elapsed() >= Duration::from_millis(33) || st.converged;
         if self.film.is_stale(key) && (due || self.film.texture.is_none()) {
             let film = session.film();
-            let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
+            let tone = self.tone_shown();
             let planes = &self.scene.shading.clip_planes;
             self.film.upload(ctx, &film, &tone, key, &self.highlight.1, &self.camera, planes, st.preview_stride);
             self.last_upload = Instant::now();
         }
         !st.converged
+    }
+
+    /// The tone mapping of the film on show: an analysis shows its colours as they are.
+    pub fn tone_shown(&self) -> renderer::tonemap::ToneMap {
+        if self.scene.shading.analysis.is_some() {
+            use renderer::tonemap::{Operator, ToneMap};
+            ToneMap { operator: Operator::Linear, exposure_ev: 0.0, auto_exposure: false }
+        } else {
+            self.settings.tone_map(self.scene.shading.environment.is_some())
+        }
     }
 
     /// The document's name, with a `*` while it has unsaved edits.
@@ -598,6 +636,7 @@ impl Workbench {
                 (K::new(M::COMMAND, Key::Z), AppCommand::Undo),
                 (K::new(M::COMMAND, Key::S), AppCommand::Save),
                 (K::new(M::COMMAND, Key::Q), AppCommand::Quit),
+                (K::new(M::NONE, Key::F6), AppCommand::SetAnalysis(next_analysis(self.analysis))),
             ];
             keys.into_iter().filter(|(k, _)| i.consume_shortcut(k)).map(|(_, c)| c).collect()
         })
@@ -773,6 +812,17 @@ fn fold_button(ui: &mut Ui, text: &str, hint: &str) -> bool {
     let r = ui.add(egui::Button::new(text).small()).on_hover_text(hint);
     r.widget_info(|| egui::WidgetInfo::labeled(egui::Role::Button, true, hint));
     r.clicked()
+}
+
+/// The analysis F6 turns to: off, zebra, curvature, isoparms, draft, off again.
+pub fn next_analysis(a: Option<renderer::analysis::Analysis>) -> Option<renderer::analysis::Analysis> {
+    use renderer::analysis::Analysis;
+    let names = Analysis::NAMES;
+    let next = match a {
+        None => Some(names[0]),
+        Some(a) => names.iter().position(|n| *n == a.name()).and_then(|k| names.get(k + 1).copied()),
+    };
+    next.and_then(Analysis::named)
 }
 
 #[cfg(test)]

@@ -78,7 +78,7 @@ impl Workbench {
         // The still frames what the viewport frames: the same camera, its own aspect.
         match RenderSession::start(self.scene.clone(), self.trace.clone(), self.camera, settings, config) {
             Ok(session) => {
-                let tone = self.settings.tone_map(self.scene.shading.environment.is_some());
+                let tone = self.tone_shown();
                 self.status = format!("rendering a {w}x{h} still at {} spp", settings.samples_per_pixel);
                 self.still = Some(Still { session, path, settings, started: Instant::now(), tone });
             }
