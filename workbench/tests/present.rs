@@ -203,7 +203,8 @@ fn gui_a_still_renders_off_the_ui_thread_with_progress_and_cancels() {
 
 #[test]
 fn gui_a_scene_file_opens_with_each_surface_in_its_own_material() {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/presenter.toml");
+    // Two CAD objects in their own materials over a ground (the presenter's scene has one).
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/exterior.toml");
     let mut h = harness(Workbench::new(small(), Some(path)));
     idle(&mut h);
     let w = h.state();
