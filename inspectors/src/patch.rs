@@ -40,6 +40,9 @@ pub struct PatchPick {
     pub loop_depths: Vec<usize>,
     /// The patch as the renderer traces it (its control net is drawn over the view).
     pub bezier: Patch,
+    /// Principal, Gaussian and mean curvatures at the hit, signed for the patch's normal
+    /// (positive: the surface bends away from it), from the exact second derivatives.
+    pub curvature: Option<renderer::analysis::Curvatures>,
     /// The `(u0, u1, v0, v1)` of the patch's sub-patches that survived trim culling.
     pub subpatches: Vec<[f64; 4]>,
     /// The sub-patch outlines as polylines on the surface (model space), four per sub-patch.
@@ -64,6 +67,9 @@ pub struct Pick {
     pub normal: DVec3,
     pub material: u32,
     pub target: Target,
+    /// The pick before this one, for measuring: the distance between the two and both
+    /// points' coordinates, normals and `(u, v)` (set by the workbench; `None` at first).
+    pub previous: Option<Box<Pick>>,
 }
 
 /// A sub-patch rectangle's boundary, sampled on the surface.
@@ -144,6 +150,8 @@ impl Pick {
         let target = match hit.kind {
             HitKind::Patch { patch, u, v, steps, fallback } => {
                 let bezier = trace.patches[patch as usize].clone();
+                let curvature =
+                    bezier.normal(u, v).and_then(|n| renderer::analysis::curvatures(&bezier.eval_jet(u, v), n));
                 let subpatches: Vec<[f64; 4]> = trace
                     .subpatches
                     .iter()
@@ -178,6 +186,7 @@ impl Pick {
                     loop_hit,
                     loop_depths,
                     bezier,
+                    curvature,
                     subpatches,
                     outlines,
                     loop_curves,
@@ -191,6 +200,7 @@ impl Pick {
             normal: s.normal,
             material: scene.shading.material_index(s.material),
             target,
+            previous: None,
         }
     }
 
@@ -257,6 +267,15 @@ impl Pick {
                     },
                 ));
                 r.push(("Hit (u, v)", format!("({:.6}, {:.6})", p.u, p.v)));
+                if let Some(c) = &p.curvature {
+                    let radius =
+                        |k: f64| if k.abs() > 1e-300 { format!("{:.6}", 1.0 / k.abs()) } else { "flat".into() };
+                    r.push((
+                        "Principal curvatures (radii)",
+                        format!("{:.6e}, {:.6e} ({}, {})", c.min, c.max, radius(c.min), radius(c.max)),
+                    ));
+                    r.push(("Gaussian, mean", format!("{:.6e}, {:.6e}", c.gaussian, c.mean)));
+                }
                 r.push(("Newton steps", p.steps.to_string()));
                 r.push(("Fallback", if p.fallback { "ran (subdivision)".into() } else { "no".into() }));
                 r.push(("Trim", p.trim.label().into()));
@@ -283,6 +302,18 @@ impl Pick {
         r.push(("Point", v3(self.point)));
         r.push(("Normal", v3(self.normal)));
         r.push(("Material", self.material.to_string()));
+        if let Some(q) = &self.previous {
+            // Measuring: from the previous pick to this one.
+            let d = self.point - q.point;
+            r.push(("Distance from the last pick", format!("{:.6} ({})", d.length(), v3(d))));
+            r.push(("Last pick", v3(q.point)));
+            r.push(("Last pick's normal", v3(q.normal)));
+            if let Some(p) = q.patch() {
+                r.push(("Last pick's patch (u, v)", format!("{} ({:.6}, {:.6})", p.patch, p.u, p.v)));
+            }
+            let angle = self.normal.cross(q.normal).length().atan2(self.normal.dot(q.normal)).to_degrees();
+            r.push(("Angle between the normals", format!("{angle:.4} degrees")));
+        }
         r
     }
 

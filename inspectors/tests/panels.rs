@@ -129,7 +129,8 @@ fn patch_inspector_toggles_overlays_and_selects() {
     let trace = TraceScene::build(&scene, &GeometrySettings::default());
     let target = pixel_of(DVec3::new(0.15, 0.2, 0.0));
     let pick = pick_at(&trace, &scene, target.x as f64, target.y as f64).expect("hit");
-    let mut harness = Harness::new_ui_state(
+    // Tall enough for every row (the curvature rows included).
+    let mut harness = Harness::builder().with_size(egui::vec2(800.0, 1200.0)).build_ui_state(
         |ui, (panel, pick, out): &mut (PatchInspector, Pick, Vec<Command>)| {
             let cmds = panel.ui(ui, Some(pick));
             out.extend(cmds);

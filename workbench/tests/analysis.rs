@@ -60,3 +60,25 @@ fn switching_analysis_modes_reshades_without_rebuilding_geometry() {
     h.run_steps(2);
     assert_eq!(h.state().analysis.map(|a| a.name()), Some("curvature"));
 }
+
+#[test]
+fn two_picks_measure_their_distance_and_the_inspector_shows_the_curvatures() {
+    let mut h = harness(Workbench::new(small(), None));
+    idle(&mut h);
+    let [w, hh] = h.state().film_size;
+    let (cx, cy) = (w as f64 * 0.5, hh as f64 * 0.5);
+    h.state_mut().apply([AppCommand::Pick { x: cx, y: cy }]);
+    let first = h.state().pick.clone().expect("the teapot at the centre");
+    assert!(first.previous.is_none());
+    let k = first.patch().and_then(|p| p.curvature).expect("a patch's curvatures");
+    assert!(k.min <= k.max && (k.gaussian - k.min * k.max).abs() <= 1e-9 * k.gaussian.abs().max(1e-12));
+    h.state_mut().apply([AppCommand::Pick { x: cx + 3.0, y: cy + 2.0 }]);
+    let second = h.state().pick.clone().expect("the teapot again");
+    let prev = second.previous.as_deref().expect("the last pick kept");
+    assert_eq!(prev.point, first.point);
+    let rows = second.rows();
+    let dist = rows.iter().find(|(k, _)| *k == "Distance from the last pick").expect("the distance row");
+    let want = (second.point - first.point).length();
+    assert!(dist.1.starts_with(&format!("{want:.6}")), "{} against {want}", dist.1);
+    assert!(rows.iter().any(|(k, _)| *k == "Principal curvatures (radii)"));
+}

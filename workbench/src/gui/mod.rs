@@ -521,7 +521,12 @@ impl Workbench {
         let ray = clip_ray(&self.scene.shading.clip_planes, self.camera.frame(w, h).ray(x, y));
         match self.trace.intersect(&ray) {
             Some(hit) => {
-                let p = Pick::new(&hit, &self.trace, &self.scene);
+                let mut p = Pick::new(&hit, &self.trace, &self.scene);
+                // Measuring: the last pick stays as the other end (one level deep).
+                p.previous = self.pick.take().map(|mut q| {
+                    q.previous = None;
+                    Box::new(q)
+                });
                 if let renderer::trace_scene::HitKind::Patch { patch, .. } = hit.kind {
                     self.selected_part = self.doc.part_of_composed_patch(patch);
                     self.status = format!("picked patch {patch} at t = {:.6}", hit.t);
