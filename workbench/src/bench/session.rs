@@ -215,6 +215,56 @@ pub fn run(rep: &mut Report, _out: &Path, quick: bool) -> anyhow::Result<()> {
 
     converge(rep, &scene, &ts, cam, quick)?;
     moving(rep, quick)?;
+    analysis_cost(rep, quick)?;
+    Ok(())
+}
+
+/// Surface analysis against plain shading per pixel (issue 21): `scenes/exterior.toml` and the
+/// bare beetle hood (default lights) rendered in-process, lit and in each analysis mode, best
+/// of 3; `build_s` is seconds per frame, the setting gives the ratio to the lit frame.
+fn analysis_cost(rep: &mut Report, quick: bool) -> anyhow::Result<()> {
+    let (w, h, spp) = if quick { (160, 120, 1) } else { (480, 360, 4) };
+    let hood = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../data/models/iges/beetle_front_hood.igs");
+    let hood = import::load(&hood).with_context(|| format!("bench model {}", hood.display()))?.scene;
+    for (name, base) in [("exterior", super::lighting::exterior()?), ("beetle hood", hood)] {
+        let ts = TraceScene::build(&base, &GeometrySettings::default());
+        let cam = scene_camera(&base);
+        let settings = RenderSettings { width: w, height: h, samples_per_pixel: spp };
+        let time = |scene: &Scene| {
+            (0..3)
+                .map(|_| {
+                    let t0 = Instant::now();
+                    std::hint::black_box(render(&ts, scene, &cam, &settings, &|_, _| {}));
+                    t0.elapsed().as_secs_f64()
+                })
+                .fold(f64::INFINITY, f64::min)
+        };
+        let lit = time(&base);
+        let mut modes = vec![("lit".to_string(), lit)];
+        for m in renderer::analysis::Analysis::NAMES {
+            let mut scene = base.clone();
+            let a = renderer::analysis::Analysis::named(m).context("a mode")?;
+            scene.shading.analysis = Some(a.resolve(&ts, &cam, w, h));
+            modes.push((m.to_string(), time(&scene)));
+        }
+        for (m, secs) in modes {
+            rep.rows.push(Row {
+                group: "session".into(),
+                scene: "analysis".into(),
+                method: format!("{name}: {m}"),
+                setting: format!("{w}x{h} x {spp} spp in-process; {:.2}x the lit frame's time", secs / lit),
+                threads: Some(rayon::current_num_threads()),
+                build_s: Some(secs),
+                mrays_per_s: Some((w * h * spp) as f64 / secs / 1e6),
+                ..Default::default()
+            });
+        }
+    }
+    rep.section(
+        "Session: surface analysis against plain shading",
+        "Each analysis mode colours the camera ray's first hit from its exact derivatives, with no light or shadow rays; `build_s` is a frame's seconds (best of 3), `mrays_per_s` millions of camera samples per second, the setting the ratio to the lit frame (the issue's bound: 1.3x).",
+    );
+    rep.table(|r| r.group == "session" && r.scene == "analysis");
     Ok(())
 }
 
