@@ -165,10 +165,15 @@ pub fn pixel_ray(f: &FrameSetup, x: u32, y: u32, k: u32) -> crate::math::Ray {
 
 /// Sums of samples `start..start + count` over a tile's pixels, row by row.
 pub fn trace_tile(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, start: u32, count: u32) -> Vec<Vec3> {
+    tile_sums(r, |x, y| pixel_sum(ts, scene, f, x, y, start, count))
+}
+
+/// `sum(x, y)` over a tile's pixels, row by row, as the film stores it (any integrator's).
+pub fn tile_sums(r: TileRect, sum: impl Fn(u32, u32) -> DVec3) -> Vec<Vec3> {
     let mut out = Vec::with_capacity(r.pixels());
     for y in r.y0..r.y0 + r.h {
         for x in r.x0..r.x0 + r.w {
-            out.push(to_film(pixel_sum(ts, scene, f, x, y, start, count)));
+            out.push(to_film(sum(x, y)));
         }
     }
     out

@@ -14,8 +14,7 @@ pub mod sampler;
 
 use glam::{DVec3, Vec3};
 
-use crate::film::to_film;
-use crate::render::{FrameSetup, TileRect, sample_ray};
+use crate::render::{FrameSetup, TileRect, sample_ray, tile_sums};
 use crate::scene::Scene;
 use crate::trace_scene::TraceScene;
 use sampler::PathSampler;
@@ -69,11 +68,5 @@ pub fn pixel_sum(ts: &TraceScene, scene: &Scene, f: &FrameSetup, x: u32, y: u32,
 
 /// Path-traced sums of samples `start..start + count` over a tile's pixels, row by row.
 pub fn trace_tile(ts: &TraceScene, scene: &Scene, f: &FrameSetup, r: TileRect, start: u32, count: u32) -> Vec<Vec3> {
-    let mut out = Vec::with_capacity(r.pixels());
-    for y in r.y0..r.y0 + r.h {
-        for x in r.x0..r.x0 + r.w {
-            out.push(to_film(pixel_sum(ts, scene, f, x, y, start, count)));
-        }
-    }
-    out
+    tile_sums(r, |x, y| pixel_sum(ts, scene, f, x, y, start, count))
 }
