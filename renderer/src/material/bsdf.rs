@@ -187,12 +187,12 @@ pub fn absorption(tint: DVec3, distance: f64) -> DVec3 {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// `integral of direct(wo, wi) over the hemisphere` by a fine midpoint rule in
     /// (cos theta, phi), plus the specular weights: the albedo seen from `wo`.
-    fn albedo(s: &Bsdf, wo: DVec3) -> DVec3 {
+    pub(crate) fn albedo(s: &Bsdf, wo: DVec3) -> DVec3 {
         let n = DVec3::Z;
         let (nt, np) = (400, 400);
         let mut sum = DVec3::ZERO;

@@ -233,6 +233,7 @@ impl Bsdf {
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
+    use crate::material::bsdf::tests::albedo;
     use crate::sampling::mix64;
 
     /// A reproducible uniform number from a counter.
@@ -304,24 +305,6 @@ pub(crate) mod tests {
             assert!(pool_c <= 5.0 + 3.0 * pool_e.sqrt(), "{pool_c} draws where {pool_e} were expected");
         }
         (chi2, dof.saturating_sub(1).max(1))
-    }
-
-    /// `integral of direct(wo, wi) d wi` by a fine midpoint rule in `(cos theta, phi)`, plus
-    /// the delta lobes' weights from [`Bsdf::specular`]: the albedo seen from `wo`, by the
-    /// shader's evaluation alone.
-    fn albedo(s: &Bsdf, wo: DVec3) -> DVec3 {
-        let n = DVec3::Z;
-        let (nt, np) = (400, 400);
-        let mut sum = DVec3::ZERO;
-        for a in 0..nt {
-            let c = (a as f64 + 0.5) / nt as f64;
-            let r = (1.0 - c * c).sqrt();
-            for b in 0..np {
-                let phi = (b as f64 + 0.5) / np as f64 * TAU;
-                sum += s.direct(n, wo, DVec3::new(r * phi.cos(), r * phi.sin(), c));
-            }
-        }
-        sum * (TAU / (nt * np) as f64) + s.specular(-wo, n).iter().map(|c| c.weight).sum::<DVec3>()
     }
 
     fn shaders() -> Vec<Bsdf> {
