@@ -54,10 +54,12 @@ pub fn format_report(r: &Report, tol: &Tolerances, rows: usize, part_of: impl Fn
     let failing = r.failing(tol);
     let g2 = tol.g2.map_or("not checked".to_string(), |t| format!("{t:.3e}"));
     s += &format!(
-        "{} shared edges among {} patch edges (lying within {:.3e}); tolerances G0 {:.3e}, G1 {} deg, G2 {g2}: {failing} exceed\n",
+        "{} shared edges among {} patch edges (lying within {:.3e}; left out: {} collapsed, {} of slivers); tolerances G0 {:.3e}, G1 {} deg, G2 {g2}: {failing} exceed\n",
         r.edges.len(),
         r.edges_considered,
         r.near,
+        r.collapsed,
+        r.slivers,
         tol.g0,
         tol.g1,
     );
@@ -100,7 +102,9 @@ pub fn run(a: &CheckArgs) -> anyhow::Result<()> {
     let g0 = positive(a.g0, "--g0")?.unwrap_or(1e-5 * diagonal);
     let tol = Tolerances { g0, g1: degrees(&a.g1)?, g2: positive(a.g2, "--g2")? };
     let near = positive(a.near, "--near")?.unwrap_or(10.0 * g0);
+    let t0 = std::time::Instant::now();
     let mut report = check(&scene.geometry, &ts.trims, near);
+    eprintln!("note: {} patch edges checked in {:.2} s", report.edges_considered, t0.elapsed().as_secs_f64());
     report.sort_worst_first(&tol);
     let part_of = |patch: u32| {
         scene
