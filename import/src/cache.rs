@@ -26,7 +26,7 @@ use crate::iges::{Conversion, Report};
 
 const MAGIC: &[u8; 8] = b"FFMODEL\0";
 /// Bump on any change to the payload or to the conversion itself.
-pub const CACHE_VERSION: u32 = 12;
+pub const CACHE_VERSION: u32 = 13;
 
 /// What identifies one conversion of one source file.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -1,6 +1,6 @@
 //! Surface-quality analysis shading, as class-A surface tools show it (ICEM Surf, Alias,
-//! VRED): reflection lines (zebra), curvature false colour, isoparametric lines and draft
-//! angle, all from the exact first and second derivatives at the hit
+//! VRED): reflection lines (zebra), highlight lines, curvature false colour, isoparametric
+//! lines and draft angle, all from the exact first and second derivatives at the hit
 //! ([`crate::geometry::jet`]), never from finite differences or a tessellation.
 //!
 //! [`Analysis`] is the mode with its settings; [`Scene`](crate::scene::Scene)'s
@@ -27,6 +27,7 @@ pub enum Analysis {
     Curvature(CurvatureMap),
     Isoparms(Isoparms),
     Draft(Draft),
+    Highlight(Highlight),
 }
 
 /// Reflection lines: the surface mirrors an environment of parallel light bars at infinity
@@ -50,6 +51,34 @@ pub struct Zebra {
     /// The bars' direction and the phase's zero, unit and orthogonal (set by
     /// [`Analysis::resolve`]).
     pub frame: [DVec3; 2],
+}
+
+/// Highlight lines (Beier & Chen 1994, "Highlight-line algorithm for realtime
+/// surface-quality assessment"): a set of parallel light lines, `spacing` apart in the plane
+/// through `origin` with normal `plane_normal`, each along `direction`; a surface point `P`
+/// with normal `N` lies on the highlight of a line when its normal line `P + l N` meets it.
+/// The distance of the normal line to the lines' family is taken as a continuous line
+/// index, `h = ((P - origin) . U) / (spacing (D . U))` with `U = direction x N` and `D` the
+/// lines' across direction in their plane (`h = k` exactly on the highlight of line `k`);
+/// the first `width` of each period is lit. Unlike reflection lines the pattern depends on
+/// the surface alone, not on the camera: it stays put on the part as the view moves. Where
+/// `|h|` exceeds twice `count` (normals more than 76 degrees from the plane's, whose normal
+/// lines meet the plane near the horizon, lines crowding without bound) or the normal lies
+/// within 14 degrees of the lines (seeing them end on) it shows grey.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Highlight {
+    /// Light lines seen by normals turning through 45 degrees either side of the plane's
+    /// normal (sets `spacing` at [`Analysis::resolve`]).
+    pub count: u32,
+    /// Lit fraction of each period, in (0, 1).
+    pub width: f64,
+    /// The lines' direction and their plane's normal (made orthogonal at resolve).
+    pub direction: DVec3,
+    pub plane_normal: DVec3,
+    /// Set by [`Analysis::resolve`] from the scene's bounds: the plane a diagonal beyond the
+    /// centre along `plane_normal`, the lines `2 diagonal / count` apart.
+    pub origin: DVec3,
+    pub spacing: f64,
 }
 
 /// Which curvature [`CurvatureMap`] shows.
@@ -125,7 +154,7 @@ pub struct Draft {
 }
 
 impl Analysis {
-    pub const NAMES: [&'static str; 4] = ["zebra", "curvature", "isoparms", "draft"];
+    pub const NAMES: [&'static str; 5] = ["zebra", "curvature", "isoparms", "draft", "highlight"];
 
     /// The mode's default settings by name (one of [`Analysis::NAMES`]).
     pub fn named(name: &str) -> Option<Analysis> {
@@ -146,6 +175,14 @@ impl Analysis {
             }),
             "isoparms" => Analysis::Isoparms(Isoparms { lines: 1, width: 1.0, footprint: [1e-3, 0.0] }),
             "draft" => Analysis::Draft(Draft { pull: DVec3::Y, min_angle: 3.0 }),
+            "highlight" => Analysis::Highlight(Highlight {
+                count: 16,
+                width: 0.5,
+                direction: DVec3::X,
+                plane_normal: DVec3::Y,
+                origin: DVec3::ZERO,
+                spacing: 1.0,
+            }),
             _ => return None,
         })
     }
@@ -156,6 +193,7 @@ impl Analysis {
             Analysis::Curvature(_) => "curvature",
             Analysis::Isoparms(_) => "isoparms",
             Analysis::Draft(_) => "draft",
+            Analysis::Highlight(_) => "highlight",
         }
     }
 
@@ -194,6 +232,17 @@ impl Analysis {
             Analysis::Curvature(c) if c.auto => {
                 let m = visible_magnitude(ts, camera, width, height, c.kind);
                 c.range = [-m, m];
+            }
+            Analysis::Highlight(l) => {
+                let m = l.plane_normal.normalize_or(DVec3::Y);
+                let mut e = l.direction - m * l.direction.dot(m);
+                if e.length_squared() < 1e-12 {
+                    e = m.any_orthonormal_vector();
+                }
+                let d = ts.bounds.diagonal().max(1e-300);
+                (l.plane_normal, l.direction) = (m, e.normalize());
+                l.origin = ts.bounds.center() + m * d;
+                l.spacing = 2.0 * d / l.count.max(1) as f64;
             }
             Analysis::Curvature(_) | Analysis::Draft(_) => {}
         }
@@ -363,7 +412,28 @@ pub fn shade(a: &Analysis, ts: &TraceScene, scene: &Scene, ray: &Ray, hit: Optio
             };
             c * lit
         }
+        Analysis::Highlight(l) => match highlight_index(l, hit.point, n) {
+            // Past 76 degrees from the plane's normal (tan = 4) the lines crowd towards the
+            // horizon, and within 14 degrees of the lines' direction the normal line sees
+            // them end on: either would alias to noise, so a flat grey there.
+            Some(h) if h.abs() > 2.0 * l.count.max(1) as f64 || l.direction.cross(n).length() < 0.25 => {
+                DVec3::splat(0.3) * lit
+            }
+            Some(h) if h.rem_euclid(1.0) < l.width => DVec3::splat(0.92),
+            _ => DVec3::splat(0.03),
+        },
     }
+}
+
+/// The continuous highlight-line index of the surface point `p` with unit normal `n`
+/// ([`Highlight`]): an integer `k` where the normal line meets light line `k`. `None` where
+/// the normal line runs along the lines' plane or the lines (it meets none of them).
+pub fn highlight_index(l: &Highlight, p: DVec3, n: DVec3) -> Option<f64> {
+    let across = l.plane_normal.cross(l.direction);
+    let u = l.direction.cross(n);
+    let denom = l.spacing * across.dot(u);
+    let h = (p - l.origin).dot(u) / denom;
+    (denom.abs() > 1e-12 * l.spacing * u.length().max(1e-300) && h.is_finite()).then_some(h)
 }
 
 /// The reflected direction's azimuth about the bars, in `[0, 2 pi)`.
@@ -610,6 +680,45 @@ mod tests {
         }
         // The log scale spreads small curvatures: a hundredth of the range is far from zero.
         assert!(log.position(0.02) > 0.65 && lin.position(0.02) < 0.51);
+    }
+
+    #[test]
+    fn highlight_lines_on_a_cylinder_fall_where_the_closed_form_puts_them() {
+        // Light lines along the axis of a cylinder of radius r about z, in the plane x = H.
+        // A point at angle theta has its normal line through the axis, meeting the plane at
+        // y = H tan(theta): it lies on the highlight of line k where H tan(theta) = k s,
+        // whatever r and z, and whoever looks.
+        let (r, big_h, s) = (0.35, 3.0, 0.25);
+        let l = Highlight {
+            count: 0,
+            width: 0.5,
+            direction: DVec3::Z,
+            plane_normal: DVec3::X,
+            origin: DVec3::new(big_h, 0.0, 0.0),
+            spacing: s,
+        };
+        let p = Patch::Rational(cylinder_quarter(r, 2.0));
+        for (u, v) in POINTS {
+            let j = p.eval_jet(u, v);
+            let n = p.normal(u, v).expect("regular");
+            let theta = j.p.y.atan2(j.p.x);
+            let want = big_h * theta.tan() / s;
+            let h = highlight_index(&l, j.p, n).expect("meets the plane");
+            assert!(close(h.abs(), want, 1e-9), "at theta {theta}: {h} against {want}");
+            assert_eq!(highlight_index(&l, j.p, -n), Some(h), "either side's normal");
+        }
+        // The highlight of line k: the boundary angles atan(k s / H), lit just past each.
+        for k in 1..8 {
+            let theta = (k as f64 * s / big_h).atan();
+            for (d, inside) in [(1e-7, true), (-1e-7, false)] {
+                let t = theta + d;
+                let (q, n) = (DVec3::new(r * t.cos(), r * t.sin(), 0.7), DVec3::new(t.cos(), t.sin(), 0.0));
+                let h = highlight_index(&l, q, n).expect("meets the plane").abs();
+                assert_eq!(h.rem_euclid(1.0) < 0.5, inside, "line {k}, {d:+e} rad: index {h}");
+            }
+        }
+        // A normal along the lines meets none of them.
+        assert_eq!(highlight_index(&l, DVec3::ZERO, DVec3::Z), None);
     }
 
     #[test]

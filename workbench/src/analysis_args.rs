@@ -9,8 +9,8 @@ use renderer::film::Film;
 /// The analysis options of `freeform render`.
 #[derive(clap::Args, Clone, Debug, Default)]
 pub struct AnalysisArgs {
-    /// Render a surface analysis instead of the lit image: zebra, curvature, isoparms or draft
-    /// (exact derivatives at each hit; no lights, so --spp 4 is plenty).
+    /// Render a surface analysis instead of the lit image: zebra, curvature, isoparms, draft
+    /// or highlight (exact derivatives at each hit; no lights, so --spp 4 is plenty).
     #[arg(long, value_name = "MODE")]
     pub analysis: Option<String>,
     /// curvature: gaussian, mean (default), min or max (principal).
@@ -23,16 +23,18 @@ pub struct AnalysisArgs {
     /// curvature: a logarithmic scale (three decades of magnitude).
     #[arg(long)]
     pub log: bool,
-    /// zebra: light bars around the full turn (default 16).
+    /// zebra: light bars around the full turn (default 16); highlight: light lines seen by
+    /// normals within 45 degrees of the light plane's normal (default 16).
     #[arg(long, value_name = "N")]
     pub stripes: Option<u32>,
-    /// zebra: the lit fraction of each period, 0 to 1 (default 0.5).
+    /// zebra, highlight: the lit fraction of each period, 0 to 1 (default 0.5).
     #[arg(long, value_name = "F")]
     pub stripe_width: Option<f64>,
     /// zebra: the bars' angle in the view, degrees from up towards right (default 0).
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub stripe_angle: Option<f64>,
-    /// zebra: bars fixed in the world along `X,Y,Z` instead of following the camera.
+    /// zebra: bars fixed in the world along `X,Y,Z` instead of following the camera;
+    /// highlight: the light lines' direction (default 1,0,0).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub stripe_direction: Option<String>,
     /// isoparms: lines inside each patch per direction (default 1).
@@ -44,6 +46,10 @@ pub struct AnalysisArgs {
     pub pull: Option<String>,
     #[arg(long, value_name = "DEG")]
     pub draft_angle: Option<f64>,
+    /// highlight: the normal `X,Y,Z` of the plane the light lines lie in, a diagonal of the
+    /// model beyond its centre (default 0,1,0: above a y-up model).
+    #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
+    pub light_plane: Option<String>,
 }
 
 fn numbers<const N: usize>(s: &str, what: &str) -> anyhow::Result<[f64; N]> {
@@ -78,20 +84,39 @@ impl AnalysisArgs {
         let Some(mut a) = Analysis::named(name) else {
             bail!("unknown analysis `{name}`; the modes are {}", Analysis::NAMES.join(", "));
         };
+        let stripes = |count: &mut u32, width: &mut f64| -> anyhow::Result<()> {
+            if let Some(n) = self.stripes {
+                if n == 0 || n > 10_000 {
+                    bail!("--stripes must be 1 to 10000");
+                }
+                *count = n;
+            }
+            if let Some(w) = self.stripe_width {
+                if !(w > 0.0 && w < 1.0) {
+                    bail!("--stripe-width must be between 0 and 1");
+                }
+                *width = w;
+            }
+            Ok(())
+        };
+        if self.light_plane.is_some() && !matches!(a, Analysis::Highlight(_)) {
+            bail!("--light-plane needs --analysis highlight");
+        }
         match &mut a {
+            Analysis::Highlight(l) => {
+                stripes(&mut l.count, &mut l.width)?;
+                if let Some(d) = &self.stripe_direction {
+                    l.direction = direction(d, "--stripe-direction")?;
+                }
+                if let Some(d) = &self.light_plane {
+                    l.plane_normal = direction(d, "--light-plane")?;
+                }
+                if l.direction.cross(l.plane_normal).length() < 1e-6 {
+                    bail!("the light lines' direction (--stripe-direction) must not be the light plane's normal");
+                }
+            }
             Analysis::Zebra(z) => {
-                if let Some(n) = self.stripes {
-                    if n == 0 || n > 10_000 {
-                        bail!("--stripes must be 1 to 10000");
-                    }
-                    z.count = n;
-                }
-                if let Some(w) = self.stripe_width {
-                    if !(w > 0.0 && w < 1.0) {
-                        bail!("--stripe-width must be between 0 and 1");
-                    }
-                    z.width = w;
-                }
+                stripes(&mut z.count, &mut z.width)?;
                 if let Some(t) = self.stripe_angle {
                     if !t.is_finite() {
                         bail!("--stripe-angle must be finite");

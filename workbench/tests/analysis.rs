@@ -19,9 +19,9 @@ fn switching_analysis_modes_reshades_without_rebuilding_geometry() {
     settle(&mut h, "the first image", |w| w.session.as_ref().is_some_and(|s| s.stats().samples_per_pixel > 0));
     let trace = h.state().trace.clone();
     let scenes = h.state().scenes_sent;
-    // F6 steps off -> zebra -> curvature -> isoparms -> draft -> off.
+    // F6 steps off -> zebra -> curvature -> isoparms -> draft -> highlight -> off.
     let mut seen = Vec::new();
-    for _ in 0..5 {
+    for _ in 0..6 {
         h.key_press(Key::F6);
         h.run_steps(2);
         seen.push(h.state().analysis.map(|a| a.name()));
@@ -37,8 +37,8 @@ fn switching_analysis_modes_reshades_without_rebuilding_geometry() {
             assert_eq!(w.tone_shown().operator, renderer::tonemap::Operator::Linear);
         }
     }
-    assert_eq!(seen, [Some("zebra"), Some("curvature"), Some("isoparms"), Some("draft"), None]);
-    assert!(h.state().scenes_sent >= scenes + 5, "each switch sent the shading");
+    assert_eq!(seen, [Some("zebra"), Some("curvature"), Some("isoparms"), Some("draft"), Some("highlight"), None]);
+    assert!(h.state().scenes_sent >= scenes + 6, "each switch sent the shading");
     // The zebra follows the camera: its resolved bars are the camera's up after a move.
     h.state_mut().apply([AppCommand::SetAnalysis(Analysis::named("zebra"))]);
     h.run_steps(2);

@@ -76,8 +76,13 @@ impl Reflector<'_> {
 }
 
 /// Radiance arriving along `ray` (a camera ray), estimated by one path drawn with `sampler`.
+/// Under a surface analysis ([`crate::analysis`]) the colour the analysis gives the camera
+/// ray's first hit, as the direct mode shows it: an analysis is never lit.
 pub fn radiance(ts: &TraceScene, scene: &Scene, lights: &[Light], ray: &Ray, sampler: &mut PathSampler) -> DVec3 {
     let shading = &scene.shading;
+    if let Some(a) = &shading.analysis {
+        return crate::analysis::shade(a, ts, scene, ray, ts.intersect(ray).as_ref());
+    }
     let env = shading.environment.as_ref();
     let (mut l, mut beta, mut ray) = (DVec3::ZERO, DVec3::ONE, *ray);
     // The density of the smooth BSDF sample that made `ray`: `None` for the camera ray and
@@ -180,6 +185,49 @@ fn escaped(shading: &Shading, env: Option<&Environment>, dir: DVec3, depth: u32,
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::analysis::Analysis;
+    use crate::camera::Camera;
+    use crate::geometry::bezier_patch::BezierPatch;
+    use crate::render::FrameSetup;
+    use crate::scene::{Geometry, ScenePatch};
+    use crate::trace_scene::GeometrySettings;
+
+    #[test]
+    fn an_analysis_shows_whichever_integrator_traces_it() {
+        // A bulging bicubic under 6 zebra bars fixed in the world, 4 samples per pixel: the
+        // path integrator's sums are the direct mode's (the analysis colours), not light.
+        let mut cp = [DVec3::ZERO; 16];
+        for j in 0..4 {
+            for i in 0..4 {
+                let (x, y) = (i as f64 / 3.0 - 0.5, j as f64 / 3.0 - 0.5);
+                cp[4 * j + i] = DVec3::new(x, y, 0.6 * (1.0 - 4.0 * x * x) * (1.0 - 4.0 * y * y));
+            }
+        }
+        let patches = vec![ScenePatch { patch: BezierPatch::new(cp).into(), material: 0 }];
+        let mut scene = Scene::from(Geometry { patches, ..Default::default() });
+        let ts = TraceScene::build(&scene, &GeometrySettings::default());
+        let camera = Camera::look_at(DVec3::new(0.3, -0.4, 2.5), DVec3::ZERO, DVec3::Y, 35.0);
+        let Some(Analysis::Zebra(mut z)) = Analysis::named("zebra") else { panic!("zebra") };
+        (z.follow_camera, z.direction, z.count) = (false, DVec3::X, 6);
+        let (w, h, spp) = (24, 18, 4);
+        scene.shading.analysis = Some(Analysis::Zebra(z).resolve(&ts, &camera, w, h));
+        let f = FrameSetup::new(&scene, &camera, w, h, spp);
+        let (mut bright, mut dark) = (0, 0);
+        for y in 0..h {
+            for x in 0..w {
+                let direct = crate::render::pixel_sum(&ts, &scene, &f, x, y, 0, spp);
+                let path = super::super::pixel_sum(&ts, &scene, &f, x, y, 0, spp);
+                assert_eq!(path, direct, "pixel ({x}, {y})");
+                bright += (direct == DVec3::splat(0.92 * spp as f64)) as usize;
+                dark += (direct == DVec3::splat(0.03 * spp as f64)) as usize;
+            }
+        }
+        assert!(bright > 20 && dark > 20, "both kinds of stripe seen whole: {bright} {dark}");
+        // Without the analysis the path integrator lights the patch: neither stripe's value.
+        scene.shading.analysis = None;
+        let lit = super::super::pixel_sum(&ts, &scene, &f, w / 2, h / 2, 0, spp);
+        assert!(lit != DVec3::splat(0.92 * spp as f64) && lit != DVec3::splat(0.03 * spp as f64), "{lit}");
+    }
 
     #[test]
     fn the_power_heuristic_sums_to_one_over_two_strategies() {

@@ -22,7 +22,7 @@ use super::wire::{WireError, WireReader, WireWriter, content_hash, f32_at, u32_a
 use crate::codec;
 
 /// Bumped on every change to the messages.
-pub const PROTOCOL_VERSION: u32 = 15;
+pub const PROTOCOL_VERSION: u32 = 16;
 pub const MAGIC: [u8; 4] = *b"FFWK";
 /// Larger frames are refused unread (a scene of 320,000 patches is about 125 MB).
 pub const MAX_FRAME: u64 = 1 << 31;

@@ -269,6 +269,27 @@ impl Workbench {
                 ui.add(egui::Slider::new(&mut i.lines, 0..=15).text("lines between knot lines"));
                 ui.add(egui::Slider::new(&mut i.width, 0.5..=4.0).text("line width (pixels)"));
             }
+            Analysis::Highlight(l) => {
+                ui.add(egui::Slider::new(&mut l.count, 2..=96).text("light lines"));
+                ui.add(egui::Slider::new(&mut l.width, 0.05..=0.95).text("lit fraction"));
+                let axes = [("x", glam::DVec3::X), ("y", glam::DVec3::Y), ("z", glam::DVec3::Z)];
+                ui.horizontal(|ui| {
+                    ui.label("lines along");
+                    for (name, v) in axes {
+                        ui.radio_value(&mut l.direction, v, name);
+                    }
+                });
+                ui.horizontal(|ui| {
+                    ui.label("light plane beyond the part along +");
+                    for (name, v) in axes {
+                        ui.radio_value(&mut l.plane_normal, v, name);
+                    }
+                });
+                if l.direction == l.plane_normal {
+                    // Lines along the plane's normal meet no normal line: take another axis.
+                    l.direction = axes.iter().map(|a| a.1).find(|v| *v != l.plane_normal).unwrap_or(glam::DVec3::X);
+                }
+            }
             Analysis::Draft(d) => {
                 ui.add(egui::Slider::new(&mut d.min_angle, 0.0..=15.0).text("least draft (degrees)"));
                 ui.horizontal(|ui| {
