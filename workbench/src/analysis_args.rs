@@ -3,7 +3,7 @@
 
 use anyhow::bail;
 use glam::{DVec3, Vec3};
-use renderer::analysis::{Analysis, CurvatureKind, ramp};
+use renderer::analysis::{Analysis, CurvatureKind, CurvatureMap, ramp};
 use renderer::film::Film;
 
 /// The analysis options of `freeform render`.
@@ -168,6 +168,19 @@ impl AnalysisArgs {
     }
 }
 
+/// Where the legend's ticks sit on the colour scale (1 at the top: the range's high end).
+pub const LEGEND_TICKS: [f64; 5] = [1.0, 0.75, 0.5, 0.25, 0.0];
+
+/// The legend's title: which curvature, its unit, and the scale.
+pub fn legend_title(c: &CurvatureMap) -> String {
+    format!("{} curvature ({}{})", c.kind.name(), c.kind.unit(), if c.log { ", log scale" } else { "" })
+}
+
+/// The value at each of [`LEGEND_TICKS`], top to bottom.
+pub fn legend_values(c: &CurvatureMap) -> [String; 5] {
+    LEGEND_TICKS.map(|t| format!("{:.4e}", c.value_at(t)))
+}
+
 /// The curvature scale's legend: a colour bar along the image's right edge (top: the
 /// range's high end), ticks at each quarter; and its values, top to bottom, as text.
 pub fn draw_legend(film: &mut Film, a: &Analysis) -> Option<String> {
@@ -182,18 +195,11 @@ pub fn draw_legend(film: &mut Film, a: &Analysis) -> Option<String> {
     let span = (bottom - top - 1) as f64;
     for y in top..bottom {
         let t = 1.0 - (y - top) as f64 / span;
-        let tick = [0.0, 0.25, 0.5, 0.75, 1.0].iter().any(|q| ((t - q) * span).abs() < 0.5);
+        let tick = LEGEND_TICKS.iter().any(|q| ((t - q) * span).abs() < 0.5);
         for x in x0.saturating_sub(1)..(x0 + bw + 1).min(w) {
             let edge = x < x0 || x >= x0 + bw || tick;
             film.pixels[y * w + x] = if edge { Vec3::ZERO } else { ramp(t).as_vec3() };
         }
     }
-    let values: Vec<String> = [1.0, 0.75, 0.5, 0.25, 0.0].iter().map(|&t| format!("{:.4e}", c.value_at(t))).collect();
-    Some(format!(
-        "{} curvature ({}{}), bar top to bottom: {}",
-        c.kind.name(),
-        c.kind.unit(),
-        if c.log { ", log scale" } else { "" },
-        values.join(", ")
-    ))
+    Some(format!("{}, bar top to bottom: {}", legend_title(c), legend_values(c).join(", ")))
 }

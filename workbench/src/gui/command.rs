@@ -48,6 +48,8 @@ pub enum AppCommand {
     SetMaterial(usize, Material),
     /// The surface analysis shown in place of the lit image (`None`: lit); not an edit.
     SetAnalysis(Option<renderer::analysis::Analysis>),
+    /// Frame the camera on row `k` of the continuity check's table.
+    FrameContinuityEdge(usize),
     SetLight(usize, Light),
     SetClipPlanes(Vec<ClipPlane>),
     Inspect(Inspect),
@@ -351,6 +353,12 @@ impl Workbench {
             | AppCommand::Present(_)) => self.apply_presenter(c),
             AppCommand::RenderStill => self.open_still_form(),
             AppCommand::FrameAll => self.frame_all(),
+            AppCommand::FrameContinuityEdge(k) => {
+                if let Some(cam) = self.frame_edge(k) {
+                    self.continuity.selected = Some(k);
+                    self.set_camera(cam);
+                }
+            }
             AppCommand::FrameSelection => self.frame_selection(),
             AppCommand::SceneCamera => {
                 self.set_camera(renderer::render::scene_camera_in(&self.doc.base, self.aspect()))

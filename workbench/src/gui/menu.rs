@@ -142,6 +142,13 @@ impl Workbench {
                     }
                     ui.separator();
                     out.extend(self.analysis_menu(ui));
+                    if ui
+                        .button("Continuity check…")
+                        .on_hover_text("G0 gaps, G1 kinks and G2 curvature jumps across the patches' edges")
+                        .clicked()
+                    {
+                        self.continuity.open = true;
+                    }
                     ui.separator();
                     let before = self.settings.integrator;
                     ui.label("lighting once the view rests");

@@ -17,12 +17,14 @@
 //!   selected part in the viewport): what is drawn.
 //! - [`dialogs`]: file dialogs on their own threads; [`browser`]: the built-in one, where
 //!   they show none; [`notify`]: toasts.
-//! - [`jobs`]: import and build off the UI thread, with cancel.
+//! - [`jobs`]: import and build off the UI thread, with cancel; [`continuity`]: the
+//!   continuity check's window, run off the UI thread, and its edges over the viewport.
 //! - [`settings`]: what persists between runs; [`app`]: the eframe window around it all.
 
 pub mod app;
 pub mod browser;
 pub mod command;
+pub mod continuity;
 pub mod dialogs;
 pub mod doc;
 pub mod gizmo;
@@ -109,6 +111,8 @@ pub struct Workbench {
     /// The surface analysis shown in place of the lit image (View > Analysis, F6), as set:
     /// resolved for the view whenever the shading or the camera goes to the session.
     pub analysis: Option<renderer::analysis::Analysis>,
+    /// View > Continuity check: its tolerances, the check running or done, the edge picked.
+    pub continuity: continuity::ContinuityPanel,
     /// Scenes sent to the session (for the status line and the tests).
     pub scenes_sent: u64,
     pub screenshot: Option<PathBuf>,
@@ -192,6 +196,7 @@ impl Workbench {
             side_tab: SideTab::Materials,
             film: FilmTexture::default(),
             analysis: None,
+            continuity: continuity::ContinuityPanel::default(),
             scenes_sent: 0,
             screenshot: None,
             dialog: None,
@@ -685,6 +690,7 @@ impl Workbench {
             self.popup_was_open = self.popup_last_frame;
         }
         self.poll_job();
+        self.poll_continuity(&ctx);
         self.pause_while_loading();
         self.poll_dialog();
         self.pointer_down = ctx.input(|i| i.pointer.any_down());
@@ -759,6 +765,7 @@ impl Workbench {
         commands.extend(self.unsaved_prompt(&ctx));
         commands.extend(self.file_browser(&ctx));
         self.still_window(&ctx);
+        commands.extend(self.continuity_window(&ctx));
         commands.extend(self.toasts.show(&ctx));
         self.end_frame(&ctx, commands, now);
     }

@@ -96,6 +96,51 @@ pub fn apply(cam: &Camera, m: &Motion, size: f64, height: f32) -> Camera {
     c
 }
 
+/// The curvature scale over the viewport: the colour bar of the analysis's map
+/// ([`renderer::analysis::ramp`] over its resolved range) along the film's right edge, its
+/// ticks' values and title as `freeform render` prints them ([`crate::analysis_args`]).
+pub fn curvature_legend(painter: &egui::Painter, shown: Rect, c: &renderer::analysis::CurvatureMap) {
+    use crate::analysis_args::{LEGEND_TICKS, legend_title, legend_values};
+    let (w, h) = (16.0, (shown.height() * 0.6).clamp(60.0, 420.0));
+    let bar = Rect::from_min_size(egui::pos2(shown.right() - w - 92.0, shown.center().y - 0.5 * h), egui::vec2(w, h));
+    if bar.left() < shown.left() + 8.0 {
+        return;
+    }
+    let back = bar.expand2(egui::vec2(8.0, 26.0)).with_max_x(shown.right() - 4.0);
+    painter.rect_filled(back, 4.0, egui::Color32::from_black_alpha(150));
+    let steps = 64;
+    for i in 0..steps {
+        let t = 1.0 - (i as f64 + 0.5) / steps as f64;
+        let y0 = bar.top() + h * i as f32 / steps as f32;
+        let slice =
+            Rect::from_min_max(egui::pos2(bar.left(), y0), egui::pos2(bar.right(), y0 + h / steps as f32 + 0.5));
+        let rgb = renderer::analysis::ramp(t);
+        let byte = |x: f64| (renderer::film::linear_to_srgb(x as f32) * 255.0).round().clamp(0.0, 255.0) as u8;
+        painter.rect_filled(slice, 0.0, egui::Color32::from_rgb(byte(rgb.x), byte(rgb.y), byte(rgb.z)));
+    }
+    painter.rect_stroke(bar, 0.0, egui::Stroke::new(1.0, egui::Color32::WHITE), egui::StrokeKind::Outside);
+    let font = egui::FontId::monospace(11.0);
+    for (t, v) in LEGEND_TICKS.iter().zip(legend_values(c)) {
+        let y = bar.bottom() - h * *t as f32;
+        painter
+            .line_segment([egui::pos2(bar.right(), y), egui::pos2(bar.right() + 4.0, y)], (1.0, egui::Color32::WHITE));
+        painter.text(
+            egui::pos2(bar.right() + 6.0, y),
+            egui::Align2::LEFT_CENTER,
+            v,
+            font.clone(),
+            egui::Color32::WHITE,
+        );
+    }
+    painter.text(
+        egui::pos2(back.right() - 2.0, back.top() + 2.0),
+        egui::Align2::RIGHT_TOP,
+        legend_title(c),
+        egui::FontId::proportional(11.0),
+        egui::Color32::WHITE,
+    );
+}
+
 /// A camera that shows all of `b` in an image `aspect` wide, looking the way `cam` looks.
 pub fn frame_all(cam: &Camera, b: &Aabb, aspect: f64) -> Camera {
     if b.is_empty() {
@@ -427,6 +472,20 @@ impl Workbench {
                     proj.polyline(&painter, &pts, stroke);
                 }
             }
+        }
+        // The continuity check's failing edges, coloured by the tolerance they fail (drawn over
+        // the surfaces, hidden or not); the row picked in its table wider.
+        if let Some(proj) = inspectors::patch::Projector::new(&self.camera, shown) {
+            for (k, line, colour) in self.continuity.overlay_lines(&self.trace) {
+                let picked = self.continuity.selected == Some(k);
+                if picked {
+                    proj.polyline(&painter, line, egui::Stroke::new(6.0, egui::Color32::WHITE));
+                }
+                proj.polyline(&painter, line, egui::Stroke::new(if picked { 3.5 } else { 2.0 }, colour));
+            }
+        }
+        if let Some(c) = self.scene.shading.analysis.as_ref().and_then(|a| a.legend()) {
+            curvature_legend(&painter, shown, c);
         }
         // The gizmo on the selected part: a press on one of its handles drags it, and neither
         // orbits nor picks.
