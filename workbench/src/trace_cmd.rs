@@ -28,8 +28,12 @@ pub struct TraceArgs {
     #[arg(long)]
     pub out: Option<PathBuf>,
     /// Report every hit along each ray, not only the closest.
-    #[arg(long)]
+    #[arg(long, conflicts_with = "any")]
     pub all: bool,
+    /// Ask only whether anything is hit (the shadow-ray query, which stops at the first hit it
+    /// finds): one `hit` or `miss` per line.
+    #[arg(long, conflicts_with = "details")]
+    pub any: bool,
     /// Append the Newton steps, whether the fallback ran and the trim state (`untrimmed`,
     /// `kept`; with `--all` also the `trimmed` hits the trims cut away) to each hit.
     #[arg(long)]
@@ -41,6 +45,10 @@ pub struct TraceArgs {
     /// Threads to trace on (default: all).
     #[arg(long)]
     pub threads: Option<usize>,
+    /// Trace the rays this many times and report the fastest run with `--stats` (this
+    /// machine's speed drifts; a profiler sees the tracing, not the text).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
+    pub repeat: u32,
     /// Trace with the slow reference intersector the benches measure errors against
     /// (subdivision only, to 1e-13 of the patch size, no Newton fast path).
     #[arg(long)]
@@ -134,20 +142,24 @@ fn format_answers(answers: &[Vec<(Hit, TrimState)>], details: bool) -> String {
     lines.concat()
 }
 
-/// `--stats`: the timed run's figures, then the counts of a second run of the same queries.
-fn print_stats(
-    ts: &TraceScene,
-    rays: &[Ray],
-    answers: &[Vec<(Hit, TrimState)>],
+/// What `--stats` reports of the timed run.
+struct Timed<'a> {
+    rays: usize,
+    hits: usize,
+    fallback_hits: Option<usize>,
     seconds: f64,
-    a: &TraceArgs,
+    query: &'a str,
     threads: usize,
-) {
-    let n = rays.len().max(1) as f64;
-    let hits = answers.iter().filter(|h| !h.is_empty()).count();
+    repeat: u32,
+}
+
+/// `--stats`: the timed run's figures, then the counts of `recount`, a second run of the same
+/// queries.
+fn print_stats(ts: &TraceScene, t: &Timed, recount: impl FnOnce()) {
+    let n = t.rays.max(1) as f64;
     let b = &ts.stats;
     eprintln!(
-        "stats: scene: {} patches in {} sub-patches, {} triangles, {} BVH nodes, {:.2} MB; split {:.3} s, BVH {:.3} s",
+        "stats: scene: {} patches in {} sub-patches, {} triangles, {} BVH nodes, {:.2} MB; split {:.3} s, BVH {:.3} s when built",
         b.patches,
         b.subpatches,
         b.triangles,
@@ -157,22 +169,44 @@ fn print_stats(
         b.bvh_seconds
     );
     eprintln!(
-        "stats: {} rays, {hits} hit, {} query on {threads} thread{}: {seconds:.6} s tracing alone, {:.3} Mrays/s",
-        rays.len(),
-        if a.all { "all-hits" } else { "closest-hit" },
-        if threads == 1 { "" } else { "s" },
-        rays.len() as f64 / seconds.max(f64::MIN_POSITIVE) / 1e6
+        "stats: {} rays, {} hit, {} query on {} thread{}: {:.6} s tracing alone{}, {:.3} Mrays/s",
+        t.rays,
+        t.hits,
+        t.query,
+        t.threads,
+        if t.threads == 1 { "" } else { "s" },
+        t.seconds,
+        if t.repeat > 1 { format!(" (fastest of {} runs)", t.repeat) } else { String::new() },
+        t.rays as f64 / t.seconds.max(f64::MIN_POSITIVE) / 1e6
     );
-    let fallback_hits =
-        answers.iter().flatten().filter(|(h, _)| matches!(h.kind, HitKind::Patch { fallback: true, .. })).count();
     renderer::stats::start();
-    let _ = query(ts, rays, a.all, a.details);
+    recount();
     let counts = renderer::stats::finish();
     eprintln!("stats: per ray (a second, counted run):");
     for (e, c) in Event::ALL.iter().zip(counts) {
         eprintln!("stats:   {:<30} {:>10.4}", e.label(), c as f64 / n);
     }
-    eprintln!("stats:   {:<30} {:>10.4}", "hits by the fallback", fallback_hits as f64 / n);
+    if let Some(f) = t.fallback_hits {
+        eprintln!("stats:   {:<30} {:>10.4}", "hits by the fallback", f as f64 / n);
+    }
+}
+
+/// Whether each ray hits anything (`--any`).
+pub fn occluded(ts: &TraceScene, rays: &[Ray]) -> Vec<bool> {
+    let eps = ts.self_epsilon();
+    rays.par_iter().map(|r| ts.occluded(&r.with_range(eps / r.dir.length(), f64::INFINITY))).collect()
+}
+
+/// Runs `f` `repeat` times: its last answer and its fastest time.
+fn fastest<T>(repeat: u32, mut f: impl FnMut() -> T) -> (T, f64) {
+    let mut seconds = f64::INFINITY;
+    let mut answer = None;
+    for _ in 0..repeat.max(1) {
+        let t0 = Instant::now();
+        answer = Some(f());
+        seconds = seconds.min(t0.elapsed().as_secs_f64());
+    }
+    (answer.expect("run at least once"), seconds)
 }
 
 pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
@@ -206,16 +240,37 @@ pub fn run(a: &TraceArgs) -> anyhow::Result<()> {
         );
     }
     let pool = rayon::ThreadPoolBuilder::new().num_threads(a.threads.unwrap_or(0)).build()?;
-    let answers = pool.install(|| {
-        let t0 = Instant::now();
-        let answers = query(&ts, &rays, a.all, a.details);
-        let seconds = t0.elapsed().as_secs_f64();
+    let threads = pool.current_num_threads();
+    let timed = |rays_hit: usize, fallback_hits, seconds, query| Timed {
+        rays: rays.len(),
+        hits: rays_hit,
+        fallback_hits,
+        seconds,
+        query,
+        threads,
+        repeat: a.repeat,
+    };
+    let out = if a.any {
+        let (answers, seconds) = pool.install(|| fastest(a.repeat, || occluded(&ts, &rays)));
         if a.stats {
-            print_stats(&ts, &rays, &answers, seconds, a, pool.current_num_threads());
+            let t = timed(answers.iter().filter(|h| **h).count(), None, seconds, "any-hit");
+            pool.install(|| print_stats(&ts, &t, || drop(occluded(&ts, &rays))));
         }
-        answers
-    });
-    let out = format_answers(&answers, a.details);
+        answers.iter().map(|&h| if h { "hit\n" } else { "miss\n" }).collect::<String>()
+    } else {
+        let (answers, seconds) = pool.install(|| fastest(a.repeat, || query(&ts, &rays, a.all, a.details)));
+        if a.stats {
+            let hits = answers.iter().filter(|h| !h.is_empty()).count();
+            let fallback = answers
+                .iter()
+                .flatten()
+                .filter(|(h, _)| matches!(h.kind, HitKind::Patch { fallback: true, .. }))
+                .count();
+            let t = timed(hits, Some(fallback), seconds, if a.all { "all-hits" } else { "closest-hit" });
+            pool.install(|| print_stats(&ts, &t, || drop(query(&ts, &rays, a.all, a.details))));
+        }
+        format_answers(&answers, a.details)
+    };
     match &a.out {
         Some(p) => std::fs::write(p, out).with_context(|| format!("cannot write {}", p.display()))?,
         None => crate::print_out(&out)?,

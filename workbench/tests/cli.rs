@@ -127,6 +127,35 @@ fn trace_stats_count_the_stages_of_the_same_queries() {
 }
 
 #[test]
+fn trace_any_answers_whether_each_ray_hits_as_the_closest_hit_does() {
+    let d = scratch("trace-any");
+    let model = write_paraboloid(&d);
+    let rays = d.join("rays.txt");
+    // Two hits straight down, a miss beside the patch, a ray from below crossing twice, and one
+    // pointing away from it: every ray's answer is the closest-hit query's hit or miss.
+    std::fs::write(&rays, "0.5 0.25 5 0 0 -1\n-0.3 0.7 5 0 0 -2\n3 3 5 0 0 -1\n0 -0.9 0.5 0 1 0\n0.5 0.5 5 0 0 1\n")
+        .expect("write rays");
+    let (m, r) = (model.to_str().unwrap_or_default(), rays.to_str().unwrap_or_default());
+    let o = freeform(&["trace", m, "--rays", r, "--any", "--stats", "--repeat", "3", "--threads", "1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("stats: 5 rays, 3 hit, any-hit query on 1 thread:"), "{err}");
+    assert!(err.contains("(fastest of 3 runs)"), "{err}");
+    let closest = freeform(&["trace", m, "--rays", r]);
+    let want: Vec<&str> = std::str::from_utf8(&closest.stdout)
+        .unwrap_or_default()
+        .lines()
+        .map(|l| if l == "miss" { "miss" } else { "hit" })
+        .collect();
+    assert_eq!(String::from_utf8_lossy(&o.stdout).lines().collect::<Vec<_>>(), want);
+    assert_eq!(want, ["hit", "hit", "miss", "hit", "miss"]);
+    // `--any` answers no more than whether: it refuses `--all` and `--details`.
+    assert!(!freeform(&["trace", m, "--rays", r, "--any", "--all"]).status.success());
+    assert!(!freeform(&["trace", m, "--rays", r, "--any", "--details"]).status.success());
+    assert!(!freeform(&["trace", m, "--rays", r, "--repeat", "0"]).status.success());
+}
+
+#[test]
 fn trace_rejects_bad_rays_naming_file_and_line() {
     let d = scratch("badrays");
     let model = write_paraboloid(&d);
