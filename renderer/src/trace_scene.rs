@@ -149,6 +149,8 @@ pub struct TraceScene {
     triangle_material: Vec<u32>,
     pub bvh: Bvh4,
     pub bounds: Aabb,
+    /// `bounds`' centre, squared extent and diagonal, for [`TraceScene::near`].
+    far_test: (DVec3, f64, f64),
     pub settings: GeometrySettings,
     pub stats: BuildStats,
     /// The scene's trims: grids, per-patch maps, culling statistics and repair warnings.
@@ -315,6 +317,7 @@ impl TraceScene {
             triangle_uvs: scene.triangles.iter().map(|t| t.uv).collect(),
             triangle_material: scene.triangles.iter().map(|t| t.material).collect(),
             triangles,
+            far_test: (bounds.center(), bounds.extent().length_squared(), bounds.diagonal()),
             bounds,
             bvh,
             settings: *settings,
@@ -430,12 +433,12 @@ impl TraceScene {
     /// ([`Ray::advanced`]); returns the ray to trace and the shift to add to its hits' `t`.
     fn near(&self, ray: &Ray) -> (Ray, f64) {
         // Squared lengths: most rays start near, and need no square root.
-        let (c, diag2) = (self.bounds.center(), self.bounds.extent().length_squared());
+        let (c, diag2, diag) = self.far_test;
         let dd = ray.dir.length_squared();
         if !((ray.origin - c).length_squared() > FAR * FAR * diag2) || !(dd > 0.0) {
             return (*ray, 0.0);
         }
-        let s = (c - ray.origin).dot(ray.dir) / dd - self.bounds.diagonal() / dd.sqrt();
+        let s = (c - ray.origin).dot(ray.dir) / dd - diag / dd.sqrt();
         if s > ray.t_min { (ray.advanced(s), s) } else { (*ray, 0.0) }
     }
 

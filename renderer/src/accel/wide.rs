@@ -13,12 +13,8 @@ const INNER: u32 = 0;
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
 pub struct Node4 {
-    pub min_x: Vec4,
-    pub min_y: Vec4,
-    pub min_z: Vec4,
-    pub max_x: Vec4,
-    pub max_y: Vec4,
-    pub max_z: Vec4,
+    /// The children's box planes, lane by lane: min x, y, z, then max x, y, z.
+    pub planes: [Vec4; 6],
     /// Inner child: its node index; leaf child: its first primitive reference.
     pub index: [u32; 4],
     /// `INNER`, `EMPTY`, or the leaf's primitive count.
@@ -68,26 +64,15 @@ impl Bvh4 {
         }
         let me = self.nodes.len();
         let inf = Vec4::splat(f32::INFINITY);
-        self.nodes.push(Node4 {
-            min_x: inf,
-            min_y: inf,
-            min_z: inf,
-            max_x: -inf,
-            max_y: -inf,
-            max_z: -inf,
-            index: [0; 4],
-            count: [EMPTY; 4],
-        });
+        self.nodes.push(Node4 { planes: [inf, inf, inf, -inf, -inf, -inf], index: [0; 4], count: [EMPTY; 4] });
         for (slot, &k) in kids.iter().enumerate() {
             let n = b.nodes[k];
             let (index, count) = if n.count > 0 { (n.index, n.count) } else { (self.collapse(b, k), INNER) };
             let node = &mut self.nodes[me];
-            node.min_x[slot] = n.min.x;
-            node.min_y[slot] = n.min.y;
-            node.min_z[slot] = n.min.z;
-            node.max_x[slot] = n.max.x;
-            node.max_y[slot] = n.max.y;
-            node.max_z[slot] = n.max.z;
+            for a in 0..3 {
+                node.planes[a][slot] = n.min[a];
+                node.planes[a + 3][slot] = n.max[a];
+            }
             node.index[slot] = index;
             node.count[slot] = count;
         }
@@ -140,21 +125,8 @@ impl Bvh4 {
         let (hx, hy, hz) = (Vec4::splat(ray.origin_hi.x), Vec4::splat(ray.origin_hi.y), Vec4::splat(ray.origin_hi.z));
         let (ix, iy, iz) = (Vec4::splat(ray.inv_dir.x), Vec4::splat(ray.inv_dir.y), Vec4::splat(ray.inv_dir.z));
         let t_min = Vec4::splat(ray.t_min);
-        // (node or leaf, count, entry distance). Short, because it is cleared for every ray
-        // (96 entries cost 84 instructions a ray, 5 % of a camera ray on the OCC knob);
-        // entries beyond it (deep trees: SAH peeling one primitive at a time off exponentially
-        // spaced ones) go on top of it, to the heap.
-        let mut stack = [(0u32, INNER, 0f32); 32];
-        let mut spill: Vec<(u32, u32, f32)> = Vec::new();
-        let mut sp = 1usize;
-        while sp > 0 || !spill.is_empty() {
-            let (index, count, t_enter) = match spill.pop() {
-                Some(e) => e,
-                None => {
-                    sp -= 1;
-                    stack[sp]
-                }
-            };
+        let mut stack = Stack::new((0, INNER, 0.0));
+        while let Some((index, count, t_enter)) = stack.pop() {
             if t_enter > t_max {
                 continue;
             }
@@ -168,36 +140,94 @@ impl Bvh4 {
             }
             let n = &self.nodes[index as usize];
             crate::stats::count(crate::stats::Event::BvhNode);
-            let (ax, bx) = ((n.min_x - ox) * ix, (n.max_x - hx) * ix);
-            let (ay, by) = ((n.min_y - oy) * iy, (n.max_y - hy) * iy);
-            let (az, bz) = ((n.min_z - oz) * iz, (n.max_z - hz) * iz);
+            let p = &n.planes;
+            let (ax, bx) = ((p[0] - ox) * ix, (p[3] - hx) * ix);
+            let (ay, by) = ((p[1] - oy) * iy, (p[4] - hy) * iy);
+            let (az, bz) = ((p[2] - oz) * iz, (p[5] - hz) * iz);
             let near = ax.min(bx).max(ay.min(by)).max(az.min(bz)).max(t_min);
             let far = ax.max(bx).min(ay.max(by)).min(az.max(bz)).min(Vec4::splat(t_max))
                 * Vec4::splat(crate::accel::bvh::SLAB_ROBUST);
-            let mask = near.cmple(far).bitmask();
-            if mask == 0 {
-                continue;
-            }
-            // Push hit children far to near so the nearest is popped first.
-            let mut order = [(0usize, 0f32); 4];
-            let mut k = 0;
+            let mut mask = near.cmple(far).bitmask();
             for slot in 0..4 {
-                if mask & (1 << slot) != 0 && n.count[slot] != EMPTY {
-                    order[k] = (slot, near[slot]);
-                    k += 1;
+                // (An empty slot's box, +inf to -inf, becomes everything once min / max swap
+                // its planes.)
+                if n.count[slot] == EMPTY {
+                    mask &= !(1 << slot);
                 }
             }
-            order[..k].sort_unstable_by(|a, b| b.1.total_cmp(&a.1));
-            for &(slot, tn) in &order[..k] {
-                let e = (n.index[slot], n.count[slot], tn);
-                if sp < stack.len() && spill.is_empty() {
-                    stack[sp] = e;
-                    sp += 1;
-                } else {
-                    spill.push(e);
+            // Push the hit children far to near so the nearest is popped first.
+            let child = |slot: u32| (n.index[slot as usize], n.count[slot as usize], near[slot as usize]);
+            match mask.count_ones() {
+                0 => {}
+                1 => stack.push(child(mask.trailing_zeros())),
+                2 => {
+                    let (a, b) = (child(mask.trailing_zeros()), child(31 - mask.leading_zeros()));
+                    let (first, second) = if a.2 < b.2 { (a, b) } else { (b, a) };
+                    stack.push(second);
+                    stack.push(first);
+                }
+                k => {
+                    let mut order = [(0, 0, 0f32); 4];
+                    let mut bits = mask;
+                    for o in order.iter_mut() {
+                        if bits != 0 {
+                            *o = child(bits.trailing_zeros());
+                            bits &= bits - 1;
+                        }
+                    }
+                    let order = &mut order[..k as usize];
+                    // Insertion sort, farthest first: at most four entries.
+                    for i in 1..order.len() {
+                        let mut j = i;
+                        while j > 0 && order[j - 1].2 < order[j].2 {
+                            order.swap(j - 1, j);
+                            j -= 1;
+                        }
+                    }
+                    for &e in order.iter() {
+                        stack.push(e);
+                    }
                 }
             }
         }
+    }
+}
+
+/// A traversal stack of (node or leaf, count, entry distance). Short, because it is cleared
+/// for every ray (96 entries cost 84 instructions a ray, 5 % of a camera ray on the OCC knob);
+/// entries beyond it (deep trees: SAH peeling one primitive at a time off exponentially spaced
+/// ones) go on top of it, to the heap.
+struct Stack {
+    entries: [(u32, u32, f32); 32],
+    len: usize,
+    spill: Vec<(u32, u32, f32)>,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new(first: (u32, u32, f32)) -> Self {
+        let mut entries = [(0, 0, 0.0); 32];
+        entries[0] = first;
+        Self { entries, len: 1, spill: Vec::new() }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, e: (u32, u32, f32)) {
+        if self.len < self.entries.len() && self.spill.is_empty() {
+            self.entries[self.len] = e;
+            self.len += 1;
+        } else {
+            self.spill.push(e);
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(u32, u32, f32)> {
+        if let Some(e) = self.spill.pop() {
+            return Some(e);
+        }
+        self.len = self.len.checked_sub(1)?;
+        Some(self.entries[self.len])
     }
 }
 

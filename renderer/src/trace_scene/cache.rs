@@ -92,8 +92,8 @@ pub fn encode(ts: &TraceScene, key: u64) -> Vec<u8> {
     ts.bvh.refs.iter().for_each(|r| w.u32(*r));
     w.u64(ts.bvh.nodes.len() as u64);
     for n in &ts.bvh.nodes {
-        let Node4 { min_x, min_y, min_z, max_x, max_y, max_z, index, count } = *n;
-        for v in [min_x, min_y, min_z, max_x, max_y, max_z] {
+        let Node4 { planes, index, count } = *n;
+        for v in planes {
             v.to_array().into_iter().for_each(|x| w.f32(x));
         }
         index.iter().chain(&count).for_each(|x| w.u32(*x));
@@ -229,16 +229,7 @@ pub fn decode(
     let quad = |b: &[u8], k: usize| [u32_at(b, k), u32_at(b, k + 4), u32_at(b, k + 8), u32_at(b, k + 12)];
     let node_list: Vec<Node4> = r
         .records(nn, NODE_BYTES, "nodes")?
-        .map(|b| Node4 {
-            min_x: lanes(b, 0),
-            min_y: lanes(b, 16),
-            min_z: lanes(b, 32),
-            max_x: lanes(b, 48),
-            max_y: lanes(b, 64),
-            max_z: lanes(b, 80),
-            index: quad(b, 96),
-            count: quad(b, 112),
-        })
+        .map(|b| Node4 { planes: std::array::from_fn(|k| lanes(b, 16 * k)), index: quad(b, 96), count: quad(b, 112) })
         .collect();
     let bvh = Bvh4::from_parts(node_list, refs, root_leaf).map_err(CacheMiss::Invalid)?;
     let mut trim_counts = [0usize; 4];
