@@ -27,8 +27,10 @@ pub enum Event {
     PastNewtonFailed,
     /// ... it converged to no hit inside a piece the ray may cross more than once ...
     PastNewtonFolding,
-    /// ... or to a closest hit on such a piece, which a closer root might hide.
+    /// ... or to a closest hit on such a piece, which a closer root might hide ...
     PastNewtonConfirm,
+    /// ... or, on a piece the ray crosses at most once, to a root far outside it.
+    PastNewtonLeft,
     /// A node of the fallback's recursion.
     FallbackNode,
     /// A trim classification of a hit.
@@ -38,7 +40,7 @@ pub enum Event {
 }
 
 impl Event {
-    pub const ALL: [Event; 13] = [
+    pub const ALL: [Event; 14] = [
         Event::BvhNode,
         Event::SubPatch,
         Event::CornerPass,
@@ -49,6 +51,7 @@ impl Event {
         Event::PastNewtonFailed,
         Event::PastNewtonFolding,
         Event::PastNewtonConfirm,
+        Event::PastNewtonLeft,
         Event::FallbackNode,
         Event::TrimLookup,
         Event::Triangle,
@@ -66,6 +69,7 @@ impl Event {
             Event::PastNewtonFailed => "past Newton: it failed",
             Event::PastNewtonFolding => "past Newton: no hit, may fold",
             Event::PastNewtonConfirm => "past Newton: confirming a hit",
+            Event::PastNewtonLeft => "past Newton: it left the piece",
             Event::FallbackNode => "fallback nodes",
             Event::TrimLookup => "trim look-ups",
             Event::Triangle => "triangles tested",

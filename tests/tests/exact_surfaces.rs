@@ -240,6 +240,28 @@ fn occ_models_traced_exact_agree_with_the_subdivision_reference() {
     println!("{}", report.join("\n"));
 }
 
+#[test]
+fn a_root_newton_leaves_a_piece_for_is_still_found() {
+    // A random ray of the bench aimed at a point of the beetle hood's patch 45 (rational 5 x 6),
+    // which it crosses twice 0.62 units apart at a grazing angle. On the piece holding the aimed
+    // point the corners' bilinear patch gave no start, and Newton from the piece's centre ran
+    // to the other root, a quarter of the patch away: the piece crosses the ray once, so that
+    // was taken for "no hit here", and the farther root was returned.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("../data/models/iges/beetle_front_hood.igs");
+    let scene = import::load(&root).expect("beetle hood").scene;
+    let mut notes = Vec::new();
+    let fast = import::cache::trace_scene(&scene, None, &mut notes).expect("fits");
+    let ray = Ray::new(
+        DVec3::new(1491.604500967634, -287.87127682355754, 2482.897405939711),
+        DVec3::new(-1463.8214145693703, 805.2982642956506, -1770.2503305834082),
+    );
+    let mut reference = import::cache::trace_scene(&scene, None, &mut notes).expect("fits");
+    reference.settings.intersect = IntersectSettings::reference();
+    let (f, r) = (fast.intersect(&ray).expect("a hit"), reference.intersect(&ray).expect("a hit"));
+    assert!((r.t - 1.0).abs() < 1e-12, "the reference hits the aimed point: {r:?}");
+    assert!((f.point - r.point).length() < 1e-9 * fast.bounds.diagonal(), "{f:?}\n{r:?}");
+}
+
 fn import_text(entities: &[E]) -> (usize, Vec<String>) {
     let path = Path::new("bad_nurbs.igs");
     match import::iges::parse_iges(iges_file(entities).as_bytes(), path, &import::iges::Options::default()) {

@@ -174,59 +174,77 @@ pub fn intersect_subpatch<S: BezierSurface>(
                 };
 
             if graph {
-                // A unique root: inside the piece and the ray's range it is the hit, else
-                // there is none.
+                // The piece's unique root, if Newton stayed near it: inside the piece and the
+                // ray's range it is the hit; inside the piece but not the range, or just past
+                // an edge (the neighbour's root), there is none. A root far outside is
+                // another part of the patch's: Newton left this piece, whose own root (where
+                // the start was poor, on a piece curved at a grazing angle) may still be
+                // there.
                 if let Some(h) = hit {
                     found(h);
+                    return;
                 }
-                return;
-            }
-            if let (Some(h), Query::Any) = (hit, query) {
-                found(h);
-                return;
-            }
-            stats::count(if hit.is_some() { Event::PastNewtonConfirm } else { Event::PastNewtonFolding });
-            if let (Some(h), Query::Closest) = (hit, query) {
-                // A ruled patch's roots are known exactly: the closest kept one is the hit.
-                if let Some(r) = patch.as_ruled() {
-                    let mut closest = None;
-                    let query = Query::Closest;
-                    let solved =
-                        ruled::intersect_ruled(r, diag, sub, rp, (t_min, t_max), query, leaving, keep, s, &mut |c| {
-                            closest = Some(c)
-                        });
-                    if solved {
-                        found(closest.unwrap_or(h));
-                        return;
+                let far = LEFT_FAR * (u1 - u0).max(v1 - v0);
+                if u >= u0 - far && u <= u1 + far && v >= v0 - far && v <= v1 + far {
+                    return;
+                }
+                stats::count(Event::PastNewtonLeft);
+            } else {
+                if let (Some(h), Query::Any) = (hit, query) {
+                    found(h);
+                    return;
+                }
+                stats::count(if hit.is_some() { Event::PastNewtonConfirm } else { Event::PastNewtonFolding });
+                if let (Some(h), Query::Closest) = (hit, query) {
+                    // A ruled patch's roots are known exactly: the closest kept one is the hit.
+                    if let Some(r) = patch.as_ruled() {
+                        let mut closest = None;
+                        let query = Query::Closest;
+                        let solved = ruled::intersect_ruled(
+                            r,
+                            diag,
+                            sub,
+                            rp,
+                            (t_min, t_max),
+                            query,
+                            leaving,
+                            keep,
+                            s,
+                            &mut |c| closest = Some(c),
+                        );
+                        if solved {
+                            found(closest.unwrap_or(h));
+                            return;
+                        }
                     }
+                    // Near a tangency a converged root may lie off the exact one along the ray by
+                    // about `tol / cos`: the search looks that far past it too, and a root it finds
+                    // there (the exact one) replaces Newton's.
+                    let d = patch.eval_derivs(h.u, h.v);
+                    let n = d.du.cross(d.dv);
+                    let cos = n.dot(rp.dir).abs() * rp.inv_len / n.length();
+                    let past = 4.0 * tol * rp.inv_len / cos;
+                    let mut closer = None;
+                    let range = (t_min, if past.is_finite() { (h.t + past).min(t_max) } else { t_max });
+                    subdivision::solve(
+                        patch,
+                        net,
+                        rp,
+                        (u0, u1),
+                        (v0, v1),
+                        false,
+                        tol,
+                        guard,
+                        range,
+                        false,
+                        leaving,
+                        keep,
+                        s,
+                        &mut |c| closer = Some(c),
+                    );
+                    found(closer.unwrap_or(h));
+                    return;
                 }
-                // Near a tangency a converged root may lie off the exact one along the ray by
-                // about `tol / cos`: the search looks that far past it too, and a root it finds
-                // there (the exact one) replaces Newton's.
-                let d = patch.eval_derivs(h.u, h.v);
-                let n = d.du.cross(d.dv);
-                let cos = n.dot(rp.dir).abs() * rp.inv_len / n.length();
-                let past = 4.0 * tol * rp.inv_len / cos;
-                let mut closer = None;
-                let range = (t_min, if past.is_finite() { (h.t + past).min(t_max) } else { t_max });
-                subdivision::solve(
-                    patch,
-                    net,
-                    rp,
-                    (u0, u1),
-                    (v0, v1),
-                    false,
-                    tol,
-                    guard,
-                    range,
-                    false,
-                    leaving,
-                    keep,
-                    s,
-                    &mut |c| closer = Some(c),
-                );
-                found(closer.unwrap_or(h));
-                return;
             }
         }
     }
@@ -244,6 +262,10 @@ pub fn intersect_subpatch<S: BezierSurface>(
 /// Hits in a patch's outer edge margin closer to the ray's origin than this many margins
 /// (in units of the patch size) are the ray's own edge: see [`admissible`].
 pub(crate) const EDGE_GUARD: f64 = 16.0;
+
+/// A root Newton found on a piece's patch beyond this fraction of the piece's size outside
+/// it was not the piece's own (see [`intersect_subpatch`]).
+const LEFT_FAR: f64 = 0.25;
 
 /// Whether a hit may count. The edge margin lets a ray through a shared edge hit both
 /// patches; but a ray that starts on a sharp edge (a crease where trimmed surfaces meet)
