@@ -235,6 +235,12 @@ fn kept(trims: &PreparedTrims, e: EdgeId, t: f64) -> bool {
 /// How far inside a patch (of its parameter range) [`kept`] looks.
 const INSIDE: f64 = 1e-3;
 
+/// The diagonal of the patches' bounds: the scale of the default tolerances (a scene's
+/// ground plane or other triangles, which have no patch edges, do not widen it).
+pub fn patch_diagonal(geometry: &Geometry) -> f64 {
+    geometry.patches.iter().fold(crate::math::Aabb::EMPTY, |b, p| b.union(p.patch.bounds())).diagonal()
+}
+
 /// Checks every pair of patch edges of `geometry` that lie within `near` of each other
 /// (model units; a larger gap is an opening, not a seam) over their length.
 pub fn check(geometry: &Geometry, trims: &PreparedTrims, near: f64) -> Report {

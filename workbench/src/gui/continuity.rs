@@ -73,18 +73,33 @@ pub struct ContinuityPanel {
     pub selected: Option<usize>,
     run: Option<Run>,
     pub result: Option<Checked>,
+    /// The diagonal of the patches' bounds of the model on show (the default tolerances'
+    /// scale; a scene's ground does not count), and the model it is of.
+    pub diagonal: f64,
+    diagonal_of: usize,
 }
 
 impl Default for ContinuityPanel {
     fn default() -> Self {
-        Self { open: false, g0: None, g1: 0.1, g2: None, overlay: true, selected: None, run: None, result: None }
+        Self {
+            open: false,
+            g0: None,
+            g1: 0.1,
+            g2: None,
+            overlay: true,
+            selected: None,
+            run: None,
+            result: None,
+            diagonal: 1.0,
+            diagonal_of: 0,
+        }
     }
 }
 
 impl ContinuityPanel {
-    /// The tolerances for a model of diagonal `diagonal`.
-    pub fn tolerances(&self, diagonal: f64) -> Tolerances {
-        Tolerances { g0: self.g0.unwrap_or(1e-5 * diagonal), g1: self.g1, g2: self.g2 }
+    /// The tolerances as set, for the model last updated with.
+    pub fn tolerances(&self) -> Tolerances {
+        Tolerances { g0: self.g0.unwrap_or(1e-5 * self.diagonal), g1: self.g1, g2: self.g2 }
     }
 
     pub fn running(&self) -> bool {
@@ -116,7 +131,11 @@ impl ContinuityPanel {
                 Err(TryRecvError::Empty) => {}
             }
         }
-        let near = 10.0 * self.tolerances(trace.bounds.diagonal()).g0;
+        if self.diagonal_of != Arc::as_ptr(trace) as usize {
+            self.diagonal = renderer::continuity::patch_diagonal(&scene.geometry).max(1e-300);
+            self.diagonal_of = Arc::as_ptr(trace) as usize;
+        }
+        let near = 10.0 * self.tolerances().g0;
         if let Some(run) = &self.run
             && (!self.open || !Arc::ptr_eq(&run.trace, trace) || run.near != near)
         {
@@ -127,7 +146,7 @@ impl ContinuityPanel {
         if self.open && !done && self.run.is_none() {
             self.start(scene.clone(), trace.clone(), near);
         }
-        let tol = self.tolerances(trace.bounds.diagonal());
+        let tol = self.tolerances();
         if let Some(c) = &mut self.result
             && c.sorted_for != Some(tol)
         {
@@ -169,7 +188,7 @@ impl ContinuityPanel {
         let Some(c) = self.result.as_ref().filter(|c| self.overlay && Arc::ptr_eq(&c.trace, trace)) else {
             return Vec::new();
         };
-        let tol = self.tolerances(trace.bounds.diagonal());
+        let tol = self.tolerances();
         c.rows
             .iter()
             .enumerate()
@@ -178,14 +197,14 @@ impl ContinuityPanel {
     }
 }
 
-/// The box a camera frames to show `line`: its own, grown to a cube twice its size about its
+/// The box a camera frames to show `line`: a cube three times its largest extent about its
 /// centre (an edge is a thin thing; the surfaces either side show around it).
 pub fn edge_box(line: &[DVec3]) -> Aabb {
     let b = Aabb::from_points(line.iter().copied());
     if b.is_empty() {
         return b;
     }
-    let half = b.extent().max_element().max(1e-9);
+    let half = 1.5 * b.extent().max_element().max(1e-9);
     Aabb { min: b.center() - DVec3::splat(half), max: b.center() + DVec3::splat(half) }
 }
 
@@ -212,9 +231,13 @@ impl Workbench {
             return out;
         }
         let mut open = true;
-        let diagonal = self.trace.bounds.diagonal();
+        let diagonal = self.continuity.diagonal;
         let units = self.doc.units.clone().unwrap_or_else(|| "model units".into());
-        egui::Window::new("Continuity").open(&mut open).default_width(560.0).show(ctx, |ui| {
+        // Over the viewport's upper left corner, the model mostly in view beside it.
+        let corner = self.viewport_rect.left_top() + egui::vec2(8.0, 8.0);
+        let window = egui::Window::new("Continuity").open(&mut open).default_width(560.0);
+        let window = if corner.is_finite() { window.default_pos(corner) } else { window };
+        window.show(ctx, |ui| {
             let p = &mut self.continuity;
             egui::Grid::new("continuity_tolerances").num_columns(2).show(ui, |ui| {
                 ui.label("G0 gap");
@@ -255,7 +278,7 @@ impl Workbench {
                 }
             });
             ui.separator();
-            let tol = p.tolerances(diagonal);
+            let tol = p.tolerances();
             if let Some(s) = p.running_for() {
                 ui.horizontal(|ui| {
                     ui.spinner();

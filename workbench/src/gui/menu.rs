@@ -148,6 +148,7 @@ impl Workbench {
                         .clicked()
                     {
                         self.continuity.open = true;
+                        ui.close();
                     }
                     ui.separator();
                     let before = self.settings.integrator;
