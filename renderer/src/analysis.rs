@@ -72,10 +72,12 @@ pub struct Highlight {
     pub count: u32,
     /// Lit fraction of each period, in (0, 1).
     pub width: f64,
-    /// The lines' direction and their plane's normal (made orthogonal at resolve).
+    /// The lines' direction and their plane's normal (made orthogonal at resolve). Zero
+    /// picks them from the patches' box at resolve: the plane's normal along its thinnest
+    /// axis (a panel's normal, a car's up), the lines along its longest one across that.
     pub direction: DVec3,
     pub plane_normal: DVec3,
-    /// Set by [`Analysis::resolve`] from the scene's bounds: the plane a diagonal beyond the
+    /// Set by [`Analysis::resolve`] from the patches' bounds: the plane a diagonal beyond the
     /// centre along `plane_normal`, the lines `2 diagonal / count` apart.
     pub origin: DVec3,
     pub spacing: f64,
@@ -178,8 +180,8 @@ impl Analysis {
             "highlight" => Analysis::Highlight(Highlight {
                 count: 16,
                 width: 0.5,
-                direction: DVec3::X,
-                plane_normal: DVec3::Y,
+                direction: DVec3::ZERO,
+                plane_normal: DVec3::ZERO,
                 origin: DVec3::ZERO,
                 spacing: 1.0,
             }),
@@ -234,14 +236,26 @@ impl Analysis {
                 c.range = [-m, m];
             }
             Analysis::Highlight(l) => {
-                let m = l.plane_normal.normalize_or(DVec3::Y);
-                let mut e = l.direction - m * l.direction.dot(m);
+                // The patches' box (a scene's ground plane is no part of the design).
+                let b = ts.patches.iter().fold(crate::math::Aabb::EMPTY, |b, p| b.union(p.bounds()));
+                let b = if b.is_empty() { ts.bounds } else { b };
+                let ext = b.extent();
+                let axes = [DVec3::X, DVec3::Y, DVec3::Z];
+                let thinnest = (0..3).min_by(|&i, &j| ext[i].total_cmp(&ext[j])).unwrap_or(1);
+                let m =
+                    if l.plane_normal == DVec3::ZERO { axes[thinnest] } else { l.plane_normal.normalize_or(DVec3::Y) };
+                let longest = (0..3)
+                    .filter(|&i| axes[i].cross(m).length() > 0.5)
+                    .max_by(|&i, &j| ext[i].total_cmp(&ext[j]))
+                    .unwrap_or(0);
+                let e = if l.direction == DVec3::ZERO { axes[longest] } else { l.direction };
+                let mut e = e - m * e.dot(m);
                 if e.length_squared() < 1e-12 {
                     e = m.any_orthonormal_vector();
                 }
-                let d = ts.bounds.diagonal().max(1e-300);
+                let d = b.diagonal().max(1e-300);
                 (l.plane_normal, l.direction) = (m, e.normalize());
-                l.origin = ts.bounds.center() + m * d;
+                l.origin = b.center() + m * d;
                 l.spacing = 2.0 * d / l.count.max(1) as f64;
             }
             Analysis::Curvature(_) | Analysis::Draft(_) => {}

@@ -34,7 +34,8 @@ pub struct AnalysisArgs {
     #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
     pub stripe_angle: Option<f64>,
     /// zebra: bars fixed in the world along `X,Y,Z` instead of following the camera;
-    /// highlight: the light lines' direction (default 1,0,0).
+    /// highlight: the light lines' direction (default: the model box's longest axis across
+    /// the light plane's normal).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub stripe_direction: Option<String>,
     /// isoparms: lines inside each patch per direction (default 1).
@@ -47,7 +48,8 @@ pub struct AnalysisArgs {
     #[arg(long, value_name = "DEG")]
     pub draft_angle: Option<f64>,
     /// highlight: the normal `X,Y,Z` of the plane the light lines lie in, a diagonal of the
-    /// model beyond its centre (default 0,1,0: above a y-up model).
+    /// model beyond its centre (default: the model box's thinnest axis, a panel's normal or
+    /// a car's up).
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]
     pub light_plane: Option<String>,
 }
@@ -111,7 +113,10 @@ impl AnalysisArgs {
                 if let Some(d) = &self.light_plane {
                     l.plane_normal = direction(d, "--light-plane")?;
                 }
-                if l.direction.cross(l.plane_normal).length() < 1e-6 {
+                if l.direction != DVec3::ZERO
+                    && l.plane_normal != DVec3::ZERO
+                    && l.direction.cross(l.plane_normal).length() < 1e-6
+                {
                     bail!("the light lines' direction (--stripe-direction) must not be the light plane's normal");
                 }
             }

@@ -280,7 +280,8 @@ impl Workbench {
             Analysis::Highlight(l) => {
                 ui.add(egui::Slider::new(&mut l.count, 2..=96).text("light lines"));
                 ui.add(egui::Slider::new(&mut l.width, 0.05..=0.95).text("lit fraction"));
-                let axes = [("x", glam::DVec3::X), ("y", glam::DVec3::Y), ("z", glam::DVec3::Z)];
+                let axes =
+                    [("auto", glam::DVec3::ZERO), ("x", glam::DVec3::X), ("y", glam::DVec3::Y), ("z", glam::DVec3::Z)];
                 ui.horizontal(|ui| {
                     ui.label("lines along");
                     for (name, v) in axes {
@@ -293,7 +294,7 @@ impl Workbench {
                         ui.radio_value(&mut l.plane_normal, v, name);
                     }
                 });
-                if l.direction == l.plane_normal {
+                if l.direction == l.plane_normal && l.direction != glam::DVec3::ZERO {
                     // Lines along the plane's normal meet no normal line: take another axis.
                     l.direction = axes.iter().map(|a| a.1).find(|v| *v != l.plane_normal).unwrap_or(glam::DVec3::X);
                 }
