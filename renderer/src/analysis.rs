@@ -237,8 +237,7 @@ impl Analysis {
             }
             Analysis::Highlight(l) => {
                 // The patches' box (a scene's ground plane is no part of the design).
-                let b = ts.patches.iter().fold(crate::math::Aabb::EMPTY, |b, p| b.union(p.bounds()));
-                let b = if b.is_empty() { ts.bounds } else { b };
+                let b = crate::continuity::patch_box(ts);
                 let ext = b.extent();
                 let axes = [DVec3::X, DVec3::Y, DVec3::Z];
                 let thinnest = (0..3).min_by(|&i, &j| ext[i].total_cmp(&ext[j])).unwrap_or(1);

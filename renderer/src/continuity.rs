@@ -23,7 +23,9 @@ use rayon::prelude::*;
 use crate::analysis::normal_curvature;
 use crate::geometry::jet::SurfaceJet;
 use crate::geometry::patch::Patch;
+use crate::math::Aabb;
 use crate::scene::Geometry;
+use crate::trace_scene::TraceScene;
 use crate::trim::TrimState;
 use crate::trim::prepared::PreparedTrims;
 
@@ -235,10 +237,16 @@ fn kept(trims: &PreparedTrims, e: EdgeId, t: f64) -> bool {
 /// How far inside a patch (of its parameter range) [`kept`] looks.
 const INSIDE: f64 = 1e-3;
 
-/// The diagonal of the patches' bounds: the scale of the default tolerances (a scene's
-/// ground plane or other triangles, which have no patch edges, do not widen it).
-pub fn patch_diagonal(geometry: &Geometry) -> f64 {
-    geometry.patches.iter().fold(crate::math::Aabb::EMPTY, |b, p| b.union(p.patch.bounds())).diagonal()
+/// The box of the patches as traced: their sub-patches that the trims keep (a trimmed
+/// surface's cut-away reach does not count), without the triangles (a scene's ground plane
+/// is no part of the design); the scene's bounds where there are no patches. The scale of
+/// the default tolerances, and of the highlight lines' plane.
+pub fn patch_box(ts: &TraceScene) -> Aabb {
+    let b = ts.subpatches.iter().fold(Aabb::EMPTY, |b, s| {
+        let c = Aabb::from_points(s.corners.iter().map(|c| c.as_dvec3()));
+        b.union(Aabb { min: c.min - s.slack as f64, max: c.max + s.slack as f64 })
+    });
+    if b.is_empty() { ts.bounds } else { b }
 }
 
 /// Checks every pair of patch edges of `geometry` that lie within `near` of each other

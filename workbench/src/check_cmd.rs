@@ -15,7 +15,7 @@ pub struct CheckArgs {
     #[command(flatten)]
     pub model_args: crate::ModelArgs,
     /// The largest gap allowed, in model units (default: 1e-5 of the diagonal of the
-    /// patches' bounds).
+    /// patches' bounds as trimmed).
     #[arg(long)]
     pub g0: Option<f64>,
     /// The largest normal angle allowed: degrees, `0.1` or `0.1deg` (default 0.1 degrees).
@@ -99,7 +99,7 @@ pub fn format_report(r: &Report, tol: &Tolerances, rows: usize, part_of: impl Fn
 pub fn run(a: &CheckArgs) -> anyhow::Result<()> {
     let scene = crate::load_scene_with(Some(&a.model), &a.model_args)?;
     let ts = crate::trace_scene(&scene, &a.model_args)?;
-    let diagonal = renderer::continuity::patch_diagonal(&scene.geometry);
+    let diagonal = renderer::continuity::patch_box(&ts).diagonal();
     let g0 = positive(a.g0, "--g0")?.unwrap_or(1e-5 * diagonal);
     let tol = Tolerances { g0, g1: degrees(&a.g1)?, g2: positive(a.g2, "--g2")? };
     let near = positive(a.near, "--near")?.unwrap_or(10.0 * g0);

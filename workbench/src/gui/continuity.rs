@@ -132,7 +132,7 @@ impl ContinuityPanel {
             }
         }
         if self.diagonal_of != Arc::as_ptr(trace) as usize {
-            self.diagonal = renderer::continuity::patch_diagonal(&scene.geometry).max(1e-300);
+            self.diagonal = renderer::continuity::patch_box(trace).diagonal().max(1e-300);
             self.diagonal_of = Arc::as_ptr(trace) as usize;
         }
         let near = 10.0 * self.tolerances().g0;
