@@ -91,6 +91,13 @@ const RATIONAL_CONE: f64 = 0.5;
 /// corners' hull (see [`split_patch`]).
 const HIGH_DEGREE_FLATNESS: f64 = 2.5e-4;
 
+/// Pieces lie within this fraction of their width (the shorter pair of edges' mean) of their
+/// corners' hull: the corner test lets through every ray within a piece's slack of it, which
+/// around a long strip bent along its length is a band far wider than the strip (bladex_upper's
+/// 5,753 patches, strips 1e-3 wide with a slack of 0.23, sent 18.6 pieces a random ray to
+/// Newton, 16.6 of them to fail there). Cut short, such strips lie close to their corners.
+const THIN_FLATNESS: f64 = 1.0;
+
 /// Splits one patch into sub-patches; `scene_size` is the scene's bounding diagonal.
 ///
 /// A rational piece that may fold, or that a ray passes near but misses (its slack is large),
@@ -167,7 +174,9 @@ fn split_flat<S: BezierSurface>(
     depth: u32,
     out: &mut Vec<SubPatchBuild>,
 ) {
-    let flat = piece.flatness() <= tol;
+    let (len_u, len_v) = edge_lengths(&piece.corners());
+    let flatness = piece.flatness();
+    let flat = flatness <= tol && flatness <= THIN_FLATNESS * 0.5 * len_u.min(len_v);
     if depth == 0 || flat {
         let cone = normals.cone();
         if depth == 0 || cone.1 <= max_sin {
@@ -180,7 +189,6 @@ fn split_flat<S: BezierSurface>(
     // Too curved: across the longer direction. Flat but with too wide a normal cone: across
     // the direction the normals turn along (a cylinder's pieces are cut around it, never
     // along its axis, where cuts would narrow no cone).
-    let (len_u, len_v) = edge_lengths(&piece.corners());
     let (along_u, (na, nb)) = if flat {
         let (hu, hv) = (halves_u(), halves_v());
         let wider = |h: &(NormalGrid, NormalGrid)| h.0.cone().1.max(h.1.cone().1);
@@ -207,6 +215,25 @@ fn split_flat<S: BezierSurface>(
 mod tests {
     use super::*;
     use crate::geometry::bezier_patch::BezierPatch;
+
+    #[test]
+    fn a_thin_strip_bent_along_its_length_is_cut_until_it_lies_close_to_its_corners() {
+        // 8 long, 1e-3 wide, bowed 0.3 out of its plane along its length: flat enough for the
+        // patch's size (0.3 < 0.02 x 8.0 x 2), far too loose for a strip that narrow.
+        let strip = BezierPatch::new(std::array::from_fn(|k| {
+            let (i, j) = (k % 4, k / 4);
+            DVec3::new(8.0 * i as f64 / 3.0, 1e-3 * j as f64 / 3.0, if i == 1 || i == 2 { 0.4 } else { 0.0 })
+        }));
+        let mut out = Vec::new();
+        split_patch(0, &Patch::Bicubic(strip), Subdivision::default(), 8.0, &mut out);
+        assert!(out.len() >= 16, "{} pieces", out.len());
+        let area: f64 = out.iter().map(|b| ((b.sub.u1 - b.sub.u0) * (b.sub.v1 - b.sub.v0)) as f64).sum();
+        assert!((area - 1.0).abs() < 1e-12, "the pieces cover the patch: {area}");
+        for b in &out {
+            assert!(b.sub.slack <= 1.001e-3, "slack {} on u {}..{}", b.sub.slack, b.sub.u0, b.sub.u1);
+            assert_eq!((b.sub.v0, b.sub.v1), (0.0, 1.0), "cut across its length only");
+        }
+    }
 
     #[test]
     fn a_patch_without_area_has_no_sub_patches() {

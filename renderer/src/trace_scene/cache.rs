@@ -21,7 +21,7 @@ use crate::trim::prepared::{PreparedTrims, TrimBuildSettings};
 
 const MAGIC: &[u8; 8] = b"FFBUILD\0";
 /// Raised whenever the build's output changes for the same input (new split rules, say).
-pub const VERSION: u32 = 3;
+pub const VERSION: u32 = 4;
 
 /// Magic, version, key and payload hash.
 pub const HEADER_BYTES: usize = 28;
