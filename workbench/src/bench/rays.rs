@@ -218,17 +218,34 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
                 };
                 (accuracy(&ts, rays, &want), setting)
             };
-            for threads in [1, all_threads] {
-                // The best of three rounds: this machine's speed drifts over seconds.
+            // The best of three rounds: this machine's speed drifts over seconds.
+            let best = |threads: usize, closest: bool| -> anyhow::Result<f64> {
                 let mut mr = 0.0f64;
                 for _ in 0..3 {
-                    let (m, _) = if kind == "shadow" {
-                        throughput(threads, &departures, min_s / 3.0, |d| ts.occluded_departing(d))?
-                    } else {
+                    let (m, _) = if closest {
                         throughput(threads, rays, min_s / 3.0, |r| ts.intersect(r).is_some())?
+                    } else {
+                        throughput(threads, &departures, min_s / 3.0, |d| ts.occluded_departing(d))?
                     };
                     mr = mr.max(m);
                 }
+                Ok(mr)
+            };
+            if kind == "shadow" {
+                // The same rays asking for the closest hit: what the any-hit query saves.
+                rep.rows.push(Row {
+                    group: "rays".into(),
+                    scene: name.clone(),
+                    method: "freeform shadow, closest hit".into(),
+                    setting: "the shadow rays, closest-hit query".into(),
+                    threads: Some(1),
+                    mrays_per_s: Some(best(1, true)?),
+                    rays: Some(rays.len()),
+                    ..Default::default()
+                });
+            }
+            for threads in [1, all_threads] {
+                let mr = best(threads, kind != "shadow")?;
                 if threads == 1 && k < 2 {
                     ours[k] = mr;
                 }
@@ -313,7 +330,7 @@ pub fn run(rep: &mut Report, out: &Path, quick: bool) -> anyhow::Result<()> {
             "Every OCC model and shared IGES file, exact surfaces, default settings, without the model cache. \
              Camera rays: a {W}x{H} pinhole grid viewing the bounding box obliquely; random rays: from outside \
              the bounding sphere aimed at uniform points of kept surface; shadow rays: from the camera rays' hits \
-             towards a point light (any hit). Errors against the subdivision-only reference (shadow rays: \
+             towards a point light (any hit; the row \"shadow, closest hit\" asks the same rays for the closest hit). Errors against the subdivision-only reference (shadow rays: \
              occlusion disagreements). {anchor_note}{table}"
         ),
     );
