@@ -137,6 +137,16 @@ fn the_continuity_window_lists_frames_and_draws_the_failing_edges() {
     let w = h.state();
     assert!((w.continuity.result.as_ref().expect("a report").report.near - 1e-2).abs() < 1e-15);
     assert!(w.continuity.overlay_lines(&w.trace).is_empty());
+    // Closed, the window draws nothing over the viewport (the gap tolerance back, so an edge
+    // fails again).
+    h.state_mut().continuity.g0 = None;
+    settle(&mut h, "the third check", |w| !w.continuity.running() && w.continuity.is_current(&w.trace));
+    assert_eq!(h.state().continuity.overlay_lines(&h.state().trace).len(), 1);
+    h.get_by_label("Close window").click();
+    h.run_steps(2);
+    assert!(!h.state().continuity.open);
+    assert!(h.state().continuity.overlay_lines(&h.state().trace).is_empty());
+    assert!(!stroke_colours(&h).contains(&FAIL_COLOURS[0]), "nothing drawn once closed");
     let _ = std::fs::remove_dir_all(&dir);
 }
 

@@ -183,9 +183,11 @@ impl ContinuityPanel {
         e.fails(tol).iter().position(|&f| f).map(|k| FAIL_COLOURS[k])
     }
 
-    /// The failing edges of the current result to draw: row index, points and colour.
+    /// The failing edges of the current result to draw while the window is open: row index,
+    /// points and colour.
     pub fn overlay_lines(&self, trace: &Arc<TraceScene>) -> Vec<(usize, &[DVec3], Color32)> {
-        let Some(c) = self.result.as_ref().filter(|c| self.overlay && Arc::ptr_eq(&c.trace, trace)) else {
+        let shown = self.open && self.overlay;
+        let Some(c) = self.result.as_ref().filter(|c| shown && Arc::ptr_eq(&c.trace, trace)) else {
             return Vec::new();
         };
         let tol = self.tolerances();
