@@ -735,6 +735,41 @@ mod tests {
     }
 
     #[test]
+    fn highlight_lines_stay_on_the_surface_from_any_view() {
+        // A shallow saddle, resolved and traced: each of several surface points seen along three
+        // different rays shows the same highlight colour, and both stripes are seen.
+        use crate::scene::{Geometry, ScenePatch};
+        use crate::trace_scene::GeometrySettings;
+        let patches = vec![ScenePatch { patch: Patch::Bicubic(saddle(0.15, 0.3, -0.2)), material: 0 }];
+        let scene = Scene::from(Geometry { patches, ..Default::default() });
+        let ts = TraceScene::build(&scene, &GeometrySettings::default());
+        let camera = Camera::look_at(DVec3::new(0.5, -2.0, 2.0), DVec3::new(0.5, 0.5, 0.0), DVec3::Z, 40.0);
+        let a = Analysis::named("highlight").expect("mode").resolve(&ts, &camera, 64, 48);
+        let Analysis::Highlight(l) = a else { unreachable!() };
+        assert_eq!(l.plane_normal, DVec3::Z, "the saddle's box is thinnest along z");
+        let mut colours = Vec::new();
+        for i in 0..7 {
+            for j in 0..7 {
+                let target = ts.patches[0].eval(0.1 + 0.13 * i as f64, 0.1 + 0.13 * j as f64);
+                let seen: Vec<DVec3> =
+                    [DVec3::new(0.3, -0.5, 1.0), DVec3::new(-0.6, 0.2, 0.8), DVec3::new(0.1, 0.7, 0.9)]
+                        .iter()
+                        .map(|d| {
+                            let d = d.normalize();
+                            let ray = Ray::new(target + d * 3.0, -d);
+                            let hit = ts.intersect(&ray).expect("the saddle");
+                            assert!((hit.point - target).length() < 1e-9, "the point aimed at");
+                            shade(&a, &ts, &scene, &ray, Some(&hit))
+                        })
+                        .collect();
+                assert!(seen.iter().all(|c| *c == seen[0]), "one colour from every view: {seen:?}");
+                colours.push(seen[0]);
+            }
+        }
+        assert!(colours.contains(&DVec3::splat(0.92)) && colours.contains(&DVec3::splat(0.03)), "{colours:?}");
+    }
+
+    #[test]
     fn draft_angles_are_signed_against_the_pull() {
         assert!((draft_angle(DVec3::Y, DVec3::Y) - 90.0).abs() < 1e-12);
         assert!(draft_angle(DVec3::X, DVec3::Y).abs() < 1e-12);
