@@ -159,13 +159,13 @@ pub fn intersect_subpatch<S: BezierSurface>(
             stats::count(Event::NewtonFail);
             stats::count(Event::PastNewtonFailed);
         }
-        if let newton::Outcome::Converged { u, v, point, steps, next } = r {
+        if let newton::Outcome::Converged { u, v, point, shift, steps, next } = r {
             let m = s.edge_margin;
             let inside = u >= u0 - m && u <= u1 + m && v >= v0 - m && v <= v1 + m;
             // Polish before trusting t: near the ray's own origin it decides.
             let hit =
                 if inside && rp.t_of(point) > t_min {
-                    let (u, v, point) = newton::polish(patch, u, v, next);
+                    let (u, v, point) = newton::polish(patch, (u, v), point, shift, next);
                     let t = rp.t_of(point);
                     (t > t_min && t < t_max && admissible(u, v, point, rp, guard) && kept(keep, u, v))
                         .then_some(PatchHit { t, u, v, point, steps: steps + 1, fallback: false })

@@ -122,12 +122,12 @@ pub fn intersect_ruled(
             continue;
         }
         let (u, v) = if along_u { (a, b) } else { (b, a) };
-        let newton::Outcome::Converged { u, v, next, steps, .. } =
+        let newton::Outcome::Converged { u, v, point, shift, next, steps } =
             newton::solve(patch, rp, u, v, tol, s.newton_max_steps)
         else {
             return false;
         };
-        let (u, v, point) = newton::polish(patch, u, v, next);
+        let (u, v, point) = newton::polish(patch, (u, v), point, shift, next);
         let inside = u >= u0 - e && u <= u1 + e && v >= v0 - e && v <= v1 + e;
         let t = rp.t_of(point);
         if inside && t > t_min && t < t_max && admissible(u, v, point, rp, guard) {

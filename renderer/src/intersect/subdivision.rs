@@ -4,7 +4,7 @@
 //! clipping, with halving instead of clipping. Finds every root, so silhouettes, grazing
 //! rays, folds and collapsed edges get neither holes nor false hits.
 
-use glam::{DVec2, DVec4};
+use glam::{DVec2, DVec3, DVec4};
 
 use crate::geometry::bezier_patch::BezierPatch;
 use crate::geometry::rational_patch::{MAX_DEGREE, RationalPatch};
@@ -107,8 +107,8 @@ pub fn solve<S: BezierSurface>(
 impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
     /// Accepts a converged root after one more Newton step, so that a ray leaving its own
     /// surface at a grazing angle sees that root at `t ~ 0`, not at `tolerance / cos`.
-    fn accept_polished(&mut self, u: f64, v: f64, steps: u32, next: (f64, f64)) {
-        let (u, v, point) = newton::polish(self.patch, u, v, next);
+    fn accept_polished(&mut self, root: (f64, f64), point: DVec3, shift: DVec3, steps: u32, next: (f64, f64)) {
+        let (u, v, point) = newton::polish(self.patch, root, point, shift, next);
         let t = self.rp.t_of(point);
         let ok = admissible(u, v, point, self.rp, self.guard);
         if t > self.t_min && t < self.best && ok && !self.near_known(u, v) {
@@ -180,12 +180,12 @@ impl<S: BezierSurface, F: FnMut(PatchHit)> Search<'_, S, F> {
             let (uc, vc) = (0.5 * (u.0 + u.1), 0.5 * (v.0 + v.1));
             let m = self.s.edge_margin;
             let r = newton::solve(self.patch, self.rp, uc, vc, tol, self.s.newton_max_steps);
-            if let newton::Outcome::Converged { u: hu, v: hv, point, steps, next } = r {
+            if let newton::Outcome::Converged { u: hu, v: hv, point, shift, steps, next } = r {
                 let inside = hu >= u.0 - m && hu <= u.1 + m && hv >= v.0 - m && hv <= v.1 + m;
                 if inside {
                     let t = self.rp.t_of(point);
                     if t > self.t_min && t < self.best {
-                        self.accept_polished(hu, hv, steps, next);
+                        self.accept_polished((hu, hv), point, shift, steps, next);
                     }
                 }
                 // On a graph the root found inside is the only one; elsewhere the halves
