@@ -138,7 +138,6 @@ pub fn intersect_subpatch<S: BezierSurface>(
     found: &mut impl FnMut(PatchHit),
 ) {
     let keep = if query == Query::All { None } else { keep };
-    let all = query == Query::All;
     let tol = s.newton_tolerance * diag;
     let guard = EDGE_GUARD * s.edge_margin * diag;
     let (u0, u1, v0, v1) = (sub.u0 as f64, sub.u1 as f64, sub.v0 as f64, sub.v1 as f64);
@@ -189,74 +188,86 @@ pub fn intersect_subpatch<S: BezierSurface>(
                     return;
                 }
                 stats::count(Event::PastNewtonLeft);
-            } else {
-                if let (Some(h), Query::Any) = (hit, query) {
-                    found(h);
-                    return;
-                }
-                stats::count(if hit.is_some() { Event::PastNewtonConfirm } else { Event::PastNewtonFolding });
-                if let (Some(h), Query::Closest) = (hit, query) {
-                    // A ruled patch's roots are known exactly: the closest kept one is the hit.
-                    if let Some(r) = patch.as_ruled() {
-                        let mut closest = None;
-                        let query = Query::Closest;
-                        let solved = ruled::intersect_ruled(
-                            r,
-                            diag,
-                            sub,
-                            rp,
-                            (t_min, t_max),
-                            query,
-                            leaving,
-                            keep,
-                            s,
-                            &mut |c| closest = Some(c),
-                        );
-                        if solved {
-                            found(closest.unwrap_or(h));
-                            return;
-                        }
+                return fallback(patch, diag, sub, net, rp, (t_min, t_max), query, leaving, keep, s, graph, found);
+            }
+            if let (Some(h), Query::Any) = (hit, query) {
+                found(h);
+                return;
+            }
+            stats::count(if hit.is_some() { Event::PastNewtonConfirm } else { Event::PastNewtonFolding });
+            if let (Some(h), Query::Closest) = (hit, query) {
+                // A ruled patch's roots are known exactly: the closest kept one is the hit.
+                if let Some(r) = patch.as_ruled() {
+                    let mut closest = None;
+                    let query = Query::Closest;
+                    let solved =
+                        ruled::intersect_ruled(r, diag, sub, rp, (t_min, t_max), query, leaving, keep, s, &mut |c| {
+                            closest = Some(c)
+                        });
+                    if solved {
+                        found(closest.unwrap_or(h));
+                        return;
                     }
-                    // Near a tangency a converged root may lie off the exact one along the ray by
-                    // about `tol / cos`: the search looks that far past it too, and a root it finds
-                    // there (the exact one) replaces Newton's.
-                    let d = patch.eval_derivs(h.u, h.v);
-                    let n = d.du.cross(d.dv);
-                    let cos = n.dot(rp.dir).abs() * rp.inv_len / n.length();
-                    let past = 4.0 * tol * rp.inv_len / cos;
-                    let mut closer = None;
-                    let range = (t_min, if past.is_finite() { (h.t + past).min(t_max) } else { t_max });
-                    subdivision::solve(
-                        patch,
-                        net,
-                        rp,
-                        (u0, u1),
-                        (v0, v1),
-                        false,
-                        tol,
-                        guard,
-                        range,
-                        false,
-                        leaving,
-                        keep,
-                        s,
-                        &mut |c| closer = Some(c),
-                    );
-                    found(closer.unwrap_or(h));
-                    return;
                 }
+                // Near a tangency a converged root may lie off the exact one along the ray by
+                // about `tol / cos`: the search looks that far past it too, and a root it finds
+                // there (the exact one) replaces Newton's.
+                let d = patch.eval_derivs(h.u, h.v);
+                let n = d.du.cross(d.dv);
+                let cos = n.dot(rp.dir).abs() * rp.inv_len / n.length();
+                let past = 4.0 * tol * rp.inv_len / cos;
+                let mut closer = None;
+                let range = (t_min, if past.is_finite() { (h.t + past).min(t_max) } else { t_max });
+                subdivision::solve(
+                    patch,
+                    net,
+                    rp,
+                    (u0, u1),
+                    (v0, v1),
+                    false,
+                    tol,
+                    guard,
+                    range,
+                    false,
+                    leaving,
+                    keep,
+                    s,
+                    &mut |c| closer = Some(c),
+                );
+                found(closer.unwrap_or(h));
+                return;
             }
         }
     }
-    // Where Newton failed or cannot be trusted alone: a ruled patch's exact roots, else
-    // subdivision.
+    fallback(patch, diag, sub, net, rp, (t_min, t_max), query, leaving, keep, s, graph, found);
+}
+
+/// Where Newton failed or cannot be trusted alone: a ruled patch's exact roots, else
+/// subdivision.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn fallback<S: BezierSurface>(
+    patch: &S,
+    diag: f64,
+    sub: &SubPatch,
+    net: Option<&RationalPatch>,
+    rp: &RayPlanes,
+    range: (f64, f64),
+    query: Query,
+    leaving: Option<(f64, f64)>,
+    keep: Keep,
+    s: &IntersectSettings,
+    graph: bool,
+    found: &mut impl FnMut(PatchHit),
+) {
     if let Some(r) = patch.as_ruled().filter(|_| !s.robust_only)
-        && ruled::intersect_ruled(r, diag, sub, rp, (t_min, t_max), query, leaving, keep, s, found)
+        && ruled::intersect_ruled(r, diag, sub, rp, range, query, leaving, keep, s, found)
     {
         return;
     }
-    let range = (t_min, t_max);
-    subdivision::solve(patch, net, rp, (u0, u1), (v0, v1), graph, tol, guard, range, all, leaving, keep, s, found);
+    let (tol, guard) = (s.newton_tolerance * diag, EDGE_GUARD * s.edge_margin * diag);
+    let (u, v) = ((sub.u0 as f64, sub.u1 as f64), (sub.v0 as f64, sub.v1 as f64));
+    subdivision::solve(patch, net, rp, u, v, graph, tol, guard, range, query == Query::All, leaving, keep, s, found);
 }
 
 /// Hits in a patch's outer edge margin closer to the ray's origin than this many margins
